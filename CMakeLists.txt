@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.25)
+project(grainreel VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  # The engine is only useful optimised; tests run on the same build.
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(GRAINREEL_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(GRAINREEL_NATIVE "Optimise for this CPU (-march=native)" OFF)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(GRAINREEL_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+# A missing dependency fails configure and names the Debian package to install.
+macro(grainreel_require_package name debian)
+  find_package(${name} CONFIG QUIET)
+  if(NOT ${name}_FOUND)
+    message(FATAL_ERROR "${name} not found: run scripts/setup.sh (apt-get install ${debian})")
+  endif()
+endmacro()
+
+grainreel_require_package(Eigen3 libeigen3-dev)
+grainreel_require_package(tomlplusplus libtomlplusplus-dev)
+grainreel_require_package(nlohmann_json nlohmann-json3-dev)
+grainreel_require_package(CLI11 libcli11-dev)
+
+add_subdirectory(src/sim)
+add_subdirectory(src/observe)
+add_subdirectory(src/scene)
+add_subdirectory(src/app)
+
+if(GRAINREEL_BUILD_TESTS)
+  grainreel_require_package(GTest libgtest-dev)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,14 @@
+# The app layer: parse -> build -> wire -> run. Thin on purpose.
+add_library(grainreel_app STATIC
+  Bench.cpp
+  OutputFiles.cpp
+  Progress.cpp
+  SceneBuilder.cpp
+  SceneRunner.cpp
+)
+target_include_directories(grainreel_app PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(grainreel_app PUBLIC grainreel_sim grainreel_observe grainreel_scene nlohmann_json::nlohmann_json)
+
+add_executable(grainreel main.cpp)
+target_link_libraries(grainreel PRIVATE grainreel_app CLI11::CLI11)
+install(TARGETS grainreel)

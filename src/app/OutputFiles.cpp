@@ -1,0 +1,57 @@
+#include "app/OutputFiles.hpp"
+
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
+#include <unistd.h>
+
+namespace grainreel::app {
+
+namespace fs = std::filesystem;
+
+OutputFiles::OutputFiles(fs::path dir) : m_dir(std::move(dir)) {
+    std::error_code ec;
+    fs::create_directories(m_dir, ec);
+    if (ec || !fs::is_directory(m_dir))
+        throw std::runtime_error("cannot create output folder " + m_dir.string() + ": " +
+                                 (ec ? ec.message() : "not a folder"));
+}
+
+OutputFiles::~OutputFiles() {
+    if (m_committed) return;
+    for (Entry& e : m_entries) {
+        e.stream.reset();
+        std::error_code ec;
+        fs::remove(e.temporary, ec);
+    }
+}
+
+std::ofstream& OutputFiles::open(const std::string& name) {
+    Entry e;
+    e.name = name;
+    e.temporary = m_dir / ("." + name + ".tmp-" + std::to_string(::getpid()));
+    e.stream = std::make_unique<std::ofstream>(e.temporary, std::ios::binary | std::ios::trunc);
+    if (!*e.stream)
+        throw std::runtime_error("cannot write " + (m_dir / name).string() + ": " + std::strerror(errno));
+    m_entries.push_back(std::move(e));
+    return *m_entries.back().stream;
+}
+
+void OutputFiles::commit() {
+    for (Entry& e : m_entries) {
+        errno = 0;
+        e.stream->flush();
+        e.stream->close();
+        if (e.stream->fail())
+            throw std::runtime_error("cannot write " + (m_dir / e.name).string() + ": " +
+                                     (errno ? std::strerror(errno) : "write failed"));
+    }
+    for (Entry& e : m_entries) {
+        std::error_code ec;
+        fs::rename(e.temporary, m_dir / e.name, ec);
+        if (ec) throw std::runtime_error("cannot write " + (m_dir / e.name).string() + ": " + ec.message());
+    }
+    m_committed = true;
+}
+
+} // namespace grainreel::app

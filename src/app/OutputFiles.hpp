@@ -1,0 +1,41 @@
+#pragma once
+/// Output files written under temporary names and renamed together when the run is complete,
+/// so a failed run (bad input, full disk, crash) leaves nothing half-written behind.
+
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace grainreel::app {
+
+class OutputFiles {
+public:
+    /// Creates dir (and parents). Throws std::runtime_error naming the folder if it cannot.
+    explicit OutputFiles(std::filesystem::path dir);
+    ~OutputFiles();
+    OutputFiles(const OutputFiles&) = delete;
+    OutputFiles& operator=(const OutputFiles&) = delete;
+
+    const std::filesystem::path& dir() const { return m_dir; }
+
+    /// Opens dir/name for writing, under a temporary name until commit().
+    std::ofstream& open(const std::string& name);
+
+    /// Closes every file, checks that each was written in full (else throws, naming the file
+    /// and the system's reason, e.g. "No space left on device") and renames them into place.
+    void commit();
+
+private:
+    struct Entry {
+        std::string name;
+        std::filesystem::path temporary;
+        std::unique_ptr<std::ofstream> stream;
+    };
+    std::filesystem::path m_dir;
+    std::vector<Entry> m_entries;
+    bool m_committed = false;
+};
+
+} // namespace grainreel::app

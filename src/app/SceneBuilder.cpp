@@ -1,0 +1,170 @@
+#include "app/SceneBuilder.hpp"
+
+#include "sim/Preparation.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+namespace grainreel::app {
+
+using scene::SceneSpec;
+using scene::WallSide;
+
+namespace {
+
+sim::Material material(const scene::MaterialSpec& m) {
+    return sim::Material{m.restitution, m.friction, m.tangentialRestitution};
+}
+
+double sphereMass(double density, double diameter) {
+    return density * std::numbers::pi * diameter * diameter * diameter / 6.0;
+}
+
+std::vector<std::string> splitCsv(const std::string& line) {
+    std::vector<std::string> cells;
+    std::string cell;
+    std::istringstream in(line);
+    while (std::getline(in, cell, ',')) {
+        const auto b = cell.find_first_not_of(" \t\r"), e = cell.find_last_not_of(" \t\r");
+        cells.push_back(b == std::string::npos ? "" : cell.substr(b, e - b + 1));
+    }
+    return cells;
+}
+
+InitialState readStartFile(const SceneSpec& spec) {
+    const std::string& path = spec.start->file;
+    std::ifstream in(path);
+    if (!in) throw std::runtime_error(path + ": cannot open start file");
+    const auto fail = [&](int line, const std::string& what) {
+        throw std::runtime_error(path + ":" + std::to_string(line) + ": " + what);
+    };
+    std::string line;
+    int lineNumber = 0;
+    std::map<std::string, int> column;
+    while (std::getline(in, line)) {
+        ++lineNumber;
+        if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
+        const auto names = splitCsv(line);
+        for (int c = 0; c < static_cast<int>(names.size()); ++c) {
+            static const char* known[] = {"x", "z", "vx", "vz", "omega", "d", "m"};
+            if (std::find_if(std::begin(known), std::end(known), [&](const char* k) { return names[c] == k; }) ==
+                std::end(known))
+                fail(lineNumber, "unknown column '" + names[c] + "' (allowed: x, z, vx, vz, omega, d, m)");
+            if (!column.emplace(names[c], c).second) fail(lineNumber, "column '" + names[c] + "' given twice");
+        }
+        break;
+    }
+    if (!column.count("x") || !column.count("z")) fail(lineNumber, "the header must name columns x and z");
+    if (column.count("vx") != column.count("vz")) fail(lineNumber, "give both vx and vz, or neither");
+
+    InitialState state;
+    state.velocitiesGiven = column.count("vx") > 0;
+    while (std::getline(in, line)) {
+        ++lineNumber;
+        if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
+        const auto cells = splitCsv(line);
+        if (cells.size() != column.size())
+            fail(lineNumber, "expected " + std::to_string(column.size()) + " values, found " + std::to_string(cells.size()));
+        const auto value = [&](const char* name, double fallback) {
+            const auto it = column.find(name);
+            if (it == column.end()) return fallback;
+            const std::string& text = cells[it->second];
+            double v = 0.0;
+            const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+            if (ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(v))
+                fail(lineNumber, std::string("column ") + name + ": '" + text + "' is not a finite number");
+            return v;
+        };
+        sim::ParticleState p;
+        const std::size_t index = state.particles.size();
+        const double listed = index < spec.particles.diameters.size() ? spec.particles.diameters[index]
+                                                                      : spec.particles.diameter;
+        p.diameter = value("d", listed);
+        if (!(p.diameter > 0.0)) fail(lineNumber, "column d: diameter must be > 0");
+        p.position = sim::Vec2(value("x", 0.0), value("z", 0.0));
+        p.velocity = sim::Vec2(value("vx", 0.0), value("vz", 0.0));
+        p.omega = value("omega", 0.0);
+        p.mass = value("m", sphereMass(spec.particles.density, p.diameter));
+        if (!(p.mass > 0.0)) fail(lineNumber, "column m: mass must be > 0");
+        state.particles.push_back(p);
+    }
+    if (state.particles.empty()) throw std::runtime_error(path + ": no particles in the start file");
+    if (spec.particles.count > 0 && spec.particles.count != static_cast<int>(state.particles.size()))
+        throw std::runtime_error(path + ": has " + std::to_string(state.particles.size()) +
+                                 " particles but particles.count = " + std::to_string(spec.particles.count));
+    return state;
+}
+
+} // namespace
+
+double largestDiameter(const std::vector<sim::ParticleState>& particles) {
+    double d = 0.0;
+    for (const auto& p : particles) d = std::max(d, p.diameter);
+    return d;
+}
+
+sim::EngineConfig engineConfig(const SceneSpec& spec, double dmax) {
+    sim::EngineConfig c;
+    c.boundaries.width = spec.container.width;
+    c.boundaries.height = spec.container.height;
+    c.boundaries.periodicX = spec.container.periodicX;
+    c.boundaries.periodicZ = spec.container.periodicZ;
+    const scene::MaterialSpec* perWall[4] = {&spec.wallLeftMaterial, &spec.wallRightMaterial, &spec.wallBottomMaterial,
+                                             &spec.wallTopMaterial};
+    for (WallSide side : spec.container.walls) {
+        const int s = static_cast<int>(side);  // WallSide and sim::Side share their order
+        c.boundaries.walls[s].present = true;
+        c.boundaries.walls[s].material = material(*perWall[s]);
+    }
+    c.gravity = sim::Vec2(spec.gravity.gx, spec.gravity.gz);
+    c.particleMaterial = material(spec.particleMaterial);
+    c.inertiaFactor = spec.particles.inertiaFactor;
+    c.tc = spec.run.tc;
+    c.cellSize = spec.engine.cellSize;
+    c.resortInterval = spec.engine.resortInterval;
+    c.stallRate = spec.run.stallRate;
+    // The stall rate is counted per characteristic time d / v, with v the larger of the
+    // thermal speed and the speed sqrt(g d) gained falling one diameter.
+    const double speed = std::max(spec.relax.meanSpeed, std::sqrt(c.gravity.norm() * dmax));
+    c.characteristicTime = speed > 0.0 ? dmax / speed : 0.0;
+    return c;
+}
+
+InitialState initialState(const SceneSpec& spec) {
+    InitialState state;
+    if (spec.start) {
+        state = readStartFile(spec);
+    } else {
+        const int n = spec.particles.count;
+        std::vector<double> diameters(n, spec.particles.diameter);
+        if (!spec.particles.diameters.empty()) diameters = spec.particles.diameters;
+        sim::LatticeLayout layout;
+        layout.count = n;
+        layout.row = spec.lattice->row;
+        layout.gap = spec.lattice->gap;
+        layout.diameter = *std::max_element(diameters.begin(), diameters.end());
+        layout.width = spec.container.width;
+        layout.periodicX = spec.container.periodicX;
+        const std::vector<sim::Vec2> centres = sim::triangularLattice(layout);
+        state.particles.resize(n);
+        for (int k = 0; k < n; ++k) {
+            sim::ParticleState& p = state.particles[k];
+            p.position = centres[k];
+            p.diameter = diameters[k];
+            p.mass = sphereMass(spec.particles.density, p.diameter);
+        }
+    }
+    if (!state.velocitiesGiven) {
+        const bool periodic = spec.container.periodicX || spec.container.periodicZ;
+        sim::assignRandomVelocities(state.particles, spec.relax.meanSpeed, spec.seed, periodic);
+    }
+    return state;
+}
+
+} // namespace grainreel::app

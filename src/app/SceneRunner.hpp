@@ -1,0 +1,34 @@
+#pragma once
+/// Runs a scene: preparation (lattice, velocities, relaxation), the run after t = 0 with the
+/// scheduled changes, and the outputs the scene asks for.
+
+#include "app/Progress.hpp"
+#include "scene/SceneSpec.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <string>
+
+namespace grainreel::app {
+
+struct RunOptions {
+    std::filesystem::path outputDir;       ///< empty: out/<scene name>
+    ProgressStyle progress = ProgressStyle::Quiet;
+    std::string resolvedScene;             ///< scene.resolved.toml's text
+};
+
+struct RunReport {
+    bool stalled = false;
+    std::string stallMessage;
+    std::filesystem::path outputDir;
+    nlohmann::ordered_json summary;
+};
+
+/// Throws std::runtime_error (bad start file, relaxation that never settles, unwritable
+/// output) or std::invalid_argument (impossible set-up, e.g. overlapping particles); nothing is
+/// left in the output folder then. A stall is not an exception: the outputs up to the stall are
+/// written and the report says so.
+RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options);
+
+} // namespace grainreel::app

@@ -1,0 +1,109 @@
+// grainreel: event-driven simulations of dense granular flow (Luding et al.), headless.
+#include "app/Bench.hpp"
+#include "app/SceneRunner.hpp"
+#include "scene/SceneParser.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <exception>
+#include <iostream>
+
+using namespace grainreel;
+
+namespace {
+
+constexpr int kExitError = 1;     // bad input or a failed run
+constexpr int kExitStalled = 3;   // the run stopped at a stall; outputs up to it were written
+
+scene::SceneSpec loadScene(const std::string& path, const std::vector<std::string>& sets) {
+    std::vector<scene::Override> overrides;
+    for (const std::string& s : sets) overrides.push_back(scene::parseOverride(s));
+    return scene::parseSceneFile(path, overrides);
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    CLI::App cli{"grainreel: event-driven (ED) hard-sphere simulations of dense granular flow,\n"
+                 "after Luding, Duran, Clement & Rajchenbach. Scenes are TOML files (docs/scene.md)."};
+    cli.require_subcommand(1);
+    cli.set_version_flag("--version", "grainreel 0.1.0");
+
+    std::string scenePath, outputDir;
+    std::vector<std::string> sets;
+    bool quiet = false;
+
+    CLI::App* run = cli.add_subcommand("run", "Run a scene and write its outputs");
+    run->footer("Outputs (in DIR, default out/<scene name>/), written under temporary names and renamed at the end:\n"
+                "  scene.resolved.toml  the scene with every default filled in\n"
+                "  summary.json         counts, timings, energies, largest overlap, status\n"
+                "  timeseries.csv       energies, momentum, collisions, pressure, wall impulses\n"
+                "                       every run.sample_interval\n"
+                "  state_t<T>.csv       per-particle state at each of run.dump_times\n"
+                "Exit status: 0 done, 1 error (nothing written), 3 stalled (outputs up to the stall).");
+    run->add_option("SCENE", scenePath, "Scene file (TOML)")->required();
+    run->add_option("-o,--output", outputDir, "Output folder (default: out/<scene name>)");
+    run->add_option("--set", sets, "Override a scene key, e.g. --set material.particle.restitution=0.8 (repeatable)")
+        ->allow_extra_args(false);
+    run->add_flag("-q,--quiet", quiet, "Print nothing but errors");
+
+    CLI::App* check = cli.add_subcommand("check", "Validate a scene without running it");
+    check->add_option("SCENE", scenePath, "Scene file (TOML)")->required();
+    check->add_option("--set", sets, "Override a scene key (repeatable)")->allow_extra_args(false);
+    check->add_flag("-q,--quiet", quiet, "Print nothing but errors");
+
+    app::BenchOptions bench;
+    CLI::App* benchCmd = cli.add_subcommand("bench", "Print engine speed: events/s and collisions/s");
+    benchCmd->add_option("--sizes", bench.gasSizes, "Elastic-gas sizes N (area fraction 0.5)")->delimiter(',');
+    benchCmd->add_option("--collisions", bench.collisionsPerParticle,
+                         "Measured collisions per particle (after 10 per particle of warm-up)");
+    benchCmd->add_option("--min-collisions", bench.minimumCollisions, "Measure at least this many collisions");
+    benchCmd->add_option("--scene", bench.scenePath, "Scene to time (default examples/paper/fig1b.toml)");
+    benchCmd->add_option("--queue", bench.queue, "Event queue: calendar, tree or both")
+        ->check(CLI::IsMember({"calendar", "tree", "both"}));
+    benchCmd->add_option("--long", bench.longRunCollisions,
+                         "Also run this many collisions on an N = 10^4 gas; report energy drift and speed at start and end");
+
+    try {
+        cli.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        return cli.exit(e);
+    }
+
+    try {
+        if (*check) {
+            const scene::SceneSpec spec = loadScene(scenePath, sets);
+            if (!quiet) std::printf("%s: valid scene '%s'\n", scenePath.c_str(), spec.name.c_str());
+            return 0;
+        }
+        if (*run) {
+            const scene::SceneSpec spec = loadScene(scenePath, sets);
+            app::RunOptions options;
+            options.outputDir = outputDir;
+            options.progress = app::defaultProgressStyle(quiet);
+            options.resolvedScene = scene::resolvedSceneToml(spec);
+            const app::RunReport report = app::runScene(spec, options);
+            if (report.stalled) {
+                std::fprintf(stderr, "grainreel: %s: %s\n", scenePath.c_str(), report.stallMessage.c_str());
+                return kExitStalled;
+            }
+            if (!quiet)
+                std::printf("%s: %s events, %s collisions in %.3g s; outputs in %s\n", spec.name.c_str(),
+                            report.summary["events"].dump().c_str(), report.summary["collisions"].dump().c_str(),
+                            report.summary["wall_seconds"].get<double>(), report.outputDir.string().c_str());
+            return 0;
+        }
+        if (*benchCmd) return app::runBench(bench);
+    } catch (const scene::SceneError& e) {
+        for (const std::string& p : e.problems()) std::fprintf(stderr, "%s\n", p.c_str());
+        std::fprintf(stderr, "grainreel: %zu problem%s in %s\n", e.problems().size(),
+                     e.problems().size() == 1 ? "" : "s", scenePath.c_str());
+        return kExitError;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "grainreel: %s%s%s\n", scenePath.empty() ? "" : scenePath.c_str(),
+                     scenePath.empty() ? "" : ": ", e.what());
+        return kExitError;
+    }
+    return 0;
+}

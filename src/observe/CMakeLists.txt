@@ -1,0 +1,6 @@
+# Observers: read-only views of the engine, built only when an output needs them.
+add_library(grainreel_observe STATIC
+  TimeSeries.cpp
+)
+target_include_directories(grainreel_observe PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(grainreel_observe PUBLIC grainreel_sim)

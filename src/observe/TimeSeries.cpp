@@ -1,0 +1,132 @@
+#include "observe/TimeSeries.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <limits>
+
+namespace grainreel::observe {
+
+using sim::Side;
+using sim::Vec2;
+
+namespace {
+
+// Enough digits that every double reads back exactly.
+void writeNumber(std::ostream& out, double x) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.17g", x);
+    out << buf;
+}
+
+} // namespace
+
+TimeSeriesRecorder::TimeSeriesRecorder(const sim::Engine& engine, std::ostream& out, double area)
+    : m_engine(engine), m_out(out), m_area(area), m_baseCollisions(engine.counters().collisions),
+      m_baseWallCollisions(engine.counters().wallCollisions) {
+    m_out << "t,e_trans,e_rot,e_pot,collisions,wall_collisions,momentum_x,momentum_z,pressure";
+    for (Side side : sim::kAllSides) {
+        const int s = static_cast<int>(side);
+        m_walls[s] = engine.config().boundaries.walls[s].present;
+        if (m_walls[s]) m_out << ",wall_" << sim::sideName(side) << "_normal,wall_" << sim::sideName(side) << "_tangential";
+    }
+    m_out << '\n';
+    restartInterval();
+}
+
+double TimeSeriesRecorder::peculiarKineticTwice() const {
+    double sum = 0.0;
+    for (int k = 0; k < m_engine.size(); ++k) sum += m_engine.mass(k) * m_engine.velocity(k).squaredNorm();
+    const Vec2 p = m_engine.momentum();
+    return m_engine.totalMass() > 0.0 ? sum - p.squaredNorm() / m_engine.totalMass() : 0.0;
+}
+
+void TimeSeriesRecorder::restartInterval() {
+    m_intervalStart = m_lastChange = m_momentumTime = m_engine.now();
+    m_virial = m_kineticIntegral = 0.0;
+    m_kineticNow = peculiarKineticTwice();
+    m_momentum = m_engine.momentum();
+    m_wallNormal.fill(0.0);
+    m_wallTangential.fill(0.0);
+}
+
+void TimeSeriesRecorder::onCollision(const sim::CollisionEvent& e) {
+    // Peculiar kinetic energy is constant in flight (uniform gravity accelerates all alike), so its
+    // time integral is a sum of rectangles.
+    m_kineticIntegral += m_kineticNow * (e.time - m_lastChange);
+    m_lastChange = e.time;
+    if (e.partner >= 0) {
+        m_kineticNow += 2.0 * e.translationalEnergyChange;
+        m_virial += e.contactDistance * e.normalImpulse;  // r_12 . Delta P_1 = |r_12| n . Delta P_1
+        return;
+    }
+    // A wall changes the total momentum P too, hence the centre-of-mass part |P|^2/M.
+    const Vec2 before = m_momentum + m_engine.totalMass() * (e.time - m_momentumTime) * m_engine.config().gravity;
+    const Vec2 after = before + e.impulse;
+    m_momentum = after;
+    m_momentumTime = e.time;
+    m_kineticNow += 2.0 * e.translationalEnergyChange - (after.squaredNorm() - before.squaredNorm()) / m_engine.totalMass();
+
+    const int s = static_cast<int>(e.wall);
+    m_wallNormal[s] += e.normalImpulse;
+    // The wall takes -Delta P; its tangential component along +z (side walls) or +x.
+    m_wallTangential[s] -= (e.wall == Side::Left || e.wall == Side::Right) ? e.impulse.y() : e.impulse.x();
+}
+
+void TimeSeriesRecorder::sample() {
+    const double now = m_engine.now();
+    const double dt = now - m_intervalStart;
+    m_kineticIntegral += m_kineticNow * (now - m_lastChange);
+
+    double area = m_area;
+    if (area <= 0.0 && m_engine.size() > 0) {
+        double lo = std::numeric_limits<double>::infinity(), hi = -lo, dmax = 0.0;
+        for (int k = 0; k < m_engine.size(); ++k) {
+            const double z = m_engine.position(k).y();
+            lo = std::min(lo, z);
+            hi = std::max(hi, z);
+            dmax = std::max(dmax, m_engine.diameter(k));
+        }
+        area = m_engine.config().boundaries.width * (hi - lo + dmax);
+    }
+    // 2D virial: P A = <sum m v'^2>/2 + (1/(2 dt)) sum r_12 . Delta P_1.
+    double pressure = 0.0;
+    if (dt > 0.0 && area > 0.0) pressure = (m_kineticIntegral / dt + m_virial / dt) / (2.0 * area);
+
+    const sim::Energies e = m_engine.energies();
+    const Vec2 p = m_engine.momentum();
+    const sim::Counters& c = m_engine.counters();
+    writeNumber(m_out, now);
+    for (double x : {e.translational, e.rotational, e.potential}) {
+        m_out << ',';
+        writeNumber(m_out, x);
+    }
+    m_out << ',' << (c.collisions - m_baseCollisions) << ',' << (c.wallCollisions - m_baseWallCollisions);
+    for (double x : {p.x(), p.y(), pressure}) {
+        m_out << ',';
+        writeNumber(m_out, x);
+    }
+    for (int s = 0; s < 4; ++s)
+        if (m_walls[s]) {
+            m_out << ',';
+            writeNumber(m_out, m_wallNormal[s]);
+            m_out << ',';
+            writeNumber(m_out, m_wallTangential[s]);
+        }
+    m_out << '\n';
+    restartInterval();
+}
+
+void writeStateCsv(const sim::Engine& engine, std::ostream& out) {
+    out << "id,x,z,vx,vz,omega,d\n";
+    for (int k = 0; k < engine.size(); ++k) {
+        const sim::ParticleState s = engine.state(k);
+        out << (k + 1);
+        for (double x : {s.position.x(), s.position.y(), s.velocity.x(), s.velocity.y(), s.omega, s.diameter}) {
+            out << ',';
+            writeNumber(out, x);
+        }
+        out << '\n';
+    }
+}
+
+} // namespace grainreel::observe

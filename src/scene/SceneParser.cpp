@@ -1,0 +1,1028 @@
+/// Scene files (TOML) -> validated SceneSpec. The schema is documented in docs/scene.md; keep the
+/// two in step. Pattern (pbrt): read everything into a plain spec, collect every problem with its
+/// source location, then fail once with the whole list.
+
+#include "scene/SceneParser.hpp"
+
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <utility>
+
+namespace grainreel::scene {
+
+namespace {
+
+constexpr std::int64_t kSupportedVersion = 1;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr std::int64_t kIntMax = std::numeric_limits<int>::max();
+constexpr std::int64_t kInt64Max = std::numeric_limits<std::int64_t>::max();
+
+// ---------------------------------------------------------------------------------------------
+// Formatting helpers
+
+/// Shortest text that reads back as the same double (std::to_chars guarantees the round trip);
+/// fixed notation for everyday magnitudes (0.0005 rather than 5e-04), scientific otherwise.
+std::string formatReal(double value) {
+    char buffer[400]; // fixed notation of 1e-5 .. 1e6 needs far less; scientific at most ~25
+    double magnitude = std::fabs(value);
+    bool fixed = value == 0.0 || (magnitude >= 1e-5 && magnitude < 1e6);
+    auto result = fixed ? std::to_chars(buffer, buffer + sizeof(buffer), value, std::chars_format::fixed)
+                        : std::to_chars(buffer, buffer + sizeof(buffer), value);
+    return std::string(buffer, result.ptr);
+}
+
+/// A double as a TOML float literal: shortest round-trip digits, always with '.' or an exponent
+/// so that it reads back as a float, not an integer.
+std::string tomlReal(double value) {
+    std::string text = formatReal(value);
+    if (text.find_first_of(".eEn") == std::string::npos) // 'n' covers inf and nan
+        text += ".0";
+    return text;
+}
+
+/// Computed quantities in messages: 6 significant digits are plenty to see what went wrong.
+std::string formatShort(double value) {
+    char buffer[64];
+    std::snprintf(buffer, sizeof(buffer), "%.6g", value);
+    return buffer;
+}
+
+/// A string as a TOML basic string: "...", with backslash escapes.
+std::string tomlString(const std::string& text) {
+    std::string quoted = "\"";
+    for (unsigned char c : text) {
+        if (c == '"' || c == '\\') {
+            quoted += '\\';
+            quoted += static_cast<char>(c);
+        } else if (c < 0x20 || c == 0x7f) {
+            char escape[8];
+            std::snprintf(escape, sizeof(escape), "\\u%04X", c);
+            quoted += escape;
+        } else {
+            quoted += static_cast<char>(c);
+        }
+    }
+    return quoted + "\"";
+}
+
+const char* typeName(toml::node_type type) {
+    switch (type) {
+    case toml::node_type::table: return "table";
+    case toml::node_type::array: return "array";
+    case toml::node_type::string: return "string";
+    case toml::node_type::integer: return "integer";
+    case toml::node_type::floating_point: return "float";
+    case toml::node_type::boolean: return "boolean";
+    case toml::node_type::date: return "date";
+    case toml::node_type::time: return "time";
+    case toml::node_type::date_time: return "date-time";
+    case toml::node_type::none: return "nothing";
+    }
+    return "?";
+}
+
+/// "string \"abc\"", "float 2.5", "table": what the user wrote, for "expected X, got Y".
+std::string describeValue(const toml::node& node) {
+    std::string text = typeName(node.type());
+    if (auto v = node.as_integer()) return text + " " + std::to_string(v->get());
+    if (auto v = node.as_floating_point()) return text + " " + formatReal(v->get());
+    if (auto v = node.as_boolean()) return text + (v->get() ? " true" : " false");
+    if (auto v = node.as_string()) return text + " " + tomlString(v->get());
+    return text;
+}
+
+std::string joinLines(const std::vector<std::string>& lines) {
+    std::string text;
+    for (const auto& line : lines) {
+        if (!text.empty()) text += '\n';
+        text += line;
+    }
+    return text;
+}
+
+/// TOML bare-key characters; --set key paths use only these, split by '.'.
+bool isBareKey(std::string_view segment) {
+    if (segment.empty()) return false;
+    return std::all_of(segment.begin(), segment.end(), [](char c) {
+        return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') ||
+               c == '_' || c == '-';
+    });
+}
+
+/// [A-Za-z_][A-Za-z0-9_./-]*: a --set value that may stand for a string without quotes.
+bool isBareWord(std::string_view text) {
+    if (text.empty()) return false;
+    auto isAlpha = [](char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || c == '_'; };
+    if (!isAlpha(text.front())) return false;
+    return std::all_of(text.begin() + 1, text.end(), [&](char c) {
+        return isAlpha(c) || (c >= '0' && c <= '9') || c == '.' || c == '/' || c == '-';
+    });
+}
+
+std::vector<std::string> splitKeyPath(std::string_view path) {
+    std::vector<std::string> segments;
+    std::size_t start = 0;
+    while (true) {
+        std::size_t dot = path.find('.', start);
+        segments.emplace_back(path.substr(start, dot == std::string_view::npos ? dot : dot - start));
+        if (dot == std::string_view::npos) break;
+        start = dot + 1;
+    }
+    return segments;
+}
+
+std::string_view trim(std::string_view text) {
+    const char* space = " \t\r\n";
+    std::size_t first = text.find_first_not_of(space);
+    if (first == std::string_view::npos) return {};
+    std::size_t last = text.find_last_not_of(space);
+    return text.substr(first, last - first + 1);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Ranges: each knows how to test a value and how to say what it allows
+
+/// An interval of floats with open or closed ends; infinite ends are written "inf".
+struct RealRange {
+    double lo = -kInf;
+    double hi = kInf;
+    bool loOpen = true;
+    bool hiOpen = true;
+    const char* unit = ""; ///< SI unit for messages, "" for pure numbers
+
+    /// NaN fails every comparison, so it is never contained.
+    bool contains(double v) const {
+        bool aboveLo = loOpen ? v > lo : v >= lo;
+        bool belowHi = hiOpen ? v < hi : v <= hi;
+        return aboveLo && belowHi;
+    }
+    std::string interval() const {
+        auto end = [](double x) { return std::isinf(x) ? std::string(x > 0 ? "inf" : "-inf") : formatShort(x); };
+        return std::string(loOpen ? "(" : "[") + end(lo) + ", " + end(hi) + (hiOpen ? ")" : "]");
+    }
+    std::string describe() const {
+        std::string text = "float in " + interval();
+        if (*unit) text += std::string(", unit ") + unit;
+        return text;
+    }
+};
+
+RealRange positive(const char* unit) { return {0.0, kInf, true, true, unit}; }
+RealRange nonNegative(const char* unit) { return {0.0, kInf, false, true, unit}; }
+RealRange finite(const char* unit) { return {-kInf, kInf, true, true, unit}; }
+
+struct IntRange {
+    std::int64_t lo = std::numeric_limits<std::int64_t>::min();
+    std::int64_t hi = kInt64Max;
+
+    bool contains(std::int64_t v) const { return v >= lo && v <= hi; }
+    std::string describe() const {
+        if (hi == kInt64Max) return "integer >= " + std::to_string(lo);
+        return "integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+    }
+};
+
+// ---------------------------------------------------------------------------------------------
+// Diagnostics: locations and the collected problems
+
+/// Where a problem is: "FILE:LINE" for the scene file, "--set key.path" for an override.
+struct Location {
+    std::string text;
+    bool fromOverride = false;
+    std::uint32_t line = 0;   ///< for sorting file problems into reading order
+    std::uint32_t column = 0;
+};
+
+/// Collects every problem of one scene and maps TOML nodes to locations.
+class Diagnostics {
+public:
+    explicit Diagnostics(std::string fileName) : m_fileName(std::move(fileName)) {}
+
+    /// Nodes from the file carry the file name as source path; nodes parsed from a --set value
+    /// carry "--set key.path"; tables that --set created carry nothing and are looked up.
+    Location locate(const toml::node* node) const {
+        if (node) {
+            if (auto it = m_created.find(node); it != m_created.end()) return {it->second, true, 0};
+            const auto& source = node->source();
+            if (source.path && *source.path != m_fileName) return {*source.path, true, 0};
+            if (source.begin.line > 0) return fileLine(source.begin.line, source.begin.column);
+        }
+        return fileLine(1, 1);
+    }
+    /// Prefer the key's own line (a value may start lines later, e.g. a multi-line array).
+    Location locate(const toml::key& key, const toml::node* value) const {
+        const auto& source = key.source();
+        if (source.path && *source.path == m_fileName && source.begin.line > 0)
+            return fileLine(source.begin.line, source.begin.column);
+        return locate(value);
+    }
+
+    void noteCreated(const toml::node* node, std::string label) { m_created[node] = std::move(label); }
+
+    /// One problem: "WHERE: key.path: problem (allowed: ...)".
+    void report(const Location& where, std::string_view keyPath, std::string_view problem,
+                std::string_view allowed) {
+        std::string text = where.text + ": " + std::string(keyPath) + ": " + std::string(problem);
+        if (!allowed.empty()) text += " (allowed: " + std::string(allowed) + ")";
+        m_problems.push_back({where, std::move(text)});
+    }
+
+    bool empty() const { return m_problems.empty(); }
+
+    /// File problems in reading order, then override problems in the order given.
+    std::vector<std::string> sortedProblems() const {
+        auto sorted = m_problems;
+        std::stable_sort(sorted.begin(), sorted.end(), [](const Entry& a, const Entry& b) {
+            if (a.where.fromOverride != b.where.fromOverride) return !a.where.fromOverride;
+            if (a.where.line != b.where.line) return a.where.line < b.where.line;
+            return a.where.column < b.where.column;
+        });
+        std::vector<std::string> lines;
+        for (auto& entry : sorted) lines.push_back(entry.text);
+        return lines;
+    }
+
+private:
+    Location fileLine(std::uint32_t line, std::uint32_t column) const {
+        return {m_fileName + ":" + std::to_string(line), false, line, column};
+    }
+
+    struct Entry {
+        Location where;
+        std::string text;
+    };
+    std::string m_fileName;
+    std::map<const toml::node*, std::string> m_created;
+    std::vector<Entry> m_problems;
+};
+
+// ---------------------------------------------------------------------------------------------
+// TableReader: typed, range-checked reads that remember which keys were consumed
+
+/// The result of reading one key: the value (the default when absent or invalid), whether the
+/// key was present, whether it passed its checks, and where it is (for cross-field messages).
+template <class T>
+struct Field {
+    T value{};
+    bool given = false;
+    bool ok = true; ///< false when a problem was reported for this key
+    Location where;
+};
+
+/// Reads one TOML table. Every read marks its key consumed; finish() reports the rest as unknown,
+/// naming the keys this table does know. An absent table reads as empty, so callers need no
+/// special case: every key then takes its default.
+class TableReader {
+public:
+    TableReader(const toml::table* table, std::string path, Location where, Diagnostics& diag)
+        : m_table(table ? table : &emptyTable()), m_present(table != nullptr), m_path(std::move(path)),
+          m_where(std::move(where)), m_diag(diag) {}
+
+    bool present() const { return m_present; }
+    const Location& where() const { return m_where; }
+    std::string pathOf(std::string_view key) const {
+        return m_path.empty() ? std::string(key) : m_path + "." + std::string(key);
+    }
+
+    /// The key's location, or the table's when the key is absent.
+    Location locationOf(std::string_view key) const {
+        auto it = m_table->find(key);
+        return it == m_table->end() ? m_where : m_diag.locate(it->first, &it->second);
+    }
+
+    /// Marks the key consumed and returns its node (nullptr when absent), for mixed-type keys.
+    const toml::node* node(std::string_view key) {
+        noteKnown(key);
+        return m_table->get(key);
+    }
+
+    /// A sub-table; reports a problem when the key holds something else.
+    TableReader table(std::string_view key) {
+        const toml::node* n = node(key);
+        if (n && !n->is_table()) {
+            m_diag.report(m_diag.locate(n), pathOf(key), "expected a table, got " + describeValue(*n),
+                          "table [" + pathOf(key) + "]");
+            n = nullptr;
+        }
+        return TableReader(n ? n->as_table() : nullptr, pathOf(key), n ? m_diag.locate(n) : m_where, m_diag);
+    }
+
+    /// A float; integers are accepted (duration = 1 means 1.0).
+    Field<double> real(std::string_view key, double fallback, const RealRange& range) {
+        Field<double> field{fallback, false, true, locationOf(key)};
+        const toml::node* n = node(key);
+        if (!n) return field;
+        field.given = true;
+        field.ok = readReal(*n, pathOf(key), range, field.value);
+        if (!field.ok) field.value = fallback;
+        return field;
+    }
+
+    /// An integer; floats are rejected, even 2.0, so that a typo never truncates silently.
+    Field<std::int64_t> integer(std::string_view key, std::int64_t fallback, const IntRange& range) {
+        Field<std::int64_t> field{fallback, false, true, locationOf(key)};
+        const toml::node* n = node(key);
+        if (!n) return field;
+        field.given = true;
+        auto v = n->as_integer();
+        if (!v) {
+            typeProblem(*n, pathOf(key), "an integer", range.describe());
+            field.ok = false;
+        } else if (!range.contains(v->get())) {
+            m_diag.report(field.where, pathOf(key), "value " + std::to_string(v->get()) + " is out of range",
+                          range.describe());
+            field.ok = false;
+        } else {
+            field.value = v->get();
+        }
+        return field;
+    }
+
+    Field<bool> boolean(std::string_view key, bool fallback) {
+        Field<bool> field{fallback, false, true, locationOf(key)};
+        const toml::node* n = node(key);
+        if (!n) return field;
+        field.given = true;
+        if (auto v = n->as_boolean()) {
+            field.value = v->get();
+        } else {
+            typeProblem(*n, pathOf(key), "a boolean", "true or false");
+            field.ok = false;
+        }
+        return field;
+    }
+
+    /// A string; with `choices`, one of them.
+    Field<std::string> string(std::string_view key, std::string fallback,
+                              const std::vector<std::string_view>& choices = {}) {
+        Field<std::string> field{std::move(fallback), false, true, locationOf(key)};
+        const toml::node* n = node(key);
+        if (!n) return field;
+        field.given = true;
+        std::string allowed = choices.empty() ? "a string" : choiceList(choices);
+        auto v = n->as_string();
+        if (!v) {
+            typeProblem(*n, pathOf(key), "a string", allowed);
+            field.ok = false;
+        } else if (!choices.empty() && std::find(choices.begin(), choices.end(), v->get()) == choices.end()) {
+            m_diag.report(field.where, pathOf(key), "unknown value " + tomlString(v->get()), allowed);
+            field.ok = false;
+        } else {
+            field.value = v->get();
+        }
+        return field;
+    }
+
+    /// An array of floats, each in `range`; with `length`, exactly that many. Problems in single
+    /// elements are reported at the element, as key[i].
+    Field<std::vector<double>> realArray(std::string_view key, std::vector<double> fallback,
+                                         const RealRange& range, std::optional<std::size_t> length = {}) {
+        Field<std::vector<double>> field{fallback, false, true, locationOf(key)};
+        const toml::node* n = node(key);
+        if (!n) return field;
+        field.given = true;
+        std::string allowed = "array of " + (length ? std::to_string(*length) + " " : std::string()) +
+                              "floats, each " + range.describe();
+        auto array = n->as_array();
+        if (!array) {
+            typeProblem(*n, pathOf(key), "an array", allowed);
+            field.ok = false;
+            return field;
+        }
+        if (length && array->size() != *length) {
+            m_diag.report(field.where, pathOf(key),
+                          "expected " + std::to_string(*length) + " elements, got " + std::to_string(array->size()),
+                          allowed);
+            field.ok = false;
+        }
+        std::vector<double> values;
+        for (std::size_t i = 0; i < array->size(); ++i) {
+            double v = 0.0;
+            if (readReal((*array)[i], pathOf(key) + "[" + std::to_string(i) + "]", range, v))
+                values.push_back(v);
+            else
+                field.ok = false;
+        }
+        field.value = field.ok ? std::move(values) : std::move(fallback);
+        return field;
+    }
+
+    /// An array of strings, each one of `choices`; returns the elements with their locations.
+    Field<std::vector<std::pair<std::string, Location>>> choiceArray(std::string_view key,
+                                                                     const std::vector<std::string_view>& choices) {
+        Field<std::vector<std::pair<std::string, Location>>> field{{}, false, true, locationOf(key)};
+        const toml::node* n = node(key);
+        if (!n) return field;
+        field.given = true;
+        std::string allowed = "array of strings from " + choiceList(choices);
+        auto array = n->as_array();
+        if (!array) {
+            typeProblem(*n, pathOf(key), "an array", allowed);
+            field.ok = false;
+            return field;
+        }
+        for (std::size_t i = 0; i < array->size(); ++i) {
+            const toml::node& element = (*array)[i];
+            std::string elementPath = pathOf(key) + "[" + std::to_string(i) + "]";
+            auto v = element.as_string();
+            if (!v) {
+                typeProblem(element, elementPath, "a string", allowed);
+                field.ok = false;
+            } else if (std::find(choices.begin(), choices.end(), v->get()) == choices.end()) {
+                m_diag.report(m_diag.locate(&element), elementPath, "unknown value " + tomlString(v->get()), allowed);
+                field.ok = false;
+            } else {
+                field.value.emplace_back(v->get(), m_diag.locate(&element));
+            }
+        }
+        return field;
+    }
+
+    /// Reports every key nobody read. Call after all reads of this table.
+    void finish() {
+        for (const auto& [key, value] : *m_table) {
+            if (std::find(m_known.begin(), m_known.end(), key.str()) != m_known.end()) continue;
+            std::string known;
+            for (const auto& k : m_known) known += (known.empty() ? "" : ", ") + k;
+            m_diag.report(m_diag.locate(key, &value), pathOf(key.str()), "unknown key",
+                          known.empty() ? "no keys" : known);
+        }
+    }
+
+private:
+    static const toml::table& emptyTable() {
+        static const toml::table empty;
+        return empty;
+    }
+
+    static std::string choiceList(const std::vector<std::string_view>& choices) {
+        std::string text;
+        for (auto c : choices) text += (text.empty() ? "" : ", ") + tomlString(std::string(c));
+        return text;
+    }
+
+    void noteKnown(std::string_view key) {
+        if (std::find(m_known.begin(), m_known.end(), key) == m_known.end()) m_known.emplace_back(key);
+    }
+
+    void typeProblem(const toml::node& n, const std::string& keyPath, const char* expected,
+                     const std::string& allowed) {
+        m_diag.report(m_diag.locate(&n), keyPath, std::string("expected ") + expected + ", got " + describeValue(n),
+                      allowed);
+    }
+
+    bool readReal(const toml::node& n, const std::string& keyPath, const RealRange& range, double& out) {
+        std::optional<double> v;
+        if (auto f = n.as_floating_point()) v = f->get();
+        else if (auto i = n.as_integer()) v = static_cast<double>(i->get());
+        if (!v) {
+            typeProblem(n, keyPath, "a float", range.describe());
+            return false;
+        }
+        if (!range.contains(*v)) {
+            m_diag.report(m_diag.locate(&n), keyPath, "value " + formatReal(*v) + " is out of range", range.describe());
+            return false;
+        }
+        out = *v;
+        return true;
+    }
+
+    const toml::table* m_table;
+    bool m_present;
+    std::string m_path;
+    Location m_where;
+    Diagnostics& m_diag;
+    std::vector<std::string> m_known; ///< keys read so far, in schema order, for "unknown key" messages
+};
+
+// ---------------------------------------------------------------------------------------------
+// --set overrides
+
+/// Inserts each override into the parsed document, creating sub-tables and replacing values.
+void applyOverrides(toml::table& doc, const std::vector<Override>& overrides, Diagnostics& diag) {
+    for (const auto& override : overrides) {
+        std::string label = "--set " + override.keyPath;
+        Location where{label, true, 0};
+        auto segments = splitKeyPath(override.keyPath);
+        if (!std::all_of(segments.begin(), segments.end(), [](const std::string& s) { return isBareKey(s); })) {
+            diag.report(where, override.keyPath, "not a key path",
+                        "keys of letters, digits, '_' and '-', separated by '.'");
+            continue;
+        }
+
+        // The value: TOML first; a bare word stands for a string (--set relax.mode=steady).
+        std::string_view valueText = trim(override.value);
+        std::optional<toml::table> parsed;
+        std::string syntaxProblem;
+        try {
+            parsed = toml::parse("v = " + std::string(valueText), std::string_view(label));
+        } catch (const toml::parse_error& error) {
+            syntaxProblem = std::string(error.description());
+        }
+        if (!parsed && isBareWord(valueText)) {
+            // Quoting is safe: a bare word has no quotes or backslashes.
+            parsed = toml::parse("v = \"" + std::string(valueText) + "\"", std::string_view(label));
+        }
+        // Exactly one key: "1\nother = 2" must not smuggle in a second key.
+        if (parsed && (parsed->size() != 1 || !parsed->contains("v"))) {
+            parsed.reset();
+            syntaxProblem = "more than one value";
+        }
+        if (!parsed) {
+            diag.report(where, override.keyPath,
+                        "value '" + std::string(override.value) + "' is not TOML (" + syntaxProblem + ")",
+                        "a TOML value such as 0.9, [0.0, -9.81], \"text\", true, or a bare word "
+                        "matching [A-Za-z_][A-Za-z0-9_./-]*");
+            continue;
+        }
+
+        // Walk to the parent table, creating missing tables on the way.
+        toml::table* parent = &doc;
+        bool reachable = true;
+        for (std::size_t i = 0; i + 1 < segments.size(); ++i) {
+            toml::node* child = parent->get(segments[i]);
+            if (!child) {
+                child = &parent->insert_or_assign(segments[i], toml::table{}).first->second;
+                diag.noteCreated(child, label);
+            }
+            if (!child->is_table()) {
+                std::string prefix;
+                for (std::size_t j = 0; j <= i; ++j) prefix += (j ? "." : "") + segments[j];
+                diag.report(where, override.keyPath,
+                            prefix + " holds " + describeValue(*child) + ", not a table",
+                            "a key path through tables");
+                reachable = false;
+                break;
+            }
+            parent = child->as_table();
+        }
+        if (!reachable) continue;
+
+        // Moving the node keeps its source path "--set key.path" for later messages.
+        parsed->get("v")->visit([&](auto& value) { parent->insert_or_assign(segments.back(), std::move(value)); });
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Validation
+
+const std::vector<std::string_view> kWallNames = {"left", "right", "bottom", "top"};
+
+WallSide wallFromName(std::string_view name) {
+    if (name == "left") return WallSide::Left;
+    if (name == "right") return WallSide::Right;
+    if (name == "bottom") return WallSide::Bottom;
+    return WallSide::Top;
+}
+
+bool hasWall(const std::vector<WallSide>& walls, WallSide side) {
+    return std::find(walls.begin(), walls.end(), side) != walls.end();
+}
+
+/// Contact parameters (Luding et al., Eq. (1)-(3)); unset keys take `defaults`.
+MaterialSpec readMaterial(TableReader reader, const MaterialSpec& defaults) {
+    MaterialSpec material;
+    material.restitution = reader.real("restitution", defaults.restitution, {0.0, 1.0, false, false, ""}).value;
+    material.friction = reader.real("friction", defaults.friction, {0.0, kInf, false, false, ""}).value;
+    material.tangentialRestitution =
+        reader.real("tangential_restitution", defaults.tangentialRestitution, {-1.0, 1.0, false, false, ""}).value;
+    reader.finish();
+    return material;
+}
+
+/// Rows of a triangular lattice of `count` particles: rows alternate row, row-1, or all hold
+/// `row` when x is periodic (Luding et al., section "Results").
+std::int64_t latticeRows(std::int64_t count, std::int64_t row, bool periodicX) {
+    if (periodicX) return (count + row - 1) / row;
+    std::int64_t pair = 2 * row - 1;
+    std::int64_t rows = 2 * (count / pair);
+    std::int64_t rest = count % pair;
+    if (rest > 0) rows += rest <= row ? 1 : 2;
+    return rows;
+}
+
+// Rounding only: a lattice that fits on paper (19 * 1.01 mm + 1 mm = 20.19 mm) must not fail by
+// one ulp; 1e-12 relative is far below any length that matters.
+constexpr double kFitTolerance = 1e-12;
+
+/// Reads and checks the whole document; problems go to `diag`.
+SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagnostics& diag) {
+    SceneSpec spec;
+    spec.sourcePath = sourceName;
+    TableReader root(&doc, "", diag.locate(&doc), diag);
+
+    // Version first: another version's keys mean other things, so its other problems are noise.
+    if (const toml::node* version = root.node("version")) {
+        auto v = version->as_integer();
+        if (!v) {
+            diag.report(root.locationOf("version"), "version", "expected an integer, got " + describeValue(*version),
+                        "1");
+        } else if (v->get() != kSupportedVersion) {
+            diag.report(root.locationOf("version"), "version",
+                        "unsupported scene version " + std::to_string(v->get()) +
+                            "; this grainreel reads version 1 only",
+                        "1");
+            return spec;
+        }
+    } else {
+        diag.report(root.where(), "version", "missing required key", "1");
+    }
+    spec.version = static_cast<int>(kSupportedVersion);
+
+    spec.name = root.string("name", std::filesystem::path(sourceName).stem().string()).value;
+    spec.seed = static_cast<std::uint64_t>(root.integer("seed", 1, {0, kInt64Max}).value);
+
+    // [particles]
+    TableReader particles = root.table("particles");
+    auto count = particles.integer("count", 0, {1, kIntMax});
+    auto diameter = particles.real("diameter", 1.0e-3, positive("m"));
+    auto diameters = particles.realArray("diameters", {}, positive("m"));
+    spec.particles.count = static_cast<int>(count.value);
+    spec.particles.diameter = diameter.value;
+    spec.particles.diameters = diameters.value;
+    spec.particles.density = particles.real("density", 3900.0, positive("kg/m^3")).value;
+    spec.particles.inertiaFactor = particles.real("inertia_factor", 0.4, {0.0, 1.0, true, false, ""}).value;
+    particles.finish();
+    if (count.given && count.ok && diameters.given && diameters.ok &&
+        diameters.value.size() != static_cast<std::size_t>(count.value)) {
+        diag.report(diameters.where, particles.pathOf("diameters"),
+                    "has " + std::to_string(diameters.value.size()) + " entries for " +
+                        std::to_string(count.value) + " particles",
+                    "one diameter per particle, " + std::to_string(count.value) + " entries");
+    }
+    double maxDiameter = diameter.value;
+    if (!spec.particles.diameters.empty())
+        maxDiameter = *std::max_element(spec.particles.diameters.begin(), spec.particles.diameters.end());
+
+    // [lattice] / [start]: exactly one
+    TableReader lattice = root.table("lattice");
+    auto row = lattice.integer("row", 20, {2, kIntMax});
+    auto gap = lattice.real("gap", 0.01, {0.0, 1.0, false, true, ""});
+    lattice.finish();
+    TableReader start = root.table("start");
+    auto file = start.string("file", "");
+    start.finish();
+
+    if (lattice.present() && start.present()) {
+        diag.report(start.where(), "start", "given together with [lattice] (" + lattice.where().text + ")",
+                    "exactly one of [lattice] or [start]");
+    } else if (!lattice.present() && !start.present()) {
+        diag.report(root.where(), "lattice", "the scene has neither [lattice] nor [start]",
+                    "exactly one of [lattice] or [start]");
+    }
+    if (lattice.present()) {
+        spec.lattice = LatticeSpec{static_cast<int>(row.value), gap.value};
+        if (!count.given) {
+            diag.report(particles.present() ? particles.where() : lattice.where(), "particles.count",
+                        "missing; a [lattice] start needs the number of particles",
+                        IntRange{1, kIntMax}.describe());
+        }
+    }
+    if (start.present()) {
+        std::string resolved;
+        if (!file.given) {
+            diag.report(start.where(), "start.file", "missing required key",
+                        "path of a CSV file, relative to the scene file's folder");
+        } else if (file.ok) {
+            if (file.value.empty()) {
+                diag.report(file.where, "start.file", "empty path",
+                            "path of a CSV file, relative to the scene file's folder");
+            } else {
+                // Relative to the scene file, not the working directory, so scenes can move.
+                auto folder = std::filesystem::path(sourceName).parent_path();
+                auto path = std::filesystem::absolute(folder / file.value).lexically_normal();
+                resolved = path.string();
+                std::error_code error;
+                if (!std::filesystem::is_regular_file(path, error)) {
+                    diag.report(file.where, "start.file", "no such file: " + resolved,
+                                "path of an existing CSV file, relative to the scene file's folder");
+                }
+            }
+        }
+        spec.start = StartFileSpec{resolved};
+    }
+
+    // [container]
+    TableReader container = root.table("container");
+    auto width = container.real("width", 20.2e-3, positive("m"));
+    auto height = container.real("height", 0.0, nonNegative("m"));
+    auto periodicX = container.boolean("periodic_x", false);
+    auto periodicZ = container.boolean("periodic_z", false);
+    auto walls = container.choiceArray("walls", kWallNames);
+    container.finish();
+    spec.container.width = width.value;
+    spec.container.height = height.value;
+    spec.container.periodicX = periodicX.value;
+    spec.container.periodicZ = periodicZ.value;
+    bool hasTopSpace = height.value > 0.0;
+    if (periodicZ.value && height.ok && !hasTopSpace) {
+        diag.report(periodicZ.where, "container.periodic_z", "needs container.height > 0 as the period",
+                    "false, or true with container.height > 0");
+    }
+    if (walls.given) {
+        std::vector<WallSide> given;
+        for (const auto& [name, where] : walls.value) {
+            WallSide side = wallFromName(name);
+            std::string path = "container.walls";
+            if (hasWall(given, side)) {
+                diag.report(where, path, "wall " + tomlString(name) + " is listed twice", "each wall at most once");
+            } else if ((side == WallSide::Left || side == WallSide::Right) && periodicX.value) {
+                diag.report(where, path, "wall " + tomlString(name) + " on the periodic x axis",
+                            "no left or right wall with periodic_x");
+            } else if ((side == WallSide::Bottom || side == WallSide::Top) && periodicZ.value) {
+                diag.report(where, path, "wall " + tomlString(name) + " on the periodic z axis",
+                            "no bottom or top wall with periodic_z");
+            } else if (side == WallSide::Top && height.ok && !hasTopSpace) {
+                diag.report(where, path, "a top wall needs container.height > 0", "\"top\" only with height > 0");
+            }
+            given.push_back(side);
+        }
+        // Stored in a fixed order, so that equal wall sets compare equal.
+        for (WallSide side : {WallSide::Left, WallSide::Right, WallSide::Bottom, WallSide::Top})
+            if (hasWall(given, side)) spec.container.walls.push_back(side);
+    } else {
+        if (!periodicX.value) spec.container.walls = {WallSide::Left, WallSide::Right};
+        if (!periodicZ.value) spec.container.walls.push_back(WallSide::Bottom);
+        if (hasTopSpace && !periodicZ.value) spec.container.walls.push_back(WallSide::Top);
+    }
+    const auto& wallList = spec.container.walls;
+
+    // [gravity]
+    TableReader gravity = root.table("gravity");
+    auto g = gravity.realArray("g", {0.0, -9.81}, finite("m/s^2"), 2);
+    gravity.finish();
+    spec.gravity = GravitySpec{g.value[0], g.value[1]};
+
+    // [material.*]: per-wall tables inherit from [material.wall] (after overrides)
+    TableReader material = root.table("material");
+    spec.particleMaterial = readMaterial(material.table("particle"), MaterialSpec{});
+    spec.wallMaterial = readMaterial(material.table("wall"), MaterialSpec{});
+    spec.wallLeftMaterial = readMaterial(material.table("wall_left"), spec.wallMaterial);
+    spec.wallRightMaterial = readMaterial(material.table("wall_right"), spec.wallMaterial);
+    spec.wallBottomMaterial = readMaterial(material.table("wall_bottom"), spec.wallMaterial);
+    spec.wallTopMaterial = readMaterial(material.table("wall_top"), spec.wallMaterial);
+    material.finish();
+
+    // [relax]
+    TableReader relax = root.table("relax");
+    auto mode = relax.string("mode", "fixed", {"fixed", "steady"});
+    spec.relax.mode = mode.value == "steady" ? RelaxMode::Steady : RelaxMode::Fixed;
+    spec.relax.duration = relax.real("duration", 0.05, nonNegative("s")).value;
+    spec.relax.meanSpeed = relax.real("mean_speed", 0.05, positive("m/s")).value;
+    spec.relax.checkInterval = relax.real("check_interval", 0.005, positive("s")).value;
+    spec.relax.tolerance = relax.real("tolerance", 0.05, positive("")).value;
+    spec.relax.stableChecks = static_cast<int>(relax.integer("stable_checks", 3, {1, kIntMax}).value);
+    spec.relax.maxDuration = relax.real("max_duration", 1.0, positive("s")).value;
+    spec.relax.binHeight = relax.real("bin_height", 0.0, nonNegative("m")).value;
+    relax.finish();
+
+    // [run]
+    TableReader run = root.table("run");
+    auto duration = run.real("duration", 0.1, positive("s"));
+    spec.run.duration = duration.value;
+    RealRange withinRun{0.0, duration.value, false, false, "s"};
+    bool hasBottom = hasWall(wallList, WallSide::Bottom);
+    // No bottom wall: nothing to remove, so the default is "never".
+    spec.run.removeBottomAt = hasBottom ? std::optional<double>(0.0) : std::nullopt;
+    std::string removeAllowed = "\"never\" or float in [0, run.duration], unit s";
+    if (const toml::node* removeAt = run.node("remove_bottom_at")) {
+        Location where = run.locationOf("remove_bottom_at");
+        std::optional<double> seconds;
+        if (auto s = removeAt->as_string()) {
+            if (s->get() == "never") spec.run.removeBottomAt = std::nullopt;
+            else diag.report(where, "run.remove_bottom_at", "unknown value " + tomlString(s->get()), removeAllowed);
+        } else if (auto f = removeAt->as_floating_point()) {
+            seconds = f->get();
+        } else if (auto i = removeAt->as_integer()) {
+            seconds = static_cast<double>(i->get());
+        } else {
+            diag.report(where, "run.remove_bottom_at", "expected a float or \"never\", got " + describeValue(*removeAt),
+                        removeAllowed);
+        }
+        if (seconds) {
+            if (!hasBottom) {
+                diag.report(where, "run.remove_bottom_at", "the container has no bottom wall to remove",
+                            "\"never\" or absent when container.walls has no \"bottom\"");
+            } else if (!(*seconds >= 0.0) || (duration.ok && !(*seconds <= duration.value)) || std::isinf(*seconds)) {
+                diag.report(where, "run.remove_bottom_at", "value " + formatReal(*seconds) + " is out of range",
+                            duration.ok ? "\"never\" or " + withinRun.describe() + " (run.duration)" : removeAllowed);
+            } else {
+                spec.run.removeBottomAt = seconds;
+            }
+        }
+    }
+    spec.run.tc = run.real("tc", 1.0e-5, nonNegative("s")).value;
+    spec.run.sampleInterval = run.real("sample_interval", 1.0e-4, nonNegative("s")).value;
+    // With an invalid duration, check dump times only for sign, not against the duration.
+    auto dumpTimes = run.realArray("dump_times", {}, duration.ok ? withinRun : nonNegative("s"));
+    spec.run.dumpTimes = dumpTimes.value;
+    std::sort(spec.run.dumpTimes.begin(), spec.run.dumpTimes.end());
+    if (auto twin = std::adjacent_find(spec.run.dumpTimes.begin(), spec.run.dumpTimes.end());
+        twin != spec.run.dumpTimes.end()) {
+        diag.report(dumpTimes.where, "run.dump_times", "time " + formatReal(*twin) + " is listed twice",
+                    "distinct times");
+    }
+    spec.run.stallRate = run.real("stall_rate", 1.0e6, positive("")).value;
+    run.finish();
+
+    // [engine]
+    TableReader engine = root.table("engine");
+    auto cellSize = engine.real("cell_size", 0.0, nonNegative("m"));
+    spec.engine.cellSize = cellSize.value;
+    spec.engine.resortInterval = engine.real("resort_interval", 20.0, nonNegative("")).value;
+    engine.finish();
+
+    root.finish();
+
+    // Cross-field checks (need the diameters, which only a lattice start knows for sure).
+    if (spec.lattice && row.ok && gap.ok && width.ok && diameter.ok && diameters.ok) {
+        double spacing = maxDiameter * (1.0 + gap.value);
+        const Location& rowWhere = row.where; // the [lattice] header when row is defaulted
+        if (hasWall(wallList, WallSide::Left) && hasWall(wallList, WallSide::Right)) {
+            double rowWidth = static_cast<double>(row.value - 1) * spacing + maxDiameter;
+            if (rowWidth > width.value * (1.0 + kFitTolerance)) {
+                auto fits = static_cast<std::int64_t>(std::floor((width.value - maxDiameter) / spacing)) + 1;
+                diag.report(rowWhere, "lattice.row",
+                            "lattice row of " + std::to_string(row.value) + " particles (" + formatShort(rowWidth) +
+                                " m) does not fit width " + formatShort(width.value) + " m",
+                            fits >= 2 ? "row <= " + std::to_string(fits) + " for this width, diameter and gap"
+                                      : std::string("a wider container or smaller particles"));
+            }
+        } else if (periodicX.value) {
+            double rowWidth = static_cast<double>(row.value) * spacing;
+            if (rowWidth > width.value * (1.0 + kFitTolerance)) {
+                auto fits = static_cast<std::int64_t>(std::floor(width.value / spacing));
+                diag.report(rowWhere, "lattice.row",
+                            "lattice row of " + std::to_string(row.value) + " particles (" + formatShort(rowWidth) +
+                                " m) does not fit width " + formatShort(width.value) + " m",
+                            fits >= 2 ? "row <= " + std::to_string(fits) + " for this width, diameter and gap"
+                                      : std::string("a wider container or smaller particles"));
+            }
+        }
+        if (periodicZ.value && hasTopSpace && count.given && count.ok) {
+            std::int64_t rows = latticeRows(count.value, row.value, periodicX.value);
+            double latticeHeight = static_cast<double>(rows) * spacing * std::sqrt(3.0) / 2.0;
+            if (latticeHeight > height.value * (1.0 + kFitTolerance)) {
+                diag.report(height.where, "container.height",
+                            "lattice of " + std::to_string(rows) + " rows (" + formatShort(latticeHeight) +
+                                " m) does not fit height " + formatShort(height.value) + " m",
+                            "height >= " + formatShort(latticeHeight) + " m for this lattice");
+            }
+        }
+        if (cellSize.ok && cellSize.value > 0.0 && cellSize.value < maxDiameter) {
+            diag.report(cellSize.where, "engine.cell_size",
+                        "cell " + formatReal(cellSize.value) + " m is smaller than the largest diameter " +
+                            formatShort(maxDiameter) + " m",
+                        "0 (automatic) or >= the largest diameter");
+        }
+    }
+    return spec;
+}
+
+/// Line "key = value".
+void writeKey(std::ostringstream& out, std::string_view key, const std::string& value) {
+    out << key << " = " << value << '\n';
+}
+
+std::string realList(const std::vector<double>& values) {
+    std::string text = "[";
+    for (std::size_t i = 0; i < values.size(); ++i) text += (i ? ", " : "") + tomlReal(values[i]);
+    return text + "]";
+}
+
+void writeMaterial(std::ostringstream& out, std::string_view table, const MaterialSpec& material) {
+    out << "\n[" << table << "]\n";
+    writeKey(out, "restitution", tomlReal(material.restitution));
+    writeKey(out, "friction", tomlReal(material.friction));
+    writeKey(out, "tangential_restitution", tomlReal(material.tangentialRestitution));
+}
+
+} // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Public API
+
+SceneError::SceneError(std::vector<std::string> problems)
+    : std::runtime_error(joinLines(problems)), m_problems(std::move(problems)) {}
+
+Override parseOverride(std::string_view text) {
+    std::size_t equals = text.find('=');
+    if (equals == std::string_view::npos) {
+        throw SceneError({"--set " + std::string(text) + ": expected key.path=value (allowed: e.g. "
+                                                         "--set material.particle.restitution=0.9)"});
+    }
+    Override override{std::string(trim(text.substr(0, equals))), std::string(text.substr(equals + 1))};
+    auto segments = splitKeyPath(override.keyPath);
+    if (!std::all_of(segments.begin(), segments.end(), [](const std::string& s) { return isBareKey(s); })) {
+        throw SceneError({"--set " + std::string(text) + ": '" + override.keyPath +
+                          "' is not a key path (allowed: keys of letters, digits, '_' and '-', separated by '.')"});
+    }
+    return override;
+}
+
+SceneSpec parseSceneText(std::string_view text, const std::string& sourceName, const std::vector<Override>& overrides) {
+    toml::table doc;
+    try {
+        doc = toml::parse(text, std::string_view(sourceName));
+    } catch (const toml::parse_error& error) {
+        const auto& begin = error.source().begin;
+        throw SceneError({sourceName + ":" + std::to_string(begin.line) + ":" + std::to_string(begin.column) +
+                          ": TOML syntax error: " + std::string(error.description())});
+    }
+    Diagnostics diag(sourceName);
+    applyOverrides(doc, overrides, diag);
+    SceneSpec spec = validate(doc, sourceName, diag);
+    if (!diag.empty()) throw SceneError(diag.sortedProblems());
+    return spec;
+}
+
+SceneSpec parseSceneFile(const std::string& path, const std::vector<Override>& overrides) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw SceneError({path + ": cannot open the scene file"});
+    std::ostringstream text;
+    text << in.rdbuf();
+    if (in.bad()) throw SceneError({path + ": cannot read the scene file"});
+    return parseSceneText(text.str(), path, overrides);
+}
+
+std::string resolvedSceneToml(const SceneSpec& spec) {
+    std::ostringstream out;
+    out << "# Resolved scene: every key with its value in use (schema: docs/scene.md).\n";
+    writeKey(out, "version", std::to_string(spec.version));
+    writeKey(out, "name", tomlString(spec.name));
+    writeKey(out, "seed", std::to_string(spec.seed));
+
+    out << "\n[particles]\n";
+    // count 0 means "from the start file"; an absent key says so, 0 would not validate.
+    if (spec.particles.count > 0) writeKey(out, "count", std::to_string(spec.particles.count));
+    writeKey(out, "diameter", tomlReal(spec.particles.diameter));
+    if (!spec.particles.diameters.empty()) writeKey(out, "diameters", realList(spec.particles.diameters));
+    writeKey(out, "density", tomlReal(spec.particles.density));
+    writeKey(out, "inertia_factor", tomlReal(spec.particles.inertiaFactor));
+
+    if (spec.lattice) {
+        out << "\n[lattice]\n";
+        writeKey(out, "row", std::to_string(spec.lattice->row));
+        writeKey(out, "gap", tomlReal(spec.lattice->gap));
+    }
+    if (spec.start) {
+        out << "\n[start]\n";
+        writeKey(out, "file", tomlString(spec.start->file));
+    }
+
+    out << "\n[container]\n";
+    writeKey(out, "width", tomlReal(spec.container.width));
+    writeKey(out, "height", tomlReal(spec.container.height));
+    writeKey(out, "periodic_x", spec.container.periodicX ? "true" : "false");
+    writeKey(out, "periodic_z", spec.container.periodicZ ? "true" : "false");
+    std::string walls = "[";
+    for (std::size_t i = 0; i < spec.container.walls.size(); ++i)
+        walls += (i ? ", \"" : "\"") + std::string(wallSideName(spec.container.walls[i])) + "\"";
+    writeKey(out, "walls", walls + "]");
+
+    out << "\n[gravity]\n";
+    writeKey(out, "g", realList({spec.gravity.gx, spec.gravity.gz}));
+
+    writeMaterial(out, "material.particle", spec.particleMaterial);
+    writeMaterial(out, "material.wall", spec.wallMaterial);
+    writeMaterial(out, "material.wall_left", spec.wallLeftMaterial);
+    writeMaterial(out, "material.wall_right", spec.wallRightMaterial);
+    writeMaterial(out, "material.wall_bottom", spec.wallBottomMaterial);
+    writeMaterial(out, "material.wall_top", spec.wallTopMaterial);
+
+    out << "\n[relax]\n";
+    writeKey(out, "mode", spec.relax.mode == RelaxMode::Steady ? "\"steady\"" : "\"fixed\"");
+    writeKey(out, "duration", tomlReal(spec.relax.duration));
+    writeKey(out, "mean_speed", tomlReal(spec.relax.meanSpeed));
+    writeKey(out, "check_interval", tomlReal(spec.relax.checkInterval));
+    writeKey(out, "tolerance", tomlReal(spec.relax.tolerance));
+    writeKey(out, "stable_checks", std::to_string(spec.relax.stableChecks));
+    writeKey(out, "max_duration", tomlReal(spec.relax.maxDuration));
+    writeKey(out, "bin_height", tomlReal(spec.relax.binHeight));
+
+    out << "\n[run]\n";
+    writeKey(out, "duration", tomlReal(spec.run.duration));
+    writeKey(out, "remove_bottom_at", spec.run.removeBottomAt ? tomlReal(*spec.run.removeBottomAt) : "\"never\"");
+    writeKey(out, "tc", tomlReal(spec.run.tc));
+    writeKey(out, "sample_interval", tomlReal(spec.run.sampleInterval));
+    writeKey(out, "dump_times", realList(spec.run.dumpTimes));
+    writeKey(out, "stall_rate", tomlReal(spec.run.stallRate));
+
+    out << "\n[engine]\n";
+    writeKey(out, "cell_size", tomlReal(spec.engine.cellSize));
+    writeKey(out, "resort_interval", tomlReal(spec.engine.resortInterval));
+    return out.str();
+}
+
+} // namespace grainreel::scene

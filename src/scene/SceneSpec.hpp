@@ -1,0 +1,136 @@
+#pragma once
+/// Plain, validated description of a scene file (schema: docs/scene.md).
+/// Produced by scene::parseSceneFile / parseSceneText; consumed by the app layer, which builds the engine from it.
+/// Every length is in m, time in s, speed in m/s, density in kg/m^3. No behaviour lives here
+/// (memberwise == only, so that tests can compare a scene with its resolved round trip).
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace grainreel::scene {
+
+/// Contact parameters of Luding et al., Eq. (1)-(3).
+struct MaterialSpec {
+    double restitution = 0.9;             ///< epsilon, normal restitution, [0, 1]
+    double friction = 0.5;                ///< mu, Coulomb friction, [0, inf]
+    double tangentialRestitution = 0.2;   ///< beta_0, maximum tangential restitution, [-1, 1]
+
+    friend bool operator==(const MaterialSpec&, const MaterialSpec&) = default;
+};
+
+struct ParticlesSpec {
+    int count = 0;                        ///< N (with a lattice start); with a start file: taken from the file
+    double diameter = 1.0e-3;             ///< d, used when no per-particle diameter is given
+    std::vector<double> diameters;        ///< optional per-particle diameters (polydisperse), length = count
+    double density = 3900.0;              ///< mass = density * pi d^3 / 6 unless a start file gives "m"
+    double inertiaFactor = 0.4;           ///< q in I = q m (d/2)^2; 0.4 solid spheres, 0.5 disks
+
+    friend bool operator==(const ParticlesSpec&, const ParticlesSpec&) = default;
+};
+
+/// Triangular lattice start (Luding et al., section "Results").
+struct LatticeSpec {
+    int row = 20;                         ///< particles in the bottom row; rows alternate row, row-1 (unless periodic_x)
+    double gap = 0.01;                    ///< Delta: lattice constant d (1 + Delta)
+
+    friend bool operator==(const LatticeSpec&, const LatticeSpec&) = default;
+};
+
+/// Start from a CSV file instead: header row, columns x,z and optionally vx,vz,omega,d,m.
+struct StartFileSpec {
+    std::string file;                     ///< absolute path (resolved against the scene file's folder)
+
+    friend bool operator==(const StartFileSpec&, const StartFileSpec&) = default;
+};
+
+enum class WallSide { Left, Right, Bottom, Top };
+
+struct ContainerSpec {
+    double width = 20.2e-3;               ///< L, box width (the period when periodicX)
+    double height = 0.0;                  ///< 0 = no top wall (the period when periodicZ)
+    bool periodicX = false;
+    bool periodicZ = false;
+    /// Walls present. Default: left and right unless periodicX; bottom unless periodicZ;
+    /// top when height > 0 and not periodicZ.
+    std::vector<WallSide> walls;
+
+    friend bool operator==(const ContainerSpec&, const ContainerSpec&) = default;
+};
+
+struct GravitySpec {
+    double gx = 0.0;
+    double gz = -9.81;
+
+    friend bool operator==(const GravitySpec&, const GravitySpec&) = default;
+};
+
+enum class RelaxMode { Fixed, Steady };
+
+/// Elastic, smooth relaxation with the container's walls in place, before t = 0.
+struct RelaxSpec {
+    RelaxMode mode = RelaxMode::Fixed;
+    double duration = 0.05;               ///< t_r for mode Fixed; [0, inf)
+    double meanSpeed = 0.05;              ///< sqrt(<v^2>) after relaxation (velocities rescaled); (0, inf); also the initial amplitude
+    // mode Steady: stop when the density and energy profiles change by less than `tolerance`
+    double checkInterval = 0.005;         ///< time between profile comparisons
+    double tolerance = 0.05;              ///< relative L1 change of the profiles between checks
+    int stableChecks = 3;                 ///< consecutive checks below tolerance
+    double maxDuration = 1.0;             ///< give up (error) after this long
+    double binHeight = 0.0;               ///< profile bin height, 0 = 2 d
+
+    friend bool operator==(const RelaxSpec&, const RelaxSpec&) = default;
+};
+
+struct RunSpec {
+    double duration = 0.1;                ///< simulated time after t = 0
+    std::optional<double> removeBottomAt = 0.0; ///< s; empty = the bottom stays
+    double tc = 1.0e-5;                   ///< TC-model cut-off (Luding & McNamara 1998); 0 disables
+    double sampleInterval = 1.0e-4;       ///< timeseries.csv spacing; 0 = no timeseries
+    std::vector<double> dumpTimes;        ///< per-particle state dumps (sorted, within [0, duration])
+    double stallRate = 1.0e6;             ///< stall when events per particle per characteristic time exceed this
+
+    friend bool operator==(const RunSpec&, const RunSpec&) = default;
+};
+
+struct EngineSpec {
+    double cellSize = 0.0;                ///< grid cell side, 0 = largest diameter; >= largest diameter
+    double resortInterval = 20.0;         ///< collisions per particle between memory reorderings, 0 = never
+
+    friend bool operator==(const EngineSpec&, const EngineSpec&) = default;
+};
+
+struct SceneSpec {
+    int version = 1;
+    std::string name;                     ///< default: the scene file's stem
+    std::uint64_t seed = 1;
+    std::string sourcePath;               ///< the file it came from (for messages)
+
+    ParticlesSpec particles;
+    std::optional<LatticeSpec> lattice;   ///< exactly one of lattice / start
+    std::optional<StartFileSpec> start;
+    ContainerSpec container;
+    GravitySpec gravity;
+    MaterialSpec particleMaterial;        ///< [material.particle]
+    MaterialSpec wallMaterial;            ///< [material.wall]: default for every wall
+    /// Per-wall materials, [material.wall_left] etc.; unset keys fall back to [material.wall].
+    MaterialSpec wallLeftMaterial, wallRightMaterial, wallBottomMaterial, wallTopMaterial;
+    RelaxSpec relax;
+    RunSpec run;
+    EngineSpec engine;
+
+    friend bool operator==(const SceneSpec&, const SceneSpec&) = default;
+};
+
+inline const char* wallSideName(WallSide side) {
+    switch (side) {
+    case WallSide::Left: return "left";
+    case WallSide::Right: return "right";
+    case WallSide::Bottom: return "bottom";
+    case WallSide::Top: return "top";
+    }
+    return "?";
+}
+
+} // namespace grainreel::scene

@@ -1,0 +1,229 @@
+#pragma once
+/// A bounded calendar queue (after Paul, J. Comput. Phys. 221, 615 (2007)) over a fixed set of
+/// leaves, each holding one event time. Events are kept in buckets of width w in unsorted
+/// doubly-linked lists; buckets beyond the current window of B buckets wait in an overflow list
+/// that is redistributed when the window moves on. Insertion and removal are O(1); finding the
+/// earliest event scans only the current bucket. w adapts to the run: it is halved when buckets
+/// hold too many events and doubled when the search passes too many empty ones.
+///
+/// Same interface as EventTree; ties are broken by the lower leaf index, so runs are
+/// deterministic and identical to those with EventTree.
+
+#include "sim/Vec.hpp"
+
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+namespace grainreel::sim {
+
+class CalendarQueue {
+public:
+    explicit CalendarQueue(int leafCount = 0) { reset(leafCount); }
+
+    void reset(int leafCount) {
+        m_leafCount = leafCount;
+        m_time.assign(leafCount, kInfinity);
+        m_slot.assign(leafCount, kNone);
+        m_next.assign(leafCount, -1);
+        m_prev.assign(leafCount, -1);
+        m_bucketCount = 16;
+        while (m_bucketCount < 2 * static_cast<std::int64_t>(leafCount)) m_bucketCount <<= 1;
+        m_head.assign(m_bucketCount, -1);
+        m_overflow = -1;
+        m_width = 1.0;
+        rebuild(0.0);
+    }
+
+    int leafCount() const { return m_leafCount; }
+    double time(int leaf) const { return m_time[leaf]; }
+
+    void update(int leaf, double time) {
+        unlink(leaf);
+        m_time[leaf] = time;
+        link(leaf);
+        if (!m_minValid) return;
+        if (leaf == m_minLeaf) {
+            if (time <= m_minTime) m_minTime = time;  // still the earliest
+            else m_minValid = false;
+        } else if (time < m_minTime || (time == m_minTime && leaf < m_minLeaf)) {
+            m_minLeaf = leaf;
+            m_minTime = time;
+        }
+    }
+
+    template <class TimeOf> void assignAll(TimeOf timeOf) {
+        double earliest = kInfinity, sum = 0.0;
+        int finite = 0;
+        for (int i = 0; i < m_leafCount; ++i) {
+            m_time[i] = timeOf(i);
+            if (std::isfinite(m_time[i])) {
+                earliest = std::min(earliest, m_time[i]);
+                sum += m_time[i];
+                ++finite;
+            }
+        }
+        // Start with about one event per bucket: the mean look-ahead spread over the events.
+        if (finite > 1) {
+            const double spread = (sum / finite - earliest) / finite * 2.0;
+            if (spread > 0.0 && std::isfinite(spread)) m_width = spread;
+        }
+        rebuild(std::isfinite(earliest) ? earliest : 0.0);
+    }
+
+    int minLeaf() {
+        ensureMin();
+        return m_minLeaf;
+    }
+    double minTime() {
+        ensureMin();
+        return m_minTime;
+    }
+
+private:
+    static constexpr std::int32_t kNone = -1;      // infinite time: not queued
+    static constexpr std::int32_t kOverflow = -2;  // beyond the current window
+
+    // Tuning of the adaptive width: wanted events examined and empty buckets passed per search.
+    static constexpr double kMaxScannedPerSearch = 6.0;
+    static constexpr double kMaxEmptyPerSearch = 6.0;
+
+    void link(int leaf) {
+        const double t = m_time[leaf];
+        if (!std::isfinite(t)) {
+            m_slot[leaf] = kNone;
+            return;
+        }
+        const double rel = (t - m_origin) / m_width;
+        std::int32_t* head;
+        if (rel >= static_cast<double>(m_windowEnd)) {
+            m_slot[leaf] = kOverflow;
+            head = &m_overflow;
+        } else {
+            // Earlier than the current bucket (round-off): file it in the current one, which the
+            // search scans in full, so it is still found first.
+            const std::int64_t bucket = rel < static_cast<double>(m_current) ? m_current : static_cast<std::int64_t>(rel);
+            const auto slot = static_cast<std::int32_t>(bucket & (m_bucketCount - 1));
+            m_slot[leaf] = slot;
+            head = &m_head[slot];
+            ++m_inWindow;
+        }
+        m_prev[leaf] = -1;
+        m_next[leaf] = *head;
+        if (*head >= 0) m_prev[*head] = leaf;
+        *head = leaf;
+    }
+
+    void unlink(int leaf) {
+        const std::int32_t slot = m_slot[leaf];
+        if (slot == kNone) return;
+        std::int32_t& head = (slot == kOverflow) ? m_overflow : m_head[slot];
+        if (slot != kOverflow) --m_inWindow;
+        if (m_prev[leaf] >= 0) m_next[m_prev[leaf]] = m_next[leaf];
+        else head = m_next[leaf];
+        if (m_next[leaf] >= 0) m_prev[m_next[leaf]] = m_prev[leaf];
+        m_slot[leaf] = kNone;
+    }
+
+    void rebuild(double origin) {
+        m_origin = origin;
+        m_current = 0;
+        m_windowEnd = m_bucketCount;
+        std::fill(m_head.begin(), m_head.end(), -1);
+        m_overflow = -1;
+        m_inWindow = 0;
+        for (int i = 0; i < m_leafCount; ++i) link(i);
+        m_minValid = false;
+        m_searches = m_scanned = m_empty = 0;
+    }
+
+    /// Moves the window on by B buckets: overflow events that now fall inside are filed.
+    void nextWindow() {
+        m_windowEnd += m_bucketCount;
+        for (std::int32_t i = m_overflow, next; i >= 0; i = next) {
+            next = m_next[i];
+            if ((m_time[i] - m_origin) / m_width < static_cast<double>(m_windowEnd)) {
+                unlink(i);
+                link(i);
+            }
+        }
+        adaptWidth();
+    }
+
+    void adaptWidth() {
+        if (m_searches < 64) return;
+        const double scanned = double(m_scanned) / m_searches, empty = double(m_empty) / m_searches;
+        double factor = 1.0;
+        if (scanned > kMaxScannedPerSearch) factor = 0.5;
+        else if (empty > kMaxEmptyPerSearch && scanned < 2.0) factor = 2.0;
+        m_searches = m_scanned = m_empty = 0;
+        if (factor == 1.0) return;
+        const double origin = m_origin + static_cast<double>(m_current) * m_width;
+        m_width *= factor;
+        rebuild(origin);
+    }
+
+    void ensureMin() {
+        if (m_minValid) return;
+        ++m_searches;
+        while (true) {
+            if (m_inWindow == 0) {
+                if (m_overflow < 0) {
+                    m_minLeaf = -1;
+                    m_minTime = kInfinity;
+                    m_minValid = true;
+                    return;
+                }
+                // Nothing left in this window: jump straight to the earliest overflow event.
+                double earliest = kInfinity;
+                for (std::int32_t i = m_overflow; i >= 0; i = m_next[i]) earliest = std::min(earliest, m_time[i]);
+                const auto bucket = static_cast<std::int64_t>((earliest - m_origin) / m_width);
+                if (bucket > m_current + 4 * m_bucketCount) {
+                    rebuild(earliest);  // far ahead: restart the calendar there
+                    continue;
+                }
+                m_current = bucket - (bucket % m_bucketCount);
+                m_windowEnd = m_current;
+                nextWindow();
+                continue;
+            }
+            const auto slot = static_cast<std::int32_t>(m_current & (m_bucketCount - 1));
+            std::int32_t best = -1;
+            double bestTime = kInfinity;
+            for (std::int32_t i = m_head[slot]; i >= 0; i = m_next[i]) {
+                ++m_scanned;
+                const double t = m_time[i];
+                if (t < bestTime || (t == bestTime && i < best)) {
+                    best = i;
+                    bestTime = t;
+                }
+            }
+            if (best >= 0) {
+                m_minLeaf = best;
+                m_minTime = bestTime;
+                m_minValid = true;
+                return;
+            }
+            ++m_empty;
+            if (++m_current == m_windowEnd) nextWindow();
+        }
+    }
+
+    int m_leafCount = 0;
+    std::vector<double> m_time;
+    std::vector<std::int32_t> m_slot, m_next, m_prev;
+    std::vector<std::int32_t> m_head;
+    std::int32_t m_overflow = -1;
+    std::int64_t m_bucketCount = 16;
+    double m_width = 1.0;
+    double m_origin = 0.0;
+    std::int64_t m_current = 0;    ///< absolute number of the bucket being searched
+    std::int64_t m_windowEnd = 0;  ///< first absolute bucket beyond the window
+    std::int64_t m_inWindow = 0;
+    bool m_minValid = false;
+    int m_minLeaf = -1;
+    double m_minTime = kInfinity;
+    std::uint64_t m_searches = 0, m_scanned = 0, m_empty = 0;
+};
+
+} // namespace grainreel::sim

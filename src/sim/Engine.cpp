@@ -1,0 +1,749 @@
+#include "sim/Engine.hpp"
+
+#include "sim/Flight.hpp"
+#include "sim/CalendarQueue.hpp"
+#include "sim/EventTree.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+
+namespace grainreel::sim {
+
+namespace {
+
+// Event codes stored in Body::event when it is not a pair partner.
+constexpr std::int32_t kNoEvent = -1;
+constexpr std::int32_t kWallEvent = -2;    // -2 - side
+constexpr std::int32_t kCrossEvent = -10;  // -10 - direction: 0 x-, 1 x+, 2 z-, 3 z+
+
+constexpr std::int32_t wallCode(Side side) { return kWallEvent - static_cast<int>(side); }
+constexpr bool isWallCode(std::int32_t e) { return e <= kWallEvent && e > kWallEvent - 4; }
+constexpr bool isCrossCode(std::int32_t e) { return e <= kCrossEvent && e > kCrossEvent - 4; }
+
+// A particle may sit this far outside the box at start (round-off in generated lattices).
+constexpr double kStartTolerance = 1e-9;
+
+} // namespace
+
+const char* sideName(Side side) {
+    switch (side) {
+    case Side::Left: return "left";
+    case Side::Right: return "right";
+    case Side::Bottom: return "bottom";
+    case Side::Top: return "top";
+    }
+    return "?";
+}
+
+std::string StallReport::describe() const {
+    std::ostringstream out;
+    out << "stall at t = " << time << " s: " << rate
+        << " events per particle per characteristic time (inelastic collapse?)";
+    if (!culprits.empty()) {
+        out << "; most active particles:";
+        for (const Culprit& c : culprits)
+            out << " #" << (c.particle + 1) << " (" << c.events << " events at x = " << c.position.x()
+                << ", z = " << c.position.y() << ")";
+    }
+    out << ". Raise run.tc (TC model) or lower the dissipation.";
+    return out.str();
+}
+
+template <class Queue>
+int EngineT<Queue>::Axis::coordinate(double x) const {
+    return static_cast<int>(std::floor((x - origin) / cell));
+}
+
+template <class Queue>
+EngineT<Queue>::EngineT(const EngineConfig& config, const std::vector<ParticleState>& particles, double startTime)
+    : m_config(config), m_count(static_cast<int>(particles.size())), m_now(startTime) {
+    const Boundaries& box = m_config.boundaries;
+    if (box.periodicX && (box.walls[0].present || box.walls[1].present))
+        throw std::invalid_argument("a periodic x axis cannot have left or right walls");
+    if (box.periodicZ && (box.walls[2].present || box.walls[3].present))
+        throw std::invalid_argument("a periodic z axis cannot have bottom or top walls");
+
+    m_bodies.resize(m_count);
+    m_extra.resize(m_count);
+    m_slot.resize(m_count);
+    for (int k = 0; k < m_count; ++k) {
+        const ParticleState& p = particles[k];
+        if (!(p.diameter > 0.0) || !(p.mass > 0.0) || !p.position.allFinite() || !p.velocity.allFinite())
+            throw std::invalid_argument("particle #" + std::to_string(k + 1) +
+                                        ": diameter and mass must be > 0, position and velocity finite");
+        const double radius = 0.5 * p.diameter;
+        Body& b = m_bodies[k];
+        b.r = p.position;
+        b.v = p.velocity;
+        b.t = startTime;
+        b.eventTime = kInfinity;
+        b.radius = radius;
+        b.event = kNoEvent;
+        b.cell = -1;
+        m_extra[k] = Extra{p.omega, p.mass, m_config.inertiaFactor * p.mass * radius * radius, -kInfinity, 0, 0, k};
+        m_slot[k] = k;
+        m_totalMass += p.mass;
+        m_maxDiameter = std::max(m_maxDiameter, p.diameter);
+
+        // Inside the box?
+        const double tol = kStartTolerance * p.diameter;
+        const auto outside = [&](const char* what) {
+            char buf[160];
+            std::snprintf(buf, sizeof buf, "particle #%d at x = %.9g m, z = %.9g m lies %s", k + 1,
+                          p.position.x(), p.position.y(), what);
+            throw std::invalid_argument(buf);
+        };
+        if (box.walls[0].present && p.position.x() - radius < -tol) outside("beyond the left wall (x = 0)");
+        if (box.walls[1].present && p.position.x() + radius > box.width + tol) outside("beyond the right wall");
+        if (box.walls[2].present && p.position.y() - radius < -tol) outside("below the bottom wall (z = 0)");
+        if (box.walls[3].present && p.position.y() + radius > box.height + tol) outside("above the top wall");
+        if (box.periodicX && (p.position.x() < 0.0 || p.position.x() >= box.width))
+            outside("outside the periodic range 0 <= x < width");
+        if (box.periodicZ && (p.position.y() < 0.0 || p.position.y() >= box.height))
+            outside("outside the periodic range 0 <= z < height");
+    }
+    if (m_config.cellSize > 0.0 && m_config.cellSize < m_maxDiameter)
+        throw std::invalid_argument("engine cell size must be at least the largest diameter");
+
+    buildGrid();
+
+    // An overlapping start is an error (beyond the round-off of a touching lattice).
+    const Overlap overlap = worstOverlap();
+    if (overlap.fraction > kStartTolerance) {
+        char buf[240];
+        if (overlap.second >= 0)
+            std::snprintf(buf, sizeof buf, "particles #%d and #%d overlap at start by %.3g of a diameter",
+                          m_extra[overlap.first].input + 1, m_extra[overlap.second].input + 1, overlap.fraction);
+        else
+            std::snprintf(buf, sizeof buf, "particle #%d overlaps the %s wall at start by %.3g of a diameter",
+                          m_extra[overlap.first].input + 1, sideName(overlap.wall), overlap.fraction);
+        throw std::invalid_argument(buf);
+    }
+
+    m_queue.reset(m_count + 1);  // the last leaf is the schedule of actions
+    updateRoughness();
+    m_stallWindow = std::max<std::uint64_t>(100000, 20 * static_cast<std::uint64_t>(m_count));
+    m_windowStart = m_now;
+    if (m_config.resortInterval > 0.0) resort();
+    predictAll();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Grid
+
+template <class Queue>
+void EngineT<Queue>::buildGrid() {
+    const Boundaries& box = m_config.boundaries;
+    const double side = std::max(m_config.cellSize, m_maxDiameter);
+    double lo[2] = {kInfinity, kInfinity}, hi[2] = {-kInfinity, -kInfinity};
+    for (const Body& b : m_bodies)
+        for (int a = 0; a < 2; ++a) {
+            lo[a] = std::min(lo[a], b.r[a]);
+            hi[a] = std::max(hi[a], b.r[a]);
+        }
+    const auto setUp = [&](Axis& axis, int a, bool periodic, double period, bool bounded, double extent) {
+        axis.periodic = periodic;
+        axis.period = period;
+        if (periodic) {
+            axis.origin = 0.0;
+            axis.count = static_cast<int>(std::floor(period / side));
+            if (axis.count < 3)
+                throw std::invalid_argument("periodic box must be at least three largest diameters wide along " +
+                                            std::string(a == 0 ? "x" : "z"));
+            axis.cell = period / axis.count;
+            return;
+        }
+        // Open axis: the grid wraps like a hash, so any extent works; make it large enough that
+        // distant particles rarely share a cell list. Two spare cells keep walls from aliasing.
+        axis.cell = side;
+        if (bounded) {
+            axis.origin = 0.0;
+            axis.count = static_cast<int>(std::ceil(extent / side)) + 2;
+        } else {
+            axis.origin = (m_count > 0) ? lo[a] - 0.5 * side : 0.0;
+            const double span = (m_count > 0) ? hi[a] - lo[a] : 0.0;
+            axis.count = static_cast<int>(std::ceil(2.0 * span / side)) + 4;
+        }
+        axis.count = std::max(axis.count, 3);
+    };
+    setUp(m_axisX, 0, box.periodicX, box.width, box.walls[0].present && box.walls[1].present, box.width);
+    setUp(m_axisZ, 1, box.periodicZ, box.height, box.walls[2].present && box.walls[3].present, box.height);
+    // Keep the cell heads bounded for enormous hashed extents.
+    const std::size_t cells = static_cast<std::size_t>(m_axisX.count) * m_axisZ.count;
+    m_cellHead.assign(cells, -1);
+    m_next.assign(m_count, -1);
+    m_prev.assign(m_count, -1);
+    for (int i = 0; i < m_count; ++i) {
+        Body& b = m_bodies[i];
+        int cx = m_axisX.coordinate(b.r.x()), cz = m_axisZ.coordinate(b.r.y());
+        if (m_axisX.periodic) cx = std::clamp(cx, 0, m_axisX.count - 1);
+        if (m_axisZ.periodic) cz = std::clamp(cz, 0, m_axisZ.count - 1);
+        placeInCell(i, cx, cz);
+    }
+}
+
+template <class Queue>
+void EngineT<Queue>::placeInCell(int i, int cx, int cz) {
+    m_extra[i].cellX = cx;
+    m_extra[i].cellZ = cz;
+    const int cell = m_axisX.wrap(cx) + m_axisX.count * m_axisZ.wrap(cz);
+    m_bodies[i].cell = cell;
+    const int head = m_cellHead[cell];
+    m_next[i] = head;
+    m_prev[i] = -1;
+    if (head >= 0) m_prev[head] = i;
+    m_cellHead[cell] = i;
+}
+
+template <class Queue>
+void EngineT<Queue>::unlinkFromCell(int i) {
+    const int cell = m_bodies[i].cell;
+    if (m_prev[i] >= 0) m_next[m_prev[i]] = m_next[i];
+    else m_cellHead[cell] = m_next[i];
+    if (m_next[i] >= 0) m_prev[m_next[i]] = m_prev[i];
+}
+
+// ---------------------------------------------------------------------------------------------
+// Flight
+
+template <class Queue>
+void EngineT<Queue>::advance(int i) {
+    Body& b = m_bodies[i];
+    const double dt = m_now - b.t;
+    if (dt != 0.0) {
+        b.r = flightPosition(b.r, b.v, m_config.gravity, dt);
+        b.v = flightVelocity(b.v, m_config.gravity, dt);
+        b.t = m_now;
+    }
+}
+
+template <class Queue>
+Vec2 EngineT<Queue>::positionAt(int i, double time) const {
+    const Body& b = m_bodies[i];
+    return flightPosition(b.r, b.v, m_config.gravity, time - b.t);
+}
+
+template <class Queue>
+Vec2 EngineT<Queue>::velocityAt(int i, double time) const {
+    const Body& b = m_bodies[i];
+    return flightVelocity(b.v, m_config.gravity, time - b.t);
+}
+
+
+// ---------------------------------------------------------------------------------------------
+// Prediction
+
+template <class Queue>
+void EngineT<Queue>::setEvent(int i, double time, std::int32_t event, bool updateTree) {
+    m_bodies[i].eventTime = time;
+    m_bodies[i].event = event;
+    if (updateTree) m_queue.update(i, time);
+}
+
+template <class Queue>
+void EngineT<Queue>::predict(int i, bool updateTree) {
+    advance(i);
+    Body& a = m_bodies[i];
+    const Extra& ax = m_extra[i];
+    const Vec2& g = m_config.gravity;
+    const double now = m_now;
+    double best = kInfinity;
+    std::int32_t event = kNoEvent;
+
+    // Walls: gap c + b dt + a dt^2 between the particle's surface and the wall plane.
+    const Boundaries& box = m_config.boundaries;
+    const auto consider = [&](double dt, std::int32_t code) {
+        if (now + dt < best) {
+            best = now + dt;
+            event = code;
+        }
+    };
+    if (box.walls[0].present) consider(gapClosingTime(a.r.x() - a.radius, a.v.x(), 0.5 * g.x()), wallCode(Side::Left));
+    if (box.walls[1].present)
+        consider(gapClosingTime(box.width - a.radius - a.r.x(), -a.v.x(), -0.5 * g.x()), wallCode(Side::Right));
+    if (box.walls[2].present) consider(gapClosingTime(a.r.y() - a.radius, a.v.y(), 0.5 * g.y()), wallCode(Side::Bottom));
+    if (box.walls[3].present)
+        consider(gapClosingTime(box.height - a.radius - a.r.y(), -a.v.y(), -0.5 * g.y()), wallCode(Side::Top));
+
+    // Cell crossings: the centre reaching a cell boundary. The gap is clamped at zero because
+    // the cell, not the rounded position, says which side of a boundary the particle is on.
+    const double xl = m_axisX.origin + ax.cellX * m_axisX.cell, xr = xl + m_axisX.cell;
+    const double zl = m_axisZ.origin + ax.cellZ * m_axisZ.cell, zr = zl + m_axisZ.cell;
+    consider(gapClosingTime(std::max(a.r.x() - xl, 0.0), a.v.x(), 0.5 * g.x()), kCrossEvent - 0);
+    consider(gapClosingTime(std::max(xr - a.r.x(), 0.0), -a.v.x(), -0.5 * g.x()), kCrossEvent - 1);
+    consider(gapClosingTime(std::max(a.r.y() - zl, 0.0), a.v.y(), 0.5 * g.y()), kCrossEvent - 2);
+    consider(gapClosingTime(std::max(zr - a.r.y(), 0.0), -a.v.y(), -0.5 * g.y()), kCrossEvent - 3);
+
+    // Pairs in the 3x3 neighbourhood. Relative motion under uniform gravity is linear.
+    // First collect the neighbours and prefetch them, so their cache misses overlap instead of
+    // following one another; then predict.
+    std::int32_t partner = -1;
+    const int nx = m_axisX.count;
+    const int columns[3] = {m_axisX.wrap(ax.cellX - 1), m_axisX.wrap(ax.cellX), m_axisX.wrap(ax.cellX + 1)};
+    m_neighbours.clear();
+    for (int dz = -1; dz <= 1; ++dz) {
+        const int rowBase = nx * m_axisZ.wrap(ax.cellZ + dz);
+        for (int column : columns)
+            for (std::int32_t j = m_cellHead[rowBase + column]; j >= 0; j = m_next[j]) {
+                __builtin_prefetch(&m_bodies[j]);
+                m_neighbours.push_back(j);
+            }
+    }
+    for (const std::int32_t j : m_neighbours) {
+        if (j == i) continue;
+        const Body& b = m_bodies[j];
+        const double dtb = now - b.t;
+        const Vec2 dr = minimumImage(a.r - flightPosition(b.r, b.v, g, dtb));
+        const Vec2 dv = a.v - flightVelocity(b.v, g, dtb);
+        const double when = now + pairContactTime(dr, dv, a.radius + b.radius);
+        // Only if earlier than the partner's own event: otherwise the partner's event comes
+        // first and the pair is predicted again then.
+        if (when < best && when < b.eventTime) {
+            best = when;
+            partner = j;
+        }
+    }
+    if (partner >= 0) {
+        event = partner;
+        setEvent(partner, best, i, updateTree);
+    }
+    setEvent(i, best, event, updateTree);
+}
+
+template <class Queue>
+void EngineT<Queue>::predictAll() {
+    for (Body& b : m_bodies) {
+        b.eventTime = kInfinity;
+        b.event = kNoEvent;
+    }
+    for (int i = 0; i < m_count; ++i) predict(i, false);
+    m_queue.assignAll([this](int leaf) {
+        if (leaf < m_count) return m_bodies[leaf].eventTime;
+        return m_scheduled.empty() ? kInfinity : m_scheduled.top().time;
+    });
+}
+
+// ---------------------------------------------------------------------------------------------
+// Events
+
+template <class Queue>
+void EngineT<Queue>::updateRoughness() {
+    m_particleRough = !m_elasticSmooth && m_config.particleMaterial.isRough();
+    for (int s = 0; s < 4; ++s) m_wallRough[s] = !m_elasticSmooth && m_config.boundaries.walls[s].material.isRough();
+}
+
+template <class Queue>
+void EngineT<Queue>::collidePair(int i, int j) {
+    advance(i);
+    advance(j);
+    Body& a = m_bodies[i];
+    Body& b = m_bodies[j];
+    Extra& ax = m_extra[i];
+    Extra& bx = m_extra[j];
+
+    const Vec2 dr = minimumImage(a.r - b.r);
+    const double distance = dr.norm();
+    const double sigma = a.radius + b.radius;
+    m_counters.maxOverlap = std::max(m_counters.maxOverlap, (sigma - distance) / sigma);
+    const Vec2 n = dr / distance;
+
+    // TC model (Luding & McNamara 1998): a particle that collided less than tc ago collides
+    // elastically and smoothly, which bounds the collision rate and prevents inelastic collapse.
+    const bool byTc = !m_elasticSmooth && m_config.tc > 0.0 &&
+                      (m_now - ax.lastCollision < m_config.tc || m_now - bx.lastCollision < m_config.tc);
+    const bool elastic = m_elasticSmooth || byTc;
+    const Material& material = elastic ? Material::elasticSmooth() : m_config.particleMaterial;
+    const bool rough = !elastic && m_particleRough;
+
+    const ContactBody b1{ax.mass, ax.inertia, a.radius, a.v, ax.omega};
+    const ContactBody b2{bx.mass, bx.inertia, b.radius, b.v, bx.omega};
+    const ContactResult res = resolveContact(b1, b2, n, material, rough);
+
+    const Vec2 va = a.v, vb = b.v;
+    const double wa = ax.omega, wb = bx.omega;
+    a.v += res.impulse / ax.mass;
+    b.v -= res.impulse / bx.mass;
+    ax.omega += res.deltaOmega1;
+    bx.omega += res.deltaOmega2;
+    ax.lastCollision = bx.lastCollision = m_now;
+    ++m_counters.collisions;
+    if (byTc) ++m_counters.tcCollisions;
+
+    if (!m_observers.empty()) {
+        const double dTrans = 0.5 * ax.mass * (a.v.squaredNorm() - va.squaredNorm()) +
+                              0.5 * bx.mass * (b.v.squaredNorm() - vb.squaredNorm());
+        const double dRot = 0.5 * ax.inertia * (ax.omega * ax.omega - wa * wa) +
+                            0.5 * bx.inertia * (bx.omega * bx.omega - wb * wb);
+        const CollisionEvent ev{m_now, ax.input, bx.input, Side::Left, n, res.impulse, res.normalImpulse,
+                                distance, dTrans + dRot, dTrans, byTc};
+        for (CollisionObserver* o : m_observers) o->onCollision(ev);
+    }
+}
+
+template <class Queue>
+void EngineT<Queue>::collideWall(int i, Side side) {
+    advance(i);
+    Body& a = m_bodies[i];
+    Extra& ax = m_extra[i];
+    const Boundaries& box = m_config.boundaries;
+    Vec2 n;
+    double gap;
+    switch (side) {
+    case Side::Left: n = Vec2(1.0, 0.0); gap = a.r.x(); break;
+    case Side::Right: n = Vec2(-1.0, 0.0); gap = box.width - a.r.x(); break;
+    case Side::Bottom: n = Vec2(0.0, 1.0); gap = a.r.y(); break;
+    default: n = Vec2(0.0, -1.0); gap = box.height - a.r.y(); break;
+    }
+    m_counters.maxOverlap = std::max(m_counters.maxOverlap, (a.radius - gap) / (2.0 * a.radius));
+
+    const bool byTc = !m_elasticSmooth && m_config.tc > 0.0 && m_now - ax.lastCollision < m_config.tc;
+    const bool elastic = m_elasticSmooth || byTc;
+    const int s = static_cast<int>(side);
+    const Material& material = elastic ? Material::elasticSmooth() : box.walls[s].material;
+    const bool rough = !elastic && m_wallRough[s];
+
+    // The wall: m_2 = I_2 = infinity, at rest (Luding et al., after Eq. 1).
+    const ContactBody b1{ax.mass, ax.inertia, a.radius, a.v, ax.omega};
+    const ContactBody wall{kInfinity, kInfinity, 0.0, Vec2::Zero(), 0.0};
+    const ContactResult res = resolveContact(b1, wall, n, material, rough);
+    const Vec2 va = a.v;
+    const double wa = ax.omega;
+    a.v += res.impulse / ax.mass;
+    ax.omega += res.deltaOmega1;
+    ax.lastCollision = m_now;
+    ++m_counters.wallCollisions;
+    if (byTc) ++m_counters.tcCollisions;
+
+    if (!m_observers.empty()) {
+        const double dTrans = 0.5 * ax.mass * (a.v.squaredNorm() - va.squaredNorm());
+        const double dRot = 0.5 * ax.inertia * (ax.omega * ax.omega - wa * wa);
+        const CollisionEvent ev{m_now, ax.input, -1, side, n, res.impulse, res.normalImpulse, gap,
+                                dTrans + dRot, dTrans, byTc};
+        for (CollisionObserver* o : m_observers) o->onCollision(ev);
+    }
+}
+
+template <class Queue>
+void EngineT<Queue>::crossCell(int i, int direction) {
+    advance(i);
+    Extra& ax = m_extra[i];
+    Body& b = m_bodies[i];
+    int cx = ax.cellX, cz = ax.cellZ;
+    switch (direction) {
+    case 0: --cx; break;
+    case 1: ++cx; break;
+    case 2: --cz; break;
+    default: ++cz; break;
+    }
+    // Periodic axes: wrap the cell and the position together.
+    if (m_axisX.periodic) {
+        if (cx < 0) { cx += m_axisX.count; b.r.x() += m_axisX.period; }
+        else if (cx >= m_axisX.count) { cx -= m_axisX.count; b.r.x() -= m_axisX.period; }
+    }
+    if (m_axisZ.periodic) {
+        if (cz < 0) { cz += m_axisZ.count; b.r.y() += m_axisZ.period; }
+        else if (cz >= m_axisZ.count) { cz -= m_axisZ.count; b.r.y() -= m_axisZ.period; }
+    }
+    unlinkFromCell(i);
+    placeInCell(i, cx, cz);
+    ++m_counters.cellCrossings;
+}
+
+template <class Queue>
+void EngineT<Queue>::schedule(double time, std::function<void()> action) {
+    m_scheduled.push(Scheduled{time, m_scheduleOrder++, std::move(action)});
+    m_queue.update(m_count, m_scheduled.top().time);
+}
+
+template <class Queue>
+void EngineT<Queue>::runScheduled() {
+    // Take it off the queue first: the action may schedule more.
+    Scheduled item = m_scheduled.top();
+    m_scheduled.pop();
+    m_queue.update(m_count, m_scheduled.empty() ? kInfinity : m_scheduled.top().time);
+    item.action();
+}
+
+template <class Queue>
+void EngineT<Queue>::setWallMaterial(Side side, const Material& m) {
+    m_config.boundaries.walls[static_cast<int>(side)].material = m;
+    updateRoughness();
+}
+
+template <class Queue>
+void EngineT<Queue>::setWallPresent(Side side, bool present) {
+    Wall& wall = m_config.boundaries.walls[static_cast<int>(side)];
+    if (wall.present == present) return;
+    if (present && ((side == Side::Left || side == Side::Right) ? m_config.boundaries.periodicX
+                                                                : m_config.boundaries.periodicZ))
+        throw std::invalid_argument("cannot add a wall on a periodic axis");
+    wall.present = present;
+    predictAll();
+}
+
+template <class Queue>
+void EngineT<Queue>::scaleVelocities(double factor) {
+    for (int i = 0; i < m_count; ++i) {
+        advance(i);
+        m_bodies[i].v *= factor;
+        m_extra[i].omega *= factor;
+    }
+    predictAll();
+}
+
+template <class Queue>
+void EngineT<Queue>::resetClock(double time) {
+    const double shift = time - m_now;
+    for (int i = 0; i < m_count; ++i) {
+        advance(i);
+        m_bodies[i].t = time;
+        m_extra[i].lastCollision += shift;
+    }
+    std::vector<Scheduled> pending;
+    while (!m_scheduled.empty()) {
+        pending.push_back(m_scheduled.top());
+        m_scheduled.pop();
+    }
+    for (Scheduled& item : pending) {
+        item.time += shift;
+        m_scheduled.push(std::move(item));
+    }
+    m_now = time;
+    m_windowStart = time;
+    predictAll();
+}
+
+template <class Queue>
+RunStatus EngineT<Queue>::runUntil(double endTime) {
+    m_stopRequested = false;
+    const int scheduleLeaf = m_count;
+    while (true) {
+        const double t = m_queue.minTime();
+        if (t > endTime) break;
+        const int i = m_queue.minLeaf();
+        m_now = t;
+        ++m_counters.events;
+        if (i == scheduleLeaf) {
+            runScheduled();
+        } else {
+            const std::int32_t e = m_bodies[i].event;
+            if (e >= 0) {
+                const Body& partner = m_bodies[e];
+                if (partner.event == i && partner.eventTime == t) {
+                    collidePair(i, e);
+                    predict(i);
+                    predict(e);
+                } else {
+                    ++m_counters.staleEvents;
+                    predict(i);
+                }
+            } else if (isCrossCode(e)) {
+                crossCell(i, kCrossEvent - e);
+                predict(i);
+            } else if (isWallCode(e)) {
+                collideWall(i, static_cast<Side>(kWallEvent - e));
+                predict(i);
+            } else {
+                // kNoEvent at a finite time cannot happen; re-predict defensively.
+                predict(i);
+            }
+            if (m_config.resortInterval > 0.0 &&
+                m_counters.collisions - m_collisionsAtResort >
+                    static_cast<std::uint64_t>(m_config.resortInterval * m_count))
+                resort();
+        }
+        if (++m_windowEvents >= m_stallWindow && checkStall()) return RunStatus::Stalled;
+        if (m_stopRequested) return RunStatus::Stopped;
+    }
+    m_now = std::max(m_now, endTime);
+    return RunStatus::Completed;
+}
+
+template <class Queue>
+bool EngineT<Queue>::checkStall() {
+    const double elapsed = m_now - m_windowStart;
+    const std::uint64_t events = m_windowEvents;
+    m_windowEvents = 0;
+    m_windowStart = m_now;
+    if (m_config.characteristicTime <= 0.0 || m_count == 0) return false;
+    const double rate = elapsed > 0.0
+                            ? static_cast<double>(events) * m_config.characteristicTime / (m_count * elapsed)
+                            : kInfinity;
+    if (rate <= m_config.stallRate) return false;
+
+    // Diagnose: who takes part in the next events?
+    std::map<int, std::uint64_t> participation;
+    const std::uint64_t sample = 10000;
+    for (std::uint64_t k = 0; k < sample; ++k) {
+        const int i = m_queue.minLeaf();
+        if (i < 0 || i == m_count || !std::isfinite(m_queue.minTime())) break;
+        m_now = m_queue.minTime();
+        ++m_counters.events;
+        const std::int32_t e = m_bodies[i].event;
+        ++participation[m_extra[i].input];
+        if (e >= 0) {
+            if (m_bodies[e].event == i && m_bodies[e].eventTime == m_now) {
+                ++participation[m_extra[e].input];
+                collidePair(i, e);
+                predict(i);
+                predict(e);
+            } else {
+                predict(i);
+            }
+        } else if (isCrossCode(e)) {
+            crossCell(i, kCrossEvent - e);
+            predict(i);
+        } else if (isWallCode(e)) {
+            collideWall(i, static_cast<Side>(kWallEvent - e));
+            predict(i);
+        } else {
+            predict(i);
+        }
+    }
+    std::vector<std::pair<std::uint64_t, int>> ranked;
+    for (const auto& [particle, count] : participation) ranked.emplace_back(count, particle);
+    std::sort(ranked.begin(), ranked.end(), [](const auto& x, const auto& y) {
+        return x.first != y.first ? x.first > y.first : x.second < y.second;
+    });
+    m_stall = StallReport{};
+    m_stall.time = m_now;
+    m_stall.rate = rate;
+    for (std::size_t k = 0; k < std::min<std::size_t>(5, ranked.size()); ++k)
+        m_stall.culprits.push_back({ranked[k].second, ranked[k].first, position(ranked[k].second)});
+    return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Memory order
+
+template <class Queue>
+void EngineT<Queue>::resort() {
+    // Renumber particles in cell order so a neighbourhood search walks nearby memory. Only the
+    // numbering changes: states, local times and predicted events are carried over exactly, so
+    // the trajectory is the same as without renumbering.
+    std::vector<std::int32_t> order(m_count);
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [this](int a, int b) {
+        const std::int64_t ka = static_cast<std::int64_t>(m_axisZ.wrap(m_extra[a].cellZ)) * m_axisX.count + m_axisX.wrap(m_extra[a].cellX);
+        const std::int64_t kb = static_cast<std::int64_t>(m_axisZ.wrap(m_extra[b].cellZ)) * m_axisX.count + m_axisX.wrap(m_extra[b].cellX);
+        return ka < kb;
+    });
+    std::vector<std::int32_t> newIndex(m_count);
+    for (int k = 0; k < m_count; ++k) newIndex[order[k]] = k;
+
+    std::vector<Body> bodies(m_count);
+    std::vector<Extra> extra(m_count);
+    for (int k = 0; k < m_count; ++k) {
+        bodies[k] = m_bodies[order[k]];
+        extra[k] = m_extra[order[k]];
+        if (bodies[k].event >= 0) bodies[k].event = newIndex[bodies[k].event];
+        m_slot[extra[k].input] = k;
+    }
+    m_bodies.swap(bodies);
+    m_extra.swap(extra);
+
+    // Rebuild the cell lists in the new order (head insertion, so insert in reverse).
+    std::fill(m_cellHead.begin(), m_cellHead.end(), -1);
+    for (int k = m_count - 1; k >= 0; --k) placeInCell(k, m_extra[k].cellX, m_extra[k].cellZ);
+    m_queue.assignAll([this](int leaf) {
+        if (leaf < m_count) return m_bodies[leaf].eventTime;
+        return m_scheduled.empty() ? kInfinity : m_scheduled.top().time;
+    });
+    m_collisionsAtResort = m_counters.collisions;
+    ++m_counters.resorts;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Read-only views
+
+template <class Queue>
+ParticleState EngineT<Queue>::state(int k) const {
+    const int i = m_slot[k];
+    return ParticleState{positionAt(i, m_now), velocityAt(i, m_now), m_extra[i].omega,
+                         2.0 * m_bodies[i].radius, m_extra[i].mass};
+}
+template <class Queue>
+Vec2 EngineT<Queue>::position(int k) const { return positionAt(m_slot[k], m_now); }
+template <class Queue>
+Vec2 EngineT<Queue>::velocity(int k) const { return velocityAt(m_slot[k], m_now); }
+template <class Queue>
+double EngineT<Queue>::omega(int k) const { return m_extra[m_slot[k]].omega; }
+template <class Queue>
+double EngineT<Queue>::mass(int k) const { return m_extra[m_slot[k]].mass; }
+template <class Queue>
+double EngineT<Queue>::diameter(int k) const { return 2.0 * m_bodies[m_slot[k]].radius; }
+template <class Queue>
+double EngineT<Queue>::inertia(int k) const { return m_extra[m_slot[k]].inertia; }
+template <class Queue>
+double EngineT<Queue>::lastCollisionTime(int k) const { return m_extra[m_slot[k]].lastCollision; }
+
+template <class Queue>
+std::vector<ParticleState> EngineT<Queue>::states() const {
+    std::vector<ParticleState> out(m_count);
+    for (int k = 0; k < m_count; ++k) out[k] = state(k);
+    return out;
+}
+
+template <class Queue>
+Energies EngineT<Queue>::energies() const {
+    Energies e;
+    const Vec2& g = m_config.gravity;
+    for (int i = 0; i < m_count; ++i) {
+        const Extra& x = m_extra[i];
+        e.translational += 0.5 * x.mass * velocityAt(i, m_now).squaredNorm();
+        e.rotational += 0.5 * x.inertia * x.omega * x.omega;
+        e.potential -= x.mass * g.dot(positionAt(i, m_now));
+    }
+    return e;
+}
+
+template <class Queue>
+Vec2 EngineT<Queue>::momentum() const {
+    Vec2 p = Vec2::Zero();
+    for (int i = 0; i < m_count; ++i) p += m_extra[i].mass * velocityAt(i, m_now);
+    return p;
+}
+
+template <class Queue>
+double EngineT<Queue>::currentMaxOverlap() const { return std::max(0.0, worstOverlap().fraction); }
+
+template <class Queue>
+typename EngineT<Queue>::Overlap EngineT<Queue>::worstOverlap() const {
+    Overlap worst;
+    const auto note = [&worst](double fraction, int first, int second, Side wall) {
+        if (fraction > worst.fraction) worst = Overlap{fraction, first, second, wall};
+    };
+    const Boundaries& box = m_config.boundaries;
+    const int nx = m_axisX.count;
+    for (int i = 0; i < m_count; ++i) {
+        const Vec2 ri = positionAt(i, m_now);
+        const double radius = m_bodies[i].radius;
+        const double d = 2.0 * radius;
+        if (box.walls[0].present) note((radius - ri.x()) / d, i, -1, Side::Left);
+        if (box.walls[1].present) note((radius - (box.width - ri.x())) / d, i, -1, Side::Right);
+        if (box.walls[2].present) note((radius - ri.y()) / d, i, -1, Side::Bottom);
+        if (box.walls[3].present) note((radius - (box.height - ri.y())) / d, i, -1, Side::Top);
+        const Extra& x = m_extra[i];
+        for (int dz = -1; dz <= 1; ++dz)
+            for (int dx = -1; dx <= 1; ++dx) {
+                const int cell = m_axisX.wrap(x.cellX + dx) + nx * m_axisZ.wrap(x.cellZ + dz);
+                for (int j = m_cellHead[cell]; j >= 0; j = m_next[j]) {
+                    if (j <= i) continue;
+                    const double sigma = radius + m_bodies[j].radius;
+                    const double dist = minimumImage(ri - positionAt(j, m_now)).norm();
+                    note((sigma - dist) / sigma, i, j, Side::Left);
+                }
+            }
+    }
+    return worst;
+}
+
+template class EngineT<CalendarQueue>;
+template class EngineT<EventTree>;
+
+} // namespace grainreel::sim

@@ -1,0 +1,293 @@
+#pragma once
+/// The event-driven (ED) hard-sphere engine: discs in the x-z plane fly on parabolas between
+/// instantaneous collisions (Luding et al., section "The Simulation Method").
+///
+/// Design (see ARCHITECTURE.md):
+///  - one predicted event per particle (pair contact, wall contact, cell crossing) in a tournament
+///    tree; a pair event is written into both partners, so an event whose partner has since been
+///    rescheduled is recognised as stale when it comes up and merely triggers a new prediction
+///    (Isobe 1999). A pair is only scheduled if it is earlier than the partner's own event, which
+///    keeps every pair's contact no earlier than the earlier of the two particles' events.
+///  - lazy updates: each particle stores its state at its own time and is only brought forward
+///    when it takes part in an event;
+///  - a cell grid of side >= the largest diameter, so only the 3x3 neighbouring cells are searched;
+///    along open (non-periodic) axes the grid wraps like a hash, so falling piles need no bounds;
+///  - particles are periodically renumbered in cell order so neighbours are neighbours in memory;
+///  - scheduled actions (samples, dumps, parameter switches) are a leaf of the same tree.
+/// Particles are addressed from outside by their input index k = 0..N-1 (the paper's number is
+/// k + 1), whatever the internal order.
+
+#include "sim/CalendarQueue.hpp"
+#include "sim/CollisionRule.hpp"
+#include "sim/EventTree.hpp"
+#include "sim/Material.hpp"
+#include "sim/Vec.hpp"
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <queue>
+#include <string>
+#include <vector>
+
+namespace grainreel::sim {
+
+enum class Side : int { Left = 0, Right = 1, Bottom = 2, Top = 3 };
+inline constexpr std::array<Side, 4> kAllSides{Side::Left, Side::Right, Side::Bottom, Side::Top};
+const char* sideName(Side side);
+
+struct Wall {
+    bool present = false;
+    Material material;
+};
+
+/// The box: side walls at x = 0 and x = width, bottom at z = 0, top at z = height.
+/// A periodic axis has no walls; its period is width (x) or height (z).
+struct Boundaries {
+    double width = 0.0;
+    double height = 0.0;
+    bool periodicX = false;
+    bool periodicZ = false;
+    std::array<Wall, 4> walls{};  ///< indexed by Side
+};
+
+struct EngineConfig {
+    Boundaries boundaries;
+    Vec2 gravity{0.0, -9.81};
+    Material particleMaterial;
+    double inertiaFactor = 0.4;       ///< q in I = q m (d/2)^2
+    double tc = 0.0;                  ///< TC-model cut-off (Luding & McNamara 1998), 0 = off
+    double cellSize = 0.0;            ///< 0 = largest diameter
+    double resortInterval = 20.0;     ///< collisions per particle between renumberings, 0 = never
+    double stallRate = 1.0e6;         ///< events per particle per characteristicTime that mean a stall
+    double characteristicTime = 0.0;  ///< d / v, for the stall rate; 0 = stall detection off
+};
+
+struct ParticleState {
+    Vec2 position{0.0, 0.0};
+    Vec2 velocity{0.0, 0.0};
+    double omega = 0.0;
+    double diameter = 1.0;
+    double mass = 1.0;
+};
+
+/// What observers see of each collision, after it was resolved.
+struct CollisionEvent {
+    double time;
+    int particle;          ///< input index of particle 1
+    int partner;           ///< input index of particle 2, or -1 for a wall
+    Side wall;             ///< the wall, when partner == -1
+    Vec2 normal;           ///< n = (r_1 - r_2)/|r_1 - r_2|, or the wall normal into the particle
+    Vec2 impulse;          ///< Delta P on particle 1 (Eq. 1); particle 2 or the wall gets -impulse
+    double normalImpulse;  ///< n . Delta P >= 0
+    double contactDistance;///< |r_1 - r_2| (pairs) -- the virial's lever arm
+    double energyChange;   ///< kinetic (translational + rotational) energy change, <= 0
+    double translationalEnergyChange; ///< the translational part of energyChange
+    bool elasticByTc;      ///< made elastic and smooth by the TC model
+};
+
+/// Per-collision callback (DynamO's output plugins): sees the event, cannot change the engine.
+class CollisionObserver {
+public:
+    virtual ~CollisionObserver() = default;
+    virtual void onCollision(const CollisionEvent& event) = 0;
+};
+
+struct Counters {
+    std::uint64_t events = 0;          ///< every event taken from the queue
+    std::uint64_t collisions = 0;      ///< particle-particle collisions
+    std::uint64_t wallCollisions = 0;
+    std::uint64_t tcCollisions = 0;    ///< collisions (pair or wall) made elastic by the TC model
+    std::uint64_t staleEvents = 0;     ///< predictions invalidated by a partner's change
+    std::uint64_t cellCrossings = 0;
+    std::uint64_t resorts = 0;
+    double maxOverlap = 0.0;           ///< largest overlap met at a contact, as a fraction of d
+};
+
+enum class RunStatus { Completed, Stopped, Stalled };
+
+struct StallReport {
+    double time = 0.0;
+    double rate = 0.0;                 ///< events per particle per characteristic time
+    struct Culprit {
+        int particle;                  ///< input index
+        std::uint64_t events;
+        Vec2 position;
+    };
+    std::vector<Culprit> culprits;     ///< most active particles, most active first
+    std::string describe() const;
+};
+
+struct Energies {
+    double translational = 0.0;        ///< sum m v^2 / 2
+    double rotational = 0.0;           ///< sum I omega^2 / 2
+    double potential = 0.0;            ///< -sum m g . r
+    double total() const { return translational + rotational + potential; }
+};
+
+/// Queue: EventTree (tournament tree) or CalendarQueue; Engine is the one chosen by measurement.
+template <class Queue> class EngineT {
+public:
+    /// Throws std::invalid_argument for an impossible set-up (overlapping start, particle outside
+    /// the box, periodic box smaller than three cells); the message names the particle.
+    EngineT(const EngineConfig& config, const std::vector<ParticleState>& particles, double startTime);
+
+    int size() const { return m_count; }
+    double now() const { return m_now; }
+    const EngineConfig& config() const { return m_config; }
+    const Counters& counters() const { return m_counters; }
+    const StallReport& stallReport() const { return m_stall; }
+
+    /// State of particle k (input index) at now().
+    ParticleState state(int k) const;
+    Vec2 position(int k) const;
+    Vec2 velocity(int k) const;
+    double omega(int k) const;
+    double mass(int k) const;
+    double diameter(int k) const;
+    double inertia(int k) const;
+    double lastCollisionTime(int k) const;
+    std::vector<ParticleState> states() const;
+    Energies energies() const;
+    Vec2 momentum() const;
+    double totalMass() const { return m_totalMass; }
+
+    // Control, between events: from a scheduled action or between runUntil calls.
+    /// Relaxation mode: every contact elastic and smooth whatever the materials.
+    void setElasticSmooth(bool on) { m_elasticSmooth = on; updateRoughness(); }
+    void setParticleMaterial(const Material& m) { m_config.particleMaterial = m; updateRoughness(); }
+    void setWallMaterial(Side side, const Material& m);
+    void setTc(double tc) { m_config.tc = tc; }
+    /// Adds or removes a wall (e.g. the bottom at t = 0); every event is predicted anew.
+    void setWallPresent(Side side, bool present);
+    /// Multiplies every velocity and angular velocity by factor; every event is predicted anew.
+    void scaleVelocities(double factor);
+    /// Relabels the present instant as `time` (a relaxation of unknown length ends at t = 0):
+    /// every particle is brought to now and events are predicted anew. Pending scheduled actions
+    /// move with the clock.
+    void resetClock(double time);
+    /// Runs action at the given time, through the event queue (after every event before it).
+    void schedule(double time, std::function<void()> action);
+    /// Ends the current runUntil after the current event.
+    void requestStop() { m_stopRequested = true; }
+    void addObserver(CollisionObserver* observer) { m_observers.push_back(observer); }
+
+    /// Processes events up to and including endTime; afterwards now() == endTime unless stopped
+    /// or stalled.
+    RunStatus runUntil(double endTime);
+
+    /// Largest overlap between any two particles or a particle and a wall at now(), as a
+    /// fraction of the (mean) diameter. O(N); for tests and debug checks.
+    double currentMaxOverlap() const;
+
+private:
+    struct alignas(64) Body {
+        Vec2 r;             ///< position at time t
+        Vec2 v;             ///< velocity at time t
+        double t;           ///< the particle's own time (lazy update)
+        double eventTime;   ///< its predicted event
+        double radius;
+        std::int32_t event; ///< >= 0: pair partner (internal index); < 0: an EventCode
+        std::int32_t cell;  ///< index into the cell list heads
+    };
+    struct Extra {
+        double omega;
+        double mass;
+        double inertia;
+        double lastCollision;
+        std::int32_t cellX;
+        std::int32_t cellZ;
+        std::int32_t input;  ///< input index
+    };
+    struct Axis {
+        double origin = 0.0;
+        double cell = 1.0;
+        int count = 1;
+        bool periodic = false;
+        double period = 0.0;
+        int coordinate(double x) const;
+        int wrap(int c) const { int w = c % count; return w < 0 ? w + count : w; }
+    };
+    struct Overlap {
+        double fraction = -kInfinity;
+        int first = -1;
+        int second = -1;  ///< -1: a wall
+        Side wall = Side::Left;
+    };
+    Overlap worstOverlap() const;
+
+    struct Scheduled {
+        double time;
+        std::uint64_t order;
+        std::function<void()> action;
+        bool operator>(const Scheduled& o) const {
+            return time > o.time || (time == o.time && order > o.order);
+        }
+    };
+
+    void buildGrid();
+    void placeInCell(int i, int cx, int cz);
+    void unlinkFromCell(int i);
+    void advance(int i);
+    Vec2 positionAt(int i, double time) const;
+    Vec2 velocityAt(int i, double time) const;
+    /// The periodic image of a separation closest to zero.
+    Vec2 minimumImage(Vec2 dr) const {
+        if (m_axisX.periodic) {
+            if (dr.x() > 0.5 * m_axisX.period) dr.x() -= m_axisX.period;
+            else if (dr.x() < -0.5 * m_axisX.period) dr.x() += m_axisX.period;
+        }
+        if (m_axisZ.periodic) {
+            if (dr.y() > 0.5 * m_axisZ.period) dr.y() -= m_axisZ.period;
+            else if (dr.y() < -0.5 * m_axisZ.period) dr.y() += m_axisZ.period;
+        }
+        return dr;
+    }
+    void predict(int i, bool updateTree = true);
+    void predictAll();
+    void setEvent(int i, double time, std::int32_t event, bool updateTree);
+    void collidePair(int i, int j);
+    void collideWall(int i, Side side);
+    void crossCell(int i, int direction);
+    void runScheduled();
+    void resort();
+    void updateRoughness();
+    bool checkStall();
+
+    EngineConfig m_config;
+    int m_count = 0;
+    double m_now = 0.0;
+    double m_totalMass = 0.0;
+    double m_maxDiameter = 0.0;
+    bool m_elasticSmooth = false;
+    bool m_particleRough = false;
+    std::array<bool, 4> m_wallRough{};
+    bool m_stopRequested = false;
+
+    std::vector<Body> m_bodies;
+    std::vector<Extra> m_extra;
+    std::vector<std::int32_t> m_slot;  ///< input index -> internal index
+
+    Axis m_axisX, m_axisZ;
+    std::vector<std::int32_t> m_cellHead, m_next, m_prev;
+    std::vector<std::int32_t> m_neighbours;  ///< scratch for predict()
+
+    Queue m_queue;
+    std::priority_queue<Scheduled, std::vector<Scheduled>, std::greater<>> m_scheduled;
+    std::uint64_t m_scheduleOrder = 0;
+
+    std::vector<CollisionObserver*> m_observers;
+    Counters m_counters;
+    std::uint64_t m_collisionsAtResort = 0;
+
+    // Stall detection: a window of events must advance simulated time by enough.
+    std::uint64_t m_stallWindow = 0;
+    std::uint64_t m_windowEvents = 0;
+    double m_windowStart = 0.0;
+    StallReport m_stall;
+};
+
+/// The engine with the queue chosen by measurement (README, "Engine speed").
+using Engine = EngineT<CalendarQueue>;
+
+} // namespace grainreel::sim

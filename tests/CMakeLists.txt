@@ -1,0 +1,15 @@
+include(GoogleTest)
+
+# One test binary per module; labels follow STYLE.md's tiers (unit, analytic, regression).
+function(grainreel_add_test name)
+  cmake_parse_arguments(T "" "LABEL" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    GRAINREEL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABEL}" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_subdirectory(sim)
+add_subdirectory(scene)
+add_subdirectory(app)

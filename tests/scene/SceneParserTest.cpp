@@ -1,0 +1,576 @@
+/// Scene parser: schema, defaults, error messages, --set overrides and the resolved round trip.
+
+#include "scene/SceneParser.hpp"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+namespace grainreel::scene {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// A lattice scene with only the required keys.
+constexpr const char* kMinimal = R"(version = 1
+[particles]
+count = 10
+[lattice]
+)";
+
+/// Each test writes its files into a fresh directory under the system temp folder.
+class SceneParser : public ::testing::Test {
+protected:
+    void SetUp() override {
+        static std::atomic<int> counter{0};
+        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+        m_dir = fs::temp_directory_path() / ("grainreel-scene-" + std::string(info->name()) + "-" +
+                                             std::to_string(::getpid()) + "-" + std::to_string(counter++));
+        fs::remove_all(m_dir);
+        fs::create_directories(m_dir);
+    }
+    void TearDown() override {
+        std::error_code error;
+        fs::remove_all(m_dir, error);
+    }
+
+    /// Writes `text` to dir/name and returns the path.
+    std::string write(const std::string& name, const std::string& text) {
+        fs::path path = m_dir / name;
+        fs::create_directories(path.parent_path());
+        std::ofstream(path) << text;
+        return path.string();
+    }
+
+    /// The problems that parsing `text` (as dir/scene.toml) reports; fails the test if none.
+    std::vector<std::string> problemsOf(const std::string& text, const std::vector<Override>& overrides = {}) {
+        try {
+            parseSceneText(text, scenePath(), overrides);
+        } catch (const SceneError& error) {
+            return error.problems();
+        }
+        ADD_FAILURE() << "expected a SceneError for:\n" << text;
+        return {};
+    }
+
+    SceneSpec parse(const std::string& text, const std::vector<Override>& overrides = {}) {
+        try {
+            return parseSceneText(text, scenePath(), overrides);
+        } catch (const SceneError& error) {
+            ADD_FAILURE() << "unexpected SceneError:\n" << error.what();
+            return {};
+        }
+    }
+
+    std::string scenePath() const { return (m_dir / "scene.toml").string(); }
+
+    fs::path m_dir;
+};
+
+/// True when `text` contains every one of `parts`; prints the text otherwise.
+::testing::AssertionResult contains(const std::string& text, std::initializer_list<std::string> parts) {
+    for (const auto& part : parts)
+        if (text.find(part) == std::string::npos)
+            return ::testing::AssertionFailure() << "'" << part << "' not in: " << text;
+    return ::testing::AssertionSuccess();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Defaults and types
+
+TEST_F(SceneParser, MinimalSceneTakesEveryDefault) {
+    SceneSpec spec = parse(kMinimal);
+    EXPECT_EQ(spec.version, 1);
+    EXPECT_EQ(spec.name, "scene");
+    EXPECT_EQ(spec.sourcePath, scenePath());
+    EXPECT_EQ(spec.seed, 1u);
+    EXPECT_EQ(spec.particles.count, 10);
+    EXPECT_DOUBLE_EQ(spec.particles.diameter, 1.0e-3);
+    EXPECT_TRUE(spec.particles.diameters.empty());
+    EXPECT_DOUBLE_EQ(spec.particles.density, 3900.0);
+    EXPECT_DOUBLE_EQ(spec.particles.inertiaFactor, 0.4);
+    ASSERT_TRUE(spec.lattice.has_value());
+    EXPECT_EQ(spec.lattice->row, 20);
+    EXPECT_DOUBLE_EQ(spec.lattice->gap, 0.01);
+    EXPECT_FALSE(spec.start.has_value());
+    EXPECT_DOUBLE_EQ(spec.container.width, 20.2e-3);
+    EXPECT_DOUBLE_EQ(spec.container.height, 0.0);
+    EXPECT_FALSE(spec.container.periodicX);
+    EXPECT_FALSE(spec.container.periodicZ);
+    EXPECT_EQ(spec.container.walls, (std::vector<WallSide>{WallSide::Left, WallSide::Right, WallSide::Bottom}));
+    EXPECT_DOUBLE_EQ(spec.gravity.gx, 0.0);
+    EXPECT_DOUBLE_EQ(spec.gravity.gz, -9.81);
+    EXPECT_EQ(spec.particleMaterial, MaterialSpec{});
+    EXPECT_EQ(spec.wallMaterial, MaterialSpec{});
+    EXPECT_EQ(spec.wallTopMaterial, MaterialSpec{});
+    EXPECT_EQ(spec.relax, RelaxSpec{});
+    EXPECT_EQ(spec.run.duration, 0.1);
+    ASSERT_TRUE(spec.run.removeBottomAt.has_value());
+    EXPECT_EQ(*spec.run.removeBottomAt, 0.0);
+    EXPECT_EQ(spec.run, RunSpec{});
+    EXPECT_EQ(spec.engine, EngineSpec{});
+}
+
+TEST_F(SceneParser, ParseSceneFileReadsTheFileAndNamesItByStem) {
+    std::string path = write("sub/hopper.toml", kMinimal);
+    SceneSpec spec = parseSceneFile(path);
+    EXPECT_EQ(spec.name, "hopper");
+    EXPECT_EQ(spec.sourcePath, path);
+}
+
+TEST_F(SceneParser, MissingFileIsASceneError) {
+    EXPECT_THROW(parseSceneFile((m_dir / "absent.toml").string()), SceneError);
+}
+
+TEST_F(SceneParser, IntegerIsAcceptedWhereAFloatIsExpected) {
+    SceneSpec spec = parse(std::string(kMinimal) + "[run]\nduration = 1\n");
+    EXPECT_EQ(spec.run.duration, 1.0);
+}
+
+TEST_F(SceneParser, FloatWhereAnIntegerIsExpectedIsAnError) {
+    auto problems = problemsOf("version = 1\n[particles]\ncount = 10.0\n[lattice]\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"scene.toml:3: particles.count: expected an integer, got float 10",
+                                       "allowed: integer in [1, "}));
+}
+
+TEST_F(SceneParser, WrongTypeNamesExpectedAndGivenType) {
+    auto problems = problemsOf(std::string(kMinimal) + "[container]\nwidth = \"wide\"\nperiodic_x = 1\n");
+    ASSERT_EQ(problems.size(), 2u);
+    EXPECT_TRUE(contains(problems[0], {"scene.toml:6: container.width: expected a float, got string",
+                                       "(allowed: float in (0, inf), unit m)"}));
+    EXPECT_TRUE(contains(problems[1], {"scene.toml:7: container.periodic_x: expected a boolean, got integer 1"}));
+}
+
+TEST_F(SceneParser, FrictionAcceptsInfinity) {
+    SceneSpec spec = parse(std::string(kMinimal) + "[material.particle]\nfriction = inf\n");
+    EXPECT_TRUE(std::isinf(spec.particleMaterial.friction));
+}
+
+TEST_F(SceneParser, InfinityIsRejectedWhereTheRangeIsOpen) {
+    auto problems = problemsOf(std::string(kMinimal) + "[run]\nduration = inf\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"run.duration: value inf is out of range (allowed: float in (0, inf)"}));
+}
+
+TEST_F(SceneParser, NanIsOutOfEveryRange) {
+    auto problems = problemsOf(std::string(kMinimal) + "[material.wall]\nrestitution = nan\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"material.wall.restitution: value nan is out of range"}));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Error reporting
+
+TEST_F(SceneParser, UnknownKeyNamesLineAndFullPath) {
+    auto problems = problemsOf(std::string(kMinimal) + "[material.particle]\nrestitution = 0.5\nfricton = 0.3\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {scenePath() + ":7: material.particle.fricton: unknown key",
+                                       "allowed: restitution, friction, tangential_restitution"}));
+}
+
+TEST_F(SceneParser, UnknownTopLevelTableIsAnError) {
+    auto problems = problemsOf(std::string(kMinimal) + "[partcles]\ncount = 3\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"scene.toml:5: partcles: unknown key", "particles, lattice, start"}));
+}
+
+TEST_F(SceneParser, OutOfRangeRestitutionNamesTheAllowedRange) {
+    auto problems = problemsOf(std::string(kMinimal) + "[material.particle]\nrestitution = 1.5\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_EQ(problems[0], scenePath() + ":6: material.particle.restitution: value 1.5 is out of range "
+                                         "(allowed: float in [0, 1])");
+}
+
+TEST_F(SceneParser, ReportsAllErrorsAtOnce) {
+    const std::string text = R"(version = 1
+seed = -1
+[particles]
+count = 10
+density = 0
+[lattice]
+colour = "red"
+)";
+    try {
+        parseSceneText(text, scenePath());
+        FAIL() << "expected a SceneError";
+    } catch (const SceneError& error) {
+        ASSERT_EQ(error.problems().size(), 3u) << error.what();
+        // In line order, and what() lists them all.
+        EXPECT_TRUE(contains(error.problems()[0], {":2: seed: value -1 is out of range (allowed: integer >= 0)"}));
+        EXPECT_TRUE(contains(error.problems()[1], {":5: particles.density: value 0 is out of range"}));
+        EXPECT_TRUE(contains(error.problems()[2], {":7: lattice.colour: unknown key (allowed: row, gap)"}));
+        EXPECT_TRUE(contains(error.what(), {"seed", "particles.density", "lattice.colour"}));
+    }
+}
+
+TEST_F(SceneParser, ArrayElementProblemsNameTheElement) {
+    auto problems = problemsOf(std::string(kMinimal) + "[run]\ndump_times = [0.01,\n  0.5]\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {":7: run.dump_times[1]: value 0.5 is out of range",
+                                       "(allowed: float in [0, 0.1], unit s)"}));
+}
+
+TEST_F(SceneParser, SyntaxErrorReportsLineAndColumn) {
+    auto problems = problemsOf("version = 1\n[particles]\ncount = = 3\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {scenePath() + ":3:", "TOML syntax error"}));
+    // toml++'s description follows, e.g. "Error while parsing key-value pair: ..."
+    EXPECT_GT(problems[0].size(), (scenePath() + ":3:9: TOML syntax error: ").size());
+}
+
+TEST_F(SceneParser, OtherVersionsAreRejectedNamingTheSupportedOne) {
+    auto problems = problemsOf("version = 2\n[particles]\ncount = 10\n[lattice]\nbogus = 1\n");
+    // Another version's keys mean other things: only the version is reported.
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {":1: version: unsupported scene version 2", "(allowed: 1)"}));
+}
+
+TEST_F(SceneParser, MissingVersionIsAnError) {
+    auto problems = problemsOf("[particles]\ncount = 10\n[lattice]\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"version: missing required key (allowed: 1)"}));
+}
+
+// ---------------------------------------------------------------------------------------------
+// --set overrides
+
+TEST_F(SceneParser, SetReplacesAValueAndCreatesTables) {
+    SceneSpec spec = parse(std::string(kMinimal) + "[material.particle]\nrestitution = 0.5\n",
+                           {parseOverride("material.particle.restitution=0.9"),
+                            parseOverride("gravity.g=[0.0, -1.62]"), parseOverride("name=\"moon\""),
+                            parseOverride("container.periodic_x=true"), parseOverride("lattice.row = 19")});
+    EXPECT_EQ(spec.particleMaterial.restitution, 0.9);
+    EXPECT_EQ(spec.gravity.gz, -1.62);
+    EXPECT_EQ(spec.name, "moon");
+    EXPECT_TRUE(spec.container.periodicX);
+    EXPECT_EQ(spec.lattice->row, 19);
+}
+
+TEST_F(SceneParser, SetAcceptsABareWordAsString) {
+    SceneSpec spec = parse(kMinimal, {parseOverride("relax.mode=steady")});
+    EXPECT_EQ(spec.relax.mode, RelaxMode::Steady);
+}
+
+TEST_F(SceneParser, SetRejectsAValueThatIsNeitherTomlNorABareWord) {
+    auto problems = problemsOf(kMinimal, {parseOverride("run.duration=1.0.0 x"), parseOverride("name=a b")});
+    ASSERT_EQ(problems.size(), 2u);
+    EXPECT_TRUE(contains(problems[0], {"--set run.duration: run.duration: value '1.0.0 x' is not TOML"}));
+    EXPECT_TRUE(contains(problems[1], {"--set name: name: value 'a b' is not TOML"}));
+}
+
+TEST_F(SceneParser, SetProblemsNameTheOverrideInsteadOfALine) {
+    auto problems = problemsOf(kMinimal, {parseOverride("material.wall_top.restitution=2"),
+                                          parseOverride("relax.speed=3")});
+    ASSERT_EQ(problems.size(), 2u);
+    EXPECT_EQ(problems[0], "--set material.wall_top.restitution: material.wall_top.restitution: value 2 is out "
+                           "of range (allowed: float in [0, 1])");
+    EXPECT_TRUE(contains(problems[1], {"--set relax.speed: relax.speed: unknown key"}));
+}
+
+TEST_F(SceneParser, SetThroughANonTableIsAnError) {
+    auto problems = problemsOf(kMinimal, {parseOverride("particles.count.x=1")});
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"--set particles.count.x:", "particles.count holds integer 10, not a table"}));
+}
+
+TEST_F(SceneParser, ParseOverrideNeedsKeyAndEquals) {
+    EXPECT_THROW(parseOverride("relax.mode"), SceneError);
+    EXPECT_THROW(parseOverride("=3"), SceneError);
+    EXPECT_THROW(parseOverride("a..b=3"), SceneError);
+    Override override = parseOverride("gravity.g=[0, -9.81]");
+    EXPECT_EQ(override.keyPath, "gravity.g");
+    EXPECT_EQ(override.value, "[0, -9.81]");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Start: lattice or file
+
+TEST_F(SceneParser, NeedsExactlyOneOfLatticeAndStart) {
+    write("start.csv", "x,z\n0.001,0.001\n");
+    auto neither = problemsOf("version = 1\n[particles]\ncount = 10\n");
+    ASSERT_EQ(neither.size(), 1u);
+    EXPECT_TRUE(contains(neither[0], {"neither [lattice] nor [start]", "exactly one of [lattice] or [start]"}));
+
+    auto both = problemsOf(std::string(kMinimal) + "[start]\nfile = \"start.csv\"\n");
+    ASSERT_EQ(both.size(), 1u);
+    EXPECT_TRUE(contains(both[0], {":5: start: given together with [lattice]"}));
+}
+
+TEST_F(SceneParser, LatticeNeedsAParticleCount) {
+    auto problems = problemsOf("version = 1\n[lattice]\nrow = 5\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {":2: particles.count: missing"}));
+}
+
+TEST_F(SceneParser, StartFileIsResolvedAgainstTheSceneFolder) {
+    std::string csv = write("data/start.csv", "x,z\n0.001,0.001\n");
+    SceneSpec spec = parse("version = 1\n[start]\nfile = \"data/../data/start.csv\"\n");
+    ASSERT_TRUE(spec.start.has_value());
+    EXPECT_FALSE(spec.lattice.has_value());
+    EXPECT_EQ(fs::path(spec.start->file), fs::absolute(csv).lexically_normal());
+    EXPECT_TRUE(fs::path(spec.start->file).is_absolute());
+    EXPECT_EQ(spec.particles.count, 0); // from the file
+}
+
+TEST_F(SceneParser, MissingStartFileIsAnError) {
+    auto problems = problemsOf("version = 1\n[start]\nfile = \"nowhere.csv\"\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {":3: start.file: no such file: ", "nowhere.csv"}));
+}
+
+TEST_F(SceneParser, DiametersNeedOneEntryPerParticle) {
+    auto problems = problemsOf("version = 1\n[particles]\ncount = 3\ndiameters = [1e-3, 2e-3]\n[lattice]\nrow = 3\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {":4: particles.diameters: has 2 entries for 3 particles"}));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Container and cross-field checks
+
+TEST_F(SceneParser, LatticeThatDoesNotFitTheWidthIsAnError) {
+    // 21 particles: 20 * 1.01 mm + 1 mm = 21.2 mm > 20.2 mm; 20 fit exactly (20.19 mm).
+    auto problems = problemsOf(std::string(kMinimal) + "row = 21\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {":5: lattice.row: lattice row of 21 particles (0.0212 m) does not fit width "
+                                       "0.0202 m",
+                                       "allowed: row <= 20"}));
+    parse(std::string(kMinimal) + "row = 20\n");
+}
+
+TEST_F(SceneParser, PeriodicLatticeMustFitThePeriod) {
+    // Periodic in x: 20 * 1.01 mm = 20.2 mm fits, 21 do not.
+    parse(std::string(kMinimal) + "row = 20\n[container]\nperiodic_x = true\n");
+    auto problems = problemsOf(std::string(kMinimal) + "row = 21\n[container]\nperiodic_x = true\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"lattice.row: lattice row of 21 particles", "allowed: row <= 20"}));
+}
+
+TEST_F(SceneParser, PeriodicZLatticeMustFitTheHeight) {
+    // 10 particles in rows of 4, 3, 4 -> 3 rows of 1.01 mm * sqrt(3)/2 = 2.624 mm.
+    const std::string base = "version = 1\n[particles]\ncount = 10\n[lattice]\nrow = 4\n[container]\nperiodic_z = true\n";
+    parse(base + "height = 2.7e-3\n");
+    auto problems = problemsOf(base + "height = 2.5e-3\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {":8: container.height: lattice of 3 rows (0.00262406 m) does not fit height "
+                                       "0.0025 m"}));
+}
+
+TEST_F(SceneParser, PeriodicZNeedsAHeight) {
+    auto problems = problemsOf(std::string(kMinimal) + "[container]\nperiodic_z = true\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"container.periodic_z: needs container.height > 0"}));
+}
+
+TEST_F(SceneParser, DefaultWallsFollowPeriodicityAndHeight) {
+    auto walls = [&](const std::string& container) { return parse(std::string(kMinimal) + container).container.walls; };
+    using W = std::vector<WallSide>;
+    EXPECT_EQ(walls("[container]\nheight = 0.1\n"), (W{WallSide::Left, WallSide::Right, WallSide::Bottom, WallSide::Top}));
+    EXPECT_EQ(walls("[container]\nperiodic_x = true\n"), (W{WallSide::Bottom}));
+    EXPECT_EQ(walls("[container]\nheight = 0.1\nperiodic_z = true\n"), (W{WallSide::Left, WallSide::Right}));
+    EXPECT_EQ(walls("[container]\nwalls = [\"bottom\", \"left\"]\n"), (W{WallSide::Left, WallSide::Bottom}));
+}
+
+TEST_F(SceneParser, WallListErrorsNameTheElement) {
+    auto problems = problemsOf(std::string(kMinimal) +
+                               "[container]\nperiodic_x = true\nwalls = [\"bottom\", \"left\", \"top\", \"bottom\", \"roof\"]\n");
+    ASSERT_EQ(problems.size(), 4u);
+    EXPECT_TRUE(contains(problems[0], {"container.walls: wall \"left\" on the periodic x axis"}));
+    EXPECT_TRUE(contains(problems[1], {"container.walls: a top wall needs container.height > 0"}));
+    EXPECT_TRUE(contains(problems[2], {"container.walls: wall \"bottom\" is listed twice"}));
+    EXPECT_TRUE(contains(problems[3], {"container.walls[4]: unknown value \"roof\"",
+                                       "allowed: array of strings from \"left\", \"right\", \"bottom\", \"top\""}));
+}
+
+TEST_F(SceneParser, GravityNeedsTwoFiniteComponents) {
+    auto problems = problemsOf(std::string(kMinimal) + "[gravity]\ng = [0.0, -9.81, 0.0]\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"gravity.g: expected 2 elements, got 3"}));
+    problems = problemsOf(std::string(kMinimal) + "[gravity]\ng = [0.0, -inf]\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"gravity.g[1]: value -inf is out of range"}));
+}
+
+TEST_F(SceneParser, PerWallMaterialInheritsFromWallAfterOverrides) {
+    SceneSpec spec = parse(std::string(kMinimal) +
+                               "[material.wall]\nrestitution = 0.7\nfriction = 0.1\n"
+                               "[material.wall_left]\nfriction = 0.0\n",
+                           {parseOverride("material.wall.tangential_restitution=-0.5")});
+    EXPECT_EQ(spec.wallMaterial, (MaterialSpec{0.7, 0.1, -0.5}));
+    EXPECT_EQ(spec.wallLeftMaterial, (MaterialSpec{0.7, 0.0, -0.5}));
+    EXPECT_EQ(spec.wallRightMaterial, spec.wallMaterial);
+    EXPECT_EQ(spec.wallBottomMaterial, spec.wallMaterial);
+    EXPECT_EQ(spec.wallTopMaterial, spec.wallMaterial);
+    EXPECT_EQ(spec.particleMaterial, MaterialSpec{});
+}
+
+TEST_F(SceneParser, CellSmallerThanTheLargestDiameterIsAnError) {
+    auto problems = problemsOf(std::string(kMinimal) + "[engine]\ncell_size = 0.5e-3\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"engine.cell_size: cell 0.0005 m is smaller than the largest diameter"}));
+}
+
+// ---------------------------------------------------------------------------------------------
+// [run]
+
+TEST_F(SceneParser, RemoveBottomAtAcceptsNeverAndChecksTheDuration) {
+    EXPECT_FALSE(parse(std::string(kMinimal) + "[run]\nremove_bottom_at = \"never\"\n").run.removeBottomAt);
+    EXPECT_EQ(parse(std::string(kMinimal) + "[run]\nremove_bottom_at = 0.05\n").run.removeBottomAt, 0.05);
+    auto problems = problemsOf(std::string(kMinimal) + "[run]\nremove_bottom_at = 0.2\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"run.remove_bottom_at: value 0.2 is out of range", "[0, 0.1]"}));
+    problems = problemsOf(std::string(kMinimal) + "[run]\nremove_bottom_at = \"later\"\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"run.remove_bottom_at: unknown value \"later\""}));
+}
+
+TEST_F(SceneParser, WithoutABottomWallTheBottomIsNeverRemoved) {
+    const std::string noBottom = std::string(kMinimal) + "[container]\nwalls = [\"left\", \"right\"]\n";
+    EXPECT_FALSE(parse(noBottom).run.removeBottomAt);
+    EXPECT_FALSE(parse(noBottom + "[run]\nremove_bottom_at = \"never\"\n").run.removeBottomAt);
+    auto problems = problemsOf(noBottom + "[run]\nremove_bottom_at = 0.0\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"run.remove_bottom_at: the container has no bottom wall to remove"}));
+}
+
+TEST_F(SceneParser, DumpTimesAreSortedAndMustBeDistinct) {
+    EXPECT_EQ(parse(std::string(kMinimal) + "[run]\ndump_times = [0.05, 0, 0.1]\n").run.dumpTimes,
+              (std::vector<double>{0.0, 0.05, 0.1}));
+    auto problems = problemsOf(std::string(kMinimal) + "[run]\ndump_times = [0.05, 0.01, 0.05]\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"run.dump_times: time 0.05 is listed twice"}));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Resolved scene
+
+TEST_F(SceneParser, ResolvedSceneOfTheDefaultsRoundTrips) {
+    SceneSpec spec = parse(kMinimal);
+    std::string resolved = resolvedSceneToml(spec);
+    EXPECT_TRUE(contains(resolved, {"remove_bottom_at = 0.0", "[material.wall_top]", "stable_checks = 3"}));
+    EXPECT_EQ(parse(resolved), spec) << resolved;
+}
+
+TEST_F(SceneParser, ResolvedSceneWithEveryKeySetRoundTrips) {
+    const std::string text = R"(version = 1
+name = "full"
+seed = 1234567890123
+[particles]
+count = 3
+diameter = 0.1
+diameters = [1.1e-3, 0.30000000000000004, 1e-3]
+density = 2500
+inertia_factor = 0.5
+[lattice]
+row = 2
+gap = 0.3333333333333333
+[container]
+width = 2.0
+height = 5.0
+periodic_x = true
+periodic_z = true
+walls = []
+[gravity]
+g = [1e-300, -9.80665]
+[material.particle]
+restitution = 1
+friction = inf
+tangential_restitution = -1
+[material.wall]
+restitution = 0.25
+[material.wall_bottom]
+friction = 0.123456789012345678
+[relax]
+mode = "steady"
+duration = 0
+mean_speed = 0.1
+check_interval = 0.01
+tolerance = 0.02
+stable_checks = 5
+max_duration = 2
+bin_height = 3e-3
+[run]
+duration = 0.7
+remove_bottom_at = "never"
+tc = 0
+sample_interval = 0
+dump_times = [0.7, 0.1, 0.2]
+stall_rate = 1e9
+[engine]
+cell_size = 0.5
+resort_interval = 0
+)";
+    SceneSpec spec = parse(text);
+    std::string resolved = resolvedSceneToml(spec);
+    EXPECT_TRUE(contains(resolved, {"remove_bottom_at = \"never\"", "walls = []", "friction = inf"}));
+    SceneSpec again = parse(resolved);
+    EXPECT_EQ(again, spec) << resolved;
+    EXPECT_EQ(resolvedSceneToml(again), resolved);
+}
+
+TEST_F(SceneParser, ResolvedStartFileSceneRoundTrips) {
+    write("start.csv", "x,z\n0.001,0.001\n");
+    SceneSpec spec = parse("version = 1\n[start]\nfile = \"start.csv\"\n[container]\nwalls = [\"left\"]\n");
+    EXPECT_EQ(parse(resolvedSceneToml(spec)), spec) << resolvedSceneToml(spec);
+}
+
+// ---------------------------------------------------------------------------------------------
+// docs/scene.md stays in step with the parser
+
+/// docs/scene.md of this checkout (GRAINREEL_SOURCE_DIR from CMake; else found from this file).
+std::string schemaDoc() {
+#ifdef GRAINREEL_SOURCE_DIR
+    fs::path path = fs::path(GRAINREEL_SOURCE_DIR) / "docs" / "scene.md";
+#else
+    fs::path path = fs::path(__FILE__).parent_path().parent_path().parent_path() / "docs" / "scene.md";
+#endif
+    std::ifstream in(path);
+    EXPECT_TRUE(in.good()) << "cannot read " << path;
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+TEST_F(SceneParser, DocumentedExampleParses) {
+    std::string doc = schemaDoc();
+    std::size_t begin = doc.rfind("```toml\n");
+    ASSERT_NE(begin, std::string::npos);
+    begin += 8;
+    std::size_t end = doc.find("```", begin);
+    ASSERT_NE(end, std::string::npos);
+    SceneSpec spec = parse(doc.substr(begin, end - begin));
+    EXPECT_EQ(spec.name, "box");
+    EXPECT_EQ(spec.particles.count, 390);
+    EXPECT_EQ(spec.wallBottomMaterial.friction, 1.0);
+    EXPECT_EQ(spec.wallBottomMaterial.restitution, spec.wallMaterial.restitution);
+}
+
+TEST_F(SceneParser, DocumentsEveryResolvedKey) {
+    std::string doc = schemaDoc();
+    write("start.csv", "x,z\n0.001,0.001\n");
+    // Between them the two scenes write every key: diameters, lattice and start included.
+    std::string resolved = resolvedSceneToml(parse("version = 1\n[particles]\ncount = 2\ndiameters = [1e-3, 1e-3]\n[lattice]\n")) +
+                           resolvedSceneToml(parse("version = 1\n[start]\nfile = \"start.csv\"\n"));
+    std::istringstream lines(resolved);
+    std::string line;
+    int keys = 0;
+    while (std::getline(lines, line)) {
+        std::size_t equals = line.find(" = ");
+        if (line.empty() || line[0] == '#' || line[0] == '[' || equals == std::string::npos) continue;
+        std::string key = line.substr(0, equals);
+        EXPECT_NE(doc.find("| `" + key + "` |"), std::string::npos) << key << " is not documented in docs/scene.md";
+        ++keys;
+    }
+    EXPECT_GE(keys, 2 * 30);
+}
+
+} // namespace
+} // namespace grainreel::scene

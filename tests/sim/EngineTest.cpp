@@ -1,0 +1,271 @@
+// The event-driven engine: analytic cases, conservation laws, robustness, determinism.
+#include "sim/Engine.hpp"
+#include "sim/Flight.hpp"
+#include "sim/Preparation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+using namespace grainreel::sim;
+
+namespace {
+
+ParticleState disc(double x, double z, double vx, double vz, double d = 1.0, double m = 1.0) {
+    ParticleState p;
+    p.position = Vec2(x, z);
+    p.velocity = Vec2(vx, vz);
+    p.diameter = d;
+    p.mass = m;
+    return p;
+}
+
+EngineConfig periodicBox(double side, Material m = Material::elasticSmooth()) {
+    EngineConfig c;
+    c.boundaries.width = c.boundaries.height = side;
+    c.boundaries.periodicX = c.boundaries.periodicZ = true;
+    c.gravity = Vec2::Zero();
+    c.particleMaterial = m;
+    c.characteristicTime = 1.0;
+    return c;
+}
+
+/// n unit discs at the given area fraction on a square lattice in a periodic box.
+std::vector<ParticleState> gas(int n, double areaFraction, double& box, std::uint64_t seed = 3) {
+    const int side = static_cast<int>(std::ceil(std::sqrt(double(n))));
+    box = std::sqrt(n * std::numbers::pi / 4.0 / areaFraction);
+    const double spacing = box / side;
+    std::vector<ParticleState> ps;
+    for (int k = 0; k < n; ++k) ps.push_back(disc((k % side + 0.5) * spacing, (k / side + 0.5) * spacing, 0, 0));
+    assignRandomVelocities(ps, 1.0, seed, true);
+    return ps;
+}
+
+/// Records the wall collisions' times and post-collision velocities of particle 0.
+struct WallLog : CollisionObserver {
+    const Engine* engine = nullptr;
+    std::vector<double> times, upSpeeds;
+    void onCollision(const CollisionEvent& e) override {
+        if (e.partner >= 0) return;
+        times.push_back(e.time);
+        upSpeeds.push_back(engine->velocity(e.particle).y());
+    }
+};
+
+EngineConfig floorOnly(double restitution, double tc) {
+    EngineConfig c;
+    c.boundaries.width = 10.0;
+    c.boundaries.walls[static_cast<int>(Side::Bottom)] = Wall{true, Material{restitution, 0.0, -1.0}};
+    c.gravity = Vec2(0.0, -9.81);
+    c.tc = tc;
+    c.characteristicTime = 0.1;
+    return c;
+}
+
+} // namespace
+
+TEST(Engine, BouncingBallHeightsFallByEpsilonSquared) {
+    const double eps = 0.8;
+    Engine engine(floorOnly(eps, 0.0), {disc(5.0, 1.5, 0.0, 0.0)}, 0.0);
+    WallLog log;
+    log.engine = &engine;
+    engine.addObserver(&log);
+    // The bounces accumulate at t0 (1 + eps)/(1 - eps) = 4.06 s; stop a little before.
+    EXPECT_EQ(engine.runUntil(4.0), RunStatus::Completed);
+    ASSERT_GE(log.upSpeeds.size(), 15u);
+    for (std::size_t k = 1; k < log.upSpeeds.size(); ++k) {
+        const double ratio = std::pow(log.upSpeeds[k] / log.upSpeeds[k - 1], 2);  // apex height h = v^2 / 2g
+        EXPECT_NEAR(ratio, eps * eps, 1e-9);
+    }
+    // First impact after falling h - d/2 = 1 m.
+    EXPECT_NEAR(log.times[0], std::sqrt(2.0 / 9.81), 1e-12);
+}
+
+TEST(Engine, FreeFlightCrossesCellsOnTheParabola) {
+    // A ball thrown across a wide open box: many cell crossings, position always on the parabola.
+    EngineConfig c;
+    c.boundaries.width = 100.0;
+    c.gravity = Vec2(0.3, -9.81);
+    Engine engine(c, {disc(1.0, 50.0, 7.0, 12.0)}, 0.0);
+    engine.runUntil(3.0);
+    const Vec2 expected = flightPosition(Vec2(1.0, 50.0), Vec2(7.0, 12.0), c.gravity, 3.0);
+    EXPECT_NEAR((engine.position(0) - expected).norm(), 0.0, 1e-12);
+    EXPECT_GT(engine.counters().cellCrossings, 40u);
+}
+
+TEST(Engine, CollidesAcrossThePeriodicBoundary) {
+    // Discs of d = 0.2 at x = 0.2 and x = L - 0.2 moving apart in x meet through the boundary.
+    EngineConfig c = periodicBox(4.0);
+    Engine engine(c, {disc(0.2, 2.0, -1.0, 0.0, 0.2), disc(3.8, 2.0, 1.0, 0.0, 0.2)}, 0.0);
+    engine.runUntil(0.099);
+    EXPECT_EQ(engine.counters().collisions, 0u);
+    engine.runUntil(0.101);
+    EXPECT_EQ(engine.counters().collisions, 1u);
+    EXPECT_NEAR(engine.velocity(0).x(), 1.0, 1e-14);  // equal masses, elastic, head-on: swap
+    EXPECT_NEAR(engine.velocity(1).x(), -1.0, 1e-14);
+}
+
+TEST(Engine, ElasticSmoothGasConservesEnergyOverAMillionCollisions) {
+    double box;
+    const auto ps = gas(1000, 0.5, box);
+    Engine run(periodicBox(box), ps, 0.0);
+    const double e0 = run.energies().total();
+    const Vec2 p0 = run.momentum();
+    while (run.counters().collisions < 1000000) run.runUntil(run.now() + 10.0);
+    EXPECT_NEAR(run.energies().total() / e0 - 1.0, 0.0, 1e-9);
+    EXPECT_NEAR((run.momentum() - p0).norm(), 0.0, 1e-9);
+    EXPECT_LT(run.currentMaxOverlap(), 1e-9);
+    EXPECT_LT(run.counters().maxOverlap, 1e-9);
+}
+
+TEST(Engine, PerfectlyRoughGasConservesEnergyOverAMillionCollisions) {
+    // beta_0 = +1 and mu = inf: every contact reverses the tangential contact velocity elastically.
+    double box;
+    const auto ps = gas(1000, 0.5, box, 5);
+    Engine run(periodicBox(box, Material{1.0, kInfinity, 1.0}), ps, 0.0);
+    const double e0 = run.energies().total();
+    while (run.counters().collisions < 1000000) run.runUntil(run.now() + 10.0);
+    const Energies e = run.energies();
+    EXPECT_GT(e.rotational, 0.1 * e0);  // spin was exchanged
+    EXPECT_NEAR(e.total() / e0 - 1.0, 0.0, 1e-9);
+}
+
+TEST(Engine, DenseElasticRunHasNoOverlap) {
+    double box;
+    const auto ps = gas(2000, 0.72, box, 9);
+    Engine run(periodicBox(box), ps, 0.0);
+    while (run.counters().collisions < 500000) run.runUntil(run.now() + 1.0);
+    EXPECT_LT(run.currentMaxOverlap(), 1e-9);
+    EXPECT_LT(run.counters().maxOverlap, 1e-9);
+}
+
+TEST(Engine, ElasticPileUnderGravityConservesTotalEnergy) {
+    // Walls on four sides, gravity, elastic smooth contacts: kinetic + potential is conserved.
+    EngineConfig c;
+    c.boundaries.width = 20.2;
+    c.boundaries.height = 60.0;
+    for (Side s : kAllSides) c.boundaries.walls[static_cast<int>(s)] = Wall{true, Material::elasticSmooth()};
+    c.gravity = Vec2(0.0, -1.0);
+    c.particleMaterial = Material::elasticSmooth();
+    LatticeLayout layout;
+    layout.count = 400;
+    layout.diameter = 1.0;
+    layout.width = 20.2;
+    std::vector<ParticleState> ps;
+    for (const Vec2& r : triangularLattice(layout)) ps.push_back(disc(r.x(), r.y(), 0, 0));
+    assignRandomVelocities(ps, 1.0, 4, false);
+    Engine run(c, ps, 0.0);
+    const double e0 = run.energies().total();
+    while (run.counters().collisions + run.counters().wallCollisions < 300000) run.runUntil(run.now() + 1.0);
+    EXPECT_NEAR(run.energies().total() / e0 - 1.0, 0.0, 1e-9);
+    EXPECT_LT(run.currentMaxOverlap(), 1e-9);
+}
+
+TEST(Engine, DissipativeGasConservesMomentumAndLosesEnergy) {
+    double box;
+    const auto ps = gas(500, 0.3, box, 11);
+    EngineConfig c = periodicBox(box, Material{0.8, 0.5, 0.2});
+    c.tc = 1e-4;
+    Engine run(c, ps, 0.0);
+    const Vec2 p0 = run.momentum();
+    double e = run.energies().total();
+    for (int k = 0; k < 50; ++k) {
+        run.runUntil(run.now() + 0.05);
+        const double now = run.energies().total();
+        EXPECT_LE(now, e * (1.0 + 1e-12));
+        e = now;
+    }
+    EXPECT_LT(e, 0.5 * (0.5 * 500 * 1.0));  // cooled to below half the initial sum m v^2 / 2
+    EXPECT_NEAR((run.momentum() - p0).norm(), 0.0, 1e-10);
+}
+
+TEST(Engine, TcModelMakesRapidCollisionsElasticAndPreventsCollapse) {
+    // A strongly inelastic ball on a floor would bounce infinitely often in finite time; with the
+    // TC model bounces closer than tc are elastic, so the number of events stays finite.
+    const double tc = 1e-3;
+    Engine engine(floorOnly(0.5, tc), {disc(5.0, 1.0, 0.0, 0.0)}, 0.0);
+    WallLog log;
+    log.engine = &engine;
+    engine.addObserver(&log);
+    EXPECT_EQ(engine.runUntil(5.0), RunStatus::Completed);
+    EXPECT_GT(engine.counters().tcCollisions, 0u);
+    EXPECT_LT(engine.counters().wallCollisions, 20000u);
+    // Once elastic, the ball keeps its last bounce: intervals stop shrinking, at about tc.
+    const std::size_t n = log.times.size();
+    ASSERT_GT(n, 10u);
+    const double lastInterval = log.times[n - 1] - log.times[n - 2];
+    EXPECT_LT(lastInterval, tc);
+    EXPECT_NEAR(lastInterval, log.times[n - 2] - log.times[n - 3], 1e-9);
+}
+
+TEST(Engine, InelasticCollapseWithoutTcIsDiagnosedNotHung) {
+    Engine engine(floorOnly(0.5, 0.0), {disc(5.0, 1.0, 0.0, 0.0)}, 0.0);
+    EXPECT_EQ(engine.runUntil(5.0), RunStatus::Stalled);
+    const StallReport& report = engine.stallReport();
+    ASSERT_FALSE(report.culprits.empty());
+    EXPECT_EQ(report.culprits[0].particle, 0);
+    EXPECT_LT(report.time, 5.0);
+    EXPECT_NE(report.describe().find("#1"), std::string::npos);
+}
+
+TEST(Engine, RemovingTheBottomLetsThePileFall) {
+    // An elastic ball bouncing 1 um high on the floor; the floor goes at t = 0.5 s.
+    EngineConfig c = floorOnly(1.0, 0.0);
+    Engine engine(c, {disc(5.0, 0.5 + 1e-6, 0.0, 0.0)}, 0.0);
+    engine.schedule(0.5, [&engine] { engine.setWallPresent(Side::Bottom, false); });
+    engine.runUntil(0.5);
+    EXPECT_NEAR(engine.position(0).y(), 0.5, 2e-6);
+    EXPECT_GT(engine.counters().wallCollisions, 100u);
+    const double z = engine.position(0).y(), vz = engine.velocity(0).y();
+    engine.runUntil(1.5);
+    EXPECT_NEAR(engine.position(0).y(), z + vz - 0.5 * 9.81, 1e-12);
+}
+
+TEST(Engine, IsDeterministicAndIndependentOfQueueAndMemoryOrder) {
+    double box;
+    const auto ps = gas(900, 0.6, box, 21);
+    EngineConfig c = periodicBox(box, Material{0.9, 0.5, 0.2});
+    c.tc = 1e-3;
+    const auto finalStates = [&](auto engine) {
+        engine.runUntil(20.0);
+        return engine.states();
+    };
+    EngineConfig unsorted = c;
+    unsorted.resortInterval = 0.0;
+    const auto a = finalStates(EngineT<CalendarQueue>(c, ps, 0.0));
+    const auto b = finalStates(EngineT<CalendarQueue>(c, ps, 0.0));
+    const auto t = finalStates(EngineT<EventTree>(c, ps, 0.0));
+    const auto u = finalStates(EngineT<CalendarQueue>(unsorted, ps, 0.0));
+    for (std::size_t k = 0; k < ps.size(); ++k) {
+        EXPECT_EQ(a[k].position, b[k].position);
+        EXPECT_EQ(a[k].omega, b[k].omega);
+        EXPECT_EQ(a[k].position, t[k].position);
+        EXPECT_EQ(a[k].position, u[k].position);
+    }
+}
+
+TEST(Engine, RefusesAnOverlappingStart) {
+    EngineConfig c = periodicBox(10.0);
+    try {
+        Engine engine(c, {disc(1.0, 1.0, 0, 0), disc(5.0, 5.0, 0, 0), disc(1.5, 1.0, 0, 0)}, 0.0);
+        FAIL() << "no error";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_NE(std::string(e.what()).find("#1 and #3"), std::string::npos) << e.what();
+    }
+}
+
+TEST(Engine, RefusesAParticleOutsideTheBox) {
+    EngineConfig c = floorOnly(1.0, 0.0);
+    EXPECT_THROW(Engine(c, {disc(5.0, 0.2, 0, 0)}, 0.0), std::invalid_argument);
+}
+
+TEST(Engine, SmoothRunsDoNoRotationalWork) {
+    // mu = 0: spins stay as they were.
+    double box;
+    auto ps = gas(200, 0.4, box, 2);
+    for (auto& p : ps) p.omega = 3.0;
+    Engine run(periodicBox(box, Material{0.9, 0.0, 0.2}), ps, 0.0);
+    run.runUntil(5.0);
+    for (int k = 0; k < run.size(); ++k) EXPECT_EQ(run.omega(k), 3.0);
+}
