@@ -12,3 +12,5 @@ target_link_libraries(grainreel_app PUBLIC grainreel_sim grainreel_observe grain
 add_executable(grainreel main.cpp)
 target_link_libraries(grainreel PRIVATE grainreel_app CLI11::CLI11)
 install(TARGETS grainreel)
+# build/bin/grainreel, the path the README uses.
+set_target_properties(grainreel PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -195,8 +195,10 @@ private:
         double mass;
         double inertia;
         double lastCollision;
-        std::int32_t cellX;
+        std::int32_t cellX;     ///< cell coordinates (unbounded along open axes)
         std::int32_t cellZ;
+        std::int32_t wrappedX;  ///< the same, wrapped into the grid
+        std::int32_t wrappedZ;
         std::int32_t input;  ///< input index
     };
     struct Axis {
@@ -244,6 +246,7 @@ private:
         return dr;
     }
     void predict(int i, bool updateTree = true);
+    template <bool kPeriodic, bool kGravity> void scanNeighbours(int i, double& best, std::int32_t& partner) const;
     void predictAll();
     void setEvent(int i, double time, std::int32_t event, bool updateTree);
     void collidePair(int i, int j);
@@ -270,7 +273,6 @@ private:
 
     Axis m_axisX, m_axisZ;
     std::vector<std::int32_t> m_cellHead, m_next, m_prev;
-    std::vector<std::int32_t> m_neighbours;  ///< scratch for predict()
 
     Queue m_queue;
     std::priority_queue<Scheduled, std::vector<Scheduled>, std::greater<>> m_scheduled;
