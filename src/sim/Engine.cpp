@@ -85,7 +85,7 @@ EngineT<Queue>::EngineT(const EngineConfig& config, const std::vector<ParticleSt
         b.radius = radius;
         b.event = kNoEvent;
         b.cell = -1;
-        m_extra[k] = Extra{p.omega, p.mass, m_config.inertiaFactor * p.mass * radius * radius, -kInfinity, 0, 0, k};
+        m_extra[k] = Extra{p.omega, p.mass, m_config.inertiaFactor * p.mass * radius * radius, -kInfinity, 0, 0, 0, 0, k};
         m_slot[k] = k;
         m_totalMass += p.mass;
         m_maxDiameter = std::max(m_maxDiameter, p.diameter);
