@@ -48,10 +48,10 @@ void Progress::print(double t, std::uint64_t events, bool final) {
         char bar[kWidth + 1];
         for (int k = 0; k < kWidth; ++k) bar[k] = k < filled ? '=' : (k == filled ? '>' : ' ');
         bar[kWidth] = '\0';
-        std::fprintf(stderr, "\r%s [%s] t = %.4g s  %.3g events/s  %s %.0f s ", m_label.c_str(), bar, t, rate,
+        std::fprintf(stderr, "\r%s [%s] t = %.4g s  %.3g events/s  %s %.1f s ", m_label.c_str(), bar, t, rate,
                      final ? "took" : "ETA", final ? wall : eta);
     } else {
-        std::fprintf(stderr, "%s: t = %.4g s (%.4g to %.4g s, %3.0f%%), %.3g events/s, %s %.0f s\n", m_label.c_str(), t,
+        std::fprintf(stderr, "%s: t = %.4g s (%.4g to %.4g s, %3.0f%%), %.3g events/s, %s %.1f s\n", m_label.c_str(), t,
                      m_start, m_end, 100.0 * fraction, rate, final ? "took" : "ETA", final ? wall : eta);
     }
     std::fflush(stderr);

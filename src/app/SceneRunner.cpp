@@ -69,7 +69,7 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
         criterion.tolerance = spec.relax.tolerance;
         criterion.stableChecks = spec.relax.stableChecks;
         criterion.maxDuration = spec.relax.maxDuration;
-        criterion.binHeight = spec.relax.binHeight > 0.0 ? spec.relax.binHeight : 2.0 * dmax;
+        criterion.binHeight = spec.relax.binHeight > 0.0 ? spec.relax.binHeight : 5.0 * dmax;
         relax = sim::relaxUntilSteady(engine, criterion);
         if (!relax.steady) {
             char buf[256];

@@ -780,7 +780,7 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
     spec.relax.mode = mode.value == "steady" ? RelaxMode::Steady : RelaxMode::Fixed;
     spec.relax.duration = relax.real("duration", 0.05, nonNegative("s")).value;
     spec.relax.meanSpeed = relax.real("mean_speed", 0.05, positive("m/s")).value;
-    spec.relax.checkInterval = relax.real("check_interval", 0.005, positive("s")).value;
+    spec.relax.checkInterval = relax.real("check_interval", 0.01, positive("s")).value;
     spec.relax.tolerance = relax.real("tolerance", 0.05, positive("")).value;
     spec.relax.stableChecks = static_cast<int>(relax.integer("stable_checks", 3, {1, kIntMax}).value);
     spec.relax.maxDuration = relax.real("max_duration", 1.0, positive("s")).value;

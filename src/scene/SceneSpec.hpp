@@ -74,11 +74,11 @@ struct RelaxSpec {
     double duration = 0.05;               ///< t_r for mode Fixed; [0, inf)
     double meanSpeed = 0.05;              ///< sqrt(<v^2>) after relaxation (velocities rescaled); (0, inf); also the initial amplitude
     // mode Steady: stop when the density and energy profiles change by less than `tolerance`
-    double checkInterval = 0.005;         ///< time between profile comparisons
+    double checkInterval = 0.01;          ///< time between profile comparisons
     double tolerance = 0.05;              ///< relative L1 change of the profiles between checks
     int stableChecks = 3;                 ///< consecutive checks below tolerance
     double maxDuration = 1.0;             ///< give up (error) after this long
-    double binHeight = 0.0;               ///< profile bin height, 0 = 2 d
+    double binHeight = 0.0;               ///< profile bin height, 0 = 5 d
 
     friend bool operator==(const RelaxSpec&, const RelaxSpec&) = default;
 };

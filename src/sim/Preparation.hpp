@@ -40,11 +40,11 @@ double meanSpeed(const Engine& engine);
 /// compared with the previous interval's; steady when the relative L1 change of both,
 /// sum|p - p_prev| / sum p, stays below tolerance for stableChecks consecutive checks.
 struct SteadyCriterion {
-    double checkInterval = 0.005;
+    double checkInterval = 0.01;
     double tolerance = 0.05;
     int stableChecks = 3;
     double maxDuration = 1.0;
-    double binHeight = 2e-3;
+    double binHeight = 5e-3;
 };
 
 struct RelaxOutcome {

@@ -1,0 +1,489 @@
+// Regression tests of the application: runScene on small scenes (the paper's falling pile,
+// reduced) and the grainreel command line. Every test works in its own temporary folder.
+
+#include "app/SceneRunner.hpp"
+#include "scene/SceneParser.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <numbers>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace grainreel {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr double kG = 9.81;
+constexpr double kDiameter = 1.0e-3;
+constexpr double kDensity = 3900.0;
+constexpr double kInertiaFactor = 0.4;
+constexpr double kMeanSpeed = 0.05;
+constexpr int kCount = 200;
+
+/// Luding et al.'s Fig. 1(b) set-up (examples/paper/fig1b.toml) with 200 particles and short
+/// times, so that a run takes milliseconds.
+std::string pileScene(const std::string& dumpTimes = "[0.0, 0.01, 0.02]") {
+    return R"(version = 1
+name = "pile"
+seed = 1
+
+[particles]
+count = 200
+diameter = 1.0e-3
+density = 3900.0
+inertia_factor = 0.4
+
+[lattice]
+row = 20
+gap = 0.01
+
+[container]
+width = 20.2e-3
+
+[gravity]
+g = [0.0, -9.81]
+
+[material.particle]
+restitution = 0.9
+friction = 0.5
+tangential_restitution = 0.2
+
+[material.wall]
+restitution = 0.9
+friction = 0.5
+tangential_restitution = 0.2
+
+[relax]
+mode = "fixed"
+duration = 0.01
+mean_speed = 0.05
+
+[run]
+duration = 0.02
+remove_bottom_at = 0.0
+tc = 1.0e-5
+sample_interval = 1.0e-3
+dump_times = )" + dumpTimes + "\n";
+}
+
+/// A start-file scene: the particles come from start.csv beside the scene.
+constexpr const char* kStartScene = R"(version = 1
+name = "fromfile"
+[start]
+file = "start.csv"
+[relax]
+duration = 0.001
+[run]
+duration = 0.002
+sample_interval = 1.0e-3
+)";
+
+std::string readText(const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+/// A CSV file of numbers with a header row.
+struct Table {
+    std::vector<std::string> header;
+    std::vector<std::vector<double>> rows;
+    int column(const std::string& name) const {
+        const auto it = std::find(header.begin(), header.end(), name);
+        return it == header.end() ? -1 : static_cast<int>(it - header.begin());
+    }
+    double at(std::size_t row, const std::string& name) const { return rows.at(row).at(column(name)); }
+};
+
+Table readTable(const fs::path& path) {
+    Table table;
+    std::istringstream in(readText(path));
+    std::string line;
+    const auto split = [](const std::string& text) {
+        std::vector<std::string> cells;
+        std::istringstream row(text);
+        for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+        return cells;
+    };
+    if (std::getline(in, line)) table.header = split(line);
+    while (std::getline(in, line)) {
+        std::vector<double> row;
+        for (const std::string& cell : split(line)) row.push_back(std::strtod(cell.c_str(), nullptr));
+        EXPECT_EQ(row.size(), table.header.size()) << path << ": " << line;
+        table.rows.push_back(std::move(row));
+    }
+    return table;
+}
+
+double particleMass(double d) { return kDensity * std::numbers::pi * d * d * d / 6.0; }
+
+/// Energies of a state dump (id,x,z,vx,vz,omega,d) with the scene's density and inertia factor.
+struct DumpEnergies {
+    double translational = 0.0, rotational = 0.0, potential = 0.0;
+};
+DumpEnergies energiesOf(const Table& dump) {
+    DumpEnergies e;
+    for (std::size_t k = 0; k < dump.rows.size(); ++k) {
+        const double d = dump.at(k, "d"), m = particleMass(d);
+        const double vx = dump.at(k, "vx"), vz = dump.at(k, "vz"), w = dump.at(k, "omega");
+        e.translational += 0.5 * m * (vx * vx + vz * vz);
+        e.rotational += 0.5 * kInertiaFactor * m * 0.25 * d * d * w * w;
+        e.potential += m * kG * dump.at(k, "z");
+    }
+    return e;
+}
+
+/// Each test gets a fresh folder under the system temp folder, removed afterwards.
+class RunScene : public ::testing::Test {
+protected:
+    void SetUp() override {
+        static std::atomic<int> counter{0};
+        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+        m_dir = fs::temp_directory_path() / ("grainreel-app-" + std::string(info->name()) + "-" +
+                                             std::to_string(::getpid()) + "-" + std::to_string(counter++));
+        fs::remove_all(m_dir);
+        fs::create_directories(m_dir);
+    }
+    void TearDown() override {
+        std::error_code error;
+        fs::remove_all(m_dir, error);
+    }
+
+    fs::path scenePath() const { return m_dir / "pile.toml"; }
+
+    scene::SceneSpec parse(const std::string& text, const std::vector<scene::Override>& overrides = {}) {
+        return scene::parseSceneText(text, scenePath().string(), overrides);
+    }
+
+    /// Runs spec into dir/name as the application does (with the resolved scene).
+    app::RunReport run(const scene::SceneSpec& spec, const std::string& name = "out") {
+        app::RunOptions options;
+        options.outputDir = m_dir / name;
+        options.progress = app::ProgressStyle::Quiet;
+        options.resolvedScene = scene::resolvedSceneToml(spec);
+        return app::runScene(spec, options);
+    }
+
+    void write(const std::string& name, const std::string& text) { std::ofstream(m_dir / name) << text; }
+
+    /// Names of the files in a folder (none if it does not exist).
+    static std::set<std::string> filesIn(const fs::path& dir) {
+        std::set<std::string> names;
+        if (!fs::exists(dir)) return names;
+        for (const auto& entry : fs::directory_iterator(dir)) names.insert(entry.path().filename().string());
+        return names;
+    }
+
+    fs::path m_dir;
+};
+
+/// The message of the exception `body` throws as E; fails the test if it throws nothing or else.
+template <class E, class F> std::string messageOf(F body) {
+    try {
+        body();
+    } catch (const E& e) {
+        return e.what();
+    } catch (const std::exception& e) {
+        ADD_FAILURE() << "threw another exception: " << e.what();
+        return {};
+    }
+    ADD_FAILURE() << "threw nothing";
+    return {};
+}
+
+} // namespace
+
+TEST_F(RunScene, WritesEveryRequestedOutputAndNoTemporaryFiles) {
+    const app::RunReport report = run(parse(pileScene()));
+    EXPECT_FALSE(report.stalled);
+    EXPECT_EQ(report.outputDir, m_dir / "out");
+    const std::set<std::string> expected{"scene.resolved.toml", "summary.json", "timeseries.csv",
+                                         "state_t0.csv",        "state_t0.01.csv", "state_t0.02.csv"};
+    // Exactly these: in particular no ".name.tmp-PID" left over from the atomic write.
+    EXPECT_EQ(filesIn(m_dir / "out"), expected);
+    // The summary lists every output but itself.
+    std::set<std::string> listed{"summary.json"};
+    for (const auto& name : report.summary["outputs"]) listed.insert(name.get<std::string>());
+    EXPECT_EQ(listed, expected);
+}
+
+TEST_F(RunScene, SummaryAgreesWithTimeSeriesAndStateDumps) {
+    run(parse(pileScene()));
+    const fs::path out = m_dir / "out";
+    const auto summary = nlohmann::json::parse(readText(out / "summary.json"));
+    EXPECT_EQ(summary["status"], "completed");
+    EXPECT_EQ(summary["n_particles"], kCount);
+
+    const Table series = readTable(out / "timeseries.csv");
+    ASSERT_EQ(series.rows.size(), 21u);  // t = 0 and every 1 ms up to 20 ms
+    const std::size_t last = series.rows.size() - 1;
+    EXPECT_EQ(series.at(0, "t"), 0.0);
+    EXPECT_EQ(series.at(last, "t"), summary["sim_time"].get<double>());
+    EXPECT_EQ(series.at(last, "collisions"), summary["collisions"].get<double>());
+    EXPECT_EQ(series.at(last, "wall_collisions"), summary["wall_collisions"].get<double>());
+    // Both print every double so that it reads back exactly.
+    EXPECT_EQ(series.at(last, "e_trans"), summary["e_trans"].get<double>());
+    EXPECT_EQ(series.at(last, "e_rot"), summary["e_rot"].get<double>());
+    EXPECT_EQ(series.at(last, "e_pot"), summary["e_pot"].get<double>());
+    EXPECT_EQ(series.at(0, "e_trans"), summary["e_trans_initial"].get<double>());
+    EXPECT_EQ(series.at(0, "e_rot"), summary["e_rot_initial"].get<double>());
+    EXPECT_EQ(series.at(0, "e_pot"), summary["e_pot_initial"].get<double>());
+    EXPECT_GT(summary["collisions"].get<double>(), 0.0);
+
+    // The dumps: one row per particle, ids 1..N in order, energies those of the summary.
+    for (const char* name : {"state_t0.csv", "state_t0.01.csv", "state_t0.02.csv"}) {
+        const Table dump = readTable(out / name);
+        EXPECT_EQ(dump.header, (std::vector<std::string>{"id", "x", "z", "vx", "vz", "omega", "d"})) << name;
+        ASSERT_EQ(dump.rows.size(), static_cast<std::size_t>(kCount)) << name;
+        for (int k = 0; k < kCount; ++k) EXPECT_EQ(dump.at(k, "id"), k + 1) << name;
+    }
+    const auto near = [](double a, double b) { return std::abs(a - b) <= 1e-12 * std::max(std::abs(a), std::abs(b)); };
+    const DumpEnergies start = energiesOf(readTable(out / "state_t0.csv"));
+    EXPECT_PRED2(near, start.translational, summary["e_trans_initial"].get<double>());
+    EXPECT_PRED2(near, start.potential, summary["e_pot_initial"].get<double>());
+    const DumpEnergies end = energiesOf(readTable(out / "state_t0.02.csv"));
+    EXPECT_PRED2(near, end.translational, summary["e_trans"].get<double>());
+    EXPECT_PRED2(near, end.rotational, summary["e_rot"].get<double>());
+    EXPECT_PRED2(near, end.potential, summary["e_pot"].get<double>());
+}
+
+TEST_F(RunScene, ResolvedSceneParsesBackToTheSameScene) {
+    // Overrides make the scene differ from the text; the resolved file must carry them.
+    const scene::SceneSpec spec =
+        parse(pileScene(), {{"seed", "7"}, {"material.wall_left.friction", "0.3"}, {"run.tc", "2.0e-5"}});
+    run(spec);
+    const std::string resolved = readText(m_dir / "out" / "scene.resolved.toml");
+    EXPECT_EQ(resolved, scene::resolvedSceneToml(spec));
+    EXPECT_EQ(scene::parseSceneText(resolved, spec.sourcePath), spec);
+}
+
+TEST_F(RunScene, SameSceneAndSeedGiveByteIdenticalOutputs) {
+    const scene::SceneSpec spec = parse(pileScene());
+    run(spec, "a");
+    run(spec, "b");
+    for (const char* name : {"timeseries.csv", "state_t0.csv", "state_t0.01.csv", "state_t0.02.csv"}) {
+        const std::string a = readText(m_dir / "a" / name);
+        EXPECT_FALSE(a.empty()) << name;
+        EXPECT_TRUE(a == readText(m_dir / "b" / name)) << name << " differs between two identical runs";
+    }
+}
+
+TEST_F(RunScene, DifferentSeedGivesDifferentOutputs) {
+    run(parse(pileScene()), "a");
+    run(parse(pileScene(), {{"seed", "2"}}), "b");
+    for (const char* name : {"timeseries.csv", "state_t0.csv", "state_t0.01.csv", "state_t0.02.csv"})
+        EXPECT_FALSE(readText(m_dir / "a" / name) == readText(m_dir / "b" / name)) << name;
+}
+
+TEST_F(RunScene, FallingPileNeverGainsEnergy) {
+    // After t = 0 the walls are still and every contact is dissipative or elastic (Luding et al.,
+    // Eq. 1-3; the TC model only makes contacts elastic), and flights conserve kinetic + potential
+    // energy: the total may only fall.
+    run(parse(pileScene()));
+    const Table series = readTable(m_dir / "out" / "timeseries.csv");
+    double scale = 0.0;
+    for (std::size_t k = 0; k < series.rows.size(); ++k)
+        scale = std::max(scale, series.at(k, "e_trans") + series.at(k, "e_rot") + std::abs(series.at(k, "e_pot")));
+    const auto total = [&](std::size_t k) { return series.at(k, "e_trans") + series.at(k, "e_rot") + series.at(k, "e_pot"); };
+    for (std::size_t k = 1; k < series.rows.size(); ++k)
+        EXPECT_LE(total(k), total(k - 1) + 1e-12 * scale) << "at t = " << series.at(k, "t");
+    EXPECT_LT(total(series.rows.size() - 1), total(0));  // and it does dissipate
+}
+
+TEST_F(RunScene, PileFallsNoFasterThanFreeFallFromItsStartSpeeds) {
+    // The bottom goes at t = 0. Pushed by the pile's weight, the bottom layer may outrun free fall
+    // from rest, but not by more than a speed far above the thermal one: the lowest centre obeys
+    // z_min(t) >= z_min(0) - v_max t - g t^2 / 2 with v_max = 10 x relax.mean_speed. The centre of
+    // mass obeys the sharper z_cm(t) >= z_cm(0) + v_cm(0) t - g t^2 / 2 (the side walls' friction
+    // only holds the pile back), and it does fall.
+    run(parse(pileScene()));
+    const Table start = readTable(m_dir / "out" / "state_t0.csv");
+    const double vMax = 10.0 * kMeanSpeed;
+    const auto lowest = [](const Table& dump) {
+        double z = INFINITY;
+        for (std::size_t k = 0; k < dump.rows.size(); ++k) z = std::min(z, dump.at(k, "z"));
+        return z;
+    };
+    const auto centre = [](const Table& dump, const char* column) {  // equal masses
+        double sum = 0.0;
+        for (std::size_t k = 0; k < dump.rows.size(); ++k) sum += dump.at(k, column);
+        return sum / dump.rows.size();
+    };
+    for (std::size_t k = 0; k < start.rows.size(); ++k)
+        ASSERT_LE(std::hypot(start.at(k, "vx"), start.at(k, "vz")), vMax);  // the bound's premise
+    const double zMin0 = lowest(start), zCm0 = centre(start, "z"), vCm0 = centre(start, "vz");
+    for (double t : {0.01, 0.02}) {
+        char name[32];
+        std::snprintf(name, sizeof name, "state_t%g.csv", t);
+        const Table dump = readTable(m_dir / "out" / name);
+        const double fall = 0.5 * kG * t * t;
+        EXPECT_GE(lowest(dump), zMin0 - vMax * t - fall - 1e-9) << "t = " << t;
+        EXPECT_GE(centre(dump, "z"), zCm0 + vCm0 * t - fall - 1e-9) << "t = " << t;
+        EXPECT_LT(centre(dump, "z"), zCm0 - 0.5 * fall) << "t = " << t << ": the pile did not fall";
+    }
+}
+
+TEST_F(RunScene, VerticalMomentumChangesOnlyByWeightAndSideWallFriction) {
+    // Newton for the whole pile once the bottom has gone: dP_z = -M g dt + the side walls'
+    // vertical impulse, which the series records as -(wall_*_tangential) per interval. Friction
+    // opposes the fall, so P_z(t) >= P_z(0) - M g t.
+    run(parse(pileScene()));
+    const Table series = readTable(m_dir / "out" / "timeseries.csv");
+    ASSERT_EQ(series.column("wall_bottom_normal"), -1);  // removed at t = 0, before the first row
+    ASSERT_GE(series.column("wall_left_tangential"), 0);
+    ASSERT_GE(series.column("wall_right_tangential"), 0);
+    const double mass = kCount * particleMass(kDiameter);
+    const double pz0 = series.at(0, "momentum_z");
+    for (std::size_t k = 1; k < series.rows.size(); ++k) {
+        const double t = series.at(k, "t"), dt = t - series.at(k - 1, "t");
+        const double walls = -(series.at(k, "wall_left_tangential") + series.at(k, "wall_right_tangential"));
+        const double dp = series.at(k, "momentum_z") - series.at(k - 1, "momentum_z");
+        EXPECT_NEAR(dp, -mass * kG * dt + walls, 1e-9 * mass * kG * dt) << "interval ending at t = " << t;
+        EXPECT_GE(series.at(k, "momentum_z") - pz0, -mass * kG * t * (1.0 + 1e-9)) << "t = " << t;
+    }
+}
+
+TEST_F(RunScene, OverlappingStartFileIsRejectedNamingBothParticlesAndWritesNothing) {
+    // #1 is clear of the others; #2 and #3 are 0.5 d apart.
+    write("start.csv", "x,z\n0.002,0.001\n0.010,0.001\n0.0105,0.001\n");
+    const scene::SceneSpec spec = scene::parseSceneText(kStartScene, (m_dir / "scene.toml").string());
+    const std::string message = messageOf<std::invalid_argument>([&] { run(spec); });
+    EXPECT_NE(message.find("#2"), std::string::npos) << message;
+    EXPECT_NE(message.find("#3"), std::string::npos) << message;
+    EXPECT_EQ(message.find("#1"), std::string::npos) << message;
+    EXPECT_TRUE(filesIn(m_dir / "out").empty());
+}
+
+TEST_F(RunScene, MalformedNumberInStartFileNamesFileAndLine) {
+    write("start.csv", "x,z\n0.002,0.001\n0.010,1.0e-3x\n");
+    const scene::SceneSpec spec = scene::parseSceneText(kStartScene, (m_dir / "scene.toml").string());
+    const std::string message = messageOf<std::runtime_error>([&] { run(spec); });
+    EXPECT_NE(message.find(spec.start->file + ":3:"), std::string::npos) << message;
+    EXPECT_NE(message.find("1.0e-3x"), std::string::npos) << message;
+    EXPECT_TRUE(filesIn(m_dir / "out").empty());
+}
+
+TEST_F(RunScene, UnwritableOutputFolderIsReportedWithItsPath) {
+    write("plain-file", "not a folder\n");
+    app::RunOptions options;
+    options.outputDir = m_dir / "plain-file" / "out";
+    const scene::SceneSpec spec = parse(pileScene());
+    const std::string message = messageOf<std::runtime_error>([&] { app::runScene(spec, options); });
+    EXPECT_NE(message.find(options.outputDir.string()), std::string::npos) << message;
+}
+
+TEST_F(RunScene, RelaxationThatNeverSettlesLeavesNoFiles) {
+    // The error comes after the output folder was opened: the temporary files must go.
+    const scene::SceneSpec spec = parse(pileScene(), {{"relax.mode", "\"steady\""},
+                                                      {"relax.tolerance", "1e-12"},
+                                                      {"relax.max_duration", "0.02"}});
+    const std::string message = messageOf<std::runtime_error>([&] { run(spec); });
+    EXPECT_NE(message.find("relax.max_duration"), std::string::npos) << message;
+    EXPECT_TRUE(filesIn(m_dir / "out").empty());
+}
+
+// DISABLED: fails today (see the report on SceneRunner.cpp's sample schedule). With
+// run.duration = 0.009 and sample_interval = 0.001 the last sample is scheduled at
+// 9 * 0.001 = 0.009000000000000001 > 0.009, after the run's end, so timeseries.csv stops at
+// t = 0.008 and the summary's last millisecond is in no row.
+TEST_F(RunScene, DISABLED_TimeSeriesEndsAtRunDurationWhateverTheRounding) {
+    run(parse(pileScene("[]"), {{"run.duration", "0.009"}}));
+    const auto summary = nlohmann::json::parse(readText(m_dir / "out" / "summary.json"));
+    const Table series = readTable(m_dir / "out" / "timeseries.csv");
+    ASSERT_EQ(series.rows.size(), 10u);
+    EXPECT_EQ(series.at(9, "t"), summary["sim_time"].get<double>());
+    EXPECT_EQ(series.at(9, "collisions"), summary["collisions"].get<double>());
+}
+
+// ---------------------------------------------------------------------------------------------
+// The command line, run as a separate process.
+
+namespace {
+
+struct Outcome {
+    int status = -1;
+    std::string out, err;
+};
+
+class Cli : public RunScene {
+protected:
+    /// Runs `grainreel ARGS` in the test's folder, capturing stdout and stderr.
+    Outcome grainreel(const std::string& args) {
+        const std::string command = "cd '" + m_dir.string() + "' && '" + GRAINREEL_BINARY + "' " + args +
+                                    " >stdout.txt 2>stderr.txt";
+        const int raw = std::system(command.c_str());
+        Outcome o;
+        o.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+        o.out = readText(m_dir / "stdout.txt");
+        o.err = readText(m_dir / "stderr.txt");
+        return o;
+    }
+};
+
+} // namespace
+
+TEST_F(Cli, CheckAcceptsThePaperScene) {
+    const Outcome o = grainreel("check '" GRAINREEL_SOURCE_DIR "/examples/paper/fig1b.toml'");
+    EXPECT_EQ(o.status, 0) << o.err;
+    EXPECT_NE(o.out.find("fig1b"), std::string::npos) << o.out;
+}
+
+TEST_F(Cli, QuietRunPrintsNothingAndAppliesOverrides) {
+    write("pile.toml", pileScene("[0.0]"));
+    const Outcome o = grainreel("run pile.toml -o result --set run.duration=0.005 --set relax.duration=0.001 --quiet");
+    EXPECT_EQ(o.status, 0) << o.err;
+    EXPECT_EQ(o.out, "");
+    EXPECT_EQ(o.err, "");
+    const auto summary = nlohmann::json::parse(readText(m_dir / "result" / "summary.json"));
+    EXPECT_EQ(summary["sim_time"].get<double>(), 0.005);
+    EXPECT_EQ(summary["relax_duration"].get<double>(), 0.001);
+    EXPECT_TRUE(fs::exists(m_dir / "result" / "state_t0.csv"));
+}
+
+TEST_F(Cli, SceneWithTwoBadKeysExitsOneNamingBothWithFileAndLine) {
+    write("bad.toml", "version = 1\n[particles]\ncount = 200\ncolour = \"red\"\n[lattice]\n[run]\nduraton = 0.1\n");
+    const Outcome o = grainreel("run bad.toml -o result --quiet");
+    EXPECT_EQ(o.status, 1);
+    EXPECT_NE(o.err.find("bad.toml:4: particles.colour"), std::string::npos) << o.err;
+    EXPECT_NE(o.err.find("bad.toml:7: run.duraton"), std::string::npos) << o.err;
+    EXPECT_FALSE(fs::exists(m_dir / "result"));
+}
+
+TEST_F(Cli, RunHelpExitsZeroAndDescribesSet) {
+    const Outcome o = grainreel("run --help");
+    EXPECT_EQ(o.status, 0) << o.err;
+    EXPECT_NE(o.out.find("--set"), std::string::npos) << o.out;
+}
+
+TEST_F(Cli, TopLevelHelpExitsZeroAndListsSubcommands) {
+    const Outcome o = grainreel("--help");
+    EXPECT_EQ(o.status, 0) << o.err;
+    for (const char* word : {"run", "check", "bench"}) EXPECT_NE(o.out.find(word), std::string::npos) << word;
+}
+
+// DISABLED: fails today: the top-level help lists the subcommands only, and a user who reads
+// `grainreel --help` never learns about --set (see the report on src/app/main.cpp).
+TEST_F(Cli, DISABLED_TopLevelHelpMentionsSet) {
+    const Outcome o = grainreel("--help");
+    EXPECT_EQ(o.status, 0) << o.err;
+    EXPECT_NE(o.out.find("--set"), std::string::npos) << o.out;
+}
+
+} // namespace grainreel
