@@ -27,6 +27,8 @@ OutputFiles::~OutputFiles() {
 }
 
 std::ofstream& OutputFiles::open(const std::string& name) {
+    for (const Entry& e : m_entries)
+        if (e.name == name) throw std::logic_error("OutputFiles::open: " + name + " opened twice");
     Entry e;
     e.name = name;
     e.temporary = m_dir / ("." + name + ".tmp-" + std::to_string(::getpid()));

@@ -5,6 +5,8 @@
 #include "observe/TimeSeries.hpp"
 #include "sim/Preparation.hpp"
 
+#include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -31,10 +33,12 @@ bool runWithProgress(sim::Engine& engine, double endTime, Progress& progress) {
     return true;
 }
 
+/// state_t<T>.csv with the shortest digits that read back as t, so distinct times get
+/// distinct names.
 std::string dumpName(double t) {
     char buf[64];
-    std::snprintf(buf, sizeof buf, "state_t%.9g.csv", t);
-    return buf;
+    const auto result = std::to_chars(buf, buf + sizeof buf, t);
+    return "state_t" + std::string(buf, result.ptr) + ".csv";
 }
 
 } // namespace
@@ -105,8 +109,9 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
         engine.addObserver(series.get());
         series->sample();  // t = 0 (its pressure column is 0: no interval yet)
         const auto samples = static_cast<long>(std::floor(spec.run.duration / spec.run.sampleInterval * (1.0 + 1e-12)));
+        // k * interval may round past the end (0.009 = 9 x 0.001 + 1 ulp): clamp to it.
         for (long k = 1; k <= samples; ++k)
-            engine.schedule(k * spec.run.sampleInterval, [&series] { series->sample(); });
+            engine.schedule(std::min(k * spec.run.sampleInterval, spec.run.duration), [&series] { series->sample(); });
     }
     // Dumps are kept in memory until the end, so a stalled run writes only those it reached.
     std::vector<std::pair<std::string, std::string>> dumps;

@@ -28,6 +28,12 @@ int main(int argc, char** argv) {
     CLI::App cli{"grainreel: event-driven (ED) hard-sphere simulations of dense granular flow,\n"
                  "after Luding, Duran, Clement & Rajchenbach. Scenes are TOML files (docs/scene.md)."};
     cli.require_subcommand(1);
+    cli.footer("Examples:\n"
+               "  grainreel run examples/paper/fig1b.toml\n"
+               "  grainreel run SCENE [-o DIR] [--set key.path=value]... [--quiet]\n"
+               "  grainreel check SCENE --set material.particle.restitution=0.8\n"
+               "  grainreel bench --sizes 1000,10000\n"
+               "'grainreel run --help' lists the outputs; docs/scene.md every scene key.");
     cli.set_version_flag("--version", "grainreel 0.1.0");
 
     std::string scenePath, outputDir;

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -355,7 +356,7 @@ TEST_F(RunScene, VerticalMomentumChangesOnlyByWeightAndSideWallFriction) {
         const double t = series.at(k, "t"), dt = t - series.at(k - 1, "t");
         const double walls = -(series.at(k, "wall_left_tangential") + series.at(k, "wall_right_tangential"));
         const double dp = series.at(k, "momentum_z") - series.at(k - 1, "momentum_z");
-        EXPECT_NEAR(dp, -mass * kG * dt + walls, 1e-9 * mass * kG * dt) << "interval ending at t = " << t;
+        EXPECT_NEAR(dp, -mass * kG * dt + walls, 1e-11 * mass * kG * dt) << "interval ending at t = " << t;
         EXPECT_GE(series.at(k, "momentum_z") - pz0, -mass * kG * t * (1.0 + 1e-9)) << "t = " << t;
     }
 }
@@ -399,17 +400,30 @@ TEST_F(RunScene, RelaxationThatNeverSettlesLeavesNoFiles) {
     EXPECT_TRUE(filesIn(m_dir / "out").empty());
 }
 
-// DISABLED: fails today (see the report on SceneRunner.cpp's sample schedule). With
-// run.duration = 0.009 and sample_interval = 0.001 the last sample is scheduled at
-// 9 * 0.001 = 0.009000000000000001 > 0.009, after the run's end, so timeseries.csv stops at
-// t = 0.008 and the summary's last millisecond is in no row.
-TEST_F(RunScene, DISABLED_TimeSeriesEndsAtRunDurationWhateverTheRounding) {
+// With run.duration = 0.009 and sample_interval = 0.001, 9 * 0.001 = 0.009000000000000001 lies
+// past the end: the last sample must still be taken, at the end.
+TEST_F(RunScene, TimeSeriesEndsAtRunDurationWhateverTheRounding) {
     run(parse(pileScene("[]"), {{"run.duration", "0.009"}}));
     const auto summary = nlohmann::json::parse(readText(m_dir / "out" / "summary.json"));
     const Table series = readTable(m_dir / "out" / "timeseries.csv");
     ASSERT_EQ(series.rows.size(), 10u);
     EXPECT_EQ(series.at(9, "t"), summary["sim_time"].get<double>());
     EXPECT_EQ(series.at(9, "collisions"), summary["collisions"].get<double>());
+}
+
+// Dump times that differ only beyond 9 significant digits must still get a file each (or an
+// error that leaves nothing behind).
+TEST_F(RunScene, DumpTimesThatPrintAlikeGiveOneFileEachOrAnErrorThatWritesNothing) {
+    const scene::SceneSpec spec = parse(pileScene("[0.01, 0.0100000000001]"));
+    try {
+        run(spec);
+    } catch (const std::exception& e) {
+        EXPECT_TRUE(filesIn(m_dir / "out").empty()) << "failed (" << e.what() << ") but left files behind";
+        return;
+    }
+    const std::set<std::string> files = filesIn(m_dir / "out");
+    EXPECT_EQ(std::count_if(files.begin(), files.end(), [](const std::string& f) { return f.starts_with("state_t"); }),
+              2);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -478,9 +492,8 @@ TEST_F(Cli, TopLevelHelpExitsZeroAndListsSubcommands) {
     for (const char* word : {"run", "check", "bench"}) EXPECT_NE(o.out.find(word), std::string::npos) << word;
 }
 
-// DISABLED: fails today: the top-level help lists the subcommands only, and a user who reads
-// `grainreel --help` never learns about --set (see the report on src/app/main.cpp).
-TEST_F(Cli, DISABLED_TopLevelHelpMentionsSet) {
+// A user who reads only `grainreel --help` learns about --set.
+TEST_F(Cli, TopLevelHelpMentionsSet) {
     const Outcome o = grainreel("--help");
     EXPECT_EQ(o.status, 0) << o.err;
     EXPECT_NE(o.out.find("--set"), std::string::npos) << o.out;
