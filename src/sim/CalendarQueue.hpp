@@ -23,10 +23,7 @@ public:
 
     void reset(int leafCount) {
         m_leafCount = leafCount;
-        m_time.assign(leafCount, kInfinity);
-        m_slot.assign(leafCount, kNone);
-        m_next.assign(leafCount, -1);
-        m_prev.assign(leafCount, -1);
+        m_leaves.assign(leafCount, Leaf{});
         m_bucketCount = 16;
         while (m_bucketCount < 2 * static_cast<std::int64_t>(leafCount)) m_bucketCount <<= 1;
         m_head.assign(m_bucketCount, -1);
@@ -36,11 +33,11 @@ public:
     }
 
     int leafCount() const { return m_leafCount; }
-    double time(int leaf) const { return m_time[leaf]; }
+    double time(int leaf) const { return m_leaves[leaf].time; }
 
     void update(int leaf, double time) {
         unlink(leaf);
-        m_time[leaf] = time;
+        m_leaves[leaf].time = time;
         link(leaf);
         if (!m_minValid) return;
         if (leaf == m_minLeaf) {
@@ -56,10 +53,10 @@ public:
         double earliest = kInfinity, sum = 0.0;
         int finite = 0;
         for (int i = 0; i < m_leafCount; ++i) {
-            m_time[i] = timeOf(i);
-            if (std::isfinite(m_time[i])) {
-                earliest = std::min(earliest, m_time[i]);
-                sum += m_time[i];
+            const double t = m_leaves[i].time = timeOf(i);
+            if (std::isfinite(t)) {
+                earliest = std::min(earliest, t);
+                sum += t;
                 ++finite;
             }
         }
@@ -89,40 +86,41 @@ private:
     static constexpr double kMaxEmptyPerSearch = 6.0;
 
     void link(int leaf) {
-        const double t = m_time[leaf];
+        Leaf& l = m_leaves[leaf];
+        const double t = l.time;
         if (!std::isfinite(t)) {
-            m_slot[leaf] = kNone;
+            l.slot = kNone;
             return;
         }
         const double rel = (t - m_origin) / m_width;
         std::int32_t* head;
         if (rel >= static_cast<double>(m_windowEnd)) {
-            m_slot[leaf] = kOverflow;
+            l.slot = kOverflow;
             head = &m_overflow;
         } else {
             // Earlier than the current bucket (round-off): file it in the current one, which the
             // search scans in full, so it is still found first.
             const std::int64_t bucket = rel < static_cast<double>(m_current) ? m_current : static_cast<std::int64_t>(rel);
             const auto slot = static_cast<std::int32_t>(bucket & (m_bucketCount - 1));
-            m_slot[leaf] = slot;
+            l.slot = slot;
             head = &m_head[slot];
             ++m_inWindow;
         }
-        m_prev[leaf] = -1;
-        m_next[leaf] = *head;
-        if (*head >= 0) m_prev[*head] = leaf;
+        l.prev = -1;
+        l.next = *head;
+        if (*head >= 0) m_leaves[*head].prev = leaf;
         *head = leaf;
     }
 
     void unlink(int leaf) {
-        const std::int32_t slot = m_slot[leaf];
-        if (slot == kNone) return;
-        std::int32_t& head = (slot == kOverflow) ? m_overflow : m_head[slot];
-        if (slot != kOverflow) --m_inWindow;
-        if (m_prev[leaf] >= 0) m_next[m_prev[leaf]] = m_next[leaf];
-        else head = m_next[leaf];
-        if (m_next[leaf] >= 0) m_prev[m_next[leaf]] = m_prev[leaf];
-        m_slot[leaf] = kNone;
+        Leaf& l = m_leaves[leaf];
+        if (l.slot == kNone) return;
+        std::int32_t& head = (l.slot == kOverflow) ? m_overflow : m_head[l.slot];
+        if (l.slot != kOverflow) --m_inWindow;
+        if (l.prev >= 0) m_leaves[l.prev].next = l.next;
+        else head = l.next;
+        if (l.next >= 0) m_leaves[l.next].prev = l.prev;
+        l.slot = kNone;
     }
 
     void rebuild(double origin) {
@@ -141,8 +139,8 @@ private:
     void nextWindow() {
         m_windowEnd += m_bucketCount;
         for (std::int32_t i = m_overflow, next; i >= 0; i = next) {
-            next = m_next[i];
-            if ((m_time[i] - m_origin) / m_width < static_cast<double>(m_windowEnd)) {
+            next = m_leaves[i].next;
+            if ((m_leaves[i].time - m_origin) / m_width < static_cast<double>(m_windowEnd)) {
                 unlink(i);
                 link(i);
             }
@@ -176,7 +174,8 @@ private:
                 }
                 // Nothing left in this window: jump straight to the earliest overflow event.
                 double earliest = kInfinity;
-                for (std::int32_t i = m_overflow; i >= 0; i = m_next[i]) earliest = std::min(earliest, m_time[i]);
+                for (std::int32_t i = m_overflow; i >= 0; i = m_leaves[i].next)
+                    earliest = std::min(earliest, m_leaves[i].time);
                 const auto bucket = static_cast<std::int64_t>((earliest - m_origin) / m_width);
                 if (bucket > m_current + 4 * m_bucketCount) {
                     rebuild(earliest);  // far ahead: restart the calendar there
@@ -190,9 +189,9 @@ private:
             const auto slot = static_cast<std::int32_t>(m_current & (m_bucketCount - 1));
             std::int32_t best = -1;
             double bestTime = kInfinity;
-            for (std::int32_t i = m_head[slot]; i >= 0; i = m_next[i]) {
+            for (std::int32_t i = m_head[slot]; i >= 0; i = m_leaves[i].next) {
                 ++m_scanned;
-                const double t = m_time[i];
+                const double t = m_leaves[i].time;
                 if (t < bestTime || (t == bestTime && i < best)) {
                     best = i;
                     bestTime = t;
@@ -209,9 +208,15 @@ private:
         }
     }
 
+    /// A leaf's time and links share a cache line: an update touches one line per leaf.
+    struct Leaf {
+        double time = kInfinity;
+        std::int32_t slot = kNone;
+        std::int32_t next = -1;
+        std::int32_t prev = -1;
+    };
     int m_leafCount = 0;
-    std::vector<double> m_time;
-    std::vector<std::int32_t> m_slot, m_next, m_prev;
+    std::vector<Leaf> m_leaves;
     std::vector<std::int32_t> m_head;
     std::int32_t m_overflow = -1;
     std::int64_t m_bucketCount = 16;
