@@ -31,6 +31,9 @@ grainreel_require_package(tomlplusplus libtomlplusplus-dev)
 grainreel_require_package(nlohmann_json nlohmann-json3-dev)
 grainreel_require_package(CLI11 libcli11-dev)
 
+find_package(Threads REQUIRED)
+
+add_subdirectory(render)
 add_subdirectory(src/sim)
 add_subdirectory(src/observe)
 add_subdirectory(src/scene)

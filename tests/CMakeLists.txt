@@ -11,5 +11,7 @@ function(grainreel_add_test name)
 endfunction()
 
 add_subdirectory(sim)
+add_subdirectory(observe)
 add_subdirectory(scene)
 add_subdirectory(app)
+add_subdirectory(render)

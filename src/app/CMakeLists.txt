@@ -1,13 +1,16 @@
 # The app layer: parse -> build -> wire -> run. Thin on purpose.
 add_library(grainreel_app STATIC
   Bench.cpp
+  Compare.cpp
   OutputFiles.cpp
+  Pictures.cpp
   Progress.cpp
   SceneBuilder.cpp
   SceneRunner.cpp
 )
 target_include_directories(grainreel_app PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(grainreel_app PUBLIC grainreel_sim grainreel_observe grainreel_scene nlohmann_json::nlohmann_json)
+target_link_libraries(grainreel_app PUBLIC grainreel_sim grainreel_observe grainreel_scene grainreel_render
+  nlohmann_json::nlohmann_json Threads::Threads)
 
 add_executable(grainreel main.cpp)
 target_link_libraries(grainreel PRIVATE grainreel_app CLI11::CLI11)

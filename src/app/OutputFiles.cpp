@@ -22,7 +22,7 @@ OutputFiles::~OutputFiles() {
     for (Entry& e : m_entries) {
         e.stream.reset();
         std::error_code ec;
-        fs::remove(e.temporary, ec);
+        fs::remove_all(e.temporary, ec);
     }
 }
 
@@ -39,8 +39,28 @@ std::ofstream& OutputFiles::open(const std::string& name) {
     return *m_entries.back().stream;
 }
 
+fs::path OutputFiles::reservePath(const std::string& name, bool directory) {
+    for (const Entry& e : m_entries)
+        if (e.name == name) throw std::logic_error("OutputFiles::reservePath: " + name + " reserved twice");
+    Entry e;
+    e.name = name;
+    e.temporary = m_dir / ("." + name + ".tmp-" + std::to_string(::getpid()));
+    if (directory) {
+        std::error_code ec;
+        fs::create_directories(e.temporary, ec);
+        if (ec) throw std::runtime_error("cannot create " + (m_dir / name).string() + ": " + ec.message());
+    }
+    m_entries.push_back(std::move(e));
+    return m_entries.back().temporary;
+}
+
 void OutputFiles::commit() {
     for (Entry& e : m_entries) {
+        if (!e.stream) {
+            if (!fs::exists(e.temporary))
+                throw std::runtime_error("cannot write " + (m_dir / e.name).string() + ": it was never written");
+            continue;
+        }
         errno = 0;
         e.stream->flush();
         e.stream->close();
@@ -50,6 +70,7 @@ void OutputFiles::commit() {
     }
     for (Entry& e : m_entries) {
         std::error_code ec;
+        if (fs::is_directory(e.temporary) && fs::exists(m_dir / e.name)) fs::remove_all(m_dir / e.name, ec);
         fs::rename(e.temporary, m_dir / e.name, ec);
         if (ec) throw std::runtime_error("cannot write " + (m_dir / e.name).string() + ": " + ec.message());
     }

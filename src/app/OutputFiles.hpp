@@ -23,6 +23,10 @@ public:
     /// Opens dir/name for writing, under a temporary name until commit().
     std::ofstream& open(const std::string& name);
 
+    /// A temporary path for dir/name that someone else writes (a movie, a folder of frames);
+    /// renamed into place by commit(), removed if the run fails.
+    std::filesystem::path reservePath(const std::string& name, bool directory = false);
+
     /// Closes every file, checks that each was written in full (else throws, naming the file
     /// and the system's reason, e.g. "No space left on device") and renames them into place.
     void commit();
@@ -31,7 +35,7 @@ private:
     struct Entry {
         std::string name;
         std::filesystem::path temporary;
-        std::unique_ptr<std::ofstream> stream;
+        std::unique_ptr<std::ofstream> stream;  ///< null for a reserved path
     };
     std::filesystem::path m_dir;
     std::vector<Entry> m_entries;

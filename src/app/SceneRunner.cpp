@@ -1,6 +1,7 @@
 #include "app/SceneRunner.hpp"
 
 #include "app/OutputFiles.hpp"
+#include "app/Pictures.hpp"
 #include "app/SceneBuilder.hpp"
 #include "observe/TimeSeries.hpp"
 #include "sim/Preparation.hpp"
@@ -11,6 +12,8 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <functional>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 
@@ -40,6 +43,185 @@ std::string dumpName(double t) {
     const auto result = std::to_chars(buf, buf + sizeof buf, t);
     return "state_t" + std::string(buf, result.ptr) + ".csv";
 }
+
+/// The scene's picture requests, wired to the engine: observers built only for the colour modes
+/// asked for, frames and panels captured by scheduled actions, rendering on PictureWriter's thread.
+class Pictures {
+public:
+    Pictures(const scene::SceneSpec& spec, sim::Engine& engine, OutputFiles& out, const RunOptions& options)
+        : m_engine(engine) {
+        if (spec.movies.empty() && spec.snapshots.empty()) return;
+        const double end = spec.run.duration;
+
+        // Trajectories of chosen particles, sampled every kTrajectoryInterval.
+        for (const auto* style : styles(spec))
+            for (int number : style->particles) m_trajectories.emplace(number - 1, std::vector<render::Point>{});
+        if (!m_trajectories.empty()) scheduleTrajectorySample(0.0, end);
+
+        // One writer (render thread) per anti-aliasing setting in use.
+        std::map<int, std::vector<PictureTarget>> targets;
+        for (const scene::MovieSpec& movie : spec.movies) {
+            PictureTarget t;
+            t.kind = PictureTarget::Kind::Movie;
+            t.path = out.reservePath(movie.name + ".mp4");
+            if (movie.pngFrames) t.framesDir = out.reservePath(movie.name + "_frames", true);
+            t.video.fps = movie.fps;
+            t.video.crf = movie.crf;
+            t.video.preset = movie.preset;
+            t.png.compressionLevel = movie.pngCompression;
+            m_outputs.push_back(movie.name + ".mp4");
+            if (movie.pngFrames) m_outputs.push_back(movie.name + "_frames");
+            const int msaa = movie.style.msaa;
+            const int index = static_cast<int>(targets[msaa].size());
+            targets[msaa].push_back(t);
+            m_movieRequests.push_back({&movie, msaa, index, pictureView(movie.style, engine, movie.end ? *movie.end : end)});
+        }
+        for (const scene::SnapshotsSpec& strip : spec.snapshots) {
+            PictureTarget t;
+            t.kind = PictureTarget::Kind::Png;
+            t.path = out.reservePath(strip.name + ".png");
+            t.png.compressionLevel = strip.pngCompression;
+            m_outputs.push_back(strip.name + ".png");
+            const int msaa = strip.style.msaa;
+            const int index = static_cast<int>(targets[msaa].size());
+            targets[msaa].push_back(t);
+            const double last = *std::max_element(strip.times.begin(), strip.times.end());
+            m_strips.push_back(std::make_unique<StripRequest>(strip, msaa, index, pictureView(strip.style, engine, last)));
+        }
+        for (auto& [msaa, list] : targets) {
+            render::RendererOptions ro;
+            ro.backend = render::parseGlBackend(options.glBackend.empty() ? spec.glBackend : options.glBackend);
+            ro.msaaSamples = msaa;
+            m_writers[msaa] = std::make_unique<PictureWriter>(ro, std::move(list));
+        }
+
+        // The sliding windows must see every collision from t = 0 on: build them now, and only
+        // those the colour modes ask for.
+        for (const auto* style : styles(spec)) {
+            if (style->colour == scene::ColourMode::Collisions) collisionWindow(style->collisionWindow);
+            if (style->colour == scene::ColourMode::Dv) velocityWindow(style->dvInterval);
+        }
+
+        // Schedule the captures.
+        for (const MovieRequest& m : m_movieRequests) {
+            const double last = m.spec->end ? *m.spec->end : end;
+            const auto frames = static_cast<long>(std::floor((last - m.spec->start) / m.spec->frameInterval * (1.0 + 1e-12)));
+            for (long k = 0; k <= frames; ++k) {
+                const double t = std::min(m.spec->start + k * m.spec->frameInterval, last);
+                engine.schedule(t, [this, &m] {
+                    const PanelInputs in = inputs(m.spec->style);
+                    m_writers.at(m.msaa)->submit(m.target, movieFrame(*m.spec, in, m.view));
+                });
+            }
+        }
+        for (auto& strip : m_strips) {
+            StripRequest* r = strip.get();
+            for (double t : r->spec.times)
+                engine.schedule(t, [this, r] {
+                    r->strip.addPanel(inputs(r->spec.style));
+                    if (r->strip.complete()) m_writers.at(r->msaa)->submit(r->target, r->strip.take());
+                });
+        }
+    }
+
+    void finish() {
+        for (auto& [msaa, writer] : m_writers) {
+            writer->finish();
+            m_rendered += writer->framesRendered();
+        }
+    }
+    const std::vector<std::string>& outputs() const { return m_outputs; }
+    long framesRendered() const { return m_rendered; }
+
+private:
+    static constexpr double kTrajectoryInterval = 2.5e-4;  // s; smooth at the paper's speeds (< 1 m/s: < d/4 per step)
+    static constexpr double kTrail = 0.01;                 // s of path drawn behind a chosen particle
+
+    struct MovieRequest {
+        const scene::MovieSpec* spec;
+        int msaa;
+        int target;
+        render::Rect view;
+    };
+    struct StripRequest {
+        StripRequest(const scene::SnapshotsSpec& s, int m, int t, render::Rect v)
+            : spec(s), msaa(m), target(t), view(v), strip(s, v) {}
+        const scene::SnapshotsSpec& spec;
+        int msaa;
+        int target;
+        render::Rect view;
+        SnapshotStrip strip;
+    };
+
+    static std::vector<const scene::PictureStyle*> styles(const scene::SceneSpec& spec) {
+        std::vector<const scene::PictureStyle*> all;
+        for (const auto& m : spec.movies) all.push_back(&m.style);
+        for (const auto& s : spec.snapshots) all.push_back(&s.style);
+        return all;
+    }
+
+    void scheduleTrajectorySample(double t, double end) {
+        m_engine.schedule(t, [this, t, end] {
+            m_trajectoryTimes.push_back(t);
+            for (auto& [k, points] : m_trajectories) {
+                if (k < 0 || k >= m_engine.size()) continue;
+                const sim::Vec2 r = m_engine.position(k);
+                points.push_back({r.x(), r.y()});
+            }
+            if (t + kTrajectoryInterval <= end) scheduleTrajectorySample(t + kTrajectoryInterval, end);
+        });
+    }
+
+    /// What a panel of this style needs, read at now().
+    PanelInputs inputs(const scene::PictureStyle& style) {
+        PanelInputs in{m_engine, style, m_engine.now()};
+        if (style.colour == scene::ColourMode::Collisions) in.collisionCounts = &collisionWindow(style.collisionWindow).countsAt(m_engine.now());
+        if (style.colour == scene::ColourMode::Dv) in.velocityChanges = &velocityWindow(style.dvInterval).changesAt(m_engine.now());
+        if (!style.particles.empty()) {
+            // The last kTrail of each path.
+            m_trajectoryScratch.clear();
+            const auto first = std::lower_bound(m_trajectoryTimes.begin(), m_trajectoryTimes.end(), m_engine.now() - kTrail);
+            const auto skip = first - m_trajectoryTimes.begin();
+            for (int number : style.particles) {
+                const auto& all = m_trajectories[number - 1];
+                m_trajectoryScratch.emplace_back(all.begin() + std::min<std::ptrdiff_t>(skip, all.size()), all.end());
+            }
+            in.trajectories = &m_trajectoryScratch;
+        }
+        return in;
+    }
+
+    observe::CollisionWindow& collisionWindow(double window) {
+        auto& w = m_collisionWindows[window];
+        if (!w) {
+            w = std::make_unique<observe::CollisionWindow>(m_engine.size(), window);
+            m_engine.addObserver(w.get());
+        }
+        return *w;
+    }
+    observe::VelocityChangeWindow& velocityWindow(double interval) {
+        auto& w = m_velocityWindows[interval];
+        if (!w) {
+            std::vector<double> masses(m_engine.size());
+            for (int k = 0; k < m_engine.size(); ++k) masses[k] = m_engine.mass(k);
+            w = std::make_unique<observe::VelocityChangeWindow>(std::move(masses), interval);
+            m_engine.addObserver(w.get());
+        }
+        return *w;
+    }
+
+    sim::Engine& m_engine;
+    std::vector<std::string> m_outputs;
+    std::vector<MovieRequest> m_movieRequests;
+    std::vector<std::unique_ptr<StripRequest>> m_strips;
+    std::map<int, std::unique_ptr<PictureWriter>> m_writers;
+    std::map<double, std::unique_ptr<observe::CollisionWindow>> m_collisionWindows;
+    std::map<double, std::unique_ptr<observe::VelocityChangeWindow>> m_velocityWindows;
+    std::map<int, std::vector<render::Point>> m_trajectories;
+    std::vector<double> m_trajectoryTimes;
+    std::vector<std::vector<render::Point>> m_trajectoryScratch;
+    long m_rendered = 0;
+};
 
 } // namespace
 
@@ -125,6 +307,8 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
         else engine.schedule(t, write);
     }
 
+    Pictures pictures(spec, engine, out, options);
+
     if (!stalled) {
         Progress progress(options.progress, spec.name, 0.0, spec.run.duration);
         stalled = !runWithProgress(engine, spec.run.duration, progress);
@@ -179,6 +363,9 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
         report.stallMessage = engine.stallReport().describe();
         s["stall"] = report.stallMessage;
     }
+    pictures.finish();
+    for (const std::string& name : pictures.outputs()) s["outputs"].push_back(name);
+    s["frames_rendered"] = pictures.framesRendered();
     out.open("summary.json") << s.dump(2) << '\n';
     out.commit();
     return report;

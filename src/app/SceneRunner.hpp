@@ -16,6 +16,7 @@ struct RunOptions {
     std::filesystem::path outputDir;       ///< empty: out/<scene name>
     ProgressStyle progress = ProgressStyle::Quiet;
     std::string resolvedScene;             ///< scene.resolved.toml's text
+    std::string glBackend;                 ///< --gl: overrides the scene's [render] backend when not empty
 };
 
 struct RunReport {

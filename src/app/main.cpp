@@ -1,5 +1,6 @@
 // grainreel: event-driven simulations of dense granular flow (Luding et al.), headless.
 #include "app/Bench.hpp"
+#include "app/Compare.hpp"
 #include "app/SceneRunner.hpp"
 #include "scene/SceneParser.hpp"
 
@@ -53,6 +54,9 @@ int main(int argc, char** argv) {
     run->add_option("--set", sets, "Override a scene key, e.g. --set material.particle.restitution=0.8 (repeatable)")
         ->allow_extra_args(false);
     run->add_flag("-q,--quiet", quiet, "Print nothing but errors");
+    std::string glBackend;
+    run->add_option("--gl", glBackend, "OpenGL backend for pictures: osmesa, egl or auto (default: the scene's [render] backend)")
+        ->check(CLI::IsMember({"osmesa", "egl", "auto"}));
 
     CLI::App* check = cli.add_subcommand("check", "Validate a scene without running it");
     check->add_option("SCENE", scenePath, "Scene file (TOML)")->required();
@@ -71,10 +75,25 @@ int main(int argc, char** argv) {
     benchCmd->add_option("--long", bench.longRunCollisions,
                          "Also run this many collisions on an N = 10^4 gas; report energy drift and speed at start and end");
 
+    std::string compareA, compareB, compareDiff;
+    int compareMaxDiff = 0;
+    double compareMeanDiff = 0.0;
+    CLI::App* compare = cli.add_subcommand(
+        "compare", "Compare two PNG images (for image regression tests): exit 0 within tolerance, 1 not, 2 on error");
+    compare->add_option("A", compareA, "First PNG")->required();
+    compare->add_option("B", compareB, "Second PNG")->required();
+    compare->add_option("--max-diff", compareMaxDiff,
+                        "Largest allowed per-pixel difference (max over R, G, B, A; 0-255; default 0)");
+    compare->add_option("--mean-diff", compareMeanDiff, "Largest allowed mean per-pixel difference (default 0)");
+    compare->add_option("--diff", compareDiff, "Write a picture of the differences here");
+    compare->footer("Metric: per pixel, the largest absolute difference over the channels; the images pass when\n"
+                    "they have the same size, max <= --max-diff and mean <= --mean-diff.");
+
     try {
         cli.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        return cli.exit(e);
+        const int code = cli.exit(e);
+        return (code != 0 && compare->parsed()) ? 2 : code;  // compare promises 2 on any error
     }
 
     try {
@@ -89,6 +108,7 @@ int main(int argc, char** argv) {
             options.outputDir = outputDir;
             options.progress = app::defaultProgressStyle(quiet);
             options.resolvedScene = scene::resolvedSceneToml(spec);
+            options.glBackend = glBackend;
             const app::RunReport report = app::runScene(spec, options);
             if (report.stalled) {
                 std::fprintf(stderr, "grainreel: %s: %s\n", scenePath.c_str(), report.stallMessage.c_str());
@@ -101,6 +121,7 @@ int main(int argc, char** argv) {
             return 0;
         }
         if (*benchCmd) return app::runBench(bench);
+        if (*compare) return app::compareCommand(compareA, compareB, compareMaxDiff, compareMeanDiff, compareDiff);
     } catch (const scene::SceneError& e) {
         for (const std::string& p : e.problems()) std::fprintf(stderr, "%s\n", p.c_str());
         std::fprintf(stderr, "grainreel: %zu problem%s in %s\n", e.problems().size(),

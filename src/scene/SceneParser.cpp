@@ -418,6 +418,39 @@ public:
         return field;
     }
 
+    /// An array of integers, each in `range`; problems in single elements are reported at the
+    /// element, as key[i]. `allowed` describes the whole array for messages.
+    Field<std::vector<std::int64_t>> intArray(std::string_view key, const IntRange& range, const std::string& allowed) {
+        Field<std::vector<std::int64_t>> field{{}, false, true, locationOf(key)};
+        const toml::node* n = node(key);
+        if (!n) return field;
+        field.given = true;
+        auto array = n->as_array();
+        if (!array) {
+            typeProblem(*n, pathOf(key), "an array", allowed);
+            field.ok = false;
+            return field;
+        }
+        std::vector<std::int64_t> values;
+        for (std::size_t i = 0; i < array->size(); ++i) {
+            const toml::node& element = (*array)[i];
+            std::string elementPath = pathOf(key) + "[" + std::to_string(i) + "]";
+            auto v = element.as_integer();
+            if (!v) {
+                typeProblem(element, elementPath, "an integer", allowed);
+                field.ok = false;
+            } else if (!range.contains(v->get())) {
+                m_diag.report(m_diag.locate(&element), elementPath,
+                              "value " + std::to_string(v->get()) + " is out of range", allowed);
+                field.ok = false;
+            } else {
+                values.push_back(v->get());
+            }
+        }
+        if (field.ok) field.value = std::move(values);
+        return field;
+    }
+
     /// An array of strings, each one of `choices`; returns the elements with their locations.
     Field<std::vector<std::pair<std::string, Location>>> choiceArray(std::string_view key,
                                                                      const std::vector<std::string_view>& choices) {
@@ -615,6 +648,246 @@ std::int64_t latticeRows(std::int64_t count, std::int64_t row, bool periodicX) {
 // Rounding only: a lattice that fits on paper (19 * 1.01 mm + 1 mm = 20.19 mm) must not fail by
 // one ulp; 1e-12 relative is far below any length that matters.
 constexpr double kFitTolerance = 1e-12;
+
+// ---------------------------------------------------------------------------------------------
+// Outputs: [[movie]], [[snapshots]], [render]
+
+const std::vector<std::string_view> kColourNames = {"collisions", "spin", "dv", "speed", "omega", "plain"};
+const std::vector<std::string_view> kPresetNames = {"ultrafast", "superfast", "veryfast", "faster", "fast",
+                                                    "medium",    "slow",      "slower",   "veryslow"};
+const std::vector<std::string_view> kBackendNames = {"auto", "osmesa", "egl"};
+
+ColourMode colourFromName(std::string_view name) {
+    if (name == "spin") return ColourMode::Spin;
+    if (name == "dv") return ColourMode::Dv;
+    if (name == "speed") return ColourMode::Speed;
+    if (name == "omega") return ColourMode::Omega;
+    if (name == "plain") return ColourMode::Plain;
+    return ColourMode::Collisions;
+}
+
+const char* colourModeName(ColourMode mode) {
+    switch (mode) {
+    case ColourMode::Collisions: return "collisions";
+    case ColourMode::Spin: return "spin";
+    case ColourMode::Dv: return "dv";
+    case ColourMode::Speed: return "speed";
+    case ColourMode::Omega: return "omega";
+    case ColourMode::Plain: return "plain";
+    }
+    return "collisions";
+}
+
+/// What the output tables need from the rest of the scene.
+struct OutputContext {
+    std::optional<std::int64_t> particleCount; ///< particles.count when given and valid
+    std::optional<double> duration;            ///< run.duration when valid
+};
+
+/// [A-Za-z0-9_.-]+: the name becomes a file name in the output folder.
+bool isOutputName(std::string_view name) {
+    return !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+        return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
+               c == '.' || c == '-';
+    });
+}
+
+Field<std::string> readOutputName(TableReader& reader, const std::string& fallback, Diagnostics& diag) {
+    auto name = reader.string("name", fallback);
+    if (name.given && name.ok && !isOutputName(name.value)) {
+        diag.report(name.where, reader.pathOf("name"), "name " + tomlString(name.value) + " is not a file name",
+                    "one or more of A-Z a-z 0-9 _ . -");
+        name.ok = false;
+        name.value = fallback;
+    }
+    return name;
+}
+
+/// The picture-style keys shared by [[movie]] and [[snapshots]].
+PictureStyle readStyle(TableReader& reader, const OutputContext& context, Diagnostics& diag) {
+    PictureStyle style;
+    style.colour = colourFromName(reader.string("colour", "collisions", kColourNames).value);
+    style.collisionWindow = reader.real("collision_window", 1.0e-3, positive("s")).value;
+    style.maxCollisions = reader.real("max_collisions", 10.0, positive("")).value;
+    style.dvInterval = reader.real("dv_interval", 1.0e-3, positive("s")).value;
+    style.dvScale = reader.real("dv_scale", 0.0, nonNegative("m per m/s")).value;
+    style.maxSpeed = reader.real("max_speed", 0.0, nonNegative("m/s")).value;
+    style.maxOmega = reader.real("max_omega", 0.0, nonNegative("rad/s")).value;
+
+    IntRange numbers{1, context.particleCount.value_or(kIntMax)};
+    auto particles = reader.intArray("particles", numbers,
+                                     "array of distinct particle numbers, each " + numbers.describe() +
+                                         (context.particleCount ? " (particles.count)" : ""));
+    if (particles.ok) {
+        auto sorted = particles.value;
+        std::sort(sorted.begin(), sorted.end());
+        if (auto twin = std::adjacent_find(sorted.begin(), sorted.end()); twin != sorted.end()) {
+            diag.report(particles.where, reader.pathOf("particles"),
+                        "particle " + std::to_string(*twin) + " is listed twice", "distinct particle numbers");
+        } else {
+            for (auto number : particles.value) style.particles.push_back(static_cast<int>(number));
+        }
+    }
+
+    style.walls = reader.boolean("walls", true).value;
+    style.timeLabel = reader.boolean("time_label", true).value;
+
+    const std::string viewAllowed =
+        "[] (automatic) or [xmin, zmin, xmax, zmax] in m with xmin < xmax and zmin < zmax";
+    auto view = reader.realArray("view", {}, finite("m"));
+    if (view.given && view.ok && !view.value.empty()) {
+        const auto& v = view.value;
+        if (v.size() != 4) {
+            diag.report(view.where, reader.pathOf("view"),
+                        "expected 4 elements or none, got " + std::to_string(v.size()), viewAllowed);
+        } else if (!(v[0] < v[2]) || !(v[1] < v[3])) {
+            diag.report(view.where, reader.pathOf("view"),
+                        !(v[0] < v[2]) ? "xmin " + formatReal(v[0]) + " is not below xmax " + formatReal(v[2])
+                                       : "zmin " + formatReal(v[1]) + " is not below zmax " + formatReal(v[3]),
+                        viewAllowed);
+        } else {
+            style.view = v;
+        }
+    }
+
+    Location msaaWhere = reader.locationOf("msaa");
+    if (const toml::node* msaa = reader.node("msaa")) {
+        auto v = msaa->as_integer();
+        if (!v) {
+            diag.report(msaaWhere, reader.pathOf("msaa"), "expected an integer, got " + describeValue(*msaa), "0 or 4");
+        } else if (v->get() != 0 && v->get() != 4) {
+            diag.report(msaaWhere, reader.pathOf("msaa"), "value " + std::to_string(v->get()) + " is not supported",
+                        "0 or 4");
+        } else {
+            style.msaa = static_cast<int>(v->get());
+        }
+    }
+    return style;
+}
+
+/// [0, run.duration] when the duration is valid, else only [0, inf).
+RealRange withinDuration(const OutputContext& context) {
+    return context.duration ? RealRange{0.0, *context.duration, false, false, "s"} : nonNegative("s");
+}
+
+MovieSpec readMovie(TableReader& reader, const OutputContext& context, Diagnostics& diag,
+                    Field<std::string>& name) {
+    MovieSpec movie;
+    name = readOutputName(reader, "movie", diag);
+    movie.name = name.value;
+    movie.style = readStyle(reader, context, diag);
+    movie.frameInterval = reader.real("frame_interval", 1.0e-3, positive("s")).value;
+    auto start = reader.real("start", 0.0, withinDuration(context));
+    movie.start = start.value;
+    RealRange endRange = withinDuration(context);
+    if (start.ok) endRange.lo = start.value; // the last frame comes no earlier than the first
+    auto end = reader.real("end", 0.0, endRange);
+    if (end.given && end.ok) movie.end = end.value;
+    movie.fps = static_cast<int>(reader.integer("fps", 25, {1, 240}).value);
+    movie.width = static_cast<int>(reader.integer("width", 360, {16, 7680}).value);
+    movie.height = static_cast<int>(reader.integer("height", 1080, {16, 7680}).value);
+    movie.crf = static_cast<int>(reader.integer("crf", 20, {0, 51}).value);
+    movie.preset = reader.string("preset", "veryfast", kPresetNames).value;
+    movie.pngFrames = reader.boolean("png_frames", false).value;
+    movie.pngCompression = static_cast<int>(reader.integer("png_compression", 2, {0, 9}).value);
+    reader.finish();
+    return movie;
+}
+
+SnapshotsSpec readSnapshots(TableReader& reader, const OutputContext& context, Diagnostics& diag,
+                            Field<std::string>& name) {
+    SnapshotsSpec snapshots;
+    name = readOutputName(reader, "snapshots", diag);
+    snapshots.name = name.value;
+    snapshots.style = readStyle(reader, context, diag);
+    auto times = reader.realArray("times", {}, withinDuration(context));
+    std::string timesAllowed = "non-empty array of distinct floats, each " + withinDuration(context).describe() +
+                               (context.duration ? " (run.duration)" : "");
+    if (!times.given) {
+        diag.report(reader.where(), reader.pathOf("times"), "missing required key", timesAllowed);
+    } else if (times.ok && times.value.empty()) {
+        diag.report(times.where, reader.pathOf("times"), "no times given", timesAllowed);
+    } else if (times.ok) {
+        snapshots.times = times.value;
+        std::sort(snapshots.times.begin(), snapshots.times.end());
+        if (auto twin = std::adjacent_find(snapshots.times.begin(), snapshots.times.end());
+            twin != snapshots.times.end()) {
+            diag.report(times.where, reader.pathOf("times"), "time " + formatReal(*twin) + " is listed twice",
+                        "distinct times");
+        }
+    }
+    snapshots.panelWidth = static_cast<int>(reader.integer("panel_width", 200, {16, 4096}).value);
+    snapshots.height = static_cast<int>(reader.integer("height", 900, {16, 7680}).value);
+    snapshots.pngCompression = static_cast<int>(reader.integer("png_compression", 6, {0, 9}).value);
+    reader.finish();
+    return snapshots;
+}
+
+/// An array of tables ([[key]]): calls read(reader, index) for each element.
+template <class Read>
+void readTableArray(TableReader& root, const std::string& key, Diagnostics& diag, Read read) {
+    Location where = root.locationOf(key);
+    const toml::node* n = root.node(key);
+    if (!n) return;
+    std::string allowed = "[[" + key + "]] tables";
+    auto array = n->as_array();
+    if (!array) {
+        diag.report(where, key, "expected an array of tables, got " + describeValue(*n), allowed);
+        return;
+    }
+    bool tables = true;
+    for (std::size_t i = 0; i < array->size(); ++i) {
+        const toml::node& element = (*array)[i];
+        if (!element.is_table()) {
+            diag.report(diag.locate(&element), key + "[" + std::to_string(i) + "]",
+                        "expected a table, got " + describeValue(element), allowed);
+            tables = false;
+        }
+    }
+    if (!tables) return;
+    for (std::size_t i = 0; i < array->size(); ++i) {
+        const toml::node& element = (*array)[i];
+        TableReader reader(element.as_table(), key + "[" + std::to_string(i) + "]", diag.locate(&element), diag);
+        read(reader, i);
+    }
+}
+
+/// [[movie]], [[snapshots]] and [render]; output names must be distinct across all pictures.
+void readOutputs(TableReader& root, const OutputContext& context, SceneSpec& spec, Diagnostics& diag) {
+    TableReader render = root.table("render");
+    spec.glBackend = render.string("backend", "auto", kBackendNames).value;
+    render.finish();
+
+    struct Taken {
+        std::string name;
+        std::string path;
+        Location where;
+    };
+    std::vector<Taken> taken;
+    auto claim = [&](const Field<std::string>& name, const std::string& path) {
+        if (!name.ok) return;
+        for (const auto& other : taken) {
+            if (other.name == name.value) {
+                diag.report(name.where, path + ".name",
+                            "name " + tomlString(name.value) + " is already used by " + other.path + " (" +
+                                other.where.text + ")",
+                            "a name that no other [[movie]] or [[snapshots]] has");
+                return;
+            }
+        }
+        taken.push_back({name.value, path, name.where});
+    };
+    readTableArray(root, "movie", diag, [&](TableReader& reader, std::size_t i) {
+        Field<std::string> name;
+        spec.movies.push_back(readMovie(reader, context, diag, name));
+        claim(name, "movie[" + std::to_string(i) + "]");
+    });
+    readTableArray(root, "snapshots", diag, [&](TableReader& reader, std::size_t i) {
+        Field<std::string> name;
+        spec.snapshots.push_back(readSnapshots(reader, context, diag, name));
+        claim(name, "snapshots[" + std::to_string(i) + "]");
+    });
+}
 
 /// Reads and checks the whole document; problems go to `diag`.
 SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagnostics& diag) {
@@ -843,6 +1116,12 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
     spec.engine.resortInterval = engine.real("resort_interval", 20.0, nonNegative("")).value;
     engine.finish();
 
+    // [render], [[movie]], [[snapshots]]
+    OutputContext outputs;
+    if (count.given && count.ok) outputs.particleCount = count.value;
+    if (duration.ok) outputs.duration = duration.value;
+    readOutputs(root, outputs, spec, diag);
+
     root.finish();
 
     // Cross-field checks (need the diameters, which only a lattice start knows for sure).
@@ -899,6 +1178,29 @@ std::string realList(const std::vector<double>& values) {
     std::string text = "[";
     for (std::size_t i = 0; i < values.size(); ++i) text += (i ? ", " : "") + tomlReal(values[i]);
     return text + "]";
+}
+
+std::string intList(const std::vector<int>& values) {
+    std::string text = "[";
+    for (std::size_t i = 0; i < values.size(); ++i) text += (i ? ", " : "") + std::to_string(values[i]);
+    return text + "]";
+}
+
+const char* tomlBool(bool value) { return value ? "true" : "false"; }
+
+void writeStyle(std::ostringstream& out, const PictureStyle& style) {
+    writeKey(out, "colour", tomlString(colourModeName(style.colour)));
+    writeKey(out, "collision_window", tomlReal(style.collisionWindow));
+    writeKey(out, "max_collisions", tomlReal(style.maxCollisions));
+    writeKey(out, "dv_interval", tomlReal(style.dvInterval));
+    writeKey(out, "dv_scale", tomlReal(style.dvScale));
+    writeKey(out, "max_speed", tomlReal(style.maxSpeed));
+    writeKey(out, "max_omega", tomlReal(style.maxOmega));
+    writeKey(out, "particles", intList(style.particles));
+    writeKey(out, "walls", tomlBool(style.walls));
+    writeKey(out, "time_label", tomlBool(style.timeLabel));
+    writeKey(out, "view", realList(style.view));
+    writeKey(out, "msaa", std::to_string(style.msaa));
 }
 
 void writeMaterial(std::ostringstream& out, std::string_view table, const MaterialSpec& material) {
@@ -1022,6 +1324,35 @@ std::string resolvedSceneToml(const SceneSpec& spec) {
     out << "\n[engine]\n";
     writeKey(out, "cell_size", tomlReal(spec.engine.cellSize));
     writeKey(out, "resort_interval", tomlReal(spec.engine.resortInterval));
+
+    out << "\n[render]\n";
+    writeKey(out, "backend", tomlString(spec.glBackend));
+
+    for (const auto& movie : spec.movies) {
+        out << "\n[[movie]]\n";
+        writeKey(out, "name", tomlString(movie.name));
+        writeStyle(out, movie.style);
+        writeKey(out, "frame_interval", tomlReal(movie.frameInterval));
+        writeKey(out, "start", tomlReal(movie.start));
+        // Absent end means run.duration; written only when given, so the round trip keeps it absent.
+        if (movie.end) writeKey(out, "end", tomlReal(*movie.end));
+        writeKey(out, "fps", std::to_string(movie.fps));
+        writeKey(out, "width", std::to_string(movie.width));
+        writeKey(out, "height", std::to_string(movie.height));
+        writeKey(out, "crf", std::to_string(movie.crf));
+        writeKey(out, "preset", tomlString(movie.preset));
+        writeKey(out, "png_frames", tomlBool(movie.pngFrames));
+        writeKey(out, "png_compression", std::to_string(movie.pngCompression));
+    }
+    for (const auto& snapshots : spec.snapshots) {
+        out << "\n[[snapshots]]\n";
+        writeKey(out, "name", tomlString(snapshots.name));
+        writeStyle(out, snapshots.style);
+        writeKey(out, "times", realList(snapshots.times));
+        writeKey(out, "panel_width", std::to_string(snapshots.panelWidth));
+        writeKey(out, "height", std::to_string(snapshots.height));
+        writeKey(out, "png_compression", std::to_string(snapshots.pngCompression));
+    }
     return out.str();
 }
 

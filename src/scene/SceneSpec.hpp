@@ -101,6 +101,62 @@ struct EngineSpec {
     friend bool operator==(const EngineSpec&, const EngineSpec&) = default;
 };
 
+/// What colours the particles of a picture (Luding et al., Figs. 1 and 7).
+enum class ColourMode {
+    Collisions,  ///< collisions per particle in the last window, greyscale: black 0, white >= max (Fig. 1)
+    Spin,        ///< sign of omega: black clockwise, grey counter-clockwise (Fig. 7a)
+    Dv,          ///< white discs with the segment of the velocity change over dv_interval, gravity removed (Fig. 7b)
+    Speed,       ///< |v|, viridis
+    Omega,       ///< signed omega, diverging map
+    Plain,       ///< one grey
+};
+
+/// How particles are drawn; shared by movies and snapshot strips.
+struct PictureStyle {
+    ColourMode colour = ColourMode::Collisions;
+    double collisionWindow = 1.0e-3;      ///< s; the window of the collision count (paper: 1 ms)
+    double maxCollisions = 10.0;          ///< collisions in the window shown white (paper: 10 or 20)
+    double dvInterval = 1.0e-3;           ///< s; delta t of colour "dv" (paper: 1 ms)
+    double dvScale = 0.0;                 ///< m of drawn segment per m/s of Delta v; 0 = automatic
+    double maxSpeed = 0.0;                ///< m/s at the top of the "speed" map; 0 = automatic per picture
+    double maxOmega = 0.0;                ///< rad/s at the ends of the "omega" map; 0 = automatic per picture
+    std::vector<int> particles;           ///< draw only these particle numbers (1-based) and their trajectories; empty = all
+    bool walls = true;                    ///< draw the container's walls
+    bool timeLabel = true;                ///< print "t = ... s"
+    std::vector<double> view;             ///< [xmin, zmin, xmax, zmax] in m; empty = automatic (box width, the fall to run.duration)
+    int msaa = 0;                         ///< 0 (analytic anti-aliasing only) or 4
+
+    friend bool operator==(const PictureStyle&, const PictureStyle&) = default;
+};
+
+struct MovieSpec {
+    std::string name = "movie";           ///< <name>.mp4 in the output folder
+    PictureStyle style;
+    double frameInterval = 1.0e-3;        ///< s of simulated time between frames
+    double start = 0.0;                   ///< s, time of the first frame
+    std::optional<double> end;            ///< s, time of the last frame; empty = run.duration
+    int fps = 25;
+    int width = 360;                      ///< pixels
+    int height = 1080;
+    int crf = 20;                         ///< x264 constant rate factor, 0-51
+    std::string preset = "veryfast";      ///< x264 preset (ultrafast ... veryslow)
+    bool pngFrames = false;               ///< also <name>_frames/NNNNNN.png
+    int pngCompression = 2;               ///< zlib level of the PNG frames, 0-9
+
+    friend bool operator==(const MovieSpec&, const MovieSpec&) = default;
+};
+
+struct SnapshotsSpec {
+    std::string name = "snapshots";       ///< <name>.png in the output folder
+    PictureStyle style;
+    std::vector<double> times;            ///< s, one panel each, in [0, run.duration]; required
+    int panelWidth = 200;                 ///< pixels per panel
+    int height = 900;                     ///< pixels
+    int pngCompression = 6;               ///< zlib level, 0-9
+
+    friend bool operator==(const SnapshotsSpec&, const SnapshotsSpec&) = default;
+};
+
 struct SceneSpec {
     int version = 1;
     std::string name;                     ///< default: the scene file's stem
@@ -119,6 +175,9 @@ struct SceneSpec {
     RelaxSpec relax;
     RunSpec run;
     EngineSpec engine;
+    std::vector<MovieSpec> movies;        ///< [[movie]]
+    std::vector<SnapshotsSpec> snapshots; ///< [[snapshots]]
+    std::string glBackend = "auto";       ///< [render] backend: "auto", "osmesa" or "egl"
 
     friend bool operator==(const SceneSpec&, const SceneSpec&) = default;
 };

@@ -452,6 +452,222 @@ TEST_F(SceneParser, DumpTimesAreSortedAndMustBeDistinct) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Outputs: [[movie]], [[snapshots]], [render]
+
+TEST_F(SceneParser, NoOutputTablesMeanNoPicturesAndTheAutoBackend) {
+    SceneSpec spec = parse(kMinimal);
+    EXPECT_TRUE(spec.movies.empty());
+    EXPECT_TRUE(spec.snapshots.empty());
+    EXPECT_EQ(spec.glBackend, "auto");
+}
+
+TEST_F(SceneParser, MinimalMovieTakesEveryDefault) {
+    SceneSpec spec = parse(std::string(kMinimal) + "[[movie]]\n");
+    ASSERT_EQ(spec.movies.size(), 1u);
+    const MovieSpec& movie = spec.movies[0];
+    EXPECT_EQ(movie, MovieSpec{});
+    EXPECT_EQ(movie.name, "movie");
+    EXPECT_EQ(movie.style.colour, ColourMode::Collisions);
+    EXPECT_EQ(movie.style.collisionWindow, 1.0e-3);
+    EXPECT_EQ(movie.style.maxCollisions, 10.0);
+    EXPECT_EQ(movie.style.dvInterval, 1.0e-3);
+    EXPECT_EQ(movie.style.dvScale, 0.0);
+    EXPECT_EQ(movie.style.maxSpeed, 0.0);
+    EXPECT_EQ(movie.style.maxOmega, 0.0);
+    EXPECT_TRUE(movie.style.particles.empty());
+    EXPECT_TRUE(movie.style.walls);
+    EXPECT_TRUE(movie.style.timeLabel);
+    EXPECT_TRUE(movie.style.view.empty());
+    EXPECT_EQ(movie.style.msaa, 0);
+    EXPECT_EQ(movie.frameInterval, 1.0e-3);
+    EXPECT_EQ(movie.start, 0.0);
+    EXPECT_FALSE(movie.end.has_value()); // run.duration
+    EXPECT_EQ(movie.fps, 25);
+    EXPECT_EQ(movie.width, 360);
+    EXPECT_EQ(movie.height, 1080);
+    EXPECT_EQ(movie.crf, 20);
+    EXPECT_EQ(movie.preset, "veryfast");
+    EXPECT_FALSE(movie.pngFrames);
+    EXPECT_EQ(movie.pngCompression, 2);
+    EXPECT_TRUE(spec.snapshots.empty());
+}
+
+TEST_F(SceneParser, MinimalSnapshotsTakeEveryDefaultAndSortTheirTimes) {
+    SceneSpec spec = parse(std::string(kMinimal) + "[[snapshots]]\ntimes = [0.1, 0, 0.05]\n");
+    ASSERT_EQ(spec.snapshots.size(), 1u);
+    const SnapshotsSpec& snapshots = spec.snapshots[0];
+    EXPECT_EQ(snapshots.name, "snapshots");
+    EXPECT_EQ(snapshots.style, PictureStyle{});
+    EXPECT_EQ(snapshots.times, (std::vector<double>{0.0, 0.05, 0.1}));
+    EXPECT_EQ(snapshots.panelWidth, 200);
+    EXPECT_EQ(snapshots.height, 900);
+    EXPECT_EQ(snapshots.pngCompression, 6);
+}
+
+TEST_F(SceneParser, EveryColourModeAndBackendIsAccepted) {
+    const std::vector<std::pair<std::string, ColourMode>> modes = {
+        {"collisions", ColourMode::Collisions}, {"spin", ColourMode::Spin},   {"dv", ColourMode::Dv},
+        {"speed", ColourMode::Speed},           {"omega", ColourMode::Omega}, {"plain", ColourMode::Plain}};
+    for (const auto& [name, mode] : modes) {
+        SceneSpec spec = parse(std::string(kMinimal) + "[[movie]]\ncolour = \"" + name + "\"\n");
+        ASSERT_EQ(spec.movies.size(), 1u);
+        EXPECT_EQ(spec.movies[0].style.colour, mode) << name;
+    }
+    for (std::string backend : {"auto", "osmesa", "egl"})
+        EXPECT_EQ(parse(std::string(kMinimal) + "[render]\nbackend = \"" + backend + "\"\n").glBackend, backend);
+}
+
+TEST_F(SceneParser, UnknownKeyInAMovieNamesTheElementAndLine) {
+    auto problems = problemsOf(std::string(kMinimal) + "[[movie]]\nname = \"a\"\n[[movie]]\nname = \"b\"\nfsp = 30\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {scenePath() + ":9: movie[1].fsp: unknown key",
+                                       "allowed: name, colour, collision_window,", "fps", "png_compression)"}));
+}
+
+TEST_F(SceneParser, BadColourListsTheModes) {
+    auto problems = problemsOf(std::string(kMinimal) + "[[snapshots]]\ntimes = [0.0]\ncolour = \"rainbow\"\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_EQ(problems[0], scenePath() + ":7: snapshots[0].colour: unknown value \"rainbow\" (allowed: "
+                                         "\"collisions\", \"spin\", \"dv\", \"speed\", \"omega\", \"plain\")");
+}
+
+TEST_F(SceneParser, SnapshotsNeedTimes) {
+    auto problems = problemsOf(std::string(kMinimal) + "[[snapshots]]\nname = \"strip\"\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {":5: snapshots[0].times: missing required key",
+                                       "allowed: non-empty array of distinct floats, each float in [0, 0.1]"}));
+    problems = problemsOf(std::string(kMinimal) + "[[snapshots]]\ntimes = []\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {":6: snapshots[0].times: no times given"}));
+}
+
+TEST_F(SceneParser, SnapshotTimesMustLieInTheRunAndBeDistinct) {
+    auto problems = problemsOf(std::string(kMinimal) + "[run]\nduration = 0.2\n"
+                               "[[snapshots]]\ntimes = [0.0]\n[[snapshots]]\nname = \"late\"\ntimes = [0.1, 0.2, 0.3, -0.1]\n");
+    ASSERT_EQ(problems.size(), 2u);
+    EXPECT_EQ(problems[0], scenePath() + ":11: snapshots[1].times[2]: value 0.3 is out of range "
+                                         "(allowed: float in [0, 0.2], unit s)");
+    EXPECT_TRUE(contains(problems[1], {":11: snapshots[1].times[3]: value -0.1 is out of range"}));
+    problems = problemsOf(std::string(kMinimal) + "[[snapshots]]\ntimes = [0.05, 0.01, 0.05]\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"snapshots[0].times: time 0.05 is listed twice"}));
+}
+
+TEST_F(SceneParser, OutputNamesMustBeDistinctFileNames) {
+    // Two unnamed movies both default to "movie"; a movie and a strip may not share a name either.
+    auto problems = problemsOf(std::string(kMinimal) + "[[movie]]\n[[movie]]\nfps = 30\n"
+                               "[[snapshots]]\nname = \"movie\"\ntimes = [0.0]\n");
+    ASSERT_EQ(problems.size(), 2u);
+    EXPECT_EQ(problems[0], scenePath() + ":6: movie[1].name: name \"movie\" is already used by movie[0] (" +
+                               scenePath() + ":5) (allowed: a name that no other [[movie]] or [[snapshots]] has)");
+    EXPECT_TRUE(contains(problems[1], {":9: snapshots[0].name: name \"movie\" is already used by movie[0]"}));
+
+    problems = problemsOf(std::string(kMinimal) + "[[movie]]\nname = \"../up\"\n[[movie]]\nname = \"\"\n");
+    ASSERT_EQ(problems.size(), 2u);
+    EXPECT_TRUE(contains(problems[0], {":6: movie[0].name: name \"../up\" is not a file name",
+                                       "allowed: one or more of A-Z a-z 0-9 _ . -"}));
+    EXPECT_TRUE(contains(problems[1], {":8: movie[1].name: name \"\" is not a file name"}));
+
+    SceneSpec spec = parse(std::string(kMinimal) + "[[movie]]\n[[movie]]\nname = \"Fig_7.b-2\"\n");
+    ASSERT_EQ(spec.movies.size(), 2u);
+    EXPECT_EQ(spec.movies[1].name, "Fig_7.b-2");
+}
+
+TEST_F(SceneParser, ParticleNumbersMustExistAndBeDistinct) {
+    // kMinimal's lattice has 10 particles, numbered 1 to 10.
+    EXPECT_EQ(parse(std::string(kMinimal) + "[[movie]]\nparticles = [10, 1, 5]\n").movies[0].style.particles,
+              (std::vector<int>{10, 1, 5}));
+    auto problems = problemsOf(std::string(kMinimal) + "[[movie]]\nparticles = [1, 11, 0, 2.0]\n");
+    ASSERT_EQ(problems.size(), 3u);
+    EXPECT_EQ(problems[0], scenePath() + ":6: movie[0].particles[1]: value 11 is out of range (allowed: array of "
+                                         "distinct particle numbers, each integer in [1, 10] (particles.count))");
+    EXPECT_TRUE(contains(problems[1], {"movie[0].particles[2]: value 0 is out of range"}));
+    EXPECT_TRUE(contains(problems[2], {"movie[0].particles[3]: expected an integer, got float 2"}));
+    problems = problemsOf(std::string(kMinimal) + "[[movie]]\nparticles = [3, 4, 3]\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {":6: movie[0].particles: particle 3 is listed twice"}));
+}
+
+TEST_F(SceneParser, ViewIsEmptyOrAnOrderedRectangle) {
+    EXPECT_EQ(parse(std::string(kMinimal) + "[[movie]]\nview = [0, -0.05, 0.0202, 0.03]\n").movies[0].style.view,
+              (std::vector<double>{0.0, -0.05, 0.0202, 0.03}));
+    EXPECT_TRUE(parse(std::string(kMinimal) + "[[movie]]\nview = []\n").movies[0].style.view.empty());
+    auto problems = problemsOf(std::string(kMinimal) + "[[movie]]\nview = [0.02, 0.0, 0.02, 0.03]\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_EQ(problems[0], scenePath() + ":6: movie[0].view: xmin 0.02 is not below xmax 0.02 (allowed: [] "
+                                         "(automatic) or [xmin, zmin, xmax, zmax] in m with xmin < xmax and "
+                                         "zmin < zmax)");
+    problems = problemsOf(std::string(kMinimal) + "[[movie]]\nview = [0.0, 0.05, 0.02, 0.03]\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"movie[0].view: zmin 0.05 is not below zmax 0.03"}));
+    problems = problemsOf(std::string(kMinimal) + "[[movie]]\nview = [0.0, 0.0, 0.02]\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"movie[0].view: expected 4 elements or none, got 3"}));
+}
+
+TEST_F(SceneParser, MsaaIsZeroOrFour) {
+    EXPECT_EQ(parse(std::string(kMinimal) + "[[movie]]\nmsaa = 4\n").movies[0].style.msaa, 4);
+    auto problems = problemsOf(std::string(kMinimal) + "[[movie]]\nmsaa = 2\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_EQ(problems[0], scenePath() + ":6: movie[0].msaa: value 2 is not supported (allowed: 0 or 4)");
+    problems = problemsOf(std::string(kMinimal) + "[[snapshots]]\ntimes = [0.0]\nmsaa = 4.0\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"snapshots[0].msaa: expected an integer, got float 4 (allowed: 0 or 4)"}));
+}
+
+TEST_F(SceneParser, MovieStartAndEndLieInTheRun) {
+    SceneSpec spec = parse(std::string(kMinimal) + "[[movie]]\nstart = 0.02\nend = 0.02\n");
+    EXPECT_EQ(spec.movies[0].start, 0.02);
+    EXPECT_EQ(spec.movies[0].end, 0.02);
+    auto problems = problemsOf(std::string(kMinimal) + "[[movie]]\nstart = 0.05\nend = 0.01\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {":7: movie[0].end: value 0.01 is out of range (allowed: float in [0.05, 0.1]"}));
+    problems = problemsOf(std::string(kMinimal) + "[[movie]]\nstart = 0.2\nend = 0.11\n");
+    ASSERT_EQ(problems.size(), 2u);
+    EXPECT_TRUE(contains(problems[0], {":6: movie[0].start: value 0.2 is out of range (allowed: float in [0, 0.1]"}));
+    EXPECT_TRUE(contains(problems[1], {":7: movie[0].end: value 0.11 is out of range (allowed: float in [0, 0.1]"}));
+}
+
+TEST_F(SceneParser, MovieEncoderSettingsAreChecked) {
+    auto problems = problemsOf(std::string(kMinimal) + "[[movie]]\nfps = 0\nwidth = 15\nheight = 7681\ncrf = 52\n"
+                               "preset = \"placebo\"\npng_compression = 10\nframe_interval = 0\n");
+    ASSERT_EQ(problems.size(), 7u);
+    EXPECT_TRUE(contains(problems[0], {"movie[0].fps: value 0 is out of range (allowed: integer in [1, 240])"}));
+    EXPECT_TRUE(contains(problems[1], {"movie[0].width: value 15 is out of range (allowed: integer in [16, 7680])"}));
+    EXPECT_TRUE(contains(problems[2], {"movie[0].height: value 7681 is out of range"}));
+    EXPECT_TRUE(contains(problems[3], {"movie[0].crf: value 52 is out of range (allowed: integer in [0, 51])"}));
+    EXPECT_TRUE(contains(problems[4], {"movie[0].preset: unknown value \"placebo\"", "\"ultrafast\"", "\"veryslow\""}));
+    EXPECT_TRUE(contains(problems[5], {"movie[0].png_compression: value 10 is out of range"}));
+    EXPECT_TRUE(contains(problems[6], {"movie[0].frame_interval: value 0 is out of range (allowed: float in (0, inf)"}));
+}
+
+TEST_F(SceneParser, MovieMustBeAnArrayOfTables) {
+    auto problems = problemsOf(std::string("version = 1\nmovie = 3\n") + "[particles]\ncount = 10\n[lattice]\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {":2: movie: expected an array of tables, got integer 3 (allowed: [[movie]] tables)"}));
+    problems = problemsOf(std::string(kMinimal) + "[movie]\nfps = 30\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {":5: movie: expected an array of tables, got table"}));
+    problems = problemsOf(std::string("version = 1\nsnapshots = [{ times = [0.0] }, 1]\n") + "[particles]\ncount = 10\n[lattice]\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {":2: snapshots[1]: expected a table, got integer 1"}));
+    // Inline tables are tables too.
+    EXPECT_EQ(parse(std::string("version = 1\nmovie = [{ fps = 30 }]\n") + "[particles]\ncount = 10\n[lattice]\n")
+                  .movies[0].fps,
+              30);
+}
+
+TEST_F(SceneParser, RenderBackendIsOneOfTheKnownOnes) {
+    auto problems = problemsOf(std::string(kMinimal) + "[render]\nbackend = \"vulkan\"\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_EQ(problems[0], scenePath() + ":6: render.backend: unknown value \"vulkan\" (allowed: \"auto\", "
+                                         "\"osmesa\", \"egl\")");
+    problems = problemsOf(std::string(kMinimal) + "[render]\nbackends = \"egl\"\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"render.backends: unknown key (allowed: backend)"}));
+}
+
+// ---------------------------------------------------------------------------------------------
 // Resolved scene
 
 TEST_F(SceneParser, ResolvedSceneOfTheDefaultsRoundTrips) {
@@ -509,10 +725,72 @@ stall_rate = 1e9
 [engine]
 cell_size = 0.5
 resort_interval = 0
+[render]
+backend = "egl"
+[[movie]]
+name = "fig1a"
+colour = "dv"
+collision_window = 2e-3
+max_collisions = 20
+dv_interval = 0.1000000000000001
+dv_scale = 0.01
+max_speed = 0.3
+max_omega = 250
+particles = [3, 1]
+walls = false
+time_label = false
+view = [-0.001, -0.25, 2.001, 5.5]
+msaa = 4
+frame_interval = 5e-4
+start = 0.1
+end = 0.6
+fps = 60
+width = 720
+height = 2160
+crf = 0
+preset = "veryslow"
+png_frames = true
+png_compression = 9
+[[movie]]
+name = "whole"
+colour = "omega"
+[[snapshots]]
+name = "fig7"
+colour = "spin"
+collision_window = 1
+max_collisions = 1e-3
+dv_interval = 0.002
+dv_scale = 0
+max_speed = 1
+max_omega = 1
+particles = [2]
+walls = false
+time_label = false
+view = [0, 0, 2, 5]
+msaa = 4
+times = [0.7, 0.0, 0.35]
+panel_width = 4096
+height = 16
+png_compression = 0
+[[snapshots]]
+name = "speed.strip"
+colour = "speed"
+times = [0.1]
 )";
     SceneSpec spec = parse(text);
+    ASSERT_EQ(spec.movies.size(), 2u);
+    ASSERT_EQ(spec.snapshots.size(), 2u);
+    EXPECT_EQ(spec.glBackend, "egl");
+    EXPECT_EQ(spec.movies[0].style.particles, (std::vector<int>{3, 1}));
+    EXPECT_EQ(spec.movies[0].end, 0.6);
+    EXPECT_FALSE(spec.movies[1].end.has_value());
+    EXPECT_EQ(spec.snapshots[0].times, (std::vector<double>{0.0, 0.35, 0.7}));
     std::string resolved = resolvedSceneToml(spec);
-    EXPECT_TRUE(contains(resolved, {"remove_bottom_at = \"never\"", "walls = []", "friction = inf"}));
+    EXPECT_TRUE(contains(resolved, {"remove_bottom_at = \"never\"", "walls = []", "friction = inf",
+                                    "[[movie]]\nname = \"fig1a\"\ncolour = \"dv\"", "particles = [3, 1]",
+                                    "view = [-0.001, -0.25, 2.001, 5.5]", "end = 0.6", "max_collisions = 20.0",
+                                    "[[snapshots]]\nname = \"fig7\"", "times = [0.0, 0.35, 0.7]",
+                                    "backend = \"egl\""}));
     SceneSpec again = parse(resolved);
     EXPECT_EQ(again, spec) << resolved;
     EXPECT_EQ(resolvedSceneToml(again), resolved);
@@ -551,13 +829,22 @@ TEST_F(SceneParser, DocumentedExampleParses) {
     EXPECT_EQ(spec.particles.count, 390);
     EXPECT_EQ(spec.wallBottomMaterial.friction, 1.0);
     EXPECT_EQ(spec.wallBottomMaterial.restitution, spec.wallMaterial.restitution);
+    EXPECT_EQ(spec.glBackend, "auto");
+    ASSERT_EQ(spec.movies.size(), 1u);
+    EXPECT_EQ(spec.movies[0], MovieSpec{});
+    ASSERT_EQ(spec.snapshots.size(), 1u);
+    EXPECT_EQ(spec.snapshots[0].name, "spin");
+    EXPECT_EQ(spec.snapshots[0].style.colour, ColourMode::Spin);
+    EXPECT_EQ(spec.snapshots[0].times, (std::vector<double>{0.0, 0.05, 0.1}));
 }
 
 TEST_F(SceneParser, DocumentsEveryResolvedKey) {
     std::string doc = schemaDoc();
     write("start.csv", "x,z\n0.001,0.001\n");
-    // Between them the two scenes write every key: diameters, lattice and start included.
-    std::string resolved = resolvedSceneToml(parse("version = 1\n[particles]\ncount = 2\ndiameters = [1e-3, 1e-3]\n[lattice]\n")) +
+    // Between them the two scenes write every key: diameters, lattice, start, a movie's end and
+    // the [[movie]] / [[snapshots]] tables included.
+    std::string resolved = resolvedSceneToml(parse("version = 1\n[particles]\ncount = 2\ndiameters = [1e-3, 1e-3]\n[lattice]\n"
+                                                   "[[movie]]\nend = 0.1\n[[snapshots]]\ntimes = [0.0]\n")) +
                            resolvedSceneToml(parse("version = 1\n[start]\nfile = \"start.csv\"\n"));
     std::istringstream lines(resolved);
     std::string line;
@@ -569,7 +856,7 @@ TEST_F(SceneParser, DocumentsEveryResolvedKey) {
         EXPECT_NE(doc.find("| `" + key + "` |"), std::string::npos) << key << " is not documented in docs/scene.md";
         ++keys;
     }
-    EXPECT_GE(keys, 2 * 30);
+    EXPECT_GE(keys, 2 * 30 + 23 + 17); // [[movie]] with end: 23 keys, [[snapshots]]: 17
 }
 
 } // namespace

@@ -1,0 +1,111 @@
+#pragma once
+/// Scene picture requests ([[movie]], [[snapshots]]) -> plain render::Frame data, and the
+/// render thread that turns frames into PNGs and movies while the engine runs on.
+/// The physics-to-picture mapping (colour modes, Δv segments, walls) lives here, in the app
+/// layer: render/ sees only discs, segments and labels.
+
+#include "observe/CollisionWindow.hpp"
+#include "render/Frame.hpp"
+#include "render/Png.hpp"
+#include "render/Renderer.hpp"
+#include "render/VideoEncoder.hpp"
+#include "scene/SceneSpec.hpp"
+#include "sim/Engine.hpp"
+
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <thread>
+#include <vector>
+
+namespace grainreel::app {
+
+/// What one panel shows, read from the engine at one instant.
+struct PanelInputs {
+    const sim::Engine& engine;
+    const scene::PictureStyle& style;
+    double time;
+    const std::vector<int>* collisionCounts = nullptr;           ///< colour "collisions"
+    const std::vector<sim::Vec2>* velocityChanges = nullptr;     ///< colour "dv"
+    const std::vector<std::vector<render::Point>>* trajectories = nullptr;  ///< per style.particles entry
+    bool numberLabels = true;                                    ///< label chosen particles with their numbers
+};
+
+/// The world rectangle a picture shows: style.view, or x over the box and z from the lowest
+/// point the pile can reach in free fall by `until` to a diameter above its top now.
+render::Rect pictureView(const scene::PictureStyle& style, const sim::Engine& engine, double until);
+
+/// Draws one panel's particles, walls and time label into frame, shifted by xOffset (world).
+void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& view, double xOffset);
+
+/// One frame of a movie: width x height pixels showing view.
+render::Frame movieFrame(const scene::MovieSpec& movie, const PanelInputs& in, const render::Rect& view);
+
+/// A snapshot strip being filled panel by panel.
+class SnapshotStrip {
+public:
+    SnapshotStrip(const scene::SnapshotsSpec& spec, const render::Rect& view);
+    void addPanel(PanelInputs in);  ///< the next of spec.times
+    bool complete() const { return m_added == static_cast<int>(m_spec.times.size()); }
+    render::Frame take() { return std::move(m_frame); }
+
+private:
+    const scene::SnapshotsSpec& m_spec;
+    render::Rect m_view;
+    render::Frame m_frame;
+    int m_added = 0;
+};
+
+/// Where rendered frames go.
+struct PictureTarget {
+    enum class Kind { Movie, Png } kind = Kind::Png;
+    std::filesystem::path path;                ///< the .mp4 or .png
+    std::filesystem::path framesDir;           ///< movie: PNG frames too, when not empty
+    render::VideoOptions video;
+    render::PngOptions png;
+};
+
+/// Renders and encodes on its own thread, fed through a bounded queue, so simulation, rendering
+/// and encoding overlap and memory stays bounded. Errors on the render thread surface at the
+/// next submit() or at finish().
+class PictureWriter {
+public:
+    PictureWriter(render::RendererOptions options, std::vector<PictureTarget> targets);
+    ~PictureWriter();
+    PictureWriter(const PictureWriter&) = delete;
+    PictureWriter& operator=(const PictureWriter&) = delete;
+
+    /// Queues a frame for target; blocks while the queue is full.
+    void submit(int target, render::Frame frame);
+    /// Renders what is queued, closes every movie and PNG; rethrows a render-thread error.
+    void finish();
+
+    long framesRendered() const { return m_rendered; }
+
+private:
+    struct Job {
+        int target;
+        render::Frame frame;
+    };
+    void work();
+    void rethrowIfFailed();
+
+    static constexpr std::size_t kQueueCapacity = 8;  // frames in flight between the threads
+
+    render::RendererOptions m_options;
+    std::vector<PictureTarget> m_targets;
+    std::mutex m_mutex;
+    std::condition_variable m_changed;
+    std::deque<Job> m_queue;
+    bool m_closed = false;
+    std::exception_ptr m_error;
+    long m_rendered = 0;
+    std::thread m_thread;
+};
+
+} // namespace grainreel::app
