@@ -1,10 +1,14 @@
 #include "app/Bench.hpp"
 
 #include "app/SceneRunner.hpp"
+#include "render/Png.hpp"
+#include "render/Renderer.hpp"
+#include "render/VideoEncoder.hpp"
 #include "scene/SceneParser.hpp"
 #include "sim/Engine.hpp"
 #include "sim/Preparation.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -114,6 +118,8 @@ template <class Queue> void longRun(double total) {
 
 void benchScene(const std::string& path) {
     scene::SceneSpec spec = scene::parseSceneFile(path);
+    spec.movies.clear();  // the engine alone; pictures are timed by --render
+    spec.snapshots.clear();
     RunOptions options;
     options.outputDir = std::filesystem::temp_directory_path() / ("grainreel-bench-" + std::to_string(::getpid()));
     options.resolvedScene = scene::resolvedSceneToml(spec);
@@ -129,6 +135,95 @@ void benchScene(const std::string& path) {
     std::filesystem::remove_all(options.outputDir, ec);
 }
 
+/// n discs on a triangular lattice filling a 1920 x 1080 view, greyscale like a collision picture.
+render::Frame benchFrame(int n) {
+    render::Frame f;
+    f.width = 1920;
+    f.height = 1080;
+    const double aspect = 16.0 / 9.0;
+    const int columns = static_cast<int>(std::ceil(std::sqrt(n * aspect)));
+    const int rows = (n + columns - 1) / columns;
+    f.view = render::Rect{0.0, 0.0, double(columns), rows * std::sqrt(3.0) / 2.0};
+    f.margin = 8;
+    for (int k = 0; k < n; ++k) {
+        const int r = k / columns, c = k % columns;
+        const auto grey = static_cast<std::uint8_t>((k * 37) % 256);
+        f.discs.push_back(render::Disc{{c + 0.5 * (r % 2) + 0.25, (r + 0.5) * std::sqrt(3.0) / 2.0}, 0.48,
+                                       render::Rgba{grey, grey, grey, 255}, render::Rgba{90, 90, 90, 255}, 1.0});
+    }
+    f.labels.push_back(render::Label{"t = 0.056 s", {20.0, 20.0}, true, 24.0});
+    return f;
+}
+
+void benchPictures(const BenchOptions& o) {
+    std::printf("pictures: 1920 x 1080, ms per frame (median of 15); PNG level 1 without filters; x264 crf 20\n");
+    std::printf("  discs     draw  readback  draw MSAA4      PNG  x264 ultrafast  x264 veryfast\n");
+    const auto temp = std::filesystem::temp_directory_path() / ("grainreel-bench-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(temp);
+    render::Renderer renderer;
+    render::RendererOptions msaaOptions;
+    msaaOptions.msaaSamples = 4;
+    render::Renderer msaa(msaaOptions);
+    const auto median = [](std::vector<double> v) {
+        std::sort(v.begin(), v.end());
+        return v[v.size() / 2];
+    };
+    for (int n : o.renderSizes) {
+        const render::Frame frame = benchFrame(n);
+        constexpr int kRepeats = 15;
+        std::vector<double> draw, readback, drawMsaa, png, fast, veryfast;
+        render::Image image;
+        for (int k = 0; k < kRepeats; ++k) {
+            renderer.render(frame, image);
+            draw.push_back(renderer.lastTimings().drawMs);
+            readback.push_back(renderer.lastTimings().readbackMs);
+            msaa.render(frame);
+            drawMsaa.push_back(msaa.lastTimings().drawMs);
+            const auto began = Clock::now();
+            render::writePng((temp / "frame.png").string(), image, render::PngOptions{1, false});
+            png.push_back(1e3 * seconds(began));
+        }
+        for (const char* preset : {"ultrafast", "veryfast"}) {
+            render::VideoOptions vo;
+            vo.preset = preset;
+            render::VideoEncoder encoder((temp / "movie.mp4").string(), image.width, image.height, vo);
+            std::vector<double>& times = std::string(preset) == "ultrafast" ? fast : veryfast;
+            for (int k = 0; k < kRepeats; ++k) {
+                const auto began = Clock::now();
+                encoder.addFrame(image);
+                times.push_back(1e3 * seconds(began));
+            }
+            encoder.finish();
+        }
+        std::printf("  %7d %6.1f %9.1f %11.1f %8.1f %15.1f %14.1f\n", n, median(draw), median(readback),
+                    median(drawMsaa), median(png), median(fast), median(veryfast));
+        std::fflush(stdout);
+    }
+    std::error_code ec;
+    std::filesystem::remove_all(temp, ec);
+
+    // End to end: the paper scene with its movie at 1920 x 1080 (x264 ultrafast): frames per second
+    // of the run after t = 0, simulation, rendering and encoding overlapping.
+    if (o.scenePath.empty()) return;
+    scene::SceneSpec spec = scene::parseSceneFile(o.scenePath);
+    if (spec.movies.empty()) return;
+    spec.snapshots.clear();
+    spec.movies.resize(1);
+    spec.movies[0].width = 1920;
+    spec.movies[0].height = 1080;
+    spec.movies[0].preset = "ultrafast";
+    RunOptions options;
+    options.outputDir = temp;
+    options.resolvedScene = scene::resolvedSceneToml(spec);
+    const RunReport report = runScene(spec, options);
+    const auto& s = report.summary;
+    const double runSeconds = s["wall_seconds"].get<double>() - s["relax_wall_seconds"].get<double>();
+    const long frames = s["frames_rendered"].get<long>();
+    std::printf("end to end: %s with a 1920 x 1080 movie: %ld frames in %.2f s after relaxation = %.1f frames/s\n",
+                o.scenePath.c_str(), frames, runSeconds, frames / runSeconds);
+    std::filesystem::remove_all(temp, ec);
+}
+
 } // namespace
 
 int runBench(const BenchOptions& o) {
@@ -136,10 +231,12 @@ int runBench(const BenchOptions& o) {
     if (!o.scenePath.empty()) benchScene(o.scenePath);
     std::printf("gas  queue    size         collisions       events/s   collisions/s   |dE/E|    max overlap\n");
     for (int n : o.gasSizes) {
+        if (n <= 0) continue;
         if (o.queue == "calendar" || o.queue == "both") benchGas<sim::CalendarQueue>(n, o, "calendar");
         if (o.queue == "tree" || o.queue == "both") benchGas<sim::EventTree>(n, o, "tree");
     }
     if (o.longRunCollisions > 0.0) longRun<sim::CalendarQueue>(o.longRunCollisions);
+    if (o.render) benchPictures(o);
     return 0;
 }
 

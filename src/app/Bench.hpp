@@ -14,6 +14,8 @@ struct BenchOptions {
     std::string scenePath = "examples/paper/fig1b.toml";
     std::string queue = "calendar";
     double longRunCollisions = 0.0;
+    bool render = false;                  ///< also time the picture pipeline (render, readback, PNG, encode)
+    std::vector<int> renderSizes{1562, 100000, 1000000};
 };
 
 int runBench(const BenchOptions& options);

@@ -72,6 +72,9 @@ int main(int argc, char** argv) {
     benchCmd->add_option("--scene", bench.scenePath, "Scene to time (default examples/paper/fig1b.toml)");
     benchCmd->add_option("--queue", bench.queue, "Event queue: calendar, tree or both")
         ->check(CLI::IsMember({"calendar", "tree", "both"}));
+    benchCmd->add_flag("--render", bench.render,
+                       "Also time pictures: draw, readback, PNG, encode per 1080p frame, and the paper scene's movie end to end");
+    benchCmd->add_option("--render-sizes", bench.renderSizes, "Disc counts for --render")->delimiter(',');
     benchCmd->add_option("--long", bench.longRunCollisions,
                          "Also run this many collisions on an N = 10^4 gas; report energy drift and speed at start and end");
 
