@@ -2,6 +2,8 @@
 // reduced) and the grainreel command line. Every test works in its own temporary folder.
 
 #include "app/SceneRunner.hpp"
+#include "render/Png.hpp"
+#include "render/VideoEncoder.hpp"
 #include "scene/SceneParser.hpp"
 
 #include <nlohmann/json.hpp>
@@ -497,6 +499,83 @@ TEST_F(Cli, TopLevelHelpMentionsSet) {
     const Outcome o = grainreel("--help");
     EXPECT_EQ(o.status, 0) << o.err;
     EXPECT_NE(o.out.find("--set"), std::string::npos) << o.out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Pictures of a run, and `grainreel compare`.
+
+namespace {
+
+const char* kPictures = R"(
+[[movie]]
+name = "crack"
+colour = "collisions"
+frame_interval = 0.002
+width = 121
+height = 241
+png_frames = true
+
+[[snapshots]]
+name = "strip"
+colour = "dv"
+times = [0.01, 0.02]
+panel_width = 64
+height = 160
+)";
+
+} // namespace
+
+TEST_F(RunScene, MovieAndSnapshotStripAreWrittenWithTheRequestedFrames) {
+    const scene::SceneSpec spec = parse(pileScene("[]") + kPictures);
+    const app::RunReport report = run(spec);
+    const std::filesystem::path out = m_dir / "out";
+    // 0.02 s at 2 ms a frame, both ends included: 11 frames; odd sizes padded to even.
+    const render::VideoInfo info = render::probeVideo((out / "crack.mp4").string());
+    EXPECT_EQ(info.frames, 11);
+    EXPECT_EQ(info.width, 122);
+    EXPECT_EQ(info.height, 242);
+    long pngFrames = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(out / "crack_frames")) pngFrames += entry.is_regular_file();
+    EXPECT_EQ(pngFrames, 11);
+    const render::Image strip = render::readPng((out / "strip.png").string());
+    EXPECT_EQ(strip.width, 128);  // two panels of 64
+    EXPECT_EQ(strip.height, 160);
+    EXPECT_EQ(report.summary["frames_rendered"].get<long>(), 12);
+    for (const auto& entry : std::filesystem::directory_iterator(out))
+        EXPECT_NE(entry.path().filename().string()[0], '.') << "temporary left: " << entry.path();
+}
+
+TEST_F(RunScene, PicturesDoNotChangeThePhysics) {
+    // Observers and picture captures only read the engine: the run is bit-identical with them.
+    const app::RunReport plain = run(parse(pileScene("[0.02]")));
+    const std::string withoutPictures = readText(m_dir / "out" / "state_t0.02.csv");
+    std::filesystem::remove_all(m_dir / "out");
+    run(parse(pileScene("[0.02]") + kPictures));
+    EXPECT_EQ(readText(m_dir / "out" / "state_t0.02.csv"), withoutPictures);
+}
+
+TEST_F(Cli, CompareTellsAShiftedDiscFromItself) {
+    // A known pair: the same picture with one disc moved by 6 pixels.
+    render::Image a(64, 64, render::Rgba{255, 255, 255, 255}), b = a;
+    const auto discAt = [](render::Image& img, int cx, int cy) {
+        for (int y = 0; y < img.height; ++y)
+            for (int x = 0; x < img.width; ++x)
+                if ((x - cx) * (x - cx) + (y - cy) * (y - cy) <= 36) img.set(x, y, render::Rgba{0, 0, 0, 255});
+    };
+    discAt(a, 20, 32);
+    discAt(b, 26, 32);
+    render::writePng((m_dir / "a.png").string(), a);
+    render::writePng((m_dir / "b.png").string(), b);
+
+    EXPECT_EQ(grainreel("compare a.png a.png").status, 0);
+    const Outcome differ = grainreel("compare a.png b.png --max-diff 10 --diff diff.png");
+    EXPECT_EQ(differ.status, 1) << differ.out << differ.err;
+    EXPECT_NE(differ.out.find("max diff 255"), std::string::npos) << differ.out;
+    EXPECT_TRUE(std::filesystem::exists(m_dir / "diff.png"));
+    // Within a generous tolerance it passes: the mean over 64 x 64 pixels is small.
+    EXPECT_EQ(grainreel("compare a.png b.png --max-diff 255 --mean-diff 20").status, 0);
+    EXPECT_EQ(grainreel("compare a.png missing.png").status, 2);
+    EXPECT_EQ(grainreel("compare a.png").status, 2);
 }
 
 } // namespace grainreel
