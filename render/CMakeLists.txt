@@ -36,6 +36,7 @@ add_library(grainreel_render STATIC
   ColorMap.cpp
   GlContext.cpp
   ImageCompare.cpp
+  Plot.cpp
   Png.cpp
   Renderer.cpp
   VideoEncoder.cpp

@@ -346,7 +346,7 @@ struct InstancedPass {
 
     /// Uploads the instances (one glBufferData, orphaning last frame's store) and draws them.
     template <class T>
-    void draw(const GlFunctions& gl, const std::vector<T>& instances, int width, int height, int vertices = 4) {
+    void draw(const GlFunctions& gl, const std::vector<T>& instances, int width, int height) {
         if (instances.empty()) return;
         gl.UseProgram(program);
         gl.Uniform2f(viewport, float(width), float(height));
@@ -354,7 +354,8 @@ struct InstancedPass {
         gl.BindBuffer(GL_ARRAY_BUFFER, buffer);
         gl.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(instances.size() * sizeof(T)), instances.data(),
                       GL_STREAM_DRAW);
-        gl.DrawArraysInstanced(GL_TRIANGLE_STRIP, 0, vertices, GLsizei(instances.size()));
+        // 4 vertices: a quad per instance (an octagon per disc was measured slower on llvmpipe).
+        gl.DrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, GLsizei(instances.size()));
     }
 };
 

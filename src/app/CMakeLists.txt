@@ -2,6 +2,7 @@
 add_library(grainreel_app STATIC
   Bench.cpp
   Compare.cpp
+  Figures.cpp
   OutputFiles.cpp
   Pictures.cpp
   Progress.cpp

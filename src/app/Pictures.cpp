@@ -183,7 +183,8 @@ void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& 
                 std::size_t b = a;
                 std::string text;
                 while (b < chosen.size() && std::abs(chosen[b].first.y() - chosen[a].first.y()) < 0.3 * dmax) {
-                    text += (text.empty() ? "#" : " #") + std::to_string(chosen[b].second);
+                    text += text.empty() ? "#" : " #";
+                    text += std::to_string(chosen[b].second);
                     ++b;
                 }
                 const sim::Vec2 leftmost = chosen[a].first - sim::Vec2(0.7 * dmax, 0.0);

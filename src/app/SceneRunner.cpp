@@ -1,5 +1,6 @@
 #include "app/SceneRunner.hpp"
 
+#include "app/Figures.hpp"
 #include "app/OutputFiles.hpp"
 #include "app/Pictures.hpp"
 #include "app/SceneBuilder.hpp"
@@ -308,6 +309,7 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     }
 
     Pictures pictures(spec, engine, out, options);
+    Figures figures(spec, engine, out);
 
     if (!stalled) {
         Progress progress(options.progress, spec.name, 0.0, spec.run.duration);
@@ -365,6 +367,8 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     }
     pictures.finish();
     for (const std::string& name : pictures.outputs()) s["outputs"].push_back(name);
+    figures.finish(options.glBackend);
+    for (const std::string& name : figures.outputs()) s["outputs"].push_back(name);
     s["frames_rendered"] = pictures.framesRendered();
     out.open("summary.json") << s.dump(2) << '\n';
     out.commit();

@@ -1,6 +1,8 @@
 # Observers: read-only views of the engine, built only when an output needs them.
 add_library(grainreel_observe STATIC
   CollisionWindow.cpp
+  Cracks.cpp
+  Profiles.cpp
   TimeSeries.cpp
 )
 target_include_directories(grainreel_observe PUBLIC ${PROJECT_SOURCE_DIR}/src)

@@ -482,27 +482,44 @@ public:
         return field;
     }
 
+    /// Whether the table has the key; does not mark it consumed.
+    bool has(std::string_view key) const { return m_table->contains(key); }
+
+    /// Marks a key dealt with (its problem reported by the caller) without listing it among the
+    /// known keys of finish()'s "unknown key" messages.
+    void skip(std::string_view key) {
+        if (std::find(m_skipped.begin(), m_skipped.end(), key) == m_skipped.end()) m_skipped.emplace_back(key);
+    }
+
+    /// The keys read so far, in schema order, comma-separated (as finish() lists them).
+    std::string knownKeys() const {
+        std::string known;
+        for (const auto& k : m_known) known += (known.empty() ? "" : ", ") + k;
+        return known;
+    }
+
     /// Reports every key nobody read. Call after all reads of this table.
     void finish() {
         for (const auto& [key, value] : *m_table) {
             if (std::find(m_known.begin(), m_known.end(), key.str()) != m_known.end()) continue;
-            std::string known;
-            for (const auto& k : m_known) known += (known.empty() ? "" : ", ") + k;
+            if (std::find(m_skipped.begin(), m_skipped.end(), key.str()) != m_skipped.end()) continue;
+            std::string known = knownKeys();
             m_diag.report(m_diag.locate(key, &value), pathOf(key.str()), "unknown key",
                           known.empty() ? "no keys" : known);
         }
+    }
+
+    /// "\"a\", \"b\"": choices as they are written in a scene, for messages.
+    static std::string choiceList(const std::vector<std::string_view>& choices) {
+        std::string text;
+        for (auto c : choices) text += (text.empty() ? "" : ", ") + tomlString(std::string(c));
+        return text;
     }
 
 private:
     static const toml::table& emptyTable() {
         static const toml::table empty;
         return empty;
-    }
-
-    static std::string choiceList(const std::vector<std::string_view>& choices) {
-        std::string text;
-        for (auto c : choices) text += (text.empty() ? "" : ", ") + tomlString(std::string(c));
-        return text;
     }
 
     void noteKnown(std::string_view key) {
@@ -537,6 +554,7 @@ private:
     Location m_where;
     Diagnostics& m_diag;
     std::vector<std::string> m_known; ///< keys read so far, in schema order, for "unknown key" messages
+    std::vector<std::string> m_skipped; ///< keys the caller reported itself (e.g. of another figure kind)
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -794,33 +812,211 @@ MovieSpec readMovie(TableReader& reader, const OutputContext& context, Diagnosti
     return movie;
 }
 
+/// "times" of [[snapshots]] and [[figure]]: a non-empty array of distinct times in
+/// [0, run.duration], returned sorted; empty after a problem. Missing is a problem when `required`.
+std::vector<double> readTimes(TableReader& reader, const OutputContext& context, Diagnostics& diag, bool required) {
+    std::vector<double> sorted;
+    auto times = reader.realArray("times", {}, withinDuration(context));
+    std::string timesAllowed = "non-empty array of distinct floats, each " + withinDuration(context).describe() +
+                               (context.duration ? " (run.duration)" : "");
+    if (!times.given) {
+        if (required) diag.report(reader.where(), reader.pathOf("times"), "missing required key", timesAllowed);
+    } else if (times.ok && times.value.empty()) {
+        diag.report(times.where, reader.pathOf("times"), "no times given", timesAllowed);
+    } else if (times.ok) {
+        sorted = times.value;
+        std::sort(sorted.begin(), sorted.end());
+        if (auto twin = std::adjacent_find(sorted.begin(), sorted.end()); twin != sorted.end()) {
+            diag.report(times.where, reader.pathOf("times"), "time " + formatReal(*twin) + " is listed twice",
+                        "distinct times");
+        }
+    }
+    return sorted;
+}
+
 SnapshotsSpec readSnapshots(TableReader& reader, const OutputContext& context, Diagnostics& diag,
                             Field<std::string>& name) {
     SnapshotsSpec snapshots;
     name = readOutputName(reader, "snapshots", diag);
     snapshots.name = name.value;
     snapshots.style = readStyle(reader, context, diag);
-    auto times = reader.realArray("times", {}, withinDuration(context));
-    std::string timesAllowed = "non-empty array of distinct floats, each " + withinDuration(context).describe() +
-                               (context.duration ? " (run.duration)" : "");
-    if (!times.given) {
-        diag.report(reader.where(), reader.pathOf("times"), "missing required key", timesAllowed);
-    } else if (times.ok && times.value.empty()) {
-        diag.report(times.where, reader.pathOf("times"), "no times given", timesAllowed);
-    } else if (times.ok) {
-        snapshots.times = times.value;
-        std::sort(snapshots.times.begin(), snapshots.times.end());
-        if (auto twin = std::adjacent_find(snapshots.times.begin(), snapshots.times.end());
-            twin != snapshots.times.end()) {
-            diag.report(times.where, reader.pathOf("times"), "time " + formatReal(*twin) + " is listed twice",
-                        "distinct times");
-        }
-    }
+    snapshots.times = readTimes(reader, context, diag, true);
     snapshots.panelWidth = static_cast<int>(reader.integer("panel_width", 200, {16, 4096}).value);
     snapshots.height = static_cast<int>(reader.integer("height", 900, {16, 7680}).value);
     snapshots.pngCompression = static_cast<int>(reader.integer("png_compression", 6, {0, 9}).value);
     reader.finish();
     return snapshots;
+}
+
+// [[figure]]: line plots of the paper's kinds. Each kind has the common keys and its own; a key
+// of another kind is an error that names the kind.
+
+const std::vector<std::string_view> kFigureKindNames = {"particle_series", "profile", "crack_diagram"};
+const std::vector<std::string_view> kParticleQuantityNames = {"x", "z", "vx", "vz", "omega", "omega_r",
+                                                              "collisions"};
+const std::vector<std::string_view> kProfileQuantityNames = {"kinetic_energy", "pressure", "wall_pressure"};
+
+const std::vector<std::string_view> kFigureCommonKeys = {"name", "kind", "title", "width", "height", "log_y"};
+const std::vector<std::string_view> kSeriesKeys = {"particles", "quantities", "sample_interval",
+                                                   "collision_window", "free_fall_line"};
+const std::vector<std::string_view> kProfileKeys = {"quantity", "times", "bin_height", "integration_time",
+                                                    "bottom_marker"};
+
+FigureKind figureKindFromName(std::string_view name) {
+    if (name == "profile") return FigureKind::Profile;
+    if (name == "crack_diagram") return FigureKind::CrackDiagram;
+    return FigureKind::ParticleSeries;
+}
+
+const char* figureKindName(FigureKind kind) {
+    switch (kind) {
+    case FigureKind::ParticleSeries: return "particle_series";
+    case FigureKind::Profile: return "profile";
+    case FigureKind::CrackDiagram: return "crack_diagram";
+    }
+    return "particle_series";
+}
+
+ParticleQuantity particleQuantityFromName(std::string_view name) {
+    if (name == "z") return ParticleQuantity::Z;
+    if (name == "vx") return ParticleQuantity::Vx;
+    if (name == "vz") return ParticleQuantity::Vz;
+    if (name == "omega") return ParticleQuantity::Omega;
+    if (name == "omega_r") return ParticleQuantity::OmegaR;
+    if (name == "collisions") return ParticleQuantity::Collisions;
+    return ParticleQuantity::X;
+}
+
+const char* particleQuantityName(ParticleQuantity quantity) {
+    switch (quantity) {
+    case ParticleQuantity::X: return "x";
+    case ParticleQuantity::Z: return "z";
+    case ParticleQuantity::Vx: return "vx";
+    case ParticleQuantity::Vz: return "vz";
+    case ParticleQuantity::Omega: return "omega";
+    case ParticleQuantity::OmegaR: return "omega_r";
+    case ParticleQuantity::Collisions: return "collisions";
+    }
+    return "x";
+}
+
+ProfileQuantity profileQuantityFromName(std::string_view name) {
+    if (name == "pressure") return ProfileQuantity::Pressure;
+    if (name == "wall_pressure") return ProfileQuantity::WallPressure;
+    return ProfileQuantity::KineticEnergy;
+}
+
+const char* profileQuantityName(ProfileQuantity quantity) {
+    switch (quantity) {
+    case ProfileQuantity::KineticEnergy: return "kinetic_energy";
+    case ProfileQuantity::Pressure: return "pressure";
+    case ProfileQuantity::WallPressure: return "wall_pressure";
+    }
+    return "kinetic_energy";
+}
+
+/// The keys of one kind's figure, in schema order, for messages.
+std::vector<std::string_view> figureKeysOf(FigureKind kind) {
+    std::vector<std::string_view> keys = kFigureCommonKeys;
+    if (kind == FigureKind::ParticleSeries) keys.insert(keys.end(), kSeriesKeys.begin(), kSeriesKeys.end());
+    if (kind == FigureKind::Profile) keys.insert(keys.end(), kProfileKeys.begin(), kProfileKeys.end());
+    return keys;
+}
+
+/// Keys of kind particle_series. `required`: particles and quantities must be given (false while
+/// the kind is unknown: the keys are then only checked, so that all problems show at once).
+void readSeriesKeys(TableReader& reader, const OutputContext& context, Diagnostics& diag, FigureSpec& figure,
+                    bool required) {
+    IntRange numbers{1, context.particleCount.value_or(kIntMax)};
+    std::string particlesAllowed = "non-empty array of distinct particle numbers, each " + numbers.describe() +
+                                   (context.particleCount ? " (particles.count)" : "");
+    auto particles = reader.intArray("particles", numbers, particlesAllowed);
+    if (!particles.given) {
+        if (required)
+            diag.report(reader.where(), reader.pathOf("particles"), "missing required key", particlesAllowed);
+    } else if (particles.ok && particles.value.empty()) {
+        diag.report(particles.where, reader.pathOf("particles"), "no particles given", particlesAllowed);
+    } else if (particles.ok) {
+        auto sorted = particles.value;
+        std::sort(sorted.begin(), sorted.end());
+        if (auto twin = std::adjacent_find(sorted.begin(), sorted.end()); twin != sorted.end()) {
+            diag.report(particles.where, reader.pathOf("particles"),
+                        "particle " + std::to_string(*twin) + " is listed twice", "distinct particle numbers");
+        } else {
+            for (auto number : particles.value) figure.particles.push_back(static_cast<int>(number));
+        }
+    }
+
+    auto quantities = reader.choiceArray("quantities", kParticleQuantityNames);
+    std::string quantitiesAllowed =
+        "non-empty array of distinct strings from " + TableReader::choiceList(kParticleQuantityNames);
+    if (!quantities.given) {
+        if (required)
+            diag.report(reader.where(), reader.pathOf("quantities"), "missing required key", quantitiesAllowed);
+    } else if (quantities.ok && quantities.value.empty()) {
+        diag.report(quantities.where, reader.pathOf("quantities"), "no quantities given", quantitiesAllowed);
+    } else if (quantities.ok) {
+        for (const auto& [quantityName, where] : quantities.value) {
+            ParticleQuantity quantity = particleQuantityFromName(quantityName);
+            if (std::find(figure.quantities.begin(), figure.quantities.end(), quantity) != figure.quantities.end()) {
+                diag.report(where, reader.pathOf("quantities"),
+                            "quantity " + tomlString(quantityName) + " is listed twice", "distinct quantities");
+            } else {
+                figure.quantities.push_back(quantity);
+            }
+        }
+    }
+
+    figure.sampleInterval = reader.real("sample_interval", 1.0e-4, positive("s")).value;
+    figure.collisionWindow = reader.real("collision_window", 1.0e-3, positive("s")).value;
+    figure.freeFallLine = reader.boolean("free_fall_line", false).value;
+}
+
+/// Keys of kind profile; `required` as for readSeriesKeys (times).
+void readProfileKeys(TableReader& reader, const OutputContext& context, Diagnostics& diag, FigureSpec& figure,
+                     bool required) {
+    figure.profile = profileQuantityFromName(reader.string("quantity", "kinetic_energy", kProfileQuantityNames).value);
+    figure.times = readTimes(reader, context, diag, required);
+    figure.binHeight = reader.real("bin_height", 0.0, nonNegative("m")).value;
+    figure.integrationTime = reader.real("integration_time", 5.0e-3, positive("s")).value;
+    figure.bottomMarker = reader.boolean("bottom_marker", true).value;
+}
+
+FigureSpec readFigure(TableReader& reader, const OutputContext& context, Diagnostics& diag,
+                      Field<std::string>& name) {
+    FigureSpec figure;
+    name = readOutputName(reader, "figure", diag);
+    figure.name = name.value;
+    auto kind = reader.string("kind", "", kFigureKindNames);
+    if (!kind.given)
+        diag.report(reader.where(), reader.pathOf("kind"), "missing required key",
+                    TableReader::choiceList(kFigureKindNames));
+    std::optional<FigureKind> known;
+    if (kind.given && kind.ok) known = figureKindFromName(kind.value);
+    if (known) figure.kind = *known;
+    figure.title = reader.string("title", "").value;
+    figure.width = static_cast<int>(reader.integer("width", 640, {64, 7680}).value);
+    figure.height = static_cast<int>(reader.integer("height", 480, {64, 7680}).value);
+    figure.logY = reader.boolean("log_y", false).value;
+
+    // Without a valid kind every kind's keys are checked, none required, and none is "unknown".
+    if (!known || *known == FigureKind::ParticleSeries) readSeriesKeys(reader, context, diag, figure, known.has_value());
+    if (!known || *known == FigureKind::Profile) readProfileKeys(reader, context, diag, figure, known.has_value());
+    if (known) {
+        std::vector<std::string_view> own = figureKeysOf(*known);
+        std::string allowed;
+        for (auto key : own) allowed += (allowed.empty() ? "" : ", ") + std::string(key);
+        for (const auto* keys : {&kSeriesKeys, &kProfileKeys}) {
+            for (auto key : *keys) {
+                if (!reader.has(key) || std::find(own.begin(), own.end(), key) != own.end()) continue;
+                diag.report(reader.locationOf(key), reader.pathOf(key),
+                            "not a key of kind " + tomlString(kind.value), allowed);
+                reader.skip(key);
+            }
+        }
+    }
+    reader.finish();
+    return figure;
 }
 
 /// An array of tables ([[key]]): calls read(reader, index) for each element.
@@ -852,7 +1048,8 @@ void readTableArray(TableReader& root, const std::string& key, Diagnostics& diag
     }
 }
 
-/// [[movie]], [[snapshots]] and [render]; output names must be distinct across all pictures.
+/// [[movie]], [[snapshots]], [[figure]] and [render]; output names must be distinct across all
+/// of them (one name space: they share the output folder).
 void readOutputs(TableReader& root, const OutputContext& context, SceneSpec& spec, Diagnostics& diag) {
     TableReader render = root.table("render");
     spec.glBackend = render.string("backend", "auto", kBackendNames).value;
@@ -871,7 +1068,7 @@ void readOutputs(TableReader& root, const OutputContext& context, SceneSpec& spe
                 diag.report(name.where, path + ".name",
                             "name " + tomlString(name.value) + " is already used by " + other.path + " (" +
                                 other.where.text + ")",
-                            "a name that no other [[movie]] or [[snapshots]] has");
+                            "a name that no other [[movie]], [[snapshots]] or [[figure]] has");
                 return;
             }
         }
@@ -886,6 +1083,11 @@ void readOutputs(TableReader& root, const OutputContext& context, SceneSpec& spe
         Field<std::string> name;
         spec.snapshots.push_back(readSnapshots(reader, context, diag, name));
         claim(name, "snapshots[" + std::to_string(i) + "]");
+    });
+    readTableArray(root, "figure", diag, [&](TableReader& reader, std::size_t i) {
+        Field<std::string> name;
+        spec.figures.push_back(readFigure(reader, context, diag, name));
+        claim(name, "figure[" + std::to_string(i) + "]");
     });
 }
 
@@ -1116,7 +1318,7 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
     spec.engine.resortInterval = engine.real("resort_interval", 20.0, nonNegative("")).value;
     engine.finish();
 
-    // [render], [[movie]], [[snapshots]]
+    // [render], [[movie]], [[snapshots]], [[figure]]
     OutputContext outputs;
     if (count.given && count.ok) outputs.particleCount = count.value;
     if (duration.ok) outputs.duration = duration.value;
@@ -1187,6 +1389,43 @@ std::string intList(const std::vector<int>& values) {
 }
 
 const char* tomlBool(bool value) { return value ? "true" : "false"; }
+
+std::string stringList(const std::vector<std::string>& values) {
+    std::string text = "[";
+    for (std::size_t i = 0; i < values.size(); ++i) text += (i ? ", " : "") + tomlString(values[i]);
+    return text + "]";
+}
+
+/// One [[figure]] with the keys of its kind; the other kinds' fields stay at their defaults.
+void writeFigure(std::ostringstream& out, const FigureSpec& figure) {
+    out << "\n[[figure]]\n";
+    writeKey(out, "name", tomlString(figure.name));
+    writeKey(out, "kind", tomlString(figureKindName(figure.kind)));
+    writeKey(out, "title", tomlString(figure.title));
+    writeKey(out, "width", std::to_string(figure.width));
+    writeKey(out, "height", std::to_string(figure.height));
+    writeKey(out, "log_y", tomlBool(figure.logY));
+    switch (figure.kind) {
+    case FigureKind::ParticleSeries: {
+        writeKey(out, "particles", intList(figure.particles));
+        std::vector<std::string> quantities;
+        for (auto quantity : figure.quantities) quantities.emplace_back(particleQuantityName(quantity));
+        writeKey(out, "quantities", stringList(quantities));
+        writeKey(out, "sample_interval", tomlReal(figure.sampleInterval));
+        writeKey(out, "collision_window", tomlReal(figure.collisionWindow));
+        writeKey(out, "free_fall_line", tomlBool(figure.freeFallLine));
+        break;
+    }
+    case FigureKind::Profile:
+        writeKey(out, "quantity", tomlString(profileQuantityName(figure.profile)));
+        writeKey(out, "times", realList(figure.times));
+        writeKey(out, "bin_height", tomlReal(figure.binHeight));
+        writeKey(out, "integration_time", tomlReal(figure.integrationTime));
+        writeKey(out, "bottom_marker", tomlBool(figure.bottomMarker));
+        break;
+    case FigureKind::CrackDiagram: break;
+    }
+}
 
 void writeStyle(std::ostringstream& out, const PictureStyle& style) {
     writeKey(out, "colour", tomlString(colourModeName(style.colour)));
@@ -1353,6 +1592,7 @@ std::string resolvedSceneToml(const SceneSpec& spec) {
         writeKey(out, "height", std::to_string(snapshots.height));
         writeKey(out, "png_compression", std::to_string(snapshots.pngCompression));
     }
+    for (const auto& figure : spec.figures) writeFigure(out, figure);
     return out.str();
 }
 

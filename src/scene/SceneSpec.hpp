@@ -157,6 +157,45 @@ struct SnapshotsSpec {
     friend bool operator==(const SnapshotsSpec&, const SnapshotsSpec&) = default;
 };
 
+/// A line plot of the paper's kinds ([[figure]]), written as PNG, SVG and the plotted numbers as CSV.
+enum class FigureKind {
+    ParticleSeries,  ///< quantities of chosen particles against time (Figs. 2, 3, 4)
+    Profile,         ///< a quantity against height z at several times (Figs. 5, 6)
+    CrackDiagram,    ///< crack heights against time, with their openings
+};
+
+/// Quantities of FigureKind::ParticleSeries.
+enum class ParticleQuantity { X, Z, Vx, Vz, Omega, OmegaR, Collisions };
+/// Quantities of FigureKind::Profile.
+enum class ProfileQuantity {
+    KineticEnergy,   ///< K(z) = (1/N) sum v_i^2 over particles in [z, z + dz] (Fig. 5; mass disregarded)
+    Pressure,        ///< pp(z, t) = sum |Delta P^(n)| per layer over [t - dt, t] (Fig. 6)
+    WallPressure,    ///< normal impulse per height on the side walls over [t - dt, t], per unit time
+};
+
+struct FigureSpec {
+    std::string name = "figure";          ///< <name>.png, <name>.svg, <name>.csv
+    FigureKind kind = FigureKind::ParticleSeries;
+    std::string title;                    ///< printed above the plot; empty = none
+    int width = 640;                      ///< pixels of the PNG (the SVG has the same size in px)
+    int height = 480;
+    bool logY = false;                    ///< log-lin plot (Figs. 4, 6)
+    // ParticleSeries
+    std::vector<int> particles;           ///< particle numbers (1-based)
+    std::vector<ParticleQuantity> quantities;  ///< one series per particle and quantity
+    double sampleInterval = 1.0e-4;       ///< s between points
+    double collisionWindow = 1.0e-3;      ///< s, window of the "collisions" quantity, reported per ms (N_c)
+    bool freeFallLine = false;            ///< draw -g t (Fig. 2)
+    // Profile
+    ProfileQuantity profile = ProfileQuantity::KineticEnergy;
+    std::vector<double> times;            ///< s, one curve each
+    double binHeight = 0.0;               ///< dz in m; 0 = 2 mm for K(z), sqrt(3) d for the pressures (the paper's)
+    double integrationTime = 5.0e-3;      ///< dt of pp(z, t) and wall pressure, s (paper: 5 ms)
+    bool bottomMarker = true;             ///< vertical line at the pile's bottom at each time (Fig. 5)
+
+    friend bool operator==(const FigureSpec&, const FigureSpec&) = default;
+};
+
 struct SceneSpec {
     int version = 1;
     std::string name;                     ///< default: the scene file's stem
@@ -177,6 +216,7 @@ struct SceneSpec {
     EngineSpec engine;
     std::vector<MovieSpec> movies;        ///< [[movie]]
     std::vector<SnapshotsSpec> snapshots; ///< [[snapshots]]
+    std::vector<FigureSpec> figures;      ///< [[figure]]
     std::string glBackend = "auto";       ///< [render] backend: "auto", "osmesa" or "egl"
 
     friend bool operator==(const SceneSpec&, const SceneSpec&) = default;

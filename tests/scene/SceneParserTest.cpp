@@ -559,7 +559,8 @@ TEST_F(SceneParser, OutputNamesMustBeDistinctFileNames) {
                                "[[snapshots]]\nname = \"movie\"\ntimes = [0.0]\n");
     ASSERT_EQ(problems.size(), 2u);
     EXPECT_EQ(problems[0], scenePath() + ":6: movie[1].name: name \"movie\" is already used by movie[0] (" +
-                               scenePath() + ":5) (allowed: a name that no other [[movie]] or [[snapshots]] has)");
+                               scenePath() + ":5) (allowed: a name that no other [[movie]], [[snapshots]] or "
+                                             "[[figure]] has)");
     EXPECT_TRUE(contains(problems[1], {":9: snapshots[0].name: name \"movie\" is already used by movie[0]"}));
 
     problems = problemsOf(std::string(kMinimal) + "[[movie]]\nname = \"../up\"\n[[movie]]\nname = \"\"\n");
@@ -665,6 +666,283 @@ TEST_F(SceneParser, RenderBackendIsOneOfTheKnownOnes) {
     problems = problemsOf(std::string(kMinimal) + "[render]\nbackends = \"egl\"\n");
     ASSERT_EQ(problems.size(), 1u);
     EXPECT_TRUE(contains(problems[0], {"render.backends: unknown key (allowed: backend)"}));
+}
+
+// ---------------------------------------------------------------------------------------------
+// [[figure]]
+
+TEST_F(SceneParser, MinimalFigureOfEachKindTakesTheDefaults) {
+    SceneSpec spec = parse(std::string(kMinimal) +
+                           "[[figure]]\nname = \"series\"\nkind = \"particle_series\"\nparticles = [7]\n"
+                           "quantities = [\"vz\"]\n"
+                           "[[figure]]\nname = \"profile\"\nkind = \"profile\"\ntimes = [0.05]\n"
+                           "[[figure]]\nkind = \"crack_diagram\"\n");
+    ASSERT_EQ(spec.figures.size(), 3u);
+    FigureSpec series;
+    series.name = "series";
+    series.particles = {7};
+    series.quantities = {ParticleQuantity::Vz};
+    EXPECT_EQ(spec.figures[0], series);
+    const FigureSpec& f = spec.figures[0];
+    EXPECT_EQ(f.kind, FigureKind::ParticleSeries);
+    EXPECT_EQ(f.title, "");
+    EXPECT_EQ(f.width, 640);
+    EXPECT_EQ(f.height, 480);
+    EXPECT_FALSE(f.logY);
+    EXPECT_EQ(f.sampleInterval, 1.0e-4);
+    EXPECT_EQ(f.collisionWindow, 1.0e-3);
+    EXPECT_FALSE(f.freeFallLine);
+
+    FigureSpec profile;
+    profile.name = "profile";
+    profile.kind = FigureKind::Profile;
+    profile.times = {0.05};
+    EXPECT_EQ(spec.figures[1], profile);
+    EXPECT_EQ(spec.figures[1].profile, ProfileQuantity::KineticEnergy);
+    EXPECT_EQ(spec.figures[1].binHeight, 0.0);
+    EXPECT_EQ(spec.figures[1].integrationTime, 5.0e-3);
+    EXPECT_TRUE(spec.figures[1].bottomMarker);
+
+    FigureSpec crack;
+    crack.kind = FigureKind::CrackDiagram;
+    EXPECT_EQ(spec.figures[2], crack);
+    EXPECT_EQ(spec.figures[2].name, "figure");
+}
+
+TEST_F(SceneParser, ResolvedFiguresOfEveryKindRoundTrip) {
+    const std::string text = std::string(kMinimal) + R"toml([run]
+duration = 0.2
+[[figure]]
+name = "fig2"
+kind = "particle_series"
+title = "Fig. 2: \"#7\"\tv_z"
+width = 64
+height = 7680
+log_y = true
+particles = [7, 1, 10]
+quantities = ["omega_r", "vz", "x", "z", "vx", "omega", "collisions"]
+sample_interval = 2.5e-5
+collision_window = 0.30000000000000004
+free_fall_line = true
+[[figure]]
+name = "fig6"
+kind = "profile"
+title = "pp(z, t)"
+width = 7680
+height = 64
+log_y = true
+quantity = "pressure"
+times = [0.2, 0.0, 0.1]
+bin_height = 1.7320508075688772e-3
+integration_time = 1e-2
+bottom_marker = false
+[[figure]]
+name = "walls"
+kind = "profile"
+quantity = "wall_pressure"
+times = [0.01]
+[[figure]]
+name = "cracks"
+kind = "crack_diagram"
+title = "cracks"
+width = 1000
+height = 300
+log_y = true
+)toml";
+    SceneSpec spec = parse(text);
+    ASSERT_EQ(spec.figures.size(), 4u);
+    const FigureSpec& series = spec.figures[0];
+    EXPECT_EQ(series.title, "Fig. 2: \"#7\"\tv_z");
+    EXPECT_EQ(series.particles, (std::vector<int>{7, 1, 10}));
+    EXPECT_EQ(series.quantities,
+              (std::vector<ParticleQuantity>{ParticleQuantity::OmegaR, ParticleQuantity::Vz, ParticleQuantity::X,
+                                             ParticleQuantity::Z, ParticleQuantity::Vx, ParticleQuantity::Omega,
+                                             ParticleQuantity::Collisions}));
+    EXPECT_EQ(series.width, 64);
+    EXPECT_EQ(series.height, 7680);
+    EXPECT_TRUE(series.logY);
+    EXPECT_EQ(series.sampleInterval, 2.5e-5);
+    EXPECT_TRUE(series.freeFallLine);
+    EXPECT_EQ(series.times, std::vector<double>{}); // not a key of this kind: the default
+    const FigureSpec& profile = spec.figures[1];
+    EXPECT_EQ(profile.kind, FigureKind::Profile);
+    EXPECT_EQ(profile.profile, ProfileQuantity::Pressure);
+    EXPECT_EQ(profile.times, (std::vector<double>{0.0, 0.1, 0.2}));
+    EXPECT_EQ(profile.integrationTime, 1e-2);
+    EXPECT_FALSE(profile.bottomMarker);
+    EXPECT_TRUE(profile.particles.empty());
+    EXPECT_EQ(spec.figures[2].profile, ProfileQuantity::WallPressure);
+    EXPECT_EQ(spec.figures[3].kind, FigureKind::CrackDiagram);
+    EXPECT_EQ(spec.figures[3].width, 1000);
+
+    std::string resolved = resolvedSceneToml(spec);
+    EXPECT_TRUE(contains(resolved, {"[[figure]]\nname = \"fig2\"\nkind = \"particle_series\"\n",
+                                    "quantities = [\"omega_r\", \"vz\", \"x\", \"z\", \"vx\", \"omega\", \"collisions\"]",
+                                    "particles = [7, 1, 10]", "collision_window = 0.30000000000000004",
+                                    "[[figure]]\nname = \"fig6\"\nkind = \"profile\"\n", "quantity = \"pressure\"",
+                                    "times = [0.0, 0.1, 0.2]", "bin_height = 0.0017320508075688772",
+                                    "quantity = \"wall_pressure\"\ntimes = [0.01]\nbin_height = 0.0\n"
+                                    "integration_time = 0.005\nbottom_marker = true\n",
+                                    "[[figure]]\nname = \"cracks\"\nkind = \"crack_diagram\"\ntitle = \"cracks\"\n"
+                                    "width = 1000\nheight = 300\nlog_y = true\n"}));
+    // Only the keys of each kind: the crack diagram is the last table and ends with log_y.
+    EXPECT_EQ(resolved.substr(resolved.size() - 13), "log_y = true\n");
+    SceneSpec again = parse(resolved);
+    EXPECT_EQ(again, spec) << resolved;
+    EXPECT_EQ(resolvedSceneToml(again), resolved);
+}
+
+TEST_F(SceneParser, FigureKindIsRequiredAndKnown) {
+    auto problems = problemsOf(std::string(kMinimal) + "[[figure]]\nname = \"f\"\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_EQ(problems[0], scenePath() + ":5: figure[0].kind: missing required key (allowed: \"particle_series\", "
+                                         "\"profile\", \"crack_diagram\")");
+    // An unknown kind: every kind's keys are still checked, none is required or "unknown".
+    problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"histogram\"\ntimes = [0.0]\n"
+                          "particles = [11]\nbins = 3\n");
+    ASSERT_EQ(problems.size(), 3u);
+    EXPECT_EQ(problems[0], scenePath() + ":6: figure[0].kind: unknown value \"histogram\" (allowed: "
+                                         "\"particle_series\", \"profile\", \"crack_diagram\")");
+    EXPECT_TRUE(contains(problems[1], {":8: figure[0].particles[0]: value 11 is out of range"}));
+    EXPECT_TRUE(contains(problems[2], {":9: figure[0].bins: unknown key (allowed: name, kind, title, width, height, "
+                                       "log_y, particles, quantities, sample_interval, collision_window, "
+                                       "free_fall_line, quantity, times, bin_height, integration_time, "
+                                       "bottom_marker)"}));
+}
+
+TEST_F(SceneParser, FigureKeyOfAnotherKindIsRejectedNamingIt) {
+    auto problems = problemsOf(std::string(kMinimal) +
+                               "[[figure]]\nkind = \"particle_series\"\nparticles = [1]\nquantities = [\"z\"]\n"
+                               "times = [0.0]\nbottom_marker = true\nlines = 2\n");
+    ASSERT_EQ(problems.size(), 3u);
+    EXPECT_EQ(problems[0], scenePath() + ":9: figure[0].times: not a key of kind \"particle_series\" (allowed: name, "
+                                         "kind, title, width, height, log_y, particles, quantities, sample_interval, "
+                                         "collision_window, free_fall_line)");
+    EXPECT_TRUE(contains(problems[1], {":10: figure[0].bottom_marker: not a key of kind \"particle_series\""}));
+    // A key of no kind is unknown, and the message lists this kind's keys only.
+    EXPECT_EQ(problems[2], scenePath() + ":11: figure[0].lines: unknown key (allowed: name, kind, title, width, "
+                                         "height, log_y, particles, quantities, sample_interval, collision_window, "
+                                         "free_fall_line)");
+
+    problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"profile\"\ntimes = [0.0]\n"
+                          "sample_interval = 1e-3\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_EQ(problems[0], scenePath() + ":8: figure[0].sample_interval: not a key of kind \"profile\" (allowed: "
+                                         "name, kind, title, width, height, log_y, quantity, times, bin_height, "
+                                         "integration_time, bottom_marker)");
+
+    problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"crack_diagram\"\nparticles = [1]\n"
+                          "bin_height = 0.002\n");
+    ASSERT_EQ(problems.size(), 2u);
+    EXPECT_EQ(problems[0], scenePath() + ":7: figure[0].particles: not a key of kind \"crack_diagram\" (allowed: "
+                                         "name, kind, title, width, height, log_y)");
+    EXPECT_TRUE(contains(problems[1], {":8: figure[0].bin_height: not a key of kind \"crack_diagram\""}));
+}
+
+TEST_F(SceneParser, FigureRequiredKeysMustBeGiven) {
+    auto problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"particle_series\"\n");
+    ASSERT_EQ(problems.size(), 2u);
+    EXPECT_EQ(problems[0], scenePath() + ":5: figure[0].particles: missing required key (allowed: non-empty array "
+                                         "of distinct particle numbers, each integer in [1, 10] (particles.count))");
+    EXPECT_EQ(problems[1], scenePath() + ":5: figure[0].quantities: missing required key (allowed: non-empty array "
+                                         "of distinct strings from \"x\", \"z\", \"vx\", \"vz\", \"omega\", "
+                                         "\"omega_r\", \"collisions\")");
+    problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"particle_series\"\nparticles = []\n"
+                          "quantities = []\n");
+    ASSERT_EQ(problems.size(), 2u);
+    EXPECT_TRUE(contains(problems[0], {":7: figure[0].particles: no particles given"}));
+    EXPECT_TRUE(contains(problems[1], {":8: figure[0].quantities: no quantities given"}));
+
+    problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"profile\"\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_EQ(problems[0], scenePath() + ":5: figure[0].times: missing required key (allowed: non-empty array of "
+                                         "distinct floats, each float in [0, 0.1], unit s (run.duration))");
+    problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"profile\"\ntimes = []\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {":7: figure[0].times: no times given"}));
+}
+
+TEST_F(SceneParser, FigureParticlesMustExistAndBeDistinct) {
+    auto problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"particle_series\"\n"
+                               "quantities = [\"omega\"]\nparticles = [1, 11, 0]\n");
+    ASSERT_EQ(problems.size(), 2u);
+    EXPECT_EQ(problems[0], scenePath() + ":8: figure[0].particles[1]: value 11 is out of range (allowed: non-empty "
+                                         "array of distinct particle numbers, each integer in [1, 10] "
+                                         "(particles.count))");
+    EXPECT_TRUE(contains(problems[1], {"figure[0].particles[2]: value 0 is out of range"}));
+    problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"particle_series\"\n"
+                          "quantities = [\"omega\"]\nparticles = [4, 2, 4]\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {":8: figure[0].particles: particle 4 is listed twice"}));
+    // With a start file and no count, only >= 1 is checked here.
+    write("start.csv", "x,z\n0.001,0.001\n");
+    SceneSpec spec = parse("version = 1\n[start]\nfile = \"start.csv\"\n[[figure]]\nkind = \"particle_series\"\n"
+                           "particles = [428]\nquantities = [\"omega\"]\n");
+    EXPECT_EQ(spec.figures[0].particles, std::vector<int>{428});
+}
+
+TEST_F(SceneParser, BadFigureQuantityListsTheAllowed) {
+    auto problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"particle_series\"\nparticles = [1]\n"
+                               "quantities = [\"vz\", \"vy\"]\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_EQ(problems[0], scenePath() + ":8: figure[0].quantities[1]: unknown value \"vy\" (allowed: array of "
+                                         "strings from \"x\", \"z\", \"vx\", \"vz\", \"omega\", \"omega_r\", "
+                                         "\"collisions\")");
+    problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"particle_series\"\nparticles = [1]\n"
+                          "quantities = [\"vz\", \"omega_r\", \"vz\"]\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {":8: figure[0].quantities: quantity \"vz\" is listed twice"}));
+    problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"profile\"\ntimes = [0.0]\n"
+                          "quantity = \"density\"\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_EQ(problems[0], scenePath() + ":8: figure[0].quantity: unknown value \"density\" (allowed: "
+                                         "\"kinetic_energy\", \"pressure\", \"wall_pressure\")");
+}
+
+TEST_F(SceneParser, FigureValuesAreRangeChecked) {
+    auto problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"profile\"\n"
+                               "times = [0.05, 0.2, 0.05]\nwidth = 63\nheight = 7681\nbin_height = -1e-3\n"
+                               "integration_time = 0\nlog_y = 1\n"
+                               "[[figure]]\nname = \"s\"\nkind = \"particle_series\"\nparticles = [1]\n"
+                               "quantities = \"vz\"\nsample_interval = 0\ncollision_window = -1\n"
+                               "free_fall_line = \"yes\"\ntitle = 3\n");
+    ASSERT_EQ(problems.size(), 11u);
+    EXPECT_TRUE(contains(problems[0], {":7: figure[0].times[1]: value 0.2 is out of range (allowed: float in [0, 0.1]"}));
+    EXPECT_TRUE(contains(problems[1], {":8: figure[0].width: value 63 is out of range (allowed: integer in [64, 7680])"}));
+    EXPECT_TRUE(contains(problems[2], {":9: figure[0].height: value 7681 is out of range"}));
+    EXPECT_TRUE(contains(problems[3], {":10: figure[0].bin_height: value -0.001 is out of range (allowed: float in [0, inf)"}));
+    EXPECT_TRUE(contains(problems[4], {":11: figure[0].integration_time: value 0 is out of range (allowed: float in (0, inf)"}));
+    EXPECT_TRUE(contains(problems[5], {":12: figure[0].log_y: expected a boolean, got integer 1"}));
+    EXPECT_TRUE(contains(problems[6], {":17: figure[1].quantities: expected an array, got string \"vz\""}));
+    EXPECT_TRUE(contains(problems[7], {":18: figure[1].sample_interval: value 0 is out of range"}));
+    EXPECT_TRUE(contains(problems[8], {":19: figure[1].collision_window: value -1 is out of range"}));
+    EXPECT_TRUE(contains(problems[9], {":20: figure[1].free_fall_line: expected a boolean"}));
+    EXPECT_TRUE(contains(problems[10], {":21: figure[1].title: expected a string, got integer 3"}));
+    problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"profile\"\ntimes = [0.05, 0.01, 0.05]\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {":7: figure[0].times: time 0.05 is listed twice (allowed: distinct times)"}));
+}
+
+TEST_F(SceneParser, FigureNamesShareOneNameSpaceWithMoviesAndStrips) {
+    auto problems = problemsOf(std::string(kMinimal) + "[[movie]]\nname = \"fig2\"\n"
+                               "[[figure]]\nname = \"fig2\"\nkind = \"crack_diagram\"\n"
+                               "[[figure]]\nkind = \"crack_diagram\"\n[[figure]]\nkind = \"crack_diagram\"\n"
+                               "[[snapshots]]\nname = \"figure\"\ntimes = [0.0]\n"
+                               "[[figure]]\nname = \"a/b\"\nkind = \"crack_diagram\"\n");
+    ASSERT_EQ(problems.size(), 4u);
+    EXPECT_EQ(problems[0], scenePath() + ":8: figure[0].name: name \"fig2\" is already used by movie[0] (" +
+                               scenePath() + ":6) (allowed: a name that no other [[movie]], [[snapshots]] or "
+                                             "[[figure]] has)");
+    // Snapshots are read before figures: the unnamed figures collide with the strip and each other.
+    EXPECT_TRUE(contains(problems[1], {":10: figure[1].name: name \"figure\" is already used by snapshots[0]"}));
+    EXPECT_TRUE(contains(problems[2], {":12: figure[2].name: name \"figure\" is already used by snapshots[0]"}));
+    EXPECT_TRUE(contains(problems[3], {":18: figure[3].name: name \"a/b\" is not a file name"}));
+}
+
+TEST_F(SceneParser, FigureMustBeAnArrayOfTables) {
+    auto problems = problemsOf(std::string(kMinimal) + "[figure]\nkind = \"profile\"\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {":5: figure: expected an array of tables, got table (allowed: [[figure]] tables)"}));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -836,15 +1114,33 @@ TEST_F(SceneParser, DocumentedExampleParses) {
     EXPECT_EQ(spec.snapshots[0].name, "spin");
     EXPECT_EQ(spec.snapshots[0].style.colour, ColourMode::Spin);
     EXPECT_EQ(spec.snapshots[0].times, (std::vector<double>{0.0, 0.05, 0.1}));
+    ASSERT_EQ(spec.figures.size(), 6u);
+    EXPECT_EQ(spec.figures[0].name, "fig2");
+    EXPECT_EQ(spec.figures[0].quantities, (std::vector<ParticleQuantity>{ParticleQuantity::Vz, ParticleQuantity::OmegaR}));
+    EXPECT_TRUE(spec.figures[0].freeFallLine);
+    EXPECT_EQ(spec.figures[1].quantities, std::vector<ParticleQuantity>{ParticleQuantity::Omega});
+    EXPECT_EQ(spec.figures[2].quantities, std::vector<ParticleQuantity>{ParticleQuantity::Collisions});
+    EXPECT_TRUE(spec.figures[2].logY);
+    EXPECT_EQ(spec.figures[3].kind, FigureKind::Profile);
+    EXPECT_EQ(spec.figures[3].profile, ProfileQuantity::KineticEnergy);
+    EXPECT_EQ(spec.figures[3].times, (std::vector<double>{0.02, 0.04, 0.06}));
+    EXPECT_EQ(spec.figures[4].profile, ProfileQuantity::Pressure);
+    EXPECT_TRUE(spec.figures[4].logY);
+    EXPECT_EQ(spec.figures[5].kind, FigureKind::CrackDiagram);
+    EXPECT_EQ(parse(resolvedSceneToml(spec)), spec);
 }
 
 TEST_F(SceneParser, DocumentsEveryResolvedKey) {
     std::string doc = schemaDoc();
     write("start.csv", "x,z\n0.001,0.001\n");
     // Between them the two scenes write every key: diameters, lattice, start, a movie's end and
-    // the [[movie]] / [[snapshots]] tables included.
+    // the [[movie]] / [[snapshots]] tables and a [[figure]] of each kind included.
     std::string resolved = resolvedSceneToml(parse("version = 1\n[particles]\ncount = 2\ndiameters = [1e-3, 1e-3]\n[lattice]\n"
-                                                   "[[movie]]\nend = 0.1\n[[snapshots]]\ntimes = [0.0]\n")) +
+                                                   "[[movie]]\nend = 0.1\n[[snapshots]]\ntimes = [0.0]\n"
+                                                   "[[figure]]\nname = \"a\"\nkind = \"particle_series\"\n"
+                                                   "particles = [1]\nquantities = [\"vz\"]\n"
+                                                   "[[figure]]\nname = \"b\"\nkind = \"profile\"\ntimes = [0.0]\n"
+                                                   "[[figure]]\nname = \"c\"\nkind = \"crack_diagram\"\n")) +
                            resolvedSceneToml(parse("version = 1\n[start]\nfile = \"start.csv\"\n"));
     std::istringstream lines(resolved);
     std::string line;
@@ -856,7 +1152,8 @@ TEST_F(SceneParser, DocumentsEveryResolvedKey) {
         EXPECT_NE(doc.find("| `" + key + "` |"), std::string::npos) << key << " is not documented in docs/scene.md";
         ++keys;
     }
-    EXPECT_GE(keys, 2 * 30 + 23 + 17); // [[movie]] with end: 23 keys, [[snapshots]]: 17
+    // [[movie]] with end: 23 keys, [[snapshots]]: 17, [[figure]]: 11, 11 and 6 by kind
+    EXPECT_GE(keys, 2 * 30 + 23 + 17 + 11 + 11 + 6);
 }
 
 } // namespace

@@ -1,0 +1,331 @@
+#include "app/Figures.hpp"
+
+#include "render/Png.hpp"
+#include "render/Renderer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+namespace grainreel::app {
+
+using scene::FigureKind;
+using scene::ParticleQuantity;
+using scene::ProfileQuantity;
+
+namespace {
+
+const char* quantityName(ParticleQuantity q) {
+    switch (q) {
+    case ParticleQuantity::X: return "x";
+    case ParticleQuantity::Z: return "z";
+    case ParticleQuantity::Vx: return "V_x";
+    case ParticleQuantity::Vz: return "V_z";
+    case ParticleQuantity::Omega: return "ω";
+    case ParticleQuantity::OmegaR: return "ωr";
+    case ParticleQuantity::Collisions: return "N_c";
+    }
+    return "?";
+}
+
+const char* quantityColumn(ParticleQuantity q) {
+    switch (q) {
+    case ParticleQuantity::X: return "x";
+    case ParticleQuantity::Z: return "z";
+    case ParticleQuantity::Vx: return "vx";
+    case ParticleQuantity::Vz: return "vz";
+    case ParticleQuantity::Omega: return "omega";
+    case ParticleQuantity::OmegaR: return "omega_r";
+    case ParticleQuantity::Collisions: return "collisions";
+    }
+    return "?";
+}
+
+/// The axis a quantity belongs on.
+std::string quantityAxis(ParticleQuantity q) {
+    switch (q) {
+    case ParticleQuantity::X:
+    case ParticleQuantity::Z: return "position (m)";
+    case ParticleQuantity::Vx:
+    case ParticleQuantity::Vz:
+    case ParticleQuantity::OmegaR: return "velocity (m/s)";
+    case ParticleQuantity::Omega: return "ω (rad/s)";
+    case ParticleQuantity::Collisions: return "N_c (collisions per ms)";
+    }
+    return "";
+}
+
+void writeNumber(std::ostream& out, double x) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.17g", x);
+    out << buf;
+}
+
+std::string timeLabel(double t) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "t = %.3g s", t);
+    return buf;
+}
+
+} // namespace
+
+Figures::Figures(const scene::SceneSpec& spec, sim::Engine& engine, OutputFiles& out)
+    : m_spec(spec), m_engine(engine), m_out(out) {
+    for (int k = 0; k < engine.size(); ++k) m_diameter = std::max(m_diameter, engine.diameter(k));
+    for (std::size_t f = 0; f < spec.figures.size(); ++f) {
+        const scene::FigureSpec& fig = spec.figures[f];
+        for (const char* ext : {".csv", ".svg", ".png"}) m_outputs.push_back(fig.name + ext);
+        if (fig.kind == FigureKind::CrackDiagram) m_outputs.push_back(fig.name + "_summary.csv");
+        switch (fig.kind) {
+        case FigureKind::ParticleSeries: {
+            SeriesData& data = m_series[f];
+            data.values.resize(fig.particles.size() * fig.quantities.size());
+            if (std::find(fig.quantities.begin(), fig.quantities.end(), ParticleQuantity::Collisions) != fig.quantities.end())
+                collisionWindow(fig.collisionWindow);
+            scheduleSeries(f, 0.0);
+            break;
+        }
+        case FigureKind::Profile: {
+            ProfileData& data = m_profiles[f];
+            const double dz = fig.binHeight > 0.0 ? fig.binHeight
+                              : fig.profile == ProfileQuantity::KineticEnergy ? 2.0e-3  // the paper's dz for K(z)
+                                                                              : std::sqrt(3.0) * m_diameter;  // two layers (Fig. 6)
+            data.binHeight = dz;
+            data.curves.resize(fig.times.size());
+            data.right.resize(fig.times.size());
+            data.bottoms.resize(fig.times.size());
+            if (fig.profile != ProfileQuantity::KineticEnergy) {
+                data.impulses = std::make_unique<observe::NormalImpulseProfiles>(engine, fig.times, fig.integrationTime, dz);
+                engine.addObserver(data.impulses.get());
+            }
+            for (std::size_t k = 0; k < fig.times.size(); ++k)
+                engine.schedule(fig.times[k], [this, f, k, dz] {
+                    const scene::FigureSpec& fig = m_spec.figures[f];
+                    ProfileData& d = m_profiles[f];
+                    d.bottoms[k] = lowestSurface();
+                    if (fig.profile == ProfileQuantity::KineticEnergy) d.curves[k] = observe::kineticEnergyProfile(m_engine, dz);
+                    else if (fig.profile == ProfileQuantity::Pressure) d.curves[k] = d.impulses->particlePressure(k);
+                    else {
+                        d.curves[k] = d.impulses->wallPressure(k, sim::Side::Left);
+                        d.right[k] = d.impulses->wallPressure(k, sim::Side::Right);
+                    }
+                });
+            break;
+        }
+        case FigureKind::CrackDiagram:
+            if (!m_cracks) {
+                m_cracks = std::make_unique<observe::CrackTracker>();
+                scheduleCracks(0.0);
+            }
+            break;
+        }
+    }
+}
+
+observe::CollisionWindow& Figures::collisionWindow(double window) {
+    auto& w = m_windows[window];
+    if (!w) {
+        w = std::make_unique<observe::CollisionWindow>(m_engine.size(), window);
+        m_engine.addObserver(w.get());
+    }
+    return *w;
+}
+
+double Figures::lowestSurface() const {
+    double lo = 1e300;
+    for (int k = 0; k < m_engine.size(); ++k) lo = std::min(lo, m_engine.position(k).y() - 0.5 * m_engine.diameter(k));
+    return lo;
+}
+
+void Figures::scheduleSeries(std::size_t f, double t) {
+    m_engine.schedule(t, [this, f, t] {
+        const scene::FigureSpec& fig = m_spec.figures[f];
+        SeriesData& data = m_series[f];
+        data.t.push_back(t);
+        const std::vector<int>* counts = nullptr;
+        if (std::find(fig.quantities.begin(), fig.quantities.end(), ParticleQuantity::Collisions) != fig.quantities.end())
+            counts = &collisionWindow(fig.collisionWindow).countsAt(t);
+        std::size_t s = 0;
+        for (int number : fig.particles) {
+            const int k = number - 1;
+            for (ParticleQuantity q : fig.quantities) {
+                double v = 0.0;
+                switch (q) {
+                case ParticleQuantity::X: v = m_engine.position(k).x(); break;
+                case ParticleQuantity::Z: v = m_engine.position(k).y(); break;
+                case ParticleQuantity::Vx: v = m_engine.velocity(k).x(); break;
+                case ParticleQuantity::Vz: v = m_engine.velocity(k).y(); break;
+                case ParticleQuantity::Omega: v = m_engine.omega(k); break;
+                // The paper's sign: omega r = V_z when a particle rolls down the right wall, i.e.
+                // -omega d/2 with omega counter-clockwise positive (Luding et al., Fig. 2).
+                case ParticleQuantity::OmegaR: v = -0.5 * m_engine.diameter(k) * m_engine.omega(k); break;
+                case ParticleQuantity::Collisions: v = (*counts)[k] / (fig.collisionWindow / 1.0e-3); break;
+                }
+                data.values[s++].push_back(v);
+            }
+        }
+        const double next = t + fig.sampleInterval;
+        if (next <= m_spec.run.duration * (1.0 + 1e-12)) scheduleSeries(f, std::min(next, m_spec.run.duration));
+    });
+}
+
+render::PlotSpec Figures::seriesPlot(std::size_t f, std::ostream& csv) const {
+    const scene::FigureSpec& fig = m_spec.figures[f];
+    const SeriesData& data = m_series.at(f);
+    render::PlotSpec plot;
+    plot.title = fig.title;
+    plot.width = fig.width;
+    plot.height = fig.height;
+    plot.logY = fig.logY;
+    plot.xLabel = "t (s)";
+    std::vector<std::string> axes;
+    for (ParticleQuantity q : fig.quantities)
+        if (std::find(axes.begin(), axes.end(), quantityAxis(q)) == axes.end()) axes.push_back(quantityAxis(q));
+    for (const std::string& a : axes) plot.yLabel += (plot.yLabel.empty() ? "" : ", ") + a;
+
+    csv << "t";
+    std::size_t s = 0;
+    for (int number : fig.particles)
+        for (ParticleQuantity q : fig.quantities) {
+            csv << ",p" << number << "_" << quantityColumn(q);
+            render::PlotSeries series;
+            series.label = "#" + std::to_string(number) + " " + quantityName(q);
+            series.x = data.t;
+            series.y = data.values[s];
+            plot.series.push_back(std::move(series));
+            ++s;
+        }
+    csv << '\n';
+    for (std::size_t i = 0; i < data.t.size(); ++i) {
+        writeNumber(csv, data.t[i]);
+        for (const auto& v : data.values) {
+            csv << ',';
+            writeNumber(csv, v[i]);
+        }
+        csv << '\n';
+    }
+    if (!fig.logY) plot.lines.push_back(render::PlotLine{0.0, false, "", render::Dash::Dotted});
+    if (fig.freeFallLine && !data.t.empty()) {
+        // Luding et al., Fig. 2: the velocity of a freely falling particle, -g t.
+        const double g = -m_engine.config().gravity.y();
+        const double t1 = data.t.back();
+        plot.segments.push_back(render::PlotSegmentLine{0.0, 0.0, t1, -g * t1, "−g t", render::Dash::Dashed});
+    }
+    return plot;
+}
+
+render::PlotSpec Figures::profilePlot(std::size_t f, std::ostream& csv) const {
+    const scene::FigureSpec& fig = m_spec.figures[f];
+    const ProfileData& data = m_profiles.at(f);
+    render::PlotSpec plot;
+    plot.title = fig.title;
+    plot.width = fig.width;
+    plot.height = fig.height;
+    plot.logY = fig.logY;
+    plot.xLabel = "z (m)";
+    const bool wall = fig.profile == ProfileQuantity::WallPressure;
+    plot.yLabel = fig.profile == ProfileQuantity::KineticEnergy ? "K (m²/s²)"
+                  : fig.profile == ProfileQuantity::Pressure    ? "pp (N s per layer)"
+                                                                : "wall pressure (N/m)";
+    csv << "t,side,z_low,z_high,value,count\n";
+    std::size_t s = 0;
+    for (std::size_t k = 0; k < fig.times.size(); ++k) {
+        const auto addCurve = [&](const std::vector<observe::ProfileBin>& bins, const char* side) {
+            render::PlotSeries series;
+            series.label = timeLabel(fig.times[k]) + (wall ? std::string(" ") + side : "");
+            ++s;
+            series.markers = true;
+            for (const observe::ProfileBin& bin : bins) {
+                // Plotted at the bin's centre; the CSV gives the edges and the same value.
+                series.x.push_back(bin.zLow + 0.5 * data.binHeight);
+                series.y.push_back(bin.value);
+                writeNumber(csv, fig.times[k]);
+                csv << ',' << side << ',';
+                writeNumber(csv, bin.zLow);
+                csv << ',';
+                writeNumber(csv, bin.zLow + data.binHeight);
+                csv << ',';
+                writeNumber(csv, bin.value);
+                csv << ',' << bin.particles << '\n';
+            }
+            plot.series.push_back(std::move(series));
+        };
+        addCurve(data.curves[k], wall ? "left" : "all");
+        if (wall) addCurve(data.right[k], "right");
+        if (fig.bottomMarker)
+            plot.lines.push_back(render::PlotLine{data.bottoms[k], true, "", render::Dash::Dotted});
+    }
+    return plot;
+}
+
+void Figures::scheduleCracks(double t) {
+    m_engine.schedule(t, [this, t] {
+        const std::vector<observe::Disc> discs = observe::discsOf(m_engine);
+        m_cracks->update(t, observe::detectCracks(discs, m_engine.config().boundaries.width));
+        const double next = t + kCrackInterval;
+        if (next <= m_spec.run.duration * (1.0 + 1e-12)) scheduleCracks(std::min(next, m_spec.run.duration));
+    });
+}
+
+render::PlotSpec Figures::crackPlot(std::size_t f, std::ostream& csv) const {
+    // Each crack as a line of its height against time, from birth to death (Luding et al. name
+    // cracks but never measure them: docs/reproduction.md).
+    const scene::FigureSpec& fig = m_spec.figures[f];
+    render::PlotSpec plot;
+    plot.title = fig.title;
+    plot.width = fig.width;
+    plot.height = fig.height;
+    plot.logY = fig.logY;
+    plot.xLabel = "t (s)";
+    plot.yLabel = "crack height z (m)";
+    plot.legend = false;
+    for (const observe::TrackedCrack& crack : m_cracks->cracks()) {
+        render::PlotSeries series;
+        series.dash = render::Dash::Solid;
+        series.markers = true;
+        for (const observe::CrackSample& sample : crack.history) {
+            series.x.push_back(sample.time);
+            series.y.push_back(sample.crack.height);
+        }
+        plot.series.push_back(std::move(series));
+    }
+    if (plot.series.empty()) {
+        // No crack: an empty diagram over the run, which says so.
+        plot.xMin = 0.0;
+        plot.xMax = m_spec.run.duration;
+        plot.title += plot.title.empty() ? "no crack detected" : " (no crack detected)";
+    }
+    m_cracks->writeCsv(csv);
+    return plot;
+}
+
+std::string Figures::crackSummary() const {
+    if (!m_cracks) return "";
+    std::ostringstream out;
+    m_cracks->writeSummary(out);
+    return out.str();
+}
+
+void Figures::finish(const std::string& glBackend) {
+    if (m_spec.figures.empty()) return;
+    render::RendererOptions options;
+    options.backend = render::parseGlBackend(glBackend.empty() ? m_spec.glBackend : glBackend);
+    render::Renderer renderer(options);
+    for (std::size_t f = 0; f < m_spec.figures.size(); ++f) {
+        const scene::FigureSpec& fig = m_spec.figures[f];
+        std::ofstream& csv = m_out.open(fig.name + ".csv");
+        render::PlotSpec plot;
+        switch (fig.kind) {
+        case FigureKind::ParticleSeries: plot = seriesPlot(f, csv); break;
+        case FigureKind::Profile: plot = profilePlot(f, csv); break;
+        case FigureKind::CrackDiagram: plot = crackPlot(f, csv); break;
+        }
+        m_out.open(fig.name + ".svg") << render::plotSvg(plot);
+        if (fig.kind == FigureKind::CrackDiagram) m_out.open(fig.name + "_summary.csv") << crackSummary();
+        render::writePng(m_out.reservePath(fig.name + ".png").string(), renderer.render(render::plotFrame(plot)));
+    }
+}
+
+} // namespace grainreel::app

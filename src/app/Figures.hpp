@@ -1,0 +1,66 @@
+#pragma once
+/// [[figure]] requests: the paper's line plots (Figs. 2-6) and the crack diagram. Samples are
+/// taken by scheduled actions and collision observers built only for the figures asked for; at
+/// the end each figure is written as <name>.csv (exactly the plotted numbers), <name>.svg and
+/// <name>.png.
+
+#include "app/OutputFiles.hpp"
+#include "observe/CollisionWindow.hpp"
+#include "observe/Cracks.hpp"
+#include "observe/Profiles.hpp"
+#include "render/Plot.hpp"
+#include "scene/SceneSpec.hpp"
+#include "sim/Engine.hpp"
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace grainreel::app {
+
+class Figures {
+public:
+    /// Call at t = 0, after the scheduled changes of t = 0, before the run.
+    Figures(const scene::SceneSpec& spec, sim::Engine& engine, OutputFiles& out);
+    /// Writes every figure (CSV, SVG, PNG with the given GL backend) for the time run so far.
+    void finish(const std::string& glBackend);
+    const std::vector<std::string>& outputs() const { return m_outputs; }
+    /// The crack summary of the run (empty unless a crack diagram was asked for).
+    std::string crackSummary() const;
+
+private:
+    struct SeriesData {
+        std::vector<double> t;
+        std::vector<std::vector<double>> values;  ///< per (particle, quantity) pair
+    };
+    struct ProfileData {
+        std::vector<std::vector<observe::ProfileBin>> curves;  ///< per time (K(z) or the pressures)
+        std::vector<std::vector<observe::ProfileBin>> right;   ///< wall pressure: the right wall
+        std::vector<double> bottoms;                           ///< the pile's bottom at each time
+        double binHeight = 0.0;                                ///< dz
+        std::unique_ptr<observe::NormalImpulseProfiles> impulses;
+    };
+
+    static constexpr double kCrackInterval = 5.0e-4;  // s between crack detections: a crack opening at
+                                                      // ~0.1 m/s moves ~d/20 between frames
+    void scheduleSeries(std::size_t f, double t);
+    void scheduleCracks(double t);
+    render::PlotSpec seriesPlot(std::size_t f, std::ostream& csv) const;
+    render::PlotSpec profilePlot(std::size_t f, std::ostream& csv) const;
+    render::PlotSpec crackPlot(std::size_t f, std::ostream& csv) const;
+    observe::CollisionWindow& collisionWindow(double window);
+    double lowestSurface() const;
+
+    const scene::SceneSpec& m_spec;
+    sim::Engine& m_engine;
+    OutputFiles& m_out;
+    double m_diameter = 0.0;
+    std::vector<std::string> m_outputs;
+    std::map<std::size_t, SeriesData> m_series;
+    std::map<std::size_t, ProfileData> m_profiles;
+    std::map<double, std::unique_ptr<observe::CollisionWindow>> m_windows;
+    std::unique_ptr<observe::CrackTracker> m_cracks;
+};
+
+} // namespace grainreel::app

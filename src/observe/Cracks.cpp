@@ -1,0 +1,534 @@
+#include "observe/Cracks.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <numbers>
+#include <numeric>
+#include <stdexcept>
+
+namespace grainreel::observe {
+
+using sim::kInfinity;
+
+namespace {
+
+// Enough digits that every double reads back exactly (as TimeSeries.cpp).
+void writeNumber(std::ostream& out, double x) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.17g", x);
+    out << buf;
+}
+
+/// Area of a disc of radius r below the height (centre + t r), t clamped to [-1, 1].
+double areaBelow(double r, double t) {
+    t = std::clamp(t, -1.0, 1.0);
+    return r * r * (std::asin(t) + t * std::sqrt(1.0 - t * t) + 0.5 * std::numbers::pi);
+}
+
+double meanDiameter(std::span<const Disc> discs) {
+    double sum = 0.0;
+    for (const Disc& d : discs) sum += d.diameter;
+    return sum / static_cast<double>(discs.size());
+}
+
+/// floor(width / (columnWidth d)) columns, at least one. The small tolerance keeps e.g.
+/// 20.2 / 2.02 = 10 from rounding down to 9.
+int columnCount(double width, double columnWidth, double diameter) {
+    const double n = std::floor(width / (columnWidth * diameter) + 1e-9);
+    return std::max(1, static_cast<int>(n));
+}
+
+/// Ties between windows: equal up to round-off in sums of slice areas or counts.
+bool tied(double value, double best) { return std::abs(value - best) <= 1e-12 * std::max(1.0, std::abs(best)); }
+
+} // namespace
+
+std::vector<Disc> discsOf(const sim::Engine& engine) {
+    std::vector<Disc> discs(static_cast<std::size_t>(engine.size()));
+    for (int k = 0; k < engine.size(); ++k) {
+        const sim::Vec2 r = engine.position(k);
+        discs[k] = Disc{r.x(), r.y(), engine.diameter(k)};
+    }
+    return discs;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Area fraction
+// ---------------------------------------------------------------------------------------------
+
+double sliceArea(const Disc& disc, double zLow, double zHigh) {
+    if (!(zHigh > zLow)) return 0.0;
+    const double r = 0.5 * disc.diameter;
+    return areaBelow(r, (zHigh - disc.z) / r) - areaBelow(r, (zLow - disc.z) / r);
+}
+
+AreaFractionProfile areaFractionProfile(std::span<const Disc> discs, double width, double bandHeight,
+                                        double zOrigin) {
+    if (!(width > 0.0)) throw std::invalid_argument("areaFractionProfile: width must be > 0");
+    if (!(bandHeight > 0.0)) throw std::invalid_argument("areaFractionProfile: band height must be > 0");
+    AreaFractionProfile profile;
+    profile.zOrigin = zOrigin;
+    profile.bandHeight = bandHeight;
+    if (discs.empty()) return profile;
+    double top = -kInfinity;
+    for (const Disc& d : discs) top = std::max(top, d.z + 0.5 * d.diameter);
+    const double bands = std::ceil((top - zOrigin) / bandHeight);
+    if (!(bands > 0.0)) return profile;
+    const long count = static_cast<long>(bands);
+    profile.phi.assign(static_cast<std::size_t>(count), 0.0);
+    for (const Disc& d : discs) {
+        const double r = 0.5 * d.diameter;
+        const long first = std::max(0L, static_cast<long>(std::floor((d.z - r - zOrigin) / bandHeight)));
+        const long last = std::min(count - 1, static_cast<long>(std::floor((d.z + r - zOrigin) / bandHeight)));
+        for (long k = first; k <= last; ++k) {
+            const double low = profile.bandLow(static_cast<std::size_t>(k));
+            profile.phi[k] += sliceArea(d, low, low + bandHeight);
+        }
+    }
+    for (double& phi : profile.phi) phi /= width * bandHeight;
+    return profile;
+}
+
+AreaFractionProfile areaFractionProfile(std::span<const Disc> discs, double width, double bandHeight) {
+    double bottom = 0.0;
+    if (!discs.empty()) {
+        bottom = kInfinity;
+        for (const Disc& d : discs) bottom = std::min(bottom, d.z - 0.5 * d.diameter);
+    }
+    return areaFractionProfile(discs, width, bandHeight, bottom);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Cracks
+// ---------------------------------------------------------------------------------------------
+
+double ColumnGaps::minOpening() const {
+    double opening = kInfinity;
+    for (std::size_t c = 0; c < low.size(); ++c)
+        if (std::isfinite(low[c]) && std::isfinite(high[c])) opening = std::min(opening, high[c] - low[c]);
+    return opening;
+}
+
+bool ColumnGaps::spansWidth() const {
+    for (std::size_t c = 0; c < low.size(); ++c)
+        if (!(high[c] > low[c])) return false;
+    return !low.empty();
+}
+
+ColumnGaps columnGaps(std::span<const Disc> discs, double width, double split, int columns) {
+    if (!(width > 0.0)) throw std::invalid_argument("columnGaps: width must be > 0");
+    if (columns < 1) throw std::invalid_argument("columnGaps: need at least one column");
+    ColumnGaps gaps;
+    gaps.columnWidth = width / columns;
+    gaps.low.assign(columns, -kInfinity);
+    gaps.high.assign(columns, kInfinity);
+    const double w = gaps.columnWidth;
+    for (const Disc& d : discs) {
+        const double r = 0.5 * d.diameter;
+        const int first = std::clamp(static_cast<int>(std::floor((d.x - r) / w)), 0, columns - 1);
+        const int last = std::clamp(static_cast<int>(std::floor((d.x + r) / w)), 0, columns - 1);
+        for (int c = first; c <= last; ++c) {
+            // The disc's shadow on the column: its full height if the centre is over the column,
+            // else the chord at the column edge nearest the centre.
+            const double xa = c * w, xb = xa + w;
+            const double dx = d.x < xa ? xa - d.x : (d.x > xb ? d.x - xb : 0.0);
+            if (dx >= r) continue;
+            const double half = std::sqrt(r * r - dx * dx);
+            if (d.z < split) gaps.low[c] = std::max(gaps.low[c], d.z + half);
+            else gaps.high[c] = std::min(gaps.high[c], d.z - half);
+        }
+    }
+    return gaps;
+}
+
+std::vector<Crack> detectCracks(std::span<const Disc> discs, double width, const CrackCriteria& criteria) {
+    if (!(width > 0.0)) throw std::invalid_argument("detectCracks: width must be > 0");
+    if (!(criteria.bandHeight > 0.0) || criteria.subdivisions < 1 || !(criteria.columnWidth > 0.0) ||
+        !(criteria.crackFraction > 0.0) || !(criteria.denseFraction > criteria.crackFraction))
+        throw std::invalid_argument("detectCracks: need bandHeight, columnWidth > 0, subdivisions >= 1 and "
+                                    "0 < crackFraction < denseFraction");
+    std::vector<Crack> cracks;
+    if (discs.empty()) return cracks;
+
+    const double diameter = meanDiameter(discs);
+    const double h = criteria.bandHeight * diameter;
+    const int m = criteria.subdivisions;
+    const double step = h / m;
+    // Fine bands of h / m; a window of height h is the mean of m consecutive ones (slice areas
+    // add up), so every alignment of the window costs one subtraction.
+    const AreaFractionProfile fine = areaFractionProfile(discs, width, step);
+    const int bands = static_cast<int>(fine.phi.size());
+    if (bands < m) return cracks;
+    const int windows = bands - m + 1;
+    std::vector<double> prefix(bands + 1, 0.0);
+    for (int k = 0; k < bands; ++k) prefix[k + 1] = prefix[k] + fine.phi[k];
+    std::vector<double> phi(windows);
+    for (int k = 0; k < windows; ++k) phi[k] = (prefix[k + m] - prefix[k]) / m;
+    auto centre = [&](double k) { return fine.zOrigin + k * step + 0.5 * h; };
+
+    const auto isDense = [&](double p) { return p >= criteria.denseFraction; };
+    const auto firstDense = std::find_if(phi.begin(), phi.end(), isDense);
+    if (firstDense == phi.end()) return cracks;
+    const int kd0 = static_cast<int>(firstDense - phi.begin());
+    const int kd1 = static_cast<int>(std::find_if(phi.rbegin(), phi.rend(), isDense).base() - phi.begin()) - 1;
+    const int columns = columnCount(width, criteria.columnWidth, diameter);
+
+    for (int a = kd0 + 1; a < kd1; ++a) {
+        if (isDense(phi[a])) continue;
+        int b = a;
+        while (!isDense(phi[b + 1])) ++b;  // stops at kd1 at the latest
+        const int argmin = static_cast<int>(std::min_element(phi.begin() + a, phi.begin() + b + 1) - phi.begin());
+        const double lowest = phi[argmin];
+        if (lowest < criteria.crackFraction) {
+            // Split at the middle of the emptiest stretch: for an empty gap wider than h, the
+            // middle of the gap, so loose particles are assigned to the nearer side.
+            int ka = argmin, kb = argmin;
+            while (ka > a && tied(phi[ka - 1], lowest)) --ka;
+            while (kb < b && tied(phi[kb + 1], lowest)) ++kb;
+            Crack crack;
+            crack.split = centre(0.5 * (ka + kb));
+            crack.columns = columnGaps(discs, width, crack.split, columns);
+            if (crack.columns.spansWidth()) {
+                double lowSum = 0.0, highSum = 0.0;
+                int lows = 0, highs = 0;
+                for (int c = 0; c < columns; ++c) {
+                    if (std::isfinite(crack.columns.low[c])) lowSum += crack.columns.low[c], ++lows;
+                    if (std::isfinite(crack.columns.high[c])) highSum += crack.columns.high[c], ++highs;
+                }
+                crack.zLow = lows > 0 ? lowSum / lows : crack.split;
+                crack.zHigh = highs > 0 ? highSum / highs : crack.split;
+                crack.opening = crack.columns.minOpening();
+                crack.height = 0.5 * (crack.zLow + crack.zHigh);
+                crack.minFraction = lowest;
+                crack.particlesBelow = static_cast<int>(
+                    std::count_if(discs.begin(), discs.end(), [&](const Disc& d) { return d.z < crack.split; }));
+                cracks.push_back(std::move(crack));
+            }
+        }
+        a = b;
+    }
+    return cracks;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Tracking cracks over time
+// ---------------------------------------------------------------------------------------------
+
+CrackTracker::CrackTracker(CrackTrackerConfig config) : m_config(config) {
+    if (config.maxCountChange < 0 || config.maxMissedFrames < 0)
+        throw std::invalid_argument("CrackTracker: maxCountChange and maxMissedFrames must be >= 0");
+}
+
+std::vector<int> CrackTracker::update(double time, std::span<const Crack> cracks) {
+    if (time < m_lastTime) throw std::invalid_argument("CrackTracker: frame times must not decrease");
+    m_lastTime = time;
+
+    struct Pair {
+        int countChange;
+        double heightChange;
+        int id;
+        int detection;
+    };
+    std::vector<Pair> pairs;
+    for (int id : m_live) {
+        const Crack& last = m_cracks[id].history.back().crack;
+        for (int i = 0; i < static_cast<int>(cracks.size()); ++i) {
+            const int change = std::abs(cracks[i].particlesBelow - last.particlesBelow);
+            if (change <= m_config.maxCountChange)
+                pairs.push_back({change, std::abs(cracks[i].height - last.height), id, i});
+        }
+    }
+    std::sort(pairs.begin(), pairs.end(), [](const Pair& p, const Pair& q) {
+        if (p.countChange != q.countChange) return p.countChange < q.countChange;
+        if (p.heightChange != q.heightChange) return p.heightChange < q.heightChange;
+        return p.id < q.id;
+    });
+
+    std::vector<int> ids(cracks.size(), -1);
+    std::vector<bool> matched(m_cracks.size(), false);
+    for (const Pair& p : pairs) {
+        if (matched[p.id] || ids[p.detection] >= 0) continue;
+        matched[p.id] = true;
+        ids[p.detection] = p.id;
+    }
+
+    // Live cracks not seen now: missed, dead once they have missed too many frames in a row.
+    std::vector<int> stillLive;
+    for (int id : m_live) {
+        TrackedCrack& tracked = m_cracks[id];
+        if (matched[id]) {
+            m_missed[id] = 0;
+            stillLive.push_back(id);
+            continue;
+        }
+        if (m_missed[id] == 0) m_firstMiss[id] = time;
+        if (++m_missed[id] > m_config.maxMissedFrames) tracked.death = m_firstMiss[id];
+        else stillLive.push_back(id);
+    }
+    m_live = std::move(stillLive);
+
+    for (std::size_t i = 0; i < cracks.size(); ++i) {
+        if (ids[i] >= 0) continue;
+        const int id = static_cast<int>(m_cracks.size());
+        TrackedCrack tracked;
+        tracked.id = id;
+        tracked.birth = time;
+        tracked.particlesBelow = cracks[i].particlesBelow;
+        m_cracks.push_back(std::move(tracked));
+        m_missed.push_back(0);
+        m_firstMiss.push_back(time);
+        m_live.push_back(id);
+        ids[i] = id;
+    }
+
+    std::vector<std::size_t> order(cracks.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::sort(order.begin(), order.end(), [&](std::size_t p, std::size_t q) { return ids[p] < ids[q]; });
+    for (std::size_t i : order) {
+        TrackedCrack& tracked = m_cracks[ids[i]];
+        tracked.history.push_back({time, cracks[i]});
+        tracked.lastSeen = time;
+        tracked.maxOpening = std::max(tracked.maxOpening, cracks[i].opening);
+        m_rows.push_back({ids[i], static_cast<int>(tracked.history.size()) - 1});
+    }
+    return ids;
+}
+
+void CrackTracker::writeCsv(std::ostream& out) const {
+    out << "time,id,z_low,z_high,opening,particles_below\n";
+    for (const Row& row : m_rows) {
+        const CrackSample& s = m_cracks[row.id].history[row.sample];
+        writeNumber(out, s.time);
+        out << ',' << row.id << ',';
+        writeNumber(out, s.crack.zLow);
+        out << ',';
+        writeNumber(out, s.crack.zHigh);
+        out << ',';
+        writeNumber(out, s.crack.opening);
+        out << ',' << s.crack.particlesBelow << '\n';
+    }
+}
+
+void CrackTracker::writeSummary(std::ostream& out) const {
+    out << "id,birth,death,lifetime,max_opening,particles_below\n";
+    for (const TrackedCrack& c : m_cracks) {
+        out << c.id << ',';
+        writeNumber(out, c.birth);
+        out << ',';
+        if (c.death) writeNumber(out, *c.death);
+        out << ',';
+        writeNumber(out, c.lifetime());
+        out << ',';
+        writeNumber(out, c.maxOpening);
+        out << ',' << c.particlesBelow << '\n';
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Dynamic arches
+// ---------------------------------------------------------------------------------------------
+
+std::vector<DynamicArch> detectDynamicArches(std::span<const Disc> discs, std::span<const double> collisions,
+                                             double width, const ArchCriteria& criteria) {
+    if (!(width > 0.0)) throw std::invalid_argument("detectDynamicArches: width must be > 0");
+    if (discs.size() != collisions.size())
+        throw std::invalid_argument("detectDynamicArches: one collision count per disc");
+    if (!(criteria.bandHeight > 0.0) || criteria.subdivisions < 1 || !(criteria.factor > 0.0) ||
+        !(criteria.spanFactor >= 0.0) || !(criteria.columnWidth > 0.0))
+        throw std::invalid_argument("detectDynamicArches: need bandHeight, factor, columnWidth > 0, "
+                                    "spanFactor >= 0 and subdivisions >= 1");
+    std::vector<DynamicArch> arches;
+    if (discs.empty()) return arches;
+    const double pileMean =
+        std::accumulate(collisions.begin(), collisions.end(), 0.0) / static_cast<double>(collisions.size());
+    if (!(pileMean > 0.0)) return arches;
+
+    const double diameter = meanDiameter(discs);
+    const double h = criteria.bandHeight * diameter;
+    const double step = h / criteria.subdivisions;
+    const int columns = columnCount(width, criteria.columnWidth, diameter);
+    const double columnWidth = width / columns;
+
+    std::vector<int> order(discs.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](int p, int q) { return discs[p].z < discs[q].z; });
+    const double zMin = discs[order.front()].z, zMax = discs[order.back()].z;
+    const int windows = static_cast<int>(std::floor((zMax - zMin) / step)) + 1;
+    auto windowLow = [&](int k) { return zMin + k * step; };
+
+    // Window k holds the centres in [windowLow(k), windowLow(k) + h).
+    std::vector<double> mean(windows, 0.0);
+    std::vector<bool> passes(windows, false);
+    std::vector<bool> reached(columns);
+    std::size_t begin = 0, end = 0;
+    for (int k = 0; k < windows; ++k) {
+        const double low = windowLow(k), high = low + h;
+        while (begin < order.size() && discs[order[begin]].z < low) ++begin;
+        end = std::max(end, begin);
+        while (end < order.size() && discs[order[end]].z < high) ++end;
+        if (end == begin) continue;
+        double sum = 0.0;
+        std::fill(reached.begin(), reached.end(), false);
+        int reachedCount = 0;
+        for (std::size_t j = begin; j < end; ++j) {
+            const int p = order[j];
+            sum += collisions[p];
+            if (collisions[p] > criteria.spanFactor * pileMean) {
+                const int c = std::clamp(static_cast<int>(std::floor(discs[p].x / columnWidth)), 0, columns - 1);
+                if (!reached[c]) reached[c] = true, ++reachedCount;
+            }
+        }
+        mean[k] = sum / static_cast<double>(end - begin);
+        passes[k] = mean[k] > criteria.factor * pileMean && reachedCount == columns;
+    }
+
+    for (int a = 0; a < windows; ++a) {
+        if (!passes[a]) continue;
+        int b = a;
+        while (b + 1 < windows && passes[b + 1]) ++b;
+        const int argmax = static_cast<int>(std::max_element(mean.begin() + a, mean.begin() + b + 1) - mean.begin());
+        int ka = argmax, kb = argmax;
+        while (ka > a && tied(mean[ka - 1], mean[argmax])) --ka;
+        while (kb < b && tied(mean[kb + 1], mean[argmax])) ++kb;
+
+        DynamicArch arch;
+        arch.zLow = windowLow(ka);
+        arch.zHigh = windowLow(kb) + h;
+        arch.height = 0.5 * (arch.zLow + arch.zHigh);
+        arch.pileMean = pileMean;
+        arch.regionLow = windowLow(a);
+        arch.regionHigh = windowLow(b) + h;
+        double sum = 0.0;
+        for (int p = 0; p < static_cast<int>(discs.size()); ++p) {
+            if (discs[p].z < arch.zLow) ++arch.particlesBelow;
+            else if (discs[p].z < arch.zHigh) arch.members.push_back(p), sum += collisions[p];
+        }
+        arch.meanCollisions = sum / static_cast<double>(arch.members.size());
+        arches.push_back(std::move(arch));
+        a = b;
+    }
+    return arches;
+}
+
+std::vector<DynamicArch> detectDynamicArches(std::span<const Disc> discs, std::span<const int> collisions,
+                                             double width, const ArchCriteria& criteria) {
+    const std::vector<double> counts(collisions.begin(), collisions.end());
+    return detectDynamicArches(discs, counts, width, criteria);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Origin of a burst
+// ---------------------------------------------------------------------------------------------
+
+BurstTracker::BurstTracker(int particleCount, ArchCriteria criteria)
+    : m_criteria(criteria), m_episodes(static_cast<std::size_t>(std::max(0, particleCount))) {
+    if (particleCount < 0) throw std::invalid_argument("BurstTracker: particle count must be >= 0");
+    if (!(criteria.factor > 0.0)) throw std::invalid_argument("BurstTracker: factor must be > 0");
+}
+
+void BurstTracker::record(double time, std::span<const double> collisions) {
+    if (time < m_lastTime) throw std::invalid_argument("BurstTracker: sample times must not decrease");
+    if (collisions.size() != m_episodes.size())
+        throw std::invalid_argument("BurstTracker: one collision count per particle");
+    m_lastTime = time;
+    const double mean = collisions.empty() ? 0.0
+                                           : std::accumulate(collisions.begin(), collisions.end(), 0.0) /
+                                                 static_cast<double>(collisions.size());
+    const double threshold = m_criteria.factor * mean;
+    for (std::size_t i = 0; i < collisions.size(); ++i) {
+        std::vector<Episode>& episodes = m_episodes[i];
+        const bool inProgress = !episodes.empty() && episodes.back().end == kInfinity;
+        const bool above = mean > 0.0 && collisions[i] > threshold;
+        if (above && !inProgress) episodes.push_back({time, kInfinity});
+        else if (!above && inProgress) episodes.back().end = time;
+    }
+    ++m_samples;
+}
+
+void BurstTracker::sample(double time, std::span<const double> collisions) {
+    record(time, collisions);
+    m_now.clear();
+}
+
+const std::vector<DynamicArch>& BurstTracker::sample(double time, std::span<const Disc> discs,
+                                                     std::span<const double> collisions, double width) {
+    record(time, collisions);
+    m_now = detectDynamicArches(discs, collisions, width, m_criteria);
+    for (const DynamicArch& arch : m_now) m_arches.push_back({time, m_samples - 1, arch});
+    return m_now;
+}
+
+const std::vector<DynamicArch>& BurstTracker::sample(double time, std::span<const Disc> discs,
+                                                     std::span<const int> collisions, double width) {
+    const std::vector<double> counts(collisions.begin(), collisions.end());
+    return sample(time, discs, counts, width);
+}
+
+std::optional<double> BurstTracker::firstExceeded(int particle) const {
+    const std::vector<Episode>& episodes = m_episodes.at(particle);
+    if (episodes.empty()) return std::nullopt;
+    return episodes.front().onset;
+}
+
+std::optional<double> BurstTracker::onsetAt(int particle, double time) const {
+    const std::vector<Episode>& episodes = m_episodes.at(particle);
+    // The last episode that began at or before `time`; in progress if it had not ended by then.
+    const auto after = std::upper_bound(episodes.begin(), episodes.end(), time,
+                                        [](double t, const Episode& e) { return t < e.onset; });
+    if (after == episodes.begin()) return std::nullopt;
+    const Episode& e = *(after - 1);
+    if (time < e.end) return e.onset;
+    return std::nullopt;
+}
+
+std::optional<int> BurstTracker::origin(std::span<const int> candidates, double time) const {
+    std::optional<int> best;
+    double bestOnset = kInfinity;
+    for (int p : candidates) {
+        const std::optional<double> onset = onsetAt(p, time);
+        if (!onset) continue;
+        if (*onset < bestOnset || (*onset == bestOnset && p < *best)) {
+            best = p;
+            bestOnset = *onset;
+        }
+    }
+    return best;
+}
+
+std::optional<CrackOrigin> BurstTracker::originOf(const TrackedCrack& crack) const {
+    const auto near = [](int countA, const DynamicArch& arch) {
+        return std::abs(countA - arch.particlesBelow) <= static_cast<int>(arch.members.size());
+    };
+    int found = -1;
+    for (int k = static_cast<int>(m_arches.size()) - 1; k >= 0; --k) {
+        if (m_arches[k].time <= crack.birth && near(crack.particlesBelow, m_arches[k].arch)) {
+            found = k;
+            break;
+        }
+    }
+    if (found < 0) return std::nullopt;
+    // Back through consecutive samples while the same arch (by its count below) was there.
+    for (;;) {
+        const ArchRecord& current = m_arches[found];
+        int previous = -1;
+        int closest = 0;
+        for (int k = found - 1; k >= 0 && m_arches[k].sample >= current.sample - 1; --k) {
+            if (m_arches[k].sample != current.sample - 1) continue;
+            const int change = std::abs(m_arches[k].arch.particlesBelow - current.arch.particlesBelow);
+            if (near(m_arches[k].arch.particlesBelow, current.arch) && (previous < 0 || change < closest)) {
+                previous = k;
+                closest = change;
+            }
+        }
+        if (previous < 0) break;
+        found = previous;
+    }
+    const ArchRecord& first = m_arches[found];
+    const std::optional<int> particle = origin(first.arch.members, first.time);
+    if (!particle) return std::nullopt;
+    return CrackOrigin{crack.id, first.time, first.arch, *particle, *onsetAt(*particle, first.time)};
+}
+
+} // namespace grainreel::observe
