@@ -554,6 +554,63 @@ TEST_F(RunScene, PicturesDoNotChangeThePhysics) {
     EXPECT_EQ(readText(m_dir / "out" / "state_t0.02.csv"), withoutPictures);
 }
 
+TEST_F(RunScene, FiguresWriteTheirPlottedNumbersSvgAndPng) {
+    const std::string figures = R"(
+[[figure]]
+name = "series"
+kind = "particle_series"
+particles = [150, 151]
+quantities = ["vz", "omega_r", "collisions"]
+sample_interval = 0.002
+free_fall_line = true
+
+[[figure]]
+name = "energy"
+kind = "profile"
+quantity = "kinetic_energy"
+times = [0.01, 0.02]
+
+[[figure]]
+name = "pressure"
+kind = "profile"
+quantity = "pressure"
+times = [0.02]
+integration_time = 0.005
+log_y = true
+
+[[figure]]
+name = "cracks"
+kind = "crack_diagram"
+)";
+    const app::RunReport report = run(parse(pileScene("[0.01, 0.02]") + figures));
+    const std::filesystem::path out = m_dir / "out";
+    for (const char* name : {"series", "energy", "pressure", "cracks"})
+        for (const char* ext : {".csv", ".svg", ".png"}) EXPECT_TRUE(std::filesystem::exists(out / (std::string(name) + ext))) << name << ext;
+
+    // The series CSV: t = 0, 0.002, ..., 0.02 and one column per particle and quantity.
+    const Table series = readTable(out / "series.csv");
+    ASSERT_EQ(series.rows.size(), 11u);
+    EXPECT_EQ(series.at(10, "t"), 0.02);
+    // Its values are the engine's: the dump at t = 0.02 holds the same vz and omega.
+    const Table dump = readTable(out / "state_t0.02.csv");
+    EXPECT_EQ(series.at(10, "p150_vz"), dump.at(149, "vz"));
+    EXPECT_EQ(series.at(10, "p151_omega_r"), -0.5 * dump.at(150, "d") * dump.at(150, "omega"));
+
+    // K(z): every particle of the dump at t = 0.02 is in exactly one layer.
+    const Table energy = readTable(out / "energy.csv");
+    double counted = 0.0;
+    for (std::size_t r = 0; r < energy.rows.size(); ++r)
+        if (energy.at(r, "t") == 0.02) counted += energy.at(r, "count");
+    EXPECT_EQ(counted, 200.0);
+
+    const std::string svg = readText(out / "series.svg");
+    EXPECT_EQ(svg.rfind("<?xml", 0) == 0 || svg.find("<svg") != std::string::npos, true);
+    EXPECT_NE(svg.find("</svg>"), std::string::npos);
+    const render::Image png = render::readPng((out / "series.png").string());
+    EXPECT_EQ(png.width, 640);
+    EXPECT_EQ(png.height, 480);
+}
+
 TEST_F(Cli, CompareTellsAShiftedDiscFromItself) {
     // A known pair: the same picture with one disc moved by 6 pixels.
     render::Image a(64, 64, render::Rgba{255, 255, 255, 255}), b = a;
