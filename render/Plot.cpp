@@ -260,12 +260,12 @@ double niceStep(double rough) {
 std::string powerOfTenLabel(int exponent) { return "10" + superscript(exponent); }
 
 AxisTicks linearTicks(double dataMin, double dataMax, std::optional<double> min, std::optional<double> max,
-                      int intervals) {
+                      int maxIntervals) {
     if (!validLimit(min) || !validLimit(max)) throw std::invalid_argument("plot: axis limits must be finite");
     if (min && max && !(*min < *max))
         throw std::invalid_argument("plot: axis minimum " + plainNumber(*min) + " is not below the maximum " +
                                     plainNumber(*max));
-    intervals = std::max(1, intervals);
+    const int intervals = std::max(1, maxIntervals);
     const bool haveData = std::isfinite(dataMin) && std::isfinite(dataMax) && dataMin <= dataMax;
     double lo, hi;
     if (min && max) {
@@ -285,16 +285,20 @@ AxisTicks linearTicks(double dataMin, double dataMax, std::optional<double> min,
             lo -= half, hi += half;
         }
     }
-    const double step = niceStep((hi - lo) / intervals);
-    // Unset ends rounded out to a multiple of the step (a small tolerance keeps 0.1 at 0.1).
-    if (!min) lo = std::floor(lo / step + 1e-9) * step;
-    if (!max) hi = std::ceil(hi / step - 1e-9) * step;
+    // The smallest 1-2-5 step that gives at most `intervals` steps between the outer ticks.
+    double step = niceStep((hi - lo) / (2.5 * intervals));
+    double k0 = 0.0, k1 = 0.0;
+    for (int attempt = 0; attempt < 64; ++attempt, step = niceStep(step * 1.5)) {
+        // Unset ends are rounded out to a multiple of the step (a tolerance keeps 0.1 at 0.1).
+        k0 = min ? std::ceil(lo / step - 1e-9) : std::floor(lo / step + 1e-9);
+        k1 = max ? std::floor(hi / step + 1e-9) : std::ceil(hi / step - 1e-9);
+        if (k1 - k0 <= intervals) break;
+    }
     AxisTicks t;
-    t.min = lo, t.max = hi, t.log = false;
-    const double k0 = std::ceil(lo / step - 1e-9), k1 = std::floor(hi / step + 1e-9);
+    t.min = min ? lo : k0 * step;
+    t.max = max ? hi : k1 * step;
+    t.log = false;
     for (double k = k0; k <= k1; k += 1.0) t.major.push_back(k == 0.0 ? 0.0 : k * step);
-    if (!min && !t.major.empty()) t.min = t.major.front();
-    if (!max && !t.major.empty()) t.max = t.major.back();
     t.labels = linearLabels(t.major, step);
     return t;
 }
@@ -433,10 +437,10 @@ bool clipInterval(Point a, Point b, const PixelBox& box, double& t0, double& t1)
 
 using Run = std::vector<Point>;
 
-/// Cuts a polyline (non-finite points break it) to the parts inside `box` and outside `hole`:
-/// one run per unbroken visible part. An isolated point stays a one-point run.
+/// Cuts a polyline (non-finite points break it) to the parts inside `box` and outside every
+/// hole: one run per unbroken visible part. An isolated point stays a one-point run.
 std::vector<Run> clipPolyline(const std::vector<Point>& points, const PixelBox& box,
-                              const std::optional<PixelBox>& hole) {
+                              const std::vector<PixelBox>& holes) {
     std::vector<Run> runs;
     bool open = false;  // the last run ends at the previous vertex and may go on
     const auto piece = [&](Point a, Point b, bool fromVertex, bool toVertex) {
@@ -444,7 +448,9 @@ std::vector<Run> clipPolyline(const std::vector<Point>& points, const PixelBox& 
         runs.back().push_back(b);
         open = toVertex;
     };
-    const auto visible = [&](Point p) { return box.contains(p) && !(hole && hole->contains(p)); };
+    const auto inHole = [&](Point p) {
+        return std::any_of(holes.begin(), holes.end(), [&](const PixelBox& h) { return h.contains(p); });
+    };
     const std::size_t n = points.size();
     for (std::size_t i = 0; i < n; ++i) {
         const Point a = points[i];
@@ -455,7 +461,7 @@ std::vector<Run> clipPolyline(const std::vector<Point>& points, const PixelBox& 
         const bool previous = i > 0 && finitePoint(points[i - 1]);
         const bool next = i + 1 < n && finitePoint(points[i + 1]);
         if (!previous && !next) {
-            if (visible(a)) runs.push_back({a});
+            if (box.contains(a) && !inHole(a)) runs.push_back({a});
             open = false;
             continue;
         }
@@ -466,17 +472,28 @@ std::vector<Run> clipPolyline(const std::vector<Point>& points, const PixelBox& 
             open = false;
             continue;
         }
-        // The parts outside the hole; zero-length parts of a real segment (a corner touched) dropped.
+        // The parameter intervals outside the holes; zero-length parts of a real segment (a
+        // corner touched) are dropped.
         const bool degenerate = a.x == b.x && a.y == b.y;
         std::vector<std::pair<double, double>> kept;
-        double h0, h1;
         if (degenerate) {
-            if (!(hole && hole->contains(a))) kept.push_back({0.0, 1.0});
-        } else if (hole && clipInterval(a, b, *hole, h0, h1) && h1 > h0) {
-            if (h0 > t0) kept.push_back({t0, std::min(t1, h0)});
-            if (h1 < t1) kept.push_back({std::max(t0, h1), t1});
+            if (!inHole(a)) kept.push_back({0.0, 1.0});
         } else {
             kept.push_back({t0, t1});
+            for (const PixelBox& hole : holes) {
+                double h0, h1;
+                if (!clipInterval(a, b, hole, h0, h1) || !(h1 > h0)) continue;
+                std::vector<std::pair<double, double>> rest;
+                for (const auto& [u0, u1] : kept) {
+                    if (h1 <= u0 || h0 >= u1) {
+                        rest.push_back({u0, u1});
+                        continue;
+                    }
+                    if (h0 > u0) rest.push_back({u0, h0});
+                    if (h1 < u1) rest.push_back({h1, u1});
+                }
+                kept = std::move(rest);
+            }
         }
         bool any = false;
         for (const auto& [u0, u1] : kept) {
@@ -488,6 +505,29 @@ std::vector<Run> clipPolyline(const std::vector<Point>& points, const PixelBox& 
     }
     return runs;
 }
+
+/// Points every 2 px along the visible runs: what a legend or a label would hide.
+void sampleRuns(const std::vector<Run>& runs, std::vector<Point>& samples) {
+    for (const Run& run : runs) {
+        samples.push_back(run.front());
+        for (std::size_t k = 1; k < run.size(); ++k) {
+            const double length = std::hypot(run[k].x - run[k - 1].x, run[k].y - run[k - 1].y);
+            const int n = int(std::ceil(length / 2.0));
+            for (int j = 1; j <= n; ++j) samples.push_back(lerp(run[k - 1], run[k], double(j) / n));
+        }
+    }
+}
+
+void sampleBox(const PixelBox& b, std::vector<Point>& samples) {
+    for (double x = b.left; x <= b.right; x += 2.0)
+        for (double y = b.top; y <= b.bottom; y += 2.0) samples.push_back({x, y});
+}
+
+std::size_t covered(const std::vector<Point>& samples, const PixelBox& b) {
+    return std::size_t(std::count_if(samples.begin(), samples.end(), [&](Point p) { return b.contains(p); }));
+}
+
+PixelBox grown(const PixelBox& b, double by) { return {b.left - by, b.top - by, b.right + by, b.bottom + by}; }
 
 struct DefaultStyle {
     Rgba colour;
@@ -606,8 +646,7 @@ PlotLayout layoutPlot(const PlotSpec& spec) {
         const double perDecade = boxHeight / (std::log10(out.y.max) - std::log10(out.y.min));
         if (perDecade < 1.5 * fs) out.y = logTicks(yLo, yHi, spec.yMin, spec.yMax, int(boxHeight / (1.8 * fs)), false);
     } else {
-        out.y = linearTicks(yLo, yHi, spec.yMin, spec.yMax,
-                            std::clamp(int(std::lround(boxHeight / (3.5 * fs))), 2, 10));
+        out.y = linearTicks(yLo, yHi, spec.yMin, spec.yMax, std::clamp(int(boxHeight / (2.4 * fs)), 2, 10));
     }
     double yLabelsWidth = 0.0;
     for (const std::string& s : out.y.labels) yLabelsWidth = std::max(yLabelsWidth, textWidth(s, fs));
@@ -615,7 +654,7 @@ PlotLayout layoutPlot(const PlotSpec& spec) {
 
     // x axis: fewer intervals while the labels crowd; the right margin holds the last label.
     box.right = snap(W - std::max(pad, 1.2 * fs));
-    int xIntervals = std::clamp(int(std::lround((box.right - box.left) / (5.0 * fs))), 2, 10);
+    int xIntervals = std::clamp(int((box.right - box.left) / (3.5 * fs)), 2, 10);
     for (int attempt = 0; attempt < 8; ++attempt) {
         out.x = linearTicks(xLo, xHi, spec.xMin, spec.xMax, xIntervals);
         double widest = 0.0;
@@ -699,39 +738,31 @@ PlotLayout layoutPlot(const PlotSpec& spec) {
         bool markers = false;
     };
     std::vector<Path> paths;
-    std::vector<PixelBox> lineLabelBoxes;
+    struct LineLabel {
+        std::string text;
+        Rgba colour;
+        bool vertical;
+        double at;  // the line's pixel x (vertical) or y
+    };
+    std::vector<LineLabel> lineLabels;
     for (std::size_t i = 0; i < spec.lines.size(); ++i) {
         const PlotLine& l = spec.lines[i];
         if (!std::isfinite(l.value) || !(l.width > 0.0)) continue;
-        const std::string label = sanitizeText(l.label);
+        double position;
         if (l.vertical) {
             if (l.value < out.x.min || l.value > out.x.max) continue;
-            const double px = snap(X(l.value));
-            paths.push_back({PlotStroke::Role::Reference, int(i), {{px, box.top}, {px, box.bottom}}, l.width,
-                             l.colour, l.dash});
-            if (!label.empty()) {
-                const int size = lineLabelSize;
-                const bool right = px + 0.3 * fs + textWidth(label, size) <= box.right - majorLength - 2.0;
-                const Point at{right ? px + 0.3 * fs : px - 0.3 * fs, box.top + majorLength + 0.2 * fs};
-                const Anchor anchor = right ? Anchor::TopLeft : Anchor::TopRight;
-                out.texts.push_back({PlotText::Role::LineLabel, label, at, size, anchor, l.colour});
-                lineLabelBoxes.push_back(textBox(label, at, size, anchor));
-            }
+            position = snap(X(l.value));
+            paths.push_back({PlotStroke::Role::Reference, int(i), {{position, box.top}, {position, box.bottom}},
+                             l.width, l.colour, l.dash});
         } else {
             const double py = Y(l.value);
             if (!std::isfinite(py) || py < box.top - 1e-9 || py > box.bottom + 1e-9) continue;
-            const double sy = snap(py);
-            paths.push_back({PlotStroke::Role::Reference, int(i), {{box.left, sy}, {box.right, sy}}, l.width,
-                             l.colour, l.dash});
-            if (!label.empty()) {
-                const int size = lineLabelSize;
-                const bool above = sy - 0.15 * fs - textHeight(size) >= box.top + majorLength;
-                const Point at{box.left + majorLength + 0.3 * fs, above ? sy - 0.15 * fs : sy + 0.15 * fs};
-                const Anchor anchor = above ? Anchor::BottomLeft : Anchor::TopLeft;
-                out.texts.push_back({PlotText::Role::LineLabel, label, at, size, anchor, l.colour});
-                lineLabelBoxes.push_back(textBox(label, at, size, anchor));
-            }
+            position = snap(py);
+            paths.push_back({PlotStroke::Role::Reference, int(i), {{box.left, position}, {box.right, position}},
+                             l.width, l.colour, l.dash});
         }
+        const std::string label = sanitizeText(l.label);
+        if (!label.empty()) lineLabels.push_back({label, l.colour, l.vertical, position});
     }
     std::vector<LegendEntry> legendSeries, legendSegments;
     for (std::size_t i = 0; i < spec.segments.size(); ++i) {
@@ -759,13 +790,55 @@ PlotLayout layoutPlot(const PlotSpec& spec) {
         paths.push_back(std::move(p));
     }
 
+    // What labels and the legend would hide: samples along the visible data.
+    std::vector<Point> samples;
+    for (const Path& p : paths) sampleRuns(clipPolyline(p.points, box, {}), samples);
+    // Labels and the legend are opaque: the data is cut away around them.
+    std::vector<PixelBox> holes;
+    const double clearance = std::round(0.2 * fs);
+
+    // Reference line labels beside their line, on the side (ends, then sides) hiding least data.
+    for (const LineLabel& l : lineLabels) {
+        const int size = lineLabelSize;
+        const double gap = 0.3 * fs, inset = majorLength + 0.2 * fs;
+        struct Candidate {
+            Point at;
+            Anchor anchor;
+        };
+        std::vector<Candidate> candidates;
+        if (l.vertical) {
+            candidates = {{{l.at + gap, box.top + inset}, Anchor::TopLeft},
+                          {{l.at - gap, box.top + inset}, Anchor::TopRight},
+                          {{l.at + gap, box.bottom - inset}, Anchor::BottomLeft},
+                          {{l.at - gap, box.bottom - inset}, Anchor::BottomRight}};
+        } else {
+            candidates = {{{box.left + inset, l.at - 0.15 * fs}, Anchor::BottomLeft},
+                          {{box.right - inset, l.at - 0.15 * fs}, Anchor::BottomRight},
+                          {{box.left + inset, l.at + 0.15 * fs}, Anchor::TopLeft},
+                          {{box.right - inset, l.at + 0.15 * fs}, Anchor::TopRight}};
+        }
+        std::size_t best = std::numeric_limits<std::size_t>::max();
+        Candidate chosen = candidates.front();
+        for (const Candidate& c : candidates) {
+            const PixelBox b = textBox(l.text, c.at, size, c.anchor);
+            if (b.left < box.left + 1.0 || b.right > box.right - 1.0 || b.top < box.top + 1.0 ||
+                b.bottom > box.bottom - 1.0)
+                continue;  // does not fit inside the axes
+            const std::size_t n = covered(samples, grown(b, clearance));
+            if (n < best) best = n, chosen = c;
+        }
+        out.texts.push_back({PlotText::Role::LineLabel, l.text, chosen.at, size, chosen.anchor, l.colour});
+        const PixelBox b = textBox(l.text, chosen.at, size, chosen.anchor);
+        holes.push_back(grown(b, clearance));
+        sampleBox(b, samples);
+    }
+
     // Legend: series, then segments; its corner is the one that hides least of the data.
     std::vector<LegendEntry> entries = legendSeries;
     entries.insert(entries.end(), legendSegments.begin(), legendSegments.end());
     const double sampleLength = std::round(2.4 * fs);
     const double rowHeight = std::round(1.3 * legendSize);
     const double legendPad = std::round(0.4 * fs);
-    std::optional<PixelBox> hole;  // the legend and a little space around it
     if (spec.legend && !entries.empty()) {
         double widest = 0.0;
         for (const LegendEntry& entry : entries) widest = std::max(widest, textWidth(entry.label, legendSize));
@@ -774,49 +847,31 @@ PlotLayout layoutPlot(const PlotSpec& spec) {
         const auto at = [&](LegendPosition p) {
             const bool left = p == LegendPosition::TopLeft || p == LegendPosition::BottomLeft;
             const bool topSide = p == LegendPosition::TopLeft || p == LegendPosition::TopRight;
-            const double x0 = left ? box.left + inset : box.right - inset - w;
-            const double y0 = topSide ? box.top + inset : box.bottom - inset - h;
-            return PixelBox{std::round(x0), std::round(y0), std::round(x0) + w, std::round(y0) + h};
+            const double x0 = std::round(left ? box.left + inset : box.right - inset - w);
+            const double y0 = std::round(topSide ? box.top + inset : box.bottom - inset - h);
+            return PixelBox{x0, y0, x0 + w, y0 + h};
         };
         LegendPosition where = spec.legendPosition;
         if (where == LegendPosition::Auto) {
-            // Samples every 2 px along the visible data, and the reference lines' labels.
-            std::vector<Point> samples;
-            for (const Path& p : paths)
-                for (const Run& run : clipPolyline(p.points, box, std::nullopt)) {
-                    samples.push_back(run.front());
-                    for (std::size_t k = 1; k < run.size(); ++k) {
-                        const double length = std::hypot(run[k].x - run[k - 1].x, run[k].y - run[k - 1].y);
-                        const int n = int(std::ceil(length / 2.0));
-                        for (int j = 1; j <= n; ++j) samples.push_back(lerp(run[k - 1], run[k], double(j) / n));
-                    }
-                }
-            for (const PixelBox& b : lineLabelBoxes)
-                for (double x = b.left; x <= b.right; x += 2.0)
-                    for (double y = b.top; y <= b.bottom; y += 2.0) samples.push_back({x, y});
             std::size_t best = std::numeric_limits<std::size_t>::max();
             for (LegendPosition p : {LegendPosition::TopRight, LegendPosition::TopLeft, LegendPosition::BottomRight,
                                      LegendPosition::BottomLeft}) {
-                PixelBox r = at(p);
-                r = {r.left - legendPad, r.top - legendPad, r.right + legendPad, r.bottom + legendPad};
-                const auto covered = std::size_t(
-                    std::count_if(samples.begin(), samples.end(), [&](Point s) { return r.contains(s); }));
-                if (covered < best) best = covered, where = p;
+                const std::size_t n = covered(samples, grown(at(p), legendPad));
+                if (n < best) best = n, where = p;
             }
         }
-        const PixelBox legend = at(where);
-        out.legend = legend;
-        hole = PixelBox{legend.left - legendPad, legend.top - legendPad, legend.right + legendPad,
-                        legend.bottom + legendPad};
+        out.legend = at(where);
+        holes.push_back(grown(*out.legend, legendPad));
     }
 
     // Clipped strokes (reference lines, segments, series) and markers.
     for (const Path& p : paths) {
-        for (Run& run : clipPolyline(p.points, box, hole))
+        for (Run& run : clipPolyline(p.points, box, holes))
             out.strokes.push_back({p.role, p.index, std::move(run), p.width, p.colour, p.dash, LineCap::Round});
         if (p.markers)
             for (Point q : p.points)
-                if (finitePoint(q) && box.contains(q) && !(hole && hole->contains(q)))
+                if (finitePoint(q) && box.contains(q) &&
+                    std::none_of(holes.begin(), holes.end(), [&](const PixelBox& h) { return h.contains(q); }))
                     out.markers.push_back({q, markerRadius(p.width), p.colour});
     }
     if (out.legend) {

@@ -23,11 +23,11 @@ namespace grainreel::render {
 enum class Dash { Solid, Dashed, Dotted, DashDot };
 
 struct PlotSeries {
-    std::string label;             ///< legend text (UTF-8); empty: not in the legend
-    std::vector<double> x, y;      ///< equal lengths; a non-finite point breaks the line there
+    std::string label{};           ///< legend text (UTF-8); empty: not in the legend
+    std::vector<double> x{}, y{};  ///< equal lengths; a non-finite point breaks the line there
                                    ///< (on a log y axis so does y <= 0)
-    std::optional<Rgba> colour;    ///< unset: black, dark grey, black, ... by series index
-    std::optional<Dash> dash;      ///< unset: solid, dashed, dotted, dash-dot by series index
+    std::optional<Rgba> colour{};  ///< unset: black, dark grey, black, ... by series index
+    std::optional<Dash> dash{};    ///< unset: solid, dashed, dotted, dash-dot by series index
     double width = 1.5;            ///< pixels
     bool markers = false;          ///< a filled dot at every point inside the axes
 };
@@ -37,7 +37,7 @@ struct PlotSeries {
 struct PlotLine {
     double value = 0.0;            ///< y of a horizontal line, x of a vertical one
     bool vertical = false;
-    std::string label;
+    std::string label{};
     Dash dash = Dash::Solid;
     Rgba colour{110, 110, 110, 255};
     double width = 1.0;
@@ -48,7 +48,7 @@ struct PlotLine {
 /// legend, after the series.
 struct PlotSegmentLine {
     double x0 = 0.0, y0 = 0.0, x1 = 0.0, y1 = 0.0;
-    std::string label;
+    std::string label{};
     Dash dash = Dash::Dashed;
     Rgba colour{0, 0, 0, 255};
     double width = 1.0;
@@ -88,13 +88,14 @@ struct AxisTicks {
 /// The smallest of 1, 2, 5 times a power of ten that is >= rough (rough > 0).
 double niceStep(double rough);
 
-/// A linear axis with about `intervals` (>= 1) steps of 1-2-5 x 10^k. Unset limits come from the
-/// data range [dataMin, dataMax] rounded out to a multiple of the step; an empty or
-/// non-finite data range gives [0, 1], a single value v is widened to a range around it.
+/// A linear axis: the smallest step of 1-2-5 x 10^k that leaves at most `maxIntervals` (>= 1)
+/// steps between the first and last tick. Unset limits come from the data range [dataMin,
+/// dataMax] rounded out to a multiple of the step; an empty or non-finite data range gives
+/// [0, 1], a single value v is widened to a range around it.
 /// Labels have the step's decimals ("0.00", "0.02", ..., "0.10"), a minus sign U+2212, and
 /// "2×10⁵" style when the numbers are very large or small.
 AxisTicks linearTicks(double dataMin, double dataMax, std::optional<double> min = {},
-                      std::optional<double> max = {}, int intervals = 5);
+                      std::optional<double> max = {}, int maxIntervals = 5);
 
 /// A log axis: unset limits are the decades around the positive data range (no positive data:
 /// [1, 10]); majors are the decades inside, labelled "10⁻³" (every second or fifth decade when

@@ -59,8 +59,8 @@ std::vector<Disc> discsOf(const sim::Engine& engine) {
 // ---------------------------------------------------------------------------------------------
 
 double sliceArea(const Disc& disc, double zLow, double zHigh) {
-    if (!(zHigh > zLow)) return 0.0;
     const double r = 0.5 * disc.diameter;
+    if (!(zHigh > zLow) || !(r > 0.0)) return 0.0;
     return areaBelow(r, (zHigh - disc.z) / r) - areaBelow(r, (zLow - disc.z) / r);
 }
 
@@ -336,9 +336,9 @@ std::vector<DynamicArch> detectDynamicArches(std::span<const Disc> discs, std::s
     if (discs.size() != collisions.size())
         throw std::invalid_argument("detectDynamicArches: one collision count per disc");
     if (!(criteria.bandHeight > 0.0) || criteria.subdivisions < 1 || !(criteria.factor > 0.0) ||
-        !(criteria.spanFactor >= 0.0) || !(criteria.columnWidth > 0.0))
+        !(criteria.spanFactor >= 0.0) || !(criteria.minCollisions >= 0.0) || !(criteria.columnWidth > 0.0))
         throw std::invalid_argument("detectDynamicArches: need bandHeight, factor, columnWidth > 0, "
-                                    "spanFactor >= 0 and subdivisions >= 1");
+                                    "spanFactor, minCollisions >= 0 and subdivisions >= 1");
     std::vector<DynamicArch> arches;
     if (discs.empty()) return arches;
     const double pileMean =
@@ -381,7 +381,7 @@ std::vector<DynamicArch> detectDynamicArches(std::span<const Disc> discs, std::s
             }
         }
         mean[k] = sum / static_cast<double>(end - begin);
-        passes[k] = mean[k] > criteria.factor * pileMean && reachedCount == columns;
+        passes[k] = mean[k] > criteria.factor * pileMean && mean[k] >= criteria.minCollisions && reachedCount == columns;
     }
 
     for (int a = 0; a < windows; ++a) {
@@ -450,6 +450,11 @@ void BurstTracker::record(double time, std::span<const double> collisions) {
 void BurstTracker::sample(double time, std::span<const double> collisions) {
     record(time, collisions);
     m_now.clear();
+}
+
+void BurstTracker::sample(double time, std::span<const int> collisions) {
+    const std::vector<double> counts(collisions.begin(), collisions.end());
+    sample(time, counts);
 }
 
 const std::vector<DynamicArch>& BurstTracker::sample(double time, std::span<const Disc> discs,

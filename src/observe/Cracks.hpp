@@ -74,8 +74,10 @@ struct CrackCriteria {
     int subdivisions = 8;
     /// A crack needs a window with phi below this. 0.3 is far below the lattice's 0.889 and
     /// 2D random loose packing (~0.8), and below a single row of discs (pi/4 (20/20.2) = 0.78
-    /// in a window holding it) or a loose falling layer at half a row's density (0.39): fewer than
-    /// ~8 of the ~20 discs a row holds reach into the window, so it is essentially empty.
+    /// in a window holding it) or a loose falling layer at half a row's density (0.39): the
+    /// window holds less than the area of ~8 discs where a row has 20, so it is essentially empty.
+    /// With the defaults a gap between lattice rows is seen once its free path exceeds about
+    /// 0.55 d (0.575 d: found, 0.475 d: not); a narrower one needs a smaller bandHeight.
     double crackFraction = 0.3;
     /// Dense material: phi at least this, required both somewhere below and somewhere above the
     /// gap, so the fluidised top layers (the paper: "except for a few layers at the top") or
@@ -202,6 +204,12 @@ struct ArchCriteria {
     /// only passed by a localised burst, as in Fig. 1b where the arch is white (> 20 per ms)
     /// against a dark pile.
     double factor = 3.0;
+    /// ... and is at least this, in the units of the counts given (collisions per particle in a
+    /// 1 ms window for the defaults). The paper draws more than 20 per ms white and the arch is
+    /// white (Fig. 1b); 10 is half of that. Without a floor, a quiet pile (a mean of 0.5 per ms,
+    /// so that 2 collisions are already 4x the mean) would show arches wherever a few particles
+    /// collided at once.
+    double minCollisions = 10.0;
     /// The band spans the width when each column holds one of its particles with
     /// N_c > spanFactor x the pile mean ("a region in which the particles perform a large number
     /// of collisions spans the whole width of the container").
@@ -224,7 +232,8 @@ struct DynamicArch {
 };
 
 /// Arches at one instant, bottom to top: maximal runs of windows (centres in [z, z + H)) whose
-/// mean N_c exceeds factor x the pile mean and whose above-mean particles reach every column.
+/// mean N_c exceeds factor x the pile mean and minCollisions, and whose particles above
+/// spanFactor x the pile mean reach every column.
 /// collisions: N_c by input index, e.g. CollisionWindow::countsAt with a 1 ms window.
 std::vector<DynamicArch> detectDynamicArches(std::span<const Disc> discs, std::span<const double> collisions,
                                              double width, const ArchCriteria& criteria = {});
@@ -258,6 +267,7 @@ public:
 
     /// Threshold crossings only.
     void sample(double time, std::span<const double> collisions);
+    void sample(double time, std::span<const int> collisions);
     /// Crossings and arches; returns the arches found now.
     const std::vector<DynamicArch>& sample(double time, std::span<const Disc> discs,
                                            std::span<const double> collisions, double width);

@@ -220,6 +220,35 @@ TEST(Cracks, TwoGapsMakeTwoCracks) {
     EXPECT_NEAR(cracks[1].zHigh, l.rowZ(30) + 5.0 - 0.5, 1e-9);
 }
 
+TEST(Cracks, DisorderedPackingHasNoneUntilLifted) {
+    // Every centre moved by up to 0.3 d in x and z (a deterministic scramble, not a packing the
+    // engine would accept: only the geometry matters here).
+    for (unsigned seed = 1; seed <= 20; ++seed) {
+        Lattice l = lattice(40, 20);
+        unsigned state = seed;
+        auto jitter = [&state] {
+            state = state * 1664525u + 1013904223u;  // Numerical Recipes' LCG
+            return 0.3 * (2.0 * (state >> 8) / 16777216.0 - 1.0);
+        };
+        for (Disc& disc : l.discs) disc.x += jitter(), disc.z += jitter();
+        EXPECT_TRUE(observe::detectCracks(l.discs, l.width).empty()) << seed;
+        l.shift([](int r, double) { return r >= 20; }, 2.0);
+        const auto cracks = observe::detectCracks(l.discs, l.width);
+        ASSERT_EQ(cracks.size(), 1u) << seed;
+        EXPECT_EQ(cracks[0].particlesBelow, 390) << seed;
+    }
+}
+
+TEST(Cracks, NarrowGapIsSeenFromAboutHalfADiameter) {
+    // The lattice's rows interlock by d - spacing = 0.125 d: a lift of delta leaves a free path
+    // of delta - 0.125 d. With h = d the emptiest window drops below 0.3 between 0.475 and 0.575 d.
+    for (const double lift : {0.6, 0.7}) {
+        Lattice l = lattice(40, 20);
+        l.shift([](int r, double) { return r >= 20; }, lift);
+        EXPECT_EQ(observe::detectCracks(l.discs, l.width).size(), lift > 0.65 ? 1u : 0u) << lift;
+    }
+}
+
 TEST(Cracks, NoCrackWithoutDenseMaterialAbove) {
     // Two loose rows far above the pile (the fluidised top): a gap, but nothing dense above it.
     Lattice l = lattice(20, 20);
@@ -406,6 +435,26 @@ TEST(DynamicArch, HydrostaticGradientIsNone) {
     std::vector<double> nc(l.discs.size());
     for (std::size_t i = 0; i < nc.size(); ++i) nc[i] = 40.0 * (40 - l.row[i]) / 40.0;
     EXPECT_TRUE(observe::detectDynamicArches(l.discs, nc, l.width).empty());
+    observe::ArchCriteria below2;
+    below2.factor = 1.8;  // the bottom band, 1.9x the mean, would pass a factor under 2
+    const auto bottom = observe::detectDynamicArches(l.discs, nc, l.width, below2);
+    ASSERT_EQ(bottom.size(), 1u);
+    EXPECT_EQ(bottom[0].particlesBelow, 0);
+}
+
+TEST(DynamicArch, QuietPileIsNone) {
+    // A pile colliding little: a band of 2 collisions per ms in a pile of 0.3 is 6x the mean,
+    // but far below the level of Fig. 1b's white arch.
+    const Lattice l = lattice(40, 20);
+    std::vector<double> nc(l.discs.size(), 0.0);
+    for (std::size_t i = 0; i < nc.size(); ++i) {
+        if (l.row[i] == 25 || l.row[i] == 26) nc[i] = 2.0;
+        else if (i % 5 == 0) nc[i] = 1.0;
+    }
+    EXPECT_TRUE(observe::detectDynamicArches(l.discs, nc, l.width).empty());
+    observe::ArchCriteria noFloor;
+    noFloor.minCollisions = 0.0;
+    EXPECT_EQ(observe::detectDynamicArches(l.discs, nc, l.width, noFloor).size(), 1u);
 }
 
 TEST(BurstTracker, OriginIsTheMemberWhoseCollisionsRoseFirst) {
