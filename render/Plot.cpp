@@ -518,11 +518,6 @@ void sampleRuns(const std::vector<Run>& runs, std::vector<Point>& samples) {
     }
 }
 
-void sampleBox(const PixelBox& b, std::vector<Point>& samples) {
-    for (double x = b.left; x <= b.right; x += 2.0)
-        for (double y = b.top; y <= b.bottom; y += 2.0) samples.push_back({x, y});
-}
-
 std::size_t covered(const std::vector<Point>& samples, const PixelBox& b) {
     return std::size_t(std::count_if(samples.begin(), samples.end(), [&](Point p) { return b.contains(p); }));
 }
@@ -797,42 +792,6 @@ PlotLayout layoutPlot(const PlotSpec& spec) {
     std::vector<PixelBox> holes;
     const double clearance = std::round(0.2 * fs);
 
-    // Reference line labels beside their line, on the side (ends, then sides) hiding least data.
-    for (const LineLabel& l : lineLabels) {
-        const int size = lineLabelSize;
-        const double gap = 0.3 * fs, inset = majorLength + 0.2 * fs;
-        struct Candidate {
-            Point at;
-            Anchor anchor;
-        };
-        std::vector<Candidate> candidates;
-        if (l.vertical) {
-            candidates = {{{l.at + gap, box.top + inset}, Anchor::TopLeft},
-                          {{l.at - gap, box.top + inset}, Anchor::TopRight},
-                          {{l.at + gap, box.bottom - inset}, Anchor::BottomLeft},
-                          {{l.at - gap, box.bottom - inset}, Anchor::BottomRight}};
-        } else {
-            candidates = {{{box.left + inset, l.at - 0.15 * fs}, Anchor::BottomLeft},
-                          {{box.right - inset, l.at - 0.15 * fs}, Anchor::BottomRight},
-                          {{box.left + inset, l.at + 0.15 * fs}, Anchor::TopLeft},
-                          {{box.right - inset, l.at + 0.15 * fs}, Anchor::TopRight}};
-        }
-        std::size_t best = std::numeric_limits<std::size_t>::max();
-        Candidate chosen = candidates.front();
-        for (const Candidate& c : candidates) {
-            const PixelBox b = textBox(l.text, c.at, size, c.anchor);
-            if (b.left < box.left + 1.0 || b.right > box.right - 1.0 || b.top < box.top + 1.0 ||
-                b.bottom > box.bottom - 1.0)
-                continue;  // does not fit inside the axes
-            const std::size_t n = covered(samples, grown(b, clearance));
-            if (n < best) best = n, chosen = c;
-        }
-        out.texts.push_back({PlotText::Role::LineLabel, l.text, chosen.at, size, chosen.anchor, l.colour});
-        const PixelBox b = textBox(l.text, chosen.at, size, chosen.anchor);
-        holes.push_back(grown(b, clearance));
-        sampleBox(b, samples);
-    }
-
     // Legend: series, then segments; its corner is the one that hides least of the data.
     std::vector<LegendEntry> entries = legendSeries;
     entries.insert(entries.end(), legendSegments.begin(), legendSegments.end());
@@ -861,7 +820,61 @@ PlotLayout layoutPlot(const PlotSpec& spec) {
             }
         }
         out.legend = at(where);
-        holes.push_back(grown(*out.legend, legendPad));
+        const PixelBox hole = grown(*out.legend, legendPad);
+        holes.push_back(hole);
+        // Data cut away behind the legend: a thin grey frame says it is covered, not missing.
+        if (covered(samples, hole) > 0) {
+            const PixelBox r{snap(hole.left), snap(hole.top), snap(hole.right), snap(hole.bottom)};
+            const Rgba grey{150, 150, 150, 255};
+            const auto side = [&](Point a, Point b) {
+                out.strokes.push_back({PlotStroke::Role::LegendFrame, -1, {a, b}, 1.0, grey, Dash::Solid, LineCap::Butt});
+            };
+            side({r.left - 0.5, r.top}, {r.right + 0.5, r.top});
+            side({r.left - 0.5, r.bottom}, {r.right + 0.5, r.bottom});
+            side({r.left, r.top}, {r.left, r.bottom});
+            side({r.right, r.top}, {r.right, r.bottom});
+        }
+    }
+
+    // Reference line labels beside their line: the end and side that hide least of the data,
+    // off the legend.
+    for (const LineLabel& l : lineLabels) {
+        const int size = lineLabelSize;
+        const double gap = 0.3 * fs, inset = majorLength + 0.2 * fs;
+        struct Candidate {
+            Point at;
+            Anchor anchor;
+        };
+        std::vector<Candidate> candidates;
+        if (l.vertical) {
+            candidates = {{{l.at + gap, box.top + inset}, Anchor::TopLeft},
+                          {{l.at - gap, box.top + inset}, Anchor::TopRight},
+                          {{l.at + gap, box.bottom - inset}, Anchor::BottomLeft},
+                          {{l.at - gap, box.bottom - inset}, Anchor::BottomRight}};
+        } else {
+            candidates = {{{box.left + inset, l.at - 0.15 * fs}, Anchor::BottomLeft},
+                          {{box.right - inset, l.at - 0.15 * fs}, Anchor::BottomRight},
+                          {{box.left + inset, l.at + 0.15 * fs}, Anchor::TopLeft},
+                          {{box.right - inset, l.at + 0.15 * fs}, Anchor::TopRight}};
+        }
+        std::size_t best = std::numeric_limits<std::size_t>::max();
+        Candidate chosen = candidates.front();
+        for (const Candidate& c : candidates) {
+            const PixelBox b = textBox(l.text, c.at, size, c.anchor);
+            if (b.left < box.left + 1.0 || b.right > box.right - 1.0 || b.top < box.top + 1.0 ||
+                b.bottom > box.bottom - 1.0)
+                continue;  // does not fit inside the axes
+            // Never over the legend or another label: a candidate there counts as all data hidden.
+            const PixelBox g = grown(b, clearance);
+            const bool blocked = std::any_of(holes.begin(), holes.end(), [&](const PixelBox& h) {
+                return g.left < h.right && h.left < g.right && g.top < h.bottom && h.top < g.bottom;
+            });
+            const std::size_t n = covered(samples, g) + (blocked ? samples.size() + 1 : 0);
+            if (n < best) best = n, chosen = c;
+        }
+        out.texts.push_back({PlotText::Role::LineLabel, l.text, chosen.at, size, chosen.anchor, l.colour});
+        const PixelBox b = textBox(l.text, chosen.at, size, chosen.anchor);
+        holes.push_back(grown(b, clearance));
     }
 
     // Clipped strokes (reference lines, segments, series) and markers.
@@ -1013,6 +1026,7 @@ const char* roleName(PlotStroke::Role role) {
     case PlotStroke::Role::Segment: return "segment";
     case PlotStroke::Role::Series: return "series";
     case PlotStroke::Role::LegendSample: return "legend-sample";
+    case PlotStroke::Role::LegendFrame: return "legend-frame";
     }
     return "line";
 }

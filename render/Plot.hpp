@@ -117,14 +117,14 @@ double textWidth(const std::string& text, double size);
 /// A stroked line in image pixels (x right, y down). Dashed strokes are kept whole here: the
 /// Frame cuts them into dash polylines, the SVG gives them a stroke-dasharray.
 struct PlotStroke {
-    enum class Role { Axes, Tick, Reference, Segment, Series, LegendSample };
+    enum class Role { Axes, Tick, LegendFrame, Reference, Segment, Series, LegendSample };
     Role role = Role::Series;
     int index = -1;                 ///< the series / line / segment it draws; -1 for axes, ticks
     std::vector<Point> points;      ///< pixels; one point: a dot
     double width = 1.0;
     Rgba colour;
     Dash dash = Dash::Solid;
-    LineCap cap = LineCap::Round;   ///< Butt only for the solid axes box and ticks
+    LineCap cap = LineCap::Round;   ///< Butt only for the solid axes box, ticks, legend frame
 };
 
 struct PlotMarker {
@@ -155,8 +155,9 @@ struct PlotLayout {
     PixelBox axes;                  ///< the axes box (centre of its 1 px frame line)
     std::optional<PixelBox> legend; ///< where the legend sits, when there is one
     AxisTicks x, y;
-    /// In drawing order: axes box and ticks (butt caps), then reference lines, segments,
-    /// series, legend samples (round caps). Markers go under all strokes, texts over them.
+    /// In drawing order: axes box, ticks and the legend's frame (butt caps; the frame only when
+    /// data passes under the legend), then reference lines, segments, series, legend samples
+    /// (round caps). Markers go under all strokes, texts over them.
     std::vector<PlotStroke> strokes;
     std::vector<PlotMarker> markers;
     std::vector<PlotText> texts;

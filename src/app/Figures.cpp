@@ -77,7 +77,10 @@ Figures::Figures(const scene::SceneSpec& spec, sim::Engine& engine, OutputFiles&
     for (std::size_t f = 0; f < spec.figures.size(); ++f) {
         const scene::FigureSpec& fig = spec.figures[f];
         for (const char* ext : {".csv", ".svg", ".png"}) m_outputs.push_back(fig.name + ext);
-        if (fig.kind == FigureKind::CrackDiagram) m_outputs.push_back(fig.name + "_summary.csv");
+        if (fig.kind == FigureKind::CrackDiagram) {
+            m_outputs.push_back(fig.name + "_summary.csv");
+            m_outputs.push_back(fig.name + "_arches.csv");
+        }
         switch (fig.kind) {
         case FigureKind::ParticleSeries: {
             SeriesData& data = m_series[f];
@@ -117,6 +120,8 @@ Figures::Figures(const scene::SceneSpec& spec, sim::Engine& engine, OutputFiles&
         case FigureKind::CrackDiagram:
             if (!m_cracks) {
                 m_cracks = std::make_unique<observe::CrackTracker>();
+                m_bursts = std::make_unique<observe::BurstTracker>(engine.size());
+                collisionWindow(kArchWindow);
                 scheduleCracks(0.0);
             }
             break;
@@ -191,7 +196,7 @@ render::PlotSpec Figures::seriesPlot(std::size_t f, std::ostream& csv) const {
         for (ParticleQuantity q : fig.quantities) {
             csv << ",p" << number << "_" << quantityColumn(q);
             render::PlotSeries series;
-            series.label = "#" + std::to_string(number) + " " + quantityName(q);
+            series.label = std::string("#").append(std::to_string(number)).append(" ").append(quantityName(q));
             series.x = data.t;
             series.y = data.values[s];
             plot.series.push_back(std::move(series));
@@ -263,7 +268,11 @@ render::PlotSpec Figures::profilePlot(std::size_t f, std::ostream& csv) const {
 void Figures::scheduleCracks(double t) {
     m_engine.schedule(t, [this, t] {
         const std::vector<observe::Disc> discs = observe::discsOf(m_engine);
-        m_cracks->update(t, observe::detectCracks(discs, m_engine.config().boundaries.width));
+        const double width = m_engine.config().boundaries.width;
+        m_cracks->update(t, observe::detectCracks(discs, width));
+        // Dynamic arches: bands across the width with N_c far above the pile's mean.
+        const std::vector<int>& counts = collisionWindow(kArchWindow).countsAt(t);
+        m_bursts->sample(t, discs, std::span<const int>(counts), width);
         const double next = t + kCrackInterval;
         if (next <= m_spec.run.duration * (1.0 + 1e-12)) scheduleCracks(std::min(next, m_spec.run.duration));
     });
@@ -291,8 +300,23 @@ render::PlotSpec Figures::crackPlot(std::size_t f, std::ostream& csv) const {
         }
         plot.series.push_back(std::move(series));
     }
-    if (plot.series.empty()) {
-        // No crack: an empty diagram over the run, which says so.
+    if (m_bursts && !m_bursts->arches().empty()) {
+        // Dynamic arches as dots at their band's height: where cracks come from.
+        render::PlotSeries arches;
+        arches.label = "dynamic arch";
+        arches.markers = true;
+        arches.width = 1.0;  // NaN points between the dots: no line is drawn
+        for (const observe::ArchRecord& r : m_bursts->arches()) {
+            arches.x.push_back(r.time);
+            arches.y.push_back(r.arch.height);
+            arches.x.push_back(std::nan(""));  // dots, not a line
+            arches.y.push_back(std::nan(""));
+        }
+        plot.series.push_back(std::move(arches));
+        plot.legend = true;
+    }
+    if (m_cracks->cracks().empty()) {
+        // No crack: the diagram says so.
         plot.xMin = 0.0;
         plot.xMax = m_spec.run.duration;
         plot.title += plot.title.empty() ? "no crack detected" : " (no crack detected)";
@@ -303,8 +327,45 @@ render::PlotSpec Figures::crackPlot(std::size_t f, std::ostream& csv) const {
 
 std::string Figures::crackSummary() const {
     if (!m_cracks) return "";
+    // The tracker's table, with the particle where the collision burst before each crack began
+    // (the paper's #371 in its run) and the time of that arch.
+    std::ostringstream table;
+    m_cracks->writeSummary(table);
+    std::istringstream rows(table.str());
     std::ostringstream out;
-    m_cracks->writeSummary(out);
+    std::string line;
+    std::getline(rows, line);
+    out << line << ",origin_particle,origin_onset,arch_time,arch_height\n";
+    for (const observe::TrackedCrack& crack : m_cracks->cracks()) {
+        if (!std::getline(rows, line)) break;
+        out << line;
+        if (const auto origin = m_bursts->originOf(crack)) {
+            out << ',' << (origin->particle + 1) << ',';
+            writeNumber(out, origin->onset);
+            out << ',';
+            writeNumber(out, origin->archTime);
+            out << ',';
+            writeNumber(out, origin->arch.height);
+        } else {
+            out << ",,,,";
+        }
+        out << '\n';
+    }
+    return out.str();
+}
+
+std::string Figures::archTable() const {
+    if (!m_bursts) return "";
+    std::ostringstream out;
+    out << "t,z_low,z_high,height,mean_collisions_per_ms,pile_mean,particles_below\n";
+    for (const observe::ArchRecord& r : m_bursts->arches()) {
+        writeNumber(out, r.time);
+        for (double x : {r.arch.zLow, r.arch.zHigh, r.arch.height, r.arch.meanCollisions, r.arch.pileMean}) {
+            out << ',';
+            writeNumber(out, x);
+        }
+        out << ',' << r.arch.particlesBelow << '\n';
+    }
     return out.str();
 }
 
@@ -323,7 +384,10 @@ void Figures::finish(const std::string& glBackend) {
         case FigureKind::CrackDiagram: plot = crackPlot(f, csv); break;
         }
         m_out.open(fig.name + ".svg") << render::plotSvg(plot);
-        if (fig.kind == FigureKind::CrackDiagram) m_out.open(fig.name + "_summary.csv") << crackSummary();
+        if (fig.kind == FigureKind::CrackDiagram) {
+            m_out.open(fig.name + "_summary.csv") << crackSummary();
+            m_out.open(fig.name + "_arches.csv") << archTable();
+        }
         render::writePng(m_out.reservePath(fig.name + ".png").string(), renderer.render(render::plotFrame(plot)));
     }
 }

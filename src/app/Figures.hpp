@@ -26,8 +26,11 @@ public:
     /// Writes every figure (CSV, SVG, PNG with the given GL backend) for the time run so far.
     void finish(const std::string& glBackend);
     const std::vector<std::string>& outputs() const { return m_outputs; }
-    /// The crack summary of the run (empty unless a crack diagram was asked for).
+    /// The crack summary of the run with each crack's origin particle (empty unless a crack
+    /// diagram was asked for).
     std::string crackSummary() const;
+    /// Every dynamic arch seen: t, band, mean N_c per ms, the pile's mean.
+    std::string archTable() const;
 
 private:
     struct SeriesData {
@@ -61,6 +64,8 @@ private:
     std::map<std::size_t, ProfileData> m_profiles;
     std::map<double, std::unique_ptr<observe::CollisionWindow>> m_windows;
     std::unique_ptr<observe::CrackTracker> m_cracks;
+    std::unique_ptr<observe::BurstTracker> m_bursts;  ///< dynamic arches and the crack origins
+    static constexpr double kArchWindow = 1.0e-3;       // s: N_c per ms, as in the paper
 };
 
 } // namespace grainreel::app

@@ -117,10 +117,21 @@ int main(int argc, char** argv) {
                 std::fprintf(stderr, "grainreel: %s: %s\n", scenePath.c_str(), report.stallMessage.c_str());
                 return kExitStalled;
             }
-            if (!quiet)
+            if (!quiet) {
                 std::printf("%s: %s events, %s collisions in %.3g s; outputs in %s\n", spec.name.c_str(),
                             report.summary["events"].dump().c_str(), report.summary["collisions"].dump().c_str(),
                             report.summary["wall_seconds"].get<double>(), report.outputDir.string().c_str());
+                // Where the movies and figures are: the main command's answer.
+                std::string movies, pictures;
+                for (const auto& name : report.summary["outputs"]) {
+                    const std::string file = name.get<std::string>();
+                    const std::string path = (report.outputDir / file).string();
+                    if (file.size() > 4 && file.ends_with(".mp4")) movies += "  " + path + "\n";
+                    else if (file.size() > 4 && file.ends_with(".png")) pictures += "  " + path + "\n";
+                }
+                if (!movies.empty()) std::printf("movies:\n%s", movies.c_str());
+                if (!pictures.empty()) std::printf("figures (PNG; SVG and CSV beside the plots):\n%s", pictures.c_str());
+            }
             return 0;
         }
         if (*benchCmd) return app::runBench(bench);

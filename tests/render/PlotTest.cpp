@@ -216,8 +216,8 @@ PlotSpec freeFallSpec() {
     spec.height = 300;
     spec.xLabel = "t (s)";
     spec.yLabel = "v (m/s)";
-    PlotSeries centre{"centre of mass", {}, {}};
-    PlotSeries top{"top layer", {}, {}};
+    PlotSeries centre{"centre of mass"};
+    PlotSeries top{"top layer"};
     top.dash = Dash::Dashed;
     for (int k = 0; k <= 120; ++k) {
         const double t = 0.1 * k / 120.0;
@@ -248,22 +248,20 @@ PlotSpec decaySpec() {
     spec.logY = true;
     spec.yMin = 1e-4;
     spec.yMax = 1.0;
-    const double taus[] = {0.5, 0.3, 0.2};
+    const double taus[] = {0.5, 0.3, 0.22};
     const char* labels[] = {"e = 0.9", "e = 0.8", "e = 0.7"};
     for (int s = 0; s < 3; ++s) {
-        PlotSeries series{labels[s], {}, {}};
+        PlotSeries series{labels[s]};
         const int n = s == 2 ? 20 : 100;
         for (int k = 0; k <= n; ++k) {
             const double t = 2.0 * k / n;
             series.x.push_back(t);
-            // Released at t = 0.4: flat before (a little shaken), an exponential decay after.
-            const double decay = t < 0.4 ? 1.0 : std::exp(-(t - 0.4) / taus[s]);
-            series.y.push_back(decay * (1.0 + 0.15 * std::sin(9.0 * t + s)) * 0.8);
+            series.y.push_back(std::exp(-t / taus[s]) * (1.0 + 0.3 * std::sin(8.0 * t + s) * std::exp(-t)));
         }
         series.markers = s == 2;
         spec.series.push_back(series);
     }
-    spec.lines.push_back({0.4, true, "bottom removed", Dash::Dashed, {90, 90, 90, 255}, 1.0});
+    spec.lines.push_back({1.5, true, "bottom removed", Dash::Dashed, {90, 90, 90, 255}, 1.0});
     return spec;
 }
 
@@ -440,7 +438,7 @@ TEST(PlotLayoutTest, LegendTakesTheCornerWithLeastData) {
     PlotSpec spec;
     spec.width = 320;
     spec.height = 240;
-    PlotSeries s{"rising", {}, {}};
+    PlotSeries s{"rising"};
     for (int k = 0; k <= 50; ++k) {
         s.x.push_back(k / 50.0);
         s.y.push_back(std::pow(k / 50.0, 6.0));  // along the bottom, then up the right side
