@@ -883,8 +883,9 @@ PlotLayout layoutPlot(const PlotSpec& spec) {
             out.strokes.push_back({p.role, p.index, std::move(run), p.width, p.colour, p.dash, LineCap::Round});
         if (p.markers)
             for (Point q : p.points)
-                if (finitePoint(q) && box.contains(q) &&
-                    std::none_of(holes.begin(), holes.end(), [&](const PixelBox& h) { return h.contains(q); }))
+                if (finitePoint(q) && box.contains(q) && std::none_of(holes.begin(), holes.end(), [&](const PixelBox& h) {
+                        return grown(h, markerRadius(p.width)).contains(q);
+                    }))
                     out.markers.push_back({q, markerRadius(p.width), p.colour});
     }
     if (out.legend) {
@@ -1067,7 +1068,11 @@ std::string plotSvg(const PlotLayout& layout) {
             std::ostringstream style;
             style << paint("stroke", s.colour) << " stroke-width=\"" << number(s.width) << "\" stroke-linecap=\""
                   << (butt ? "butt" : "round") << "\"";
-            const std::vector<double> pattern = dashPattern(s.dash, s.width);
+            std::vector<double> pattern = dashPattern(s.dash, s.width);
+            // A dot as a 0.01 px dash (taken from the gap after it): cairo (librsvg) drops
+            // zero-length dashes except at the start of the pattern.
+            for (std::size_t k = 0; k + 1 < pattern.size(); ++k)
+                if (pattern[k] == 0.0) pattern[k] = 0.01, pattern[k + 1] -= 0.01;
             if (!pattern.empty()) {
                 style << " stroke-dasharray=\"";
                 for (std::size_t k = 0; k < pattern.size(); ++k) style << (k ? " " : "") << number(pattern[k]);

@@ -511,6 +511,11 @@ TEST(PlotLayoutTest, DashedStrokesAreManyPolylinesInTheFrame) {
     const auto series = elementsNamed(svg, "polyline", "series");
     ASSERT_EQ(series.size(), 1u);
     EXPECT_EQ(series[0]->attributes.at("stroke-dasharray"), "5.25 4.5");
+    // Dots are 0.01 px dashes in the SVG (renderers drop zero-length ones), the period kept.
+    spec.series[0].dash = Dash::DashDot;
+    const auto dashDot = elementsNamed(parseXml(plotSvg(spec)), "polyline", "series");
+    ASSERT_EQ(dashDot.size(), 1u);
+    EXPECT_EQ(dashDot[0]->attributes.at("stroke-dasharray"), "5.25 4 0.01 3.99");
 }
 
 TEST(PlotLayoutTest, RejectsBadSpecs) {
