@@ -9,7 +9,6 @@
 #include "render/Plot.hpp"
 
 #include <algorithm>
-#include <array>
 #include <atomic>
 #include <cerrno>
 #include <cmath>
@@ -285,6 +284,9 @@ AxisTicks linearTicks(double dataMin, double dataMax, std::optional<double> min,
             lo -= half, hi += half;
         }
     }
+    if (!std::isfinite(hi - lo) || !(hi > lo))
+        throw std::invalid_argument("plot: axis range " + plainNumber(lo) + " .. " + plainNumber(hi) +
+                                    " cannot be divided into ticks");
     // The smallest 1-2-5 step that gives at most `intervals` steps between the outer ticks.
     double step = niceStep((hi - lo) / (2.5 * intervals));
     double k0 = 0.0, k1 = 0.0;
@@ -294,6 +296,9 @@ AxisTicks linearTicks(double dataMin, double dataMax, std::optional<double> min,
         k1 = max ? std::floor(hi / step + 1e-9) : std::ceil(hi / step - 1e-9);
         if (k1 - k0 <= intervals) break;
     }
+    if (!(k1 - k0 <= intervals))  // a range too narrow for its magnitude (1e9 .. 1e9 + 1e-9)
+        throw std::invalid_argument("plot: axis range " + plainNumber(lo) + " .. " + plainNumber(hi) +
+                                    " cannot be divided into ticks");
     AxisTicks t;
     t.min = min ? lo : k0 * step;
     t.max = max ? hi : k1 * step;
@@ -639,7 +644,8 @@ PlotLayout layoutPlot(const PlotSpec& spec) {
     if (spec.logY) {
         out.y = logTicks(yLo, yHi, spec.yMin, spec.yMax, std::max(2, int(boxHeight / (1.8 * fs))));
         const double perDecade = boxHeight / (std::log10(out.y.max) - std::log10(out.y.min));
-        if (perDecade < 1.5 * fs) out.y = logTicks(yLo, yHi, spec.yMin, spec.yMax, int(boxHeight / (1.8 * fs)), false);
+        if (perDecade < 1.5 * fs)  // minor ticks too dense
+            out.y = logTicks(yLo, yHi, spec.yMin, spec.yMax, std::max(2, int(boxHeight / (1.8 * fs))), false);
     } else {
         out.y = linearTicks(yLo, yHi, spec.yMin, spec.yMax, std::clamp(int(boxHeight / (2.4 * fs)), 2, 10));
     }

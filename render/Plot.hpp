@@ -9,7 +9,9 @@
 /// above the axis at the top-left. Series without a colour or dash cycle through solid, dashed,
 /// dotted, dash-dot in black and dark grey, so a plot reads in black and white. Everything the
 /// data draws is clipped to the axes box here (the renderer does not clip), and dashes are
-/// polylines cut in pixel space; the legend is opaque: data lines are cut away behind it.
+/// polylines cut in pixel space. The legend and the reference lines' labels are opaque: data
+/// lines are cut away behind them (and the legend gets a thin grey frame when that happens).
+/// The legend sits in the corner, a line's label on the side of its line, that hides least data.
 
 #include "render/Frame.hpp"
 #include "render/Image.hpp"
@@ -163,9 +165,9 @@ struct PlotLayout {
     std::vector<PlotText> texts;
 };
 
-/// Lays the plot out. Throws std::invalid_argument for a bad spec: a size outside 64..16384,
-/// min >= max, non-finite limits, x and y of different lengths (naming the series), a log axis
-/// limit <= 0.
+/// Lays the plot out. Throws std::invalid_argument for a bad spec: a size outside 64..16384 or
+/// too small for its labels, min >= max, non-finite limits, x and y of different lengths
+/// (naming the series), a line width <= 0, a log axis limit <= 0.
 PlotLayout layoutPlot(const PlotSpec& spec);
 
 /// The visible dash pattern of a stroke in pixels along its centre line: alternating on and
@@ -181,7 +183,9 @@ Frame plotFrame(const PlotSpec& spec);
 
 /// Standalone SVG 1.1 of the same layout (same pixel coordinates): <line>/<polyline> with
 /// stroke-dasharray (one <polyline class="series"> per unbroken run of a series), <circle>
-/// markers, <text font-family="DejaVu Sans, sans-serif"> at the renderer's baselines.
+/// markers, <text font-family="DejaVu Sans, sans-serif"> at the renderer's baselines and with
+/// its anchors (text-anchor start / middle / end): a viewer's own glyph advances may shift a
+/// centred or right-aligned text by a pixel or two against the PNG, never its anchor point.
 std::string plotSvg(const PlotLayout& layout);
 std::string plotSvg(const PlotSpec& spec);
 

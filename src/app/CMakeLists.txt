@@ -8,6 +8,7 @@ add_library(grainreel_app STATIC
   Progress.cpp
   SceneBuilder.cpp
   SceneRunner.cpp
+  Tradeoff.cpp
 )
 target_include_directories(grainreel_app PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(grainreel_app PUBLIC grainreel_sim grainreel_observe grainreel_scene grainreel_render

@@ -331,6 +331,8 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     s["seed"] = spec.seed;
     s["status"] = stalled ? "stalled" : "completed";
     s["n_particles"] = engine.size();
+    s["total_mass"] = engine.totalMass();
+    s["gravity_z"] = config.gravity.y();
     s["events"] = c.events;
     s["collisions"] = c.collisions;
     s["wall_collisions"] = c.wallCollisions;

@@ -1,6 +1,7 @@
 // grainreel: event-driven simulations of dense granular flow (Luding et al.), headless.
 #include "app/Bench.hpp"
 #include "app/Compare.hpp"
+#include "app/Tradeoff.hpp"
 #include "app/SceneRunner.hpp"
 #include "scene/SceneParser.hpp"
 
@@ -8,6 +9,8 @@
 
 #include <cstdio>
 #include <exception>
+#include <filesystem>
+#include <sstream>
 #include <iostream>
 
 using namespace grainreel;
@@ -54,6 +57,8 @@ int main(int argc, char** argv) {
     run->add_option("--set", sets, "Override a scene key, e.g. --set material.particle.restitution=0.8 (repeatable)")
         ->allow_extra_args(false);
     run->add_flag("-q,--quiet", quiet, "Print nothing but errors");
+    bool noMovies = false;
+    run->add_flag("--no-movies", noMovies, "Skip the scene's [[movie]] and [[snapshots]] requests (figures stay), e.g. for timing");
     std::string glBackend;
     run->add_option("--gl", glBackend, "OpenGL backend for pictures: osmesa, egl or auto (default: the scene's [render] backend)")
         ->check(CLI::IsMember({"osmesa", "egl", "auto"}));
@@ -92,6 +97,22 @@ int main(int argc, char** argv) {
     compare->footer("Metric: per pixel, the largest absolute difference over the channels; the images pass when\n"
                     "they have the same size, max <= --max-diff and mean <= --mean-diff.");
 
+    app::TradeoffOptions tradeoff;
+    std::string vary;
+    CLI::App* tradeoffCmd = cli.add_subcommand(
+        "tradeoff", "Measure a speed/accuracy knob: run a scene at several settings over several seeds");
+    tradeoffCmd->add_option("SCENE", tradeoff.scenePath, "Scene file (TOML)")->required();
+    tradeoffCmd->add_option("--vary", vary, "KEY=V1,V2,... the scene key and its settings (TOML values)")->required();
+    tradeoffCmd->add_option("--seeds", tradeoff.seeds, "Seeds to repeat each setting with (default 1,2,3)")->delimiter(',');
+    tradeoffCmd->add_option("--reference", tradeoff.reference, "Index of the reference setting in --vary (default 0)");
+    tradeoffCmd->add_option("-o,--output", tradeoff.outputDir, "Output folder (default out/tradeoff-KEY)");
+    tradeoffCmd->add_option("--set", tradeoff.sets, "Further overrides for every run (repeatable)")->allow_extra_args(false);
+    tradeoffCmd->add_flag("--keep-movies", tradeoff.keepPictures, "Keep the scene's movies and snapshot strips");
+    tradeoffCmd->footer("Cost: wall seconds, events, collisions, peak memory (each run is its own process), output bytes.\n"
+                        "Error: centre-of-mass height and velocity over time, energy dissipated and crack count against\n"
+                        "the reference setting, each beside the reference's seed-to-seed spread. Writes tradeoff.csv,\n"
+                        "tradeoff.md and pareto.png/.svg (cost against error / spread).");
+
     try {
         cli.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -106,7 +127,11 @@ int main(int argc, char** argv) {
             return 0;
         }
         if (*run) {
-            const scene::SceneSpec spec = loadScene(scenePath, sets);
+            scene::SceneSpec spec = loadScene(scenePath, sets);
+            if (noMovies) {
+                spec.movies.clear();
+                spec.snapshots.clear();
+            }
             app::RunOptions options;
             options.outputDir = outputDir;
             options.progress = app::defaultProgressStyle(quiet);
@@ -135,6 +160,25 @@ int main(int argc, char** argv) {
             return 0;
         }
         if (*benchCmd) return app::runBench(bench);
+        if (*tradeoffCmd) {
+            const auto eq = vary.find('=');
+            if (eq == std::string::npos || eq == 0) throw std::invalid_argument("--vary wants KEY=V1,V2,...");
+            tradeoff.key = vary.substr(0, eq);
+            std::string rest = vary.substr(eq + 1), item;
+            std::istringstream values(rest);
+            while (std::getline(values, item, ',')) tradeoff.values.push_back(item);
+            if (tradeoff.values.empty()) throw std::invalid_argument("--vary: no values after '='");
+            if (tradeoff.reference < 0 || tradeoff.reference >= static_cast<int>(tradeoff.values.size()))
+                throw std::invalid_argument("--reference must index one of the --vary values");
+            // Every setting must make a valid scene before anything runs.
+            for (const std::string& v : tradeoff.values) {
+                std::vector<std::string> all = tradeoff.sets;
+                all.push_back(tradeoff.key + "=" + v);
+                loadScene(tradeoff.scenePath, all);
+            }
+            scenePath = tradeoff.scenePath;
+            return app::runTradeoff(tradeoff, std::filesystem::read_symlink("/proc/self/exe").string());
+        }
         if (*compare) return app::compareCommand(compareA, compareB, compareMaxDiff, compareMeanDiff, compareDiff);
     } catch (const scene::SceneError& e) {
         for (const std::string& p : e.problems()) std::fprintf(stderr, "%s\n", p.c_str());

@@ -513,7 +513,8 @@ TEST(PlotLayoutTest, DashedStrokesAreManyPolylinesInTheFrame) {
     EXPECT_EQ(series[0]->attributes.at("stroke-dasharray"), "5.25 4.5");
     // Dots are 0.01 px dashes in the SVG (renderers drop zero-length ones), the period kept.
     spec.series[0].dash = Dash::DashDot;
-    const auto dashDot = elementsNamed(parseXml(plotSvg(spec)), "polyline", "series");
+    const XmlDocument dashDotSvg = parseXml(plotSvg(spec));
+    const auto dashDot = elementsNamed(dashDotSvg, "polyline", "series");
     ASSERT_EQ(dashDot.size(), 1u);
     EXPECT_EQ(dashDot[0]->attributes.at("stroke-dasharray"), "5.25 4 0.01 3.99");
 }
@@ -590,7 +591,8 @@ TEST(PlotSvgTest, OnePolylinePerSeriesRun) {
     PlotSpec broken;
     broken.logY = true;
     broken.series = {PlotSeries{"", {0, 1, 2, 3, 4, 5, 6, 7}, {1, 2, 0, 3, 4, -1, 5, 6}}};
-    EXPECT_EQ(elementsNamed(parseXml(plotSvg(broken)), "polyline", "series").size(), 3u);
+    const XmlDocument brokenSvg = parseXml(plotSvg(broken));
+    EXPECT_EQ(elementsNamed(brokenSvg, "polyline", "series").size(), 3u);
 }
 
 std::multiset<std::string> frameTexts(const Frame& f) {
