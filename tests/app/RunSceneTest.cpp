@@ -611,6 +611,25 @@ kind = "crack_diagram"
     EXPECT_EQ(png.height, 480);
 }
 
+TEST_F(Cli, TradeoffTablesCostAndErrorOfEachSetting) {
+    write("pile.toml", pileScene("[]"));
+    const Outcome o = grainreel("tradeoff pile.toml --vary run.tc=0,1e-5 --seeds 1,2 -o trade");
+    ASSERT_EQ(o.status, 0) << o.err;
+    const Table table = readTable(m_dir / "trade" / "tradeoff.csv");
+    ASSERT_EQ(table.rows.size(), 2u);
+    EXPECT_EQ(table.at(0, "runs"), 2.0);
+    EXPECT_EQ(table.at(0, "err_z_cm"), 0.0);  // the reference against itself
+    EXPECT_GT(table.at(0, "spread_z_cm"), 0.0);  // two seeds differ
+    EXPECT_GT(table.at(1, "wall_seconds"), 0.0);
+    EXPECT_GT(table.at(1, "peak_mib"), 1.0);
+    EXPECT_TRUE(std::filesystem::exists(m_dir / "trade" / "pareto.png"));
+    EXPECT_TRUE(std::filesystem::exists(m_dir / "trade" / "tradeoff.md"));
+    // A setting that is not a valid scene is refused before anything runs.
+    const Outcome bad = grainreel("tradeoff pile.toml --vary material.particle.restitution=0.5,2 -o bad");
+    EXPECT_EQ(bad.status, 1);
+    EXPECT_NE(bad.err.find("restitution"), std::string::npos) << bad.err;
+}
+
 TEST_F(Cli, CompareTellsAShiftedDiscFromItself) {
     // A known pair: the same picture with one disc moved by 6 pixels.
     render::Image a(64, 64, render::Rgba{255, 255, 255, 255}), b = a;
