@@ -120,23 +120,38 @@ double spread(const std::vector<double>& v) {
     return std::sqrt(s / (v.size() - 1));
 }
 
+/// Linear interpolation of a run's series at time t (clamped at the ends).
+double at(const RunResult& r, const std::vector<double>& y, double t) {
+    if (r.t.empty()) return 0.0;
+    const auto it = std::lower_bound(r.t.begin(), r.t.end(), t);
+    if (it == r.t.begin()) return y.front();
+    if (it == r.t.end()) return y.back();
+    const std::size_t k = static_cast<std::size_t>(it - r.t.begin());
+    const double w = (t - r.t[k - 1]) / (r.t[k] - r.t[k - 1]);
+    return (1.0 - w) * y[k - 1] + w * y[k];
+}
+
 /// RMS over time of the difference of the seed means, and RMS over time of the reference's
-/// seed-to-seed standard deviation (series truncated to the shortest run).
+/// seed-to-seed standard deviation, on the reference's sample times (other settings are
+/// interpolated, so settings with other sampling intervals compare fairly).
 std::pair<double, double> seriesError(const std::vector<RunResult>& runs, const std::vector<RunResult>& ref,
                                       std::vector<double> RunResult::*member) {
-    std::size_t n = static_cast<std::size_t>(-1);
+    if (runs.empty() || ref.empty() || ref.front().t.empty()) return {0.0, 0.0};
+    double end = 1e300;
     for (const auto* set : {&runs, &ref})
-        for (const RunResult& r : *set) n = std::min(n, (r.*member).size());
-    if (n == 0 || n == static_cast<std::size_t>(-1)) return {0.0, 0.0};
+        for (const RunResult& r : *set) end = std::min(end, r.t.empty() ? 0.0 : r.t.back());
     double err = 0.0, spr = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
+    std::size_t n = 0;
+    for (double t : ref.front().t) {
+        if (t > end) break;
         std::vector<double> a, b;
-        for (const RunResult& r : runs) a.push_back((r.*member)[i]);
-        for (const RunResult& r : ref) b.push_back((r.*member)[i]);
+        for (const RunResult& r : runs) a.push_back(at(r, r.*member, t));
+        for (const RunResult& r : ref) b.push_back(at(r, r.*member, t));
         err += std::pow(mean(a) - mean(b), 2);
         spr += std::pow(spread(b), 2);
+        ++n;
     }
-    return {std::sqrt(err / n), std::sqrt(spr / n)};
+    return n ? std::pair{std::sqrt(err / n), std::sqrt(spr / n)} : std::pair{0.0, 0.0};
 }
 
 std::string format(double x) {

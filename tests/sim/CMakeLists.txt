@@ -14,3 +14,10 @@ grainreel_add_test(sim_validation_tests
   SOURCES GasTheoryTest.cpp
   LIBS grainreel_sim grainreel_observe
   LABEL validate)
+# Stability matrix at the parameters' extremes (restitution 0..1, friction up to 1e6, touching
+# lattices, t_c = 0, 100 g, d from 1 um to 1 m, N from 0 to 10^5) and the classic inelastic
+# collapse cases; runs in CI with -L stability, in well under three minutes on one core.
+grainreel_add_test(sim_stability_tests
+  SOURCES StabilityTest.cpp
+  LIBS grainreel_sim
+  LABEL stability)
