@@ -139,7 +139,17 @@ EngineT<Queue>::EngineT(const EngineConfig& config, const std::vector<ParticleSt
 template <class Queue>
 void EngineT<Queue>::buildGrid() {
     const Boundaries& box = m_config.boundaries;
-    const double side = std::max(m_config.cellSize, m_maxDiameter);
+    double side = std::max(m_config.cellSize, m_maxDiameter);
+    if (!(side > 0.0)) {
+        // An empty engine (N = 0) without a configured cell size has no diameter to size the
+        // cells by. A side of 0 made the cell counts infinite: an undefined conversion to int,
+        // and a false "periodic box must be at least three largest diameters wide". Any side
+        // works for no particles; a third of the box keeps every axis at three cells or more.
+        const bool boundedX = box.periodicX || (box.walls[0].present && box.walls[1].present);
+        const bool boundedZ = box.periodicZ || (box.walls[2].present && box.walls[3].present);
+        side = std::min(boundedX ? box.width / 3.0 : kInfinity, boundedZ ? box.height / 3.0 : kInfinity);
+        if (!(side > 0.0) || !std::isfinite(side)) side = 1.0;
+    }
     double lo[2] = {kInfinity, kInfinity}, hi[2] = {-kInfinity, -kInfinity};
     for (const Body& b : m_bodies)
         for (int a = 0; a < 2; ++a) {
@@ -273,8 +283,17 @@ void EngineT<Queue>::scanNeighbours(int i, double& best, std::int32_t& partner) 
             // Relative motion under uniform gravity is linear: only j's lag needs gravity.
             Vec2 dr = a.r - (kGravity ? flightPosition(b.r, b.v, g, dtb) : Vec2(b.r + dtb * b.v));
             if constexpr (kPeriodic) dr = minimumImage(dr);
-            const Vec2 dv = a.v - (kGravity ? flightVelocity(b.v, g, dtb) : b.v);
-            const double when = now + pairContactTime(dr, dv, a.radius + b.radius);
+            const Vec2 vb = kGravity ? flightVelocity(b.v, g, dtb) : b.v;
+            const Vec2 dv = a.v - vb;
+            const double sigma = a.radius + b.radius;
+            double dt = pairContactTime(dr, dv, sigma);
+            if (dt == 0.0) {
+                // Touching and approaching: unless the approach is round-off, e.g. the pair
+                // has just collided with epsilon = 0 (rare; see pairApproachRoundOff).
+                const double spin = a.radius * std::abs(ax.omega) + b.radius * std::abs(m_extra[j].omega);
+                dt = pairContactTime(dr, dv, sigma, pairApproachRoundOff(a.v, vb, spin, sigma));
+            }
+            const double when = now + dt;
             // Only if earlier than the partner's own event: otherwise the partner's event
             // comes first and the pair is predicted again then.
             if (when < best && when < b.eventTime) {
