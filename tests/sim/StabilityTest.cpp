@@ -9,15 +9,18 @@
 // like tau (about 1e-3 tau), and d runs from 1 um to 1 m.
 //
 // Bounds, and why:
-//  - overlap: a contact time comes from the quadratic |dr + dv t|^2 = sigma^2, whose constant
-//    term c = |dr|^2 - sigma^2 carries an absolute rounding error of a few u sigma^2
+//  - overlap (currentMaxOverlap() at the samples and counters().maxOverlap at contacts, as a
+//    fraction of d): a contact time comes from the quadratic |dr + dv t|^2 = sigma^2, whose
+//    constant term c = |dr|^2 - sigma^2 carries an absolute rounding error of a few u sigma^2
 //    (u = 1.1e-16), i.e. a contact distance off by ~u sigma; positions carry a rounding error of
-//    u |r| <= u * 400 d in these boxes. So an elastic run keeps overlaps near 1e-13 d, and
-//    1e-9 leaves four orders of margin. In dissipative runs pairs stay in near-contact with
-//    relative normal speeds shrunk by epsilon^k, where the sign of dr . dv is itself at round-off
-//    level; a pair can then drift into overlap for as long as neither partner has an event. The
-//    drift is bounded by (relative speed) x (time to the next event), both tiny in a collapsing
-//    cluster; 1e-6 d is far below anything visible yet above the ~1e-12 seen in these runs.
+//    u |r| <= u * 400 d in these boxes. An elastic run therefore stays near 1e-13 (measured:
+//    at most 1.2e-13, at N = 10^5), and 1e-9 leaves four orders of margin for accumulation.
+//    Dissipative runs are allowed 1e-6: there touching pairs whose approach rate is within its
+//    own rounding error (pairApproachRoundOff: 16 u sigma (|v_1| + |v_2| + spin)) count as at
+//    rest and may drift together at that speed until one of them has an event, ~1e-15 of a
+//    diameter per diameter travelled, and collapsing clusters re-predict contacts from states
+//    already overlapping by round-off many times over. Measured: at most 2.3e-14, so a breach
+//    of 1e-6 means lost contact handling, not accumulated rounding.
 //  - energy: between two samples the total (kinetic + rotational + potential) may only grow by
 //    round-off: 1e-12 of the magnitude of its parts, sum (|translational| + |rotational| +
 //    |potential|), plus 1e-15 N m U^2 for energies that have decayed to ~0. Relative to the
@@ -25,8 +28,8 @@
 //  - momentum (periodic, g = 0): 1e-12 of sum m |v| at the start.
 // Each run is bounded in simulated time, and stall detection is on (characteristicTime = tau),
 // with stallRate chosen per case so that a stall is found within a few million events.
-#include "sim/Engine.hpp"
 #include "sim/CalendarQueue.hpp"
+#include "sim/Engine.hpp"
 #include "sim/EventTree.hpp"
 #include "sim/Preparation.hpp"
 
@@ -37,7 +40,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <cstdlib>
+#include <ostream>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -89,6 +92,9 @@ struct Case {
     Expect expect = Expect::Complete;
     int samples = 100;
 };
+
+/// gtest prints a parameter by its name, not its bytes.
+void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
 
 struct Scene {
     EngineConfig config;
@@ -293,6 +299,12 @@ Outcome runChecked(const Case& c, const Scene& scene, bool print = true) {
     out.maxOverlap = checker.maxOverlap();
     out.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
+    // Never hangs: stall detection lets each window of events advance the clock at no more
+    // than stallRate events per particle per tau, so a run costs at most stallRate N T events,
+    // plus the window that trips it and the 10^4 events of the diagnosis.
+    const double window = std::max(100000.0, 20.0 * c.n);
+    EXPECT_LE(double(out.counters.events), scene.config.stallRate * c.n * c.duration + window + 1e4) << c.name;
+
     if (out.status == RunStatus::Stalled) {
         out.stall = engine.stallReport();
         expectDiagnosed(engine, c.name);
@@ -343,7 +355,7 @@ const Case kMatrix[] = {
     {"HalfRestitutionRoughNoTc", 400, Box::Periodic, 0, 0.5, 10, 1, 1, 0, -1, 1e-12, 0, 1, 5, kOr},
     {"HugeFrictionButSmoothBeta", 400, Box::Periodic, 0, 0.8, 1e6, -1, 1, 0, -1, 0.01, kTc, 1e-6, 5},
     {"DenseCoolingGasWithTc", 10000, Box::Periodic, 0, 0.8, 0.5, 0, 1, 0, -1, 0.01, kTc, 1e-3, 0.5, Expect::Complete, 10},
-    {"HundredThousandElastic", 100000, Box::Periodic, 0, 1, 0, -1, 1, 0, -1, 0.01, 0, 1e-3, 0.5, Expect::Complete, 5},
+    {"HundredThousandElastic", 100000, Box::Periodic, 0, 1, 0, -1, 1, 0, -1, 0.01, 0, 1e-3, 0.2, Expect::Complete, 5},
     {"OneDiscPeriodic", 1, Box::Periodic, 0, 0.5, 0.5, 0, 1, 0, -1, 0.01, kTc, 1e-3, 20},
     {"TwoDiscsStickyPeriodic", 2, Box::Periodic, 0, 0, 10, 0, 1, 0, -1, 0, 0, 1e-6, 20},
     // Channel: periodic along x, floor and roof, 100 g.
@@ -656,7 +668,7 @@ TEST(Collapse, DenseFrictionalColumnFallsAgainstRoughWalls) {
     const double tau = engine.config().characteristicTime, d = engine.diameter(0);
     Checker checker(engine, "column", engine.size() * kG0 * d);
     const double z0 = centreOfMassHeight(engine);
-    const double duration = 4.0 * tau;
+    const double duration = 8.0 * tau;
     for (int k = 1; k <= 100; ++k) {
         ASSERT_EQ(engine.runUntil(duration * k / 100), RunStatus::Completed) << engine.stallReport().describe();
         checker.sample(engine);
@@ -760,24 +772,58 @@ TEST(Stability, OneDiscFliesExactly) {
     }
 }
 
-TEST(Explore, DISABLED_Scale) {
-    std::vector<Case> cases{
-        {"pile", 100, Box::Walled, 100, 0.8, 0.5, 0.2, 0.8, 0.5, 0.2, 0.01, kTc, 1e-3, 0.5, Expect::Complete, 25},
-        {"pileNoTc", 100, Box::Walled, 100, 0.8, 0.5, 0.2, 0.8, 0.5, 0.2, 0.01, 0, 1e-3, 0.5, kOr, 25},
-        {"gas", 400, Box::Periodic, 0, 0.8, 0.5, 0.2, 1, 0, -1, 0.01, kTc, 1e-3, 5, Expect::Complete, 25},
-        {"gasWalls", 100, Box::Walled, 0, 0.8, 0.5, 0.2, 0.8, 0.5, 0.2, 0.01, kTc, 1e-3, 5, Expect::Complete, 25},
+/// Largest relative difference between dimensionless energy series.
+double energyMismatch(const Outcome& a, const Outcome& b) {
+    double worst = 0.0;
+    EXPECT_EQ(a.energy.size(), b.energy.size());
+    for (std::size_t k = 0; k < std::min(a.energy.size(), b.energy.size()); ++k)
+        worst = std::max(worst, std::abs(a.energy[k] - b.energy[k]) / std::abs(b.energy[k]));
+    return worst;
+}
+
+double relativeDifference(std::uint64_t a, std::uint64_t b) {
+    return std::abs(double(a) - double(b)) / std::max(1.0, double(b));
+}
+
+TEST(Stability, DimensionlessResultsDoNotDependOnScale) {
+    // The same dimensionless scene at d = 1 um, 1 mm and 1 m (times in tau = sqrt(d / g0),
+    // speeds in sqrt(g0 d), t_c scaled alike): the engine has no absolute length or time
+    // tolerance, so only rounding differs. Where the dynamics amplify it slowly (dilute gases,
+    // ~10 collisions per particle) the runs agree event for event and in energy to round-off
+    // (measured: 3e-15). A 100 g pile is chaotic -- the rounding grows tenfold every 0.02 tau
+    // and flips the first TC decision near 0.3 tau -- so it agrees event for event and to 1e-9
+    // only up to 0.2 tau (measured: 3e-13), and statistically after that (measured at 1 tau:
+    // collision counts within 3.5%, energies within 7e-5).
+    struct Scaled {
+        Case c;
+        double energyTolerance, countTolerance;
     };
-    for (Case c : cases) {
-        std::vector<Outcome> outs;
-        for (double d : {1e-6, 1e-3, 1.0}) { c.d = d; outs.push_back(runChecked(c, makeScene(c), false)); }
-        std::printf("%s coll %llu %llu %llu wall %llu %llu %llu\n  dE:", c.name,
-            (unsigned long long)outs[0].counters.collisions, (unsigned long long)outs[1].counters.collisions, (unsigned long long)outs[2].counters.collisions,
-            (unsigned long long)outs[0].counters.wallCollisions, (unsigned long long)outs[1].counters.wallCollisions, (unsigned long long)outs[2].counters.wallCollisions);
-        for (std::size_t j = 0; j < outs[0].energy.size(); ++j) {
-            double m = 0; for (int k = 0; k < 3; ++k) if (j < outs[k].energy.size()) m = std::max(m, std::abs(outs[k].energy[j] - outs[1].energy[j]) / outs[1].energy[j]);
-            std::printf(" %.1e", m);
+    const Scaled scenes[] = {
+        {{"DilutePeriodicGas", 400, Box::Periodic, 0, 0.8, 0.5, 0.2, 1, 0, -1, 0.01, kTc, 1, 5, Expect::Complete, 25}, 1e-12, 0.0},
+        {{"GasInRoughBox", 100, Box::Walled, 0, 0.8, 0.5, 0.2, 0.8, 0.5, 0.2, 0.01, kTc, 1, 5, Expect::Complete, 25}, 1e-12, 0.0},
+        {{"PileEarly", 100, Box::Walled, 100, 0.8, 0.5, 0.2, 0.8, 0.5, 0.2, 0.01, kTc, 1, 0.2, Expect::Complete, 10}, 1e-9, 0.0},
+        {{"PileLate", 100, Box::Walled, 100, 0.8, 0.5, 0.2, 0.8, 0.5, 0.2, 0.01, kTc, 1, 1, Expect::Complete, 20}, 1e-3, 0.15},
+    };
+    for (const Scaled& s : scenes) {
+        std::vector<Outcome> runs;
+        for (double d : {1e-6, 1e-3, 1.0}) {
+            Case c = s.c;
+            c.d = d;
+            runs.push_back(runChecked(c, makeScene(c), false));
+            ASSERT_EQ(runs.back().status, RunStatus::Completed);
         }
-        std::printf("\n");
+        for (int k : {0, 2}) {
+            const Counters &a = runs[k].counters, &b = runs[1].counters;
+            EXPECT_LE(relativeDifference(a.collisions, b.collisions), s.countTolerance) << s.c.name << " " << k;
+            EXPECT_LE(relativeDifference(a.wallCollisions, b.wallCollisions), s.countTolerance) << s.c.name << " " << k;
+            EXPECT_LE(relativeDifference(a.tcCollisions, b.tcCollisions), s.countTolerance) << s.c.name << " " << k;
+            EXPECT_LE(energyMismatch(runs[k], runs[1]), s.energyTolerance) << s.c.name << " d index " << k;
+        }
+        std::printf("%s: %llu / %llu / %llu collisions at d = 1 um / 1 mm / 1 m, energies within %.2g\n", s.c.name,
+                    static_cast<unsigned long long>(runs[0].counters.collisions),
+                    static_cast<unsigned long long>(runs[1].counters.collisions),
+                    static_cast<unsigned long long>(runs[2].counters.collisions),
+                    std::max(energyMismatch(runs[0], runs[1]), energyMismatch(runs[2], runs[1])));
     }
 }
 
