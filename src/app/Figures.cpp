@@ -63,6 +63,16 @@ void writeNumber(std::ostream& out, double x) {
     out << buf;
 }
 
+/// The settings every figure kind shares.
+render::PlotSpec basePlot(const scene::FigureSpec& fig) {
+    render::PlotSpec plot;
+    plot.title = fig.title;
+    plot.width = fig.width;
+    plot.height = fig.height;
+    plot.logY = fig.logY;
+    return plot;
+}
+
 std::string timeLabel(double t) {
     char buf[32];
     std::snprintf(buf, sizeof buf, "t = %.3g s", t);
@@ -179,11 +189,7 @@ void Figures::scheduleSeries(std::size_t f, double t) {
 render::PlotSpec Figures::seriesPlot(std::size_t f, std::ostream& csv) const {
     const scene::FigureSpec& fig = m_spec.figures[f];
     const SeriesData& data = m_series.at(f);
-    render::PlotSpec plot;
-    plot.title = fig.title;
-    plot.width = fig.width;
-    plot.height = fig.height;
-    plot.logY = fig.logY;
+    render::PlotSpec plot = basePlot(fig);
     plot.xLabel = "t (s)";
     std::vector<std::string> axes;
     for (ParticleQuantity q : fig.quantities)
@@ -224,11 +230,7 @@ render::PlotSpec Figures::seriesPlot(std::size_t f, std::ostream& csv) const {
 render::PlotSpec Figures::profilePlot(std::size_t f, std::ostream& csv) const {
     const scene::FigureSpec& fig = m_spec.figures[f];
     const ProfileData& data = m_profiles.at(f);
-    render::PlotSpec plot;
-    plot.title = fig.title;
-    plot.width = fig.width;
-    plot.height = fig.height;
-    plot.logY = fig.logY;
+    render::PlotSpec plot = basePlot(fig);
     plot.xLabel = "z (m)";
     const bool wall = fig.profile == ProfileQuantity::WallPressure;
     plot.yLabel = fig.profile == ProfileQuantity::KineticEnergy ? "K (m²/s²)"
@@ -282,11 +284,7 @@ render::PlotSpec Figures::crackPlot(std::size_t f, std::ostream& csv) const {
     // Each crack as a line of its height against time, from birth to death (Luding et al. name
     // cracks but never measure them: docs/reproduction.md).
     const scene::FigureSpec& fig = m_spec.figures[f];
-    render::PlotSpec plot;
-    plot.title = fig.title;
-    plot.width = fig.width;
-    plot.height = fig.height;
-    plot.logY = fig.logY;
+    render::PlotSpec plot = basePlot(fig);
     plot.xLabel = "t (s)";
     plot.yLabel = "crack height z (m)";
     plot.legend = false;
