@@ -70,3 +70,16 @@ TEST(Flight, OverlappingPairsNeitherPassNorStick) {
     EXPECT_EQ(pairContactTime(Vec2(1.0 - 1e-12, 0.0), Vec2(-1.0, 0.0), 1.0), 0.0);
     EXPECT_EQ(pairContactTime(Vec2(1.0 - 1e-12, 0.0), Vec2(1.0, 0.0), 1.0), kInfinity);
 }
+
+TEST(Flight, TouchingPairsApproachingWithinRoundOffAreAtRest) {
+    // After an epsilon = 0 collision the normal relative velocity is zero only up to rounding;
+    // such a pair must not be predicted to collide again at once (see pairApproachRoundOff).
+    const Vec2 dr(1.0, 0.0), creeping(-1e-17, 0.0);
+    EXPECT_EQ(pairContactTime(dr, creeping, 1.0), 0.0);  // without a tolerance: at once
+    const double roundOff = pairApproachRoundOff(Vec2(3.0, 1.0), Vec2(3.0, 1.0), 0.5, 1.0);
+    EXPECT_NEAR(roundOff, 8.0 * 2.220446049250313e-16 * 8.5, 1e-30);
+    EXPECT_EQ(pairContactTime(dr, creeping, 1.0, roundOff), kInfinity);
+    // A real approach still collides at once, and a gap still closes in time.
+    EXPECT_EQ(pairContactTime(dr, Vec2(-1e-3, 0.0), 1.0, roundOff), 0.0);
+    EXPECT_NEAR(pairContactTime(Vec2(2.0, 0.0), creeping, 1.0, roundOff), 1e17, 1e3);
+}

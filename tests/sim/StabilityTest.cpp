@@ -75,7 +75,7 @@ const char* boxName(Box b) {
 /// What a case may end in.
 enum class Expect {
     Complete,         ///< must run to the end
-    CompleteOrStall,  ///< inelastic collapse is possible (t_c = 0, or epsilon = 0 at rest)
+    CompleteOrStall,  ///< a genuine collapse is possible: t_c = 0, or epsilon_w = 0 under gravity
 };
 
 struct Case {
@@ -332,7 +332,7 @@ Outcome runChecked(const Case& c, const Scene& scene, bool print = true) {
 
 // ---------------------------------------------------------------------------------------------
 // The matrix: a pruned set that covers every value of every axis at least once (checked by
-// MatrixCoversEveryValue) and pairs the riskiest values: epsilon = 0 with mu = 1e6, touching
+// StabilityMatrix.CoversEveryValue) and pairs the riskiest values: epsilon = 0 with mu = 1e6, touching
 // lattices (Delta = 0), t_c = 0 under 100 g, beta_0 = +1 with finite and huge mu, and d at both
 // ends. Cases that can end in a genuine inelastic collapse -- t_c = 0 with dissipation, or
 // epsilon_w = 0 under gravity, where a disc stopped on the floor must be re-hit at once for
@@ -341,7 +341,7 @@ Outcome runChecked(const Case& c, const Scene& scene, bool print = true) {
 //  name                               N     box            g    eps   mu   b0   epsW muW  b0W  gap    tc   d     T
 constexpr Expect kOr = Expect::CompleteOrStall;
 const Case kMatrix[] = {
-    // Periodic, g = 0: momentum conserved.
+    // Periodic, g = 0: momentum conserved (the wall columns are unused).
     {"ElasticSmoothTouchingLattice", 400, Box::Periodic, 0, 1, 0, -1, 1, 0, -1, 0, 0, 1e-3, 5},
     {"PerfectlyRoughElasticTinyGap", 400, Box::Periodic, 0, 1, 1e6, 1, 1, 0, -1, 1e-12, 0, 1e-6, 5},
     {"StickyPerfectlyRoughWithTc", 400, Box::Periodic, 0, 0, 1e6, 1, 1, 0, -1, 0, kTc, 1, 5},
