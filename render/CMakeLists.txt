@@ -39,6 +39,7 @@ add_library(grainreel_render STATIC
   Plot.cpp
   Png.cpp
   Renderer.cpp
+  Utf8.cpp
   VideoEncoder.cpp
   ${GRAINREEL_SHADER_HEADER}
 )

@@ -1,5 +1,6 @@
 #include "app/Figures.hpp"
 
+#include "observe/CsvNumber.hpp"
 #include "render/Png.hpp"
 #include "render/Renderer.hpp"
 
@@ -57,11 +58,7 @@ std::string quantityAxis(ParticleQuantity q) {
     return "";
 }
 
-void writeNumber(std::ostream& out, double x) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.17g", x);
-    out << buf;
-}
+using observe::writeNumber;
 
 /// The settings every figure kind shares.
 render::PlotSpec basePlot(const scene::FigureSpec& fig) {

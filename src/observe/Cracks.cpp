@@ -1,5 +1,7 @@
 #include "observe/Cracks.hpp"
 
+#include "observe/CsvNumber.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -13,13 +15,6 @@ namespace grainreel::observe {
 using sim::kInfinity;
 
 namespace {
-
-// Enough digits that every double reads back exactly (as TimeSeries.cpp).
-void writeNumber(std::ostream& out, double x) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.17g", x);
-    out << buf;
-}
 
 /// Area of a disc of radius r below the height (centre + t r), t clamped to [-1, 1].
 double areaBelow(double r, double t) {

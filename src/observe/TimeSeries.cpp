@@ -1,5 +1,7 @@
 #include "observe/TimeSeries.hpp"
 
+#include "observe/CsvNumber.hpp"
+
 #include <algorithm>
 #include <cstdio>
 #include <limits>
@@ -8,17 +10,6 @@ namespace grainreel::observe {
 
 using sim::Side;
 using sim::Vec2;
-
-namespace {
-
-// Enough digits that every double reads back exactly.
-void writeNumber(std::ostream& out, double x) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.17g", x);
-    out << buf;
-}
-
-} // namespace
 
 TimeSeriesRecorder::TimeSeriesRecorder(const sim::Engine& engine, std::ostream& out, double area)
     : m_engine(engine), m_out(out), m_area(area), m_baseCollisions(engine.counters().collisions),
