@@ -31,18 +31,6 @@ const char* quantityName(ParticleQuantity q) {
     return "?";
 }
 
-const char* quantityColumn(ParticleQuantity q) {
-    switch (q) {
-    case ParticleQuantity::X: return "x";
-    case ParticleQuantity::Z: return "z";
-    case ParticleQuantity::Vx: return "vx";
-    case ParticleQuantity::Vz: return "vz";
-    case ParticleQuantity::Omega: return "omega";
-    case ParticleQuantity::OmegaR: return "omega_r";
-    case ParticleQuantity::Collisions: return "collisions";
-    }
-    return "?";
-}
 
 /// The axis a quantity belongs on.
 std::string quantityAxis(ParticleQuantity q) {
@@ -197,7 +185,7 @@ render::PlotSpec Figures::seriesPlot(std::size_t f, std::ostream& csv) const {
     std::size_t s = 0;
     for (int number : fig.particles)
         for (ParticleQuantity q : fig.quantities) {
-            csv << ",p" << number << "_" << quantityColumn(q);
+            csv << ",p" << number << "_" << scene::particleQuantityName(q);
             render::PlotSeries series;
             series.label = std::string("#").append(std::to_string(number)).append(" ").append(quantityName(q));
             series.x = data.t;

@@ -887,18 +887,6 @@ ParticleQuantity particleQuantityFromName(std::string_view name) {
     return ParticleQuantity::X;
 }
 
-const char* particleQuantityName(ParticleQuantity quantity) {
-    switch (quantity) {
-    case ParticleQuantity::X: return "x";
-    case ParticleQuantity::Z: return "z";
-    case ParticleQuantity::Vx: return "vx";
-    case ParticleQuantity::Vz: return "vz";
-    case ParticleQuantity::Omega: return "omega";
-    case ParticleQuantity::OmegaR: return "omega_r";
-    case ParticleQuantity::Collisions: return "collisions";
-    }
-    return "x";
-}
 
 ProfileQuantity profileQuantityFromName(std::string_view name) {
     if (name == "pressure") return ProfileQuantity::Pressure;

@@ -222,6 +222,20 @@ struct SceneSpec {
     friend bool operator==(const SceneSpec&, const SceneSpec&) = default;
 };
 
+/// The scene file's name of a particle quantity (also the CSV column suffix).
+inline const char* particleQuantityName(ParticleQuantity quantity) {
+    switch (quantity) {
+    case ParticleQuantity::X: return "x";
+    case ParticleQuantity::Z: return "z";
+    case ParticleQuantity::Vx: return "vx";
+    case ParticleQuantity::Vz: return "vz";
+    case ParticleQuantity::Omega: return "omega";
+    case ParticleQuantity::OmegaR: return "omega_r";
+    case ParticleQuantity::Collisions: return "collisions";
+    }
+    return "x";
+}
+
 inline const char* wallSideName(WallSide side) {
     switch (side) {
     case WallSide::Left: return "left";
