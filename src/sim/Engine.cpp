@@ -5,8 +5,10 @@
 #include "sim/EventTree.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <map>
 #include <numeric>
 #include <sstream>
@@ -185,9 +187,12 @@ void EngineT<Queue>::buildGrid() {
     setUp(m_axisZ, 1, box.periodicZ, box.height, box.walls[2].present && box.walls[3].present, box.height);
     // Keep the cell heads bounded for enormous hashed extents.
     const std::size_t cells = static_cast<std::size_t>(m_axisX.count) * m_axisZ.count;
-    m_cellHead.assign(cells, -1);
-    m_next.assign(m_count, -1);
-    m_prev.assign(m_count, -1);
+    m_cellBlock = kInitialCellBlock;
+    m_cells.assign(cells * m_cellBlock, 0);
+    m_placeInCell.assign(m_count, 0);
+    m_candidates.assign(static_cast<std::size_t>(10) * m_cellBlock, 0);
+    m_scanStride = 10 * m_cellBlock;
+    m_scanColumns.assign(static_cast<std::size_t>(6) * m_scanStride, 0.0);
     for (int i = 0; i < m_count; ++i) {
         Body& b = m_bodies[i];
         int cx = m_axisX.coordinate(b.r.x()), cz = m_axisZ.coordinate(b.r.y());
@@ -205,19 +210,42 @@ void EngineT<Queue>::placeInCell(int i, int cx, int cz) {
     m_extra[i].wrappedZ = m_axisZ.wrap(cz);
     const int cell = m_extra[i].wrappedX + m_axisX.count * m_extra[i].wrappedZ;
     m_bodies[i].cell = cell;
-    const int head = m_cellHead[cell];
-    m_next[i] = head;
-    m_prev[i] = -1;
-    if (head >= 0) m_prev[head] = i;
-    m_cellHead[cell] = i;
+    std::int32_t* block = &m_cells[static_cast<std::size_t>(cell) * m_cellBlock];
+    if (block[m_cellBlock - 1] == m_cellBlock - 1) {
+        growCells();
+        block = &m_cells[static_cast<std::size_t>(cell) * m_cellBlock];
+    }
+    std::int32_t& members = block[m_cellBlock - 1];
+    block[members] = i;
+    m_placeInCell[i] = members++;
 }
 
 template <class Queue>
 void EngineT<Queue>::unlinkFromCell(int i) {
-    const int cell = m_bodies[i].cell;
-    if (m_prev[i] >= 0) m_next[m_prev[i]] = m_next[i];
-    else m_cellHead[cell] = m_next[i];
-    if (m_next[i] >= 0) m_prev[m_next[i]] = m_prev[i];
+    // The cell's last member takes i's place.
+    std::int32_t* block = &m_cells[static_cast<std::size_t>(m_bodies[i].cell) * m_cellBlock];
+    std::int32_t& members = block[m_cellBlock - 1];
+    const std::int32_t place = m_placeInCell[i];
+    const std::int32_t last = block[--members];
+    block[place] = last;
+    m_placeInCell[last] = place;
+}
+
+template <class Queue>
+void EngineT<Queue>::growCells() {
+    // Doubling keeps the members' places, so m_placeInCell stays valid.
+    const int oldBlock = m_cellBlock;
+    m_cellBlock *= 2;
+    const std::size_t cells = m_cells.size() / oldBlock;
+    std::vector<std::int32_t> grown(cells * m_cellBlock, 0);
+    for (std::size_t c = 0; c < cells; ++c) {
+        std::copy_n(&m_cells[c * oldBlock], oldBlock - 1, &grown[c * m_cellBlock]);
+        grown[c * m_cellBlock + m_cellBlock - 1] = m_cells[c * oldBlock + oldBlock - 1];
+    }
+    m_cells.swap(grown);
+    m_candidates.assign(static_cast<std::size_t>(10) * m_cellBlock, 0);
+    m_scanStride = 10 * m_cellBlock;
+    m_scanColumns.assign(static_cast<std::size_t>(6) * m_scanStride, 0.0);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -257,64 +285,132 @@ void EngineT<Queue>::setEvent(int i, double time, std::int32_t event, bool updat
     if (updateTree) m_queue.update(i, time);
 }
 
+namespace {
+
+/// condition ? yes : no without a branch. GCC compiles ?: on doubles to a branch, which in the
+/// pair loop is a coin toss (does the pair approach?) and mispredicted half the time (measured).
+inline double select(bool condition, double yes, double no) {
+    const std::uint64_t mask = -static_cast<std::uint64_t>(condition);
+    return std::bit_cast<double>((std::bit_cast<std::uint64_t>(yes) & mask) |
+                                 (std::bit_cast<std::uint64_t>(no) & ~mask));
+}
+
+} // namespace
+
 template <class Queue>
 template <bool kPeriodic, bool kGravity>
 void EngineT<Queue>::scanNeighbours(int i, double& best, std::int32_t& partner) const {
     const Body& a = m_bodies[i];
     const Extra& ax = m_extra[i];
-    const Vec2& g = m_config.gravity;
-    const double now = m_now;
+    const Vec2 g = m_config.gravity;
+    const Vec2 ra = a.r, va = a.v;
+    const double now = m_now, radiusA = a.radius;
     const int nx = m_axisX.count;
     // Neighbouring columns and rows, wrapped without a division.
     const int nz = m_axisZ.count;
     const int wx = ax.wrappedX, wz = ax.wrappedZ;
     const int columns[3] = {wx == 0 ? nx - 1 : wx - 1, wx, wx == nx - 1 ? 0 : wx + 1};
     const int rows[3] = {wz == 0 ? nz - 1 : wz - 1, wz, wz == nz - 1 ? 0 : wz + 1};
-    // Collect the neighbours first and prefetch them, so their cache misses overlap instead of
-    // following one another (measured: about 10% faster at N = 10^4), then predict in batches.
-    constexpr int kBatch = 64;
-    std::int32_t batch[kBatch];
+
+    // Gather the members of the 3x3 cells without a branch: every block is copied whole (its
+    // member count lands past its members, where the next block overwrites it) and the count
+    // advances by the occupancy. Loops over linked lists of 0-3 members mispredicted their
+    // exit in nearly every cell (measured). i itself is among them and is excluded below.
+    std::int32_t* const candidates = m_candidates.data();
+    const int block = m_cellBlock;
     int count = 0;
-    const auto predictBatch = [&] {
-        for (int k = 0; k < count; ++k) {
-            const std::int32_t j = batch[k];
-            const Body& b = m_bodies[j];
-            const double dtb = now - b.t;
-            // Relative motion under uniform gravity is linear: only j's lag needs gravity.
-            Vec2 dr = a.r - (kGravity ? flightPosition(b.r, b.v, g, dtb) : Vec2(b.r + dtb * b.v));
-            if constexpr (kPeriodic) dr = minimumImage(dr);
-            const Vec2 vb = kGravity ? flightVelocity(b.v, g, dtb) : b.v;
-            const Vec2 dv = a.v - vb;
-            const double sigma = a.radius + b.radius;
-            double dt = pairContactTime(dr, dv, sigma);
-            if (dt == 0.0) {
-                // Touching and approaching: unless the approach is round-off, e.g. the pair
-                // has just collided with epsilon = 0 (rare; see pairApproachRoundOff).
-                const double spin = a.radius * std::abs(ax.omega) + b.radius * std::abs(m_extra[j].omega);
-                dt = pairContactTime(dr, dv, sigma, pairApproachRoundOff(a.v, vb, spin, sigma));
-            }
-            const double when = now + dt;
-            // Only if earlier than the partner's own event: otherwise the partner's event
-            // comes first and the pair is predicted again then.
-            if (when < best && when < b.eventTime) {
-                best = when;
-                partner = j;
-            }
-        }
-        count = 0;
+    const auto gather = [&]<int kBlock>(const std::int32_t* cell) {
+        const int size = kBlock > 0 ? kBlock : block;
+        std::memcpy(candidates + count, cell, sizeof(std::int32_t) * size);
+        count += cell[size - 1];
     };
     for (int row : rows) {
-        const std::int32_t* heads = &m_cellHead[static_cast<std::size_t>(nx) * row];
+        const std::int32_t* rowCells = &m_cells[static_cast<std::size_t>(nx) * row * block];
         for (int column : columns) {
-            for (std::int32_t j = heads[column]; j >= 0; j = m_next[j]) {
-                if (j == i) continue;
-                __builtin_prefetch(&m_bodies[j]);
-                batch[count++] = j;
-                if (count == kBatch) predictBatch();
-            }
+            const std::int32_t* cell = rowCells + static_cast<std::size_t>(column) * block;
+            if (block == kInitialCellBlock) gather.template operator()<kInitialCellBlock>(cell);
+            else gather.template operator()<0>(cell);
         }
     }
-    predictBatch();
+    // Start every cache miss before waiting on the first.
+    for (int k = 0; k < count; ++k) __builtin_prefetch(&m_bodies[candidates[k]]);
+
+    // The candidates' flights at now, relative to i, in columns.
+    double* const dx = m_scanColumns.data();
+    double* const dz = dx + m_scanStride;
+    double* const ux = dz + m_scanStride;
+    double* const uz = ux + m_scanStride;
+    double* const sigma = uz + m_scanStride;
+    double* const when = sigma + m_scanStride;
+    for (int k = 0; k < count; ++k) {
+        const Body& b = m_bodies[candidates[k]];
+        const double dtb = now - b.t;
+        // Relative motion under uniform gravity is linear: only j's lag needs gravity.
+        const Vec2 rb = kGravity ? flightPosition(b.r, b.v, g, dtb) : Vec2(b.r + dtb * b.v);
+        const Vec2 vb = kGravity ? flightVelocity(b.v, g, dtb) : b.v;
+        dx[k] = ra.x() - rb.x();
+        dz[k] = ra.y() - rb.y();
+        ux[k] = va.x() - vb.x();
+        uz[k] = va.y() - vb.y();
+        sigma[k] = radiusA + b.radius;
+        when[k] = b.eventTime;
+    }
+    // pairContactTime for every candidate at once, without branches: whether a pair approaches
+    // is a coin toss in a dense gas, and its branch was mispredicted half the time (measured).
+    // The loop vectorises. The arithmetic is pairContactTime's, so the times agree to the bit.
+    // A negative disc gives a NaN root, which the selection discards (the library is built
+    // with -fno-math-errno, so sqrt is one instruction).
+    const double halfX = 0.5 * m_axisX.period, periodX = m_axisX.period;
+    const double halfZ = 0.5 * m_axisZ.period, periodZ = m_axisZ.period;
+    const bool wrapX = kPeriodic && m_axisX.periodic, wrapZ = kPeriodic && m_axisZ.periodic;
+    // Written as chains of selects, which GCC vectorises (with -fno-trapping-math).
+    double touching = 0.0;
+    for (int k = 0; k < count; ++k) {
+        double x = dx[k], z = dz[k];
+        if constexpr (kPeriodic) {  // minimumImage
+            x = (wrapX & (x > halfX)) ? x - periodX : x;
+            x = (wrapX & (x < -halfX)) ? x + periodX : x;
+            z = (wrapZ & (z > halfZ)) ? z - periodZ : z;
+            z = (wrapZ & (z < -halfZ)) ? z + periodZ : z;
+            dx[k] = x;
+            dz[k] = z;
+        }
+        const double approach = x * ux[k] + z * uz[k];
+        const double gap = (x * x + z * z) - sigma[k] * sigma[k];
+        const double disc = approach * approach - (ux[k] * ux[k] + uz[k] * uz[k]) * gap;
+        const double t = now + gap / (-approach + std::sqrt(disc));
+        // Only if earlier than the partner's own event: otherwise the partner's event comes
+        // first and the pair is predicted again then.
+        double w = approach < 0.0 ? t : kInfinity;
+        w = gap > 0.0 ? w : kInfinity;
+        w = disc >= 0.0 ? w : kInfinity;
+        when[k] = t < when[k] ? w : kInfinity;
+        const double closing = approach < 0.0 ? 1.0 : 0.0;
+        touching += gap <= 0.0 ? closing : 0.0;
+    }
+    // Locals, not the references: stores through them would pin them to memory.
+    double earliest = best;
+    std::int32_t chosen = partner;
+    for (int k = 0; k < count; ++k) {
+        const std::int32_t j = candidates[k];
+        if (touching > 0.0 && j != i) [[unlikely]] {
+            // Touching and approaching: unless the approach is round-off, e.g. the pair has
+            // just collided with epsilon = 0 (see pairApproachRoundOff).
+            const Vec2 dr(dx[k], dz[k]), dv(ux[k], uz[k]);
+            if (dr.dot(dv) < 0.0 && dr.squaredNorm() - sigma[k] * sigma[k] <= 0.0) {
+                const Body& b = m_bodies[j];
+                const Vec2 vb = kGravity ? flightVelocity(b.v, g, now - b.t) : b.v;
+                const double spin = radiusA * std::abs(ax.omega) + b.radius * std::abs(m_extra[j].omega);
+                const double t = now + pairContactTime(dr, dv, sigma[k], pairApproachRoundOff(va, vb, spin, sigma[k]));
+                when[k] = t < b.eventTime ? t : kInfinity;
+            }
+        }
+        const bool take = when[k] < earliest;
+        earliest = take ? when[k] : earliest;
+        chosen = take ? j : chosen;
+    }
+    best = earliest;
+    partner = chosen;
 }
 
 template <class Queue>
@@ -707,9 +803,9 @@ void EngineT<Queue>::resort() {
     m_bodies.swap(bodies);
     m_extra.swap(extra);
 
-    // Rebuild the cell lists in the new order (head insertion, so insert in reverse).
-    std::fill(m_cellHead.begin(), m_cellHead.end(), -1);
-    for (int k = m_count - 1; k >= 0; --k) placeInCell(k, m_extra[k].cellX, m_extra[k].cellZ);
+    // Rebuild the cells in the new order.
+    for (std::size_t c = m_cellBlock - 1; c < m_cells.size(); c += m_cellBlock) m_cells[c] = 0;
+    for (int k = 0; k < m_count; ++k) placeInCell(k, m_extra[k].cellX, m_extra[k].cellZ);
     m_queue.assignAll([this](int leaf) {
         if (leaf < m_count) return m_bodies[leaf].eventTime;
         return m_scheduled.empty() ? kInfinity : m_scheduled.top().time;
@@ -792,7 +888,9 @@ typename EngineT<Queue>::Overlap EngineT<Queue>::worstOverlap() const {
         for (int dz = -1; dz <= 1; ++dz)
             for (int dx = -1; dx <= 1; ++dx) {
                 const int cell = m_axisX.wrap(x.cellX + dx) + nx * m_axisZ.wrap(x.cellZ + dz);
-                for (int j = m_cellHead[cell]; j >= 0; j = m_next[j]) {
+                const std::int32_t* block = &m_cells[static_cast<std::size_t>(cell) * m_cellBlock];
+                for (int member = 0; member < block[m_cellBlock - 1]; ++member) {
+                    const int j = block[member];
                     if (j <= i) continue;
                     const double sigma = radius + m_bodies[j].radius;
                     const double dist = minimumImage(ri - positionAt(j, m_now)).norm();

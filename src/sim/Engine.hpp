@@ -230,6 +230,7 @@ private:
     void buildGrid();
     void placeInCell(int i, int cx, int cz);
     void unlinkFromCell(int i);
+    void growCells();
     void advance(int i);
     Vec2 positionAt(int i, double time) const;
     Vec2 velocityAt(int i, double time) const;
@@ -272,7 +273,16 @@ private:
     std::vector<std::int32_t> m_slot;  ///< input index -> internal index
 
     Axis m_axisX, m_axisZ;
-    std::vector<std::int32_t> m_cellHead, m_next, m_prev;
+    // Cells: fixed-size blocks of m_cellBlock ints, [member 1, ..., member C, count], so a
+    // neighbourhood is gathered without branching on the occupancy. Blocks double when a cell
+    // overflows (small particles, or distant particles hashed together on an open axis).
+    static constexpr int kInitialCellBlock = 8;  ///< 7 members: 4 equal discs fit in a cell of side d
+    int m_cellBlock = kInitialCellBlock;
+    std::vector<std::int32_t> m_cells;
+    std::vector<std::int32_t> m_placeInCell;         ///< particle -> its place in its cell's block
+    mutable std::vector<std::int32_t> m_candidates;  ///< scratch: the gathered neighbourhood
+    mutable std::vector<double> m_scanColumns;       ///< scratch: their flights, in columns
+    int m_scanStride = 0;
 
     Queue m_queue;
     std::priority_queue<Scheduled, std::vector<Scheduled>, std::greater<>> m_scheduled;
