@@ -40,6 +40,7 @@ add_library(grainreel_render STATIC
   Png.cpp
   Renderer.cpp
   Utf8.cpp
+  VideoDecoder.cpp
   VideoEncoder.cpp
   ${GRAINREEL_SHADER_HEADER}
 )

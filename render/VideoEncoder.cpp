@@ -13,9 +13,11 @@
 //   muxed at once; only one RGBA padding buffer and one YUV frame are kept.
 // - Files: written to ".<name>.tmp-<pid>-<n>" beside the target and renamed by finish(); the
 //   destructor without a successful finish() deletes the temporary file.
-// - Logging: the first encoder or probe sets av_log_set_level(AV_LOG_ERROR) so libav and x264
-//   stay quiet on the command line.
+// - Logging: the first encoder or decoder sets av_log_set_level(AV_LOG_ERROR) so libav and x264
+//   stay quiet on the command line (render/Libav.hpp). Reading movies back: VideoDecoder.cpp.
 #include "render/VideoEncoder.hpp"
+
+#include "render/Libav.hpp"
 
 extern "C" {
 #include <libavcodec/avcodec.h>
@@ -32,7 +34,6 @@ extern "C" {
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <mutex>
 #include <stdexcept>
 #include <system_error>
 #include <vector>
@@ -45,20 +46,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void quietLibavOnce() {
-    static std::once_flag once;
-    std::call_once(once, [] { av_log_set_level(AV_LOG_ERROR); });
-}
-
-std::string avError(int code) {
-    char buf[AV_ERROR_MAX_STRING_SIZE] = {0};
-    if (av_strerror(code, buf, sizeof buf) < 0) return "libav error " + std::to_string(code);
-    return buf;
-}
-
-[[noreturn]] void fail(const std::string& path, const std::string& what, int code) {
-    throw std::runtime_error("video '" + path + "': " + what + ": " + avError(code));
-}
+using libav::fail;
 
 std::string temporaryPathFor(const std::string& path) {
     static std::atomic<unsigned> counter{0};
@@ -195,13 +183,13 @@ void VideoEncoder::Impl::openEncoder() {
         if (x264)  // libx264 is there but refuses the options: say so instead of falling back
             fail(path, "cannot open libx264 with preset '" + options.preset + "' and crf " +
                            std::to_string(options.crf), err);
-        tried += (tried.empty() ? "" : ", ") + name + " (" + avError(err) + ")";
+        tried += (tried.empty() ? "" : ", ") + name + " (" + libav::errorText(err) + ")";
     }
     throw std::runtime_error("video '" + path + "': no encoder could be opened; tried " + tried);
 }
 
 void VideoEncoder::Impl::open() {
-    quietLibavOnce();
+    libav::quietOnce();
     if (width <= 0 || height <= 0)
         throw std::invalid_argument("video '" + path + "': bad frame size " +
                                     std::to_string(width) + "x" + std::to_string(height));
@@ -363,86 +351,5 @@ void VideoEncoder::finish() {
 std::string VideoEncoder::codecName() const { return m_impl->codec; }
 
 long VideoEncoder::framesWritten() const { return m_impl->frames; }
-
-namespace {
-
-struct Probe {
-    AVFormatContext* fmt = nullptr;
-    AVCodecContext* dec = nullptr;
-    AVPacket* packet = nullptr;
-    AVFrame* frame = nullptr;
-    ~Probe() {
-        av_frame_free(&frame);
-        av_packet_free(&packet);
-        avcodec_free_context(&dec);
-        avformat_close_input(&fmt);
-    }
-};
-
-} // namespace
-
-VideoInfo probeVideo(const std::string& path) {
-    quietLibavOnce();
-    Probe p;
-    int err = avformat_open_input(&p.fmt, path.c_str(), nullptr, nullptr);
-    if (err < 0) fail(path, "cannot open", err);
-    err = avformat_find_stream_info(p.fmt, nullptr);
-    if (err < 0) fail(path, "cannot read the stream info", err);
-    const AVCodec* decoder = nullptr;
-    const int index = av_find_best_stream(p.fmt, AVMEDIA_TYPE_VIDEO, -1, -1, &decoder, 0);
-    if (index < 0) fail(path, "no video stream", index);
-    const AVStream* st = p.fmt->streams[index];
-
-    VideoInfo info;
-    info.codec = avcodec_get_name(st->codecpar->codec_id);
-    info.width = st->codecpar->width;
-    info.height = st->codecpar->height;
-    const AVRational rate = st->avg_frame_rate.num > 0 && st->avg_frame_rate.den > 0
-                                ? st->avg_frame_rate
-                                : st->r_frame_rate;
-    info.fps = rate.den > 0 ? av_q2d(rate) : 0.0;
-    if (const char* s = av_get_pix_fmt_name(AVPixelFormat(st->codecpar->format))) info.pixelFormat = s;
-    if (const char* s = av_color_space_name(st->codecpar->color_space)) info.colorSpace = s;
-    if (const char* s = av_color_primaries_name(st->codecpar->color_primaries)) info.colorPrimaries = s;
-    if (const char* s = av_color_transfer_name(st->codecpar->color_trc)) info.colorTransfer = s;
-    if (const char* s = av_color_range_name(st->codecpar->color_range)) info.colorRange = s;
-
-    if (!decoder) fail(path, "no decoder for " + info.codec, AVERROR_DECODER_NOT_FOUND);
-    p.dec = avcodec_alloc_context3(decoder);
-    p.packet = av_packet_alloc();
-    p.frame = av_frame_alloc();
-    if (!p.dec || !p.packet || !p.frame) fail(path, "cannot allocate a decoder", AVERROR(ENOMEM));
-    err = avcodec_parameters_to_context(p.dec, st->codecpar);
-    if (err < 0) fail(path, "cannot set up the decoder", err);
-    err = avcodec_open2(p.dec, decoder, nullptr);
-    if (err < 0) fail(path, "cannot open the " + info.codec + " decoder", err);
-
-    auto receive = [&] {
-        for (;;) {
-            const int r = avcodec_receive_frame(p.dec, p.frame);
-            if (r == AVERROR(EAGAIN) || r == AVERROR_EOF) return;
-            if (r < 0) fail(path, "decoding failed", r);
-            ++info.frames;
-            av_frame_unref(p.frame);
-        }
-    };
-    for (;;) {
-        err = av_read_frame(p.fmt, p.packet);
-        if (err == AVERROR_EOF) break;
-        if (err < 0) fail(path, "cannot read", err);
-        if (p.packet->stream_index == index) {
-            err = avcodec_send_packet(p.dec, p.packet);
-            av_packet_unref(p.packet);
-            if (err < 0) fail(path, "decoding failed", err);
-            receive();
-        } else {
-            av_packet_unref(p.packet);
-        }
-    }
-    err = avcodec_send_packet(p.dec, nullptr);
-    if (err < 0 && err != AVERROR_EOF) fail(path, "decoding failed", err);
-    receive();
-    return info;
-}
 
 } // namespace grainreel::render

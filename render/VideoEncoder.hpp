@@ -6,6 +6,7 @@
 /// encoder (destroyed without finish) leaves no movie behind.
 
 #include "render/Image.hpp"
+#include "render/VideoDecoder.hpp"  // VideoInfo, probeVideo: reading movies back
 
 #include <memory>
 #include <string>
@@ -40,19 +41,5 @@ private:
     struct Impl;
     std::unique_ptr<Impl> m_impl;
 };
-
-/// What a movie file holds, read back through libavformat (for tests and checks).
-struct VideoInfo {
-    std::string codec;
-    int width = 0, height = 0;
-    long frames = 0;                   ///< decoded frame count
-    double fps = 0.0;
-    std::string pixelFormat;           ///< e.g. "yuv420p"
-    std::string colorSpace;            ///< matrix, e.g. "bt709"
-    std::string colorPrimaries;        ///< e.g. "bt709"
-    std::string colorTransfer;         ///< e.g. "bt709"
-    std::string colorRange;            ///< "tv" (limited) or "pc" (full)
-};
-VideoInfo probeVideo(const std::string& path);
 
 } // namespace grainreel::render

@@ -151,6 +151,44 @@ Image testPattern(int w, int h, bool opaque) {
     return image;
 }
 
+TEST(ImageCompareTest, PsnrOfAKnownError) {
+    // Every R, G, B sample off by 5: MSE 25, PSNR = 10 log10(255^2 / 25) = 34.15 dB.
+    Image a(8, 4, Rgba{100, 100, 100, 255}), b(8, 4, Rgba{105, 95, 105, 0});
+    const PixelError e = pixelError(a, b);
+    EXPECT_EQ(e.samples, 8 * 4 * 3);
+    EXPECT_DOUBLE_EQ(e.meanSquared(), 25.0);
+    EXPECT_EQ(e.maxDiff, 5);  // alpha is not compared
+    EXPECT_NEAR(psnr(e.meanSquared()), 34.1514, 1e-4);
+    EXPECT_TRUE(std::isinf(psnr(pixelError(a, a).meanSquared())));
+    EXPECT_THROW(pixelError(a, Image(4, 8)), std::invalid_argument);
+}
+
+TEST(ImageCompareTest, AreaResamplingAveragesBlocksAndCoversFractions) {
+    // 4x2 -> 2x1: each output pixel the mean of a 2x2 block.
+    Image a(4, 2, Rgba{0, 0, 0, 255});
+    a.set(0, 0, Rgba{200, 0, 0, 255});
+    a.set(1, 1, Rgba{100, 0, 0, 255});
+    a.set(3, 0, Rgba{0, 40, 0, 255});
+    const Image half = resampleArea(a, 2, 1);
+    EXPECT_EQ(half.at(0, 0), (Rgba{75, 0, 0, 255}));
+    EXPECT_EQ(half.at(1, 0), (Rgba{0, 10, 0, 255}));
+    // 3 -> 2 along x: output 0 covers input 0 and half of 1.
+    Image row(3, 1, Rgba{0, 0, 0, 255});
+    row.set(0, 0, Rgba{90, 0, 0, 255});
+    row.set(1, 0, Rgba{30, 0, 0, 255});
+    row.set(2, 0, Rgba{60, 0, 0, 255});
+    const Image two = resampleArea(row, 2, 1);
+    EXPECT_EQ(two.at(0, 0).r, 70);  // (90 + 0.5 * 30) / 1.5
+    EXPECT_EQ(two.at(1, 0).r, 50);  // (0.5 * 30 + 60) / 1.5
+    // A uniform image stays uniform; the same size is a copy.
+    const Image grey(7, 5, Rgba{33, 66, 99, 255});
+    EXPECT_EQ(compareImages(resampleArea(grey, 3, 2), Image(3, 2, Rgba{33, 66, 99, 255})).maxDiff, 0);
+    EXPECT_EQ(compareImages(resampleArea(a, 4, 2), a).maxDiff, 0);
+    EXPECT_EQ(compareImages(cropImage(a, 2, 1), resampleArea(a, 4, 2)).sameSize, false);
+    EXPECT_EQ(cropImage(a, 2, 1).at(1, 0), (Rgba{0, 0, 0, 255}));
+    EXPECT_THROW(cropImage(a, 5, 1), std::invalid_argument);
+}
+
 TEST(PngTest, RoundTripIsBitExact) {
     TempDir dir;
     int n = 0;

@@ -1,5 +1,6 @@
 // Movies: encode synthetic frames through VideoEncoder, read them back through probeVideo (and,
 // for the colour check, a direct libavcodec decode). Each test works in its own temporary folder.
+#include "render/ImageCompare.hpp"
 #include "render/VideoEncoder.hpp"
 
 #include <gtest/gtest.h>
@@ -308,6 +309,121 @@ TEST(VideoEncoder, HigherCrfGivesSmallerFile) {
                 std::uintmax_t(low));
     // Noise at crf 15 costs several times what it costs at crf 35; ask for a 25% margin only.
     EXPECT_LT(double(low), 0.75 * double(high)) << "crf35 " << low << " bytes, crf15 " << high;
+}
+
+/// movingSquare in grey (the luma of each pixel), as the collision pictures are: yuv420p's chroma
+/// subsampling then loses nothing, and crf alone decides the loss.
+Image greySquare(int w, int h, int t) {
+    Image img = movingSquare(w, h, t);
+    for (std::size_t k = 0; k < img.pixels.size(); k += 4) {
+        const auto luma = std::uint8_t((54 * img.pixels[k] + 183 * img.pixels[k + 1] + 19 * img.pixels[k + 2]) / 256);
+        img.pixels[k] = img.pixels[k + 1] = img.pixels[k + 2] = luma;
+    }
+    return img;
+}
+
+/// Encodes `frames` grey frames (a moving square over gradients) at crf and preset, decodes
+/// them back and returns the PSNR over all frames against what was encoded.
+double roundTripPsnr(const TempDir& dir, int w, int h, int crf, const std::string& preset, int frames = 12) {
+    const std::string file = dir.file("rt" + std::to_string(crf) + preset + ".mp4");
+    VideoOptions o;
+    o.crf = crf;
+    o.preset = preset;
+    {
+        VideoEncoder enc(file, w, h, o);
+        for (int t = 0; t < frames; ++t) enc.addFrame(greySquare(w, h, t));
+        enc.finish();
+    }
+    VideoDecoder decoder(file);
+    Image frame;
+    PixelError error;
+    int t = 0;
+    while (decoder.next(frame)) {
+        EXPECT_LT(t, frames) << "more frames decoded than encoded";
+        error += pixelError(cropImage(frame, w, h), greySquare(w, h, t));
+        ++t;
+    }
+    EXPECT_EQ(t, frames);
+    return psnr(error.meanSquared());
+}
+
+TEST(VideoDecoder, DecodesEveryFrameInOrderAtTheCodedSize) {
+    TempDir dir;
+    const std::string file = dir.file("odd.mp4");
+    {
+        VideoEncoder enc(file, 33, 21);
+        for (int t = 0; t < 7; ++t) enc.addFrame(movingSquare(33, 21, t));
+        enc.finish();
+    }
+    VideoDecoder decoder(file);
+    EXPECT_EQ(decoder.info().width, 34);
+    EXPECT_EQ(decoder.info().height, 22);
+    Image frame;
+    int n = 0;
+    while (decoder.next(frame)) {
+        EXPECT_EQ(frame.width, 34);
+        EXPECT_EQ(frame.height, 22);
+        EXPECT_EQ(frame.at(5, 5).a, 255);
+        // Each frame is nearer to its own source than to the next one's (order kept).
+        const Image own = movingSquare(33, 21, n), other = movingSquare(33, 21, n + 1);
+        EXPECT_LT(pixelError(cropImage(frame, 33, 21), own).sumSquared,
+                  pixelError(cropImage(frame, 33, 21), other).sumSquared) << "frame " << n;
+        ++n;
+    }
+    EXPECT_EQ(n, 7);
+    EXPECT_FALSE(decoder.next(frame));  // stays at the end
+    EXPECT_EQ(probeVideo(file).frames, 7);
+}
+
+TEST(VideoDecoder, PsnrIsHighAtLowCrfAndFallsAsCrfRises) {
+    TempDir dir;
+    if (!hasLibx264(dir.file("probe.mp4"))) GTEST_SKIP() << "libx264 missing: crf does not apply";
+    const double p0 = roundTripPsnr(dir, 96, 64, 0, "ultrafast");
+    const double p18 = roundTripPsnr(dir, 96, 64, 18, "ultrafast");
+    const double p35 = roundTripPsnr(dir, 96, 64, 35, "ultrafast");
+    const double p51 = roundTripPsnr(dir, 96, 64, 51, "ultrafast");
+    std::printf("[ psnr     ] crf 0: %.1f dB, 18: %.1f dB, 35: %.1f dB, 51: %.1f dB\n", p0, p18, p35, p51);
+    // crf 0 is lossless in YUV: what is left on grey frames is the 8-bit rounding of RGB ->
+    // limited-range Y -> RGB, within a level or so (measured 56.8 dB; 48 dB is an RMS error of 1).
+    EXPECT_GT(p0, 48.0);
+    EXPECT_GE(p0, p18);
+    EXPECT_GT(p18, p35);
+    EXPECT_GT(p35, p51);
+    EXPECT_LT(p51, p0 - 5.0);  // the coarsest quantiser loses clearly more
+}
+
+TEST(VideoDecoder, GreyFramesRoundTripWithinOneLevelAtCrfZero) {
+    // Grey has no chroma, so subsampling loses nothing: only rounding through limited range.
+    TempDir dir;
+    if (!hasLibx264(dir.file("probe.mp4"))) GTEST_SKIP() << "libx264 missing: crf 0 is not lossless";
+    const std::string file = dir.file("grey.mp4");
+    VideoOptions o;
+    o.crf = 0;
+    Image grey(32, 32);
+    for (int y = 0; y < 32; ++y)
+        for (int x = 0; x < 32; ++x) {
+            const auto v = std::uint8_t(8 * x + y % 8);
+            grey.set(x, y, Rgba{v, v, v, 255});
+        }
+    {
+        VideoEncoder enc(file, 32, 32, o);
+        for (int t = 0; t < 3; ++t) enc.addFrame(grey);
+        enc.finish();
+    }
+    VideoDecoder decoder(file);
+    Image frame;
+    ASSERT_TRUE(decoder.next(frame));
+    EXPECT_LE(pixelError(frame, grey).maxDiff, 1);
+}
+
+TEST(VideoDecoder, MissingFileThrowsNamingIt) {
+    TempDir dir;
+    try {
+        VideoDecoder decoder(dir.file("nothing.mp4"));
+        FAIL() << "no exception";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("nothing.mp4"), std::string::npos) << e.what();
+    }
 }
 
 TEST(VideoEncoder, MemoryStaysBoundedOver600Frames) {
