@@ -14,7 +14,7 @@ using sim::Vec2;
 TimeSeriesRecorder::TimeSeriesRecorder(const sim::Engine& engine, std::ostream& out, double area)
     : m_engine(engine), m_out(out), m_area(area), m_baseCollisions(engine.counters().collisions),
       m_baseWallCollisions(engine.counters().wallCollisions) {
-    m_out << "t,e_trans,e_rot,e_pot,collisions,wall_collisions,momentum_x,momentum_z,pressure";
+    m_out << "t,e_trans,e_rot,e_pot,collisions,wall_collisions,momentum_x,momentum_z,pressure,z_bottom";
     for (Side side : sim::kAllSides) {
         const int s = static_cast<int>(side);
         m_walls[s] = engine.config().boundaries.walls[s].present;
@@ -68,17 +68,18 @@ void TimeSeriesRecorder::sample() {
     const double dt = now - m_intervalStart;
     m_kineticIntegral += m_kineticNow * (now - m_lastChange);
 
-    double area = m_area;
-    if (area <= 0.0 && m_engine.size() > 0) {
-        double lo = std::numeric_limits<double>::infinity(), hi = -lo, dmax = 0.0;
-        for (int k = 0; k < m_engine.size(); ++k) {
-            const double z = m_engine.position(k).y();
-            lo = std::min(lo, z);
-            hi = std::max(hi, z);
-            dmax = std::max(dmax, m_engine.diameter(k));
-        }
-        area = m_engine.config().boundaries.width * (hi - lo + dmax);
+    // One pass over the positions: the pile's bottom (the lowest particle surface, as the
+    // profile figures mark it) and, for an open top, the extent of the centres in z.
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo, dmax = 0.0, bottom = lo;
+    for (int k = 0; k < m_engine.size(); ++k) {
+        const double z = m_engine.position(k).y();
+        lo = std::min(lo, z);
+        hi = std::max(hi, z);
+        dmax = std::max(dmax, m_engine.diameter(k));
+        bottom = std::min(bottom, z - 0.5 * m_engine.diameter(k));
     }
+    double area = m_area;
+    if (area <= 0.0 && m_engine.size() > 0) area = m_engine.config().boundaries.width * (hi - lo + dmax);
     // 2D virial: P A = <sum m v'^2>/2 + (1/(2 dt)) sum r_12 . Delta P_1.
     double pressure = 0.0;
     if (dt > 0.0 && area > 0.0) pressure = (m_kineticIntegral / dt + m_virial / dt) / (2.0 * area);
@@ -92,7 +93,7 @@ void TimeSeriesRecorder::sample() {
         writeNumber(m_out, x);
     }
     m_out << ',' << (c.collisions - m_baseCollisions) << ',' << (c.wallCollisions - m_baseWallCollisions);
-    for (double x : {p.x(), p.y(), pressure}) {
+    for (double x : {p.x(), p.y(), pressure, m_engine.size() > 0 ? bottom : 0.0}) {
         m_out << ',';
         writeNumber(m_out, x);
     }

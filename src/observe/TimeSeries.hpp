@@ -1,6 +1,7 @@
 #pragma once
-/// timeseries.csv: energies, momentum, cumulative collisions, the 2D virial pressure and the
-/// impulse each wall took, sampled at fixed intervals. Built only when a scene asks for it.
+/// timeseries.csv: energies, momentum, cumulative collisions, the 2D virial pressure, the pile's
+/// bottom (z_bottom, the lowest particle surface) and the impulse each wall took, sampled at
+/// fixed intervals. Built only when a scene asks for it.
 
 #include "sim/Engine.hpp"
 
