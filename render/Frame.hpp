@@ -59,7 +59,7 @@ struct Frame {
     int height = 480;
     Rgba background{255, 255, 255, 255};
     Rect view;                    ///< world rectangle shown
-    int margin = 0;               ///< pixels kept free around the view on every side
+    double margin = 0.0;          ///< pixels kept free around the view on every side (fractions allowed)
     std::vector<Disc> discs;
     std::vector<Segment> segments;    ///< drawn over the discs
     std::vector<Polyline> polylines;  ///< drawn over the segments

@@ -18,7 +18,11 @@ constexpr Rgba kWallColour{40, 40, 40, 255};
 constexpr Rgba kOutline{90, 90, 90, 255};
 constexpr Rgba kPlainGrey{150, 150, 150, 255};
 constexpr Rgba kNoSpin{255, 255, 255, 255};  // omega == 0: never touched by a rough contact
-constexpr double kWallWidthPixels = 2.0;
+constexpr double kWallWidthPixels = 2.0;  // at the default picture height (PanelInputs::pixelScale)
+constexpr double kMarginPixels = 24.0;    // room for the time stamp, at the default height
+// The heights the pixel sizes above are for: a 1080-pixel movie and a 900-pixel strip (the
+// schema's first defaults); other heights scale them.
+constexpr int kMovieHeightPixels = 1080, kStripHeightPixels = 900;
 
 std::string timeText(double t) {
     char buf[64];
@@ -166,7 +170,7 @@ void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& 
             if (k < 0 || k >= e.size()) continue;
             if (in.trajectories && c < in.trajectories->size() && (*in.trajectories)[c].size() > 1) {
                 render::Polyline line;
-                line.width = 1.0;
+                line.width = 1.0 * in.pixelScale;
                 line.colour = kOutline;
                 for (const render::Point& p : (*in.trajectories)[c]) line.points.push_back({p.x + xOffset, p.y});
                 frame.polylines.push_back(std::move(line));
@@ -188,7 +192,7 @@ void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& 
                     ++b;
                 }
                 const sim::Vec2 leftmost = chosen[a].first - sim::Vec2(0.7 * dmax, 0.0);
-                frame.labels.push_back(render::Label{text, point(leftmost), false, 11.0, kBlack, render::Anchor::CentreRight});
+                frame.labels.push_back(render::Label{text, point(leftmost), false, 11.0 * in.pixelScale, kBlack, render::Anchor::CentreRight});
                 a = b;
             }
         }
@@ -198,7 +202,7 @@ void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& 
         const sim::Boundaries& box = e.config().boundaries;
         const auto wall = [&](double x0, double z0, double x1, double z1) {
             if (std::max(x0, x1) < view.left || std::min(x0, x1) > view.right) return;  // outside this panel
-            frame.segments.push_back(render::Segment{{x0 + xOffset, z0}, {x1 + xOffset, z1}, kWallWidthPixels, kWallColour, false});
+            frame.segments.push_back(render::Segment{{x0 + xOffset, z0}, {x1 + xOffset, z1}, kWallWidthPixels * in.pixelScale, kWallColour, false});
         };
         if (box.walls[0].present) wall(0.0, view.bottom, 0.0, view.top);
         if (box.walls[1].present) wall(box.width, view.bottom, box.width, view.top);
@@ -206,19 +210,23 @@ void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& 
         if (box.walls[3].present) wall(0.0, box.height, box.width, box.height);
     }
     if (style.timeLabel) {
-        render::Label label{timeText(in.time), {0.5 * (view.left + view.right) + xOffset, view.top}, false, 14.0, kBlack,
+        render::Label label{timeText(in.time), {0.5 * (view.left + view.right) + xOffset, view.top}, false, 14.0 * in.pixelScale, kBlack,
                             render::Anchor::BottomCentre};
         frame.labels.push_back(label);
     }
 }
+
+double pixelScaleOf(int height, int defaultHeight) { return double(height) / double(defaultHeight); }
 
 render::Frame movieFrame(const scene::MovieSpec& movie, const PanelInputs& in, const render::Rect& view) {
     render::Frame frame;
     frame.width = movie.width;
     frame.height = movie.height;
     frame.view = view;
-    frame.margin = 24;  // room for the time stamp above the view
-    drawPanel(frame, in, view, 0.0);
+    PanelInputs scaled = in;
+    scaled.pixelScale = pixelScaleOf(movie.height, kMovieHeightPixels);
+    frame.margin = kMarginPixels * scaled.pixelScale;  // room for the time stamp above the view
+    drawPanel(frame, scaled, view, 0.0);
     return frame;
 }
 
@@ -228,13 +236,14 @@ SnapshotStrip::SnapshotStrip(const scene::SnapshotsSpec& spec, const render::Rec
     const double gap = 0.25 * width;  // white space between panels
     m_frame.width = spec.panelWidth * panels;
     m_frame.height = spec.height;
-    m_frame.margin = 24;
+    m_frame.margin = kMarginPixels * pixelScaleOf(spec.height, kStripHeightPixels);
     m_frame.view = render::Rect{view.left - 0.5 * gap, view.bottom, view.left + panels * (width + gap) - 0.5 * gap, view.top};
 }
 
 void SnapshotStrip::addPanel(PanelInputs in) {
     const double width = m_view.right - m_view.left;
     in.numberLabels = (m_added == 0);  // particle numbers once, in the first panel
+    in.pixelScale = pixelScaleOf(m_spec.height, kStripHeightPixels);
     drawPanel(m_frame, in, m_view, m_added * 1.25 * width);
     ++m_added;
 }

@@ -34,7 +34,15 @@ struct PanelInputs {
     const std::vector<sim::Vec2>* velocityChanges = nullptr;     ///< colour "dv"
     const std::vector<std::vector<render::Point>>* trajectories = nullptr;  ///< per style.particles entry
     bool numberLabels = true;                                    ///< label chosen particles with their numbers
+    /// Pixel sizes (margin, time stamp, walls, trajectories, numbers) are for the default picture
+    /// height and scale with it, so that a picture at another resolution is the same picture
+    /// sampled finer or coarser (docs/scene.md; grainreel tradeoff compares resolutions so).
+    double pixelScale = 1.0;
 };
+
+/// The pixel scale of a picture: its height over the height the pixel sizes are set for (1080
+/// for a movie, 900 for a snapshot strip, docs/scene.md).
+double pixelScaleOf(int height, int defaultHeight);
 
 /// The world rectangle a picture shows: style.view, or x over the box and z from the lowest
 /// point the pile can reach in free fall by `until` to a diameter above its top now.
