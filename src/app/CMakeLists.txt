@@ -12,7 +12,8 @@ add_library(grainreel_app STATIC
 )
 target_include_directories(grainreel_app PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(grainreel_app PUBLIC grainreel_sim grainreel_observe grainreel_scene grainreel_render
-  nlohmann_json::nlohmann_json Threads::Threads)
+  nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE tomlplusplus::tomlplusplus)
 
 add_executable(grainreel main.cpp)
 target_link_libraries(grainreel PRIVATE grainreel_app CLI11::CLI11)

@@ -1,23 +1,32 @@
 #include "app/Tradeoff.hpp"
 
+#include "render/ImageCompare.hpp"
 #include "render/Plot.hpp"
 #include "render/Png.hpp"
 #include "render/Renderer.hpp"
+#include "render/VideoDecoder.hpp"
 #include "scene/SceneParser.hpp"
 
 #include <nlohmann/json.hpp>
+#include <toml++/toml.h>
 
 #include <spawn.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
+#include <optional>
+#include <regex>
+#include <set>
 #include <sstream>
+#include <stdexcept>
 
 extern char** environ;
 
@@ -27,36 +36,149 @@ namespace fs = std::filesystem;
 
 namespace {
 
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// ------------------------------------------------------------------------- the settings
+
+enum class PictureKind { Movie, Snapshots };
+
+/// movie.KEY, movie[i].KEY, snapshots.KEY, snapshots[i].KEY.
+struct PictureKey {
+    PictureKind kind;
+    std::optional<std::size_t> index;
+    std::string leaf;
+};
+
+std::optional<PictureKey> pictureKey(const std::string& key) {
+    static const std::regex pattern(R"(^(movie|snapshots)(?:\[([0-9]+)\])?\.([A-Za-z0-9_-]+)$)");
+    std::smatch m;
+    if (!std::regex_match(key, m, pattern)) return std::nullopt;
+    PictureKey k{m[1] == "movie" ? PictureKind::Movie : PictureKind::Snapshots, std::nullopt, m[3]};
+    if (m[2].matched) k.index = std::stoul(m[2]);
+    return k;
+}
+
+const char* tableName(PictureKind kind) { return kind == PictureKind::Movie ? "movie" : "snapshots"; }
+
+/// What one setting runs.
+struct Setting {
+    std::string label;                   ///< its values, joined by spaces
+    std::vector<std::string> overrides;  ///< physics knobs: key=value, given to the child as --set
+    std::optional<scene::SceneSpec> spec;  ///< picture knobs: the scene as run (written to a file)
+};
+
+scene::SceneSpec parseWith(const std::string& path, const std::vector<std::string>& sets) {
+    std::vector<scene::Override> overrides;
+    for (const std::string& s : sets) overrides.push_back(scene::parseOverride(s));
+    return scene::parseSceneFile(path, overrides);
+}
+
+/// A --vary value as a TOML node, read as --set reads values: TOML, or else a bare word as a
+/// string (docs/scene.md, "Overrides").
+toml::table valueTable(const std::string& key, const std::string& value) {
+    try {
+        return toml::parse("v = " + value);
+    } catch (const toml::parse_error&) {
+        static const std::regex bareWord(R"(^[A-Za-z_][A-Za-z0-9_./-]*$)");
+        if (!std::regex_match(value, bareWord))
+            throw std::invalid_argument("--vary " + key + ": value '" + value + "' is not a TOML value");
+        toml::table t;
+        t.insert("v", value);
+        return t;
+    }
+}
+
+/// The scene of setting i of a picture knob: the base scene (every default filled in) with the
+/// varied keys set in the picture tables they name. Only the kind of picture varied is kept,
+/// and no figures, so that the cost is the pictures' and the physics'.
+scene::SceneSpec pictureScene(const scene::SceneSpec& base, const std::vector<VariedKey>& vary, std::size_t i,
+                              const std::string& label) {
+    toml::table scene = toml::parse(scene::resolvedSceneToml(base));
+    for (const VariedKey& v : vary) {
+        const PictureKey k = *pictureKey(v.key);
+        const char* name = tableName(k.kind);
+        toml::array* tables = scene[name].as_array();
+        const std::size_t n = tables ? tables->size() : 0;
+        if (n == 0)
+            throw std::invalid_argument("--vary " + v.key + ": the scene has no [[" + name + "]] table (allowed: " +
+                                        name + ".* keys need a [[" + name + "]] in the scene)");
+        if (k.index && *k.index >= n)
+            throw std::invalid_argument("--vary " + v.key + ": the scene has " + std::to_string(n) + " [[" + name +
+                                        "]] table" + (n == 1 ? "" : "s") + " (allowed: " + name + "[0] to " + name +
+                                        "[" + std::to_string(n - 1) + "])");
+        const toml::table value = valueTable(v.key, v.values[i]);
+        for (std::size_t t = 0; t < n; ++t)
+            if (!k.index || *k.index == t) tables->at(t).as_table()->insert_or_assign(k.leaf, *value.get("v"));
+    }
+    std::ostringstream text;
+    text << scene;
+    scene::SceneSpec spec = scene::parseSceneText(text.str(), "--vary " + label);
+    // Pictures only: everything else must read back exactly as the base scene.
+    scene::SceneSpec rest = spec;
+    rest.movies = base.movies;
+    rest.snapshots = base.snapshots;
+    if (scene::resolvedSceneToml(rest) != scene::resolvedSceneToml(base))
+        throw std::logic_error("tradeoff: setting " + label + " changed more than the pictures");
+    const PictureKind kind = pictureKey(vary.front().key)->kind;
+    if (kind == PictureKind::Movie) spec.snapshots.clear();
+    else spec.movies.clear();
+    spec.figures.clear();
+    return spec;
+}
+
+// ----------------------------------------------------------------------- one run's outputs
+
+/// A profile figure's curves: (time, side, z_low) -> value, as in its CSV.
+using ProfileValues = std::map<std::string, double>;
+
 /// What one run cost and what it produced.
 struct RunResult {
     bool ok = false;
-    double wallSeconds = 0.0, events = 0.0, collisions = 0.0, peakMiB = 0.0, outputMiB = 0.0;
-    std::vector<double> t, zCentre, vCentre;  ///< centre of mass height and vertical velocity
-    double dissipated = 0.0;                  ///< E(0) - E(end), J
-    double cracks = 0.0;                      ///< cracks found (when the scene has a crack diagram)
+    double wallSeconds = 0.0;     ///< the run's own clock (summary.json): relaxation and run
+    double processSeconds = 0.0;  ///< the child process from start to exit (pictures finished)
+    double cpuSeconds = 0.0;      ///< user + system time of the child process
+    double events = 0.0, collisions = 0.0, peakMiB = 0.0, outputMiB = 0.0;
+    std::vector<double> t, zCentre, vCentre, zBottom;  ///< centre of mass height and velocity, pile bottom
+    double dissipated = 0.0;                           ///< E(0) - E(end), J
+    double cracks = 0.0;                               ///< cracks found (when the scene has a crack diagram)
+    double crackHeight = kNaN;                         ///< mean height of the cracks at their birth, m
+    std::vector<ProfileValues> profiles;               ///< per profile figure of the scene
 };
 
-/// Runs `self run ...` as a child process; its peak memory comes from wait4's rusage.
-RunResult runOnce(const std::string& self, const TradeoffOptions& o, const std::string& value, int seed,
-                  const fs::path& dir) {
-    std::vector<std::string> args{self, "run", o.scenePath, "-o", dir.string(), "--quiet", "--set",
-                                  o.key + "=" + value, "--set", "seed=" + std::to_string(seed)};
-    for (const std::string& s : o.sets) {
-        args.push_back("--set");
-        args.push_back(s);
-    }
-    if (!o.keepPictures) args.push_back("--no-movies");
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    RunResult r;
-    pid_t pid = 0;
-    if (posix_spawn(&pid, self.c_str(), nullptr, nullptr, argv.data(), environ) != 0) return r;
-    int status = 0;
-    rusage usage{};
-    if (wait4(pid, &status, 0, &usage) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) return r;
-    r.peakMiB = usage.ru_maxrss / 1024.0;
+std::vector<std::string> splitCsv(const std::string& line) {
+    std::vector<std::string> cells;
+    std::istringstream row(line);
+    for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+    if (!line.empty() && line.back() == ',') cells.emplace_back();
+    return cells;
+}
 
+/// A CSV with a header: each row as name -> text.
+std::vector<std::map<std::string, std::string>> readCsv(const fs::path& path) {
+    std::vector<std::map<std::string, std::string>> rows;
+    std::ifstream in(path);
+    std::string line;
+    if (!std::getline(in, line)) return rows;
+    const std::vector<std::string> header = splitCsv(line);
+    while (std::getline(in, line)) {
+        const std::vector<std::string> cells = splitCsv(line);
+        std::map<std::string, std::string>& row = rows.emplace_back();
+        for (std::size_t k = 0; k < header.size() && k < cells.size(); ++k) row[header[k]] = cells[k];
+    }
+    return rows;
+}
+
+std::uintmax_t bytesOf(const fs::path& path) {
+    if (fs::is_regular_file(path)) return fs::file_size(path);
+    std::uintmax_t bytes = 0;
+    if (fs::is_directory(path))
+        for (const auto& e : fs::recursive_directory_iterator(path))
+            if (e.is_regular_file()) bytes += e.file_size();
+    return bytes;
+}
+
+/// Reads a finished run's folder: summary, time series, profile figures, crack diagram.
+void readOutputs(const scene::SceneSpec& spec, const fs::path& dir, RunResult& r) {
     std::ifstream summaryFile(dir / "summary.json");
     const nlohmann::json summary = nlohmann::json::parse(summaryFile);
     r.wallSeconds = summary["wall_seconds"].get<double>();
@@ -64,53 +186,76 @@ RunResult runOnce(const std::string& self, const TradeoffOptions& o, const std::
     r.collisions = summary["collisions"].get<double>() + summary["wall_collisions"].get<double>();
     const double mass = summary["total_mass"].get<double>();
     const double g = summary["gravity_z"].get<double>();
-    std::uintmax_t bytes = 0;
-    for (const auto& e : fs::recursive_directory_iterator(dir))
-        if (e.is_regular_file()) bytes += e.file_size();
-    r.outputMiB = bytes / 1048576.0;
+    r.outputMiB = bytesOf(dir) / 1048576.0;
 
     // timeseries.csv: centre of mass from e_pot = -M g z_cm (g along z) and p_z = M v_cm.
-    std::ifstream series(dir / "timeseries.csv");
-    std::string line;
-    std::getline(series, line);
-    std::map<std::string, int> col;
-    {
-        std::istringstream header(line);
-        std::string name;
-        for (int k = 0; std::getline(header, name, ','); ++k) col[name] = k;
-    }
     double first = 0.0, last = 0.0;
     bool haveFirst = false;
-    while (std::getline(series, line)) {
-        std::vector<double> v;
-        std::istringstream cells(line);
-        std::string cell;
-        while (std::getline(cells, cell, ',')) v.push_back(std::stod(cell));
-        const double energy = v[col["e_trans"]] + v[col["e_rot"]] + v[col["e_pot"]];
+    for (const auto& row : readCsv(dir / "timeseries.csv")) {
+        const auto num = [&row](const char* name) { return std::stod(row.at(name)); };
+        const double energy = num("e_trans") + num("e_rot") + num("e_pot");
         if (!haveFirst) first = energy, haveFirst = true;
         last = energy;
-        r.t.push_back(v[col["t"]]);
-        r.zCentre.push_back(g != 0.0 ? v[col["e_pot"]] / (-mass * g) : 0.0);
-        r.vCentre.push_back(v[col["momentum_z"]] / mass);
+        r.t.push_back(num("t"));
+        r.zCentre.push_back(g != 0.0 ? num("e_pot") / (-mass * g) : 0.0);
+        r.vCentre.push_back(num("momentum_z") / mass);
+        r.zBottom.push_back(num("z_bottom"));
     }
     r.dissipated = first - last;
-    for (const auto& e : fs::directory_iterator(dir)) {
-        const std::string name = e.path().filename().string();
-        if (name.size() > 17 && name.ends_with("_cracks_summary.csv")) {
-            std::ifstream cracks(e.path());
-            long lines = 0;
-            while (std::getline(cracks, line)) ++lines;
-            r.cracks = std::max(0L, lines - 1);
+
+    for (const scene::FigureSpec& fig : spec.figures) {
+        if (fig.kind == scene::FigureKind::Profile) {
+            ProfileValues& values = r.profiles.emplace_back();
+            for (const auto& row : readCsv(dir / (fig.name + ".csv")))
+                values[row.at("t") + "," + row.at("side") + "," + row.at("z_low")] = std::stod(row.at("value"));
+        } else if (fig.kind == scene::FigureKind::CrackDiagram) {
+            // A crack's height: the middle of its gap when it is first seen.
+            std::map<std::string, double> birthHeight;
+            for (const auto& row : readCsv(dir / (fig.name + ".csv")))
+                birthHeight.try_emplace(row.at("id"), 0.5 * (std::stod(row.at("z_low")) + std::stod(row.at("z_high"))));
+            r.cracks = static_cast<double>(readCsv(dir / (fig.name + "_summary.csv")).size());
+            double sum = 0.0;
+            for (const auto& [id, z] : birthHeight) sum += z;
+            r.crackHeight = birthHeight.empty() ? kNaN : sum / birthHeight.size();
         }
     }
+}
+
+/// Runs `self run SCENE ...` as a child process; its peak memory and CPU time come from wait4's
+/// rusage.
+RunResult runOnce(const std::string& self, const std::string& scenePath, const std::vector<std::string>& sets,
+                  bool keepPictures, int seed, const fs::path& dir, const scene::SceneSpec& spec) {
+    std::vector<std::string> args{self, "run", scenePath, "-o", dir.string(), "--quiet", "--set",
+                                  "seed=" + std::to_string(seed)};
+    for (const std::string& s : sets) {
+        args.push_back("--set");
+        args.push_back(s);
+    }
+    if (!keepPictures) args.push_back("--no-movies");
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    RunResult r;
+    pid_t pid = 0;
+    const auto began = std::chrono::steady_clock::now();
+    if (posix_spawn(&pid, self.c_str(), nullptr, nullptr, argv.data(), environ) != 0) return r;
+    int status = 0;
+    rusage usage{};
+    if (wait4(pid, &status, 0, &usage) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) return r;
+    r.processSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
+    r.cpuSeconds = usage.ru_utime.tv_sec + usage.ru_stime.tv_sec + 1e-6 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+    r.peakMiB = usage.ru_maxrss / 1024.0;
+    readOutputs(spec, dir, r);
     r.ok = true;
     return r;
 }
 
+// ------------------------------------------------------------------------------ statistics
+
 double mean(const std::vector<double>& v) {
     double s = 0.0;
     for (double x : v) s += x;
-    return v.empty() ? 0.0 : s / v.size();
+    return v.empty() ? kNaN : s / v.size();
 }
 double spread(const std::vector<double>& v) {
     if (v.size() < 2) return 0.0;
@@ -119,6 +264,15 @@ double spread(const std::vector<double>& v) {
     for (double x : v) s += (x - m) * (x - m);
     return std::sqrt(s / (v.size() - 1));
 }
+std::vector<double> finite(std::vector<double> v) {
+    std::erase_if(v, [](double x) { return !std::isfinite(x); });
+    return v;
+}
+
+/// An error and the reference's spread it is set against.
+struct Error {
+    double error = 0.0, spread = 0.0;
+};
 
 /// Linear interpolation of a run's series at time t (clamped at the ends).
 double at(const RunResult& r, const std::vector<double>& y, double t) {
@@ -134,9 +288,9 @@ double at(const RunResult& r, const std::vector<double>& y, double t) {
 /// RMS over time of the difference of the seed means, and RMS over time of the reference's
 /// seed-to-seed standard deviation, on the reference's sample times (other settings are
 /// interpolated, so settings with other sampling intervals compare fairly).
-std::pair<double, double> seriesError(const std::vector<RunResult>& runs, const std::vector<RunResult>& ref,
-                                      std::vector<double> RunResult::*member) {
-    if (runs.empty() || ref.empty() || ref.front().t.empty()) return {0.0, 0.0};
+Error seriesError(const std::vector<RunResult>& runs, const std::vector<RunResult>& ref,
+                  std::vector<double> RunResult::*member) {
+    if (runs.empty() || ref.empty() || ref.front().t.empty()) return {};
     double end = 1e300;
     for (const auto* set : {&runs, &ref})
         for (const RunResult& r : *set) end = std::min(end, r.t.empty() ? 0.0 : r.t.back());
@@ -151,104 +305,444 @@ std::pair<double, double> seriesError(const std::vector<RunResult>& runs, const 
         spr += std::pow(spread(b), 2);
         ++n;
     }
-    return n ? std::pair{std::sqrt(err / n), std::sqrt(spr / n)} : std::pair{0.0, 0.0};
+    return n ? Error{std::sqrt(err / n), std::sqrt(spr / n)} : Error{};
+}
+
+/// Profile f: over the bins (time, side, layer) that every run of both settings has, of the
+/// value, or of log10 of it when the figure is drawn log-lin (pp spans decades), the RMS
+/// difference of the seed means and the RMS seed spread of the reference. `bins` gets how many
+/// were compared.
+Error profileError(const std::vector<RunResult>& runs, const std::vector<RunResult>& ref, std::size_t f, bool logScale,
+                   std::size_t& bins) {
+    bins = 0;
+    if (runs.empty() || ref.empty()) return {kNaN, kNaN};
+    const auto valueIn = [&](const RunResult& r, const std::string& key) -> std::optional<double> {
+        const auto it = r.profiles[f].find(key);
+        if (it == r.profiles[f].end()) return std::nullopt;
+        if (logScale) return it->second > 0.0 ? std::optional(std::log10(it->second)) : std::nullopt;
+        return it->second;
+    };
+    double err = 0.0, spr = 0.0;
+    for (const auto& [key, unused] : ref.front().profiles[f]) {
+        std::vector<double> a, b;
+        for (const RunResult& r : runs)
+            if (const auto v = valueIn(r, key)) a.push_back(*v);
+        for (const RunResult& r : ref)
+            if (const auto v = valueIn(r, key)) b.push_back(*v);
+        if (a.size() != runs.size() || b.size() != ref.size()) continue;
+        err += std::pow(mean(a) - mean(b), 2);
+        spr += std::pow(spread(b), 2);
+        ++bins;
+    }
+    return bins ? Error{std::sqrt(err / bins), std::sqrt(spr / bins)} : Error{kNaN, kNaN};
+}
+
+/// A scalar per run: |difference of the seed means| and the reference's spread (runs without
+/// the value, NaN, are left out).
+Error scalarError(const std::vector<RunResult>& runs, const std::vector<RunResult>& ref, double RunResult::*member) {
+    std::vector<double> a, b;
+    for (const RunResult& r : runs) a.push_back(r.*member);
+    for (const RunResult& r : ref) b.push_back(r.*member);
+    a = finite(a);
+    b = finite(b);
+    if (a.empty() || b.empty()) return {kNaN, kNaN};
+    return {std::abs(mean(a) - mean(b)), spread(b)};
 }
 
 std::string format(double x) {
+    if (std::isnan(x)) return "nan";
+    if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
     char buf[32];
     std::snprintf(buf, sizeof buf, "%.4g", x);
     return buf;
 }
+/// For the Markdown tables: "–" where there is no number.
+std::string cell(double x) { return std::isnan(x) ? "–" : std::isinf(x) ? "∞" : format(x); }
+
+double meanOf(const std::vector<RunResult>& runs, double RunResult::*member) {
+    std::vector<double> v;
+    for (const RunResult& r : runs) v.push_back(r.*member);
+    return mean(v);
+}
+
+/// Log y when the positive values span more than a decade.
+bool wantsLogY(const std::vector<render::PlotSeries>& series) {
+    double lo = 1e300, hi = 0.0;
+    for (const auto& s : series)
+        for (double y : s.y)
+            if (y > 0.0 && std::isfinite(y)) lo = std::min(lo, y), hi = std::max(hi, y);
+    return hi > 10.0 * lo;
+}
+
+void writePlot(const fs::path& out, render::PlotSpec& plot) {
+    plot.width = 800;
+    plot.height = 560;
+    render::writePlotSvg((out / "pareto.svg").string(), plot);
+    render::Renderer renderer;
+    render::writePng((out / "pareto.png").string(), renderer.render(render::plotFrame(plot)));
+}
+
+// --------------------------------------------------------------------------- picture errors
+
+/// One picture output of one run, against the lossless reference of the same seed.
+struct PictureResult {
+    double mib = 0.0;
+    render::PixelError error;              ///< over all frames
+    double worstFramePsnr = std::numeric_limits<double>::infinity();
+    long frames = 0;
+    std::string problem;                   ///< why it could not be compared (empty: it was)
+};
+
+/// Compares one picture with its reference, on the smaller of the two grids: the larger is
+/// resampled to it by area averaging (render::resampleArea).
+void compareFrame(const render::Image& image, const render::Image& reference, PictureResult& r) {
+    const int w = std::min(image.width, reference.width), h = std::min(image.height, reference.height);
+    const render::PixelError e = render::pixelError(render::resampleArea(image, w, h), render::resampleArea(reference, w, h));
+    r.error += e;
+    r.worstFramePsnr = std::min(r.worstFramePsnr, render::psnr(e.meanSquared()));
+    ++r.frames;
+}
+
+std::vector<fs::path> framesIn(const fs::path& dir) {
+    std::vector<fs::path> files;
+    if (fs::is_directory(dir))
+        for (const auto& e : fs::directory_iterator(dir))
+            if (e.path().extension() == ".png") files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    return files;
+}
+
+/// Movie m of a run: its MP4, decoded frame by frame, against the PNG frames of the reference.
+PictureResult compareMovie(const scene::MovieSpec& movie, const fs::path& dir, const fs::path& truthDir) {
+    PictureResult r;
+    r.mib = (bytesOf(dir / (movie.name + ".mp4")) + bytesOf(dir / (movie.name + "_frames"))) / 1048576.0;
+    const std::vector<fs::path> truth = framesIn(truthDir / (movie.name + "_frames"));
+    render::VideoDecoder decoder((dir / (movie.name + ".mp4")).string());
+    render::Image frame;
+    std::size_t k = 0;
+    while (decoder.next(frame)) {
+        if (k < truth.size())
+            compareFrame(render::cropImage(frame, movie.width, movie.height), render::readPng(truth[k].string()), r);
+        ++k;
+    }
+    if (k != truth.size())
+        r.problem = movie.name + ".mp4 has " + std::to_string(k) + " frames, the reference " + std::to_string(truth.size());
+    return r;
+}
+
+PictureResult compareStrip(const scene::SnapshotsSpec& strip, const fs::path& dir, const fs::path& truthDir) {
+    PictureResult r;
+    const fs::path file = dir / (strip.name + ".png");
+    r.mib = bytesOf(file) / 1048576.0;
+    compareFrame(render::readPng(file.string()), render::readPng((truthDir / (strip.name + ".png")).string()), r);
+    return r;
+}
+
+/// Aspect ratios must agree for a frame-by-frame comparison across sizes (1 % allows the
+/// rounding of pixel sizes, e.g. 360 x 1080 against 239 x 720).
+void checkAspect(const std::string& label, const std::string& name, int w, int h, int refW, int refH) {
+    const double a = double(w) / h, b = double(refW) / refH;
+    if (std::abs(a / b - 1.0) > 0.01)
+        throw std::invalid_argument("--vary " + label + ": picture '" + name + "' is " + std::to_string(w) + "x" +
+                                    std::to_string(h) + ", the reference " + std::to_string(refW) + "x" +
+                                    std::to_string(refH) +
+                                    " (allowed: the reference's aspect ratio within 1 %, so that frames can be "
+                                    "compared; vary width and height together)");
+}
 
 } // namespace
 
+bool isPictureKey(const std::string& key) { return pictureKey(key).has_value(); }
+
 int runTradeoff(const TradeoffOptions& o, const std::string& self) {
-    const fs::path out = o.outputDir.empty() ? fs::path("out") / ("tradeoff-" + o.key) : fs::path(o.outputDir);
+    // ---- settings: every one must be a valid scene before anything runs
+    const std::size_t count = o.settings();
+    std::string keys;
+    for (const VariedKey& v : o.vary) {
+        if (v.values.size() != count)
+            throw std::invalid_argument("--vary " + v.key + ": " + std::to_string(v.values.size()) + " values, but --vary " +
+                                        o.vary.front().key + " has " + std::to_string(count) +
+                                        " (allowed: the same number for every --vary, zipped)");
+        keys += (keys.empty() ? "" : ", ") + v.key;
+    }
+    if (count == 0) throw std::invalid_argument("--vary: no settings");
+    if (o.reference < 0 || o.reference >= static_cast<int>(count))
+        throw std::invalid_argument("--reference must index one of the --vary values (allowed: 0 to " +
+                                    std::to_string(count - 1) + ")");
+    const bool pictures = isPictureKey(o.vary.front().key);
+    for (const VariedKey& v : o.vary) {
+        if (isPictureKey(v.key) != pictures)
+            throw std::invalid_argument("--vary " + v.key + ": picture keys (movie.*, snapshots.*) and other keys "
+                                        "cannot be varied together (allowed: all of one kind)");
+        if (pictures && pictureKey(v.key)->kind != pictureKey(o.vary.front().key)->kind)
+            throw std::invalid_argument("--vary " + v.key + ": vary the keys of one kind of picture at a time "
+                                        "(allowed: all movie.* or all snapshots.*)");
+    }
+    const PictureKind kind = pictures ? pictureKey(o.vary.front().key)->kind : PictureKind::Movie;
+    const scene::SceneSpec base = parseWith(o.scenePath, o.sets);
+    std::vector<Setting> settings(count);
+    for (std::size_t i = 0; i < count; ++i) {
+        Setting& s = settings[i];
+        for (const VariedKey& v : o.vary) {
+            s.label += (s.label.empty() ? "" : " ") + v.values[i];
+            s.overrides.push_back(v.key + "=" + v.values[i]);
+        }
+        if (pictures) {
+            std::string label;
+            for (const std::string& x : s.overrides) label += (label.empty() ? "" : " ") + x;
+            s.spec = pictureScene(base, o.vary, i, label);
+        } else {
+            std::vector<std::string> all = o.sets;
+            all.insert(all.end(), s.overrides.begin(), s.overrides.end());
+            parseWith(o.scenePath, all);
+        }
+    }
+    if (pictures) {
+        const scene::SceneSpec& ref = *settings[o.reference].spec;
+        for (std::size_t i = 0; i < count; ++i) {
+            const scene::SceneSpec& s = *settings[i].spec;
+            for (std::size_t m = 0; m < s.movies.size(); ++m)
+                checkAspect(settings[i].overrides.front(), s.movies[m].name, s.movies[m].width, s.movies[m].height,
+                            ref.movies[m].width, ref.movies[m].height);
+            for (std::size_t m = 0; m < s.snapshots.size(); ++m)
+                checkAspect(settings[i].overrides.front(), s.snapshots[m].name,
+                            s.snapshots[m].panelWidth * int(s.snapshots[m].times.size()), s.snapshots[m].height,
+                            ref.snapshots[m].panelWidth * int(ref.snapshots[m].times.size()), ref.snapshots[m].height);
+        }
+    }
+
+    // ---- the runs
+    const fs::path out = o.outputDir.empty() ? fs::path("out") / ("tradeoff-" + o.vary.front().key) : fs::path(o.outputDir);
     fs::create_directories(out);
-    std::vector<std::vector<RunResult>> results(o.values.size());
+    std::vector<std::vector<RunResult>> results(count);
+    std::vector<std::vector<int>> seedsRun(count);
     int failures = 0;
-    for (std::size_t v = 0; v < o.values.size(); ++v)
+    const auto runSetting = [&](const std::string& what, const fs::path& dir, const Setting& s,
+                                const std::optional<scene::SceneSpec>& spec, int seed) {
+        fs::create_directories(dir);
+        std::fprintf(stderr, "tradeoff: %s, seed %d\n", what.c_str(), seed);
+        RunResult r;
+        if (spec) {
+            // A picture knob: the child runs the setting's own scene file (--set cannot reach
+            // into [[movie]] tables).
+            const fs::path file = dir.parent_path() / "scene.toml";
+            std::ofstream(file) << scene::resolvedSceneToml(*spec);
+            r = runOnce(self, file.string(), {}, true, seed, dir, *spec);
+        } else {
+            std::vector<std::string> all = o.sets;
+            all.insert(all.end(), s.overrides.begin(), s.overrides.end());
+            r = runOnce(self, o.scenePath, all, o.keepPictures, seed, dir, base);
+        }
+        if (!r.ok) {
+            std::fprintf(stderr, "tradeoff: the run %s, seed %d failed (see %s)\n", what.c_str(), seed, dir.string().c_str());
+            ++failures;
+        }
+        return r;
+    };
+    for (std::size_t v = 0; v < count; ++v)
         for (int seed : o.seeds) {
             const fs::path dir = out / "runs" / ("setting" + std::to_string(v)) / ("seed" + std::to_string(seed));
-            fs::create_directories(dir);
-            std::fprintf(stderr, "tradeoff: %s = %s, seed %d\n", o.key.c_str(), o.values[v].c_str(), seed);
-            RunResult r = runOnce(self, o, o.values[v], seed, dir);
-            if (!r.ok) {
-                std::fprintf(stderr, "tradeoff: the run with %s = %s, seed %d failed (see %s)\n", o.key.c_str(),
-                             o.values[v].c_str(), seed, dir.string().c_str());
-                ++failures;
-                continue;
-            }
+            RunResult r = runSetting(keys + " = " + settings[v].label, dir, settings[v], settings[v].spec, seed);
+            if (!r.ok) continue;
             results[v].push_back(std::move(r));
+            seedsRun[v].push_back(seed);
         }
+    // The lossless truth of a movie knob: the reference setting with every frame also as PNG.
+    const fs::path truthRoot = out / "runs" / "truth";
+    if (pictures && kind == PictureKind::Movie) {
+        scene::SceneSpec truth = *settings[o.reference].spec;
+        for (scene::MovieSpec& m : truth.movies) {
+            m.pngFrames = true;
+            m.pngCompression = 1;
+        }
+        for (int seed : o.seeds)
+            runSetting("lossless reference (PNG frames)", truthRoot / ("seed" + std::to_string(seed)),
+                       settings[o.reference], truth, seed);
+    }
 
     const std::vector<RunResult>& ref = results.at(o.reference);
     std::ofstream csv(out / "tradeoff.csv");
     std::ofstream md(out / "tradeoff.md");
-    csv << "value,runs,wall_seconds,events,collisions,peak_mib,output_mib,"
-           "err_z_cm,spread_z_cm,err_v_cm,spread_v_cm,dissipated,err_dissipated,spread_dissipated,cracks,err_cracks,spread_cracks\n";
-    md << "Varying `" << o.key << "` over seeds";
+    md << "Varying `" << keys << "` over seeds";
     for (int s : o.seeds) md << ' ' << s;
-    md << "; reference `" << o.key << " = " << o.values[o.reference] << "`. Errors are against the reference's seed means; "
-       << "\"spread\" is the reference's seed-to-seed standard deviation (RMS over time for the series).\n\n"
-       << "| " << o.key << " | wall s | events | collisions | peak MiB | z_cm err (spread) m | v_cm err (spread) m/s | "
-          "energy dissipated J | cracks |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
-
+    md << "; reference `" << keys << " = " << settings[o.reference].label << "`. ";
     render::PlotSpec pareto;
-    pareto.title = "cost against error: " + o.key;
-    pareto.xLabel = "wall time per run (s)";
-    pareto.yLabel = "error / seed spread";
-    render::PlotSeries zSeries, vSeries;
-    zSeries.label = "centre-of-mass height";
-    vSeries.label = "centre-of-mass velocity";
-    zSeries.markers = vSeries.markers = true;
+    pareto.title = "cost against error: " + keys;
 
-    std::vector<double> refDiss, refCracks;
-    for (const RunResult& r : ref) {
-        refDiss.push_back(r.dissipated);
-        refCracks.push_back(r.cracks);
+    if (pictures) {
+        // ---- picture knobs: every frame against the lossless reference of the same seed
+        md << "Pictures do not perturb the physics, so each picture is compared exactly with the reference's of the "
+              "same seed: PSNR over R, G, B of all frames (and of the worst frame), on the smaller of the two grids "
+              "(the larger resampled by area averaging); "
+           << (kind == PictureKind::Movie ? "the reference is the reference setting's frames as PNG (lossless). "
+                                          : "the reference is the reference setting's PNG. ")
+           << "Wall and CPU seconds are of the whole run process (physics included, the same for every setting).\n\n"
+           << "| " << keys << " | picture | wall s | CPU s | MiB | PSNR dB (worst frame) | max diff |\n"
+           << "| --- | --- | --- | --- | --- | --- | --- |\n";
+        csv << "value,picture,runs,process_seconds,cpu_seconds,picture_mib,psnr_db,worst_frame_psnr_db,max_diff,frames,"
+               "err_z_cm\n";
+        std::map<std::string, render::PlotSeries> series;
+        bool anyFinite = false;
+        std::vector<std::tuple<std::size_t, std::string, double, double, double, double>> points;
+        for (std::size_t v = 0; v < count; ++v) {
+            if (results[v].empty()) continue;
+            const scene::SceneSpec& spec = *settings[v].spec;
+            std::vector<std::string> names;
+            for (const auto& m : spec.movies) names.push_back(m.name);
+            for (const auto& s : spec.snapshots) names.push_back(s.name);
+            const Error physics = seriesError(results[v], ref, &RunResult::zCentre);
+            for (std::size_t p = 0; p < names.size(); ++p) {
+                PictureResult all;
+                std::vector<double> mib;
+                for (std::size_t k = 0; k < results[v].size(); ++k) {
+                    const int seed = seedsRun[v][k];
+                    const fs::path dir = out / "runs" / ("setting" + std::to_string(v)) / ("seed" + std::to_string(seed));
+                    const fs::path truthDir = kind == PictureKind::Movie
+                                                  ? truthRoot / ("seed" + std::to_string(seed))
+                                                  : out / "runs" / ("setting" + std::to_string(o.reference)) /
+                                                        ("seed" + std::to_string(seed));
+                    PictureResult r;
+                    try {
+                        r = p < spec.movies.size() ? compareMovie(spec.movies[p], dir, truthDir)
+                                                   : compareStrip(spec.snapshots[p - spec.movies.size()], dir, truthDir);
+                    } catch (const std::exception& e) {
+                        r.problem = e.what();
+                    }
+                    if (!r.problem.empty()) {
+                        std::fprintf(stderr, "tradeoff: %s = %s, seed %d: %s not compared: %s\n", keys.c_str(),
+                                     settings[v].label.c_str(), seed, names[p].c_str(), r.problem.c_str());
+                        all.problem = r.problem;
+                    }
+                    mib.push_back(r.mib);
+                    all.error += r.error;
+                    all.worstFramePsnr = std::min(all.worstFramePsnr, r.worstFramePsnr);
+                    all.frames += r.frames;
+                }
+                const bool compared = all.problem.empty() && all.frames > 0;
+                const double psnr = compared ? render::psnr(all.error.meanSquared()) : kNaN;
+                const double worst = compared ? all.worstFramePsnr : kNaN;
+                const double maxDiff = compared ? all.error.maxDiff : kNaN;
+                const double wall = meanOf(results[v], &RunResult::processSeconds);
+                const double cpu = meanOf(results[v], &RunResult::cpuSeconds);
+                csv << settings[v].label << ',' << names[p] << ',' << results[v].size();
+                for (double x : {wall, cpu, mean(mib), psnr, worst, maxDiff, double(all.frames) / results[v].size(), physics.error})
+                    csv << ',' << format(x);
+                csv << '\n';
+                md << "| " << settings[v].label << (v == static_cast<std::size_t>(o.reference) ? " (ref.)" : "") << " | "
+                   << names[p] << " | " << cell(wall) << " | " << cell(cpu) << " | " << cell(mean(mib)) << " | "
+                   << cell(psnr) << " (" << cell(worst) << ") | " << cell(maxDiff) << " |\n";
+                anyFinite = anyFinite || std::isfinite(psnr);
+                points.emplace_back(v, names[p], mean(mib), psnr, cpu, wall);
+            }
+        }
+        // Size against PSNR; when every setting is exact (PNG levels), size against CPU time.
+        for (const auto& [v, name, mib, psnr, cpu, wall] : points) {
+            render::PlotSeries& s = series[name];
+            s.label = name;
+            s.markers = true;
+            if (anyFinite && !std::isfinite(psnr)) continue;
+            s.x.push_back(mib);
+            s.y.push_back(anyFinite ? psnr : cpu);
+        }
+        for (auto& [name, s] : series) {
+            // In the order of the x values, so that the line joins neighbours.
+            std::vector<std::size_t> order(s.x.size());
+            for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+            std::sort(order.begin(), order.end(), [&s](std::size_t a, std::size_t b) { return s.x[a] < s.x[b]; });
+            render::PlotSeries sorted = s;
+            for (std::size_t k = 0; k < order.size(); ++k) sorted.x[k] = s.x[order[k]], sorted.y[k] = s.y[order[k]];
+            pareto.series.push_back(std::move(sorted));
+        }
+        pareto.xLabel = "output size (MiB)";
+        pareto.yLabel = anyFinite ? "PSNR against the lossless reference (dB)" : "CPU time per run (s); every setting exact";
+        if (anyFinite) pareto.title += " (exact settings, ∞ dB, not drawn)";
+    } else {
+        // ---- physics knobs: coarse observables against the reference's seed-to-seed spread
+        std::vector<const scene::FigureSpec*> profiles;
+        bool crackDiagram = false;
+        for (const scene::FigureSpec& fig : base.figures) {
+            if (fig.kind == scene::FigureKind::Profile) profiles.push_back(&fig);
+            crackDiagram = crackDiagram || fig.kind == scene::FigureKind::CrackDiagram;
+        }
+        md << "Errors are against the reference's seed means; \"spread\" is the reference's seed-to-seed standard "
+              "deviation (RMS over time for the series, over the compared bins for the profiles).";
+        if (!profiles.empty())
+            md << " Profiles: RMS over the layers and times every run has, of the value, or of log10 of it (in "
+                  "decades) for a figure drawn log-lin.";
+        md << "\n\n| " << keys << " | wall s | events | collisions | peak MiB | z_cm err (spread) m | v_cm err (spread) m/s | "
+                                   "z_bottom err (spread) m |";
+        for (const auto* fig : profiles) md << ' ' << fig->name << " err (spread)" << (fig->logY ? " dex" : "") << " |";
+        md << " energy dissipated J | cracks |" << (crackDiagram ? " crack height err (spread) m |" : "") << "\n|";
+        for (std::size_t c = 0; c < 9 + profiles.size() + (crackDiagram ? 1 : 0); ++c) md << " --- |";
+        md << '\n';
+        csv << "value,runs,wall_seconds,process_seconds,cpu_seconds,events,collisions,peak_mib,output_mib,"
+               "err_z_cm,spread_z_cm,err_v_cm,spread_v_cm,err_z_bottom,spread_z_bottom";
+        for (const auto* fig : profiles) csv << ",err_" << fig->name << ",spread_" << fig->name << ",bins_" << fig->name;
+        csv << ",dissipated,err_dissipated,spread_dissipated,cracks,err_cracks,spread_cracks,crack_height,err_crack_height,"
+               "spread_crack_height\n";
+
+        pareto.xLabel = "wall time per run (s)";
+        pareto.yLabel = "error / seed spread";
+        std::vector<render::PlotSeries> series(3 + profiles.size() + (crackDiagram ? 1 : 0));
+        series[0].label = "centre-of-mass height";
+        series[1].label = "centre-of-mass velocity";
+        series[2].label = "pile bottom";
+        for (std::size_t f = 0; f < profiles.size(); ++f)
+            series[3 + f].label = profiles[f]->name + (profiles[f]->logY ? " (log)" : "");
+        if (crackDiagram) series.back().label = "crack height";
+        for (auto& s : series) s.markers = true;
+
+        for (std::size_t v = 0; v < count; ++v) {
+            const std::vector<RunResult>& runs = results[v];
+            if (runs.empty()) continue;
+            std::vector<Error> errors{seriesError(runs, ref, &RunResult::zCentre), seriesError(runs, ref, &RunResult::vCentre),
+                                      seriesError(runs, ref, &RunResult::zBottom)};
+            std::vector<std::size_t> bins(profiles.size());
+            for (std::size_t f = 0; f < profiles.size(); ++f)
+                errors.push_back(profileError(runs, ref, f, profiles[f]->logY, bins[f]));
+            const Error dissipated = scalarError(runs, ref, &RunResult::dissipated);
+            const Error cracks = scalarError(runs, ref, &RunResult::cracks);
+            const Error height = scalarError(runs, ref, &RunResult::crackHeight);
+            if (crackDiagram) errors.push_back(height);
+            std::vector<double> diss, heights;
+            for (const RunResult& r : runs) diss.push_back(r.dissipated), heights.push_back(r.crackHeight);
+
+            csv << settings[v].label << ',' << runs.size();
+            for (double x : {meanOf(runs, &RunResult::wallSeconds), meanOf(runs, &RunResult::processSeconds),
+                             meanOf(runs, &RunResult::cpuSeconds), meanOf(runs, &RunResult::events),
+                             meanOf(runs, &RunResult::collisions), meanOf(runs, &RunResult::peakMiB),
+                             meanOf(runs, &RunResult::outputMiB)})
+                csv << ',' << format(x);
+            for (std::size_t e = 0; e < 3; ++e) csv << ',' << format(errors[e].error) << ',' << format(errors[e].spread);
+            for (std::size_t f = 0; f < profiles.size(); ++f)
+                csv << ',' << format(errors[3 + f].error) << ',' << format(errors[3 + f].spread) << ',' << bins[f];
+            for (double x : {mean(diss), dissipated.error, dissipated.spread, meanOf(runs, &RunResult::cracks), cracks.error,
+                             cracks.spread, mean(finite(heights)), height.error, height.spread})
+                csv << ',' << format(x);
+            csv << '\n';
+
+            md << "| " << settings[v].label << (v == static_cast<std::size_t>(o.reference) ? " (ref.)" : "") << " | "
+               << cell(meanOf(runs, &RunResult::wallSeconds)) << " | " << cell(meanOf(runs, &RunResult::events)) << " | "
+               << cell(meanOf(runs, &RunResult::collisions)) << " | " << cell(meanOf(runs, &RunResult::peakMiB)) << " |";
+            for (std::size_t e = 0; e < 3 + profiles.size(); ++e)
+                md << ' ' << cell(errors[e].error) << " (" << cell(errors[e].spread) << ") |";
+            md << ' ' << cell(mean(diss)) << " ± " << cell(spread(diss)) << " | " << cell(meanOf(runs, &RunResult::cracks))
+               << " |";
+            if (crackDiagram) md << ' ' << cell(height.error) << " (" << cell(height.spread) << ") |";
+            md << '\n';
+            for (std::size_t e = 0; e < series.size(); ++e)
+                if (errors[e].spread > 0.0 && std::isfinite(errors[e].error)) {
+                    series[e].x.push_back(meanOf(runs, &RunResult::wallSeconds));
+                    series[e].y.push_back(errors[e].error / errors[e].spread);
+                }
+        }
+        std::erase_if(series, [](const render::PlotSeries& s) { return s.x.empty(); });
+        pareto.logY = wantsLogY(series);
+        if (pareto.logY) pareto.title += " (reference, error 0, not drawn)";
+        pareto.series = std::move(series);
+        pareto.lines.push_back(render::PlotLine{1.0, false, "seed spread", render::Dash::Dashed});
     }
-    for (std::size_t v = 0; v < o.values.size(); ++v) {
-        const std::vector<RunResult>& runs = results[v];
-        if (runs.empty()) continue;
-        std::vector<double> wall, events, colls, peak, bytes, diss, cracks;
-        for (const RunResult& r : runs) {
-            wall.push_back(r.wallSeconds);
-            events.push_back(r.events);
-            colls.push_back(r.collisions);
-            peak.push_back(r.peakMiB);
-            bytes.push_back(r.outputMiB);
-            diss.push_back(r.dissipated);
-            cracks.push_back(r.cracks);
-        }
-        const auto [ez, sz] = seriesError(runs, ref, &RunResult::zCentre);
-        const auto [ev, sv] = seriesError(runs, ref, &RunResult::vCentre);
-        const double ed = std::abs(mean(diss) - mean(refDiss)), sd = spread(refDiss);
-        const double ec = std::abs(mean(cracks) - mean(refCracks)), sc = spread(refCracks);
-        csv << o.values[v] << ',' << runs.size();
-        for (double x : {mean(wall), mean(events), mean(colls), mean(peak), mean(bytes), ez, sz, ev, sv, mean(diss), ed, sd,
-                         mean(cracks), ec, sc})
-            csv << ',' << format(x);
-        csv << '\n';
-        md << "| " << o.values[v] << (v == static_cast<std::size_t>(o.reference) ? " (ref.)" : "") << " | "
-           << format(mean(wall)) << " | " << format(mean(events)) << " | " << format(mean(colls)) << " | "
-           << format(mean(peak)) << " | " << format(ez) << " (" << format(sz) << ") | " << format(ev) << " ("
-           << format(sv) << ") | " << format(mean(diss)) << " ± " << format(spread(diss)) << " | " << format(mean(cracks))
-           << " |\n";
-        if (sz > 0.0) {
-            zSeries.x.push_back(mean(wall));
-            zSeries.y.push_back(ez / sz);
-        }
-        if (sv > 0.0) {
-            vSeries.x.push_back(mean(wall));
-            vSeries.y.push_back(ev / sv);
-        }
-    }
-    pareto.series = {zSeries, vSeries};
-    pareto.lines.push_back(render::PlotLine{1.0, false, "seed spread", render::Dash::Dashed});
-    render::writePlotSvg((out / "pareto.svg").string(), pareto);
-    render::Renderer renderer;
-    render::writePng((out / "pareto.png").string(), renderer.render(render::plotFrame(pareto)));
+    writePlot(out, pareto);
     std::printf("tradeoff: %s/tradeoff.md, tradeoff.csv, pareto.png, pareto.svg\n", out.string().c_str());
     return failures ? 1 : 0;
 }

@@ -98,20 +98,29 @@ int main(int argc, char** argv) {
                     "they have the same size, max <= --max-diff and mean <= --mean-diff.");
 
     app::TradeoffOptions tradeoff;
-    std::string vary;
+    std::vector<std::string> vary;
     CLI::App* tradeoffCmd = cli.add_subcommand(
         "tradeoff", "Measure a speed/accuracy knob: run a scene at several settings over several seeds");
     tradeoffCmd->add_option("SCENE", tradeoff.scenePath, "Scene file (TOML)")->required();
-    tradeoffCmd->add_option("--vary", vary, "KEY=V1,V2,... the scene key and its settings (TOML values)")->required();
+    tradeoffCmd->add_option("--vary", vary,
+                            "KEY=V1,V2,... the scene key and its settings (TOML values); repeat to vary several keys "
+                            "together (zipped), e.g. movie.width and movie.height")
+        ->required()
+        ->allow_extra_args(false);
     tradeoffCmd->add_option("--seeds", tradeoff.seeds, "Seeds to repeat each setting with (default 1,2,3)")->delimiter(',');
     tradeoffCmd->add_option("--reference", tradeoff.reference, "Index of the reference setting in --vary (default 0)");
     tradeoffCmd->add_option("-o,--output", tradeoff.outputDir, "Output folder (default out/tradeoff-KEY)");
     tradeoffCmd->add_option("--set", tradeoff.sets, "Further overrides for every run (repeatable)")->allow_extra_args(false);
-    tradeoffCmd->add_flag("--keep-movies", tradeoff.keepPictures, "Keep the scene's movies and snapshot strips");
-    tradeoffCmd->footer("Cost: wall seconds, events, collisions, peak memory (each run is its own process), output bytes.\n"
-                        "Error: centre-of-mass height and velocity over time, energy dissipated and crack count against\n"
-                        "the reference setting, each beside the reference's seed-to-seed spread. Writes tradeoff.csv,\n"
-                        "tradeoff.md and pareto.png/.svg (cost against error / spread).");
+    tradeoffCmd->add_flag("--keep-movies", tradeoff.keepPictures,
+                          "Keep the scene's movies and snapshot strips (implied when a picture key is varied)");
+    tradeoffCmd->footer("Physics knobs (any --set key). Cost: wall seconds, events, collisions, peak memory (each run is its\n"
+                        "own process), output bytes. Error: centre-of-mass height and velocity and the pile's bottom over\n"
+                        "time, the K(z) and pp(z) profiles of the scene's figures, energy dissipated, crack count and\n"
+                        "heights against the reference setting, each beside the reference's seed-to-seed spread.\n"
+                        "Picture knobs (movie.KEY, movie[i].KEY, snapshots.KEY, snapshots[i].KEY): cost is wall and CPU\n"
+                        "seconds and bytes per picture; error is the PSNR and largest difference of every frame against\n"
+                        "the reference setting's lossless frames of the same seed (runs are bit-identical).\n"
+                        "Writes tradeoff.csv, tradeoff.md and pareto.png/.svg.");
 
     try {
         cli.parse(argc, argv);
@@ -161,20 +170,14 @@ int main(int argc, char** argv) {
         }
         if (*benchCmd) return app::runBench(bench);
         if (*tradeoffCmd) {
-            const auto eq = vary.find('=');
-            if (eq == std::string::npos || eq == 0) throw std::invalid_argument("--vary wants KEY=V1,V2,...");
-            tradeoff.key = vary.substr(0, eq);
-            std::string rest = vary.substr(eq + 1), item;
-            std::istringstream values(rest);
-            while (std::getline(values, item, ',')) tradeoff.values.push_back(item);
-            if (tradeoff.values.empty()) throw std::invalid_argument("--vary: no values after '='");
-            if (tradeoff.reference < 0 || tradeoff.reference >= static_cast<int>(tradeoff.values.size()))
-                throw std::invalid_argument("--reference must index one of the --vary values");
-            // Every setting must make a valid scene before anything runs.
-            for (const std::string& v : tradeoff.values) {
-                std::vector<std::string> all = tradeoff.sets;
-                all.push_back(tradeoff.key + "=" + v);
-                loadScene(tradeoff.scenePath, all);
+            for (const std::string& text : vary) {
+                const auto eq = text.find('=');
+                if (eq == std::string::npos || eq == 0) throw std::invalid_argument("--vary wants KEY=V1,V2,...");
+                app::VariedKey v{text.substr(0, eq), {}};
+                std::istringstream values(text.substr(eq + 1));
+                for (std::string item; std::getline(values, item, ',');) v.values.push_back(item);
+                if (v.values.empty()) throw std::invalid_argument("--vary " + v.key + ": no values after '='");
+                tradeoff.vary.push_back(std::move(v));
             }
             scenePath = tradeoff.scenePath;
             return app::runTradeoff(tradeoff, std::filesystem::read_symlink("/proc/self/exe").string());

@@ -523,6 +523,27 @@ panel_width = 64
 height = 160
 )";
 
+/// K(z) at two times, pp(z) log-lin at one, and the crack diagram.
+const char* kProfileFigures = R"(
+[[figure]]
+name = "energy"
+kind = "profile"
+quantity = "kinetic_energy"
+times = [0.01, 0.02]
+
+[[figure]]
+name = "pressure"
+kind = "profile"
+quantity = "pressure"
+times = [0.02]
+integration_time = 0.005
+log_y = true
+
+[[figure]]
+name = "cracks"
+kind = "crack_diagram"
+)";
+
 } // namespace
 
 TEST_F(RunScene, MovieAndSnapshotStripAreWrittenWithTheRequestedFrames) {
@@ -563,25 +584,7 @@ particles = [150, 151]
 quantities = ["vz", "omega_r", "collisions"]
 sample_interval = 0.002
 free_fall_line = true
-
-[[figure]]
-name = "energy"
-kind = "profile"
-quantity = "kinetic_energy"
-times = [0.01, 0.02]
-
-[[figure]]
-name = "pressure"
-kind = "profile"
-quantity = "pressure"
-times = [0.02]
-integration_time = 0.005
-log_y = true
-
-[[figure]]
-name = "cracks"
-kind = "crack_diagram"
-)";
+)" + std::string(kProfileFigures);
     const app::RunReport report = run(parse(pileScene("[0.01, 0.02]") + figures));
     const std::filesystem::path out = m_dir / "out";
     for (const char* name : {"series", "energy", "pressure", "cracks"})
@@ -612,7 +615,7 @@ kind = "crack_diagram"
 }
 
 TEST_F(Cli, TradeoffTablesCostAndErrorOfEachSetting) {
-    write("pile.toml", pileScene("[]"));
+    write("pile.toml", pileScene("[]") + kProfileFigures);
     const Outcome o = grainreel("tradeoff pile.toml --vary run.tc=0,1e-5 --seeds 1,2 -o trade");
     ASSERT_EQ(o.status, 0) << o.err;
     const Table table = readTable(m_dir / "trade" / "tradeoff.csv");
@@ -622,12 +625,71 @@ TEST_F(Cli, TradeoffTablesCostAndErrorOfEachSetting) {
     EXPECT_GT(table.at(0, "spread_z_cm"), 0.0);  // two seeds differ
     EXPECT_GT(table.at(1, "wall_seconds"), 0.0);
     EXPECT_GT(table.at(1, "peak_mib"), 1.0);
+    EXPECT_EQ(table.at(0, "err_z_bottom"), 0.0);
+    EXPECT_GT(table.at(0, "spread_z_bottom"), 0.0);
+    // The profiles of the scene's figures: compared over their common layers, seeds differ.
+    for (const char* fig : {"energy", "pressure"}) {
+        EXPECT_EQ(table.at(0, std::string("err_") + fig), 0.0) << fig;
+        EXPECT_GT(table.at(0, std::string("spread_") + fig), 0.0) << fig;
+        EXPECT_GT(table.at(1, std::string("bins_") + fig), 2.0) << fig;
+        EXPECT_GT(table.at(1, std::string("err_") + fig), 0.0) << fig;
+    }
+    EXPECT_GE(table.column("crack_height"), 0);
+    EXPECT_GE(table.column("err_cracks"), 0);
     EXPECT_TRUE(std::filesystem::exists(m_dir / "trade" / "pareto.png"));
     EXPECT_TRUE(std::filesystem::exists(m_dir / "trade" / "tradeoff.md"));
     // A setting that is not a valid scene is refused before anything runs.
     const Outcome bad = grainreel("tradeoff pile.toml --vary material.particle.restitution=0.5,2 -o bad");
     EXPECT_EQ(bad.status, 1);
     EXPECT_NE(bad.err.find("restitution"), std::string::npos) << bad.err;
+}
+
+TEST_F(Cli, TradeoffOverAPictureKnobComparesFramesExactly) {
+    // The movie of kPictures, without PNG frames, at crf 0 (reference), 20 and 45; one seed is
+    // enough, since pictures never change the physics.
+    std::string scene = pileScene("[]") + kPictures;
+    scene.replace(scene.find("png_frames = true"), 17, "png_frames = false");
+    write("pile.toml", scene);
+    const Outcome o = grainreel("tradeoff pile.toml --vary movie.crf=0,20,45 --seeds 1 -o crf");
+    ASSERT_EQ(o.status, 0) << o.err;
+    const Table table = readTable(m_dir / "crf" / "tradeoff.csv");
+    ASSERT_EQ(table.rows.size(), 3u);  // one movie; the strip is left out for a movie knob
+    for (std::size_t r = 0; r < 3; ++r) {
+        EXPECT_EQ(table.at(r, "frames"), 11.0);
+        EXPECT_EQ(table.at(r, "err_z_cm"), 0.0);  // the physics is bit-identical
+        EXPECT_GT(table.at(r, "cpu_seconds"), 0.0);
+    }
+    // Against the lossless PNG frames: crf 0 is near-exact, and quality and size fall with crf.
+    EXPECT_GT(table.at(0, "psnr_db"), 45.0);
+    EXPECT_GT(table.at(0, "psnr_db"), table.at(1, "psnr_db"));
+    EXPECT_GT(table.at(1, "psnr_db"), table.at(2, "psnr_db"));
+    EXPECT_GE(table.at(1, "psnr_db"), table.at(1, "worst_frame_psnr_db"));
+    EXPECT_GT(table.at(0, "picture_mib"), table.at(1, "picture_mib"));
+    EXPECT_GT(table.at(1, "picture_mib"), table.at(2, "picture_mib"));
+    EXPECT_TRUE(std::filesystem::exists(m_dir / "crf" / "pareto.png"));
+
+    // A lossless knob: PNG levels of the strip differ in size only.
+    const Outcome png = grainreel("tradeoff pile.toml --vary snapshots.png_compression=0,9 --seeds 1 -o png");
+    ASSERT_EQ(png.status, 0) << png.err;
+    const Table strips = readTable(m_dir / "png" / "tradeoff.csv");
+    ASSERT_EQ(strips.rows.size(), 2u);
+    EXPECT_EQ(strips.at(1, "max_diff"), 0.0);
+    EXPECT_TRUE(std::isinf(strips.at(1, "psnr_db")));
+    EXPECT_LT(strips.at(1, "picture_mib"), strips.at(0, "picture_mib"));
+
+    // Bad picture knobs are refused before anything runs, naming the key and what is allowed.
+    write("bare.toml", pileScene("[]"));
+    const Outcome none = grainreel("tradeoff bare.toml --vary movie.crf=0,20 -o none");
+    EXPECT_EQ(none.status, 1);
+    EXPECT_NE(none.err.find("movie.crf"), std::string::npos) << none.err;
+    EXPECT_NE(none.err.find("no [[movie]]"), std::string::npos) << none.err;
+    const Outcome msaa = grainreel("tradeoff pile.toml --vary movie.msaa=0,3 -o msaa");
+    EXPECT_EQ(msaa.status, 1);
+    EXPECT_NE(msaa.err.find("allowed: 0 or 4"), std::string::npos) << msaa.err;
+    const Outcome aspect = grainreel("tradeoff pile.toml --vary movie.width=121,60 -o aspect");
+    EXPECT_EQ(aspect.status, 1);
+    EXPECT_NE(aspect.err.find("aspect ratio"), std::string::npos) << aspect.err;
+    EXPECT_FALSE(std::filesystem::exists(m_dir / "aspect" / "runs"));
 }
 
 TEST_F(Cli, CompareTellsAShiftedDiscFromItself) {
