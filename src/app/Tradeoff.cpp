@@ -673,7 +673,7 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
                                    "z_bottom err (spread) m |";
         for (const auto* fig : profiles) md << ' ' << fig->name << " err (spread)" << (fig->logY ? " dex" : "") << " |";
         md << " energy dissipated J | cracks |" << (crackDiagram ? " crack height err (spread) m |" : "") << "\n|";
-        for (std::size_t c = 0; c < 9 + profiles.size() + (crackDiagram ? 1 : 0); ++c) md << " --- |";
+        for (std::size_t c = 0; c < 10 + profiles.size() + (crackDiagram ? 1 : 0); ++c) md << " --- |";
         md << '\n';
         csv << "value,runs,wall_seconds,process_seconds,cpu_seconds,events,collisions,peak_mib,output_mib,"
                "err_z_cm,spread_z_cm,err_v_cm,spread_v_cm,err_z_bottom,spread_z_bottom";
