@@ -655,7 +655,8 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
         }
         pareto.xLabel = "output size (MiB)";
         pareto.yLabel = anyFinite ? "PSNR against the lossless reference (dB)" : "CPU time per run (s); every setting exact";
-        if (anyFinite) pareto.title += " (exact settings, ∞ dB, not drawn)";
+        const bool anyExact = std::any_of(points.begin(), points.end(), [](const auto& p) { return std::isinf(std::get<3>(p)); });
+        if (anyFinite && anyExact) pareto.title += " (exact settings, ∞ dB, not drawn)";
     } else {
         // ---- physics knobs: coarse observables against the reference's seed-to-seed spread
         std::vector<const scene::FigureSpec*> profiles;
