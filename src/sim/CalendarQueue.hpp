@@ -9,6 +9,7 @@
 /// Same interface as EventTree; ties are broken by the lower leaf index, so runs are
 /// deterministic and identical to those with EventTree.
 
+#include "sim/HugePages.hpp"
 #include "sim/Vec.hpp"
 
 #include <cmath>
@@ -216,8 +217,8 @@ private:
         std::int32_t prev = -1;
     };
     int m_leafCount = 0;
-    std::vector<Leaf> m_leaves;
-    std::vector<std::int32_t> m_head;
+    LargeVector<Leaf> m_leaves;
+    LargeVector<std::int32_t> m_head;
     std::int32_t m_overflow = -1;
     std::int64_t m_bucketCount = 16;
     double m_width = 1.0;

@@ -237,7 +237,7 @@ void EngineT<Queue>::growCells() {
     const int oldBlock = m_cellBlock;
     m_cellBlock *= 2;
     const std::size_t cells = m_cells.size() / oldBlock;
-    std::vector<std::int32_t> grown(cells * m_cellBlock, 0);
+    LargeVector<std::int32_t> grown(cells * m_cellBlock, 0);
     for (std::size_t c = 0; c < cells; ++c) {
         std::copy_n(&m_cells[c * oldBlock], oldBlock - 1, &grown[c * m_cellBlock]);
         grown[c * m_cellBlock + m_cellBlock - 1] = m_cells[c * oldBlock + oldBlock - 1];
@@ -792,8 +792,8 @@ void EngineT<Queue>::resort() {
     std::vector<std::int32_t> newIndex(m_count);
     for (int k = 0; k < m_count; ++k) newIndex[order[k]] = k;
 
-    std::vector<Body> bodies(m_count);
-    std::vector<Extra> extra(m_count);
+    LargeVector<Body> bodies(m_count);
+    LargeVector<Extra> extra(m_count);
     for (int k = 0; k < m_count; ++k) {
         bodies[k] = m_bodies[order[k]];
         extra[k] = m_extra[order[k]];

@@ -20,6 +20,7 @@
 #include "sim/CalendarQueue.hpp"
 #include "sim/CollisionRule.hpp"
 #include "sim/EventTree.hpp"
+#include "sim/HugePages.hpp"
 #include "sim/Material.hpp"
 #include "sim/Vec.hpp"
 
@@ -268,9 +269,9 @@ private:
     std::array<bool, 4> m_wallRough{};
     bool m_stopRequested = false;
 
-    std::vector<Body> m_bodies;
-    std::vector<Extra> m_extra;
-    std::vector<std::int32_t> m_slot;  ///< input index -> internal index
+    LargeVector<Body> m_bodies;
+    LargeVector<Extra> m_extra;
+    LargeVector<std::int32_t> m_slot;  ///< input index -> internal index
 
     Axis m_axisX, m_axisZ;
     // Cells: fixed-size blocks of m_cellBlock ints, [member 1, ..., member C, count], so a
@@ -278,8 +279,8 @@ private:
     // overflows (small particles, or distant particles hashed together on an open axis).
     static constexpr int kInitialCellBlock = 8;  ///< 7 members: 4 equal discs fit in a cell of side d
     int m_cellBlock = kInitialCellBlock;
-    std::vector<std::int32_t> m_cells;
-    std::vector<std::int32_t> m_placeInCell;         ///< particle -> its place in its cell's block
+    LargeVector<std::int32_t> m_cells;
+    LargeVector<std::int32_t> m_placeInCell;         ///< particle -> its place in its cell's block
     mutable std::vector<std::int32_t> m_candidates;  ///< scratch: the gathered neighbourhood
     mutable std::vector<double> m_scanColumns;       ///< scratch: their flights, in columns
     int m_scanStride = 0;

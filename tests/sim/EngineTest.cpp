@@ -269,3 +269,38 @@ TEST(Engine, SmoothRunsDoNoRotationalWork) {
     run.runUntil(5.0);
     for (int k = 0; k < run.size(); ++k) EXPECT_EQ(run.omega(k), 3.0);
 }
+
+TEST(Engine, CellsOverfullWithSmallDiscsStayExact) {
+    // Cells are sized by the largest diameter: discs a tenth as wide crowd dozens into one cell,
+    // far beyond the cell blocks' initial room, which must grow without losing a member. The
+    // same run with cells so large that blocks overflow from the start must give the same
+    // collisions, and energy is conserved with no overlap.
+    const double box = 12.0;
+    std::vector<ParticleState> ps;
+    for (int k = 0; k < 16; ++k) ps.push_back(disc(1.5 + 3.0 * (k % 4), 1.5 + 3.0 * (k / 4), 0, 0, 1.0, 1.0));
+    for (int row = 0; row < 60; ++row)
+        for (int col = 0; col < 60; ++col) {
+            const double x = 0.1 + 0.2 * col, z = 0.1 + 0.2 * row;
+            bool clear = true;
+            for (int k = 0; k < 16; ++k)
+                clear = clear && (Vec2(x, z) - ps[k].position).norm() > 0.56;
+            if (clear) ps.push_back(disc(x, z, 0, 0, 0.1, 0.01));
+        }
+    ASSERT_GT(ps.size(), 2000u);
+    assignRandomVelocities(ps, 1.0, 5, true);
+    const auto run = [&](double cellSize) {
+        EngineConfig c = periodicBox(box);
+        c.cellSize = cellSize;
+        Engine engine(c, ps, 0.0);
+        const double e0 = engine.energies().total();
+        engine.runUntil(0.5);
+        EXPECT_NEAR(engine.energies().total() / e0, 1.0, 1e-9);
+        EXPECT_LT(engine.currentMaxOverlap(), 1e-9);
+        return std::pair{engine.counters().collisions, engine.states()};
+    };
+    const auto [collisions, states] = run(0.0);
+    const auto [wideCollisions, wideStates] = run(3.0);
+    EXPECT_GT(collisions, 5000u);
+    EXPECT_EQ(collisions, wideCollisions);
+    for (std::size_t k = 0; k < ps.size(); ++k) EXPECT_NEAR((states[k].position - wideStates[k].position).norm(), 0.0, 1e-9);
+}
