@@ -277,7 +277,9 @@ private:
     // Cells: fixed-size blocks of m_cellBlock ints, [member 1, ..., member C, count], so a
     // neighbourhood is gathered without branching on the occupancy. Blocks double when a cell
     // overflows (small particles, or distant particles hashed together on an open axis).
-    static constexpr int kInitialCellBlock = 8;  ///< 7 members: 4 equal discs fit in a cell of side d
+    /// 3 members: at most 3 centres of equal discs fit in a half-open cell of side d (4 only at
+    /// its corners, which belong to other cells).
+    static constexpr int kInitialCellBlock = 4;
     int m_cellBlock = kInitialCellBlock;
     LargeVector<std::int32_t> m_cells;
     LargeVector<std::int32_t> m_placeInCell;         ///< particle -> its place in its cell's block
