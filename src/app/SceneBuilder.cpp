@@ -125,7 +125,6 @@ sim::EngineConfig engineConfig(const SceneSpec& spec, double dmax) {
     c.gravity = sim::Vec2(spec.gravity.gx, spec.gravity.gz);
     c.particleMaterial = material(spec.particleMaterial);
     c.inertiaFactor = spec.particles.inertiaFactor;
-    c.tc = spec.run.tc;
     c.cellSize = spec.engine.cellSize;
     c.resortInterval = spec.engine.resortInterval;
     c.stallRate = spec.run.stallRate;
@@ -133,6 +132,7 @@ sim::EngineConfig engineConfig(const SceneSpec& spec, double dmax) {
     // thermal speed and the speed sqrt(g d) gained falling one diameter.
     const double speed = std::max(spec.relax.meanSpeed, std::sqrt(c.gravity.norm() * dmax));
     c.characteristicTime = speed > 0.0 ? dmax / speed : 0.0;
+    c.tc = spec.run.tc ? *spec.run.tc : scene::kAutoTcPerCharacteristicTime * c.characteristicTime;
     return c;
 }
 

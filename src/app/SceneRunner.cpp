@@ -336,6 +336,7 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     s["events"] = c.events;
     s["collisions"] = c.collisions;
     s["wall_collisions"] = c.wallCollisions;
+    s["tc"] = engine.config().tc;  // the cut-off used, s (run.tc = "auto" resolved)
     s["tc_collisions"] = c.tcCollisions;
     s["stale_events"] = c.staleEvents;
     s["cell_crossings"] = c.cellCrossings;

@@ -1285,7 +1285,27 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
             }
         }
     }
-    spec.run.tc = run.real("tc", 1.0e-5, nonNegative("s")).value;
+    spec.run.tc = std::nullopt;  // "auto"
+    if (const toml::node* tc = run.node("tc")) {
+        const std::string allowed = "\"auto\" or float in [0, inf), unit s";
+        const Location where = run.locationOf("tc");
+        std::optional<double> seconds;
+        if (auto s = tc->as_string()) {
+            if (s->get() != "auto") diag.report(where, "run.tc", "unknown value " + tomlString(s->get()), allowed);
+        } else if (auto f = tc->as_floating_point()) {
+            seconds = f->get();
+        } else if (auto i = tc->as_integer()) {
+            seconds = static_cast<double>(i->get());
+        } else {
+            diag.report(where, "run.tc", "expected a float or \"auto\", got " + describeValue(*tc), allowed);
+        }
+        if (seconds) {
+            if (!(*seconds >= 0.0) || std::isinf(*seconds))
+                diag.report(where, "run.tc", "value " + formatReal(*seconds) + " is out of range", allowed);
+            else
+                spec.run.tc = seconds;
+        }
+    }
     spec.run.sampleInterval = run.real("sample_interval", 1.0e-4, nonNegative("s")).value;
     // With an invalid duration, check dump times only for sign, not against the duration.
     auto dumpTimes = run.realArray("dump_times", {}, duration.ok ? withinRun : nonNegative("s"));
@@ -1543,7 +1563,7 @@ std::string resolvedSceneToml(const SceneSpec& spec) {
     out << "\n[run]\n";
     writeKey(out, "duration", tomlReal(spec.run.duration));
     writeKey(out, "remove_bottom_at", spec.run.removeBottomAt ? tomlReal(*spec.run.removeBottomAt) : "\"never\"");
-    writeKey(out, "tc", tomlReal(spec.run.tc));
+    writeKey(out, "tc", spec.run.tc ? tomlReal(*spec.run.tc) : "\"auto\"");
     writeKey(out, "sample_interval", tomlReal(spec.run.sampleInterval));
     writeKey(out, "dump_times", realList(spec.run.dumpTimes));
     writeKey(out, "stall_rate", tomlReal(spec.run.stallRate));

@@ -83,10 +83,18 @@ struct RelaxSpec {
     friend bool operator==(const RelaxSpec&, const RelaxSpec&) = default;
 };
 
+/// run.tc = "auto": t_c = this times d_max / max(v_mean, sqrt(|g| d_max)). Measured
+/// (docs/tradeoffs.md, "TC cut-off"): in the paper's scenes, where d / v = 0.010 s, t_c = 1e-9 s
+/// leaves every observable within the seed-to-seed spread for the cost of t_c = 0, while
+/// 1e-8 s is already 1.5-1.9 spreads off in scene (a) and 1e-5 s removes the dynamic arch.
+inline constexpr double kAutoTcPerCharacteristicTime = 1.0e-7;
+
 struct RunSpec {
     double duration = 0.1;                ///< simulated time after t = 0
     std::optional<double> removeBottomAt = 0.0; ///< s; empty = the bottom stays
-    double tc = 1.0e-5;                   ///< TC-model cut-off (Luding & McNamara 1998); 0 disables
+    /// TC-model cut-off (Luding & McNamara 1998), s; 0 disables; empty = "auto", which is
+    /// kAutoTcPerCharacteristicTime times the characteristic time d / v (docs/tradeoffs.md).
+    std::optional<double> tc;
     double sampleInterval = 1.0e-4;       ///< timeseries.csv spacing; 0 = no timeseries
     std::vector<double> dumpTimes;        ///< per-particle state dumps (sorted, within [0, duration])
     double stallRate = 1.0e6;             ///< stall when events per particle per characteristic time exceed this

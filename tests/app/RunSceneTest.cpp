@@ -277,6 +277,19 @@ TEST_F(RunScene, ResolvedSceneParsesBackToTheSameScene) {
     EXPECT_EQ(scene::parseSceneText(resolved, spec.sourcePath), spec);
 }
 
+TEST_F(RunScene, AutoTcIsAFixedFractionOfTheCharacteristicTime) {
+    // "auto" scales with d / v, v = max(v_mean, sqrt(g d)); the summary reports the value used,
+    // and the resolved scene keeps "auto", so it reproduces the run at another scale too.
+    const scene::SceneSpec spec = parse(pileScene(), {{"run.tc", "auto"}});
+    run(spec, "auto");
+    const auto summary = nlohmann::json::parse(readText(m_dir / "auto" / "summary.json"));
+    const double expected = scene::kAutoTcPerCharacteristicTime * kDiameter / std::max(kMeanSpeed, std::sqrt(kG * kDiameter));
+    EXPECT_DOUBLE_EQ(summary["tc"].get<double>(), expected);
+    EXPECT_NE(readText(m_dir / "auto" / "scene.resolved.toml").find("tc = \"auto\""), std::string::npos);
+    run(parse(pileScene(), {{"run.tc", "3e-6"}}), "fixed");
+    EXPECT_EQ(nlohmann::json::parse(readText(m_dir / "fixed" / "summary.json"))["tc"].get<double>(), 3e-6);
+}
+
 TEST_F(RunScene, SameSceneAndSeedGiveByteIdenticalOutputs) {
     const scene::SceneSpec spec = parse(pileScene());
     run(spec, "a");

@@ -434,6 +434,23 @@ TEST_F(SceneParser, RemoveBottomAtAcceptsNeverAndChecksTheDuration) {
     EXPECT_TRUE(contains(problems[0], {"run.remove_bottom_at: unknown value \"later\""}));
 }
 
+TEST_F(SceneParser, TcIsAutoByDefaultOrNonNegativeSeconds) {
+    EXPECT_FALSE(parse(std::string(kMinimal)).run.tc);
+    EXPECT_FALSE(parse(std::string(kMinimal) + "[run]\ntc = \"auto\"\n").run.tc);
+    EXPECT_EQ(parse(std::string(kMinimal) + "[run]\ntc = 1e-8\n").run.tc, 1e-8);
+    EXPECT_EQ(parse(std::string(kMinimal) + "[run]\ntc = 0\n").run.tc, 0.0);
+    EXPECT_EQ(parse(std::string(kMinimal), {{"run.tc", "auto"}}).run.tc, std::nullopt);
+    auto problems = problemsOf(std::string(kMinimal) + "[run]\ntc = -1e-9\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"scene.toml:", "run.tc: value -1e-09 is out of range", "\"auto\" or float in [0, inf)"}));
+    problems = problemsOf(std::string(kMinimal) + "[run]\ntc = \"small\"\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"run.tc: unknown value \"small\""}));
+    problems = problemsOf(std::string(kMinimal) + "[run]\ntc = [1]\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {"run.tc: expected a float or \"auto\""}));
+}
+
 TEST_F(SceneParser, WithoutABottomWallTheBottomIsNeverRemoved) {
     const std::string noBottom = std::string(kMinimal) + "[container]\nwalls = [\"left\", \"right\"]\n";
     EXPECT_FALSE(parse(noBottom).run.removeBottomAt);
