@@ -29,7 +29,7 @@ public:
         while (m_bucketCount < 2 * static_cast<std::int64_t>(leafCount)) m_bucketCount <<= 1;
         m_head.assign(m_bucketCount, -1);
         m_overflow = -1;
-        m_width = 1.0;
+        setWidth(1.0);
         rebuild(0.0);
     }
 
@@ -64,7 +64,7 @@ public:
         // Start with about one event per bucket: the mean look-ahead spread over the events.
         if (finite > 1) {
             const double spread = (sum / finite - earliest) / finite * 2.0;
-            if (spread > 0.0 && std::isfinite(spread)) m_width = spread;
+            if (spread > 0.0 && std::isfinite(spread)) setWidth(spread);
         }
         rebuild(std::isfinite(earliest) ? earliest : 0.0);
     }
@@ -93,7 +93,7 @@ private:
             l.slot = kNone;
             return;
         }
-        const double rel = (t - m_origin) / m_width;
+        const double rel = (t - m_origin) * m_inverseWidth;
         std::int32_t* head;
         if (rel >= static_cast<double>(m_windowEnd)) {
             l.slot = kOverflow;
@@ -124,6 +124,11 @@ private:
         l.slot = kNone;
     }
 
+    void setWidth(double width) {
+        m_width = width;
+        m_inverseWidth = 1.0 / width;
+    }
+
     void rebuild(double origin) {
         m_origin = origin;
         m_current = 0;
@@ -141,7 +146,7 @@ private:
         m_windowEnd += m_bucketCount;
         for (std::int32_t i = m_overflow, next; i >= 0; i = next) {
             next = m_leaves[i].next;
-            if ((m_leaves[i].time - m_origin) / m_width < static_cast<double>(m_windowEnd)) {
+            if ((m_leaves[i].time - m_origin) * m_inverseWidth < static_cast<double>(m_windowEnd)) {
                 unlink(i);
                 link(i);
             }
@@ -158,7 +163,7 @@ private:
         m_searches = m_scanned = m_empty = 0;
         if (factor == 1.0) return;
         const double origin = m_origin + static_cast<double>(m_current) * m_width;
-        m_width *= factor;
+        setWidth(m_width * factor);
         rebuild(origin);
     }
 
@@ -177,7 +182,7 @@ private:
                 double earliest = kInfinity;
                 for (std::int32_t i = m_overflow; i >= 0; i = m_leaves[i].next)
                     earliest = std::min(earliest, m_leaves[i].time);
-                const auto bucket = static_cast<std::int64_t>((earliest - m_origin) / m_width);
+                const auto bucket = static_cast<std::int64_t>((earliest - m_origin) * m_inverseWidth);
                 if (bucket > m_current + 4 * m_bucketCount) {
                     rebuild(earliest);  // far ahead: restart the calendar there
                     continue;
@@ -222,6 +227,7 @@ private:
     std::int32_t m_overflow = -1;
     std::int64_t m_bucketCount = 16;
     double m_width = 1.0;
+    double m_inverseWidth = 1.0;  ///< 1 / m_width: filing an event multiplies (measured faster)
     double m_origin = 0.0;
     std::int64_t m_current = 0;    ///< absolute number of the bucket being searched
     std::int64_t m_windowEnd = 0;  ///< first absolute bucket beyond the window

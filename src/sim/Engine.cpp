@@ -426,10 +426,10 @@ void EngineT<Queue>::predict(int i, bool updateTree) {
     // Walls: gap c + b dt + a dt^2 between the particle's surface and the wall plane.
     const Boundaries& box = m_config.boundaries;
     const auto consider = [&](double dt, std::int32_t code) {
-        if (now + dt < best) {
-            best = now + dt;
-            event = code;
-        }
+        const double t = now + dt;
+        const bool take = t < best;  // a coin toss for the crossings: no branch
+        best = select(take, t, best);
+        event = take ? code : event;
     };
     if (box.walls[0].present) consider(gapClosingTime(a.r.x() - a.radius, a.v.x(), 0.5 * g.x()), wallCode(Side::Left));
     if (box.walls[1].present)
@@ -443,9 +443,12 @@ void EngineT<Queue>::predict(int i, bool updateTree) {
     const double xl = m_axisX.origin + ax.cellX * m_axisX.cell, xr = xl + m_axisX.cell;
     const double zl = m_axisZ.origin + ax.cellZ * m_axisZ.cell, zr = zl + m_axisZ.cell;
     const auto crossing = [&](double lo, double hi, double x, double v, double ga, std::int32_t down) {
-        if (ga == 0.0) {  // straight flight: only the boundary ahead can be reached
-            if (v < 0.0) consider(std::max(x - lo, 0.0) / -v, down);
-            else if (v > 0.0) consider(std::max(hi - x, 0.0) / v, down - 1);
+        if (ga == 0.0) {
+            // Straight flight: only the boundary ahead can be reached. Selected, not branched
+            // on (the sign of v is a coin toss); v = 0 gives inf or NaN, which consider skips.
+            const bool back = v < 0.0;
+            const double ahead = select(back, std::max(x - lo, 0.0), std::max(hi - x, 0.0));
+            consider(ahead / std::abs(v), back ? down : down - 1);
             return;
         }
         consider(gapClosingTime(std::max(x - lo, 0.0), v, 0.5 * ga), down);
