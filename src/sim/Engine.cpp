@@ -692,31 +692,7 @@ RunStatus EngineT<Queue>::runUntil(double endTime) {
         if (i == scheduleLeaf) {
             runScheduled();
         } else {
-            const std::int32_t e = m_bodies[i].event;
-            if (e >= 0) {
-                // The collision needs both particles' masses and spins: start those misses
-                // while the partner's event is checked (measured: 3% at N = 10^4).
-                __builtin_prefetch(&m_extra[i]);
-                __builtin_prefetch(&m_extra[e]);
-                const Body& partner = m_bodies[e];
-                if (partner.event == i && partner.eventTime == t) {
-                    collidePair(i, e);
-                    predict(i);
-                    predict(e);
-                } else {
-                    ++m_counters.staleEvents;
-                    predict(i);
-                }
-            } else if (isCrossCode(e)) {
-                crossCell(i, kCrossEvent - e);
-                predict(i);
-            } else if (isWallCode(e)) {
-                collideWall(i, static_cast<Side>(kWallEvent - e));
-                predict(i);
-            } else {
-                // kNoEvent at a finite time cannot happen; re-predict defensively.
-                predict(i);
-            }
+            processEvent(i);
             if (m_config.resortInterval > 0.0 &&
                 m_counters.collisions - m_collisionsAtResort >
                     static_cast<std::uint64_t>(m_config.resortInterval * m_count))
@@ -727,6 +703,36 @@ RunStatus EngineT<Queue>::runUntil(double endTime) {
     }
     m_now = std::max(m_now, endTime);
     return RunStatus::Completed;
+}
+
+template <class Queue>
+int EngineT<Queue>::processEvent(int i) {
+    const std::int32_t e = m_bodies[i].event;
+    if (e >= 0) {
+        // The collision needs both particles' masses and spins: start those misses while the
+        // partner's event is checked (measured: 3% at N = 10^4).
+        __builtin_prefetch(&m_extra[i]);
+        __builtin_prefetch(&m_extra[e]);
+        const Body& partner = m_bodies[e];
+        if (partner.event == i && partner.eventTime == m_now) {
+            collidePair(i, e);
+            predict(i);
+            predict(e);
+            return e;
+        }
+        ++m_counters.staleEvents;
+        predict(i);
+    } else if (isCrossCode(e)) {
+        crossCell(i, kCrossEvent - e);
+        predict(i);
+    } else if (isWallCode(e)) {
+        collideWall(i, static_cast<Side>(kWallEvent - e));
+        predict(i);
+    } else {
+        // kNoEvent at a finite time cannot happen; re-predict defensively.
+        predict(i);
+    }
+    return -1;
 }
 
 template <class Queue>
@@ -749,26 +755,8 @@ bool EngineT<Queue>::checkStall() {
         if (i < 0 || i == m_count || !std::isfinite(m_queue.minTime())) break;
         m_now = m_queue.minTime();
         ++m_counters.events;
-        const std::int32_t e = m_bodies[i].event;
         ++participation[m_extra[i].input];
-        if (e >= 0) {
-            if (m_bodies[e].event == i && m_bodies[e].eventTime == m_now) {
-                ++participation[m_extra[e].input];
-                collidePair(i, e);
-                predict(i);
-                predict(e);
-            } else {
-                predict(i);
-            }
-        } else if (isCrossCode(e)) {
-            crossCell(i, kCrossEvent - e);
-            predict(i);
-        } else if (isWallCode(e)) {
-            collideWall(i, static_cast<Side>(kWallEvent - e));
-            predict(i);
-        } else {
-            predict(i);
-        }
+        if (const int partner = processEvent(i); partner >= 0) ++participation[m_extra[partner].input];
     }
     std::vector<std::pair<std::uint64_t, int>> ranked;
     for (const auto& [particle, count] : participation) ranked.emplace_back(count, particle);

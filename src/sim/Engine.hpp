@@ -255,6 +255,9 @@ private:
     void collideWall(int i, Side side);
     void crossCell(int i, int direction);
     void runScheduled();
+    /// Carries out particle i's predicted event at now(); returns the partner of a collision,
+    /// or -1 (a wall, a cell crossing, a stale prediction).
+    int processEvent(int i);
     void resort();
     void updateRoughness();
     bool checkStall();
