@@ -525,6 +525,8 @@ struct LegendEntry {
 
 double markerRadius(double width) { return std::max(2.0, 1.3 * width); }
 
+} // namespace
+
 /// Pixel box of a one-line text anchored at `at` (as the renderer places it).
 PixelBox textBox(const std::string& text, Point at, int size, Anchor anchor) {
     const double w = textWidth(text, size), h = textHeight(size);
@@ -542,6 +544,8 @@ PixelBox textBox(const std::string& text, Point at, int size, Anchor anchor) {
     }
     return {left, top, left + w, top + h};
 }
+
+namespace {
 
 /// Pixel centre of the pixel holding v: crisp 1 px lines.
 double snap(double v) { return std::floor(v) + 0.5; }
@@ -854,6 +858,43 @@ PlotLayout layoutPlot(const PlotSpec& spec) {
         holes.push_back(grown(b, clearance));
     }
 
+    // Point labels beside their points: right, left, above or below, whichever fits inside the
+    // axes, clears the legend and the labels placed so far, and hides least of the data. They
+    // do not cut the data away (unlike the legend): they are small and sit beside it.
+    std::vector<PixelBox> taken = holes;
+    for (std::size_t i = 0; i < spec.series.size(); ++i) {
+        const PlotSeries& s = spec.series[i];
+        const Rgba colour = s.colour.value_or(defaultStyle(i).colour);
+        const double reach = markerRadius(s.width) + 0.25 * fs;
+        for (std::size_t k = 0; k < std::min(s.pointLabels.size(), s.x.size()); ++k) {
+            const std::string label = sanitizeText(s.pointLabels[k]);
+            const Point q = toPixel(s.x[k], s.y[k]);
+            if (label.empty() || !finitePoint(q) || !box.contains(q)) continue;
+            const std::pair<Point, Anchor> candidates[] = {{{q.x + reach, q.y}, Anchor::CentreLeft},
+                                                           {{q.x - reach, q.y}, Anchor::CentreRight},
+                                                           {{q.x, q.y - reach}, Anchor::BottomCentre},
+                                                           {{q.x, q.y + reach}, Anchor::TopCentre}};
+            std::size_t best = std::numeric_limits<std::size_t>::max();
+            std::optional<std::pair<Point, Anchor>> chosen;
+            for (const auto& [at, anchor] : candidates) {
+                const PixelBox b = textBox(label, at, lineLabelSize, anchor);
+                if (b.left < box.left + 1.0 || b.right > box.right - 1.0 || b.top < box.top + 1.0 ||
+                    b.bottom > box.bottom - 1.0)
+                    continue;
+                const PixelBox g = grown(b, clearance);
+                if (std::any_of(taken.begin(), taken.end(), [&](const PixelBox& h) {
+                        return g.left < h.right && h.left < g.right && g.top < h.bottom && h.top < g.bottom;
+                    }))
+                    continue;
+                const std::size_t n = covered(samples, g);
+                if (n < best) best = n, chosen = std::pair{at, anchor};
+            }
+            if (!chosen) continue;
+            out.texts.push_back({PlotText::Role::PointLabel, label, chosen->first, lineLabelSize, chosen->second, colour});
+            taken.push_back(grown(textBox(label, chosen->first, lineLabelSize, chosen->second), clearance));
+        }
+    }
+
     // Clipped strokes (reference lines, segments, series) and markers.
     for (const Path& p : paths) {
         for (Run& run : clipPolyline(p.points, box, holes))
@@ -1018,6 +1059,7 @@ const char* roleName(PlotText::Role role) {
     case PlotText::Role::YTick: return "y-tick";
     case PlotText::Role::Legend: return "legend";
     case PlotText::Role::LineLabel: return "line-label";
+    case PlotText::Role::PointLabel: return "point-label";
     }
     return "text";
 }

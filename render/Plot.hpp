@@ -32,6 +32,10 @@ struct PlotSeries {
     std::optional<Dash> dash{};    ///< unset: solid, dashed, dotted, dash-dot by series index
     double width = 1.5;            ///< pixels
     bool markers = false;          ///< a filled dot at every point inside the axes
+    /// Optional text beside each point (empty: none), e.g. the setting a point stands for in a
+    /// cost-against-error plot. Placed on the side of the point that hides least of the data
+    /// and clears the legend and the other labels; a label that fits nowhere is left out.
+    std::vector<std::string> pointLabels{};
 };
 
 /// A reference line across the whole axes box: a horizontal zero line, a vertical marker (the
@@ -136,7 +140,7 @@ struct PlotMarker {
 };
 
 struct PlotText {
-    enum class Role { Title, XLabel, YLabel, XTick, YTick, Legend, LineLabel };
+    enum class Role { Title, XLabel, YLabel, XTick, YTick, Legend, LineLabel, PointLabel };
     Role role = Role::XTick;
     std::string text;               ///< UTF-8, one line
     Point at;                       ///< pixels from the top-left corner
@@ -164,6 +168,9 @@ struct PlotLayout {
     std::vector<PlotMarker> markers;
     std::vector<PlotText> texts;
 };
+
+/// Pixel box of a one-line text of `size` px anchored at `at`, as the renderer places it.
+PixelBox textBox(const std::string& text, Point at, int size, Anchor anchor);
 
 /// Lays the plot out. Throws std::invalid_argument for a bad spec: a size outside 64..16384 or
 /// too small for its labels, min >= max, non-finite limits, x and y of different lengths

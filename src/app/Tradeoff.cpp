@@ -22,6 +22,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <numeric>
 #include <optional>
 #include <regex>
 #include <set>
@@ -349,6 +350,21 @@ Error scalarError(const std::vector<RunResult>& runs, const std::vector<RunResul
     return {std::abs(mean(a) - mean(b)), spread(b)};
 }
 
+/// The series with its points (and their labels) in the order of x, so that its line joins
+/// neighbouring costs.
+render::PlotSeries sortedByX(const render::PlotSeries& s) {
+    std::vector<std::size_t> order(s.x.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::stable_sort(order.begin(), order.end(), [&s](std::size_t a, std::size_t b) { return s.x[a] < s.x[b]; });
+    render::PlotSeries sorted = s;
+    for (std::size_t k = 0; k < order.size(); ++k) {
+        sorted.x[k] = s.x[order[k]];
+        sorted.y[k] = s.y[order[k]];
+        if (order[k] < s.pointLabels.size() && k < sorted.pointLabels.size()) sorted.pointLabels[k] = s.pointLabels[order[k]];
+    }
+    return sorted;
+}
+
 std::string format(double x) {
     if (std::isnan(x)) return "nan";
     if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
@@ -643,16 +659,9 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
             if (anyFinite && !std::isfinite(psnr)) continue;
             s.x.push_back(mib);
             s.y.push_back(anyFinite ? psnr : cpu);
+            s.pointLabels.push_back(settings[v].label);
         }
-        for (auto& [name, s] : series) {
-            // In the order of the x values, so that the line joins neighbours.
-            std::vector<std::size_t> order(s.x.size());
-            for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
-            std::sort(order.begin(), order.end(), [&s](std::size_t a, std::size_t b) { return s.x[a] < s.x[b]; });
-            render::PlotSeries sorted = s;
-            for (std::size_t k = 0; k < order.size(); ++k) sorted.x[k] = s.x[order[k]], sorted.y[k] = s.y[order[k]];
-            pareto.series.push_back(std::move(sorted));
-        }
+        for (auto& [name, s] : series) pareto.series.push_back(sortedByX(s));
         pareto.xLabel = "output size (MiB)";
         pareto.yLabel = anyFinite ? "PSNR against the lossless reference (dB)" : "CPU time per run (s); every setting exact";
         const bool anyExact = std::any_of(points.begin(), points.end(), [](const auto& p) { return std::isinf(std::get<3>(p)); });
@@ -682,8 +691,12 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
         csv << ",dissipated,err_dissipated,spread_dissipated,cracks,err_cracks,spread_cracks,crack_height,err_crack_height,"
                "spread_crack_height\n";
 
-        pareto.xLabel = "wall time per run (s)";
+        // Cost as events, not seconds: events are exact and repeatable, while wall times on a
+        // shared machine vary by more than the settings differ (the table has both).
+        pareto.xLabel = "events per run after t = 0";
         pareto.yLabel = "error / seed spread";
+        // Dear and inaccurate is the corner a trade rarely reaches.
+        pareto.legendPosition = render::LegendPosition::TopRight;
         std::vector<render::PlotSeries> series(3 + profiles.size() + (crackDiagram ? 1 : 0));
         series[0].label = "centre-of-mass height";
         series[1].label = "centre-of-mass velocity";
@@ -733,11 +746,14 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
             md << '\n';
             for (std::size_t e = 0; e < series.size(); ++e)
                 if (errors[e].spread > 0.0 && std::isfinite(errors[e].error)) {
-                    series[e].x.push_back(meanOf(runs, &RunResult::wallSeconds));
+                    series[e].x.push_back(meanOf(runs, &RunResult::events));
                     series[e].y.push_back(errors[e].error / errors[e].spread);
+                    series[e].pointLabels.push_back(e == 0 ? settings[v].label : std::string());
                 }
         }
         std::erase_if(series, [](const render::PlotSeries& s) { return s.x.empty(); });
+        // Each curve runs from the cheapest setting to the dearest; the first names them.
+        for (render::PlotSeries& s : series) s = sortedByX(s);
         pareto.logY = wantsLogY(series);
         if (pareto.logY) pareto.title += " (reference, error 0, not drawn)";
         pareto.series = std::move(series);

@@ -462,6 +462,40 @@ TEST(PlotLayoutTest, LegendTakesTheCornerWithLeastData) {
     EXPECT_FALSE(layoutPlot(spec).legend);
 }
 
+TEST(PlotLayoutTest, PointLabelsSitBesideTheirPointsWithoutOverlapping) {
+    PlotSpec spec;
+    spec.width = 400;
+    spec.height = 300;
+    PlotSeries s{"cost"};
+    s.markers = true;
+    s.x = {1.0, 2.0, 2.05, 3.0};
+    s.y = {4.0, 2.0, 2.0, 1.0};
+    s.pointLabels = {"1e-9", "1e-8", "1e-7", ""};
+    spec.series = {s};
+    spec.xMin = 0.0, spec.xMax = 4.0, spec.yMin = 0.0, spec.yMax = 5.0;  // no point in a corner
+    const PlotLayout layout = layoutPlot(spec);
+    std::vector<const PlotText*> labels;
+    for (const PlotText& t : layout.texts)
+        if (t.role == PlotText::Role::PointLabel) labels.push_back(&t);
+    // The empty label gives none; the two points almost on top of each other both get theirs,
+    // on different sides, so no two label boxes overlap.
+    ASSERT_EQ(labels.size(), 3u);
+    std::vector<PixelBox> boxes;
+    for (const PlotText* t : labels) {
+        const PixelBox b = textBox(t->text, t->at, t->size, t->anchor);
+        EXPECT_GE(b.left, layout.axes.left);
+        EXPECT_LE(b.right, layout.axes.right);
+        for (const PixelBox& o : boxes)
+            EXPECT_FALSE(b.left < o.right && o.left < b.right && b.top < o.bottom && o.top < b.bottom) << t->text;
+        boxes.push_back(b);
+    }
+    // Each label is within a few pixels of its point.
+    const double sx = (layout.axes.right - layout.axes.left) / (layout.x.max - layout.x.min);
+    const double px = layout.axes.left + (1.0 - layout.x.min) * sx;
+    EXPECT_NEAR(labels[0]->at.x, px, 20.0);
+    EXPECT_EQ(labels[0]->text, "1e-9");
+}
+
 TEST(PlotLayoutTest, DefaultStylesReadInBlackAndWhite) {
     PlotSpec spec;
     for (int i = 0; i < 5; ++i) spec.series.push_back({"s" + std::to_string(i), {0, 1}, {double(i), i + 1.0}});
