@@ -20,6 +20,9 @@ constexpr Rgba kPlainGrey{150, 150, 150, 255};
 constexpr Rgba kNoSpin{255, 255, 255, 255};  // omega == 0: never touched by a rough contact
 constexpr double kWallWidthPixels = 2.0;  // at the default picture height (PanelInputs::pixelScale)
 constexpr double kMarginPixels = 24.0;    // room for the time stamp, at the default height
+constexpr double kOutlineWidthPixels = 1.0;      // disc outlines, at the default height
+constexpr double kOutlineMinRadiusPixels = 3.0;  // outlines only on discs this big, at the default height
+constexpr double kArrowWidthPixels = 1.5;        // velocity-change arrows (Fig. 7(b)), at the default height
 // The heights the pixel sizes above are for: a 1080-pixel movie and a 900-pixel strip (the
 // schema's first defaults); other heights scale them.
 constexpr int kMovieHeightPixels = 1080, kStripHeightPixels = 900;
@@ -124,10 +127,12 @@ void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& 
     const Colouring colouring(in);
 
     const auto point = [xOffset](const sim::Vec2& r) { return render::Point{r.x() + xOffset, r.y()}; };
-    // Outlines only where discs are big enough on screen for one to read as an edge.
+    // Outlines only where discs are big enough on screen for one to read as an edge: a radius
+    // of 3 pixels at the default height, so that a picture at another height is the same
+    // picture sampled finer or coarser (with or without outlines at every size).
     double dmax = 0.0;
     for (int k = 0; k < e.size(); ++k) dmax = std::max(dmax, e.diameter(k));
-    const bool outlines = 0.5 * dmax * px.scale >= 3.0;
+    const bool outlines = 0.5 * dmax * px.scale >= kOutlineMinRadiusPixels * in.pixelScale;
 
     const auto inView = [&view](const sim::Vec2& r, double radius) {
         return r.x() + radius >= view.left && r.x() - radius <= view.right && r.y() + radius >= view.bottom &&
@@ -142,7 +147,7 @@ void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& 
             render::Disc disc{point(r), radius, colouring.of(in, k)};
             if (outlines || style.colour == ColourMode::Dv) {
                 disc.outline = kOutline;
-                disc.outlineWidth = 1.0;
+                disc.outlineWidth = kOutlineWidthPixels * in.pixelScale;
             }
             frame.discs.push_back(disc);
         }
@@ -159,7 +164,8 @@ void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& 
                 if (dv[k].squaredNorm() == 0.0) continue;
                 const sim::Vec2 r = e.position(k);
                 if (!inView(r, 0.5 * e.diameter(k))) continue;
-                frame.segments.push_back(render::Segment{point(r), point(r + scale * dv[k]), 1.5, kBlack, true});
+                frame.segments.push_back(
+                    render::Segment{point(r), point(r + scale * dv[k]), kArrowWidthPixels * in.pixelScale, kBlack, true});
             }
         }
     } else {
