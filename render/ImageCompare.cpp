@@ -76,13 +76,17 @@ double psnr(double meanSquaredError) {
     return 10.0 * std::log10(255.0 * 255.0 / meanSquaredError);
 }
 
-Image cropImage(const Image& image, int width, int height) {
-    if (width > image.width || height > image.height || width < 0 || height < 0)
+Image cropImage(const Image& image, int width, int height) { return cropImage(image, 0, 0, width, height); }
+
+Image cropImage(const Image& image, int left, int top, int width, int height) {
+    if (left < 0 || top < 0 || width < 0 || height < 0 || left + width > image.width || top + height > image.height ||
+        !consistent(image))
         throw std::invalid_argument("cropImage: cannot crop " + sizeText(image) + " to " + std::to_string(width) +
-                                    "x" + std::to_string(height));
+                                    "x" + std::to_string(height) + " at (" + std::to_string(left) + ", " +
+                                    std::to_string(top) + ")");
     Image out(width, height);
     for (int y = 0; y < height; ++y)
-        std::copy_n(&image.pixels[4 * std::size_t(y) * image.width], 4 * std::size_t(width),
+        std::copy_n(&image.pixels[4 * (std::size_t(y + top) * image.width + left)], 4 * std::size_t(width),
                     &out.pixels[4 * std::size_t(y) * width]);
     return out;
 }

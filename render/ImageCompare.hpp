@@ -42,6 +42,10 @@ double psnr(double meanSquaredError);
 /// Throws std::invalid_argument when that is larger than the image.
 Image cropImage(const Image& image, int width, int height);
 
+/// The rectangle of an image from (left, top), width x height. Throws std::invalid_argument
+/// when it does not lie inside the image.
+Image cropImage(const Image& image, int left, int top, int width, int height);
+
 /// The image resampled to width x height by area averaging: each output pixel is the mean of
 /// the input over its footprint, partly covered input pixels weighted by the part covered (a
 /// box filter; exact for integer factors, e.g. 2x2 blocks averaged). For comparing a picture

@@ -1,6 +1,7 @@
 #include "app/Pictures.hpp"
 
 #include "render/ColorMap.hpp"
+#include "render/Renderer.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -224,14 +225,24 @@ void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& 
 
 double pixelScaleOf(int height, int defaultHeight) { return double(height) / double(defaultHeight); }
 
-render::Frame movieFrame(const scene::MovieSpec& movie, const PanelInputs& in, const render::Rect& view) {
+render::Frame movieLayout(const scene::MovieSpec& movie, const render::Rect& view) {
     render::Frame frame;
     frame.width = movie.width;
     frame.height = movie.height;
     frame.view = view;
+    frame.margin = kMarginPixels * pixelScaleOf(movie.height, kMovieHeightPixels);  // room for the time stamp
+    return frame;
+}
+
+double movieViewTopPixels(const scene::MovieSpec& movie, const render::Rect& view) {
+    const render::Frame layout = movieLayout(movie, view);
+    return render::pixelFromWorld(layout).apply({view.left, view.top}).y;
+}
+
+render::Frame movieFrame(const scene::MovieSpec& movie, const PanelInputs& in, const render::Rect& view) {
+    render::Frame frame = movieLayout(movie, view);
     PanelInputs scaled = in;
     scaled.pixelScale = pixelScaleOf(movie.height, kMovieHeightPixels);
-    frame.margin = kMarginPixels * scaled.pixelScale;  // room for the time stamp above the view
     drawPanel(frame, scaled, view, 0.0);
     return frame;
 }

@@ -51,6 +51,13 @@ render::Rect pictureView(const scene::PictureStyle& style, const sim::Engine& en
 /// Draws one panel's particles, walls and time label into frame, shifted by xOffset (world).
 void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& view, double xOffset);
 
+/// A movie frame without contents: its size, view and margins.
+render::Frame movieLayout(const scene::MovieSpec& movie, const render::Rect& view);
+
+/// The pixel row (from the top, fractional) of the top of a movie's view: the time stamp is
+/// drawn above it, in the margin, and nothing else is but the walls' round ends.
+double movieViewTopPixels(const scene::MovieSpec& movie, const render::Rect& view);
+
 /// One frame of a movie: width x height pixels showing view.
 render::Frame movieFrame(const scene::MovieSpec& movie, const PanelInputs& in, const render::Rect& view);
 

@@ -133,6 +133,15 @@ public:
     }
     const std::vector<std::string>& outputs() const { return m_outputs; }
     long framesRendered() const { return m_rendered; }
+    /// Per movie: the pixel row of the top of its view (the time stamp lies above it), for
+    /// comparisons that leave the text out (grainreel tradeoff across resolutions).
+    nlohmann::ordered_json movieLayouts() const {
+        nlohmann::ordered_json all = nlohmann::ordered_json::object();
+        for (const MovieRequest& m : m_movieRequests)
+            all[m.spec->name] = {{"width", m.spec->width}, {"height", m.spec->height},
+                                 {"view_top_px", movieViewTopPixels(*m.spec, m.view)}};
+        return all;
+    }
 
 private:
     static constexpr double kTrajectoryInterval = 2.5e-4;  // s; smooth at the paper's speeds (< 1 m/s: < d/4 per step)
@@ -373,6 +382,7 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     figures.finish(options.glBackend);
     for (const std::string& name : figures.outputs()) s["outputs"].push_back(name);
     s["frames_rendered"] = pictures.framesRendered();
+    s["movies"] = pictures.movieLayouts();
     out.open("summary.json") << s.dump(2) << '\n';
     out.commit();
     return report;

@@ -384,23 +384,61 @@ void writePlot(const fs::path& out, render::PlotSpec& plot) {
 
 // --------------------------------------------------------------------------- picture errors
 
+/// The error of a picture over frames.
+struct FrameErrors {
+    render::PixelError error;              ///< over all frames
+    double worstFramePsnr = std::numeric_limits<double>::infinity();
+    void add(const render::PixelError& e) {
+        error += e;
+        worstFramePsnr = std::min(worstFramePsnr, render::psnr(e.meanSquared()));
+    }
+};
+
 /// One picture output of one run, against the lossless reference of the same seed.
 struct PictureResult {
     double mib = 0.0;
     render::PixelError error;              ///< over all frames
     double worstFramePsnr = std::numeric_limits<double>::infinity();
     long frames = 0;
+    /// Movies: the same below the time stamp (the rows under the view's top), whose hinted
+    /// glyphs on whole pixels cannot be one picture at every size (docs/tradeoffs.md).
+    FrameErrors belowStamp;
+    /// Movies across resolutions: the setting's own PNG frames (lossless) against the
+    /// reference's, below the time stamp: the resolution's loss without the encoder's.
+    FrameErrors lossless;
+    long losslessFrames = 0;
     std::string problem;                   ///< why it could not be compared (empty: it was)
 };
 
+/// The pixel row of the top of each movie's view in a run (summary.json "movies"), 0 where the
+/// run does not say.
+std::map<std::string, double> viewTops(const fs::path& dir) {
+    std::map<std::string, double> tops;
+    std::ifstream file(dir / "summary.json");
+    if (!file) return tops;
+    const nlohmann::json summary = nlohmann::json::parse(file);
+    if (summary.contains("movies"))
+        for (const auto& [name, m] : summary["movies"].items()) tops[name] = m.value("view_top_px", 0.0);
+    return tops;
+}
+
 /// Compares one picture with its reference, on the smaller of the two grids: the larger is
-/// resampled to it by area averaging (render::resampleArea).
-void compareFrame(const render::Image& image, const render::Image& reference, PictureResult& r) {
+/// resampled to it by area averaging (render::resampleArea). With stampRows (the pixel rows of
+/// each image above which the time stamp lies; negative: none) also below the stamp: on the
+/// smaller grid, every row that overlaps the stamp rows of either image (and the pixel below,
+/// for the baseline's rounding) is left out.
+render::PixelError compareFrame(const render::Image& image, const render::Image& reference, double stampRows,
+                                double referenceStampRows, FrameErrors& all, FrameErrors* below) {
     const int w = std::min(image.width, reference.width), h = std::min(image.height, reference.height);
-    const render::PixelError e = render::pixelError(render::resampleArea(image, w, h), render::resampleArea(reference, w, h));
-    r.error += e;
-    r.worstFramePsnr = std::min(r.worstFramePsnr, render::psnr(e.meanSquared()));
-    ++r.frames;
+    const render::Image a = render::resampleArea(image, w, h), b = render::resampleArea(reference, w, h);
+    const render::PixelError e = render::pixelError(a, b);
+    all.add(e);
+    if (below && stampRows >= 0.0 && referenceStampRows >= 0.0) {
+        const double rows = std::max((stampRows + 1.0) * h / image.height, (referenceStampRows + 1.0) * h / reference.height);
+        const int skip = std::clamp(int(std::ceil(rows - 1e-9)), 0, h);
+        below->add(render::pixelError(render::cropImage(a, 0, skip, w, h - skip), render::cropImage(b, 0, skip, w, h - skip)));
+    }
+    return e;
 }
 
 std::vector<fs::path> framesIn(const fs::path& dir) {
@@ -412,21 +450,46 @@ std::vector<fs::path> framesIn(const fs::path& dir) {
     return files;
 }
 
-/// Movie m of a run: its MP4, decoded frame by frame, against the PNG frames of the reference.
-PictureResult compareMovie(const scene::MovieSpec& movie, const fs::path& dir, const fs::path& truthDir) {
+/// Movie m of a run: its MP4, decoded frame by frame, against the PNG frames of the reference;
+/// with losslessDir (a run of the same setting with PNG frames) also those frames.
+PictureResult compareMovie(const scene::MovieSpec& movie, const fs::path& dir, const fs::path& truthDir,
+                           const std::optional<fs::path>& losslessDir) {
     PictureResult r;
     r.mib = (bytesOf(dir / (movie.name + ".mp4")) + bytesOf(dir / (movie.name + "_frames"))) / 1048576.0;
     const std::vector<fs::path> truth = framesIn(truthDir / (movie.name + "_frames"));
+    const auto stampOf = [&movie](const fs::path& d) {
+        const auto tops = viewTops(d);
+        const auto it = tops.find(movie.name);
+        return it == tops.end() ? -1.0 : it->second;
+    };
+    const double stamp = stampOf(dir), truthStamp = stampOf(truthDir);
     render::VideoDecoder decoder((dir / (movie.name + ".mp4")).string());
     render::Image frame;
     std::size_t k = 0;
+    FrameErrors all;
     while (decoder.next(frame)) {
-        if (k < truth.size())
-            compareFrame(render::cropImage(frame, movie.width, movie.height), render::readPng(truth[k].string()), r);
+        if (k < truth.size()) {
+            compareFrame(render::cropImage(frame, movie.width, movie.height), render::readPng(truth[k].string()), stamp,
+                         truthStamp, all, &r.belowStamp);
+            ++r.frames;
+        }
         ++k;
     }
+    r.error = all.error;
+    r.worstFramePsnr = all.worstFramePsnr;
     if (k != truth.size())
         r.problem = movie.name + ".mp4 has " + std::to_string(k) + " frames, the reference " + std::to_string(truth.size());
+    if (losslessDir) {
+        const std::vector<fs::path> own = framesIn(*losslessDir / (movie.name + "_frames"));
+        const double ownStamp = stampOf(*losslessDir);
+        FrameErrors unused;
+        for (std::size_t f = 0; f < own.size() && f < truth.size(); ++f, ++r.losslessFrames)
+            compareFrame(render::readPng(own[f].string()), render::readPng(truth[f].string()), ownStamp, truthStamp,
+                         unused, &r.lossless);
+        if (own.size() != truth.size() && r.problem.empty())
+            r.problem = movie.name + "_frames (lossless) has " + std::to_string(own.size()) + " frames, the reference " +
+                        std::to_string(truth.size());
+    }
     return r;
 }
 
@@ -434,7 +497,12 @@ PictureResult compareStrip(const scene::SnapshotsSpec& strip, const fs::path& di
     PictureResult r;
     const fs::path file = dir / (strip.name + ".png");
     r.mib = bytesOf(file) / 1048576.0;
-    compareFrame(render::readPng(file.string()), render::readPng((truthDir / (strip.name + ".png")).string()), r);
+    FrameErrors all;
+    compareFrame(render::readPng(file.string()), render::readPng((truthDir / (strip.name + ".png")).string()), -1.0, -1.0,
+                 all, nullptr);
+    r.error = all.error;
+    r.worstFramePsnr = all.worstFramePsnr;
+    r.frames = 1;
     return r;
 }
 
@@ -560,6 +628,32 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
                        settings[o.reference], truth, seed);
     }
 
+    // Across resolutions, each other setting once more with PNG frames: its lossless pictures,
+    // so that the resolution's loss is told apart from the encoder's.
+    bool sizesVary = false;
+    if (pictures && kind == PictureKind::Movie) {
+        const scene::SceneSpec& r = *settings[o.reference].spec;
+        for (std::size_t v = 0; v < count; ++v)
+            for (std::size_t m = 0; m < settings[v].spec->movies.size(); ++m)
+                sizesVary = sizesVary || settings[v].spec->movies[m].width != r.movies[m].width ||
+                            settings[v].spec->movies[m].height != r.movies[m].height;
+    }
+    const auto losslessDir = [&out](std::size_t v, int seed) {
+        return out / "runs" / ("setting" + std::to_string(v)) / ("lossless-seed" + std::to_string(seed));
+    };
+    if (sizesVary)
+        for (std::size_t v = 0; v < count; ++v) {
+            if (v == static_cast<std::size_t>(o.reference)) continue;
+            scene::SceneSpec twin = *settings[v].spec;
+            for (scene::MovieSpec& m : twin.movies) {
+                m.pngFrames = true;
+                m.pngCompression = 1;
+            }
+            for (int seed : seedsRun[v])
+                runSetting(keys + " = " + settings[v].label + " with PNG frames (lossless)", losslessDir(v, seed),
+                           settings[v], twin, seed);
+        }
+
     const std::vector<RunResult>& ref = results.at(o.reference);
     std::ofstream csv(out / "tradeoff.csv");
     std::ofstream md(out / "tradeoff.md");
@@ -576,11 +670,19 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
               "(the larger resampled by area averaging); "
            << (kind == PictureKind::Movie ? "the reference is the reference setting's frames as PNG (lossless). "
                                           : "the reference is the reference setting's PNG. ")
-           << "Wall and CPU seconds are of the whole run process (physics included, the same for every setting).\n\n"
-           << "| " << keys << " | picture | wall s | CPU s | MiB | PSNR dB (worst frame) | max diff |\n"
-           << "| --- | --- | --- | --- | --- | --- | --- |\n";
+           << "Wall and CPU seconds are of the whole run process (physics included, the same for every setting). "
+              "Movies also below the time stamp (the rows under the view's top: hinted text cannot be the same "
+              "picture at every size)"
+           << (sizesVary ? ", and, there, each setting's own PNG frames (lossless: the resolution's loss without the "
+                           "encoder's; the reference's own frames are the reference)"
+                         : "")
+           << ".\n\n"
+           << "| " << keys << " | picture | wall s | CPU s | MiB | PSNR dB (worst frame) | max diff | "
+           << "below time stamp: PSNR dB (worst) | max diff |" << (sizesVary ? " lossless below time stamp: PSNR dB (worst) | max diff |" : "")
+           << "\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |" << (sizesVary ? " --- | --- |" : "") << "\n";
         csv << "value,picture,runs,process_seconds,cpu_seconds,picture_mib,psnr_db,worst_frame_psnr_db,max_diff,frames,"
-               "err_z_cm\n";
+               "err_z_cm,below_stamp_psnr_db,below_stamp_worst_frame_psnr_db,below_stamp_max_diff,"
+               "lossless_below_stamp_psnr_db,lossless_below_stamp_worst_frame_psnr_db,lossless_below_stamp_max_diff\n";
         std::map<std::string, render::PlotSeries> series;
         bool anyFinite = false;
         std::vector<std::tuple<std::size_t, std::string, double, double, double, double>> points;
@@ -603,8 +705,11 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
                                                         ("seed" + std::to_string(seed));
                     PictureResult r;
                     try {
-                        r = p < spec.movies.size() ? compareMovie(spec.movies[p], dir, truthDir)
-                                                   : compareStrip(spec.snapshots[p - spec.movies.size()], dir, truthDir);
+                        const bool twin = sizesVary && v != static_cast<std::size_t>(o.reference);
+                        r = p < spec.movies.size()
+                                ? compareMovie(spec.movies[p], dir, truthDir,
+                                               twin ? std::optional(losslessDir(v, seed)) : std::nullopt)
+                                : compareStrip(spec.snapshots[p - spec.movies.size()], dir, truthDir);
                     } catch (const std::exception& e) {
                         r.problem = e.what();
                     }
@@ -617,20 +722,41 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
                     all.error += r.error;
                     all.worstFramePsnr = std::min(all.worstFramePsnr, r.worstFramePsnr);
                     all.frames += r.frames;
+                    all.belowStamp.error += r.belowStamp.error;
+                    all.belowStamp.worstFramePsnr = std::min(all.belowStamp.worstFramePsnr, r.belowStamp.worstFramePsnr);
+                    all.lossless.error += r.lossless.error;
+                    all.lossless.worstFramePsnr = std::min(all.lossless.worstFramePsnr, r.lossless.worstFramePsnr);
+                    all.losslessFrames += r.losslessFrames;
                 }
                 const bool compared = all.problem.empty() && all.frames > 0;
                 const double psnr = compared ? render::psnr(all.error.meanSquared()) : kNaN;
                 const double worst = compared ? all.worstFramePsnr : kNaN;
                 const double maxDiff = compared ? all.error.maxDiff : kNaN;
+                const bool haveBelow = compared && all.belowStamp.error.samples > 0;
+                const double belowPsnr = haveBelow ? render::psnr(all.belowStamp.error.meanSquared()) : kNaN;
+                const double belowWorst = haveBelow ? all.belowStamp.worstFramePsnr : kNaN;
+                const double belowMax = haveBelow ? all.belowStamp.error.maxDiff : kNaN;
+                // The reference's own frames are the reference: lossless, exact.
+                const bool isRef = v == static_cast<std::size_t>(o.reference);
+                const bool haveLossless = compared && (isRef || all.lossless.error.samples > 0);
+                const double inf = std::numeric_limits<double>::infinity();
+                const double losslessPsnr = !haveLossless ? kNaN : isRef ? inf : render::psnr(all.lossless.error.meanSquared());
+                const double losslessWorst = !haveLossless ? kNaN : isRef ? inf : all.lossless.worstFramePsnr;
+                const double losslessMax = !haveLossless ? kNaN : isRef ? 0.0 : all.lossless.error.maxDiff;
                 const double wall = meanOf(results[v], &RunResult::processSeconds);
                 const double cpu = meanOf(results[v], &RunResult::cpuSeconds);
                 csv << settings[v].label << ',' << names[p] << ',' << results[v].size();
-                for (double x : {wall, cpu, mean(mib), psnr, worst, maxDiff, double(all.frames) / results[v].size(), physics.error})
+                for (double x : {wall, cpu, mean(mib), psnr, worst, maxDiff, double(all.frames) / results[v].size(), physics.error,
+                                 belowPsnr, belowWorst, belowMax, losslessPsnr, losslessWorst, losslessMax})
                     csv << ',' << format(x);
                 csv << '\n';
                 md << "| " << settings[v].label << (v == static_cast<std::size_t>(o.reference) ? " (ref.)" : "") << " | "
                    << names[p] << " | " << cell(wall) << " | " << cell(cpu) << " | " << cell(mean(mib)) << " | "
-                   << cell(psnr) << " (" << cell(worst) << ") | " << cell(maxDiff) << " |\n";
+                   << cell(psnr) << " (" << cell(worst) << ") | " << cell(maxDiff) << " | " << cell(belowPsnr) << " ("
+                   << cell(belowWorst) << ") | " << cell(belowMax) << " |";
+                if (sizesVary)
+                    md << ' ' << cell(losslessPsnr) << " (" << cell(losslessWorst) << ") | " << cell(losslessMax) << " |";
+                md << '\n';
                 anyFinite = anyFinite || std::isfinite(psnr);
                 points.emplace_back(v, names[p], mean(mib), psnr, cpu, wall);
             }

@@ -705,6 +705,32 @@ TEST_F(Cli, TradeoffOverAPictureKnobComparesFramesExactly) {
     EXPECT_FALSE(std::filesystem::exists(m_dir / "aspect" / "runs"));
 }
 
+TEST_F(Cli, TradeoffAcrossResolutionsConvergesToTheFinerPicture) {
+    // kPictures' movie at 60 x 120, 120 x 240 and 240 x 480 against 240 x 480's PNG frames:
+    // every pixel size scales with the height, so below the time stamp (hinted text cannot
+    // scale) each setting's own lossless frames come closer to the reference as they get finer.
+    std::string scene = pileScene("[]") + kPictures;
+    scene.replace(scene.find("png_frames = true"), 17, "png_frames = false");
+    scene.replace(scene.find("width = 121"), 11, "width = 120");
+    scene.replace(scene.find("height = 241"), 12, "height = 240");
+    write("pile.toml", scene);
+    const Outcome o = grainreel("tradeoff pile.toml --vary movie.width=60,120,240 --vary movie.height=120,240,480 "
+                                "--reference 2 --seeds 1 -o res");
+    ASSERT_EQ(o.status, 0) << o.err;
+    const Table t = readTable(m_dir / "res" / "tradeoff.csv");
+    ASSERT_EQ(t.rows.size(), 3u);
+    EXPECT_TRUE(std::isinf(t.at(2, "lossless_below_stamp_psnr_db")));  // the reference's own frames
+    EXPECT_GT(t.at(0, "lossless_below_stamp_psnr_db"), 25.0);
+    EXPECT_GT(t.at(1, "lossless_below_stamp_psnr_db"), t.at(0, "lossless_below_stamp_psnr_db") + 1.0);
+    for (std::size_t r = 0; r < 2; ++r) {
+        // Lossless beats the encoded movie.
+        EXPECT_GT(t.at(r, "lossless_below_stamp_psnr_db"), t.at(r, "below_stamp_psnr_db"));
+        EXPECT_TRUE(std::isfinite(t.at(r, "psnr_db")));
+    }
+    std::cout << "lossless below the time stamp: " << t.at(0, "lossless_below_stamp_psnr_db") << ", "
+              << t.at(1, "lossless_below_stamp_psnr_db") << " dB\n";
+}
+
 TEST_F(Cli, CompareTellsAShiftedDiscFromItself) {
     // A known pair: the same picture with one disc moved by 6 pixels.
     render::Image a(64, 64, render::Rgba{255, 255, 255, 255}), b = a;

@@ -274,6 +274,43 @@ TEST(RendererTest, DiscCoverageMatchesItsArea) {
     }
 }
 
+TEST(RendererTest, SamePictureAtTwoSizesAgreesAfterAreaAveraging) {
+    // The same world picture (discs with outlines, walls) at 96 x 96 and 384 x 384, pixel
+    // sizes (margin, outline, wall width) scaled with the height: the larger averaged down to
+    // the smaller grid differs only where the analytic edges sample the boundary differently.
+    // Moved by half a small pixel, or drawn with the outline not scaled, it differs far more:
+    // the comparison tells a resolution's loss from misaligned or unscaled pictures.
+    Renderer renderer;
+    const auto picture = [](int size, double shift, bool scaleOutline) {
+        const double scale = size / 96.0;
+        Frame f;
+        f.width = f.height = size;
+        f.margin = 4.0 * scale;
+        f.view = {0.0, 0.0, 10.0, 10.0};  // 8.8 small pixels per unit
+        Lcg random{7};
+        for (int k = 0; k < 40; ++k) {
+            const Point c{0.8 + 8.4 * random.next() + shift, 0.8 + 8.4 * random.next()};
+            f.discs.push_back({c, 0.4 + 0.3 * random.next(), grey(random.next()), {90, 90, 90, 255},
+                               scaleOutline ? 1.0 * scale : 1.0});
+        }
+        f.segments.push_back({{0.0, 0.0}, {0.0, 10.0}, 2.0 * scale, {40, 40, 40, 255}, false, LineCap::Butt});
+        f.segments.push_back({{10.0, 0.0}, {10.0, 10.0}, 2.0 * scale, {40, 40, 40, 255}, false, LineCap::Butt});
+        return f;
+    };
+    const Image small = renderer.render(picture(96, 0.0, true));
+    const auto psnrAgainstSmall = [&](const Frame& big) {
+        return psnr(pixelError(small, resampleArea(renderer.render(big), 96, 96)).meanSquared());
+    };
+    const double same = psnrAgainstSmall(picture(384, 0.0, true));
+    const double shifted = psnrAgainstSmall(picture(384, 0.5 / 8.8, true));
+    const double unscaled = psnrAgainstSmall(picture(384, 0.0, false));
+    EXPECT_GT(same, 38.0);  // 43.8 dB here
+    EXPECT_LT(shifted, 30.0);  // 23.2
+    EXPECT_LT(unscaled, 30.0);  // 22.9
+    std::cout << "same picture " << same << " dB, half a pixel off " << shifted << " dB, outline unscaled " << unscaled
+              << " dB\n";
+}
+
 TEST(RendererTest, SubPixelDiscShowsWithFractionalCoverage) {
     Renderer renderer;
     // Below half a pixel a disc is drawn with radius 0.5 and faded by (r / 0.5)^2: its ink
