@@ -1,6 +1,7 @@
 // Regression tests of the application: runScene on small scenes (the paper's falling pile,
 // reduced) and the grainreel command line. Every test works in its own temporary folder.
 
+#include "common/TempDir.hpp"
 #include "app/SceneRunner.hpp"
 #include "render/Png.hpp"
 #include "render/VideoEncoder.hpp"
@@ -156,19 +157,6 @@ DumpEnergies energiesOf(const Table& dump) {
 /// Each test gets a fresh folder under the system temp folder, removed afterwards.
 class RunScene : public ::testing::Test {
 protected:
-    void SetUp() override {
-        static std::atomic<int> counter{0};
-        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        m_dir = fs::temp_directory_path() / ("grainreel-app-" + std::string(info->name()) + "-" +
-                                             std::to_string(::getpid()) + "-" + std::to_string(counter++));
-        fs::remove_all(m_dir);
-        fs::create_directories(m_dir);
-    }
-    void TearDown() override {
-        std::error_code error;
-        fs::remove_all(m_dir, error);
-    }
-
     fs::path scenePath() const { return m_dir / "pile.toml"; }
 
     scene::SceneSpec parse(const std::string& text, const std::vector<scene::Override>& overrides = {}) {
@@ -194,7 +182,8 @@ protected:
         return names;
     }
 
-    fs::path m_dir;
+    test::TempDir m_temp{"grainreel-app"};
+    fs::path m_dir = m_temp.path();
 };
 
 /// The message of the exception `body` throws as E; fails the test if it throws nothing or else.

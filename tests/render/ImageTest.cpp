@@ -1,5 +1,6 @@
 // Images without golden references: the comparator, PNG files, colour maps and the
 // world-to-pixel transform. (One comparator test renders through GL.)
+#include "common/TempDir.hpp"
 #include "render/ColorMap.hpp"
 #include "render/ImageCompare.hpp"
 #include "render/Png.hpp"
@@ -23,32 +24,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// A fresh directory under the system temporary folder, removed at the end of the test.
-class TempDir {
-public:
-    TempDir() {
-        const auto* info = testing::UnitTest::GetInstance()->current_test_info();
-        m_path = fs::temp_directory_path() /
-                 ("grainreel-" + std::string(info->name()) + "-" + std::to_string(::getpid()));
-        fs::remove_all(m_path);
-        fs::create_directories(m_path);
-    }
-    ~TempDir() {
-        std::error_code ignored;
-        fs::remove_all(m_path, ignored);
-    }
-    fs::path operator/(const std::string& name) const { return m_path / name; }
-    const fs::path& path() const { return m_path; }
-    std::vector<std::string> entries() const {
-        std::vector<std::string> names;
-        for (const auto& e : fs::directory_iterator(m_path)) names.push_back(e.path().filename().string());
-        std::sort(names.begin(), names.end());
-        return names;
-    }
-
-private:
-    fs::path m_path;
-};
+using grainreel::test::TempDir;
 
 /// A hard-edged (binary) black disc on white: pixels whose centre lies within r of (cx, cy).
 void stampDisc(Image& image, double cx, double cy, double r) {

@@ -1,6 +1,7 @@
 // Plots (render/Plot.hpp): nice ticks, the layout (clipping, breaks, legend, styles), the Frame
 // and the SVG made from one layout (well-formed, the same texts and runs, escaping), and golden
 // PNGs of two paper-like plots (tests/golden/plot-*.png, see its README.md).
+#include "common/TempDir.hpp"
 #include "render/Plot.hpp"
 #include "render/Renderer.hpp"
 
@@ -697,9 +698,8 @@ TEST(PlotSvgTest, ControlCharactersAndBadUtf8BecomeSafeText) {
 }
 
 TEST(PlotSvgTest, WritesTheFileAtomicallyAndNamesItOnError) {
-    const std::filesystem::path dir =
-        std::filesystem::temp_directory_path() / ("grainreel-plot-" + std::to_string(::getpid()));
-    std::filesystem::create_directories(dir);
+    const grainreel::test::TempDir temp("grainreel-plot");
+    const std::filesystem::path& dir = temp.path();
     const std::string path = (dir / "fig2.svg").string();
     const PlotSpec spec = freeFallSpec();
     writePlotSvg(path, spec);
@@ -715,7 +715,6 @@ TEST(PlotSvgTest, WritesTheFileAtomicallyAndNamesItOnError) {
     } catch (const std::runtime_error& e) {
         EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
     }
-    std::filesystem::remove_all(dir);
 }
 
 // ------------------------------------------------------------------- Frame, rendered

@@ -1,5 +1,6 @@
 // Movies: encode synthetic frames through VideoEncoder, read them back through probeVideo (and,
 // for the colour check, a direct libavcodec decode). Each test works in its own temporary folder.
+#include "common/TempDir.hpp"
 #include "render/ImageCompare.hpp"
 #include "render/VideoEncoder.hpp"
 
@@ -41,34 +42,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-/// A fresh folder under the system temporary directory, removed with everything in it.
-class TempDir {
-public:
-    TempDir() {
-        static int counter = 0;
-        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        m_path = fs::temp_directory_path() /
-                 ("grainreel-video-" + std::string(info ? info->name() : "x") + "-" +
-                  std::to_string(::getpid()) + "-" + std::to_string(counter++));
-        fs::remove_all(m_path);
-        fs::create_directories(m_path);
-    }
-    ~TempDir() {
-        std::error_code ec;
-        fs::remove_all(m_path, ec);
-    }
-    const fs::path& path() const { return m_path; }
-    std::string file(const std::string& name) const { return (m_path / name).string(); }
-    std::vector<std::string> entries() const {
-        std::vector<std::string> names;
-        for (const auto& e : fs::directory_iterator(m_path)) names.push_back(e.path().filename().string());
-        std::sort(names.begin(), names.end());
-        return names;
-    }
-
-private:
-    fs::path m_path;
-};
+using grainreel::test::TempDir;
 
 bool hasLibx264(const std::string& file) {
     // Which encoder the build picks is only known by opening one.

@@ -1,5 +1,6 @@
 /// Scene parser: schema, defaults, error messages, --set overrides and the resolved round trip.
 
+#include "common/TempDir.hpp"
 #include "scene/SceneParser.hpp"
 
 #include <gtest/gtest.h>
@@ -31,19 +32,6 @@ count = 10
 /// Each test writes its files into a fresh directory under the system temp folder.
 class SceneParser : public ::testing::Test {
 protected:
-    void SetUp() override {
-        static std::atomic<int> counter{0};
-        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        m_dir = fs::temp_directory_path() / ("grainreel-scene-" + std::string(info->name()) + "-" +
-                                             std::to_string(::getpid()) + "-" + std::to_string(counter++));
-        fs::remove_all(m_dir);
-        fs::create_directories(m_dir);
-    }
-    void TearDown() override {
-        std::error_code error;
-        fs::remove_all(m_dir, error);
-    }
-
     /// Writes `text` to dir/name and returns the path.
     std::string write(const std::string& name, const std::string& text) {
         fs::path path = m_dir / name;
@@ -74,7 +62,8 @@ protected:
 
     std::string scenePath() const { return (m_dir / "scene.toml").string(); }
 
-    fs::path m_dir;
+    test::TempDir m_temp{"grainreel-scene"};
+    fs::path m_dir = m_temp.path();
 };
 
 /// True when `text` contains every one of `parts`; prints the text otherwise.
