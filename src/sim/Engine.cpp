@@ -458,9 +458,14 @@ void EngineT<Queue>::predict(int i, bool updateTree) {
     crossing(zl, zr, a.r.y(), a.v.y(), g.y(), kCrossEvent - 2);
 
     // Pairs in the 3x3 neighbourhood, with the periodic and gravity work compiled in only
-    // where the box has them.
+    // where needed: periodic images only next to the seam. Away from it every neighbour is
+    // within 2 cells, under half a period of 5 or more cells, so the minimum image is the
+    // separation itself and skipping it changes nothing.
     std::int32_t partner = -1;
-    const bool periodic = m_axisX.periodic || m_axisZ.periodic;
+    const auto nearSeam = [](const Axis& axis, int wrapped) {
+        return axis.periodic && (axis.count < 5 || wrapped == 0 || wrapped == axis.count - 1);
+    };
+    const bool periodic = nearSeam(m_axisX, ax.wrappedX) || nearSeam(m_axisZ, ax.wrappedZ);
     const bool gravity = g.x() != 0.0 || g.y() != 0.0;
     if (periodic) {
         if (gravity) scanNeighbours<true, true>(i, best, partner);
