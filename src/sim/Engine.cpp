@@ -287,8 +287,9 @@ void EngineT<Queue>::setEvent(int i, double time, std::int32_t event, bool updat
 
 namespace {
 
-/// condition ? yes : no without a branch. GCC compiles ?: on doubles to a branch, which in the
-/// pair loop is a coin toss (does the pair approach?) and mispredicted half the time (measured).
+/// condition ? yes : no without a branch. GCC may compile ?: on doubles to a branch, which is
+/// mispredicted half the time where the condition is a coin toss (which cell boundary a
+/// particle reaches first, whether that beats its best time so far; measured).
 inline double select(bool condition, double yes, double no) {
     const std::uint64_t mask = -static_cast<std::uint64_t>(condition);
     return std::bit_cast<double>((std::bit_cast<std::uint64_t>(yes) & mask) |
