@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
@@ -25,6 +26,14 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 double seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
+
+/// CPU seconds of this process so far. On a shared host the wall clock also counts the time
+/// the host gives to others; CPU time does not, so it is the steadier figure of the two.
+double cpuSeconds() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 
 /// Peak resident memory of this process, MiB (VmHWM).
 double peakMemoryMiB() {
@@ -86,13 +95,16 @@ template <class Queue> void benchGas(int n, const BenchOptions& o, const char* q
     const double e0 = engine.energies().total();
     const double measured = std::max(o.minimumCollisions, o.collisionsPerParticle * n);
     const auto began = Clock::now();
+    const double cpuBegan = cpuSeconds();
     runCollisions(engine, measured);
     const double wall = seconds(began);
+    const double cpu = cpuSeconds() - cpuBegan;
     const sim::Counters& after = engine.counters();
     const double collisions = double(after.collisions - before.collisions);
     const double events = double(after.events - before.events);
-    std::printf("gas  %-8s N = %-8d %12.0f %14.3g %14.3g %11.2g %12.2g\n", queueName, n, collisions, events / wall,
-                collisions / wall, std::abs(engine.energies().total() / e0 - 1.0), engine.currentMaxOverlap());
+    std::printf("gas  %-8s N = %-8d %12.0f %14.3g %14.3g %14.3g %11.2g %12.2g\n", queueName, n, collisions,
+                events / wall, collisions / wall, collisions / cpu, std::abs(engine.energies().total() / e0 - 1.0),
+                engine.currentMaxOverlap());
     std::fflush(stdout);
 }
 
@@ -229,7 +241,7 @@ void benchPictures(const BenchOptions& o) {
 int runBench(const BenchOptions& o) {
     std::printf("grainreel bench (one core; elastic hard-disk gas at area fraction 0.5, periodic)\n");
     if (!o.scenePath.empty()) benchScene(o.scenePath);
-    std::printf("gas  queue    size         collisions       events/s   collisions/s   |dE/E|    max overlap\n");
+    std::printf("gas  queue    size         collisions       events/s   collisions/s  (CPU time)     |dE/E|    max overlap\n");
     for (int n : o.gasSizes) {
         if (n <= 0) continue;
         if (o.queue == "calendar" || o.queue == "both") benchGas<sim::CalendarQueue>(n, o, "calendar");
