@@ -27,8 +27,9 @@ using Clock = std::chrono::steady_clock;
 
 double seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
 
-/// CPU seconds of this process so far. On a shared host the wall clock also counts the time
-/// the host gives to others; CPU time does not, so it is the steadier figure of the two.
+/// CPU seconds of this process so far. Where the host takes cycles from the machine the wall
+/// clock counts them too and CPU time does not; where the two agree, a spread between runs
+/// comes from shared caches and memory instead.
 double cpuSeconds() {
     timespec ts{};
     clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
