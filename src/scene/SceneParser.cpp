@@ -628,14 +628,22 @@ void applyOverrides(toml::table& doc, const std::vector<Override>& overrides, Di
 // ---------------------------------------------------------------------------------------------
 // Validation
 
+/// A schema enum's value by its name in `names`, which lists the enum's names in the order of its
+/// values; `unknown` for a name not in the list (callers report those themselves).
+template <class E> E enumFromName(const std::vector<std::string_view>& names, std::string_view name, E unknown) {
+    const auto it = std::find(names.begin(), names.end(), name);
+    return it == names.end() ? unknown : static_cast<E>(it - names.begin());
+}
+
+/// The schema name of an enum value (see enumFromName).
+template <class E> const char* enumName(const std::vector<std::string_view>& names, E value) {
+    return names.at(static_cast<std::size_t>(value)).data();  // string literals: terminated
+}
+
+// The name lists of enums follow the order of the enum values (WallSide, ColourMode, ...).
 const std::vector<std::string_view> kWallNames = {"left", "right", "bottom", "top"};
 
-WallSide wallFromName(std::string_view name) {
-    if (name == "left") return WallSide::Left;
-    if (name == "right") return WallSide::Right;
-    if (name == "bottom") return WallSide::Bottom;
-    return WallSide::Top;
-}
+WallSide wallFromName(std::string_view name) { return enumFromName(kWallNames, name, WallSide::Top); }
 
 bool hasWall(const std::vector<WallSide>& walls, WallSide side) {
     return std::find(walls.begin(), walls.end(), side) != walls.end();
@@ -675,26 +683,8 @@ const std::vector<std::string_view> kPresetNames = {"ultrafast", "superfast", "v
                                                     "medium",    "slow",      "slower",   "veryslow"};
 const std::vector<std::string_view> kBackendNames = {"auto", "osmesa", "egl"};
 
-ColourMode colourFromName(std::string_view name) {
-    if (name == "spin") return ColourMode::Spin;
-    if (name == "dv") return ColourMode::Dv;
-    if (name == "speed") return ColourMode::Speed;
-    if (name == "omega") return ColourMode::Omega;
-    if (name == "plain") return ColourMode::Plain;
-    return ColourMode::Collisions;
-}
-
-const char* colourModeName(ColourMode mode) {
-    switch (mode) {
-    case ColourMode::Collisions: return "collisions";
-    case ColourMode::Spin: return "spin";
-    case ColourMode::Dv: return "dv";
-    case ColourMode::Speed: return "speed";
-    case ColourMode::Omega: return "omega";
-    case ColourMode::Plain: return "plain";
-    }
-    return "collisions";
-}
+ColourMode colourFromName(std::string_view name) { return enumFromName(kColourNames, name, ColourMode::Collisions); }
+const char* colourModeName(ColourMode mode) { return enumName(kColourNames, mode); }
 
 /// What the output tables need from the rest of the scene.
 struct OutputContext {
@@ -863,45 +853,16 @@ const std::vector<std::string_view> kProfileKeys = {"quantity", "times", "bin_he
                                                     "bottom_marker"};
 
 FigureKind figureKindFromName(std::string_view name) {
-    if (name == "profile") return FigureKind::Profile;
-    if (name == "crack_diagram") return FigureKind::CrackDiagram;
-    return FigureKind::ParticleSeries;
+    return enumFromName(kFigureKindNames, name, FigureKind::ParticleSeries);
 }
-
-const char* figureKindName(FigureKind kind) {
-    switch (kind) {
-    case FigureKind::ParticleSeries: return "particle_series";
-    case FigureKind::Profile: return "profile";
-    case FigureKind::CrackDiagram: return "crack_diagram";
-    }
-    return "particle_series";
-}
-
+const char* figureKindName(FigureKind kind) { return enumName(kFigureKindNames, kind); }
 ParticleQuantity particleQuantityFromName(std::string_view name) {
-    if (name == "z") return ParticleQuantity::Z;
-    if (name == "vx") return ParticleQuantity::Vx;
-    if (name == "vz") return ParticleQuantity::Vz;
-    if (name == "omega") return ParticleQuantity::Omega;
-    if (name == "omega_r") return ParticleQuantity::OmegaR;
-    if (name == "collisions") return ParticleQuantity::Collisions;
-    return ParticleQuantity::X;
+    return enumFromName(kParticleQuantityNames, name, ParticleQuantity::X);
 }
-
-
 ProfileQuantity profileQuantityFromName(std::string_view name) {
-    if (name == "pressure") return ProfileQuantity::Pressure;
-    if (name == "wall_pressure") return ProfileQuantity::WallPressure;
-    return ProfileQuantity::KineticEnergy;
+    return enumFromName(kProfileQuantityNames, name, ProfileQuantity::KineticEnergy);
 }
-
-const char* profileQuantityName(ProfileQuantity quantity) {
-    switch (quantity) {
-    case ProfileQuantity::KineticEnergy: return "kinetic_energy";
-    case ProfileQuantity::Pressure: return "pressure";
-    case ProfileQuantity::WallPressure: return "wall_pressure";
-    }
-    return "kinetic_energy";
-}
+const char* profileQuantityName(ProfileQuantity quantity) { return enumName(kProfileQuantityNames, quantity); }
 
 /// The keys of one kind's figure, in schema order, for messages.
 std::vector<std::string_view> figureKeysOf(FigureKind kind) {
