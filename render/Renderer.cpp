@@ -230,6 +230,15 @@ private:
 
 // --------------------------------------------------------------------------- GL helpers
 
+/// The info log of a shader or program (GetShaderiv/GetShaderInfoLog or the Program pair).
+template <class GetIv, class GetLog> std::string infoLog(GetIv getIv, GetLog getLog, GLuint object) {
+    GLint length = 0;
+    getIv(object, GL_INFO_LOG_LENGTH, &length);
+    std::string log(std::size_t(std::max(length, 1)), '\0');
+    getLog(object, GLsizei(log.size()), nullptr, log.data());
+    return log.c_str();  // up to the terminating zero
+}
+
 GLuint compileShader(const GlFunctions& gl, GLenum type, const char* source, const char* name) {
     const GLuint shader = gl.CreateShader(type);
     gl.ShaderSource(shader, 1, &source, nullptr);
@@ -237,12 +246,9 @@ GLuint compileShader(const GlFunctions& gl, GLenum type, const char* source, con
     GLint ok = GL_FALSE;
     gl.GetShaderiv(shader, GL_COMPILE_STATUS, &ok);
     if (!ok) {
-        GLint length = 0;
-        gl.GetShaderiv(shader, GL_INFO_LOG_LENGTH, &length);
-        std::string log(std::size_t(std::max(length, 1)), '\0');
-        gl.GetShaderInfoLog(shader, GLsizei(log.size()), nullptr, log.data());
+        const std::string log = infoLog(gl.GetShaderiv, gl.GetShaderInfoLog, shader);
         gl.DeleteShader(shader);
-        throw std::runtime_error(std::string("shader ") + name + " does not compile: " + log.c_str());
+        throw std::runtime_error(std::string("shader ") + name + " does not compile: " + log);
     }
     return shader;
 }
@@ -266,12 +272,9 @@ GLuint linkProgram(const GlFunctions& gl, const char* vertex, const char* fragme
     GLint ok = GL_FALSE;
     gl.GetProgramiv(program, GL_LINK_STATUS, &ok);
     if (!ok) {
-        GLint length = 0;
-        gl.GetProgramiv(program, GL_INFO_LOG_LENGTH, &length);
-        std::string log(std::size_t(std::max(length, 1)), '\0');
-        gl.GetProgramInfoLog(program, GLsizei(log.size()), nullptr, log.data());
+        const std::string log = infoLog(gl.GetProgramiv, gl.GetProgramInfoLog, program);
         gl.DeleteProgram(program);
-        throw std::runtime_error("shader program " + base + " does not link: " + log.c_str());
+        throw std::runtime_error("shader program " + base + " does not link: " + log);
     }
     return program;
 }
