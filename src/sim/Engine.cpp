@@ -190,9 +190,7 @@ void EngineT<Queue>::buildGrid() {
     m_cellBlock = kInitialCellBlock;
     m_cells.assign(cells * m_cellBlock, 0);
     m_placeInCell.assign(m_count, 0);
-    m_candidates.assign(static_cast<std::size_t>(10) * m_cellBlock, 0);
-    m_scanStride = 10 * m_cellBlock;
-    m_scanColumns.assign(static_cast<std::size_t>(6) * m_scanStride, 0.0);
+    sizeScanScratch();
     for (int i = 0; i < m_count; ++i) {
         Body& b = m_bodies[i];
         int cx = m_axisX.coordinate(b.r.x()), cz = m_axisZ.coordinate(b.r.y());
@@ -232,6 +230,15 @@ void EngineT<Queue>::unlinkFromCell(int i) {
 }
 
 template <class Queue>
+void EngineT<Queue>::sizeScanScratch() {
+    // A neighbourhood gathers 9 whole blocks: at most 9 (block - 1) members, plus the last
+    // block's spare slots.
+    m_scanStride = 10 * m_cellBlock;
+    m_candidates.assign(static_cast<std::size_t>(m_scanStride), 0);
+    m_scanColumns.assign(static_cast<std::size_t>(6) * m_scanStride, 0.0);
+}
+
+template <class Queue>
 void EngineT<Queue>::growCells() {
     // Doubling keeps the members' places, so m_placeInCell stays valid.
     const int oldBlock = m_cellBlock;
@@ -243,9 +250,7 @@ void EngineT<Queue>::growCells() {
         grown[c * m_cellBlock + m_cellBlock - 1] = m_cells[c * oldBlock + oldBlock - 1];
     }
     m_cells.swap(grown);
-    m_candidates.assign(static_cast<std::size_t>(10) * m_cellBlock, 0);
-    m_scanStride = 10 * m_cellBlock;
-    m_scanColumns.assign(static_cast<std::size_t>(6) * m_scanStride, 0.0);
+    sizeScanScratch();
 }
 
 // ---------------------------------------------------------------------------------------------

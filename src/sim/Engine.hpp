@@ -232,6 +232,7 @@ private:
     void placeInCell(int i, int cx, int cz);
     void unlinkFromCell(int i);
     void growCells();
+    void sizeScanScratch();
     void advance(int i);
     Vec2 positionAt(int i, double time) const;
     Vec2 velocityAt(int i, double time) const;
