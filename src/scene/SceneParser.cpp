@@ -384,22 +384,32 @@ public:
         return field;
     }
 
+    /// The array under `key` for the array readers: nullptr when the key is absent, or when it
+    /// holds no array (reported, field.ok = false); marks the field given when present.
+    template <class T> const toml::array* arrayOf(std::string_view key, Field<T>& field, const std::string& allowed) {
+        const toml::node* n = node(key);
+        if (!n) return nullptr;
+        field.given = true;
+        const toml::array* array = n->as_array();
+        if (!array) {
+            typeProblem(*n, pathOf(key), "an array", allowed);
+            field.ok = false;
+        }
+        return array;
+    }
+
+    /// key[i], as messages name an element.
+    std::string elementPath(std::string_view key, std::size_t i) { return pathOf(key) + "[" + std::to_string(i) + "]"; }
+
     /// An array of floats, each in `range`; with `length`, exactly that many. Problems in single
     /// elements are reported at the element, as key[i].
     Field<std::vector<double>> realArray(std::string_view key, std::vector<double> fallback,
                                          const RealRange& range, std::optional<std::size_t> length = {}) {
         Field<std::vector<double>> field{fallback, false, true, locationOf(key)};
-        const toml::node* n = node(key);
-        if (!n) return field;
-        field.given = true;
-        std::string allowed = "array of " + (length ? std::to_string(*length) + " " : std::string()) +
-                              "floats, each " + range.describe();
-        auto array = n->as_array();
-        if (!array) {
-            typeProblem(*n, pathOf(key), "an array", allowed);
-            field.ok = false;
-            return field;
-        }
+        const std::string allowed = "array of " + (length ? std::to_string(*length) + " " : std::string()) +
+                                    "floats, each " + range.describe();
+        const toml::array* array = arrayOf(key, field, allowed);
+        if (!array) return field;
         if (length && array->size() != *length) {
             m_diag.report(field.where, pathOf(key),
                           "expected " + std::to_string(*length) + " elements, got " + std::to_string(array->size()),
@@ -409,7 +419,7 @@ public:
         std::vector<double> values;
         for (std::size_t i = 0; i < array->size(); ++i) {
             double v = 0.0;
-            if (readReal((*array)[i], pathOf(key) + "[" + std::to_string(i) + "]", range, v))
+            if (readReal((*array)[i], elementPath(key, i), range, v))
                 values.push_back(v);
             else
                 field.ok = false;
@@ -422,25 +432,17 @@ public:
     /// element, as key[i]. `allowed` describes the whole array for messages.
     Field<std::vector<std::int64_t>> intArray(std::string_view key, const IntRange& range, const std::string& allowed) {
         Field<std::vector<std::int64_t>> field{{}, false, true, locationOf(key)};
-        const toml::node* n = node(key);
-        if (!n) return field;
-        field.given = true;
-        auto array = n->as_array();
-        if (!array) {
-            typeProblem(*n, pathOf(key), "an array", allowed);
-            field.ok = false;
-            return field;
-        }
+        const toml::array* array = arrayOf(key, field, allowed);
+        if (!array) return field;
         std::vector<std::int64_t> values;
         for (std::size_t i = 0; i < array->size(); ++i) {
             const toml::node& element = (*array)[i];
-            std::string elementPath = pathOf(key) + "[" + std::to_string(i) + "]";
             auto v = element.as_integer();
             if (!v) {
-                typeProblem(element, elementPath, "an integer", allowed);
+                typeProblem(element, elementPath(key, i), "an integer", allowed);
                 field.ok = false;
             } else if (!range.contains(v->get())) {
-                m_diag.report(m_diag.locate(&element), elementPath,
+                m_diag.report(m_diag.locate(&element), elementPath(key, i),
                               "value " + std::to_string(v->get()) + " is out of range", allowed);
                 field.ok = false;
             } else {
@@ -455,25 +457,18 @@ public:
     Field<std::vector<std::pair<std::string, Location>>> choiceArray(std::string_view key,
                                                                      const std::vector<std::string_view>& choices) {
         Field<std::vector<std::pair<std::string, Location>>> field{{}, false, true, locationOf(key)};
-        const toml::node* n = node(key);
-        if (!n) return field;
-        field.given = true;
-        std::string allowed = "array of strings from " + choiceList(choices);
-        auto array = n->as_array();
-        if (!array) {
-            typeProblem(*n, pathOf(key), "an array", allowed);
-            field.ok = false;
-            return field;
-        }
+        const std::string allowed = "array of strings from " + choiceList(choices);
+        const toml::array* array = arrayOf(key, field, allowed);
+        if (!array) return field;
         for (std::size_t i = 0; i < array->size(); ++i) {
             const toml::node& element = (*array)[i];
-            std::string elementPath = pathOf(key) + "[" + std::to_string(i) + "]";
             auto v = element.as_string();
             if (!v) {
-                typeProblem(element, elementPath, "a string", allowed);
+                typeProblem(element, elementPath(key, i), "a string", allowed);
                 field.ok = false;
             } else if (std::find(choices.begin(), choices.end(), v->get()) == choices.end()) {
-                m_diag.report(m_diag.locate(&element), elementPath, "unknown value " + tomlString(v->get()), allowed);
+                m_diag.report(m_diag.locate(&element), elementPath(key, i), "unknown value " + tomlString(v->get()),
+                              allowed);
                 field.ok = false;
             } else {
                 field.value.emplace_back(v->get(), m_diag.locate(&element));
