@@ -1,10 +1,15 @@
 #pragma once
 /// A bounded calendar queue (after Paul, J. Comput. Phys. 221, 615 (2007)) over a fixed set of
-/// leaves, each holding one event time. Events are kept in buckets of width w in unsorted
-/// doubly-linked lists; buckets beyond the current window of B buckets wait in an overflow list
-/// that is redistributed when the window moves on. Insertion and removal are O(1); finding the
-/// earliest event scans only the current bucket. w adapts to the run: it is halved when buckets
-/// hold too many events and doubled when the search passes too many empty ones.
+/// leaves, each holding one event time. Events are kept in buckets of width w; buckets beyond the
+/// current window of B buckets wait in an overflow list that is redistributed when the window
+/// moves on. Insertion and removal are O(1); finding the earliest event scans only the current
+/// bucket. w adapts to the run: it is halved when buckets hold too many events and doubled when
+/// the search passes too many empty ones.
+///
+/// A bucket is one half cache line: up to kInline leaf numbers in an array, further ones in a
+/// linked spill list (rare). Filing or removing an event touches the bucket's line and the
+/// leaf's own, not its list neighbours' (as linked buckets do), and the buckets ahead of the
+/// search are in memory order, so their events can be listed for prefetching (nextUpcoming).
 ///
 /// Same interface as EventTree; ties are broken by the lower leaf index, so runs are
 /// deterministic and identical to those with EventTree.
@@ -26,9 +31,8 @@ public:
         m_leafCount = leafCount;
         m_leaves.assign(leafCount, Leaf{});
         m_bucketCount = 16;
-        while (m_bucketCount < 2 * static_cast<std::int64_t>(leafCount)) m_bucketCount <<= 1;
-        m_head.assign(m_bucketCount, -1);
-        m_overflow = -1;
+        while (m_bucketCount < static_cast<std::int64_t>(leafCount)) m_bucketCount <<= 1;
+        m_buckets.assign(m_bucketCount, Bucket{});
         setWidth(1.0);
         rebuild(0.0);
     }
@@ -78,50 +82,111 @@ public:
         return m_minTime;
     }
 
+    /// The events about to come, one at a time, for prefetching: the leaves filed in the
+    /// buckets after the current one, up to `horizon` buckets ahead, each once; -1 when none is
+    /// left within the horizon. A hint only (spilled leaves are left out).
+    int nextUpcoming(int horizon) {
+        if (m_cursor <= m_current) {
+            m_cursor = m_current + 1;
+            m_cursorIndex = 0;
+        }
+        const std::int64_t end = std::min<std::int64_t>(m_current + horizon, m_windowEnd);
+        for (; m_cursor < end; ++m_cursor, m_cursorIndex = 0) {
+            const Bucket& b = m_buckets[m_cursor & (m_bucketCount - 1)];
+            if (m_cursorIndex < b.count) return b.leaves[m_cursorIndex++];
+        }
+        return -1;
+    }
+    void prefetch(int leaf) const { __builtin_prefetch(&m_leaves[leaf]); }
+    /// Starts the misses of update(leaf, time): the leaf and the bucket it will be filed in.
+    void prefetchUpdate(int leaf, double time) const {
+        __builtin_prefetch(&m_leaves[leaf]);
+        const double rel = (time - m_origin) * m_inverseWidth;
+        if (rel >= static_cast<double>(m_current) && rel < static_cast<double>(m_windowEnd))
+            __builtin_prefetch(&m_buckets[static_cast<std::int64_t>(rel) & (m_bucketCount - 1)]);
+    }
+    /// Starts the miss of the bucket a leaf is filed in now (its removal in update).
+    void prefetchFiled(int leaf) const {
+        const Leaf& l = m_leaves[leaf];
+        if (l.where == kInBucket || l.where == kSpilled) __builtin_prefetch(&m_buckets[l.slot]);
+    }
+
 private:
-    static constexpr std::int32_t kNone = -1;      // infinite time: not queued
-    static constexpr std::int32_t kOverflow = -2;  // beyond the current window
+    // Where a leaf is filed.
+    static constexpr std::int32_t kNone = 0;      // infinite time: not queued
+    static constexpr std::int32_t kInBucket = 1;  // in its bucket's array
+    static constexpr std::int32_t kSpilled = 2;   // in its bucket's spill list
+    static constexpr std::int32_t kOverflow = 3;  // beyond the current window
+
+    static constexpr int kInline = 6;
 
     // Tuning of the adaptive width: wanted events examined and empty buckets passed per search.
-    static constexpr double kMaxScannedPerSearch = 6.0;
+    // Measured: 3 events is 4-7% faster than 6 at N = 10^3-10^4 (with linked buckets, where
+    // every scanned event was a cache miss, 6 had been best); 2 thrashes the width at 10^6.
+    static constexpr double kMaxScannedPerSearch = 3.0;
     static constexpr double kMaxEmptyPerSearch = 6.0;
 
     void link(int leaf) {
         Leaf& l = m_leaves[leaf];
         const double t = l.time;
         if (!std::isfinite(t)) {
-            l.slot = kNone;
+            l.where = kNone;
             return;
         }
         const double rel = (t - m_origin) * m_inverseWidth;
-        std::int32_t* head;
         if (rel >= static_cast<double>(m_windowEnd)) {
-            l.slot = kOverflow;
-            head = &m_overflow;
-        } else {
-            // Earlier than the current bucket (round-off): file it in the current one, which the
-            // search scans in full, so it is still found first.
-            const std::int64_t bucket = rel < static_cast<double>(m_current) ? m_current : static_cast<std::int64_t>(rel);
-            const auto slot = static_cast<std::int32_t>(bucket & (m_bucketCount - 1));
-            l.slot = slot;
-            head = &m_head[slot];
-            ++m_inWindow;
+            l.where = kOverflow;
+            pushFront(m_overflow, leaf);
+            return;
         }
-        l.prev = -1;
-        l.next = *head;
-        if (*head >= 0) m_leaves[*head].prev = leaf;
-        *head = leaf;
+        // Earlier than the current bucket (round-off): file it in the current one, which the
+        // search scans in full, so it is still found first.
+        const std::int64_t bucket = rel < static_cast<double>(m_current) ? m_current : static_cast<std::int64_t>(rel);
+        const auto slot = static_cast<std::int32_t>(bucket & (m_bucketCount - 1));
+        Bucket& b = m_buckets[slot];
+        l.slot = slot;
+        ++m_inWindow;
+        if (b.count < kInline) {
+            l.where = kInBucket;
+            b.leaves[b.count++] = leaf;
+        } else {
+            l.where = kSpilled;
+            pushFront(b.spill, leaf);
+        }
     }
 
     void unlink(int leaf) {
         Leaf& l = m_leaves[leaf];
-        if (l.slot == kNone) return;
-        std::int32_t& head = (l.slot == kOverflow) ? m_overflow : m_head[l.slot];
-        if (l.slot != kOverflow) --m_inWindow;
+        switch (l.where) {
+        case kNone: return;
+        case kOverflow: removeFromList(m_overflow, leaf); break;
+        case kSpilled:
+            removeFromList(m_buckets[l.slot].spill, leaf);
+            --m_inWindow;
+            break;
+        default: {
+            Bucket& b = m_buckets[l.slot];
+            int k = 0;
+            while (b.leaves[k] != leaf) ++k;
+            b.leaves[k] = b.leaves[--b.count];
+            --m_inWindow;
+        }
+        }
+        l.where = kNone;
+    }
+
+    void pushFront(std::int32_t& head, int leaf) {
+        Leaf& l = m_leaves[leaf];
+        l.prev = -1;
+        l.next = head;
+        if (head >= 0) m_leaves[head].prev = leaf;
+        head = leaf;
+    }
+    void removeFromList(std::int32_t& head, int leaf) {
+        const Leaf& l = m_leaves[leaf];
         if (l.prev >= 0) m_leaves[l.prev].next = l.next;
         else head = l.next;
         if (l.next >= 0) m_leaves[l.next].prev = l.prev;
-        l.slot = kNone;
     }
 
     void setWidth(double width) {
@@ -132,11 +197,15 @@ private:
     void rebuild(double origin) {
         m_origin = origin;
         m_current = 0;
+        m_cursor = 0;
         m_windowEnd = m_bucketCount;
-        std::fill(m_head.begin(), m_head.end(), -1);
+        std::fill(m_buckets.begin(), m_buckets.end(), Bucket{});
         m_overflow = -1;
         m_inWindow = 0;
-        for (int i = 0; i < m_leafCount; ++i) link(i);
+        for (int i = 0; i < m_leafCount; ++i) {
+            m_leaves[i].where = kNone;
+            link(i);
+        }
         m_minValid = false;
         m_searches = m_scanned = m_empty = 0;
     }
@@ -192,16 +261,21 @@ private:
                 nextWindow();
                 continue;
             }
-            const auto slot = static_cast<std::int32_t>(m_current & (m_bucketCount - 1));
+            const Bucket& b = m_buckets[m_current & (m_bucketCount - 1)];
             std::int32_t best = -1;
             double bestTime = kInfinity;
-            for (std::int32_t i = m_head[slot]; i >= 0; i = m_leaves[i].next) {
-                ++m_scanned;
+            const auto consider = [&](std::int32_t i) {
                 const double t = m_leaves[i].time;
                 if (t < bestTime || (t == bestTime && i < best)) {
                     best = i;
                     bestTime = t;
                 }
+            };
+            for (int k = 0; k < b.count; ++k) consider(b.leaves[k]);
+            m_scanned += b.count;
+            for (std::int32_t i = b.spill; i >= 0; i = m_leaves[i].next) {
+                consider(i);
+                ++m_scanned;
             }
             if (best >= 0) {
                 m_minLeaf = best;
@@ -217,13 +291,19 @@ private:
     /// A leaf's time and links share a cache line: an update touches one line per leaf.
     struct Leaf {
         double time = kInfinity;
-        std::int32_t slot = kNone;
-        std::int32_t next = -1;
+        std::int32_t where = kNone;
+        std::int32_t slot = 0;   ///< its bucket, when in one
+        std::int32_t next = -1;  ///< spill or overflow list
         std::int32_t prev = -1;
+    };
+    struct alignas(32) Bucket {
+        std::int32_t count = 0;
+        std::int32_t spill = -1;
+        std::int32_t leaves[kInline] = {};
     };
     int m_leafCount = 0;
     LargeVector<Leaf> m_leaves;
-    LargeVector<std::int32_t> m_head;
+    LargeVector<Bucket> m_buckets;
     std::int32_t m_overflow = -1;
     std::int64_t m_bucketCount = 16;
     double m_width = 1.0;
@@ -232,6 +312,8 @@ private:
     std::int64_t m_current = 0;    ///< absolute number of the bucket being searched
     std::int64_t m_windowEnd = 0;  ///< first absolute bucket beyond the window
     std::int64_t m_inWindow = 0;
+    std::int64_t m_cursor = 0;     ///< nextUpcoming's place: a bucket and a place in it
+    int m_cursorIndex = 0;
     bool m_minValid = false;
     int m_minLeaf = -1;
     double m_minTime = kInfinity;

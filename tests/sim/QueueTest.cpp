@@ -60,3 +60,42 @@ TYPED_TEST(EventQueueTest, MatchesABruteForceReferenceInAnEventLoop) {
         }
     }
 }
+
+TYPED_TEST(EventQueueTest, ManyEventsAtOneTimeComeOutByIndex) {
+    // More events in one bucket than its array holds: the rest spill into a list.
+    const int n = 40;
+    TypeParam q(n);
+    std::vector<int> order(n);
+    for (int i = 0; i < n; ++i) order[i] = (i * 17) % n;  // a permutation
+    for (int i : order) q.update(i, 1.0 + (i % 3) * 1e-15);
+    q.update(order[5], kInfinity);  // removed from the middle
+    for (int expectedTie = 0; expectedTie < 3; ++expectedTie)
+        for (int i = expectedTie; i < n; i += 3) {
+            if (i == order[5]) continue;
+            ASSERT_EQ(q.minLeaf(), i);
+            ASSERT_EQ(q.minTime(), 1.0 + expectedTie * 1e-15);
+            q.update(i, kInfinity);
+        }
+    EXPECT_EQ(q.minTime(), kInfinity);
+}
+
+TEST(CalendarQueue, ListsEachUpcomingEventOnce) {
+    const int n = 2000;
+    CalendarQueue q(n);
+    std::mt19937_64 rng(11);
+    std::exponential_distribution<double> ahead(1.0);
+    std::vector<double> times(n);
+    for (double& t : times) t = ahead(rng);
+    q.assignAll([&](int i) { return times[i]; });
+    const double now = q.minTime();
+    std::vector<int> seen(n, 0);
+    int listed = 0;
+    for (int leaf; (leaf = q.nextUpcoming(1 << 20)) >= 0; ++listed) {
+        ASSERT_LT(leaf, n);
+        EXPECT_EQ(seen[leaf]++, 0) << "leaf " << leaf << " twice";
+        EXPECT_GT(times[leaf], now);
+    }
+    EXPECT_GT(listed, n / 2);
+    EXPECT_EQ(q.nextUpcoming(1 << 20), -1);  // each once, until the search moves on
+    EXPECT_EQ(q.minTime(), now);             // listing changes nothing
+}
