@@ -8,6 +8,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <map>
 #include <numeric>
@@ -127,6 +128,7 @@ EngineT<Queue>::EngineT(const EngineConfig& config, const std::vector<ParticleSt
         throw std::invalid_argument(buf);
     }
 
+    m_lookAhead = m_count >= kLookAheadFrom;
     m_queue.reset(m_count + 1);  // the last leaf is the schedule of actions
     updateRoughness();
     m_stallWindow = std::max<std::uint64_t>(100000, 20 * static_cast<std::uint64_t>(m_count));
@@ -287,7 +289,13 @@ template <class Queue>
 void EngineT<Queue>::setEvent(int i, double time, std::int32_t event, bool updateTree) {
     m_bodies[i].eventTime = time;
     m_bodies[i].event = event;
-    if (updateTree) m_queue.update(i, time);
+    if (!updateTree) return;
+    if (m_deferUpdates) {
+        m_queue.prefetchUpdate(i, time);
+        m_deferred[m_deferredCount++] = {i, time};
+    } else {
+        m_queue.update(i, time);
+    }
 }
 
 namespace {
@@ -703,6 +711,7 @@ RunStatus EngineT<Queue>::runUntil(double endTime) {
         if (i == scheduleLeaf) {
             runScheduled();
         } else {
+            if (m_lookAhead) prefetchUpcoming();
             processEvent(i);
             if (m_config.resortInterval > 0.0 &&
                 m_counters.collisions - m_collisionsAtResort >
@@ -717,7 +726,90 @@ RunStatus EngineT<Queue>::runUntil(double endTime) {
 }
 
 template <class Queue>
+inline void EngineT<Queue>::prefetchCellRows(int i) const {
+    const Extra& x = m_extra[i];
+    const int nx = m_axisX.count, nz = m_axisZ.count, block = m_cellBlock;
+    const int wx = x.wrappedX, wz = x.wrappedZ;
+    const int left = wx == 0 ? nx - 1 : wx - 1, right = wx == nx - 1 ? 0 : wx + 1;
+    const int rows[3] = {wz == 0 ? nz - 1 : wz - 1, wz, wz == nz - 1 ? 0 : wz + 1};
+    for (int row : rows) {
+        const std::size_t base = static_cast<std::size_t>(nx) * row;
+        __builtin_prefetch(&m_cells[(base + left) * block]);
+        __builtin_prefetch(&m_cells[(base + right) * block + block - 1]);
+    }
+}
+
+template <class Queue>
+inline void EngineT<Queue>::prefetchNeighbours(int i) const {
+    const Extra& x = m_extra[i];
+    const int nx = m_axisX.count, nz = m_axisZ.count, block = m_cellBlock;
+    const int wx = x.wrappedX, wz = x.wrappedZ;
+    const int columns[3] = {wx == 0 ? nx - 1 : wx - 1, wx, wx == nx - 1 ? 0 : wx + 1};
+    const int rows[3] = {wz == 0 ? nz - 1 : wz - 1, wz, wz == nz - 1 ? 0 : wz + 1};
+    for (int row : rows)
+        for (int column : columns) {
+            const std::int32_t* cell = &m_cells[(static_cast<std::size_t>(nx) * row + column) * block];
+            for (int k = 0, n = cell[block - 1]; k < n; ++k) __builtin_prefetch(&m_bodies[cell[k]]);
+        }
+}
+
+template <class Queue>
+inline void EngineT<Queue>::prefetchUpcoming() {
+    // A pipeline over the events to come, up to 6 buckets ahead: each stage
+    // uses what the one before fetched. A particle's body and partner first; 3 particles
+    // later, the cell rows; 3 more, the neighbours in them. Up to 2 per event, to catch up
+    // after a bucket the search passed through. Distances measured at N = 10^6 (3 buckets
+    // ahead and stages 2 apart gave 5% less; a fourth stage for the partner's neighbours, 8%).
+    constexpr int kHorizon = 6, kPerEvent = 2, kB = 3, kC = 6;
+    static_assert(kC < kUpcoming);
+    for (int n = 0; n < kPerEvent; ++n) {
+        const int leaf = m_queue.nextUpcoming(kHorizon);
+        if (leaf < 0) return;
+        const std::uint32_t at = m_upcomingCount++;
+        m_upcoming[at % kUpcoming] = leaf < m_count ? leaf : -1;  // not the schedule of actions
+        if (leaf < m_count) {
+            __builtin_prefetch(&m_bodies[leaf]);
+            __builtin_prefetch(&m_extra[leaf]);
+            m_queue.prefetch(leaf);
+        }
+        if (at >= static_cast<std::uint32_t>(kB)) {
+            const int i = m_upcoming[(at - kB) % kUpcoming];
+            if (i >= 0) {
+                prefetchCellRows(i);
+                const std::int32_t partner = m_bodies[i].event;
+                if (partner >= 0) {
+                    __builtin_prefetch(&m_bodies[partner]);
+                    __builtin_prefetch(&m_extra[partner]);
+                    m_queue.prefetch(partner);
+                }
+            }
+        }
+        if (at >= static_cast<std::uint32_t>(kC)) {
+            const int i = m_upcoming[(at - kC) % kUpcoming];
+            if (i >= 0) {
+                prefetchNeighbours(i);
+                const std::int32_t partner = m_bodies[i].event;
+                if (partner >= 0) prefetchCellRows(partner);
+            }
+        }
+    }
+}
+
+template <class Queue>
 int EngineT<Queue>::processEvent(int i) {
+    // The queue updates wait until the event is done: their cache misses (the leaves, the
+    // buckets) then overlap with each other and with the predictions instead of each stalling.
+    m_deferUpdates = m_lookAhead;
+    const int partner = carryOut(i);
+    m_deferUpdates = false;
+    for (int k = 0; k < m_deferredCount; ++k) m_queue.prefetchFiled(m_deferred[k].first);
+    for (int k = 0; k < m_deferredCount; ++k) m_queue.update(m_deferred[k].first, m_deferred[k].second);
+    m_deferredCount = 0;
+    return partner;
+}
+
+template <class Queue>
+int EngineT<Queue>::carryOut(int i) {
     const std::int32_t e = m_bodies[i].event;
     if (e >= 0) {
         // The collision needs both particles' masses and spins: start those misses while the

@@ -133,6 +133,11 @@ public:
     /// the box, periodic box smaller than three cells); the message names the particle.
     EngineT(const EngineConfig& config, const std::vector<ParticleState>& particles, double startTime);
 
+    /// From this many particles on, the events to come are prefetched and the queue updates of
+    /// an event batched: below, everything is in cache and that costs 30% (measured crossover
+    /// 3-6 x 10^4 on the reference machine; README, "Engine speed"). Results are the same.
+    static constexpr int kLookAheadFrom = 50000;
+
     int size() const { return m_count; }
     double now() const { return m_now; }
     const EngineConfig& config() const { return m_config; }
@@ -259,7 +264,13 @@ private:
     /// Carries out particle i's predicted event at now(); returns the partner of a collision,
     /// or -1 (a wall, a cell crossing, a stale prediction).
     int processEvent(int i);
+    int carryOut(int i);
     void resort();
+    /// Starts the cache misses of the events to come (CalendarQueue::nextUpcoming).
+    /// Always inlined: GCC judges a function of prefetches alone pure and drops its calls.
+    [[gnu::always_inline]] void prefetchUpcoming();
+    [[gnu::always_inline]] void prefetchCellRows(int i) const;
+    [[gnu::always_inline]] void prefetchNeighbours(int i) const;
     void updateRoughness();
     bool checkStall();
 
@@ -272,6 +283,14 @@ private:
     bool m_particleRough = false;
     std::array<bool, 4> m_wallRough{};
     bool m_stopRequested = false;
+    bool m_deferUpdates = false;
+    /// Queue updates of the event being carried out: at most two predictions of two events.
+    std::array<std::pair<int, double>, 4> m_deferred{};
+    int m_deferredCount = 0;
+    bool m_lookAhead = false;
+    static constexpr int kUpcoming = 16;
+    std::array<std::int32_t, kUpcoming> m_upcoming{};  ///< the prefetch pipeline's particles
+    std::uint32_t m_upcomingCount = 0;  ///< prefetch the events to come: pays where memory is not cache
 
     LargeVector<Body> m_bodies;
     LargeVector<Extra> m_extra;

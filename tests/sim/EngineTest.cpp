@@ -245,6 +245,28 @@ TEST(Engine, IsDeterministicAndIndependentOfQueueAndMemoryOrder) {
     }
 }
 
+TEST(Engine, PrefetchingLargeSystemsChangesNoResult) {
+    // Above kLookAheadFrom the calendar's queue updates are batched and the events to come
+    // prefetched; the tree has neither. Renumbering every 2 collisions per particle mixes in
+    // resorts, which leave the look-ahead pointing at the wrong particles (a hint only).
+    double box;
+    const auto ps = gas(Engine::kLookAheadFrom + 1000, 0.5, box, 5);
+    EngineConfig c = periodicBox(box, Material{0.9, 0.5, 0.2});
+    c.tc = 1e-3;
+    c.resortInterval = 2.0;
+    EngineT<CalendarQueue> calendar(c, ps, 0.0);
+    EngineT<EventTree> tree(c, ps, 0.0);
+    calendar.runUntil(1.5);
+    tree.runUntil(1.5);
+    EXPECT_GT(calendar.counters().resorts, 0u);
+    EXPECT_GT(calendar.counters().collisions, 100000u);
+    EXPECT_EQ(calendar.counters().collisions, tree.counters().collisions);
+    for (int k = 0; k < calendar.size(); ++k) {
+        ASSERT_EQ(calendar.position(k), tree.position(k)) << "#" << k + 1;
+        ASSERT_EQ(calendar.omega(k), tree.omega(k)) << "#" << k + 1;
+    }
+}
+
 TEST(Engine, RefusesAnOverlappingStart) {
     EngineConfig c = periodicBox(10.0);
     try {
