@@ -320,11 +320,7 @@ void EngineT<Queue>::scanNeighbours(int i, double& best, std::int32_t& partner) 
     const Vec2 ra = a.r, va = a.v;
     const double now = m_now, radiusA = a.radius;
     const int nx = m_axisX.count;
-    // Neighbouring columns and rows, wrapped without a division.
-    const int nz = m_axisZ.count;
-    const int wx = ax.wrappedX, wz = ax.wrappedZ;
-    const int columns[3] = {wx == 0 ? nx - 1 : wx - 1, wx, wx == nx - 1 ? 0 : wx + 1};
-    const int rows[3] = {wz == 0 ? nz - 1 : wz - 1, wz, wz == nz - 1 ? 0 : wz + 1};
+    const auto columns = m_axisX.around(ax.wrappedX), rows = m_axisZ.around(ax.wrappedZ);
 
     // Gather the members of the 3x3 cells without a branch: every block is copied whole (its
     // member count lands past its members, where the next block overwrites it) and the count
@@ -728,24 +724,17 @@ RunStatus EngineT<Queue>::runUntil(double endTime) {
 template <class Queue>
 inline void EngineT<Queue>::prefetchCellRows(int i) const {
     const Extra& x = m_extra[i];
-    const int nx = m_axisX.count, nz = m_axisZ.count, block = m_cellBlock;
-    const int wx = x.wrappedX, wz = x.wrappedZ;
-    const int left = wx == 0 ? nx - 1 : wx - 1, right = wx == nx - 1 ? 0 : wx + 1;
-    const int rows[3] = {wz == 0 ? nz - 1 : wz - 1, wz, wz == nz - 1 ? 0 : wz + 1};
-    for (int row : rows) {
-        const std::size_t base = static_cast<std::size_t>(nx) * row;
-        __builtin_prefetch(&m_cells[(base + left) * block]);
-        __builtin_prefetch(&m_cells[(base + right) * block + block - 1]);
-    }
+    const int nx = m_axisX.count, block = m_cellBlock;
+    const auto columns = m_axisX.around(x.wrappedX), rows = m_axisZ.around(x.wrappedZ);
+    for (int row : rows)
+        for (int column : columns) __builtin_prefetch(&m_cells[(static_cast<std::size_t>(nx) * row + column) * block]);
 }
 
 template <class Queue>
 inline void EngineT<Queue>::prefetchNeighbours(int i) const {
     const Extra& x = m_extra[i];
-    const int nx = m_axisX.count, nz = m_axisZ.count, block = m_cellBlock;
-    const int wx = x.wrappedX, wz = x.wrappedZ;
-    const int columns[3] = {wx == 0 ? nx - 1 : wx - 1, wx, wx == nx - 1 ? 0 : wx + 1};
-    const int rows[3] = {wz == 0 ? nz - 1 : wz - 1, wz, wz == nz - 1 ? 0 : wz + 1};
+    const int nx = m_axisX.count, block = m_cellBlock;
+    const auto columns = m_axisX.around(x.wrappedX), rows = m_axisZ.around(x.wrappedZ);
     for (int row : rows)
         for (int column : columns) {
             const std::int32_t* cell = &m_cells[(static_cast<std::size_t>(nx) * row + column) * block];

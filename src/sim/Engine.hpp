@@ -3,8 +3,8 @@
 /// instantaneous collisions (Luding et al., section "The Simulation Method").
 ///
 /// Design (see ARCHITECTURE.md):
-///  - one predicted event per particle (pair contact, wall contact, cell crossing) in a tournament
-///    tree; a pair event is written into both partners, so an event whose partner has since been
+///  - one predicted event per particle (pair contact, wall contact, cell crossing) in the event
+///    queue; a pair event is written into both partners, so an event whose partner has since been
 ///    rescheduled is recognised as stale when it comes up and merely triggers a new prediction
 ///    (Isobe 1999). A pair is only scheduled if it is earlier than the partner's own event, which
 ///    keeps every pair's contact no earlier than the earlier of the two particles' events.
@@ -13,7 +13,8 @@
 ///  - a cell grid of side >= the largest diameter, so only the 3x3 neighbouring cells are searched;
 ///    along open (non-periodic) axes the grid wraps like a hash, so falling piles need no bounds;
 ///  - particles are periodically renumbered in cell order so neighbours are neighbours in memory;
-///  - scheduled actions (samples, dumps, parameter switches) are a leaf of the same tree.
+///  - scheduled actions (samples, dumps, parameter switches) are a leaf of the same queue;
+///  - for large N, the events the queue lists next are prefetched (ARCHITECTURE.md).
 /// Particles are addressed from outside by their input index k = 0..N-1 (the paper's number is
 /// k + 1), whatever the internal order.
 
@@ -215,6 +216,8 @@ private:
         double period = 0.0;
         int coordinate(double x) const;
         int wrap(int c) const { int w = c % count; return w < 0 ? w + count : w; }
+        /// The wrapped cell lines around wrapped line w, without a division.
+        std::array<int, 3> around(int w) const { return {w == 0 ? count - 1 : w - 1, w, w == count - 1 ? 0 : w + 1}; }
     };
     struct Overlap {
         double fraction = -kInfinity;
