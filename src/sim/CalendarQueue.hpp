@@ -288,8 +288,9 @@ private:
         }
     }
 
-    /// A leaf's time and links share a cache line: an update touches one line per leaf.
-    struct Leaf {
+    /// A leaf's time and links share a cache line (32 B, so no leaf straddles two): an update
+    /// touches one line per leaf.
+    struct alignas(32) Leaf {
         double time = kInfinity;
         std::int32_t where = kNone;
         std::int32_t slot = 0;   ///< its bucket, when in one

@@ -197,7 +197,7 @@ private:
         std::int32_t event; ///< >= 0: pair partner (internal index); < 0: an EventCode
         std::int32_t cell;  ///< index into the cell list heads
     };
-    struct Extra {
+    struct alignas(64) Extra {  // one line: a record across two lines is two misses
         double omega;
         double mass;
         double inertia;
