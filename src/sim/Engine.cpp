@@ -751,35 +751,26 @@ inline void EngineT<Queue>::prefetchUpcoming() {
     // ahead and stages 2 apart gave 5% less; a fourth stage for the partner's neighbours, 8%).
     constexpr int kHorizon = 6, kPerEvent = 2, kB = 3, kC = 6;
     static_assert(kC < kUpcoming);
+    const auto particle = [this](int i) {  // its body, spin and mass, and queue leaf
+        __builtin_prefetch(&m_bodies[i]);
+        __builtin_prefetch(&m_extra[i]);
+        m_queue.prefetch(i);
+    };
     for (int n = 0; n < kPerEvent; ++n) {
         const int leaf = m_queue.nextUpcoming(kHorizon);
         if (leaf < 0) return;
         const std::uint32_t at = m_upcomingCount++;
         m_upcoming[at % kUpcoming] = leaf < m_count ? leaf : -1;  // not the schedule of actions
-        if (leaf < m_count) {
-            __builtin_prefetch(&m_bodies[leaf]);
-            __builtin_prefetch(&m_extra[leaf]);
-            m_queue.prefetch(leaf);
+        if (leaf < m_count) particle(leaf);
+        // The particle that entered the pipeline `stage` places before this one, or -1.
+        const auto entered = [&](std::uint32_t stage) { return at >= stage ? m_upcoming[(at - stage) % kUpcoming] : -1; };
+        if (const int i = entered(kB); i >= 0) {
+            prefetchCellRows(i);
+            if (const std::int32_t partner = m_bodies[i].event; partner >= 0) particle(partner);
         }
-        if (at >= static_cast<std::uint32_t>(kB)) {
-            const int i = m_upcoming[(at - kB) % kUpcoming];
-            if (i >= 0) {
-                prefetchCellRows(i);
-                const std::int32_t partner = m_bodies[i].event;
-                if (partner >= 0) {
-                    __builtin_prefetch(&m_bodies[partner]);
-                    __builtin_prefetch(&m_extra[partner]);
-                    m_queue.prefetch(partner);
-                }
-            }
-        }
-        if (at >= static_cast<std::uint32_t>(kC)) {
-            const int i = m_upcoming[(at - kC) % kUpcoming];
-            if (i >= 0) {
-                prefetchNeighbours(i);
-                const std::int32_t partner = m_bodies[i].event;
-                if (partner >= 0) prefetchCellRows(partner);
-            }
+        if (const int i = entered(kC); i >= 0) {
+            prefetchNeighbours(i);
+            if (const std::int32_t partner = m_bodies[i].event; partner >= 0) prefetchCellRows(partner);
         }
     }
 }
