@@ -210,10 +210,10 @@ void EngineT<Queue>::placeInCell(int i, int cx, int cz) {
     m_extra[i].wrappedZ = m_axisZ.wrap(cz);
     const int cell = m_extra[i].wrappedX + m_axisX.count * m_extra[i].wrappedZ;
     m_bodies[i].cell = cell;
-    std::int32_t* block = &m_cells[static_cast<std::size_t>(cell) * m_cellBlock];
+    std::int32_t* block = cellBlock(cell);
     if (block[m_cellBlock - 1] == m_cellBlock - 1) {
         growCells();
-        block = &m_cells[static_cast<std::size_t>(cell) * m_cellBlock];
+        block = cellBlock(cell);
     }
     std::int32_t& members = block[m_cellBlock - 1];
     block[members] = i;
@@ -223,7 +223,7 @@ void EngineT<Queue>::placeInCell(int i, int cx, int cz) {
 template <class Queue>
 void EngineT<Queue>::unlinkFromCell(int i) {
     // The cell's last member takes i's place.
-    std::int32_t* block = &m_cells[static_cast<std::size_t>(m_bodies[i].cell) * m_cellBlock];
+    std::int32_t* block = cellBlock(m_bodies[i].cell);
     std::int32_t& members = block[m_cellBlock - 1];
     const std::int32_t place = m_placeInCell[i];
     const std::int32_t last = block[--members];
@@ -722,24 +722,33 @@ RunStatus EngineT<Queue>::runUntil(double endTime) {
 }
 
 template <class Queue>
-inline void EngineT<Queue>::prefetchCellRows(int i) const {
+inline std::array<const std::int32_t*, 9> EngineT<Queue>::neighbourCells(int i) const {
     const Extra& x = m_extra[i];
-    const int nx = m_axisX.count, block = m_cellBlock;
+    const std::size_t nx = m_axisX.count;
     const auto columns = m_axisX.around(x.wrappedX), rows = m_axisZ.around(x.wrappedZ);
-    for (int row : rows)
-        for (int column : columns) __builtin_prefetch(&m_cells[(static_cast<std::size_t>(nx) * row + column) * block]);
+    std::array<const std::int32_t*, 9> blocks;
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) blocks[3 * r + c] = cellBlock(nx * rows[r] + columns[c]);
+    return blocks;
+}
+
+template <class Queue>
+inline void EngineT<Queue>::prefetchCellRows(int i) const {
+    for (const std::int32_t* block : neighbourCells(i)) __builtin_prefetch(block);
 }
 
 template <class Queue>
 inline void EngineT<Queue>::prefetchNeighbours(int i) const {
-    const Extra& x = m_extra[i];
-    const int nx = m_axisX.count, block = m_cellBlock;
-    const auto columns = m_axisX.around(x.wrappedX), rows = m_axisZ.around(x.wrappedZ);
-    for (int row : rows)
-        for (int column : columns) {
-            const std::int32_t* cell = &m_cells[(static_cast<std::size_t>(nx) * row + column) * block];
-            for (int k = 0, n = cell[block - 1]; k < n; ++k) __builtin_prefetch(&m_bodies[cell[k]]);
-        }
+    const int last = m_cellBlock - 1;
+    for (const std::int32_t* block : neighbourCells(i))
+        for (int k = 0; k < block[last]; ++k) __builtin_prefetch(&m_bodies[block[k]]);
+}
+
+template <class Queue>
+inline void EngineT<Queue>::prefetchParticle(int i) const {
+    __builtin_prefetch(&m_bodies[i]);
+    __builtin_prefetch(&m_extra[i]);
+    m_queue.prefetch(i);
 }
 
 template <class Queue>
@@ -751,22 +760,17 @@ inline void EngineT<Queue>::prefetchUpcoming() {
     // ahead and stages 2 apart gave 5% less; a fourth stage for the partner's neighbours, 8%).
     constexpr int kHorizon = 6, kPerEvent = 2, kB = 3, kC = 6;
     static_assert(kC < kUpcoming);
-    const auto particle = [this](int i) {  // its body, spin and mass, and queue leaf
-        __builtin_prefetch(&m_bodies[i]);
-        __builtin_prefetch(&m_extra[i]);
-        m_queue.prefetch(i);
-    };
     for (int n = 0; n < kPerEvent; ++n) {
         const int leaf = m_queue.nextUpcoming(kHorizon);
         if (leaf < 0) return;
         const std::uint32_t at = m_upcomingCount++;
         m_upcoming[at % kUpcoming] = leaf < m_count ? leaf : -1;  // not the schedule of actions
-        if (leaf < m_count) particle(leaf);
+        if (leaf < m_count) prefetchParticle(leaf);
         // The particle that entered the pipeline `stage` places before this one, or -1.
         const auto entered = [&](std::uint32_t stage) { return at >= stage ? m_upcoming[(at - stage) % kUpcoming] : -1; };
         if (const int i = entered(kB); i >= 0) {
             prefetchCellRows(i);
-            if (const std::int32_t partner = m_bodies[i].event; partner >= 0) particle(partner);
+            if (const std::int32_t partner = m_bodies[i].event; partner >= 0) prefetchParticle(partner);
         }
         if (const int i = entered(kC); i >= 0) {
             prefetchNeighbours(i);
@@ -966,7 +970,7 @@ typename EngineT<Queue>::Overlap EngineT<Queue>::worstOverlap() const {
         for (int dz = -1; dz <= 1; ++dz)
             for (int dx = -1; dx <= 1; ++dx) {
                 const int cell = m_axisX.wrap(x.cellX + dx) + nx * m_axisZ.wrap(x.cellZ + dz);
-                const std::int32_t* block = &m_cells[static_cast<std::size_t>(cell) * m_cellBlock];
+                const std::int32_t* block = cellBlock(cell);
                 for (int member = 0; member < block[m_cellBlock - 1]; ++member) {
                     const int j = block[member];
                     if (j <= i) continue;

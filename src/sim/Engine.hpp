@@ -241,6 +241,11 @@ private:
     void unlinkFromCell(int i);
     void growCells();
     void sizeScanScratch();
+    /// A cell's block: its members, then their count in the last place.
+    std::int32_t* cellBlock(std::size_t cell) { return &m_cells[cell * m_cellBlock]; }
+    const std::int32_t* cellBlock(std::size_t cell) const { return &m_cells[cell * m_cellBlock]; }
+    /// The blocks of the 3x3 cells around particle i (wrapped).
+    [[gnu::always_inline]] std::array<const std::int32_t*, 9> neighbourCells(int i) const;
     void advance(int i);
     Vec2 positionAt(int i, double time) const;
     Vec2 velocityAt(int i, double time) const;
@@ -267,11 +272,14 @@ private:
     /// Carries out particle i's predicted event at now(); returns the partner of a collision,
     /// or -1 (a wall, a cell crossing, a stale prediction).
     int processEvent(int i);
+    /// processEvent's work, without applying deferred queue updates.
     int carryOut(int i);
     void resort();
     /// Starts the cache misses of the events to come (CalendarQueue::nextUpcoming).
-    /// Always inlined: GCC judges a function of prefetches alone pure and drops its calls.
+    /// Always inlined, and no lambdas inside: GCC judges a function of prefetches alone pure
+    /// and drops its calls (checked in the disassembly).
     [[gnu::always_inline]] void prefetchUpcoming();
+    [[gnu::always_inline]] void prefetchParticle(int i) const;
     [[gnu::always_inline]] void prefetchCellRows(int i) const;
     [[gnu::always_inline]] void prefetchNeighbours(int i) const;
     void updateRoughness();
@@ -290,10 +298,10 @@ private:
     /// Queue updates of the event being carried out: at most two predictions of two events.
     std::array<std::pair<int, double>, 4> m_deferred{};
     int m_deferredCount = 0;
-    bool m_lookAhead = false;
+    bool m_lookAhead = false;  ///< prefetch the events to come: pays where memory is not cache
     static constexpr int kUpcoming = 16;
     std::array<std::int32_t, kUpcoming> m_upcoming{};  ///< the prefetch pipeline's particles
-    std::uint32_t m_upcomingCount = 0;  ///< prefetch the events to come: pays where memory is not cache
+    std::uint32_t m_upcomingCount = 0;                 ///< particles that entered it so far
 
     LargeVector<Body> m_bodies;
     LargeVector<Extra> m_extra;
