@@ -5,6 +5,7 @@
 #include "render/Png.hpp"
 #include "render/Renderer.hpp"
 #include "render/VideoDecoder.hpp"
+#include "scene/OverrideValue.hpp"
 #include "scene/SceneParser.hpp"
 
 #include <nlohmann/json.hpp>
@@ -68,25 +69,13 @@ struct Setting {
     std::optional<scene::SceneSpec> spec;  ///< picture knobs: the scene as run (written to a file)
 };
 
-scene::SceneSpec parseWith(const std::string& path, const std::vector<std::string>& sets) {
-    std::vector<scene::Override> overrides;
-    for (const std::string& s : sets) overrides.push_back(scene::parseOverride(s));
-    return scene::parseSceneFile(path, overrides);
-}
-
 /// A --vary value as a TOML node, read as --set reads values: TOML, or else a bare word as a
 /// string (docs/scene.md, "Overrides").
 toml::table valueTable(const std::string& key, const std::string& value) {
-    try {
-        return toml::parse("v = " + value);
-    } catch (const toml::parse_error&) {
-        static const std::regex bareWord(R"(^[A-Za-z_][A-Za-z0-9_./-]*$)");
-        if (!std::regex_match(value, bareWord))
-            throw std::invalid_argument("--vary " + key + ": value '" + value + "' is not a TOML value");
-        toml::table t;
-        t.insert("v", value);
-        return t;
-    }
+    std::string problem;
+    std::optional<toml::table> parsed = scene::parseOverrideValue(value, problem, "--vary " + key);
+    if (!parsed) throw std::invalid_argument("--vary " + key + ": value '" + value + "' is not a TOML value");
+    return std::move(*parsed);
 }
 
 /// The scene of setting i of a picture knob: the base scene (every default filled in) with the
@@ -563,7 +552,7 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
                                         "(allowed: all movie.* or all snapshots.*)");
     }
     const PictureKind kind = pictures ? pictureKey(o.vary.front().key)->kind : PictureKind::Movie;
-    const scene::SceneSpec base = parseWith(o.scenePath, o.sets);
+    const scene::SceneSpec base = scene::parseSceneFile(o.scenePath, scene::parseOverrides(o.sets));
     std::vector<Setting> settings(count);
     for (std::size_t i = 0; i < count; ++i) {
         Setting& s = settings[i];
@@ -578,7 +567,7 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
         } else {
             std::vector<std::string> all = o.sets;
             all.insert(all.end(), s.overrides.begin(), s.overrides.end());
-            parseWith(o.scenePath, all);
+            scene::parseSceneFile(o.scenePath, scene::parseOverrides(all));
         }
     }
     if (pictures) {

@@ -20,12 +20,6 @@ namespace {
 constexpr int kExitError = 1;     // bad input or a failed run
 constexpr int kExitStalled = 3;   // the run stopped at a stall; outputs up to it were written
 
-scene::SceneSpec loadScene(const std::string& path, const std::vector<std::string>& sets) {
-    std::vector<scene::Override> overrides;
-    for (const std::string& s : sets) overrides.push_back(scene::parseOverride(s));
-    return scene::parseSceneFile(path, overrides);
-}
-
 } // namespace
 
 int main(int argc, char** argv) {
@@ -131,12 +125,12 @@ int main(int argc, char** argv) {
 
     try {
         if (*check) {
-            const scene::SceneSpec spec = loadScene(scenePath, sets);
+            const scene::SceneSpec spec = scene::parseSceneFile(scenePath, scene::parseOverrides(sets));
             if (!quiet) std::printf("%s: valid scene '%s'\n", scenePath.c_str(), spec.name.c_str());
             return 0;
         }
         if (*run) {
-            scene::SceneSpec spec = loadScene(scenePath, sets);
+            scene::SceneSpec spec = scene::parseSceneFile(scenePath, scene::parseOverrides(sets));
             if (noMovies) {
                 spec.movies.clear();
                 spec.snapshots.clear();

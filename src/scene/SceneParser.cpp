@@ -3,6 +3,7 @@
 /// source location, then fail once with the whole list.
 
 #include "scene/SceneParser.hpp"
+#include "scene/OverrideValue.hpp"
 
 #include <toml++/toml.h>
 
@@ -567,24 +568,8 @@ void applyOverrides(toml::table& doc, const std::vector<Override>& overrides, Di
             continue;
         }
 
-        // The value: TOML first; a bare word stands for a string (--set relax.mode=steady).
-        std::string_view valueText = trim(override.value);
-        std::optional<toml::table> parsed;
         std::string syntaxProblem;
-        try {
-            parsed = toml::parse("v = " + std::string(valueText), std::string_view(label));
-        } catch (const toml::parse_error& error) {
-            syntaxProblem = std::string(error.description());
-        }
-        if (!parsed && isBareWord(valueText)) {
-            // Quoting is safe: a bare word has no quotes or backslashes.
-            parsed = toml::parse("v = \"" + std::string(valueText) + "\"", std::string_view(label));
-        }
-        // Exactly one key: "1\nother = 2" must not smuggle in a second key.
-        if (parsed && (parsed->size() != 1 || !parsed->contains("v"))) {
-            parsed.reset();
-            syntaxProblem = "more than one value";
-        }
+        std::optional<toml::table> parsed = parseOverrideValue(override.value, syntaxProblem, label);
         if (!parsed) {
             diag.report(where, override.keyPath,
                         "value '" + std::string(override.value) + "' is not TOML (" + syntaxProblem + ")",
@@ -1420,6 +1405,33 @@ void writeMaterial(std::ostringstream& out, std::string_view table, const Materi
 
 SceneError::SceneError(std::vector<std::string> problems)
     : std::runtime_error(joinLines(problems)), m_problems(std::move(problems)) {}
+
+std::optional<toml::table> parseOverrideValue(std::string_view text, std::string& problem, std::string_view source) {
+    // TOML first; a bare word stands for a string (--set relax.mode=steady).
+    const std::string_view valueText = trim(text);
+    std::optional<toml::table> parsed;
+    try {
+        parsed = toml::parse("v = " + std::string(valueText), source);
+    } catch (const toml::parse_error& error) {
+        problem = std::string(error.description());
+    }
+    if (!parsed && isBareWord(valueText)) {
+        // Quoting is safe: a bare word has no quotes or backslashes.
+        parsed = toml::parse("v = \"" + std::string(valueText) + "\"", source);
+    }
+    // Exactly one key: "1\nother = 2" must not smuggle in a second key.
+    if (parsed && (parsed->size() != 1 || !parsed->contains("v"))) {
+        parsed.reset();
+        problem = "more than one value";
+    }
+    return parsed;
+}
+
+std::vector<Override> parseOverrides(const std::vector<std::string>& texts) {
+    std::vector<Override> overrides;
+    for (const std::string& text : texts) overrides.push_back(parseOverride(text));
+    return overrides;
+}
 
 Override parseOverride(std::string_view text) {
     std::size_t equals = text.find('=');

@@ -18,6 +18,8 @@ struct Override {
 
 /// Parses "key.path=value" as given to --set. Throws SceneError when there is no '='.
 Override parseOverride(std::string_view text);
+/// parseOverride of each.
+std::vector<Override> parseOverrides(const std::vector<std::string>& texts);
 
 /// Every problem of one file, reported at once: each line "FILE:LINE: key: problem (allowed: ...)".
 class SceneError : public std::runtime_error {
