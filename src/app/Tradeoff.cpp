@@ -78,6 +78,15 @@ toml::table valueTable(const std::string& key, const std::string& value) {
     return std::move(*parsed);
 }
 
+/// The scene with every movie frame also written as PNG (fast compression): a lossless twin.
+scene::SceneSpec withPngFrames(scene::SceneSpec spec) {
+    for (scene::MovieSpec& m : spec.movies) {
+        m.pngFrames = true;
+        m.pngCompression = 1;
+    }
+    return spec;
+}
+
 /// The scene of setting i of a picture knob: the base scene (every default filled in) with the
 /// varied keys set in the picture tables they name. Only the kind of picture varied is kept,
 /// and no figures, so that the cost is the pictures' and the physics'.
@@ -432,18 +441,16 @@ std::map<std::string, double> viewTops(const fs::path& dir) {
 /// each image above which the time stamp lies; negative: none) also below the stamp: on the
 /// smaller grid, every row that overlaps the stamp rows of either image (and the pixel below,
 /// for the baseline's rounding) is left out.
-render::PixelError compareFrame(const render::Image& image, const render::Image& reference, double stampRows,
-                                double referenceStampRows, FrameErrors& all, FrameErrors* below) {
+void compareFrame(const render::Image& image, const render::Image& reference, double stampRows,
+                  double referenceStampRows, FrameErrors* all, FrameErrors* below) {
     const int w = std::min(image.width, reference.width), h = std::min(image.height, reference.height);
     const render::Image a = render::resampleArea(image, w, h), b = render::resampleArea(reference, w, h);
-    const render::PixelError e = render::pixelError(a, b);
-    all.add(e);
+    if (all) all->add(render::pixelError(a, b));
     if (below && stampRows >= 0.0 && referenceStampRows >= 0.0) {
         const double rows = std::max((stampRows + 1.0) * h / image.height, (referenceStampRows + 1.0) * h / reference.height);
         const int skip = std::clamp(int(std::ceil(rows - 1e-9)), 0, h);
         below->add(render::pixelError(render::cropImage(a, 0, skip, w, h - skip), render::cropImage(b, 0, skip, w, h - skip)));
     }
-    return e;
 }
 
 std::vector<fs::path> framesIn(const fs::path& dir) {
@@ -468,15 +475,27 @@ PictureResult compareMovie(const scene::MovieSpec& movie, const fs::path& dir, c
         return it == tops.end() ? -1.0 : it->second;
     };
     const double stamp = stampOf(dir), truthStamp = stampOf(truthDir);
+    std::vector<fs::path> own;
+    double ownStamp = -1.0;
+    if (losslessDir) {
+        own = framesIn(*losslessDir / (movie.name + "_frames"));
+        ownStamp = stampOf(*losslessDir);
+    }
+    // One pass: each reference frame is read once, for the MP4's frame and the lossless one.
     render::VideoDecoder decoder((dir / (movie.name + ".mp4")).string());
     render::Image frame;
     std::size_t k = 0;
     FrameErrors all;
     while (decoder.next(frame)) {
         if (k < truth.size()) {
-            compareFrame(render::cropImage(frame, movie.width, movie.height), render::readPng(truth[k].string()), stamp,
-                         truthStamp, all, &r.belowStamp);
+            const render::Image reference = render::readPng(truth[k].string());
+            compareFrame(render::cropImage(frame, movie.width, movie.height), reference, stamp, truthStamp, &all,
+                         &r.belowStamp);
             ++r.frames;
+            if (k < own.size()) {
+                compareFrame(render::readPng(own[k].string()), reference, ownStamp, truthStamp, nullptr, &r.lossless);
+                ++r.losslessFrames;
+            }
         }
         ++k;
     }
@@ -484,17 +503,9 @@ PictureResult compareMovie(const scene::MovieSpec& movie, const fs::path& dir, c
     r.worstFramePsnr = all.worstFramePsnr;
     if (k != truth.size())
         r.problem = movie.name + ".mp4 has " + std::to_string(k) + " frames, the reference " + std::to_string(truth.size());
-    if (losslessDir) {
-        const std::vector<fs::path> own = framesIn(*losslessDir / (movie.name + "_frames"));
-        const double ownStamp = stampOf(*losslessDir);
-        FrameErrors unused;
-        for (std::size_t f = 0; f < own.size() && f < truth.size(); ++f, ++r.losslessFrames)
-            compareFrame(render::readPng(own[f].string()), render::readPng(truth[f].string()), ownStamp, truthStamp,
-                         unused, &r.lossless);
-        if (own.size() != truth.size() && r.problem.empty())
-            r.problem = movie.name + "_frames (lossless) has " + std::to_string(own.size()) + " frames, the reference " +
-                        std::to_string(truth.size());
-    }
+    if (losslessDir && own.size() != truth.size() && r.problem.empty())
+        r.problem = movie.name + "_frames (lossless) has " + std::to_string(own.size()) + " frames, the reference " +
+                    std::to_string(truth.size());
     return r;
 }
 
@@ -504,7 +515,7 @@ PictureResult compareStrip(const scene::SnapshotsSpec& strip, const fs::path& di
     r.mib = bytesOf(file) / 1048576.0;
     FrameErrors all;
     compareFrame(render::readPng(file.string()), render::readPng((truthDir / (strip.name + ".png")).string()), -1.0, -1.0,
-                 all, nullptr);
+                 &all, nullptr);
     r.error = all.error;
     r.worstFramePsnr = all.worstFramePsnr;
     r.frames = 1;
@@ -597,8 +608,8 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
         RunResult r;
         if (spec) {
             // A picture knob: the child runs the setting's own scene file (--set cannot reach
-            // into [[movie]] tables).
-            const fs::path file = dir.parent_path() / "scene.toml";
+            // into [[movie]] tables), kept beside the run: seed3.scene.toml for seed3/.
+            const fs::path file = dir.parent_path() / (dir.filename().string() + ".scene.toml");
             std::ofstream(file) << scene::resolvedSceneToml(*spec);
             r = runOnce(self, file.string(), {}, true, seed, dir, *spec);
         } else {
@@ -623,11 +634,7 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
     // The lossless truth of a movie knob: the reference setting with every frame also as PNG.
     const fs::path truthRoot = out / "runs" / "truth";
     if (pictures && kind == PictureKind::Movie) {
-        scene::SceneSpec truth = *settings[o.reference].spec;
-        for (scene::MovieSpec& m : truth.movies) {
-            m.pngFrames = true;
-            m.pngCompression = 1;
-        }
+        const scene::SceneSpec truth = withPngFrames(*settings[o.reference].spec);
         for (int seed : o.seeds)
             runSetting("lossless reference (PNG frames)", truthRoot / ("seed" + std::to_string(seed)),
                        settings[o.reference], truth, seed);
@@ -649,11 +656,7 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
     if (sizesVary)
         for (std::size_t v = 0; v < count; ++v) {
             if (v == static_cast<std::size_t>(o.reference)) continue;
-            scene::SceneSpec twin = *settings[v].spec;
-            for (scene::MovieSpec& m : twin.movies) {
-                m.pngFrames = true;
-                m.pngCompression = 1;
-            }
+            const scene::SceneSpec twin = withPngFrames(*settings[v].spec);
             for (int seed : seedsRun[v])
                 runSetting(keys + " = " + settings[v].label + " with PNG frames (lossless)", losslessDir(v, seed),
                            settings[v], twin, seed);
