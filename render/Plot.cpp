@@ -842,14 +842,10 @@ PlotLayout layoutPlot(const PlotSpec& spec) {
         Candidate chosen = candidates.front();
         for (const Candidate& c : candidates) {
             const PixelBox b = textBox(l.text, c.at, size, c.anchor);
-            if (b.left < box.left + 1.0 || b.right > box.right - 1.0 || b.top < box.top + 1.0 ||
-                b.bottom > box.bottom - 1.0)
-                continue;  // does not fit inside the axes
+            if (!box.holds(b, 1.0)) continue;  // does not fit inside the axes
             // Never over the legend or another label: a candidate there counts as all data hidden.
             const PixelBox g = grown(b, clearance);
-            const bool blocked = std::any_of(holes.begin(), holes.end(), [&](const PixelBox& h) {
-                return g.left < h.right && h.left < g.right && g.top < h.bottom && h.top < g.bottom;
-            });
+            const bool blocked = std::any_of(holes.begin(), holes.end(), [&](const PixelBox& h) { return g.intersects(h); });
             const std::size_t n = covered(samples, g) + (blocked ? samples.size() + 1 : 0);
             if (n < best) best = n, chosen = c;
         }
@@ -878,14 +874,9 @@ PlotLayout layoutPlot(const PlotSpec& spec) {
             std::optional<std::pair<Point, Anchor>> chosen;
             for (const auto& [at, anchor] : candidates) {
                 const PixelBox b = textBox(label, at, lineLabelSize, anchor);
-                if (b.left < box.left + 1.0 || b.right > box.right - 1.0 || b.top < box.top + 1.0 ||
-                    b.bottom > box.bottom - 1.0)
-                    continue;
+                if (!box.holds(b, 1.0)) continue;
                 const PixelBox g = grown(b, clearance);
-                if (std::any_of(taken.begin(), taken.end(), [&](const PixelBox& h) {
-                        return g.left < h.right && h.left < g.right && g.top < h.bottom && h.top < g.bottom;
-                    }))
-                    continue;
+                if (std::any_of(taken.begin(), taken.end(), [&](const PixelBox& h) { return g.intersects(h); })) continue;
                 const std::size_t n = covered(samples, g);
                 if (n < best) best = n, chosen = std::pair{at, anchor};
             }

@@ -153,6 +153,11 @@ struct PlotText {
 struct PixelBox {
     double left = 0.0, top = 0.0, right = 0.0, bottom = 0.0;
     bool contains(Point p) const { return p.x >= left && p.x <= right && p.y >= top && p.y <= bottom; }
+    bool intersects(const PixelBox& o) const { return left < o.right && o.left < right && top < o.bottom && o.top < bottom; }
+    /// Inside this box, at least `margin` px from each side.
+    bool holds(const PixelBox& o, double margin) const {
+        return o.left >= left + margin && o.right <= right - margin && o.top >= top + margin && o.bottom <= bottom - margin;
+    }
 };
 
 struct PlotLayout {
