@@ -245,10 +245,10 @@ int runBench(const BenchOptions& o) {
     std::printf("gas  queue    size         collisions       events/s   collisions/s  (CPU time)     |dE/E|    max overlap\n");
     for (int n : o.gasSizes) {
         if (n <= 0) continue;
-        if (o.queue == "calendar" || o.queue == "both") benchGas<sim::CalendarQueue>(n, o, "calendar");
+        if (o.queue == "ladder" || o.queue == "both") benchGas<sim::LadderQueue>(n, o, "ladder");
         if (o.queue == "tree" || o.queue == "both") benchGas<sim::EventTree>(n, o, "tree");
     }
-    if (o.longRunCollisions > 0.0) longRun<sim::CalendarQueue>(o.longRunCollisions);
+    if (o.longRunCollisions > 0.0) longRun<sim::LadderQueue>(o.longRunCollisions);
     if (o.render) benchPictures(o);
     return 0;
 }

@@ -12,7 +12,7 @@ struct BenchOptions {
     double collisionsPerParticle = 20.0;
     double minimumCollisions = 2.0e6;
     std::string scenePath = "examples/paper/fig1b.toml";
-    std::string queue = "calendar";
+    std::string queue = "ladder";
     double longRunCollisions = 0.0;
     bool render = false;                  ///< also time the picture pipeline (render, readback, PNG, encode)
     std::vector<int> renderSizes{1562, 100000, 1000000};

@@ -69,8 +69,8 @@ int main(int argc, char** argv) {
                          "Measured collisions per particle (after 10 per particle of warm-up)");
     benchCmd->add_option("--min-collisions", bench.minimumCollisions, "Measure at least this many collisions");
     benchCmd->add_option("--scene", bench.scenePath, "Scene to time (default examples/paper/fig1b.toml)");
-    benchCmd->add_option("--queue", bench.queue, "Event queue: calendar, tree or both")
-        ->check(CLI::IsMember({"calendar", "tree", "both"}));
+    benchCmd->add_option("--queue", bench.queue, "Event queue: ladder, tree or both")
+        ->check(CLI::IsMember({"ladder", "tree", "both"}));
     benchCmd->add_flag("--render", bench.render,
                        "Also time pictures: draw, readback, PNG, encode per 1080p frame, and the paper scene's movie end to end");
     benchCmd->add_option("--render-sizes", bench.renderSizes, "Disc counts for --render")->delimiter(',');

@@ -1,8 +1,8 @@
 #include "sim/Engine.hpp"
 
 #include "sim/Flight.hpp"
-#include "sim/CalendarQueue.hpp"
 #include "sim/EventTree.hpp"
+#include "sim/LadderQueue.hpp"
 
 #include <algorithm>
 #include <bit>
@@ -291,7 +291,7 @@ void EngineT<Queue>::setEvent(int i, double time, std::int32_t event, bool updat
     m_bodies[i].event = event;
     if (!updateTree) return;
     if (m_deferUpdates) {
-        m_queue.prefetchUpdate(i, time);
+        m_queue.prefetchUpdate(i);
         m_deferred[m_deferredCount++] = {i, time};
     } else {
         m_queue.update(i, time);
@@ -753,12 +753,12 @@ inline void EngineT<Queue>::prefetchParticle(int i) const {
 
 template <class Queue>
 inline void EngineT<Queue>::prefetchUpcoming() {
-    // A pipeline over the events to come, up to 6 buckets ahead: each stage
+    // A pipeline over the events to come, as far ahead as the queue lists them: each stage
     // uses what the one before fetched. A particle's body and partner first; 3 particles
-    // later, the cell rows; 3 more, the neighbours in them. Up to 2 per event, to catch up
-    // after a bucket the search passed through. Distances measured at N = 10^6 (3 buckets
-    // ahead and stages 2 apart gave 5% less; a fourth stage for the partner's neighbours, 8%).
-    constexpr int kHorizon = 6, kPerEvent = 2, kB = 3, kC = 6;
+    // later, the cell rows; 3 more, the neighbours in them. Up to 2 per event, to refill it
+    // after the queue moved on to a new bucket. Distances measured at N = 10^6 (stages 2 apart
+    // gave 5% less; a fourth stage for the partner's neighbours, 8%).
+    constexpr int kHorizon = Queue::kUpcomingHorizon, kPerEvent = 2, kB = 3, kC = 6;
     static_assert(kC < kUpcoming);
     for (int n = 0; n < kPerEvent; ++n) {
         const int leaf = m_queue.nextUpcoming(kHorizon);
@@ -781,12 +781,12 @@ inline void EngineT<Queue>::prefetchUpcoming() {
 
 template <class Queue>
 int EngineT<Queue>::processEvent(int i) {
-    // The queue updates wait until the event is done: their cache misses (the leaves, the
-    // buckets) then overlap with each other and with the predictions instead of each stalling.
+    // The queue updates wait until the event is done: their cache misses (the stamps, the
+    // bucket tails) then overlap with each other and with the predictions instead of each
+    // stalling (measured: 3% at N = 10^6).
     m_deferUpdates = m_lookAhead;
     const int partner = carryOut(i);
     m_deferUpdates = false;
-    for (int k = 0; k < m_deferredCount; ++k) m_queue.prefetchFiled(m_deferred[k].first);
     for (int k = 0; k < m_deferredCount; ++k) m_queue.update(m_deferred[k].first, m_deferred[k].second);
     m_deferredCount = 0;
     return partner;
@@ -983,7 +983,7 @@ typename EngineT<Queue>::Overlap EngineT<Queue>::worstOverlap() const {
     return worst;
 }
 
-template class EngineT<CalendarQueue>;
 template class EngineT<EventTree>;
+template class EngineT<LadderQueue>;
 
 } // namespace grainreel::sim

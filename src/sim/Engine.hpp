@@ -18,9 +18,9 @@
 /// Particles are addressed from outside by their input index k = 0..N-1 (the paper's number is
 /// k + 1), whatever the internal order.
 
-#include "sim/CalendarQueue.hpp"
 #include "sim/CollisionRule.hpp"
 #include "sim/EventTree.hpp"
+#include "sim/LadderQueue.hpp"
 #include "sim/HugePages.hpp"
 #include "sim/Material.hpp"
 #include "sim/Vec.hpp"
@@ -31,6 +31,7 @@
 #include <queue>
 #include <string>
 #include <vector>
+
 
 namespace grainreel::sim {
 
@@ -127,7 +128,7 @@ struct Energies {
     double total() const { return translational + rotational + potential; }
 };
 
-/// Queue: EventTree (tournament tree) or CalendarQueue; Engine is the one chosen by measurement.
+/// Queue: LadderQueue or EventTree (tournament tree); Engine is the one chosen by measurement.
 template <class Queue> class EngineT {
 public:
     /// Throws std::invalid_argument for an impossible set-up (overlapping start, particle outside
@@ -275,7 +276,7 @@ private:
     /// processEvent's work, without applying deferred queue updates.
     int carryOut(int i);
     void resort();
-    /// Starts the cache misses of the events to come (CalendarQueue::nextUpcoming).
+    /// Starts the cache misses of the events to come (LadderQueue::nextUpcoming).
     /// Always inlined, and no lambdas inside: GCC judges a function of prefetches alone pure
     /// and drops its calls (checked in the disassembly).
     [[gnu::always_inline]] void prefetchUpcoming();
@@ -337,6 +338,6 @@ private:
 };
 
 /// The engine with the queue chosen by measurement (README, "Engine speed").
-using Engine = EngineT<CalendarQueue>;
+using Engine = EngineT<LadderQueue>;
 
 } // namespace grainreel::sim

@@ -49,11 +49,11 @@ public:
         rebuild();
     }
 
-    /// No look-ahead: the tree has no cheap list of the events to come (see CalendarQueue).
+    /// No look-ahead: the tree has no cheap list of the events to come (see LadderQueue).
+    static constexpr int kUpcomingHorizon = 0;
     int nextUpcoming(int) { return -1; }
     void prefetch(int) const {}
-    void prefetchUpdate(int, double) const {}
-    void prefetchFiled(int) const {}
+    void prefetchUpdate(int) const {}
     int minLeaf() const { return m_nodes[1].leaf; }
     double minTime() const { return m_nodes[1].time; }
 

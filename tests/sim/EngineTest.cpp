@@ -233,10 +233,10 @@ TEST(Engine, IsDeterministicAndIndependentOfQueueAndMemoryOrder) {
     };
     EngineConfig unsorted = c;
     unsorted.resortInterval = 0.0;
-    const auto a = finalStates(EngineT<CalendarQueue>(c, ps, 0.0));
-    const auto b = finalStates(EngineT<CalendarQueue>(c, ps, 0.0));
+    const auto a = finalStates(EngineT<LadderQueue>(c, ps, 0.0));
+    const auto b = finalStates(EngineT<LadderQueue>(c, ps, 0.0));
     const auto t = finalStates(EngineT<EventTree>(c, ps, 0.0));
-    const auto u = finalStates(EngineT<CalendarQueue>(unsorted, ps, 0.0));
+    const auto u = finalStates(EngineT<LadderQueue>(unsorted, ps, 0.0));
     for (std::size_t k = 0; k < ps.size(); ++k) {
         EXPECT_EQ(a[k].position, b[k].position);
         EXPECT_EQ(a[k].omega, b[k].omega);
@@ -246,7 +246,7 @@ TEST(Engine, IsDeterministicAndIndependentOfQueueAndMemoryOrder) {
 }
 
 TEST(Engine, PrefetchingLargeSystemsChangesNoResult) {
-    // Above kLookAheadFrom the calendar's queue updates are batched and the events to come
+    // Above kLookAheadFrom the ladder's queue updates are batched and the events to come
     // prefetched; the tree has neither. Renumbering every 2 collisions per particle mixes in
     // resorts, which leave the look-ahead pointing at the wrong particles (a hint only).
     double box;
@@ -254,16 +254,16 @@ TEST(Engine, PrefetchingLargeSystemsChangesNoResult) {
     EngineConfig c = periodicBox(box, Material{0.9, 0.5, 0.2});
     c.tc = 1e-3;
     c.resortInterval = 2.0;
-    EngineT<CalendarQueue> calendar(c, ps, 0.0);
+    EngineT<LadderQueue> ladder(c, ps, 0.0);
     EngineT<EventTree> tree(c, ps, 0.0);
-    calendar.runUntil(1.5);
+    ladder.runUntil(1.5);
     tree.runUntil(1.5);
-    EXPECT_GT(calendar.counters().resorts, 0u);
-    EXPECT_GT(calendar.counters().collisions, 100000u);
-    EXPECT_EQ(calendar.counters().collisions, tree.counters().collisions);
-    for (int k = 0; k < calendar.size(); ++k) {
-        ASSERT_EQ(calendar.position(k), tree.position(k)) << "#" << k + 1;
-        ASSERT_EQ(calendar.omega(k), tree.omega(k)) << "#" << k + 1;
+    EXPECT_GT(ladder.counters().resorts, 0u);
+    EXPECT_GT(ladder.counters().collisions, 100000u);
+    EXPECT_EQ(ladder.counters().collisions, tree.counters().collisions);
+    for (int k = 0; k < ladder.size(); ++k) {
+        ASSERT_EQ(ladder.position(k), tree.position(k)) << "#" << k + 1;
+        ASSERT_EQ(ladder.omega(k), tree.omega(k)) << "#" << k + 1;
     }
 }
 

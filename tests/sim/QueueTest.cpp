@@ -1,6 +1,6 @@
 // Both event queues must give the same, correct order (run over every implementation).
-#include "sim/CalendarQueue.hpp"
 #include "sim/EventTree.hpp"
+#include "sim/LadderQueue.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 using namespace grainreel::sim;
 
 template <class Queue> class EventQueueTest : public ::testing::Test {};
-using Queues = ::testing::Types<EventTree, CalendarQueue>;
+using Queues = ::testing::Types<EventTree, LadderQueue>;
 TYPED_TEST_SUITE(EventQueueTest, Queues);
 
 TYPED_TEST(EventQueueTest, EmptyHasNoEvent) {
@@ -79,23 +79,69 @@ TYPED_TEST(EventQueueTest, ManyEventsAtOneTimeComeOutByIndex) {
     EXPECT_EQ(q.minTime(), kInfinity);
 }
 
-TEST(CalendarQueue, ListsEachUpcomingEventOnce) {
-    const int n = 2000;
-    CalendarQueue q(n);
+/// The earliest time's leaf, ties to the lower index: the reference the queues must match.
+int earliestOf(const std::vector<double>& times) {
+    return static_cast<int>(std::min_element(times.begin(), times.end()) - times.begin());
+}
+
+TYPED_TEST(EventQueueTest, FollowsRateChangesJumpsAndCrowds) {
+    // What the ladder's adaptive width must survive, against a linear scan: the event rate
+    // rising and falling a millionfold, a jump of 10^12 in time, hundreds of events at one
+    // instant, and times near the largest doubles.
+    const int n = 600;
+    TypeParam q(n);
+    std::vector<double> reference(n);
+    std::mt19937_64 rng(3);
+    std::exponential_distribution<double> ahead(1.0);
+    std::uniform_int_distribution<int> pick(0, n - 1);
+    for (int i = 0; i < n; ++i) q.update(i, reference[i] = ahead(rng));
+    for (int step = 0; step < 60000; ++step) {
+        const double now = reference[earliestOf(reference)];
+        if (step == 30000)  // a jump: everything far ahead
+            for (int i = 0; i < n; ++i) q.update(i, reference[i] = now + 1e12 + ahead(rng));
+        if (step == 40000)  // a crowd at one instant
+            for (int i = 0; i < n; i += 2) q.update(i, reference[i] = now + 1.0);
+        if (step == 50000)  // near the top of the doubles
+            for (int i = 0; i < n; ++i) q.update(i, reference[i] = 1e300 * (1.0 + 1e-3 * ahead(rng)));
+        const int expected = earliestOf(reference);
+        ASSERT_EQ(q.minLeaf(), expected) << "step " << step;
+        ASSERT_EQ(q.minTime(), reference[expected]) << "step " << step;
+        const int phase = step / 10000;
+        const double scale = phase == 1 ? 1e-6 : phase == 2 ? 1e3 : phase == 5 ? 1e297 : 1.0;
+        const double at = reference[expected];
+        q.update(expected, reference[expected] = at + ahead(rng) * scale);
+        if (step % 2 == 0) {
+            const int other = pick(rng);
+            q.update(other, reference[other] = at + ahead(rng) * scale * 0.5);
+        }
+    }
+    for (int i = 0; i < n; ++i) q.update(i, kInfinity);
+    EXPECT_EQ(q.minTime(), kInfinity);
+}
+
+TEST(LadderQueue, ListsTheNextEventsInOrder) {
+    // nextUpcoming lists what minLeaf will give next, as long as nothing changes in between.
+    const int n = 5000;
+    LadderQueue q(n);
     std::mt19937_64 rng(11);
     std::exponential_distribution<double> ahead(1.0);
     std::vector<double> times(n);
     for (double& t : times) t = ahead(rng);
     q.assignAll([&](int i) { return times[i]; });
-    const double now = q.minTime();
-    std::vector<int> seen(n, 0);
-    int listed = 0;
-    for (int leaf; (leaf = q.nextUpcoming(1 << 20)) >= 0; ++listed) {
-        ASSERT_LT(leaf, n);
-        EXPECT_EQ(seen[leaf]++, 0) << "leaf " << leaf << " twice";
-        EXPECT_GT(times[leaf], now);
+    for (int round = 0; round < 50; ++round) {
+        const int first = q.minLeaf();
+        std::vector<int> listed;
+        for (int leaf; (leaf = q.nextUpcoming(LadderQueue::kUpcomingHorizon)) >= 0;) listed.push_back(leaf);
+        EXPECT_EQ(q.nextUpcoming(LadderQueue::kUpcomingHorizon), -1);  // each once
+        EXPECT_EQ(q.minLeaf(), first);                                 // listing changes nothing
+        ASSERT_LE(listed.size(), static_cast<std::size_t>(LadderQueue::kUpcomingHorizon));
+        q.update(first, kInfinity);
+        for (int leaf : listed) {
+            ASSERT_EQ(q.minLeaf(), leaf) << "round " << round;
+            q.update(leaf, kInfinity);
+        }
+        if (round % 10 == 0) {
+            EXPECT_FALSE(listed.empty()) << "round " << round;
+        }
     }
-    EXPECT_GT(listed, n / 2);
-    EXPECT_EQ(q.nextUpcoming(1 << 20), -1);  // each once, until the search moves on
-    EXPECT_EQ(q.minTime(), now);             // listing changes nothing
 }

@@ -28,7 +28,7 @@
 //  - momentum (periodic, g = 0): 1e-12 of sum m |v| at the start.
 // Each run is bounded in simulated time, and stall detection is on (characteristicTime = tau),
 // with stallRate chosen per case so that a stall is found within a few million events.
-#include "sim/CalendarQueue.hpp"
+#include "sim/LadderQueue.hpp"
 #include "sim/Engine.hpp"
 #include "sim/EventTree.hpp"
 #include "sim/Preparation.hpp"
@@ -703,8 +703,8 @@ TEST(Stability, ExtremeRunsAreBitIdentical) {
     // pile at 100 g with d = 1 m: twice with the same queue, once with the other.
     for (const char* name : {"StickyPerfectlyRoughWithTc", "PerfectlyRoughHalfPile100g"}) {
         const Case& c = matrixCase(name);
-        const auto a = finalState<EngineT<CalendarQueue>>(c);
-        const auto b = finalState<EngineT<CalendarQueue>>(c);
+        const auto a = finalState<EngineT<LadderQueue>>(c);
+        const auto b = finalState<EngineT<LadderQueue>>(c);
         const auto t = finalState<EngineT<EventTree>>(c);
         EXPECT_EQ(a.second.events, b.second.events) << name;
         EXPECT_EQ(a.second.collisions, b.second.collisions) << name;

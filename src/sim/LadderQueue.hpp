@@ -1,0 +1,318 @@
+#pragma once
+/// A ladder queue (after Tang, Goh & Thng, ACM TOMACS 15, 175 (2005)) with lazy deletion, over a
+/// fixed set of leaves, each holding at most one live event time.
+///
+/// Three tiers, each a plain array of (time, leaf, stamp) entries:
+///  - the bottom: the events of the current bucket, sorted, read front to back, beside a small
+///    binary heap for events filed into the current bucket after its sort;
+///  - the rung: K buckets of width w from the origin on, each unsorted and only appended to;
+///  - the top: the events beyond the rung. When the rung runs dry, everything restarts at the
+///    earliest event, with a width estimated from the events' density.
+/// An update never looks for the leaf's old entry: it bumps the leaf's stamp, which makes every
+/// older entry stale, and appends a new one. Stale entries are dropped when their bucket is
+/// sorted or reaches the front. So an update touches the leaf's stamp and the tail of one bucket
+/// (K hot lines), where a calendar queue's touches the leaf record and the old and new buckets,
+/// scattered over memory; and the events to come are known exactly (the sorted bottom), which
+/// makes prefetching them precise (nextUpcoming). Measured against a bounded calendar queue
+/// (Paul 2007), which it replaced: equal at N = 10^3-10^4, 1.2x faster at 10^5 and 1.5x at 10^6
+/// (README, "Engine speed").
+///
+/// The width adapts so a bucket holds about m_target live events.
+///
+/// Same interface as EventTree; ties are broken by the lower leaf index, so runs are
+/// deterministic and identical to those with EventTree.
+
+#include "sim/HugePages.hpp"
+#include "sim/Vec.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+namespace grainreel::sim {
+
+class LadderQueue {
+public:
+    explicit LadderQueue(int leafCount = 0) { reset(leafCount); }
+
+    /// Drops every event: all leaves at +infinity.
+    void reset(int leafCount) {
+        m_leafCount = leafCount;
+        m_stamps.assign(leafCount, 0);
+        m_live = 0;
+        // Small buckets while everything is in cache (their sort is cheap), large ones where it
+        // is not (fewer bucket tails to keep hot): a power of two near N / 256 in [8, 512].
+        // The rung covers about 2 N events, the look-ahead of most new events, but K stays at
+        // most 2048: the tails of the buckets being filled must stay in cache.
+        // Measured on the hard-disk gas: at N = 10^3, 8 beats 16 by 5%; at 10^4, 32-64 are
+        // best; at 10^6, 256-1024 are equal and 128 loses 10%; K = 2048 beats 8192 by 10%.
+        m_target = 8;
+        while (m_target < 512 && m_target * 256 < leafCount) m_target <<= 1;
+        m_crowded = 16 * m_target;
+        std::int64_t buckets = 16;
+        while (buckets < 2048 && buckets * m_target < 2 * static_cast<std::int64_t>(leafCount)) buckets <<= 1;
+        m_rung.assign(buckets, {});
+        setWidth(1.0);
+        restart(0.0, {});
+    }
+
+    int leafCount() const { return m_leafCount; }
+
+    void update(int leaf, double time) {
+        const bool finite = time < kInfinity;  // NaN counts as never
+        const std::uint32_t stamp = restamp(leaf, finite);
+        if (finite) file(Entry{time, leaf, stamp});
+        if (!m_minValid) return;
+        if (leaf == m_minLeaf) m_minValid = false;
+        else if (finite && (time < m_minTime || (time == m_minTime && leaf < m_minLeaf))) {
+            m_minLeaf = leaf;
+            m_minTime = time;
+        }
+    }
+
+    /// Sets every leaf's time at once, e.g. after all events were predicted anew.
+    template <class TimeOf> void assignAll(TimeOf timeOf) {
+        std::vector<Entry> entries;
+        entries.reserve(m_leafCount);
+        double earliest = kInfinity, sum = 0.0;
+        for (int i = 0; i < m_leafCount; ++i) {
+            const double t = timeOf(i);
+            const std::uint32_t stamp = restamp(i, t < kInfinity);
+            if (!(t < kInfinity)) continue;
+            entries.push_back(Entry{t, i, stamp});
+            earliest = std::min(earliest, t);
+            sum += t;
+        }
+        // Start with about m_target events per bucket: the mean look-ahead spread over the
+        // events.
+        if (entries.size() > 1) {
+            const double spread = (sum / entries.size() - earliest) / entries.size() * 2.0 * m_target;
+            if (spread > 0.0 && std::isfinite(spread)) setWidth(spread);
+        }
+        restart(std::isfinite(earliest) ? earliest : 0.0, std::move(entries));
+    }
+
+    int minLeaf() {
+        settle();
+        return m_minLeaf;
+    }
+    double minTime() {
+        settle();
+        return m_minTime;
+    }
+
+    /// The events about to come, one at a time, for prefetching: the entries after the front of
+    /// the sorted bottom, up to `horizon` ahead of it, each once; -1 when none is left there. A
+    /// hint only: stale entries are listed too, late arrivals and the next bucket are not.
+    /// Entries ahead: the engine's last prefetch stage then runs some 12 events ahead.
+    static constexpr int kUpcomingHorizon = 18;
+    int nextUpcoming(int horizon) {
+        m_cursor = std::max(m_cursor, m_head + 1);
+        const std::size_t end = std::min(m_bottom.size(), m_head + 1 + static_cast<std::size_t>(horizon));
+        return m_cursor < end ? m_bottom[m_cursor++].leaf : -1;
+    }
+    void prefetch(int leaf) const { __builtin_prefetch(&m_stamps[leaf]); }
+    void prefetchUpdate(int leaf) const { __builtin_prefetch(&m_stamps[leaf], 1); }
+
+private:
+    struct Entry {
+        double time;
+        std::int32_t leaf;
+        std::uint32_t stamp;
+    };
+    // Function objects, not functions: std::sort and the heap then inline the comparison.
+    struct Earlier {
+        bool operator()(const Entry& a, const Entry& b) const {
+            return a.time < b.time || (a.time == b.time && a.leaf < b.leaf);
+        }
+    };
+    struct Later {
+        bool operator()(const Entry& a, const Entry& b) const { return Earlier{}(b, a); }
+    };
+    static constexpr Earlier earlier{};
+    static constexpr Later later{};
+    bool live(const Entry& e) const { return m_stamps[e.leaf] == e.stamp; }
+    /// A new stamp for the leaf, which makes its older entries stale. The lowest bit says
+    /// whether the leaf has a live entry (one array, so an update touches one line).
+    std::uint32_t restamp(int leaf, bool finite) {
+        std::uint32_t& stamp = m_stamps[leaf];
+        m_live += static_cast<std::int64_t>(finite) - static_cast<std::int64_t>(stamp & 1u);
+        stamp = ((stamp + 2u) & ~1u) | static_cast<std::uint32_t>(finite);
+        return stamp;
+    }
+
+    static constexpr std::uint64_t kAdaptEvery = 64;  ///< buckets between checks of the width
+
+    void setWidth(double width) {
+        // Bounded, so its inverse stays finite and a rescaling can always undo another.
+        m_width = std::clamp(width, 1e-300, 1e300);
+        m_inverseWidth = 1.0 / m_width;
+    }
+
+    /// Files an entry in the tier its time falls in.
+    void file(const Entry& e) {
+        const double rel = (e.time - m_origin) * m_inverseWidth;
+        if (rel < static_cast<double>(m_current + 1)) {
+            m_late.push_back(e);
+            m_lateLatest = std::max(m_lateLatest, e.time);
+            ++m_filedLate;
+            std::push_heap(m_late.begin(), m_late.end(), later);
+        } else if (rel < static_cast<double>(m_rung.size())) {
+            m_rung[static_cast<std::size_t>(rel)].push_back(e);
+            ++m_inRung;
+        } else {
+            m_top.push_back(e);
+        }
+    }
+
+    /// Empties every tier and files `entries` anew, with bucket 0 starting at origin.
+    void restart(double origin, std::vector<Entry> entries) {
+        for (auto& bucket : m_rung) bucket.clear();
+        m_inRung = 0;
+        m_top.clear();
+        m_late.clear();
+        m_lateLatest = -kInfinity;
+        m_bottom.clear();
+        m_head = m_cursor = 0;
+        m_origin = origin;
+        m_current = -1;  // no bucket sorted yet: the late heap holds anything before origin
+        for (const Entry& e : entries) file(e);
+        m_minValid = false;
+    }
+
+    /// Every live entry, from all tiers, for a restart.
+    std::vector<Entry> liveEntries() const {
+        std::vector<Entry> entries;
+        entries.reserve(static_cast<std::size_t>(m_live));
+        const auto keep = [&](const std::vector<Entry>& tier, std::size_t from) {
+            for (std::size_t k = from; k < tier.size(); ++k)
+                if (live(tier[k])) entries.push_back(tier[k]);
+        };
+        keep(m_bottom, m_head);
+        keep(m_late, 0);
+        keep(m_top, 0);
+        for (const auto& bucket : m_rung) keep(bucket, 0);
+        return entries;
+    }
+
+    /// Restarts at the earliest live event. With estimateWidth, the width is set anew from how
+    /// densely the nearest live events follow each other (after a jump, the old width says
+    /// nothing: the buckets it skipped were never seen).
+    void restartFromEarliest(bool estimateWidth = false) {
+        std::vector<Entry> entries = liveEntries();
+        double earliest = kInfinity;
+        for (const Entry& e : entries) earliest = std::min(earliest, e.time);
+        if (estimateWidth && entries.size() > 1) {
+            const std::size_t k = std::min<std::size_t>(entries.size() - 1, 16 * m_target);
+            std::vector<double> times(entries.size());
+            for (std::size_t i = 0; i < entries.size(); ++i) times[i] = entries[i].time;
+            std::nth_element(times.begin(), times.begin() + k, times.end());
+            const double spread = (times[k] - earliest) / double(k) * double(m_target);
+            if (spread > 0.0) setWidth(spread);
+        }
+        restart(std::isfinite(earliest) ? earliest : m_origin, std::move(entries));
+    }
+
+    /// Sorts the next bucket into the bottom.
+    void loadNextBucket() {
+        ++m_current;
+        std::vector<Entry>& bucket = m_rung[m_current];
+        m_inRung -= static_cast<std::int64_t>(bucket.size());
+        m_bottom.clear();
+        for (const Entry& e : bucket)
+            if (live(e)) m_bottom.push_back(e);
+        bucket.clear();
+        std::sort(m_bottom.begin(), m_bottom.end(), earlier);
+        m_head = m_cursor = 0;
+        adaptWidth();
+    }
+
+    /// Every kAdaptEvery buckets, the width is scaled so a bucket holds about m_target
+    /// live events, if it held under half or over twice that; at once if a bucket is crowded
+    /// (the event rate rose sharply). A crowded bucket whose events are all at one instant
+    /// cannot be split, and is left alone rather than restarted over and over.
+    void adaptWidth() {
+        // The events of a bucket: those sorted into the bottom and those filed after the sort.
+        // Counting only the first would read a too wide bucket as a too narrow one.
+        m_loadedLive += m_bottom.size() + m_filedLate;
+        m_filedLate = 0;
+        ++m_bucketsLoaded;
+        const bool crowded = m_bottom.size() > m_crowded && m_bottom.back().time > m_bottom.front().time;
+        if (!crowded && m_bucketsLoaded < kAdaptEvery) return;
+        const double perBucket = crowded ? double(m_bottom.size()) : double(m_loadedLive) / double(m_bucketsLoaded);
+        m_loadedLive = m_bucketsLoaded = 0;
+        if (perBucket >= 0.5 * m_target && perBucket <= 2.0 * m_target) return;
+        setWidth(m_width * std::clamp(double(m_target) / perBucket, 1.0 / 1024, 1024.0));
+        restartFromEarliest();
+    }
+
+    void settle() {
+        if (m_minValid) return;
+        while (true) {
+            while (m_head < m_bottom.size() && !live(m_bottom[m_head])) ++m_head;
+            while (!m_late.empty() && !live(m_late.front())) {
+                std::pop_heap(m_late.begin(), m_late.end(), later);
+                m_late.pop_back();
+            }
+            if (m_late.size() > m_crowded && m_lateLatest > m_late.front().time) {
+                // The bucket in the bottom is far too wide: the events now go to the heap.
+                setWidth(m_width * std::max(1.0 / 1024, double(m_target) / double(m_late.size())));
+                restartFromEarliest();
+                continue;
+            }
+            const bool inBottom = m_head < m_bottom.size();
+            if (inBottom || !m_late.empty()) {
+                const Entry& e = !inBottom ? m_late.front()
+                                 : (m_late.empty() || earlier(m_bottom[m_head], m_late.front())) ? m_bottom[m_head]
+                                                                                                   : m_late.front();
+                m_minLeaf = e.leaf;
+                m_minTime = e.time;
+                m_minValid = true;
+                return;
+            }
+            if (m_live == 0) {
+                m_minLeaf = -1;
+                m_minTime = kInfinity;
+                m_minValid = true;
+                return;
+            }
+            if (m_inRung == 0) {
+                // The rung ran dry: the rest is in the top.
+                restartFromEarliest(true);
+                continue;
+            }
+            loadNextBucket();
+        }
+    }
+
+    int m_leafCount = 0;
+    std::int64_t m_target = 16;     ///< live events wanted per bucket
+    std::size_t m_crowded = 256;    ///< a bucket this full is split at once
+    /// Per leaf: the stamp of its one live entry. Wraps after 2^31 updates of one leaf, far
+    /// more than one leaf sees while an entry of it waits in the rung or the top.
+    LargeVector<std::uint32_t> m_stamps;
+    std::int64_t m_live = 0;              ///< leaves with a live entry
+
+    std::vector<Entry> m_bottom;  ///< the current bucket, sorted
+    std::size_t m_head = 0;       ///< the bottom's front
+    std::size_t m_cursor = 0;     ///< nextUpcoming's place in the bottom
+    std::vector<Entry> m_late;    ///< min-heap: filed into the current bucket after its sort
+    double m_lateLatest = -kInfinity;  ///< the latest time the late heap took since the restart
+    std::vector<std::vector<Entry>> m_rung;
+    std::int64_t m_inRung = 0;    ///< entries in the rung, stale ones included
+    std::vector<Entry> m_top;
+
+    double m_width = 1.0;
+    double m_inverseWidth = 1.0;
+    double m_origin = 0.0;
+    std::int64_t m_current = -1;  ///< the bucket in the bottom
+    std::uint64_t m_loadedLive = 0, m_bucketsLoaded = 0;  ///< since the width was last checked
+    std::uint64_t m_filedLate = 0;                       ///< into the late heap, since the last sort
+
+    bool m_minValid = false;
+    int m_minLeaf = -1;
+    double m_minTime = kInfinity;
+};
+
+} // namespace grainreel::sim
