@@ -1,0 +1,21 @@
+# Checks that the engine's look-ahead prefetch pipeline survived compilation. GCC judges a
+# function made only of prefetches pure and deletes its calls (Engine.hpp, prefetchUpcoming):
+# a refactor can drop the whole pipeline without changing any result, so no other test sees
+# it, and only the bench at N >= 5 x 10^4 would show it. The pipeline's helpers are inlined
+# into runUntil, which therefore holds its prefetch instructions (25 with GCC 12; none remain
+# without the pipeline).
+#   cmake -DOBJDUMP=... -DLIBRARY=... -P PrefetchesCompiled.cmake
+set(symbol _ZN9grainreel3sim7EngineTINS0_11LadderQueueEE8runUntilEd)  # EngineT<LadderQueue>::runUntil
+set(minimum 20)
+execute_process(COMMAND ${OBJDUMP} -d --disassemble=${symbol} ${LIBRARY}
+                OUTPUT_VARIABLE listing RESULT_VARIABLE failed)
+if(failed)
+  message(FATAL_ERROR "${OBJDUMP} could not disassemble ${LIBRARY}")
+endif()
+string(REGEX MATCHALL "\tprefetch[a-z0-9]*" prefetches "${listing}")
+list(LENGTH prefetches count)
+if(count LESS minimum)
+  message(FATAL_ERROR "runUntil holds ${count} prefetch instructions, fewer than ${minimum}: "
+                      "the look-ahead pipeline was compiled away (see Engine.hpp, prefetchUpcoming)")
+endif()
+message(STATUS "runUntil holds ${count} prefetch instructions")
