@@ -330,6 +330,32 @@ public:
         return field;
     }
 
+    /// A key that holds either one word or a number (integers accepted), as run.tc = "auto"
+    /// or run.remove_bottom_at = "never". A wrong type or another word is reported against
+    /// `allowed`; the number's range is the caller's to check.
+    struct WordOrReal {
+        bool word = false;              ///< the word was given
+        std::optional<double> number;   ///< a number was given
+        Location where;
+    };
+    WordOrReal wordOrReal(std::string_view key, std::string_view word, const std::string& allowed) {
+        WordOrReal field{false, std::nullopt, locationOf(key)};
+        const toml::node* n = node(key);
+        if (!n) return field;
+        if (auto s = n->as_string()) {
+            if (s->get() == word) field.word = true;
+            else m_diag.report(field.where, pathOf(key), "unknown value " + tomlString(s->get()), allowed);
+        } else if (auto f = n->as_floating_point()) {
+            field.number = f->get();
+        } else if (auto i = n->as_integer()) {
+            field.number = static_cast<double>(i->get());
+        } else {
+            m_diag.report(field.where, pathOf(key),
+                          "expected a float or \"" + std::string(word) + "\", got " + describeValue(*n), allowed);
+        }
+        return field;
+    }
+
     /// An integer; floats are rejected, even 2.0, so that a typo never truncates silently.
     Field<std::int64_t> integer(std::string_view key, std::int64_t fallback, const IntRange& range) {
         Field<std::int64_t> field{fallback, false, true, locationOf(key)};
@@ -1199,53 +1225,28 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
     bool hasBottom = hasWall(wallList, WallSide::Bottom);
     // No bottom wall: nothing to remove, so the default is "never".
     spec.run.removeBottomAt = hasBottom ? std::optional<double>(0.0) : std::nullopt;
-    std::string removeAllowed = "\"never\" or float in [0, run.duration], unit s";
-    if (const toml::node* removeAt = run.node("remove_bottom_at")) {
-        Location where = run.locationOf("remove_bottom_at");
-        std::optional<double> seconds;
-        if (auto s = removeAt->as_string()) {
-            if (s->get() == "never") spec.run.removeBottomAt = std::nullopt;
-            else diag.report(where, "run.remove_bottom_at", "unknown value " + tomlString(s->get()), removeAllowed);
-        } else if (auto f = removeAt->as_floating_point()) {
-            seconds = f->get();
-        } else if (auto i = removeAt->as_integer()) {
-            seconds = static_cast<double>(i->get());
+    const std::string removeAllowed = "\"never\" or float in [0, run.duration], unit s";
+    const auto removeAt = run.wordOrReal("remove_bottom_at", "never", removeAllowed);
+    if (removeAt.word) spec.run.removeBottomAt = std::nullopt;
+    if (const auto seconds = removeAt.number) {
+        if (!hasBottom) {
+            diag.report(removeAt.where, "run.remove_bottom_at", "the container has no bottom wall to remove",
+                        "\"never\" or absent when container.walls has no \"bottom\"");
+        } else if (!(*seconds >= 0.0) || (duration.ok && !(*seconds <= duration.value)) || std::isinf(*seconds)) {
+            diag.report(removeAt.where, "run.remove_bottom_at", "value " + formatReal(*seconds) + " is out of range",
+                        duration.ok ? "\"never\" or " + withinRun.describe() + " (run.duration)" : removeAllowed);
         } else {
-            diag.report(where, "run.remove_bottom_at", "expected a float or \"never\", got " + describeValue(*removeAt),
-                        removeAllowed);
-        }
-        if (seconds) {
-            if (!hasBottom) {
-                diag.report(where, "run.remove_bottom_at", "the container has no bottom wall to remove",
-                            "\"never\" or absent when container.walls has no \"bottom\"");
-            } else if (!(*seconds >= 0.0) || (duration.ok && !(*seconds <= duration.value)) || std::isinf(*seconds)) {
-                diag.report(where, "run.remove_bottom_at", "value " + formatReal(*seconds) + " is out of range",
-                            duration.ok ? "\"never\" or " + withinRun.describe() + " (run.duration)" : removeAllowed);
-            } else {
-                spec.run.removeBottomAt = seconds;
-            }
+            spec.run.removeBottomAt = seconds;
         }
     }
+    const std::string tcAllowed = "\"auto\" or float in [0, inf), unit s";
+    const auto tc = run.wordOrReal("tc", "auto", tcAllowed);
     spec.run.tc = std::nullopt;  // "auto"
-    if (const toml::node* tc = run.node("tc")) {
-        const std::string allowed = "\"auto\" or float in [0, inf), unit s";
-        const Location where = run.locationOf("tc");
-        std::optional<double> seconds;
-        if (auto s = tc->as_string()) {
-            if (s->get() != "auto") diag.report(where, "run.tc", "unknown value " + tomlString(s->get()), allowed);
-        } else if (auto f = tc->as_floating_point()) {
-            seconds = f->get();
-        } else if (auto i = tc->as_integer()) {
-            seconds = static_cast<double>(i->get());
-        } else {
-            diag.report(where, "run.tc", "expected a float or \"auto\", got " + describeValue(*tc), allowed);
-        }
-        if (seconds) {
-            if (!(*seconds >= 0.0) || std::isinf(*seconds))
-                diag.report(where, "run.tc", "value " + formatReal(*seconds) + " is out of range", allowed);
-            else
-                spec.run.tc = seconds;
-        }
+    if (const auto seconds = tc.number) {
+        if (!(*seconds >= 0.0) || std::isinf(*seconds))
+            diag.report(tc.where, "run.tc", "value " + formatReal(*seconds) + " is out of range", tcAllowed);
+        else
+            spec.run.tc = seconds;
     }
     spec.run.sampleInterval = run.real("sample_interval", 1.0e-4, nonNegative("s")).value;
     // With an invalid duration, check dump times only for sign, not against the duration.

@@ -74,6 +74,16 @@ protected:
     return ::testing::AssertionSuccess();
 }
 
+/// True when there is exactly one problem and it contains every one of `parts`.
+::testing::AssertionResult oneProblem(const std::vector<std::string>& problems, std::initializer_list<std::string> parts) {
+    if (problems.size() != 1) {
+        auto failure = ::testing::AssertionFailure() << problems.size() << " problems, not 1:";
+        for (const auto& problem : problems) failure << "\n  " << problem;
+        return failure;
+    }
+    return contains(problems[0], parts);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Defaults and types
 
@@ -128,8 +138,7 @@ TEST_F(SceneParser, IntegerIsAcceptedWhereAFloatIsExpected) {
 
 TEST_F(SceneParser, FloatWhereAnIntegerIsExpectedIsAnError) {
     auto problems = problemsOf("version = 1\n[particles]\ncount = 10.0\n[lattice]\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"scene.toml:3: particles.count: expected an integer, got float 10",
+    EXPECT_TRUE(oneProblem(problems, {"scene.toml:3: particles.count: expected an integer, got float 10",
                                        "allowed: integer in [1, "}));
 }
 
@@ -148,14 +157,12 @@ TEST_F(SceneParser, FrictionAcceptsInfinity) {
 
 TEST_F(SceneParser, InfinityIsRejectedWhereTheRangeIsOpen) {
     auto problems = problemsOf(std::string(kMinimal) + "[run]\nduration = inf\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"run.duration: value inf is out of range (allowed: float in (0, inf)"}));
+    EXPECT_TRUE(oneProblem(problems, {"run.duration: value inf is out of range (allowed: float in (0, inf)"}));
 }
 
 TEST_F(SceneParser, NanIsOutOfEveryRange) {
     auto problems = problemsOf(std::string(kMinimal) + "[material.wall]\nrestitution = nan\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"material.wall.restitution: value nan is out of range"}));
+    EXPECT_TRUE(oneProblem(problems, {"material.wall.restitution: value nan is out of range"}));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -163,15 +170,13 @@ TEST_F(SceneParser, NanIsOutOfEveryRange) {
 
 TEST_F(SceneParser, UnknownKeyNamesLineAndFullPath) {
     auto problems = problemsOf(std::string(kMinimal) + "[material.particle]\nrestitution = 0.5\nfricton = 0.3\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {scenePath() + ":7: material.particle.fricton: unknown key",
+    EXPECT_TRUE(oneProblem(problems, {scenePath() + ":7: material.particle.fricton: unknown key",
                                        "allowed: restitution, friction, tangential_restitution"}));
 }
 
 TEST_F(SceneParser, UnknownTopLevelTableIsAnError) {
     auto problems = problemsOf(std::string(kMinimal) + "[partcles]\ncount = 3\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"scene.toml:5: partcles: unknown key", "particles, lattice, start"}));
+    EXPECT_TRUE(oneProblem(problems, {"scene.toml:5: partcles: unknown key", "particles, lattice, start"}));
 }
 
 TEST_F(SceneParser, OutOfRangeRestitutionNamesTheAllowedRange) {
@@ -205,15 +210,13 @@ colour = "red"
 
 TEST_F(SceneParser, ArrayElementProblemsNameTheElement) {
     auto problems = problemsOf(std::string(kMinimal) + "[run]\ndump_times = [0.01,\n  0.5]\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {":7: run.dump_times[1]: value 0.5 is out of range",
+    EXPECT_TRUE(oneProblem(problems, {":7: run.dump_times[1]: value 0.5 is out of range",
                                        "(allowed: float in [0, 0.1], unit s)"}));
 }
 
 TEST_F(SceneParser, SyntaxErrorReportsLineAndColumn) {
     auto problems = problemsOf("version = 1\n[particles]\ncount = = 3\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {scenePath() + ":3:", "TOML syntax error"}));
+    EXPECT_TRUE(oneProblem(problems, {scenePath() + ":3:", "TOML syntax error"}));
     // toml++'s description follows, e.g. "Error while parsing key-value pair: ..."
     EXPECT_GT(problems[0].size(), (scenePath() + ":3:9: TOML syntax error: ").size());
 }
@@ -221,14 +224,12 @@ TEST_F(SceneParser, SyntaxErrorReportsLineAndColumn) {
 TEST_F(SceneParser, OtherVersionsAreRejectedNamingTheSupportedOne) {
     auto problems = problemsOf("version = 2\n[particles]\ncount = 10\n[lattice]\nbogus = 1\n");
     // Another version's keys mean other things: only the version is reported.
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {":1: version: unsupported scene version 2", "(allowed: 1)"}));
+    EXPECT_TRUE(oneProblem(problems, {":1: version: unsupported scene version 2", "(allowed: 1)"}));
 }
 
 TEST_F(SceneParser, MissingVersionIsAnError) {
     auto problems = problemsOf("[particles]\ncount = 10\n[lattice]\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"version: missing required key (allowed: 1)"}));
+    EXPECT_TRUE(oneProblem(problems, {"version: missing required key (allowed: 1)"}));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -269,8 +270,7 @@ TEST_F(SceneParser, SetProblemsNameTheOverrideInsteadOfALine) {
 
 TEST_F(SceneParser, SetThroughANonTableIsAnError) {
     auto problems = problemsOf(kMinimal, {parseOverride("particles.count.x=1")});
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"--set particles.count.x:", "particles.count holds integer 10, not a table"}));
+    EXPECT_TRUE(oneProblem(problems, {"--set particles.count.x:", "particles.count holds integer 10, not a table"}));
 }
 
 TEST_F(SceneParser, ParseOverrideNeedsKeyAndEquals) {
@@ -298,8 +298,7 @@ TEST_F(SceneParser, NeedsExactlyOneOfLatticeAndStart) {
 
 TEST_F(SceneParser, LatticeNeedsAParticleCount) {
     auto problems = problemsOf("version = 1\n[lattice]\nrow = 5\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {":2: particles.count: missing"}));
+    EXPECT_TRUE(oneProblem(problems, {":2: particles.count: missing"}));
 }
 
 TEST_F(SceneParser, StartFileIsResolvedAgainstTheSceneFolder) {
@@ -314,14 +313,12 @@ TEST_F(SceneParser, StartFileIsResolvedAgainstTheSceneFolder) {
 
 TEST_F(SceneParser, MissingStartFileIsAnError) {
     auto problems = problemsOf("version = 1\n[start]\nfile = \"nowhere.csv\"\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {":3: start.file: no such file: ", "nowhere.csv"}));
+    EXPECT_TRUE(oneProblem(problems, {":3: start.file: no such file: ", "nowhere.csv"}));
 }
 
 TEST_F(SceneParser, DiametersNeedOneEntryPerParticle) {
     auto problems = problemsOf("version = 1\n[particles]\ncount = 3\ndiameters = [1e-3, 2e-3]\n[lattice]\nrow = 3\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {":4: particles.diameters: has 2 entries for 3 particles"}));
+    EXPECT_TRUE(oneProblem(problems, {":4: particles.diameters: has 2 entries for 3 particles"}));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -330,8 +327,7 @@ TEST_F(SceneParser, DiametersNeedOneEntryPerParticle) {
 TEST_F(SceneParser, LatticeThatDoesNotFitTheWidthIsAnError) {
     // 21 particles: 20 * 1.01 mm + 1 mm = 21.2 mm > 20.2 mm; 20 fit exactly (20.19 mm).
     auto problems = problemsOf(std::string(kMinimal) + "row = 21\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {":5: lattice.row: lattice row of 21 particles (0.0212 m) does not fit width "
+    EXPECT_TRUE(oneProblem(problems, {":5: lattice.row: lattice row of 21 particles (0.0212 m) does not fit width "
                                        "0.0202 m",
                                        "allowed: row <= 20"}));
     parse(std::string(kMinimal) + "row = 20\n");
@@ -341,8 +337,7 @@ TEST_F(SceneParser, PeriodicLatticeMustFitThePeriod) {
     // Periodic in x: 20 * 1.01 mm = 20.2 mm fits, 21 do not.
     parse(std::string(kMinimal) + "row = 20\n[container]\nperiodic_x = true\n");
     auto problems = problemsOf(std::string(kMinimal) + "row = 21\n[container]\nperiodic_x = true\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"lattice.row: lattice row of 21 particles", "allowed: row <= 20"}));
+    EXPECT_TRUE(oneProblem(problems, {"lattice.row: lattice row of 21 particles", "allowed: row <= 20"}));
 }
 
 TEST_F(SceneParser, PeriodicZLatticeMustFitTheHeight) {
@@ -350,15 +345,13 @@ TEST_F(SceneParser, PeriodicZLatticeMustFitTheHeight) {
     const std::string base = "version = 1\n[particles]\ncount = 10\n[lattice]\nrow = 4\n[container]\nperiodic_z = true\n";
     parse(base + "height = 2.7e-3\n");
     auto problems = problemsOf(base + "height = 2.5e-3\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {":8: container.height: lattice of 3 rows (0.00262406 m) does not fit height "
+    EXPECT_TRUE(oneProblem(problems, {":8: container.height: lattice of 3 rows (0.00262406 m) does not fit height "
                                        "0.0025 m"}));
 }
 
 TEST_F(SceneParser, PeriodicZNeedsAHeight) {
     auto problems = problemsOf(std::string(kMinimal) + "[container]\nperiodic_z = true\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"container.periodic_z: needs container.height > 0"}));
+    EXPECT_TRUE(oneProblem(problems, {"container.periodic_z: needs container.height > 0"}));
 }
 
 TEST_F(SceneParser, DefaultWallsFollowPeriodicityAndHeight) {
@@ -383,11 +376,9 @@ TEST_F(SceneParser, WallListErrorsNameTheElement) {
 
 TEST_F(SceneParser, GravityNeedsTwoFiniteComponents) {
     auto problems = problemsOf(std::string(kMinimal) + "[gravity]\ng = [0.0, -9.81, 0.0]\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"gravity.g: expected 2 elements, got 3"}));
+    EXPECT_TRUE(oneProblem(problems, {"gravity.g: expected 2 elements, got 3"}));
     problems = problemsOf(std::string(kMinimal) + "[gravity]\ng = [0.0, -inf]\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"gravity.g[1]: value -inf is out of range"}));
+    EXPECT_TRUE(oneProblem(problems, {"gravity.g[1]: value -inf is out of range"}));
 }
 
 TEST_F(SceneParser, PerWallMaterialInheritsFromWallAfterOverrides) {
@@ -405,8 +396,7 @@ TEST_F(SceneParser, PerWallMaterialInheritsFromWallAfterOverrides) {
 
 TEST_F(SceneParser, CellSmallerThanTheLargestDiameterIsAnError) {
     auto problems = problemsOf(std::string(kMinimal) + "[engine]\ncell_size = 0.5e-3\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"engine.cell_size: cell 0.0005 m is smaller than the largest diameter"}));
+    EXPECT_TRUE(oneProblem(problems, {"engine.cell_size: cell 0.0005 m is smaller than the largest diameter"}));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -416,11 +406,12 @@ TEST_F(SceneParser, RemoveBottomAtAcceptsNeverAndChecksTheDuration) {
     EXPECT_FALSE(parse(std::string(kMinimal) + "[run]\nremove_bottom_at = \"never\"\n").run.removeBottomAt);
     EXPECT_EQ(parse(std::string(kMinimal) + "[run]\nremove_bottom_at = 0.05\n").run.removeBottomAt, 0.05);
     auto problems = problemsOf(std::string(kMinimal) + "[run]\nremove_bottom_at = 0.2\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"run.remove_bottom_at: value 0.2 is out of range", "[0, 0.1]"}));
+    EXPECT_TRUE(oneProblem(problems, {"run.remove_bottom_at: value 0.2 is out of range", "[0, 0.1]"}));
     problems = problemsOf(std::string(kMinimal) + "[run]\nremove_bottom_at = \"later\"\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"run.remove_bottom_at: unknown value \"later\""}));
+    EXPECT_TRUE(oneProblem(problems, {"run.remove_bottom_at: unknown value \"later\""}));
+    problems = problemsOf(std::string(kMinimal) + "[run]\nremove_bottom_at = true\n");
+    EXPECT_TRUE(oneProblem(problems, {"run.remove_bottom_at: expected a float or \"never\", got boolean true",
+                                      "\"never\" or float in [0, run.duration]"}));
 }
 
 TEST_F(SceneParser, TcIsAutoByDefaultOrNonNegativeSeconds) {
@@ -430,14 +421,11 @@ TEST_F(SceneParser, TcIsAutoByDefaultOrNonNegativeSeconds) {
     EXPECT_EQ(parse(std::string(kMinimal) + "[run]\ntc = 0\n").run.tc, 0.0);
     EXPECT_EQ(parse(std::string(kMinimal), {{"run.tc", "auto"}}).run.tc, std::nullopt);
     auto problems = problemsOf(std::string(kMinimal) + "[run]\ntc = -1e-9\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"scene.toml:", "run.tc: value -1e-09 is out of range", "\"auto\" or float in [0, inf)"}));
+    EXPECT_TRUE(oneProblem(problems, {"scene.toml:", "run.tc: value -1e-09 is out of range", "\"auto\" or float in [0, inf)"}));
     problems = problemsOf(std::string(kMinimal) + "[run]\ntc = \"small\"\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"run.tc: unknown value \"small\""}));
+    EXPECT_TRUE(oneProblem(problems, {"run.tc: unknown value \"small\""}));
     problems = problemsOf(std::string(kMinimal) + "[run]\ntc = [1]\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"run.tc: expected a float or \"auto\""}));
+    EXPECT_TRUE(oneProblem(problems, {"run.tc: expected a float or \"auto\""}));
 }
 
 TEST_F(SceneParser, WithoutABottomWallTheBottomIsNeverRemoved) {
@@ -445,16 +433,14 @@ TEST_F(SceneParser, WithoutABottomWallTheBottomIsNeverRemoved) {
     EXPECT_FALSE(parse(noBottom).run.removeBottomAt);
     EXPECT_FALSE(parse(noBottom + "[run]\nremove_bottom_at = \"never\"\n").run.removeBottomAt);
     auto problems = problemsOf(noBottom + "[run]\nremove_bottom_at = 0.0\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"run.remove_bottom_at: the container has no bottom wall to remove"}));
+    EXPECT_TRUE(oneProblem(problems, {"run.remove_bottom_at: the container has no bottom wall to remove"}));
 }
 
 TEST_F(SceneParser, DumpTimesAreSortedAndMustBeDistinct) {
     EXPECT_EQ(parse(std::string(kMinimal) + "[run]\ndump_times = [0.05, 0, 0.1]\n").run.dumpTimes,
               (std::vector<double>{0.0, 0.05, 0.1}));
     auto problems = problemsOf(std::string(kMinimal) + "[run]\ndump_times = [0.05, 0.01, 0.05]\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"run.dump_times: time 0.05 is listed twice"}));
+    EXPECT_TRUE(oneProblem(problems, {"run.dump_times: time 0.05 is listed twice"}));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -525,8 +511,7 @@ TEST_F(SceneParser, EveryColourModeAndBackendIsAccepted) {
 
 TEST_F(SceneParser, UnknownKeyInAMovieNamesTheElementAndLine) {
     auto problems = problemsOf(std::string(kMinimal) + "[[movie]]\nname = \"a\"\n[[movie]]\nname = \"b\"\nfsp = 30\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {scenePath() + ":9: movie[1].fsp: unknown key",
+    EXPECT_TRUE(oneProblem(problems, {scenePath() + ":9: movie[1].fsp: unknown key",
                                        "allowed: name, colour, collision_window,", "fps", "png_compression)"}));
 }
 
@@ -539,12 +524,10 @@ TEST_F(SceneParser, BadColourListsTheModes) {
 
 TEST_F(SceneParser, SnapshotsNeedTimes) {
     auto problems = problemsOf(std::string(kMinimal) + "[[snapshots]]\nname = \"strip\"\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {":5: snapshots[0].times: missing required key",
+    EXPECT_TRUE(oneProblem(problems, {":5: snapshots[0].times: missing required key",
                                        "allowed: non-empty array of distinct floats, each float in [0, 0.1]"}));
     problems = problemsOf(std::string(kMinimal) + "[[snapshots]]\ntimes = []\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {":6: snapshots[0].times: no times given"}));
+    EXPECT_TRUE(oneProblem(problems, {":6: snapshots[0].times: no times given"}));
 }
 
 TEST_F(SceneParser, SnapshotTimesMustLieInTheRunAndBeDistinct) {
@@ -555,8 +538,7 @@ TEST_F(SceneParser, SnapshotTimesMustLieInTheRunAndBeDistinct) {
                                          "(allowed: float in [0, 0.2], unit s)");
     EXPECT_TRUE(contains(problems[1], {":11: snapshots[1].times[3]: value -0.1 is out of range"}));
     problems = problemsOf(std::string(kMinimal) + "[[snapshots]]\ntimes = [0.05, 0.01, 0.05]\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"snapshots[0].times: time 0.05 is listed twice"}));
+    EXPECT_TRUE(oneProblem(problems, {"snapshots[0].times: time 0.05 is listed twice"}));
 }
 
 TEST_F(SceneParser, OutputNamesMustBeDistinctFileNames) {
@@ -591,8 +573,7 @@ TEST_F(SceneParser, ParticleNumbersMustExistAndBeDistinct) {
     EXPECT_TRUE(contains(problems[1], {"movie[0].particles[2]: value 0 is out of range"}));
     EXPECT_TRUE(contains(problems[2], {"movie[0].particles[3]: expected an integer, got float 2"}));
     problems = problemsOf(std::string(kMinimal) + "[[movie]]\nparticles = [3, 4, 3]\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {":6: movie[0].particles: particle 3 is listed twice"}));
+    EXPECT_TRUE(oneProblem(problems, {":6: movie[0].particles: particle 3 is listed twice"}));
 }
 
 TEST_F(SceneParser, ViewIsEmptyOrAnOrderedRectangle) {
@@ -605,11 +586,9 @@ TEST_F(SceneParser, ViewIsEmptyOrAnOrderedRectangle) {
                                          "(automatic) or [xmin, zmin, xmax, zmax] in m with xmin < xmax and "
                                          "zmin < zmax)");
     problems = problemsOf(std::string(kMinimal) + "[[movie]]\nview = [0.0, 0.05, 0.02, 0.03]\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"movie[0].view: zmin 0.05 is not below zmax 0.03"}));
+    EXPECT_TRUE(oneProblem(problems, {"movie[0].view: zmin 0.05 is not below zmax 0.03"}));
     problems = problemsOf(std::string(kMinimal) + "[[movie]]\nview = [0.0, 0.0, 0.02]\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"movie[0].view: expected 4 elements or none, got 3"}));
+    EXPECT_TRUE(oneProblem(problems, {"movie[0].view: expected 4 elements or none, got 3"}));
 }
 
 TEST_F(SceneParser, MsaaIsZeroOrFour) {
@@ -618,8 +597,7 @@ TEST_F(SceneParser, MsaaIsZeroOrFour) {
     ASSERT_EQ(problems.size(), 1u);
     EXPECT_EQ(problems[0], scenePath() + ":6: movie[0].msaa: value 2 is not supported (allowed: 0 or 4)");
     problems = problemsOf(std::string(kMinimal) + "[[snapshots]]\ntimes = [0.0]\nmsaa = 4.0\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"snapshots[0].msaa: expected an integer, got float 4 (allowed: 0 or 4)"}));
+    EXPECT_TRUE(oneProblem(problems, {"snapshots[0].msaa: expected an integer, got float 4 (allowed: 0 or 4)"}));
 }
 
 TEST_F(SceneParser, MovieStartAndEndLieInTheRun) {
@@ -627,8 +605,7 @@ TEST_F(SceneParser, MovieStartAndEndLieInTheRun) {
     EXPECT_EQ(spec.movies[0].start, 0.02);
     EXPECT_EQ(spec.movies[0].end, 0.02);
     auto problems = problemsOf(std::string(kMinimal) + "[[movie]]\nstart = 0.05\nend = 0.01\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {":7: movie[0].end: value 0.01 is out of range (allowed: float in [0.05, 0.1]"}));
+    EXPECT_TRUE(oneProblem(problems, {":7: movie[0].end: value 0.01 is out of range (allowed: float in [0.05, 0.1]"}));
     problems = problemsOf(std::string(kMinimal) + "[[movie]]\nstart = 0.2\nend = 0.11\n");
     ASSERT_EQ(problems.size(), 2u);
     EXPECT_TRUE(contains(problems[0], {":6: movie[0].start: value 0.2 is out of range (allowed: float in [0, 0.1]"}));
@@ -650,14 +627,11 @@ TEST_F(SceneParser, MovieEncoderSettingsAreChecked) {
 
 TEST_F(SceneParser, MovieMustBeAnArrayOfTables) {
     auto problems = problemsOf(std::string("version = 1\nmovie = 3\n") + "[particles]\ncount = 10\n[lattice]\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {":2: movie: expected an array of tables, got integer 3 (allowed: [[movie]] tables)"}));
+    EXPECT_TRUE(oneProblem(problems, {":2: movie: expected an array of tables, got integer 3 (allowed: [[movie]] tables)"}));
     problems = problemsOf(std::string(kMinimal) + "[movie]\nfps = 30\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {":5: movie: expected an array of tables, got table"}));
+    EXPECT_TRUE(oneProblem(problems, {":5: movie: expected an array of tables, got table"}));
     problems = problemsOf(std::string("version = 1\nsnapshots = [{ times = [0.0] }, 1]\n") + "[particles]\ncount = 10\n[lattice]\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {":2: snapshots[1]: expected a table, got integer 1"}));
+    EXPECT_TRUE(oneProblem(problems, {":2: snapshots[1]: expected a table, got integer 1"}));
     // Inline tables are tables too.
     EXPECT_EQ(parse(std::string("version = 1\nmovie = [{ fps = 30 }]\n") + "[particles]\ncount = 10\n[lattice]\n")
                   .movies[0].fps,
@@ -670,8 +644,7 @@ TEST_F(SceneParser, RenderBackendIsOneOfTheKnownOnes) {
     EXPECT_EQ(problems[0], scenePath() + ":6: render.backend: unknown value \"vulkan\" (allowed: \"auto\", "
                                          "\"osmesa\", \"egl\")");
     problems = problemsOf(std::string(kMinimal) + "[render]\nbackends = \"egl\"\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {"render.backends: unknown key (allowed: backend)"}));
+    EXPECT_TRUE(oneProblem(problems, {"render.backends: unknown key (allowed: backend)"}));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -864,8 +837,7 @@ TEST_F(SceneParser, FigureRequiredKeysMustBeGiven) {
     EXPECT_EQ(problems[0], scenePath() + ":5: figure[0].times: missing required key (allowed: non-empty array of "
                                          "distinct floats, each float in [0, 0.1], unit s (run.duration))");
     problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"profile\"\ntimes = []\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {":7: figure[0].times: no times given"}));
+    EXPECT_TRUE(oneProblem(problems, {":7: figure[0].times: no times given"}));
 }
 
 TEST_F(SceneParser, FigureParticlesMustExistAndBeDistinct) {
@@ -878,8 +850,7 @@ TEST_F(SceneParser, FigureParticlesMustExistAndBeDistinct) {
     EXPECT_TRUE(contains(problems[1], {"figure[0].particles[2]: value 0 is out of range"}));
     problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"particle_series\"\n"
                           "quantities = [\"omega\"]\nparticles = [4, 2, 4]\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {":8: figure[0].particles: particle 4 is listed twice"}));
+    EXPECT_TRUE(oneProblem(problems, {":8: figure[0].particles: particle 4 is listed twice"}));
     // With a start file and no count, only >= 1 is checked here.
     write("start.csv", "x,z\n0.001,0.001\n");
     SceneSpec spec = parse("version = 1\n[start]\nfile = \"start.csv\"\n[[figure]]\nkind = \"particle_series\"\n"
@@ -896,8 +867,7 @@ TEST_F(SceneParser, BadFigureQuantityListsTheAllowed) {
                                          "\"collisions\")");
     problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"particle_series\"\nparticles = [1]\n"
                           "quantities = [\"vz\", \"omega_r\", \"vz\"]\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {":8: figure[0].quantities: quantity \"vz\" is listed twice"}));
+    EXPECT_TRUE(oneProblem(problems, {":8: figure[0].quantities: quantity \"vz\" is listed twice"}));
     problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"profile\"\ntimes = [0.0]\n"
                           "quantity = \"density\"\n");
     ASSERT_EQ(problems.size(), 1u);
@@ -925,8 +895,7 @@ TEST_F(SceneParser, FigureValuesAreRangeChecked) {
     EXPECT_TRUE(contains(problems[9], {":20: figure[1].free_fall_line: expected a boolean"}));
     EXPECT_TRUE(contains(problems[10], {":21: figure[1].title: expected a string, got integer 3"}));
     problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"profile\"\ntimes = [0.05, 0.01, 0.05]\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {":7: figure[0].times: time 0.05 is listed twice (allowed: distinct times)"}));
+    EXPECT_TRUE(oneProblem(problems, {":7: figure[0].times: time 0.05 is listed twice (allowed: distinct times)"}));
 }
 
 TEST_F(SceneParser, FigureNamesShareOneNameSpaceWithMoviesAndStrips) {
@@ -947,8 +916,7 @@ TEST_F(SceneParser, FigureNamesShareOneNameSpaceWithMoviesAndStrips) {
 
 TEST_F(SceneParser, FigureMustBeAnArrayOfTables) {
     auto problems = problemsOf(std::string(kMinimal) + "[figure]\nkind = \"profile\"\n");
-    ASSERT_EQ(problems.size(), 1u);
-    EXPECT_TRUE(contains(problems[0], {":5: figure: expected an array of tables, got table (allowed: [[figure]] tables)"}));
+    EXPECT_TRUE(oneProblem(problems, {":5: figure: expected an array of tables, got table (allowed: [[figure]] tables)"}));
 }
 
 // ---------------------------------------------------------------------------------------------
