@@ -17,6 +17,7 @@
 #include <limits>
 #include <map>
 #include <optional>
+#include <span>
 #include <sstream>
 #include <utility>
 
@@ -482,7 +483,7 @@ public:
 
     /// An array of strings, each one of `choices`; returns the elements with their locations.
     Field<std::vector<std::pair<std::string, Location>>> choiceArray(std::string_view key,
-                                                                     const std::vector<std::string_view>& choices) {
+                                                                     std::span<const std::string_view> choices) {
         Field<std::vector<std::pair<std::string, Location>>> field{{}, false, true, locationOf(key)};
         const std::string allowed = "array of strings from " + choiceList(choices);
         const toml::array* array = arrayOf(key, field, allowed);
@@ -532,7 +533,7 @@ public:
     }
 
     /// "\"a\", \"b\"": choices as they are written in a scene, for messages.
-    static std::string choiceList(const std::vector<std::string_view>& choices) {
+    static std::string choiceList(std::span<const std::string_view> choices) {
         std::string text;
         for (auto c : choices) text += (text.empty() ? "" : ", ") + tomlString(std::string(c));
         return text;
@@ -636,20 +637,19 @@ void applyOverrides(toml::table& doc, const std::vector<Override>& overrides, Di
 
 /// A schema enum's value by its name in `names`, which lists the enum's names in the order of its
 /// values; `unknown` for a name not in the list (callers report those themselves).
-template <class E> E enumFromName(const std::vector<std::string_view>& names, std::string_view name, E unknown) {
+template <class E> E enumFromName(std::span<const std::string_view> names, std::string_view name, E unknown) {
     const auto it = std::find(names.begin(), names.end(), name);
     return it == names.end() ? unknown : static_cast<E>(it - names.begin());
 }
 
 /// The schema name of an enum value (see enumFromName).
-template <class E> const char* enumName(const std::vector<std::string_view>& names, E value) {
-    return names.at(static_cast<std::size_t>(value)).data();  // string literals: terminated
+template <class E> const char* enumName(std::span<const std::string_view> names, E value) {
+    return names[static_cast<std::size_t>(value)].data();  // string literals: terminated
 }
 
 // The name lists of enums follow the order of the enum values (WallSide, ColourMode, ...).
-const std::vector<std::string_view> kWallNames = {"left", "right", "bottom", "top"};
-
-WallSide wallFromName(std::string_view name) { return enumFromName(kWallNames, name, WallSide::Top); }
+// kWallSideNames and kParticleQuantityNames are in SceneSpec.hpp, for the other modules.
+WallSide wallFromName(std::string_view name) { return enumFromName(kWallSideNames, name, WallSide::Top); }
 
 bool hasWall(const std::vector<WallSide>& walls, WallSide side) {
     return std::find(walls.begin(), walls.end(), side) != walls.end();
@@ -848,8 +848,6 @@ SnapshotsSpec readSnapshots(TableReader& reader, const OutputContext& context, D
 // of another kind is an error that names the kind.
 
 const std::vector<std::string_view> kFigureKindNames = {"particle_series", "profile", "crack_diagram"};
-const std::vector<std::string_view> kParticleQuantityNames = {"x", "z", "vx", "vz", "omega", "omega_r",
-                                                              "collisions"};
 const std::vector<std::string_view> kProfileQuantityNames = {"kinetic_energy", "pressure", "wall_pressure"};
 
 const std::vector<std::string_view> kFigureCommonKeys = {"name", "kind", "title", "width", "height", "log_y"};
@@ -1149,7 +1147,7 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
     auto height = container.real("height", 0.0, nonNegative("m"));
     auto periodicX = container.boolean("periodic_x", false);
     auto periodicZ = container.boolean("periodic_z", false);
-    auto walls = container.choiceArray("walls", kWallNames);
+    auto walls = container.choiceArray("walls", kWallSideNames);
     container.finish();
     spec.container.width = width.value;
     spec.container.height = height.value;

@@ -4,9 +4,11 @@
 /// Every length is in m, time in s, speed in m/s, density in kg/m^3. No behaviour lives here
 /// (memberwise == only, so that tests can compare a scene with its resolved round trip).
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace grainreel::scene {
@@ -230,28 +232,15 @@ struct SceneSpec {
     friend bool operator==(const SceneSpec&, const SceneSpec&) = default;
 };
 
-/// The scene file's name of a particle quantity (also the CSV column suffix).
-inline const char* particleQuantityName(ParticleQuantity quantity) {
-    switch (quantity) {
-    case ParticleQuantity::X: return "x";
-    case ParticleQuantity::Z: return "z";
-    case ParticleQuantity::Vx: return "vx";
-    case ParticleQuantity::Vz: return "vz";
-    case ParticleQuantity::Omega: return "omega";
-    case ParticleQuantity::OmegaR: return "omega_r";
-    case ParticleQuantity::Collisions: return "collisions";
-    }
-    return "x";
-}
+/// The scene file's names of the particle quantities (also the CSV column suffixes) and of the
+/// walls, in the order of the enums' values; the parser reads them from these lists too.
+inline constexpr std::array<std::string_view, 7> kParticleQuantityNames{"x",     "z",       "vx",        "vz",
+                                                                        "omega", "omega_r", "collisions"};
+inline constexpr std::array<std::string_view, 4> kWallSideNames{"left", "right", "bottom", "top"};
 
-inline const char* wallSideName(WallSide side) {
-    switch (side) {
-    case WallSide::Left: return "left";
-    case WallSide::Right: return "right";
-    case WallSide::Bottom: return "bottom";
-    case WallSide::Top: return "top";
-    }
-    return "?";
+inline const char* particleQuantityName(ParticleQuantity quantity) {
+    return kParticleQuantityNames[static_cast<std::size_t>(quantity)].data();  // literals: terminated
 }
+inline const char* wallSideName(WallSide side) { return kWallSideNames[static_cast<std::size_t>(side)].data(); }
 
 } // namespace grainreel::scene
