@@ -406,13 +406,17 @@ struct FrameErrors {
         error += e;
         worstFramePsnr = std::min(worstFramePsnr, render::psnr(e.meanSquared()));
     }
+    /// Another set of frames (another seed's run).
+    void merge(const FrameErrors& other) {
+        error += other.error;
+        worstFramePsnr = std::min(worstFramePsnr, other.worstFramePsnr);
+    }
 };
 
 /// One picture output of one run, against the lossless reference of the same seed.
 struct PictureResult {
     double mib = 0.0;
-    render::PixelError error;              ///< over all frames
-    double worstFramePsnr = std::numeric_limits<double>::infinity();
+    FrameErrors whole;                     ///< the whole pictures
     long frames = 0;
     /// Movies: the same below the time stamp (the rows under the view's top), whose hinted
     /// glyphs on whole pixels cannot be one picture at every size (docs/tradeoffs.md).
@@ -485,11 +489,10 @@ PictureResult compareMovie(const scene::MovieSpec& movie, const fs::path& dir, c
     render::VideoDecoder decoder((dir / (movie.name + ".mp4")).string());
     render::Image frame;
     std::size_t k = 0;
-    FrameErrors all;
     while (decoder.next(frame)) {
         if (k < truth.size()) {
             const render::Image reference = render::readPng(truth[k].string());
-            compareFrame(render::cropImage(frame, movie.width, movie.height), reference, stamp, truthStamp, &all,
+            compareFrame(render::cropImage(frame, movie.width, movie.height), reference, stamp, truthStamp, &r.whole,
                          &r.belowStamp);
             ++r.frames;
             if (k < own.size()) {
@@ -499,8 +502,6 @@ PictureResult compareMovie(const scene::MovieSpec& movie, const fs::path& dir, c
         }
         ++k;
     }
-    r.error = all.error;
-    r.worstFramePsnr = all.worstFramePsnr;
     if (k != truth.size())
         r.problem = movie.name + ".mp4 has " + std::to_string(k) + " frames, the reference " + std::to_string(truth.size());
     if (losslessDir && own.size() != truth.size() && r.problem.empty())
@@ -513,11 +514,8 @@ PictureResult compareStrip(const scene::SnapshotsSpec& strip, const fs::path& di
     PictureResult r;
     const fs::path file = dir / (strip.name + ".png");
     r.mib = bytesOf(file) / 1048576.0;
-    FrameErrors all;
     compareFrame(render::readPng(file.string()), render::readPng((truthDir / (strip.name + ".png")).string()), -1.0, -1.0,
-                 &all, nullptr);
-    r.error = all.error;
-    r.worstFramePsnr = all.worstFramePsnr;
+                 &r.whole, nullptr);
     r.frames = 1;
     return r;
 }
@@ -598,6 +596,12 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
     // ---- the runs
     const fs::path out = o.outputDir.empty() ? fs::path("out") / ("tradeoff-" + o.vary.front().key) : fs::path(o.outputDir);
     fs::create_directories(out);
+    // Each run's folder: runs/setting<v>/seed<s> (with PNG frames: lossless-seed<s>); the
+    // lossless reference's: runs/truth/seed<s>.
+    const auto settingDir = [&out](std::size_t v) { return out / "runs" / ("setting" + std::to_string(v)); };
+    const auto runDir = [&settingDir](std::size_t v, int seed) { return settingDir(v) / ("seed" + std::to_string(seed)); };
+    const fs::path truthRoot = out / "runs" / "truth";
+    const auto truthDirOf = [&truthRoot](int seed) { return truthRoot / ("seed" + std::to_string(seed)); };
     std::vector<std::vector<RunResult>> results(count);
     std::vector<std::vector<int>> seedsRun(count);
     int failures = 0;
@@ -625,18 +629,17 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
     };
     for (std::size_t v = 0; v < count; ++v)
         for (int seed : o.seeds) {
-            const fs::path dir = out / "runs" / ("setting" + std::to_string(v)) / ("seed" + std::to_string(seed));
+            const fs::path dir = runDir(v, seed);
             RunResult r = runSetting(keys + " = " + settings[v].label, dir, settings[v], settings[v].spec, seed);
             if (!r.ok) continue;
             results[v].push_back(std::move(r));
             seedsRun[v].push_back(seed);
         }
     // The lossless truth of a movie knob: the reference setting with every frame also as PNG.
-    const fs::path truthRoot = out / "runs" / "truth";
     if (pictures && kind == PictureKind::Movie) {
         const scene::SceneSpec truth = withPngFrames(*settings[o.reference].spec);
         for (int seed : o.seeds)
-            runSetting("lossless reference (PNG frames)", truthRoot / ("seed" + std::to_string(seed)),
+            runSetting("lossless reference (PNG frames)", truthDirOf(seed),
                        settings[o.reference], truth, seed);
     }
 
@@ -650,8 +653,8 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
                 sizesVary = sizesVary || settings[v].spec->movies[m].width != r.movies[m].width ||
                             settings[v].spec->movies[m].height != r.movies[m].height;
     }
-    const auto losslessDir = [&out](std::size_t v, int seed) {
-        return out / "runs" / ("setting" + std::to_string(v)) / ("lossless-seed" + std::to_string(seed));
+    const auto losslessDir = [&settingDir](std::size_t v, int seed) {
+        return settingDir(v) / ("lossless-seed" + std::to_string(seed));
     };
     if (sizesVary)
         for (std::size_t v = 0; v < count; ++v) {
@@ -706,11 +709,8 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
                 std::vector<double> mib;
                 for (std::size_t k = 0; k < results[v].size(); ++k) {
                     const int seed = seedsRun[v][k];
-                    const fs::path dir = out / "runs" / ("setting" + std::to_string(v)) / ("seed" + std::to_string(seed));
-                    const fs::path truthDir = kind == PictureKind::Movie
-                                                  ? truthRoot / ("seed" + std::to_string(seed))
-                                                  : out / "runs" / ("setting" + std::to_string(o.reference)) /
-                                                        ("seed" + std::to_string(seed));
+                    const fs::path dir = runDir(v, seed);
+                    const fs::path truthDir = kind == PictureKind::Movie ? truthDirOf(seed) : runDir(o.reference, seed);
                     PictureResult r;
                     try {
                         const bool twin = sizesVary && v != static_cast<std::size_t>(o.reference);
@@ -727,19 +727,16 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
                         all.problem = r.problem;
                     }
                     mib.push_back(r.mib);
-                    all.error += r.error;
-                    all.worstFramePsnr = std::min(all.worstFramePsnr, r.worstFramePsnr);
+                    all.whole.merge(r.whole);
                     all.frames += r.frames;
-                    all.belowStamp.error += r.belowStamp.error;
-                    all.belowStamp.worstFramePsnr = std::min(all.belowStamp.worstFramePsnr, r.belowStamp.worstFramePsnr);
-                    all.lossless.error += r.lossless.error;
-                    all.lossless.worstFramePsnr = std::min(all.lossless.worstFramePsnr, r.lossless.worstFramePsnr);
+                    all.belowStamp.merge(r.belowStamp);
+                    all.lossless.merge(r.lossless);
                     all.losslessFrames += r.losslessFrames;
                 }
                 const bool compared = all.problem.empty() && all.frames > 0;
-                const double psnr = compared ? render::psnr(all.error.meanSquared()) : kNaN;
-                const double worst = compared ? all.worstFramePsnr : kNaN;
-                const double maxDiff = compared ? all.error.maxDiff : kNaN;
+                const double psnr = compared ? render::psnr(all.whole.error.meanSquared()) : kNaN;
+                const double worst = compared ? all.whole.worstFramePsnr : kNaN;
+                const double maxDiff = compared ? all.whole.error.maxDiff : kNaN;
                 const bool haveBelow = compared && all.belowStamp.error.samples > 0;
                 const double belowPsnr = haveBelow ? render::psnr(all.belowStamp.error.meanSquared()) : kNaN;
                 const double belowWorst = haveBelow ? all.belowStamp.worstFramePsnr : kNaN;
