@@ -112,6 +112,11 @@ public:
         const std::size_t end = std::min(m_bottom.size(), m_head + 1 + static_cast<std::size_t>(horizon));
         return m_cursor < end ? m_bottom[m_cursor++].leaf : -1;
     }
+    /// Entries held in all tiers, stale ones included (for tests: they must stay O(N)).
+    std::size_t heldEntries() const {
+        return m_bottom.size() - m_head + m_late.size() + static_cast<std::size_t>(m_inRung) + m_top.size();
+    }
+
     void prefetch(int leaf) const { __builtin_prefetch(&m_stamps[leaf]); }
     void prefetchUpdate(int leaf) const { __builtin_prefetch(&m_stamps[leaf], 1); }
 
@@ -146,8 +151,15 @@ private:
 
     void setWidth(double width) {
         // Bounded, so its inverse stays finite and a rescaling can always undo another.
-        m_width = std::clamp(width, 1e-300, 1e300);
+        m_width = std::clamp(width, 1e-300, 1e307);
         m_inverseWidth = 1.0 / m_width;
+    }
+    /// Scales the width and restarts, unless the width is at its bound and cannot change: a
+    /// restart with the same width would find the same crowd again, and again.
+    void rescale(double factor) {
+        const double before = m_width;
+        setWidth(m_width * factor);
+        if (m_width != before) restartFromEarliest();
     }
 
     /// Files an entry in the tier its time falls in.
@@ -243,12 +255,18 @@ private:
         const double perBucket = crowded ? double(m_bottom.size()) : double(m_loadedLive) / double(m_bucketsLoaded);
         m_loadedLive = m_bucketsLoaded = 0;
         if (perBucket >= 0.5 * m_target && perBucket <= 2.0 * m_target) return;
-        setWidth(m_width * std::clamp(double(m_target) / perBucket, 1.0 / 1024, 1024.0));
-        restartFromEarliest();
+        rescale(std::clamp(double(m_target) / perBucket, 1.0 / 1024, 1024.0));
     }
 
     void settle() {
         if (m_minValid) return;
+        // Stale entries are dropped when their bucket is reached; should the queue stay in one
+        // bucket for long (the rate rose sharply, and too few leaves crowd it to narrow it),
+        // they would pile up in the tiers ahead. A restart keeps only the live ones: O(1) per
+        // update, amortised.
+        if (m_inRung + static_cast<std::int64_t>(m_top.size() + m_late.size()) >
+            8 * m_live + static_cast<std::int64_t>(m_crowded))
+            restartFromEarliest();
         while (true) {
             while (m_head < m_bottom.size() && !live(m_bottom[m_head])) ++m_head;
             while (!m_late.empty() && !live(m_late.front())) {
@@ -257,9 +275,9 @@ private:
             }
             if (m_late.size() > m_crowded && m_lateLatest > m_late.front().time) {
                 // The bucket in the bottom is far too wide: the events now go to the heap.
-                setWidth(m_width * std::max(1.0 / 1024, double(m_target) / double(m_late.size())));
-                restartFromEarliest();
-                continue;
+                const double before = m_width;
+                rescale(std::max(1.0 / 1024, double(m_target) / double(m_late.size())));
+                if (m_width != before) continue;
             }
             const bool inBottom = m_head < m_bottom.size();
             if (inBottom || !m_late.empty()) {

@@ -119,6 +119,36 @@ TYPED_TEST(EventQueueTest, FollowsRateChangesJumpsAndCrowds) {
     EXPECT_EQ(q.minTime(), kInfinity);
 }
 
+TYPED_TEST(EventQueueTest, OrdersCrowdsCloserThanTheSmallestWidth) {
+    // 200 times 1e-303 apart: a bucket cannot be narrowed to split them, and must not be
+    // restarted over and over trying; likewise -inf times, which always sort first.
+    const int n = 200;
+    TypeParam q(n);
+    q.assignAll([](int i) { return i * 1e-303; });
+    for (int i = 0; i < n; ++i) {
+        ASSERT_EQ(q.minLeaf(), i);
+        q.update(i, kInfinity);
+    }
+    for (int i = 0; i < 130; ++i) q.update(i, -kInfinity);
+    q.update(150, -1.0);
+    EXPECT_EQ(q.minTime(), -kInfinity);
+    EXPECT_EQ(q.minLeaf(), 0);
+}
+
+TEST(LadderQueue, DropsStaleEntriesWhileInOneBucket) {
+    // Two leaves, one a million times faster: the queue stays in one bucket, and the slow
+    // leaf's re-predictions beyond it would each leave a stale entry there for good.
+    LadderQueue q(2);
+    q.assignAll([](int i) { return i == 0 ? 0.0 : 1e6; });
+    for (int step = 0; step < 200000; ++step) {
+        ASSERT_EQ(q.minLeaf(), 0);
+        const double now = q.minTime();
+        q.update(0, now + 1e-3);
+        q.update(1, now + 1e6);
+    }
+    EXPECT_LT(q.heldEntries(), 1000u);
+}
+
 TEST(LadderQueue, ListsTheNextEventsInOrder) {
     // nextUpcoming lists what minLeaf will give next, as long as nothing changes in between.
     const int n = 5000;
