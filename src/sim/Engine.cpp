@@ -160,6 +160,7 @@ void EngineT<Queue>::buildGrid() {
             lo[a] = std::min(lo[a], b.r[a]);
             hi[a] = std::max(hi[a], b.r[a]);
         }
+    if (m_config.cellSize <= 0.0 && m_count > 0) side = automaticCellSide(lo, hi);
     const auto setUp = [&](Axis& axis, int a, bool periodic, double period, bool bounded, double extent) {
         axis.periodic = periodic;
         axis.period = period;
@@ -200,6 +201,29 @@ void EngineT<Queue>::buildGrid() {
         if (m_axisZ.periodic) cz = std::clamp(cz, 0, m_axisZ.count - 1);
         placeInCell(i, cx, cz);
     }
+}
+
+template <class Queue>
+double EngineT<Queue>::automaticCellSide(const double lo[2], const double hi[2]) const {
+    // Cells of the largest diameter where the particles are dense. In a dilute system nearly
+    // every event would be a cell crossing (70 per collision at area fraction 0.01), so the
+    // cells grow to hold about one particle each, once that is twice the diameter or more:
+    // measured on an elastic gas of 10^4 discs, cells of 8 d ran 12x the collisions per second
+    // of cells of d at area fraction 0.01, and cells of 3 d 1.4x at 0.1. Denser than about
+    // 0.2, larger cells hold more than a block's 3 members and cost (-36% at 0.5).
+    const Boundaries& box = m_config.boundaries;
+    const auto extent = [&](int a, bool periodic, double period, bool bounded) {
+        return periodic || bounded ? period : hi[a] - lo[a] + m_maxDiameter;
+    };
+    const double area = extent(0, box.periodicX, box.width, box.walls[0].present && box.walls[1].present) *
+                        extent(1, box.periodicZ, box.height, box.walls[2].present && box.walls[3].present);
+    const double spacing = std::sqrt(area / m_count);  // of one particle per cell
+    if (!(spacing >= 2.0 * m_maxDiameter)) return m_maxDiameter;
+    double side = spacing;
+    // A periodic axis needs three cells or more.
+    if (box.periodicX) side = std::min(side, box.width / 3.0);
+    if (box.periodicZ) side = std::min(side, box.height / 3.0);
+    return std::max(side, m_maxDiameter);
 }
 
 template <class Queue>

@@ -60,7 +60,7 @@ struct EngineConfig {
     Material particleMaterial;
     double inertiaFactor = 0.4;       ///< q in I = q m (d/2)^2
     double tc = 0.0;                  ///< TC-model cut-off (Luding & McNamara 1998), 0 = off
-    double cellSize = 0.0;            ///< 0 = largest diameter
+    double cellSize = 0.0;            ///< 0 = automatic: the largest diameter, larger when dilute
     double resortInterval = 20.0;     ///< collisions per particle between renumberings, 0 = never
     double stallRate = 1.0e6;         ///< events per particle per characteristicTime that mean a stall
     double characteristicTime = 0.0;  ///< d / v, for the stall rate; 0 = stall detection off
@@ -145,6 +145,9 @@ public:
     const EngineConfig& config() const { return m_config; }
     const Counters& counters() const { return m_counters; }
     const StallReport& stallReport() const { return m_stall; }
+    /// The neighbour grid's cell sides along x and z (EngineConfig::cellSize, or the automatic
+    /// choice).
+    Vec2 cellSides() const { return Vec2(m_axisX.cell, m_axisZ.cell); }
 
     /// State of particle k (input index) at now().
     ParticleState state(int k) const;
@@ -238,6 +241,8 @@ private:
     };
 
     void buildGrid();
+    /// The cell side of EngineConfig::cellSize = 0, from the particles' extent lo..hi.
+    double automaticCellSide(const double lo[2], const double hi[2]) const;
     void placeInCell(int i, int cx, int cz);
     void unlinkFromCell(int i);
     void growCells();

@@ -267,6 +267,37 @@ TEST(Engine, PrefetchingLargeSystemsChangesNoResult) {
     }
 }
 
+TEST(Engine, DiluteSystemsGetCellsOfAboutOneParticle) {
+    // Cells of the largest diameter leave a dilute gas with 70 cell crossings per collision;
+    // automatic cells then hold about one particle each, and the physics is the same.
+    double box;
+    const auto dilute = gas(400, 0.01, box, 9);
+    EngineConfig c = periodicBox(box);
+    Engine automatic(c, dilute, 0.0);
+    const double spacing = std::sqrt(box * box / 400.0);
+    EXPECT_GT(automatic.cellSides().x(), 0.8 * spacing);
+    EXPECT_LE(automatic.cellSides().x(), spacing);
+    c.cellSize = 1.0;
+    Engine unit(c, dilute, 0.0);
+    EXPECT_EQ(unit.cellSides().x(), box / std::floor(box));
+    automatic.runUntil(200.0);
+    unit.runUntil(200.0);
+    EXPECT_GT(automatic.counters().collisions, 1000u);
+    EXPECT_LT(automatic.counters().cellCrossings * 5, unit.counters().cellCrossings);
+    const double e0 = 0.5 * 400 * 1.0;  // unit mass, mean square speed 1
+    EXPECT_NEAR(automatic.energies().total() / e0, 1.0, 1e-12);
+    EXPECT_EQ(automatic.currentMaxOverlap(), 0.0);
+
+    // Dense: cells of the diameter (the period split into whole cells).
+    const auto dense = gas(400, 0.5, box, 9);
+    Engine packed(periodicBox(box), dense, 0.0);
+    EXPECT_LT(packed.cellSides().x(), 1.1);
+    // A small periodic box keeps three cells per axis, whatever the density.
+    std::vector<ParticleState> few{disc(1.0, 1.0, 0.1, 0.0), disc(6.0, 5.0, -0.1, 0.2)};
+    Engine small(periodicBox(9.0), few, 0.0);
+    EXPECT_EQ(small.cellSides().x(), 3.0);
+}
+
 TEST(Engine, RefusesAnOverlappingStart) {
     EngineConfig c = periodicBox(10.0);
     try {
