@@ -440,6 +440,21 @@ std::map<std::string, double> viewTops(const fs::path& dir) {
     return tops;
 }
 
+/// viewTops of each run folder, read once: every movie of every setting looks its folders up.
+class ViewTops {
+public:
+    /// The top of `movie`'s view in the run in dir; -1 where the run does not list the movie.
+    double of(const fs::path& dir, const std::string& movie) {
+        auto [it, fresh] = m_byDir.try_emplace(dir);
+        if (fresh) it->second = viewTops(dir);
+        const auto top = it->second.find(movie);
+        return top == it->second.end() ? -1.0 : top->second;
+    }
+
+private:
+    std::map<fs::path, std::map<std::string, double>> m_byDir;
+};
+
 /// Compares one picture with its reference, on the smaller of the two grids: the larger is
 /// resampled to it by area averaging (render::resampleArea). With stampRows (the pixel rows of
 /// each image above which the time stamp lies; negative: none) also below the stamp: on the
@@ -469,21 +484,16 @@ std::vector<fs::path> framesIn(const fs::path& dir) {
 /// Movie m of a run: its MP4, decoded frame by frame, against the PNG frames of the reference;
 /// with losslessDir (a run of the same setting with PNG frames) also those frames.
 PictureResult compareMovie(const scene::MovieSpec& movie, const fs::path& dir, const fs::path& truthDir,
-                           const std::optional<fs::path>& losslessDir) {
+                           const std::optional<fs::path>& losslessDir, ViewTops& tops) {
     PictureResult r;
     r.mib = (bytesOf(dir / (movie.name + ".mp4")) + bytesOf(dir / (movie.name + "_frames"))) / 1048576.0;
     const std::vector<fs::path> truth = framesIn(truthDir / (movie.name + "_frames"));
-    const auto stampOf = [&movie](const fs::path& d) {
-        const auto tops = viewTops(d);
-        const auto it = tops.find(movie.name);
-        return it == tops.end() ? -1.0 : it->second;
-    };
-    const double stamp = stampOf(dir), truthStamp = stampOf(truthDir);
+    const double stamp = tops.of(dir, movie.name), truthStamp = tops.of(truthDir, movie.name);
     std::vector<fs::path> own;
     double ownStamp = -1.0;
     if (losslessDir) {
         own = framesIn(*losslessDir / (movie.name + "_frames"));
-        ownStamp = stampOf(*losslessDir);
+        ownStamp = tops.of(*losslessDir, movie.name);
     }
     // One pass: each reference frame is read once, for the MP4's frame and the lossless one.
     render::VideoDecoder decoder((dir / (movie.name + ".mp4")).string());
@@ -697,6 +707,7 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
         std::map<std::string, render::PlotSeries> series;
         bool anyFinite = false;
         std::vector<std::tuple<std::size_t, std::string, double, double, double, double>> points;
+        ViewTops tops;
         for (std::size_t v = 0; v < count; ++v) {
             if (results[v].empty()) continue;
             const scene::SceneSpec& spec = *settings[v].spec;
@@ -716,7 +727,7 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
                         const bool twin = sizesVary && v != static_cast<std::size_t>(o.reference);
                         r = p < spec.movies.size()
                                 ? compareMovie(spec.movies[p], dir, truthDir,
-                                               twin ? std::optional(losslessDir(v, seed)) : std::nullopt)
+                                               twin ? std::optional(losslessDir(v, seed)) : std::nullopt, tops)
                                 : compareStrip(spec.snapshots[p - spec.movies.size()], dir, truthDir);
                     } catch (const std::exception& e) {
                         r.problem = e.what();
