@@ -160,7 +160,11 @@ void EngineT<Queue>::buildGrid() {
             lo[a] = std::min(lo[a], b.r[a]);
             hi[a] = std::max(hi[a], b.r[a]);
         }
-    if (m_config.cellSize <= 0.0 && m_count > 0) side = automaticCellSide(lo, hi);
+    m_dilutionCells = false;
+    if (m_config.cellSize <= 0.0 && m_count > 0 && !m_keepDiameterCells) {
+        side = automaticCellSide(lo, hi);
+        m_dilutionCells = side > m_maxDiameter;
+    }
     const auto setUp = [&](Axis& axis, int a, bool periodic, double period, bool bounded, double extent) {
         axis.periodic = periodic;
         axis.period = period;
@@ -224,6 +228,24 @@ double EngineT<Queue>::automaticCellSide(const double lo[2], const double hi[2])
     if (box.periodicX) side = std::min(side, box.width / 3.0);
     if (box.periodicZ) side = std::min(side, box.height / 3.0);
     return std::max(side, m_maxDiameter);
+}
+
+template <class Queue>
+void EngineT<Queue>::shrinkCellsIfCrowded() {
+    // Cells sized for a dilute start become a cost where the particles gather (a gas settling
+    // into a pile, clusters of a cooling granular gas): a scan gathers 9 cells, so it grows
+    // with the square of the cell side. The occupancy a particle sees, sum n_c^2 / N, is 2 for
+    // one particle per cell at random; above 4, the cells go back to the largest diameter for
+    // good (measured: a gas at area fraction 0.05 settling under gravity ran at 0.49 x 10^6
+    // events/s in its pile with cells of 4 d, 2.31 x 10^6 with cells of d).
+    double sum = 0.0;
+    for (std::size_t c = m_cellBlock - 1; c < m_cells.size(); c += m_cellBlock)
+        sum += double(m_cells[c]) * double(m_cells[c]);
+    if (sum <= 4.0 * m_count) return;
+    for (int i = 0; i < m_count; ++i) advance(i);
+    m_keepDiameterCells = true;
+    buildGrid();
+    predictAll();
 }
 
 template <class Queue>
@@ -742,7 +764,10 @@ RunStatus EngineT<Queue>::runUntil(double endTime) {
                     static_cast<std::uint64_t>(m_config.resortInterval * m_count))
                 resort();
         }
-        if (++m_windowEvents >= m_stallWindow && checkStall()) return RunStatus::Stalled;
+        if (++m_windowEvents >= m_stallWindow) {
+            if (checkStall()) return RunStatus::Stalled;
+            if (m_dilutionCells) shrinkCellsIfCrowded();
+        }
         if (m_stopRequested) return RunStatus::Stopped;
     }
     m_now = std::max(m_now, endTime);

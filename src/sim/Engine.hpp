@@ -243,6 +243,8 @@ private:
     void buildGrid();
     /// The cell side of EngineConfig::cellSize = 0, from the particles' extent lo..hi.
     double automaticCellSide(const double lo[2], const double hi[2]) const;
+    /// Back to cells of the largest diameter where the particles of a dilute start gathered.
+    void shrinkCellsIfCrowded();
     void placeInCell(int i, int cx, int cz);
     void unlinkFromCell(int i);
     void growCells();
@@ -301,6 +303,8 @@ private:
     std::array<bool, 4> m_wallRough{};
     bool m_stopRequested = false;
     bool m_deferUpdates = false;
+    bool m_dilutionCells = false;      ///< the automatic cells are larger than the diameter
+    bool m_keepDiameterCells = false;  ///< they were, until the particles gathered
     /// Queue updates of the event being carried out: at most two predictions of two events.
     std::array<std::pair<int, double>, 4> m_deferred{};
     int m_deferredCount = 0;

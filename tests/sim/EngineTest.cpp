@@ -298,6 +298,26 @@ TEST(Engine, DiluteSystemsGetCellsOfAboutOneParticle) {
     EXPECT_EQ(small.cellSides().x(), 3.0);
 }
 
+TEST(Engine, CellsOfADiluteStartShrinkWhereTheParticlesGather) {
+    // A dilute gas settling under gravity into a pile at the bottom: the large cells of the
+    // start would hold a dozen particles each there, so they go back to the diameter.
+    double box;
+    auto ps = gas(400, 0.05, box, 4);
+    EngineConfig c;
+    c.boundaries.width = c.boundaries.height = box;
+    for (Wall& wall : c.boundaries.walls) wall = Wall{true, Material{0.8, 0.0, -1.0}};
+    c.gravity = Vec2(0.0, -0.1);
+    c.particleMaterial = Material{0.8, 0.0, -1.0};
+    c.tc = 1e-3;
+    c.characteristicTime = 1.0;
+    Engine engine(c, ps, 0.0);
+    EXPECT_GT(engine.cellSides().x(), 3.0);
+    ASSERT_EQ(engine.runUntil(80.0), RunStatus::Completed);
+    EXPECT_EQ(engine.cellSides().x(), 1.0);
+    EXPECT_EQ(engine.currentMaxOverlap(), 0.0);
+    EXPECT_LT(engine.energies().translational, 0.05 * 0.5 * 400);  // settling
+}
+
 TEST(Engine, RefusesAnOverlappingStart) {
     EngineConfig c = periodicBox(10.0);
     try {
