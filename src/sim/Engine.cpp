@@ -149,8 +149,8 @@ void EngineT<Queue>::buildGrid() {
         // cells by. A side of 0 made the cell counts infinite: an undefined conversion to int,
         // and a false "periodic box must be at least three largest diameters wide". Any side
         // works for no particles; a third of the box keeps every axis at three cells or more.
-        const bool boundedX = box.periodicX || (box.walls[0].present && box.walls[1].present);
-        const bool boundedZ = box.periodicZ || (box.walls[2].present && box.walls[3].present);
+        const bool boundedX = box.periodicX || box.walledX();
+        const bool boundedZ = box.periodicZ || box.walledZ();
         side = std::min(boundedX ? box.width / 3.0 : kInfinity, boundedZ ? box.height / 3.0 : kInfinity);
         if (!(side > 0.0) || !std::isfinite(side)) side = 1.0;
     }
@@ -190,8 +190,8 @@ void EngineT<Queue>::buildGrid() {
         }
         axis.count = std::max(axis.count, 3);
     };
-    setUp(m_axisX, 0, box.periodicX, box.width, box.walls[0].present && box.walls[1].present, box.width);
-    setUp(m_axisZ, 1, box.periodicZ, box.height, box.walls[2].present && box.walls[3].present, box.height);
+    setUp(m_axisX, 0, box.periodicX, box.width, box.walledX(), box.width);
+    setUp(m_axisZ, 1, box.periodicZ, box.height, box.walledZ(), box.height);
     // Keep the cell heads bounded for enormous hashed extents.
     const std::size_t cells = static_cast<std::size_t>(m_axisX.count) * m_axisZ.count;
     m_cellBlock = kInitialCellBlock;
@@ -212,15 +212,15 @@ double EngineT<Queue>::automaticCellSide(const double lo[2], const double hi[2])
     // Cells of the largest diameter where the particles are dense. In a dilute system nearly
     // every event would be a cell crossing (70 per collision at area fraction 0.01), so the
     // cells grow to hold about one particle each, once that is twice the diameter or more:
-    // measured on an elastic gas of 10^4 discs, cells of 8 d ran 12x the collisions per second
-    // of cells of d at area fraction 0.01, and cells of 3 d 1.4x at 0.1. Denser than about
+    // measured on an elastic gas of 10^4 discs, these cells (8.9 d) ran 6x the collisions per
+    // second of cells of d at area fraction 0.01, and (2.8 d) 1.4x at 0.1. Denser than about
     // 0.2, larger cells hold more than a block's 3 members and cost (-36% at 0.5).
     const Boundaries& box = m_config.boundaries;
     const auto extent = [&](int a, bool periodic, double period, bool bounded) {
         return periodic || bounded ? period : hi[a] - lo[a] + m_maxDiameter;
     };
-    const double area = extent(0, box.periodicX, box.width, box.walls[0].present && box.walls[1].present) *
-                        extent(1, box.periodicZ, box.height, box.walls[2].present && box.walls[3].present);
+    const double area = extent(0, box.periodicX, box.width, box.walledX()) *
+                        extent(1, box.periodicZ, box.height, box.walledZ());
     const double spacing = std::sqrt(area / m_count);  // of one particle per cell
     if (!(spacing >= 2.0 * m_maxDiameter)) return m_maxDiameter;
     double side = spacing;

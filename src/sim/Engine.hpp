@@ -52,6 +52,9 @@ struct Boundaries {
     bool periodicX = false;
     bool periodicZ = false;
     std::array<Wall, 4> walls{};  ///< indexed by Side
+    /// A wall at both ends of x (left and right) or of z (bottom and top).
+    bool walledX() const { return walls[0].present && walls[1].present; }
+    bool walledZ() const { return walls[2].present && walls[3].present; }
 };
 
 struct EngineConfig {

@@ -4,9 +4,15 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 using namespace grainreel::sim;
+
+/// The earliest time's leaf, ties to the lower index: the reference the queues must match.
+int earliestOf(const std::vector<double>& times) {
+    return static_cast<int>(std::min_element(times.begin(), times.end()) - times.begin());
+}
 
 template <class Queue> class EventQueueTest : public ::testing::Test {};
 using Queues = ::testing::Types<EventTree, LadderQueue>;
@@ -43,9 +49,7 @@ TYPED_TEST(EventQueueTest, MatchesABruteForceReferenceInAnEventLoop) {
     q.assignAll([&](int i) { return reference[i]; });
     double now = 0.0;
     for (int step = 0; step < 100000; ++step) {
-        int expected = 0;
-        for (int i = 1; i < n; ++i)
-            if (reference[i] < reference[expected]) expected = i;
+        const int expected = earliestOf(reference);
         ASSERT_EQ(q.minLeaf(), expected) << "step " << step;
         ASSERT_EQ(q.minTime(), reference[expected]);
         ASSERT_GE(reference[expected], now);
@@ -77,11 +81,6 @@ TYPED_TEST(EventQueueTest, ManyEventsAtOneTimeComeOutByIndex) {
             q.update(i, kInfinity);
         }
     EXPECT_EQ(q.minTime(), kInfinity);
-}
-
-/// The earliest time's leaf, ties to the lower index: the reference the queues must match.
-int earliestOf(const std::vector<double>& times) {
-    return static_cast<int>(std::min_element(times.begin(), times.end()) - times.begin());
 }
 
 TYPED_TEST(EventQueueTest, FollowsRateChangesJumpsAndCrowds) {
