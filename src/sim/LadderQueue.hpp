@@ -43,16 +43,19 @@ public:
         m_outsideCount = 0;
         m_live = 0;
         // Small buckets while everything is in cache (their sort is cheap), large ones where it
-        // is not (fewer bucket tails to keep hot): a power of two near N / 256 in [8, 512].
-        // The rung covers about 2 N events, the look-ahead of most new events, but K stays at
-        // most 2048: the tails of the buckets being filled must stay in cache.
-        // Measured on the hard-disk gas: at N = 10^3, 8 beats 16 by 5%; at 10^4, 32-64 are
-        // best; at 10^6, 256-1024 are equal and 128 loses 10%; K = 2048 beats 8192 by 10%.
+        // is not (fewer bucket tails to keep hot): a power of two near N / 256 in [8, 2048].
+        // The rung covers about 4 N events, but K stays at most 2048: the tails of the buckets
+        // being filled must stay in cache. A new event lies about N events ahead; one beyond the
+        // rung goes to the top, and each restart reads the stamp of every entry there, a random
+        // line at large N. Measured on the hard-disk gas: at N = 10^3, 8 beats 16 by 5%; at 10^4,
+        // 32-64 are best; K = 2048 beats 8192 by 10%. At 10^6, 2048 buckets of 2048 events (4 N)
+        // against 2048 of 512 (N): 3.6 -> 1.3 stamps read in restarts per collision, 1.05-1.07x
+        // faster (paired runs, both orders); a rung of 2 N gains half of that.
         m_target = 8;
-        while (m_target < 512 && m_target * 256 < leafCount) m_target <<= 1;
+        while (m_target < 2048 && m_target * 256 < leafCount) m_target <<= 1;
         m_crowded = 16 * m_target;
         std::int64_t buckets = 16;
-        while (buckets < 2048 && buckets * m_target < 2 * static_cast<std::int64_t>(leafCount)) buckets <<= 1;
+        while (buckets < 2048 && buckets * m_target < 4 * static_cast<std::int64_t>(leafCount)) buckets <<= 1;
         m_rung.assign(buckets, {});
         setWidth(1.0);
         restart(0.0, {});

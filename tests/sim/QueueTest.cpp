@@ -234,6 +234,8 @@ TEST(LadderQueue, KeepsStampsInTheCallersRecords) {
         ASSERT_EQ(q.minTime(), reference[expected]);
         const std::uint32_t before = expected < n - 1 ? records[expected].stamp : 0;
         q.update(expected, reference[expected] = reference[expected] + ahead(rng));
-        if (expected < n - 1) ASSERT_NE(records[expected].stamp, before) << "the queue did not use the record's stamp";
+        if (expected < n - 1) {
+            ASSERT_NE(records[expected].stamp, before) << "the queue did not use the record's stamp";
+        }
     }
 }
