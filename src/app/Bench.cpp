@@ -5,8 +5,8 @@
 #include "render/Renderer.hpp"
 #include "render/VideoEncoder.hpp"
 #include "scene/SceneParser.hpp"
+#include "sim/ElasticGas.hpp"
 #include "sim/Engine.hpp"
-#include "sim/Preparation.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -15,7 +15,6 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
-#include <numbers>
 #include <string>
 #include <unistd.h>
 
@@ -51,46 +50,14 @@ double peakMemoryMiB() {
     return 0.0;
 }
 
-/// N unit discs (d = 1, m = 1) at area fraction 0.5 in a periodic square, elastic and smooth,
-/// starting on a square lattice with Gaussian velocities, sqrt(<v^2>) = 1.
-template <class Queue> sim::EngineT<Queue> makeGas(int n) {
-    constexpr double kAreaFraction = 0.5;
-    const int side = static_cast<int>(std::ceil(std::sqrt(double(n))));
-    const double box = std::sqrt(n * std::numbers::pi / 4.0 / kAreaFraction);
-    const double spacing = box / side;
-    std::vector<sim::ParticleState> particles(n);
-    for (int k = 0; k < n; ++k) {
-        particles[k].position = sim::Vec2((k % side + 0.5) * spacing, (k / side + 0.5) * spacing);
-        particles[k].diameter = 1.0;
-        particles[k].mass = 1.0;
-    }
-    sim::assignRandomVelocities(particles, 1.0, 1, true);
-    sim::EngineConfig c;
-    c.boundaries.width = c.boundaries.height = box;
-    c.boundaries.periodicX = c.boundaries.periodicZ = true;
-    c.gravity = sim::Vec2::Zero();
-    c.particleMaterial = sim::Material::elasticSmooth();
-    c.characteristicTime = 1.0;
-    return sim::EngineT<Queue>(c, particles, 0.0);
-}
-
-/// Runs until `collisions` more collisions have happened (in steps of simulated time).
+/// Runs until `collisions` more collisions have happened, starting with a short step.
 template <class Queue> void runCollisions(sim::EngineT<Queue>& engine, double collisions) {
-    const double target = double(engine.counters().collisions) + collisions;
-    // Collision rate per unit time, estimated as we go; start with a short step.
     double step = 0.01;
-    while (double(engine.counters().collisions) < target) {
-        const std::uint64_t before = engine.counters().collisions;
-        engine.runUntil(engine.now() + step);
-        const double done = double(engine.counters().collisions - before);
-        const double left = target - double(engine.counters().collisions);
-        if (done > 0.0) step = std::max(step * 0.1, std::min(step * 4.0, step * left / done));
-        else step *= 4.0;
-    }
+    sim::runCollisions(engine, collisions, step);
 }
 
 template <class Queue> void benchGas(int n, const BenchOptions& o, const char* queueName) {
-    auto engine = makeGas<Queue>(n);
+    auto engine = sim::makeBenchGas<Queue>(n);
     runCollisions(engine, 10.0 * n);  // warm-up: forget the lattice
     const sim::Counters before = engine.counters();
     const double e0 = engine.energies().total();
@@ -110,7 +77,7 @@ template <class Queue> void benchGas(int n, const BenchOptions& o, const char* q
 }
 
 template <class Queue> void longRun(double total) {
-    auto engine = makeGas<Queue>(10000);
+    auto engine = sim::makeBenchGas<Queue>(10000);
     runCollisions(engine, 1e5);
     const double e0 = engine.energies().total();
     const double chunk = total / 10.0;
