@@ -48,11 +48,9 @@ for args in "$@"; do
     reverse=$("$work/reverse" $args)
     echo "$forward"
     echo "$reverse   (reversed: A is $revB)"
-    python3 - "$forward" "$reverse" "$revA" "$revB" <<'PY'
-import re, sys
-def ratios(line):
-    return float(re.search(r"B/A ([0-9.]+) overall", line).group(1)), float(re.search(r"median ([0-9.]+)", line).group(1))
-f, r = ratios(sys.argv[1]), ratios(sys.argv[2])
-print("  %s over %s: %.3f overall, %.3f by the medians" % (sys.argv[4], sys.argv[3], (f[0] / r[0]) ** 0.5, (f[1] / r[1]) ** 0.5))
-PY
+    # B/A of each order, overall and by the medians; their geometric means.
+    awk -v f="$forward" -v r="$reverse" -v a="$revA" -v b="$revB" 'BEGIN {
+        split(f, fw, /B\/A | overall, median | of /); split(r, rv, /B\/A | overall, median | of /)
+        printf "  %s over %s: %.3f overall, %.3f by the medians\n", b, a, sqrt(fw[2] / rv[2]), sqrt(fw[3] / rv[3])
+    }'
 done
