@@ -14,6 +14,18 @@ int earliestOf(const std::vector<double>& times) {
     return static_cast<int>(std::min_element(times.begin(), times.end()) - times.begin());
 }
 
+/// What the brute-force tests share: the times the linear scan reads, and the random streams
+/// that move them (one generator, so each test's sequence is fixed by its seed).
+struct RandomTimes {
+    RandomTimes(int n, std::uint64_t seed) : times(n), rng(seed), pick(0, n - 1) {}
+    double ahead() { return aheadDistribution(rng); }  ///< exponential, mean 1
+    int anyLeaf() { return pick(rng); }
+    std::vector<double> times;
+    std::mt19937_64 rng;
+    std::exponential_distribution<double> aheadDistribution{1.0};
+    std::uniform_int_distribution<int> pick;
+};
+
 template <class Queue> class EventQueueTest : public ::testing::Test {};
 using Queues = ::testing::Types<EventTree, LadderQueue>;
 TYPED_TEST_SUITE(EventQueueTest, Queues);
@@ -41,11 +53,9 @@ TYPED_TEST(EventQueueTest, MatchesABruteForceReferenceInAnEventLoop) {
     // others earlier or later; compare every pop with a linear scan.
     const int n = 1000;
     TypeParam q(n);
-    std::vector<double> reference(n);
-    std::mt19937_64 rng(7);
-    std::exponential_distribution<double> ahead(1.0);
-    std::uniform_int_distribution<int> pick(0, n - 1);
-    for (int i = 0; i < n; ++i) reference[i] = ahead(rng);
+    RandomTimes random(n, 7);
+    std::vector<double>& reference = random.times;
+    for (int i = 0; i < n; ++i) reference[i] = random.ahead();
     q.assignAll([&](int i) { return reference[i]; });
     double now = 0.0;
     for (int step = 0; step < 100000; ++step) {
@@ -54,12 +64,12 @@ TYPED_TEST(EventQueueTest, MatchesABruteForceReferenceInAnEventLoop) {
         ASSERT_EQ(q.minTime(), reference[expected]);
         ASSERT_GE(reference[expected], now);
         now = reference[expected];
-        const double next = (step % 97 == 0) ? kInfinity : now + ahead(rng) * (step % 5 == 0 ? 100.0 : 1.0);
+        const double next = (step % 97 == 0) ? kInfinity : now + random.ahead() * (step % 5 == 0 ? 100.0 : 1.0);
         reference[expected] = next;
         q.update(expected, next);
-        const int other = pick(rng);
+        const int other = random.anyLeaf();
         if (std::isfinite(reference[other]) || step % 3 == 0) {
-            reference[other] = now + ahead(rng) * 0.5;
+            reference[other] = now + random.ahead() * 0.5;
             q.update(other, reference[other]);
         }
     }
@@ -70,26 +80,24 @@ TYPED_TEST(EventQueueTest, MatchesABruteForceReferenceWithLargeBuckets) {
     // them over slices first. Bursts of events crowd a few slices.
     const int n = 20000;
     TypeParam q(n);
-    std::vector<double> reference(n);
-    std::mt19937_64 rng(11);
-    std::exponential_distribution<double> ahead(1.0);
-    std::uniform_int_distribution<int> pick(0, n - 1);
-    for (int i = 0; i < n; ++i) reference[i] = 10.0 * ahead(rng);
+    RandomTimes random(n, 11);
+    std::vector<double>& reference = random.times;
+    for (int i = 0; i < n; ++i) reference[i] = 10.0 * random.ahead();
     q.assignAll([&](int i) { return reference[i]; });
     for (int step = 0; step < 20000; ++step) {
         const int expected = earliestOf(reference);
         ASSERT_EQ(q.minLeaf(), expected) << "step " << step;
         ASSERT_EQ(q.minTime(), reference[expected]);
         const double now = reference[expected];
-        q.update(expected, reference[expected] = now + 10.0 * ahead(rng));
+        q.update(expected, reference[expected] = now + 10.0 * random.ahead());
         if (step % 1000 == 0)  // a burst: 300 events within a billionth of a mean spacing
             for (int k = 0; k < 300; ++k) {
-                const int i = pick(rng);
-                q.update(i, reference[i] = now + 1e-3 + 1e-12 * ahead(rng));
+                const int i = random.anyLeaf();
+                q.update(i, reference[i] = now + 1e-3 + 1e-12 * random.ahead());
             }
         if (step % 4000 == 0)  // a crowd at one instant
             for (int k = 0; k < 100; ++k) {
-                const int i = pick(rng);
+                const int i = random.anyLeaf();
                 q.update(i, reference[i] = now + 2e-3);
             }
     }
@@ -119,29 +127,27 @@ TYPED_TEST(EventQueueTest, FollowsRateChangesJumpsAndCrowds) {
     // instant, and times near the largest doubles.
     const int n = 600;
     TypeParam q(n);
-    std::vector<double> reference(n);
-    std::mt19937_64 rng(3);
-    std::exponential_distribution<double> ahead(1.0);
-    std::uniform_int_distribution<int> pick(0, n - 1);
-    for (int i = 0; i < n; ++i) q.update(i, reference[i] = ahead(rng));
+    RandomTimes random(n, 3);
+    std::vector<double>& reference = random.times;
+    for (int i = 0; i < n; ++i) q.update(i, reference[i] = random.ahead());
     for (int step = 0; step < 60000; ++step) {
         const double now = reference[earliestOf(reference)];
         if (step == 30000)  // a jump: everything far ahead
-            for (int i = 0; i < n; ++i) q.update(i, reference[i] = now + 1e12 + ahead(rng));
+            for (int i = 0; i < n; ++i) q.update(i, reference[i] = now + 1e12 + random.ahead());
         if (step == 40000)  // a crowd at one instant
             for (int i = 0; i < n; i += 2) q.update(i, reference[i] = now + 1.0);
         if (step == 50000)  // near the top of the doubles
-            for (int i = 0; i < n; ++i) q.update(i, reference[i] = 1e300 * (1.0 + 1e-3 * ahead(rng)));
+            for (int i = 0; i < n; ++i) q.update(i, reference[i] = 1e300 * (1.0 + 1e-3 * random.ahead()));
         const int expected = earliestOf(reference);
         ASSERT_EQ(q.minLeaf(), expected) << "step " << step;
         ASSERT_EQ(q.minTime(), reference[expected]) << "step " << step;
         const int phase = step / 10000;
         const double scale = phase == 1 ? 1e-6 : phase == 2 ? 1e3 : phase == 5 ? 1e297 : 1.0;
         const double at = reference[expected];
-        q.update(expected, reference[expected] = at + ahead(rng) * scale);
+        q.update(expected, reference[expected] = at + random.ahead() * scale);
         if (step % 2 == 0) {
-            const int other = pick(rng);
-            q.update(other, reference[other] = at + ahead(rng) * scale * 0.5);
+            const int other = random.anyLeaf();
+            q.update(other, reference[other] = at + random.ahead() * scale * 0.5);
         }
     }
     for (int i = 0; i < n; ++i) q.update(i, kInfinity);
@@ -182,10 +188,9 @@ TEST(LadderQueue, ListsTheNextEventsInOrder) {
     // nextUpcoming lists what minLeaf will give next, as long as nothing changes in between.
     const int n = 5000;
     LadderQueue q(n);
-    std::mt19937_64 rng(11);
-    std::exponential_distribution<double> ahead(1.0);
-    std::vector<double> times(n);
-    for (double& t : times) t = ahead(rng);
+    RandomTimes random(n, 11);
+    std::vector<double>& times = random.times;
+    for (double& t : times) t = random.ahead();
     q.assignAll([&](int i) { return times[i]; });
     for (int round = 0; round < 50; ++round) {
         const int first = q.minLeaf();
@@ -217,10 +222,9 @@ TEST(LadderQueue, KeepsStampsInTheCallersRecords) {
     std::vector<Record> records(n - 1);
     LadderQueue q(n);
     q.keepStampsAt(&records[0].stamp, sizeof(Record), n - 1);
-    std::vector<double> reference(n);
-    std::mt19937_64 rng(5);
-    std::exponential_distribution<double> ahead(1.0);
-    for (double& t : reference) t = ahead(rng);
+    RandomTimes random(n, 5);
+    std::vector<double>& reference = random.times;
+    for (double& t : reference) t = random.ahead();
     q.assignAll([&](int i) { return reference[i]; });
     for (int step = 0; step < 30000; ++step) {
         if (step % 10000 == 5000) {  // renumber: reverse the records (the last leaf stays)
@@ -233,7 +237,7 @@ TEST(LadderQueue, KeepsStampsInTheCallersRecords) {
         ASSERT_EQ(q.minLeaf(), expected) << "step " << step;
         ASSERT_EQ(q.minTime(), reference[expected]);
         const std::uint32_t before = expected < n - 1 ? records[expected].stamp : 0;
-        q.update(expected, reference[expected] = reference[expected] + ahead(rng));
+        q.update(expected, reference[expected] = reference[expected] + random.ahead());
         if (expected < n - 1) {
             ASSERT_NE(records[expected].stamp, before) << "the queue did not use the record's stamp";
         }
