@@ -87,7 +87,7 @@ EngineT<Queue>::EngineT(const EngineConfig& config, const std::vector<ParticleSt
         b.eventTime = kInfinity;
         b.radius = radius;
         b.event = kNoEvent;
-        b.queueStamp = 0;
+        b.changes = 0;
         m_extra[k] = Extra{p.omega, p.mass, m_config.inertiaFactor * p.mass * radius * radius, -kInfinity, 0, 0, 0, 0, k};
         m_slot[k] = k;
         m_totalMass += p.mass;
@@ -130,7 +130,7 @@ EngineT<Queue>::EngineT(const EngineConfig& config, const std::vector<ParticleSt
 
     m_lookAhead = m_count >= kLookAheadFrom;
     m_queue.reset(m_count + 1);  // the last leaf is the schedule of actions
-    keepQueueStampsInBodies();
+    keepQueueStampsInExtras();
     updateRoughness();
     m_stallWindow = std::max<std::uint64_t>(100000, 20 * static_cast<std::uint64_t>(m_count));
     m_windowStart = m_now;
@@ -537,7 +537,7 @@ void EngineT<Queue>::predict(int i, bool updateTree) {
     }
     if (partner >= 0) {
         event = partner;
-        setEvent(partner, best, i, updateTree);
+        m_extra[i].partnerChanges = m_bodies[partner].changes;
     }
     setEvent(i, best, event, updateTree);
 }
@@ -598,6 +598,8 @@ void EngineT<Queue>::collidePair(int i, int j) {
     ax.omega += res.deltaOmega1;
     bx.omega += res.deltaOmega2;
     ax.lastCollision = bx.lastCollision = m_now;
+    ++a.changes;
+    ++b.changes;
     ++m_counters.collisions;
     if (byTc) ++m_counters.tcCollisions;
 
@@ -643,6 +645,7 @@ void EngineT<Queue>::collideWall(int i, Side side) {
     a.v += res.impulse / ax.mass;
     ax.omega += res.deltaOmega1;
     ax.lastCollision = m_now;
+    ++a.changes;
     ++m_counters.wallCollisions;
     if (byTc) ++m_counters.tcCollisions;
 
@@ -718,6 +721,7 @@ void EngineT<Queue>::scaleVelocities(double factor) {
     for (int i = 0; i < m_count; ++i) {
         advance(i);
         m_bodies[i].v *= factor;
+        ++m_bodies[i].changes;
         m_extra[i].omega *= factor;
     }
     predictAll();
@@ -867,8 +871,7 @@ int EngineT<Queue>::carryOut(int i) {
         // partner's event is checked (measured: 3% at N = 10^4).
         __builtin_prefetch(&m_extra[i]);
         __builtin_prefetch(&m_extra[e]);
-        const Body& partner = m_bodies[e];
-        if (partner.event == i && partner.eventTime == m_now) {
+        if (m_bodies[e].changes == m_extra[i].partnerChanges) {
             collidePair(i, e);
             predict(i);
             predict(e);
@@ -929,9 +932,9 @@ bool EngineT<Queue>::checkStall() {
 // Memory order
 
 template <class Queue>
-void EngineT<Queue>::keepQueueStampsInBodies() {
+void EngineT<Queue>::keepQueueStampsInExtras() {
     if constexpr (requires { m_queue.keepStampsAt(nullptr, std::size_t{}, 0); })
-        if (m_count > 0) m_queue.keepStampsAt(&m_bodies[0].queueStamp, sizeof(Body), m_count);
+        if (m_count > 0) m_queue.keepStampsAt(&m_extra[0].queueStamp, sizeof(Extra), m_count);
 }
 
 template <class Queue>
@@ -957,7 +960,7 @@ void EngineT<Queue>::resort() {
     }
     m_bodies.swap(bodies);
     m_extra.swap(extra);
-    keepQueueStampsInBodies();
+    keepQueueStampsInExtras();
 
     // Rebuild the cells in the new order.
     for (std::size_t c = m_cellBlock - 1; c < m_cells.size(); c += m_cellBlock) m_cells[c] = 0;

@@ -4,10 +4,12 @@
 ///
 /// Design (see ARCHITECTURE.md):
 ///  - one predicted event per particle (pair contact, wall contact, cell crossing) in the event
-///    queue; a pair event is written into both partners, so an event whose partner has since been
-///    rescheduled is recognised as stale when it comes up and merely triggers a new prediction
-///    (Isobe 1999). A pair is only scheduled if it is earlier than the partner's own event, which
-///    keeps every pair's contact no earlier than the earlier of the two particles' events.
+///    queue. A pair event is held by the particle that predicted it only, with the partner's
+///    count of velocity changes then: an event whose partner has changed since is recognised as
+///    stale when it comes up and merely triggers a new prediction. A pair is only scheduled if it
+///    is earlier than the partner's own event (Isobe 1999), which keeps every pair's contact no
+///    earlier than the earlier of the two particles' events: the partner, at its own event, is
+///    predicted anew and finds the pair then.
 ///  - lazy updates: each particle stores its state at its own time and is only brought forward
 ///    when it takes part in an event;
 ///  - a cell grid of side >= the largest diameter, so only the 3x3 neighbouring cells are searched;
@@ -202,9 +204,9 @@ private:
         double eventTime;   ///< its predicted event
         double radius;
         std::int32_t event; ///< >= 0: pair partner (internal index); < 0: an EventCode
-        /// The event queue's stamp of this particle, where the queue keeps it here
-        /// (LadderQueue::keepStampsAt): an update then touches no line the event did not.
-        std::uint32_t queueStamp;
+        /// Counts the changes of the particle's velocity: a pair event predicted by a partner
+        /// holds the count it saw (Extra::partnerChanges), and is void once it moved on.
+        std::uint32_t changes;
     };
     struct alignas(64) Extra {  // one line: a record across two lines is two misses
         double omega;
@@ -217,7 +219,12 @@ private:
         std::int32_t wrappedZ;
         std::int32_t input;  ///< input index
         std::int32_t cell = -1;  ///< index of its cell's block
+        std::uint32_t partnerChanges = 0;  ///< the pair partner's Body::changes when predicted
+        /// The event queue's stamp of this particle, where the queue keeps it here
+        /// (LadderQueue::keepStampsAt): every event reads this line anyway.
+        std::uint32_t queueStamp = 0;
     };
+    static_assert(sizeof(Body) == 64 && sizeof(Extra) == 64);
     struct Axis {
         double origin = 0.0;
         double cell = 1.0;
@@ -292,7 +299,7 @@ private:
     void resort();
     /// Where the queue can, it keeps the particles' stamps in their bodies (after each move of
     /// the bodies).
-    void keepQueueStampsInBodies();
+    void keepQueueStampsInExtras();
     /// Starts the cache misses of the events to come (LadderQueue::nextUpcoming).
     /// Always inlined, and no lambdas inside: GCC judges a function of prefetches alone pure
     /// and drops its calls (checked in the disassembly).
