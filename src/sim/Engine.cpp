@@ -782,7 +782,6 @@ RunStatus EngineT<Queue>::runUntil(double endTime) {
 template <class Queue>
 inline std::array<const std::int32_t*, 9> EngineT<Queue>::upcomingNeighbourCells(int i) const {
     const Extra& x = m_extra[i];
-    const std::size_t nx = m_axisX.count;
     // A cell crossing is followed by a prediction in the cell entered: its neighbourhood is the
     // one to fetch. Fetching the current one left 2.1 of the 4.6 neighbours it scans unfetched
     // (counted at N = 10^6; measured 4% faster there).
@@ -792,6 +791,12 @@ inline std::array<const std::int32_t*, 9> EngineT<Queue>::upcomingNeighbourCells
         if (direction < 2) wx = m_axisX.wrap(wx + (direction == 0 ? -1 : 1));
         else wz = m_axisZ.wrap(wz + (direction == 2 ? -1 : 1));
     }
+    return neighbourCellsOf(wx, wz);
+}
+
+template <class Queue>
+inline std::array<const std::int32_t*, 9> EngineT<Queue>::neighbourCellsOf(int wx, int wz) const {
+    const std::size_t nx = m_axisX.count;
     const auto columns = m_axisX.around(wx), rows = m_axisZ.around(wz);
     std::array<const std::int32_t*, 9> blocks;
     for (int r = 0; r < 3; ++r)
@@ -822,11 +827,13 @@ template <class Queue>
 inline void EngineT<Queue>::prefetchUpcoming() {
     // A pipeline over the events to come, as far ahead as the queue lists them: each stage
     // uses what the one before fetched. A particle's body and partner first; 3 particles
-    // later, the cell rows; 3 more, the neighbours in them. Up to 2 per event, to refill it
-    // after the queue moved on to a new bucket. Distances measured at N = 10^6 (stages 2 apart
-    // gave 5% less; a fourth stage for the partner's neighbours, 8%).
-    constexpr int kHorizon = Queue::kUpcomingHorizon, kPerEvent = 2, kB = 3, kC = 6;
-    static_assert(kC < kUpcoming);
+    // later, the cell rows; 3 more, the neighbours in them; 3 more, the partner's neighbours
+    // that are not i's. Up to 2 per event, to refill it after the queue moved on to a new
+    // bucket. Distances measured at N = 10^6 (stages 2 apart gave 5% less). The fourth stage
+    // gained 8% there (in-process comparison, two runs) once a pair event no longer wrote its
+    // partner; before, when it fetched all the partner's neighbours, it lost 8%.
+    constexpr int kHorizon = Queue::kUpcomingHorizon, kPerEvent = 2, kB = 3, kC = 6, kD = 9;
+    static_assert(kD < kUpcoming);
     for (int n = 0; n < kPerEvent; ++n) {
         const int leaf = m_queue.nextUpcoming(kHorizon);
         if (leaf < 0) return;
@@ -847,7 +854,31 @@ inline void EngineT<Queue>::prefetchUpcoming() {
             prefetchNeighbours(i);
             if (const std::int32_t partner = m_bodies[i].event; partner >= 0) prefetchCellRows(partner);
         }
+        if (const int i = entered(kD); i >= 0)
+            if (const std::int32_t partner = m_bodies[i].event; partner >= 0) prefetchPartnerNeighbours(i, partner);
     }
+}
+
+template <class Queue>
+inline void EngineT<Queue>::prefetchPartnerNeighbours(int i, int partner) const {
+    // Only the partner's cells that are not around i: those were fetched for i already.
+    const Extra& xi = m_extra[i];
+    const Extra& xj = m_extra[partner];
+    const auto offset = [](const Axis& axis, int from, int to) {
+        int d = to - from;
+        if (d > axis.count / 2) d -= axis.count;
+        else if (d < -axis.count / 2) d += axis.count;
+        return d;
+    };
+    const int ox = offset(m_axisX, xi.wrappedX, xj.wrappedX), oz = offset(m_axisZ, xi.wrappedZ, xj.wrappedZ);
+    const auto blocks = neighbourCellsOf(xj.wrappedX, xj.wrappedZ);
+    const int last = m_cellBlock - 1;
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) {
+            if (std::abs(ox + c - 1) <= 1 && std::abs(oz + r - 1) <= 1) continue;
+            const std::int32_t* block = blocks[3 * r + c];
+            for (int k = 0; k < block[last]; ++k) __builtin_prefetch(&m_bodies[block[k]]);
+        }
 }
 
 template <class Queue>

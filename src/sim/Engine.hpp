@@ -307,6 +307,10 @@ private:
     [[gnu::always_inline]] void prefetchParticle(int i) const;
     [[gnu::always_inline]] void prefetchCellRows(int i) const;
     [[gnu::always_inline]] void prefetchNeighbours(int i) const;
+    /// The partner's neighbours in the cells that are not around i.
+    [[gnu::always_inline]] void prefetchPartnerNeighbours(int i, int partner) const;
+    /// The blocks of the 3x3 cells around wrapped cell (wx, wz), row by row.
+    [[gnu::always_inline]] std::array<const std::int32_t*, 9> neighbourCellsOf(int wx, int wz) const;
     void updateRoughness();
     bool checkStall();
 
