@@ -898,8 +898,8 @@ template <class Queue>
 int EngineT<Queue>::carryOut(int i) {
     const std::int32_t e = m_bodies[i].event;
     if (e >= 0) {
-        // The collision needs both particles' masses and spins: start those misses while the
-        // partner's event is checked (measured: 3% at N = 10^4).
+        // The collision needs both particles' masses and spins: start those misses before the
+        // partner's count of changes is checked against i's (measured: 3% at N = 10^4).
         __builtin_prefetch(&m_extra[i]);
         __builtin_prefetch(&m_extra[e]);
         if (m_bodies[e].changes == m_extra[i].partnerChanges) {

@@ -297,8 +297,8 @@ private:
     /// processEvent's work, without applying deferred queue updates.
     int carryOut(int i);
     void resort();
-    /// Where the queue can, it keeps the particles' stamps in their bodies (after each move of
-    /// the bodies).
+    /// Where the queue can, it keeps the particles' stamps in their Extra records (after each
+    /// move of the records).
     void keepQueueStampsInExtras();
     /// Starts the cache misses of the events to come (LadderQueue::nextUpcoming).
     /// Always inlined, and no lambdas inside: GCC judges a function of prefetches alone pure

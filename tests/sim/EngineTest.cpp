@@ -94,6 +94,31 @@ TEST(Engine, FreeFlightCrossesCellsOnTheParabola) {
     EXPECT_GT(engine.counters().cellCrossings, 40u);
 }
 
+template <class Queue> void checkPairGoesStaleWhenItsPartnerChanges() {
+    // A flies at B, due at t = 2; C hits B obliquely from above at t = 0.6 (normal (0.6, 0.8))
+    // and sends it down and back, clear of A. A's pair event is held by A alone: it must come up stale (B's count of changes moved
+    // on) and must not collide A with B, now far away. Cells of 10 so that A has no crossing
+    // before t = 2 to make it predict anew earlier.
+    EngineConfig c = periodicBox(40.0);
+    c.cellSize = 10.0;
+    EngineT<Queue> engine(c, {disc(12.0, 20.5, 1.0, 0.0), disc(15.0, 20.5, 0.0, 0.0), disc(15.6, 22.5, 0.0, -2.0)}, 0.0);
+    engine.runUntil(4.0);
+    EXPECT_EQ(engine.counters().collisions, 1u);
+    EXPECT_GE(engine.counters().staleEvents, 1u);
+    EXPECT_EQ(engine.velocity(0), Vec2(1.0, 0.0));
+    // Elastic, equal masses: B takes C's normal velocity, -1.6 (0.6, 0.8).
+    EXPECT_NEAR(engine.velocity(1).x(), -0.96, 1e-14);
+    EXPECT_NEAR(engine.velocity(1).y(), -1.28, 1e-14);
+    EXPECT_NEAR(engine.velocity(2).x(), 0.96, 1e-14);
+    EXPECT_NEAR(engine.velocity(2).y(), -0.72, 1e-14);
+    EXPECT_NEAR(engine.position(0).x(), 16.0, 1e-12);
+}
+
+TEST(Engine, PairEventGoesStaleWhenItsPartnerChangesFirst) {
+    checkPairGoesStaleWhenItsPartnerChanges<LadderQueue>();
+    checkPairGoesStaleWhenItsPartnerChanges<EventTree>();
+}
+
 TEST(Engine, CollidesAcrossThePeriodicBoundary) {
     // Discs of d = 0.2 at x = 0.2 and x = L - 0.2 moving apart in x meet through the boundary.
     EngineConfig c = periodicBox(4.0);
