@@ -139,6 +139,12 @@ public:
     /// Throws std::invalid_argument for an impossible set-up (overlapping start, particle outside
     /// the box, periodic box smaller than three cells); the message names the particle.
     EngineT(const EngineConfig& config, const std::vector<ParticleState>& particles, double startTime);
+    /// Not copyable: the queue keeps its stamps in this engine's records (keepQueueStampsInExtras),
+    /// so a copy would write into the original's. Moving keeps the records where they are.
+    EngineT(const EngineT&) = delete;
+    EngineT& operator=(const EngineT&) = delete;
+    EngineT(EngineT&&) = default;
+    EngineT& operator=(EngineT&&) = default;
 
     /// From this many particles on, the events to come are prefetched and the queue updates of
     /// an event batched: below, everything is in cache and that costs 30% (measured crossover
