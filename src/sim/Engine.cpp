@@ -898,9 +898,9 @@ template <class Queue>
 int EngineT<Queue>::carryOut(int i) {
     const std::int32_t e = m_bodies[i].event;
     if (e >= 0) {
-        // The collision needs both particles' masses and spins: start those misses before the
-        // partner's count of changes is checked against i's (measured: 3% at N = 10^4).
-        __builtin_prefetch(&m_extra[i]);
+        // The collision needs the partner's mass and spin too: start that miss while the counts
+        // are compared (the comparison reads i's Extra itself). Prefetching both Extras gained
+        // 3% at N = 10^4 when the check read Bodies only.
         __builtin_prefetch(&m_extra[e]);
         if (m_bodies[e].changes == m_extra[i].partnerChanges) {
             collidePair(i, e);

@@ -1,4 +1,5 @@
 // The event-driven engine: analytic cases, conservation laws, robustness, determinism.
+#include "sim/ElasticGas.hpp"
 #include "sim/Engine.hpp"
 #include "sim/Flight.hpp"
 #include "sim/Preparation.hpp"
@@ -22,12 +23,8 @@ ParticleState disc(double x, double z, double vx, double vz, double d = 1.0, dou
 }
 
 EngineConfig periodicBox(double side, Material m = Material::elasticSmooth()) {
-    EngineConfig c;
-    c.boundaries.width = c.boundaries.height = side;
-    c.boundaries.periodicX = c.boundaries.periodicZ = true;
-    c.gravity = Vec2::Zero();
+    EngineConfig c = periodicElasticGas(side);
     c.particleMaterial = m;
-    c.characteristicTime = 1.0;
     return c;
 }
 
