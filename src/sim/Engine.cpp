@@ -973,11 +973,15 @@ void EngineT<Queue>::resort() {
     // Renumber particles in cell order so a neighbourhood search walks nearby memory. Only the
     // numbering changes: states, local times and predicted events are carried over exactly, so
     // the trajectory is the same as without renumbering.
+    // A counting sort by cell, stable as the order within a cell must be: linear, and it reads
+    // the records in their (nearly sorted) memory order. A comparison sort took half of the
+    // resort's 0.3 s at N = 10^6.
+    const std::size_t cells = m_cells.size() / m_cellBlock;
+    std::vector<std::int32_t> firstOfCell(cells + 1, 0);
+    for (int k = 0; k < m_count; ++k) ++firstOfCell[m_extra[k].cell + 1];
+    std::partial_sum(firstOfCell.begin(), firstOfCell.end(), firstOfCell.begin());
     std::vector<std::int32_t> order(m_count);
-    std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(), [this](int a, int b) {
-        return m_extra[a].cell < m_extra[b].cell;
-    });
+    for (int k = 0; k < m_count; ++k) order[firstOfCell[m_extra[k].cell]++] = k;
     std::vector<std::int32_t> newIndex(m_count);
     for (int k = 0; k < m_count; ++k) newIndex[order[k]] = k;
 
