@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 #include <unistd.h>
 
 namespace grainreel::app {
@@ -73,6 +74,46 @@ template <class Queue> void benchGas(int n, const BenchOptions& o, const char* q
     std::printf("gas  %-8s N = %-8d %12.0f %14.3g %14.3g %14.3g %11.2g %12.2g\n", queueName, n, collisions,
                 events / wall, collisions / wall, collisions / cpu, std::abs(engine.energies().total() / e0 - 1.0),
                 engine.currentMaxOverlap());
+    std::fflush(stdout);
+}
+
+/// The drop in speed from the smallest gas to the largest, the two run in turns in one process:
+/// each round times a chunk of each, so both see the host as it is then. Run one after the
+/// other, the sizes see different hours of a shared host, and the ratio of the table's rows
+/// moved by up to 25 % between runs (README, "Engine speed").
+template <class Queue> void benchDrop(int small, int large, int rounds) {
+    struct Gas {
+        sim::EngineT<Queue> engine;
+        double chunk;
+        double step = 0.01;
+        double collisions = 0.0, cpu = 0.0;
+        double rate() {  // one chunk, collisions per CPU second
+            const double before = double(engine.counters().collisions), began = cpuSeconds();
+            sim::runCollisions(engine, chunk, step);
+            const double took = cpuSeconds() - began, done = double(engine.counters().collisions) - before;
+            collisions += done;
+            cpu += took;
+            return done / took;
+        }
+    };
+    // Chunks of about a second or more each at these rates; a warm-up of 10 per particle as in
+    // the table.
+    Gas a{sim::makeBenchGas<Queue>(small), std::max(1.0e6, 20.0 * small)};
+    Gas b{sim::makeBenchGas<Queue>(large), std::max(2.0e6, 2.0 * large)};
+    sim::runCollisions(a.engine, 10.0 * small, a.step);
+    sim::runCollisions(b.engine, 10.0 * large, b.step);
+    std::vector<double> drops;
+    for (int round = 0; round < rounds; ++round) drops.push_back(a.rate() / b.rate());
+    const double overall = (a.collisions / a.cpu) / (b.collisions / b.cpu);
+    std::vector<double> sorted = drops;
+    std::sort(sorted.begin(), sorted.end());
+    const std::size_t half = sorted.size() / 2;
+    const double median = sorted.size() % 2 ? sorted[half] : 0.5 * (sorted[half - 1] + sorted[half]);
+    std::printf("drop from N = %d to N = %d, %d rounds in turns: %.2fx overall (%.3g against %.3g collisions/s, "
+                "CPU time), median %.2fx; by round:",
+                small, large, rounds, overall, a.collisions / a.cpu, b.collisions / b.cpu, median);
+    for (double drop : drops) std::printf(" %.2f", drop);
+    std::printf("\n");
     std::fflush(stdout);
 }
 
@@ -215,6 +256,9 @@ int runBench(const BenchOptions& o) {
         if (o.queue == "ladder" || o.queue == "both") benchGas<sim::LadderQueue>(n, o, "ladder");
         if (o.queue == "tree" || o.queue == "both") benchGas<sim::EventTree>(n, o, "tree");
     }
+    const auto [smallest, largest] = std::minmax_element(o.gasSizes.begin(), o.gasSizes.end());
+    if (o.dropRounds > 0 && smallest != o.gasSizes.end() && *smallest > 0 && *smallest < *largest)
+        benchDrop<sim::LadderQueue>(*smallest, *largest, o.dropRounds);
     if (o.longRunCollisions > 0.0) longRun<sim::LadderQueue>(o.longRunCollisions);
     if (o.render) benchPictures(o);
     return 0;

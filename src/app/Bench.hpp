@@ -14,6 +14,7 @@ struct BenchOptions {
     std::string scenePath = "examples/paper/fig1b.toml";
     std::string queue = "ladder";
     double longRunCollisions = 0.0;
+    int dropRounds = 6;                   ///< rounds of the interleaved drop, smallest to largest size; 0: none
     bool render = false;                  ///< also time the picture pipeline (render, readback, PNG, encode)
     std::vector<int> renderSizes{1562, 100000, 1000000};
 };

@@ -74,6 +74,9 @@ int main(int argc, char** argv) {
     benchCmd->add_flag("--render", bench.render,
                        "Also time pictures: draw, readback, PNG, encode per 1080p frame, and the paper scene's movie end to end");
     benchCmd->add_option("--render-sizes", bench.renderSizes, "Disc counts for --render")->delimiter(',');
+    benchCmd->add_option("--drop-rounds", bench.dropRounds,
+                         "Rounds in which the smallest and largest gas run in turns, for their speed ratio (0: none)")
+        ->check(CLI::NonNegativeNumber);
     benchCmd->add_option("--long", bench.longRunCollisions,
                          "Also run this many collisions on an N = 10^4 gas; report energy drift and speed at start and end");
 
