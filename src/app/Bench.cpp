@@ -81,7 +81,8 @@ template <class Queue> void benchGas(int n, const BenchOptions& o, const char* q
 /// each round times a chunk of each, so both see the host as it is then. Run one after the
 /// other, the sizes see different hours of a shared host, and the ratio of the table's rows
 /// moved by up to 25 % between runs (README, "Engine speed").
-template <class Queue> void benchDrop(int small, int large, int rounds) {
+template <class Queue>
+void benchDrop(int small, int large, int rounds, double minimumCollisions, const char* queueName) {
     struct Gas {
         sim::EngineT<Queue> engine;
         double chunk;
@@ -96,10 +97,10 @@ template <class Queue> void benchDrop(int small, int large, int rounds) {
             return done / took;
         }
     };
-    // Chunks of about a second or more each at these rates; a warm-up of 10 per particle as in
-    // the table.
-    Gas a{sim::makeBenchGas<Queue>(small), std::max(1.0e6, 20.0 * small)};
-    Gas b{sim::makeBenchGas<Queue>(large), std::max(2.0e6, 2.0 * large)};
+    // By default chunks of about 0.4 s and 1.7 s at N = 10^3 and 10^6; a warm-up of 10 per
+    // particle as in the table.
+    Gas a{sim::makeBenchGas<Queue>(small), std::max(0.5 * minimumCollisions, 20.0 * small)};
+    Gas b{sim::makeBenchGas<Queue>(large), std::max(minimumCollisions, 2.0 * large)};
     sim::runCollisions(a.engine, 10.0 * small, a.step);
     sim::runCollisions(b.engine, 10.0 * large, b.step);
     std::vector<double> drops;
@@ -109,9 +110,9 @@ template <class Queue> void benchDrop(int small, int large, int rounds) {
     std::sort(sorted.begin(), sorted.end());
     const std::size_t half = sorted.size() / 2;
     const double median = sorted.size() % 2 ? sorted[half] : 0.5 * (sorted[half - 1] + sorted[half]);
-    std::printf("drop from N = %d to N = %d, %d rounds in turns: %.2fx overall (%.3g against %.3g collisions/s, "
-                "CPU time), median %.2fx; by round:",
-                small, large, rounds, overall, a.collisions / a.cpu, b.collisions / b.cpu, median);
+    std::printf("drop (%s) from N = %d to N = %d, %d rounds in turns: %.2fx overall (%.3g against %.3g "
+                "collisions/s, CPU time), median %.2fx; by round:",
+                queueName, small, large, rounds, overall, a.collisions / a.cpu, b.collisions / b.cpu, median);
     for (double drop : drops) std::printf(" %.2f", drop);
     std::printf("\n");
     std::fflush(stdout);
@@ -257,8 +258,10 @@ int runBench(const BenchOptions& o) {
         if (o.queue == "tree" || o.queue == "both") benchGas<sim::EventTree>(n, o, "tree");
     }
     const auto [smallest, largest] = std::minmax_element(o.gasSizes.begin(), o.gasSizes.end());
-    if (o.dropRounds > 0 && smallest != o.gasSizes.end() && *smallest > 0 && *smallest < *largest)
-        benchDrop<sim::LadderQueue>(*smallest, *largest, o.dropRounds);
+    if (o.dropRounds > 0 && smallest != o.gasSizes.end() && *smallest > 0 && *smallest < *largest) {
+        if (o.queue != "tree") benchDrop<sim::LadderQueue>(*smallest, *largest, o.dropRounds, o.minimumCollisions, "ladder");
+        else benchDrop<sim::EventTree>(*smallest, *largest, o.dropRounds, o.minimumCollisions, "tree");
+    }
     if (o.longRunCollisions > 0.0) longRun<sim::LadderQueue>(o.longRunCollisions);
     if (o.render) benchPictures(o);
     return 0;

@@ -496,6 +496,24 @@ TEST_F(Cli, TopLevelHelpExitsZeroAndListsSubcommands) {
     for (const char* word : {"run", "check", "bench"}) EXPECT_NE(o.out.find(word), std::string::npos) << word;
 }
 
+// The bench's drop from the smallest to the largest gas: one figure per round, in turns.
+TEST_F(Cli, BenchPrintsTheDropWithOneFigurePerRound) {
+    const std::string small = "bench --scene '' --sizes 400,100 --collisions 1 --min-collisions 2e4";
+    const Outcome o = grainreel(small + " --drop-rounds 3");
+    ASSERT_EQ(o.status, 0) << o.err;
+    const std::size_t at = o.out.find("drop (ladder) from N = 100 to N = 400, 3 rounds in turns: ");
+    ASSERT_NE(at, std::string::npos) << o.out;
+    std::istringstream rounds(o.out.substr(o.out.find("by round:", at) + 9));
+    double drop = 0.0;
+    int count = 0;
+    while (rounds >> drop) {
+        EXPECT_GT(drop, 0.0);
+        ++count;
+    }
+    EXPECT_EQ(count, 3) << o.out;
+    EXPECT_EQ(grainreel(small + " --drop-rounds 0").out.find("drop ("), std::string::npos);
+}
+
 // A user who reads only `grainreel --help` learns about --set.
 TEST_F(Cli, TopLevelHelpMentionsSet) {
     const Outcome o = grainreel("--help");
