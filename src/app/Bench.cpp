@@ -51,6 +51,13 @@ double peakMemoryMiB() {
     return 0.0;
 }
 
+/// The median of a non-empty sample (the mean of the middle two for an even count).
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const std::size_t half = v.size() / 2;
+    return v.size() % 2 ? v[half] : 0.5 * (v[half - 1] + v[half]);
+}
+
 /// Runs until `collisions` more collisions have happened, starting with a short step.
 template <class Queue> void runCollisions(sim::EngineT<Queue>& engine, double collisions) {
     double step = 0.01;
@@ -106,13 +113,9 @@ void benchDrop(int small, int large, int rounds, double minimumCollisions, const
     std::vector<double> drops;
     for (int round = 0; round < rounds; ++round) drops.push_back(a.rate() / b.rate());
     const double overall = (a.collisions / a.cpu) / (b.collisions / b.cpu);
-    std::vector<double> sorted = drops;
-    std::sort(sorted.begin(), sorted.end());
-    const std::size_t half = sorted.size() / 2;
-    const double median = sorted.size() % 2 ? sorted[half] : 0.5 * (sorted[half - 1] + sorted[half]);
     std::printf("drop (%s) from N = %d to N = %d, %d rounds in turns: %.2fx overall (%.3g against %.3g "
                 "collisions/s, CPU time), median %.2fx; by round:",
-                queueName, small, large, rounds, overall, a.collisions / a.cpu, b.collisions / b.cpu, median);
+                queueName, small, large, rounds, overall, a.collisions / a.cpu, b.collisions / b.cpu, median(drops));
     for (double drop : drops) std::printf(" %.2f", drop);
     std::printf("\n");
     std::fflush(stdout);
@@ -186,10 +189,6 @@ void benchPictures(const BenchOptions& o) {
     render::RendererOptions msaaOptions;
     msaaOptions.msaaSamples = 4;
     render::Renderer msaa(msaaOptions);
-    const auto median = [](std::vector<double> v) {
-        std::sort(v.begin(), v.end());
-        return v[v.size() / 2];
-    };
     for (int n : o.renderSizes) {
         const render::Frame frame = benchFrame(n);
         constexpr int kRepeats = 15;

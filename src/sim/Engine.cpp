@@ -811,9 +811,13 @@ inline void EngineT<Queue>::prefetchCellRows(int i) const {
 
 template <class Queue>
 inline void EngineT<Queue>::prefetchNeighbours(int i) const {
-    const int last = m_cellBlock - 1;
-    for (const std::int32_t* block : upcomingNeighbourCells(i))
-        for (int k = 0; k < block[last]; ++k) __builtin_prefetch(&m_bodies[block[k]]);
+    for (const std::int32_t* block : upcomingNeighbourCells(i)) prefetchMembers(block);
+}
+
+template <class Queue>
+inline void EngineT<Queue>::prefetchMembers(const std::int32_t* block) const {
+    const int members = block[m_cellBlock - 1];
+    for (int k = 0; k < members; ++k) __builtin_prefetch(&m_bodies[block[k]]);
 }
 
 template <class Queue>
@@ -872,13 +876,9 @@ inline void EngineT<Queue>::prefetchPartnerNeighbours(int i, int partner) const 
     };
     const int ox = offset(m_axisX, xi.wrappedX, xj.wrappedX), oz = offset(m_axisZ, xi.wrappedZ, xj.wrappedZ);
     const auto blocks = neighbourCellsOf(xj.wrappedX, xj.wrappedZ);
-    const int last = m_cellBlock - 1;
     for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) {
-            if (std::abs(ox + c - 1) <= 1 && std::abs(oz + r - 1) <= 1) continue;
-            const std::int32_t* block = blocks[3 * r + c];
-            for (int k = 0; k < block[last]; ++k) __builtin_prefetch(&m_bodies[block[k]]);
-        }
+        for (int c = 0; c < 3; ++c)
+            if (std::abs(ox + c - 1) > 1 || std::abs(oz + r - 1) > 1) prefetchMembers(blocks[3 * r + c]);
 }
 
 template <class Queue>
