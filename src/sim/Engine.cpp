@@ -197,7 +197,6 @@ void EngineT<Queue>::buildGrid() {
     const std::size_t cells = static_cast<std::size_t>(m_axisX.count) * m_axisZ.count;
     m_cellBlock = kInitialCellBlock;
     m_cells.assign(cells * m_cellBlock, 0);
-    m_placeInCell.assign(m_count, 0);
     sizeScanScratch();
     for (int i = 0; i < m_count; ++i) {
         Body& b = m_bodies[i];
@@ -263,19 +262,20 @@ void EngineT<Queue>::placeInCell(int i, int cx, int cz) {
         block = cellBlock(cell);
     }
     std::int32_t& members = block[m_cellBlock - 1];
-    block[members] = i;
-    m_placeInCell[i] = members++;
+    block[members++] = i;
 }
 
 template <class Queue>
 void EngineT<Queue>::unlinkFromCell(int i) {
-    // The cell's last member takes i's place.
+    // The cell's last member takes i's place. The place is found in the block, whose line the
+    // crossing's look-ahead fetched (the cell left is next to the one entered), rather than
+    // kept in an array of its own: that was one more line per crossing.
     std::int32_t* block = cellBlock(m_extra[i].cell);
     std::int32_t& members = block[m_cellBlock - 1];
-    const std::int32_t place = m_placeInCell[i];
-    const std::int32_t last = block[--members];
-    block[place] = last;
-    m_placeInCell[last] = place;
+    // Over the whole block, selecting: a loop over the 1-3 members mispredicts its exit.
+    int place = 0;
+    for (int k = 1; k < m_cellBlock - 1; ++k) place = (k < members) & (block[k] == i) ? k : place;
+    block[place] = block[--members];
 }
 
 template <class Queue>
@@ -289,7 +289,7 @@ void EngineT<Queue>::sizeScanScratch() {
 
 template <class Queue>
 void EngineT<Queue>::growCells() {
-    // Doubling keeps the members' places, so m_placeInCell stays valid.
+    // Doubling keeps the members in their order.
     const int oldBlock = m_cellBlock;
     m_cellBlock *= 2;
     const std::size_t cells = m_cells.size() / oldBlock;
@@ -850,9 +850,6 @@ inline void EngineT<Queue>::prefetchUpcoming() {
             prefetchCellRows(i);
             const std::int32_t event = m_bodies[i].event;
             if (event >= 0) prefetchParticle(event);
-            // A crossing first finds the particle's place in its cell: 7% of the time at
-            // N = 10^6 went to waiting for it.
-            else if (isCrossCode(event)) __builtin_prefetch(&m_placeInCell[i]);
         }
         if (const int i = entered(kC); i >= 0) {
             prefetchNeighbours(i);

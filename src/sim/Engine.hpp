@@ -355,7 +355,6 @@ private:
     static constexpr int kInitialCellBlock = 4;
     int m_cellBlock = kInitialCellBlock;
     LargeVector<std::int32_t> m_cells;
-    LargeVector<std::int32_t> m_placeInCell;         ///< particle -> its place in its cell's block
     mutable std::vector<std::int32_t> m_candidates;  ///< scratch: the gathered neighbourhood
     mutable std::vector<double> m_scanColumns;       ///< scratch: their flights, in columns
     int m_scanStride = 0;
