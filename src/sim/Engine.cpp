@@ -811,13 +811,26 @@ inline void EngineT<Queue>::prefetchCellRows(int i) const {
 
 template <class Queue>
 inline void EngineT<Queue>::prefetchNeighbours(int i) const {
-    for (const std::int32_t* block : upcomingNeighbourCells(i)) prefetchMembers(block);
+    const auto blocks = upcomingNeighbourCells(i);
+    prefetchMembers(blocks.data(), 9);
 }
 
 template <class Queue>
-inline void EngineT<Queue>::prefetchMembers(const std::int32_t* block) const {
-    const int members = block[m_cellBlock - 1];
-    for (int k = 0; k < members; ++k) __builtin_prefetch(&m_bodies[block[k]]);
+inline void EngineT<Queue>::prefetchMembers(const std::int32_t* const* blocks, int count) const {
+    if (m_cellBlock != kInitialCellBlock) {
+        for (int b = 0; b < count; ++b)
+            for (int k = 0; k < blocks[b][m_cellBlock - 1]; ++k) __builtin_prefetch(&m_bodies[blocks[b][k]]);
+        return;
+    }
+    // Gathered first, as scanNeighbours does, then one loop: a loop per block of 0-3 members
+    // mispredicted its exit in most blocks.
+    std::array<std::int32_t, 9 * kInitialCellBlock> members;
+    int gathered = 0;
+    for (int b = 0; b < count; ++b) {
+        std::memcpy(members.data() + gathered, blocks[b], sizeof(std::int32_t) * kInitialCellBlock);
+        gathered += blocks[b][kInitialCellBlock - 1];
+    }
+    for (int k = 0; k < gathered; ++k) __builtin_prefetch(&m_bodies[members[k]]);
 }
 
 template <class Queue>
@@ -873,9 +886,14 @@ inline void EngineT<Queue>::prefetchPartnerNeighbours(int i, int partner) const 
     };
     const int ox = offset(m_axisX, xi.wrappedX, xj.wrappedX), oz = offset(m_axisZ, xi.wrappedZ, xj.wrappedZ);
     const auto blocks = neighbourCellsOf(xj.wrappedX, xj.wrappedZ);
+    std::array<const std::int32_t*, 9> chosen;
+    int count = 0;
     for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c)
-            if (std::abs(ox + c - 1) > 1 || std::abs(oz + r - 1) > 1) prefetchMembers(blocks[3 * r + c]);
+        for (int c = 0; c < 3; ++c) {
+            chosen[count] = blocks[3 * r + c];
+            count += std::abs(ox + c - 1) > 1 || std::abs(oz + r - 1) > 1;
+        }
+    prefetchMembers(chosen.data(), count);
 }
 
 template <class Queue>

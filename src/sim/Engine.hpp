@@ -313,8 +313,8 @@ private:
     [[gnu::always_inline]] void prefetchParticle(int i) const;
     [[gnu::always_inline]] void prefetchCellRows(int i) const;
     [[gnu::always_inline]] void prefetchNeighbours(int i) const;
-    /// The bodies of one cell block's members.
-    [[gnu::always_inline]] void prefetchMembers(const std::int32_t* block) const;
+    /// The bodies of the members of `count` cell blocks.
+    [[gnu::always_inline]] void prefetchMembers(const std::int32_t* const* blocks, int count) const;
     /// The partner's neighbours in the cells that are not around i.
     [[gnu::always_inline]] void prefetchPartnerNeighbours(int i, int partner) const;
     /// The blocks of the 3x3 cells around wrapped cell (wx, wz), row by row.
