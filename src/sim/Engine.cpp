@@ -866,7 +866,12 @@ inline void EngineT<Queue>::prefetchUpcoming() {
         }
         if (const int i = entered(kC); i >= 0) {
             prefetchNeighbours(i);
-            if (const std::int32_t partner = m_bodies[i].event; partner >= 0) prefetchCellRows(partner);
+            // Around the partner's present cell, where its prediction after the collision
+            // scans (and the fourth stage fetches): its own next event, a crossing perhaps,
+            // will not happen.
+            if (const std::int32_t partner = m_bodies[i].event; partner >= 0)
+                for (const std::int32_t* block : neighbourCellsOf(m_extra[partner].wrappedX, m_extra[partner].wrappedZ))
+                    __builtin_prefetch(block);
         }
         if (const int i = entered(kD); i >= 0)
             if (const std::int32_t partner = m_bodies[i].event; partner >= 0) prefetchPartnerNeighbours(i, partner);
