@@ -278,8 +278,8 @@ TEST(Engine, PrefetchingLargeSystemsChangesNoResult) {
     c.resortInterval = 2.0;
     EngineT<LadderQueue> ladder(c, ps, 0.0);
     EngineT<EventTree> tree(c, ps, 0.0);
-    ladder.runUntil(1.5);
-    tree.runUntil(1.5);
+    ladder.runUntil(2.0);
+    tree.runUntil(2.0);
     EXPECT_GT(ladder.counters().resorts, 0u);
     EXPECT_GT(ladder.counters().collisions, 100000u);
     EXPECT_EQ(ladder.counters().collisions, tree.counters().collisions);

@@ -1,7 +1,7 @@
 # Checks that the engine's look-ahead prefetch pipeline survived compilation. GCC judges a
 # function made only of prefetches pure and deletes its calls (Engine.hpp, prefetchUpcoming):
 # a refactor can drop the whole pipeline without changing any result, so no other test sees
-# it, and only the bench at N >= 5 x 10^4 would show it. The pipeline's helpers are inlined
+# it, and only the bench at N >= 3 x 10^4 would show it. The pipeline's helpers are inlined
 # into runUntil, which therefore holds its prefetch instructions (25 with GCC 12; none remain
 # without the pipeline).
 #   cmake -DOBJDUMP=... -DLIBRARY=... -P PrefetchesCompiled.cmake
