@@ -200,15 +200,28 @@ private:
             ++m_filedLate;
             std::push_heap(m_late.begin(), m_late.end(), later);
         } else if (rel < static_cast<double>(m_rung.size())) {
-            m_rung[static_cast<std::size_t>(rel)].push_back(e);
+            // Staged, then filed in batches: appends to a bucket tail miss the caches at large
+            // N, and a batch starts all of its misses before the first write.
+            m_staged.push_back(Staged{e, static_cast<std::uint32_t>(rel)});
             ++m_inRung;
+            if (m_staged.size() == kStagedBatch) fileStaged();
         } else {
             m_top.push_back(e);
         }
     }
 
+    void fileStaged() {
+        for (const Staged& s : m_staged) {
+            const std::vector<Entry>& bucket = m_rung[s.bucket];
+            __builtin_prefetch(bucket.data() + bucket.size(), 1);
+        }
+        for (const Staged& s : m_staged) m_rung[s.bucket].push_back(s.entry);
+        m_staged.clear();
+    }
+
     /// Empties every tier and files `entries` anew, with bucket 0 starting at origin.
     void restart(double origin, std::vector<Entry> entries) {
+        m_staged.clear();
         for (auto& bucket : m_rung) bucket.clear();
         m_inRung = 0;
         m_top.clear();
@@ -233,6 +246,8 @@ private:
         keep(m_bottom, m_head);
         keep(m_late, 0);
         keep(m_top, 0);
+        for (const Staged& s : m_staged)
+            if (live(s.entry)) entries.push_back(s.entry);
         for (const auto& bucket : m_rung) keep(bucket, 0);
         return entries;
     }
@@ -257,6 +272,7 @@ private:
 
     /// Sorts the next bucket into the bottom.
     void loadNextBucket() {
+        fileStaged();
         ++m_current;
         std::vector<Entry>& bucket = m_rung[m_current];
         m_inRung -= static_cast<std::int64_t>(bucket.size());
@@ -401,6 +417,12 @@ private:
     std::vector<Entry> m_late;    ///< min-heap: filed into the current bucket after its sort
     double m_lateLatest = -kInfinity;  ///< the latest time the late heap took since the restart
     std::vector<std::vector<Entry>> m_rung;
+    struct Staged {
+        Entry entry;
+        std::uint32_t bucket;
+    };
+    static constexpr std::size_t kStagedBatch = 32;
+    std::vector<Staged> m_staged;  ///< rung entries not yet in their buckets (fileStaged)
     std::int64_t m_inRung = 0;    ///< entries in the rung, stale ones included
     std::vector<Entry> m_top;
 
