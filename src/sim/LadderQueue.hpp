@@ -421,7 +421,7 @@ private:
         Entry entry;
         std::uint32_t bucket;
     };
-    static constexpr std::size_t kStagedBatch = 32;
+    static constexpr std::size_t kStagedBatch = 32;  ///< 16 and 64: 0.99-1.00x and 0.97-1.02x of 32 at N = 10^6
     std::vector<Staged> m_staged;  ///< rung entries not yet in their buckets (fileStaged)
     std::int64_t m_inRung = 0;    ///< entries in the rung, stale ones included
     std::vector<Entry> m_top;
