@@ -5,13 +5,14 @@
 /// Three tiers, each a plain array of (time, leaf, stamp) entries:
 ///  - the bottom: the events of the current bucket, sorted, read front to back, beside a small
 ///    binary heap for events filed into the current bucket after its sort;
-///  - the rung: K buckets of width w from the origin on, each unsorted and only appended to;
+///  - the rung: K buckets of width w from the origin on, each unsorted and only appended to
+///    (32 entries at a time, from a stage: see file);
 ///  - the top: the events beyond the rung. When the rung runs dry, everything restarts at the
 ///    earliest event, with a width estimated from the events' density.
 /// An update never looks for the leaf's old entry: it bumps the leaf's stamp, which makes every
 /// older entry stale, and appends a new one. Stale entries are dropped when their bucket is
 /// sorted or reaches the front. So an update touches the leaf's stamp and the tail of one bucket
-/// (K hot lines), where a calendar queue's touches the leaf record and the old and new buckets,
+/// (K lines, hot at small N; at large N the stage lets a batch's tail misses overlap), where a calendar queue's touches the leaf record and the old and new buckets,
 /// scattered over memory; and the events to come are known exactly (the sorted bottom), which
 /// makes prefetching them precise (nextUpcoming). Measured against a bounded calendar queue
 /// (Paul 2007), which it replaced: equal at N = 10^3-10^4, 1.2x faster at 10^5 and 1.5x at 10^6
