@@ -805,8 +805,8 @@ inline std::array<const std::int32_t*, 9> EngineT<Queue>::neighbourCellsOf(int w
 }
 
 template <class Queue>
-inline void EngineT<Queue>::prefetchCellRows(int i) const {
-    for (const std::int32_t* block : upcomingNeighbourCells(i)) __builtin_prefetch(block);
+inline void EngineT<Queue>::prefetchBlocks(const std::array<const std::int32_t*, 9>& blocks) const {
+    for (const std::int32_t* block : blocks) __builtin_prefetch(block);
 }
 
 template <class Queue>
@@ -860,7 +860,7 @@ inline void EngineT<Queue>::prefetchUpcoming() {
         // The particle that entered the pipeline `stage` places before this one, or -1.
         const auto entered = [&](std::uint32_t stage) { return at >= stage ? m_upcoming[(at - stage) % kUpcoming] : -1; };
         if (const int i = entered(kB); i >= 0) {
-            prefetchCellRows(i);
+            prefetchBlocks(upcomingNeighbourCells(i));
             const std::int32_t event = m_bodies[i].event;
             if (event >= 0) prefetchParticle(event);
         }
@@ -870,8 +870,7 @@ inline void EngineT<Queue>::prefetchUpcoming() {
             // scans (and the fourth stage fetches): its own next event, a crossing perhaps,
             // will not happen.
             if (const std::int32_t partner = m_bodies[i].event; partner >= 0)
-                for (const std::int32_t* block : neighbourCellsOf(m_extra[partner].wrappedX, m_extra[partner].wrappedZ))
-                    __builtin_prefetch(block);
+                prefetchBlocks(neighbourCellsOf(m_extra[partner].wrappedX, m_extra[partner].wrappedZ));
         }
         if (const int i = entered(kD); i >= 0)
             if (const std::int32_t partner = m_bodies[i].event; partner >= 0) prefetchPartnerNeighbours(i, partner);

@@ -313,7 +313,8 @@ private:
     /// and drops its calls (checked in the disassembly).
     [[gnu::always_inline]] void prefetchUpcoming();
     [[gnu::always_inline]] void prefetchParticle(int i) const;
-    [[gnu::always_inline]] void prefetchCellRows(int i) const;
+    /// The lines of 3x3 cell blocks (their rows).
+    [[gnu::always_inline]] void prefetchBlocks(const std::array<const std::int32_t*, 9>& blocks) const;
     [[gnu::always_inline]] void prefetchNeighbours(int i) const;
     /// The bodies of the members of `count` cell blocks.
     [[gnu::always_inline]] void prefetchMembers(const std::int32_t* const* blocks, int count) const;

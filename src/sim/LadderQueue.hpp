@@ -12,8 +12,9 @@
 /// An update never looks for the leaf's old entry: it bumps the leaf's stamp, which makes every
 /// older entry stale, and appends a new one. Stale entries are dropped when their bucket is
 /// sorted or reaches the front. So an update touches the leaf's stamp and the tail of one bucket
-/// (K lines, hot at small N; at large N the stage lets a batch's tail misses overlap), where a calendar queue's touches the leaf record and the old and new buckets,
-/// scattered over memory; and the events to come are known exactly (the sorted bottom), which
+/// (K lines, hot at small N; at large N the stage lets a batch's tail misses overlap), where a
+/// calendar queue's touches the leaf record and the old and new buckets, scattered over memory;
+/// and the events to come are known exactly (the sorted bottom), which
 /// makes prefetching them precise (nextUpcoming). Measured against a bounded calendar queue
 /// (Paul 2007), which it replaced: equal at N = 10^3-10^4, 1.2x faster at 10^5 and 1.5x at 10^6
 /// (README, "Engine speed").
