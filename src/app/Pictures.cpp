@@ -1,6 +1,7 @@
 #include "app/Pictures.hpp"
 
 #include "render/ColorMap.hpp"
+#include "render/Plot.hpp"
 #include "render/Renderer.hpp"
 
 #include <algorithm>
@@ -262,7 +263,28 @@ void SnapshotStrip::addPanel(PanelInputs in) {
     in.numberLabels = (m_added == 0);  // particle numbers once, in the first panel
     in.pixelScale = pixelScaleOf(m_spec.height, kStripHeightPixels);
     drawPanel(m_frame, in, m_view, m_added * 1.25 * width);
+    if (in.numberLabels) keepLabelsInside();
     ++m_added;
+}
+
+void SnapshotStrip::keepLabelsInside() {
+    // A row's numbers sit left of its leftmost particle (drawPanel). Where the first panel's
+    // particles are near the strip's left edge (Fig. 1(c): the bottom row "#369 #370 #371"),
+    // they would be clipped: the strip grows leftwards at the same scale. Where the scale is set
+    // by the height, growing also re-centres the view, so a pass closes only part of the gap.
+    for (int pass = 0; pass < 8; ++pass) {
+        const render::PixelFromWorld t = render::pixelFromWorld(m_frame);
+        double missing = 0.0;
+        for (const render::Label& label : m_frame.labels) {
+            if (label.inPixels || label.anchor != render::Anchor::CentreRight) continue;
+            const double left = t.offsetX + t.scale * label.position.x - render::textWidth(label.text, label.size);
+            missing = std::max(missing, m_frame.margin - left);
+        }
+        if (missing < 0.5) return;
+        const int grow = static_cast<int>(std::ceil(missing));
+        m_frame.width += grow;
+        m_frame.view.left -= grow / t.scale;
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -70,6 +70,9 @@ public:
     render::Frame take() { return std::move(m_frame); }
 
 private:
+    /// Widens the strip to the left until the particle numbers fit inside it.
+    void keepLabelsInside();
+
     const scene::SnapshotsSpec& m_spec;
     render::Rect m_view;
     render::Frame m_frame;

@@ -6,3 +6,9 @@ grainreel_add_test(app_tests
   LABEL regression)
 target_compile_definitions(app_tests PRIVATE GRAINREEL_BINARY="$<TARGET_FILE:grainreel>")
 add_dependencies(app_tests grainreel)
+
+# The pictures' layout, without running a scene.
+grainreel_add_test(app_picture_tests
+  SOURCES PicturesTest.cpp
+  LIBS grainreel_app
+  LABEL unit)
