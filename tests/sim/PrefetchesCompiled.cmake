@@ -2,7 +2,7 @@
 # function made only of prefetches pure and deletes its calls (Engine.hpp, prefetchUpcoming):
 # a refactor can drop the whole pipeline without changing any result, so no other test sees
 # it, and only the bench at N >= 3 x 10^4 would show it. The pipeline's helpers are inlined
-# into runUntil, which therefore holds its prefetch instructions (25 with GCC 12; none remain
+# into runUntil, which therefore holds its prefetch instructions (29 with GCC 12; none remain
 # without the pipeline).
 #   cmake -DOBJDUMP=... -DLIBRARY=... -P PrefetchesCompiled.cmake
 set(symbol _ZN9grainreel3sim7EngineTINS0_11LadderQueueEE8runUntilEd)  # EngineT<LadderQueue>::runUntil
