@@ -3,9 +3,11 @@ add_library(grainreel_app STATIC
   Bench.cpp
   Compare.cpp
   Figures.cpp
+  Interrupts.cpp
   OutputFiles.cpp
   Pictures.cpp
   Progress.cpp
+  Timetable.cpp
   SceneBuilder.cpp
   SceneRunner.cpp
   Tradeoff.cpp

@@ -66,7 +66,7 @@ std::string timeLabel(double t) {
 
 } // namespace
 
-Figures::Figures(const scene::SceneSpec& spec, sim::Engine& engine, OutputFiles& out)
+Figures::Figures(const scene::SceneSpec& spec, sim::Engine& engine, Timetable& timetable, OutputFiles& out)
     : m_spec(spec), m_engine(engine), m_out(out) {
     for (int k = 0; k < engine.size(); ++k) m_diameter = std::max(m_diameter, engine.diameter(k));
     for (std::size_t f = 0; f < spec.figures.size(); ++f) {
@@ -82,7 +82,8 @@ Figures::Figures(const scene::SceneSpec& spec, sim::Engine& engine, OutputFiles&
             data.values.resize(fig.particles.size() * fig.quantities.size());
             if (std::find(fig.quantities.begin(), fig.quantities.end(), ParticleQuantity::Collisions) != fig.quantities.end())
                 collisionWindow(fig.collisionWindow);
-            scheduleSeries(f, 0.0);
+            timetable.add("figure:" + fig.name, {0, 0.0}, Timetable::accumulating(fig.sampleInterval, spec.run.duration),
+                          [this, f](const Timetable::Occurrence& at) { sampleSeries(f, at.time); });
             break;
         }
         case FigureKind::Profile: {
@@ -98,18 +99,13 @@ Figures::Figures(const scene::SceneSpec& spec, sim::Engine& engine, OutputFiles&
                 data.impulses = std::make_unique<observe::NormalImpulseProfiles>(engine, fig.times, fig.integrationTime, dz);
                 engine.addObserver(data.impulses.get());
             }
-            for (std::size_t k = 0; k < fig.times.size(); ++k)
-                engine.schedule(fig.times[k], [this, f, k, dz] {
-                    const scene::FigureSpec& fig = m_spec.figures[f];
-                    ProfileData& d = m_profiles[f];
-                    d.bottoms[k] = lowestSurface();
-                    if (fig.profile == ProfileQuantity::KineticEnergy) d.curves[k] = observe::kineticEnergyProfile(m_engine, dz);
-                    else if (fig.profile == ProfileQuantity::Pressure) d.curves[k] = d.impulses->particlePressure(k);
-                    else {
-                        d.curves[k] = d.impulses->wallPressure(k, sim::Side::Left);
-                        d.right[k] = d.impulses->wallPressure(k, sim::Side::Right);
-                    }
-                });
+            // Curve k belongs to fig.times[k], whatever their order.
+            std::vector<std::size_t> order(fig.times.size());
+            for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+            std::stable_sort(order.begin(), order.end(), [&fig](std::size_t a, std::size_t b) { return fig.times[a] < fig.times[b]; });
+            if (!order.empty())
+                timetable.add("figure:" + fig.name, {0, fig.times[order[0]]}, Timetable::listed(fig.times),
+                              [this, f, order](const Timetable::Occurrence& at) { sampleProfile(f, order[at.index]); });
             break;
         }
         case FigureKind::CrackDiagram:
@@ -117,7 +113,8 @@ Figures::Figures(const scene::SceneSpec& spec, sim::Engine& engine, OutputFiles&
                 m_cracks = std::make_unique<observe::CrackTracker>();
                 m_bursts = std::make_unique<observe::BurstTracker>(engine.size());
                 collisionWindow(kArchWindow);
-                scheduleCracks(0.0);
+                timetable.add("cracks", {0, 0.0}, Timetable::accumulating(kCrackInterval, spec.run.duration),
+                              [this](const Timetable::Occurrence& at) { sampleCracks(at.time); });
             }
             break;
         }
@@ -139,8 +136,20 @@ double Figures::lowestSurface() const {
     return lo;
 }
 
-void Figures::scheduleSeries(std::size_t f, double t) {
-    m_engine.schedule(t, [this, f, t] {
+void Figures::sampleProfile(std::size_t f, std::size_t k) {
+    const scene::FigureSpec& fig = m_spec.figures[f];
+    ProfileData& d = m_profiles[f];
+    d.bottoms[k] = lowestSurface();
+    if (fig.profile == ProfileQuantity::KineticEnergy) d.curves[k] = observe::kineticEnergyProfile(m_engine, d.binHeight);
+    else if (fig.profile == ProfileQuantity::Pressure) d.curves[k] = d.impulses->particlePressure(k);
+    else {
+        d.curves[k] = d.impulses->wallPressure(k, sim::Side::Left);
+        d.right[k] = d.impulses->wallPressure(k, sim::Side::Right);
+    }
+}
+
+void Figures::sampleSeries(std::size_t f, double t) {
+    {
         const scene::FigureSpec& fig = m_spec.figures[f];
         SeriesData& data = m_series[f];
         data.t.push_back(t);
@@ -166,9 +175,7 @@ void Figures::scheduleSeries(std::size_t f, double t) {
                 data.values[s++].push_back(v);
             }
         }
-        const double next = t + fig.sampleInterval;
-        if (next <= m_spec.run.duration * (1.0 + 1e-12)) scheduleSeries(f, std::min(next, m_spec.run.duration));
-    });
+    }
 }
 
 render::PlotSpec Figures::seriesPlot(std::size_t f, std::ostream& csv) const {
@@ -252,17 +259,13 @@ render::PlotSpec Figures::profilePlot(std::size_t f, std::ostream& csv) const {
     return plot;
 }
 
-void Figures::scheduleCracks(double t) {
-    m_engine.schedule(t, [this, t] {
-        const std::vector<observe::Disc> discs = observe::discsOf(m_engine);
-        const double width = m_engine.config().boundaries.width;
-        m_cracks->update(t, observe::detectCracks(discs, width));
-        // Dynamic arches: bands across the width with N_c far above the pile's mean.
-        const std::vector<int>& counts = collisionWindow(kArchWindow).countsAt(t);
-        m_bursts->sample(t, discs, std::span<const int>(counts), width);
-        const double next = t + kCrackInterval;
-        if (next <= m_spec.run.duration * (1.0 + 1e-12)) scheduleCracks(std::min(next, m_spec.run.duration));
-    });
+void Figures::sampleCracks(double t) {
+    const std::vector<observe::Disc> discs = observe::discsOf(m_engine);
+    const double width = m_engine.config().boundaries.width;
+    m_cracks->update(t, observe::detectCracks(discs, width));
+    // Dynamic arches: bands across the width with N_c far above the pile's mean.
+    const std::vector<int>& counts = collisionWindow(kArchWindow).countsAt(t);
+    m_bursts->sample(t, discs, std::span<const int>(counts), width);
 }
 
 render::PlotSpec Figures::crackPlot(std::size_t f, std::ostream& csv) const {

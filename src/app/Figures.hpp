@@ -5,6 +5,7 @@
 /// <name>.png.
 
 #include "app/OutputFiles.hpp"
+#include "app/Timetable.hpp"
 #include "observe/CollisionWindow.hpp"
 #include "observe/Cracks.hpp"
 #include "observe/Profiles.hpp"
@@ -22,7 +23,7 @@ namespace grainreel::app {
 class Figures {
 public:
     /// Call at t = 0, after the scheduled changes of t = 0, before the run.
-    Figures(const scene::SceneSpec& spec, sim::Engine& engine, OutputFiles& out);
+    Figures(const scene::SceneSpec& spec, sim::Engine& engine, Timetable& timetable, OutputFiles& out);
     /// Writes every figure (CSV, SVG, PNG with the given GL backend) for the time run so far.
     void finish(const std::string& glBackend);
     const std::vector<std::string>& outputs() const { return m_outputs; }
@@ -47,8 +48,9 @@ private:
 
     static constexpr double kCrackInterval = 5.0e-4;  // s between crack detections: a crack opening at
                                                       // ~0.1 m/s moves ~d/20 between frames
-    void scheduleSeries(std::size_t f, double t);
-    void scheduleCracks(double t);
+    void sampleSeries(std::size_t f, double t);
+    void sampleProfile(std::size_t f, std::size_t k);
+    void sampleCracks(double t);
     render::PlotSpec seriesPlot(std::size_t f, std::ostream& csv) const;
     render::PlotSpec profilePlot(std::size_t f, std::ostream& csv) const;
     render::PlotSpec crackPlot(std::size_t f, std::ostream& csv) const;

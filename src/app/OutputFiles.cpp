@@ -1,5 +1,6 @@
 #include "app/OutputFiles.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
@@ -20,6 +21,7 @@ OutputFiles::OutputFiles(fs::path dir) : m_dir(std::move(dir)) {
 OutputFiles::~OutputFiles() {
     if (m_committed) return;
     for (Entry& e : m_entries) {
+        if (e.committed) continue;
         e.stream.reset();
         std::error_code ec;
         fs::remove_all(e.temporary, ec);
@@ -54,26 +56,49 @@ fs::path OutputFiles::reservePath(const std::string& name, bool directory) {
     return m_entries.back().temporary;
 }
 
+void OutputFiles::discard(const std::string& name) {
+    const auto it = std::find_if(m_entries.begin(), m_entries.end(), [&](const Entry& e) { return e.name == name; });
+    if (it == m_entries.end()) return;
+    it->stream.reset();
+    std::error_code ec;
+    fs::remove_all(it->temporary, ec);
+    m_entries.erase(it);
+}
+
+void OutputFiles::close(Entry& e) {
+    if (!e.stream) {
+        if (!fs::exists(e.temporary))
+            throw std::runtime_error("cannot write " + (m_dir / e.name).string() + ": it was never written");
+        return;
+    }
+    errno = 0;
+    e.stream->flush();
+    e.stream->close();
+    if (e.stream->fail())
+        throw std::runtime_error("cannot write " + (m_dir / e.name).string() + ": " +
+                                 (errno ? std::strerror(errno) : "write failed"));
+}
+
+void OutputFiles::rename(Entry& e) {
+    std::error_code ec;
+    if (fs::is_directory(e.temporary) && fs::exists(m_dir / e.name)) fs::remove_all(m_dir / e.name, ec);
+    fs::rename(e.temporary, m_dir / e.name, ec);
+    if (ec) throw std::runtime_error("cannot write " + (m_dir / e.name).string() + ": " + ec.message());
+    e.committed = true;
+}
+
+void OutputFiles::commitFile(const std::string& name) {
+    const auto it = std::find_if(m_entries.begin(), m_entries.end(), [&](const Entry& e) { return e.name == name; });
+    if (it == m_entries.end()) throw std::logic_error("OutputFiles::commitFile: " + name + " was never opened");
+    close(*it);
+    rename(*it);
+}
+
 void OutputFiles::commit() {
-    for (Entry& e : m_entries) {
-        if (!e.stream) {
-            if (!fs::exists(e.temporary))
-                throw std::runtime_error("cannot write " + (m_dir / e.name).string() + ": it was never written");
-            continue;
-        }
-        errno = 0;
-        e.stream->flush();
-        e.stream->close();
-        if (e.stream->fail())
-            throw std::runtime_error("cannot write " + (m_dir / e.name).string() + ": " +
-                                     (errno ? std::strerror(errno) : "write failed"));
-    }
-    for (Entry& e : m_entries) {
-        std::error_code ec;
-        if (fs::is_directory(e.temporary) && fs::exists(m_dir / e.name)) fs::remove_all(m_dir / e.name, ec);
-        fs::rename(e.temporary, m_dir / e.name, ec);
-        if (ec) throw std::runtime_error("cannot write " + (m_dir / e.name).string() + ": " + ec.message());
-    }
+    for (Entry& e : m_entries)
+        if (!e.committed) close(e);
+    for (Entry& e : m_entries)
+        if (!e.committed) rename(e);
     m_committed = true;
 }
 

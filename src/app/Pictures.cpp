@@ -267,6 +267,23 @@ void SnapshotStrip::addPanel(PanelInputs in) {
     ++m_added;
 }
 
+void SnapshotStrip::markUnreached(const std::string& reason) {
+    const double width = m_view.right - m_view.left;
+    const double middle = 0.5 * (m_view.bottom + m_view.top);
+    const double size = 14.0 * pixelScaleOf(m_spec.height, kStripHeightPixels);
+    std::vector<double> times = m_spec.times;
+    std::sort(times.begin(), times.end());  // panels are added in time order
+    for (int j = m_added; j < static_cast<int>(times.size()); ++j) {
+        const double centre = 0.5 * (m_view.left + m_view.right) + j * 1.25 * width;
+        m_frame.labels.push_back(render::Label{timeText(times[j]) + ":", {centre, middle}, false, size, kBlack,
+                                               render::Anchor::BottomCentre});
+        m_frame.labels.push_back(render::Label{"not reached", {centre, middle}, false, size, kBlack,
+                                               render::Anchor::TopCentre});
+        m_frame.labels.push_back(render::Label{"(" + reason + ")", {centre, middle - 0.04 * (m_view.top - m_view.bottom)},
+                                               false, 0.8 * size, kBlack, render::Anchor::TopCentre});
+    }
+}
+
 void SnapshotStrip::keepLabelsInside() {
     // A row's numbers sit left of its leftmost particle (drawPanel). Where the first panel's
     // particles are near the strip's left edge (Fig. 1(c): the bottom row "#369 #370 #371"),

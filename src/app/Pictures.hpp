@@ -67,7 +67,14 @@ public:
     SnapshotStrip(const scene::SnapshotsSpec& spec, const render::Rect& view);
     void addPanel(PanelInputs in);  ///< the next of spec.times
     bool complete() const { return m_added == static_cast<int>(m_spec.times.size()); }
+    int panelsAdded() const { return m_added; }
+    /// A run that ends before the last panel (a stall, an interrupt): the places of the panels
+    /// not reached say so, e.g. "t = 0.080 s: not reached (stalled at t = 0.034 s)".
+    void markUnreached(const std::string& reason);
     render::Frame take() { return std::move(m_frame); }
+    /// The strip so far, for a checkpoint.
+    const render::Frame& frame() const { return m_frame; }
+    void restore(render::Frame frame, int added) { m_frame = std::move(frame); m_added = added; }
 
 private:
     /// Widens the strip to the left until the particle numbers fit inside it.

@@ -4,11 +4,13 @@
 #include "app/OutputFiles.hpp"
 #include "app/Pictures.hpp"
 #include "app/SceneBuilder.hpp"
+#include "app/Timetable.hpp"
 #include "observe/TimeSeries.hpp"
 #include "sim/Preparation.hpp"
 
 #include <algorithm>
 #include <charconv>
+#include <csignal>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -24,17 +26,30 @@ namespace {
 
 constexpr int kProgressSlices = 500;  // runUntil boundaries only; they do not touch the state
 
-/// Runs the engine to endTime in slices, reporting progress. Returns false on a stall.
-bool runWithProgress(sim::Engine& engine, double endTime, Progress& progress) {
+enum class RunEnd { Completed, Stalled, Interrupted };
+
+/// Runs the engine to endTime in slices, reporting progress, until a stall or an interrupt
+/// (interruptedBy() != 0; the engine was asked to stop at its current event).
+RunEnd runWithProgress(sim::Engine& engine, double endTime, Progress& progress, const std::function<int()>& interruptedBy) {
     const double start = engine.now();
     for (int k = 1; k <= kProgressSlices; ++k) {
         const double t = (k == kProgressSlices) ? endTime : start + (endTime - start) * k / kProgressSlices;
-        const sim::RunStatus status = engine.runUntil(t);
-        progress.update(engine.now(), engine.counters().events);
-        if (status == sim::RunStatus::Stalled) return false;
+        while (true) {
+            if (interruptedBy() != 0) return RunEnd::Interrupted;
+            const sim::RunStatus status = engine.runUntil(t);
+            progress.update(engine.now(), engine.counters().events);
+            if (status == sim::RunStatus::Stalled) return RunEnd::Stalled;
+            if (status == sim::RunStatus::Completed) break;
+        }
     }
     progress.finish(engine.now(), engine.counters().events);
-    return true;
+    return RunEnd::Completed;
+}
+
+std::string timeStamp(double t) {
+    char buf[48];
+    std::snprintf(buf, sizeof buf, "t = %.4g s", t);
+    return buf;
 }
 
 /// state_t<T>.csv with the shortest digits that read back as t, so distinct times get
@@ -49,15 +64,18 @@ std::string dumpName(double t) {
 /// asked for, frames and panels captured by scheduled actions, rendering on PictureWriter's thread.
 class Pictures {
 public:
-    Pictures(const scene::SceneSpec& spec, sim::Engine& engine, OutputFiles& out, const RunOptions& options)
-        : m_engine(engine) {
+    Pictures(const scene::SceneSpec& spec, sim::Engine& engine, Timetable& timetable, OutputFiles& out,
+             const RunOptions& options)
+        : m_engine(engine), m_out(out) {
         if (spec.movies.empty() && spec.snapshots.empty()) return;
         const double end = spec.run.duration;
 
         // Trajectories of chosen particles, sampled every kTrajectoryInterval.
         for (const auto* style : styles(spec))
             for (int number : style->particles) m_trajectories.emplace(number - 1, std::vector<render::Point>{});
-        if (!m_trajectories.empty()) scheduleTrajectorySample(0.0, end);
+        if (!m_trajectories.empty())
+            timetable.add("trajectories", {0, 0.0}, Timetable::accumulating(kTrajectoryInterval, end),
+                          [this](const Timetable::Occurrence& at) { sampleTrajectories(at.time); });
 
         // One writer (render thread) per anti-aliasing setting in use.
         std::map<int, std::vector<PictureTarget>> targets;
@@ -72,6 +90,7 @@ public:
             t.png.compressionLevel = movie.pngCompression;
             m_outputs.push_back(movie.name + ".mp4");
             if (movie.pngFrames) m_outputs.push_back(movie.name + "_frames");
+            m_movieFrames.push_back(0);
             const int msaa = movie.style.msaa;
             const int index = static_cast<int>(targets[msaa].size());
             targets[msaa].push_back(t);
@@ -104,33 +123,56 @@ public:
         }
 
         // Schedule the captures.
-        for (const MovieRequest& m : m_movieRequests) {
+        for (std::size_t i = 0; i < m_movieRequests.size(); ++i) {
+            const MovieRequest& m = m_movieRequests[i];
             const double last = m.spec->end ? *m.spec->end : end;
-            const auto frames = static_cast<long>(std::floor((last - m.spec->start) / m.spec->frameInterval * (1.0 + 1e-12)));
-            for (long k = 0; k <= frames; ++k) {
-                const double t = std::min(m.spec->start + k * m.spec->frameInterval, last);
-                engine.schedule(t, [this, &m] {
-                    const PanelInputs in = inputs(m.spec->style);
-                    m_writers.at(m.msaa)->submit(m.target, movieFrame(*m.spec, in, m.view));
-                });
-            }
+            if (m.spec->start > last) continue;
+            timetable.add("movie:" + m.spec->name, {0, m.spec->start},
+                          Timetable::everyInterval(m.spec->frameInterval, last, m.spec->start),
+                          [this, &m, i](const Timetable::Occurrence&) {
+                              const PanelInputs in = inputs(m.spec->style);
+                              m_writers.at(m.msaa)->submit(m.target, movieFrame(*m.spec, in, m.view));
+                              ++m_movieFrames[i];
+                          });
         }
         for (auto& strip : m_strips) {
             StripRequest* r = strip.get();
-            for (double t : r->spec.times)
-                engine.schedule(t, [this, r] {
-                    r->strip.addPanel(inputs(r->spec.style));
-                    if (r->strip.complete()) m_writers.at(r->msaa)->submit(r->target, r->strip.take());
-                });
+            const auto times = Timetable::listed(r->spec.times);
+            const double first = *std::min_element(r->spec.times.begin(), r->spec.times.end());
+            timetable.add("snapshots:" + r->spec.name, {0, first}, times, [this, r](const Timetable::Occurrence&) {
+                r->strip.addPanel(inputs(r->spec.style));
+                if (r->strip.complete()) m_writers.at(r->msaa)->submit(r->target, r->strip.take());
+            });
         }
     }
 
-    void finish() {
+    /// Renders what is queued and closes every picture. A run that ended early (unreached not
+    /// empty: why) submits its strips with the panels they have, the others marked as not
+    /// reached, and drops the movies that got no frame (summary.json's "not_written").
+    void finish(const std::string& unreached) {
+        if (!unreached.empty())
+            for (auto& r : m_strips)
+                if (!r->strip.complete()) {
+                    r->strip.markUnreached(unreached);
+                    m_writers.at(r->msaa)->submit(r->target, r->strip.take());
+                }
         for (auto& [msaa, writer] : m_writers) {
             writer->finish();
             m_rendered += writer->framesRendered();
         }
+        if (unreached.empty()) return;
+        const auto drop = [this](const std::string& name) {
+            m_out.discard(name);
+            m_outputs.erase(std::find(m_outputs.begin(), m_outputs.end(), name));
+            m_dropped.push_back(name);
+        };
+        for (std::size_t i = 0; i < m_movieRequests.size(); ++i)
+            if (m_movieFrames[i] == 0) {
+                drop(m_movieRequests[i].spec->name + ".mp4");
+                if (m_movieRequests[i].spec->pngFrames) drop(m_movieRequests[i].spec->name + "_frames");
+            }
     }
+    const std::vector<std::string>& dropped() const { return m_dropped; }
     const std::vector<std::string>& outputs() const { return m_outputs; }
     long framesRendered() const { return m_rendered; }
     /// Per movie: the pixel row of the top of its view (the time stamp lies above it), for
@@ -170,16 +212,13 @@ private:
         return all;
     }
 
-    void scheduleTrajectorySample(double t, double end) {
-        m_engine.schedule(t, [this, t, end] {
-            m_trajectoryTimes.push_back(t);
-            for (auto& [k, points] : m_trajectories) {
-                if (k < 0 || k >= m_engine.size()) continue;
-                const sim::Vec2 r = m_engine.position(k);
-                points.push_back({r.x(), r.y()});
-            }
-            if (t + kTrajectoryInterval <= end) scheduleTrajectorySample(t + kTrajectoryInterval, end);
-        });
+    void sampleTrajectories(double t) {
+        m_trajectoryTimes.push_back(t);
+        for (auto& [k, points] : m_trajectories) {
+            if (k < 0 || k >= m_engine.size()) continue;
+            const sim::Vec2 r = m_engine.position(k);
+            points.push_back({r.x(), r.y()});
+        }
     }
 
     /// What a panel of this style needs, read at now().
@@ -221,8 +260,11 @@ private:
     }
 
     sim::Engine& m_engine;
+    OutputFiles& m_out;
     std::vector<std::string> m_outputs;
     std::vector<MovieRequest> m_movieRequests;
+    std::vector<long> m_movieFrames;  ///< per movie: frames submitted
+    std::vector<std::string> m_dropped;
     std::vector<std::unique_ptr<StripRequest>> m_strips;
     std::map<int, std::unique_ptr<PictureWriter>> m_writers;
     std::map<double, std::unique_ptr<observe::CollisionWindow>> m_collisionWindows;
@@ -249,14 +291,24 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     const bool fixedRelax = spec.relax.mode == scene::RelaxMode::Fixed;
     sim::Engine engine(config, init.particles, fixedRelax ? -spec.relax.duration : 0.0);
     OutputFiles out(report.outputDir);
+    if (options.interrupts) {
+        options.interrupts->addOutputFolder(report.outputDir);
+        options.interrupts->setStopAction([&engine] { engine.requestStop(); });
+    }
+    // Whatever way this returns, the watcher no longer points at this engine.
+    struct StopActionReset {
+        Interrupts* interrupts;
+        ~StopActionReset() { if (interrupts) interrupts->setStopAction({}); }
+    } stopActionReset{options.interrupts};
+    const auto interruptedBy = [&options] { return options.interrupts ? options.interrupts->signal() : 0; };
     out.open("scene.resolved.toml") << options.resolvedScene;
 
     engine.setElasticSmooth(true);
-    bool stalled = false;
+    RunEnd end = RunEnd::Completed;
     sim::RelaxOutcome relax;
     if (fixedRelax) {
         Progress progress(options.progress, "relax", engine.now(), 0.0);
-        stalled = !runWithProgress(engine, 0.0, progress);
+        end = runWithProgress(engine, 0.0, progress, interruptedBy);
         relax.steady = true;
         relax.duration = spec.relax.duration;
     } else {
@@ -266,63 +318,84 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
         criterion.stableChecks = spec.relax.stableChecks;
         criterion.maxDuration = spec.relax.maxDuration;
         criterion.binHeight = spec.relax.binHeight > 0.0 ? spec.relax.binHeight : 5.0 * dmax;
+        criterion.stopRequested = [&interruptedBy] { return interruptedBy() != 0; };
         relax = sim::relaxUntilSteady(engine, criterion);
-        if (!relax.steady) {
+        if (interruptedBy() != 0) {
+            end = RunEnd::Interrupted;
+        } else if (!relax.steady) {
             char buf[256];
             std::snprintf(buf, sizeof buf,
                           "%s: relax.mode = \"steady\": the profiles still changed by %.3g (> relax.tolerance = %.3g) "
                           "after relax.max_duration = %g s",
                           spec.sourcePath.c_str(), relax.lastChange, spec.relax.tolerance, spec.relax.maxDuration);
             throw std::runtime_error(buf);
+        } else {
+            engine.resetClock(0.0);
         }
-        engine.resetClock(0.0);
     }
+    const bool relaxed = end == RunEnd::Completed;
     const double relaxSeconds = std::chrono::duration<double>(Clock::now() - began).count();
     const sim::Counters relaxCounters = engine.counters();
 
     // t = 0: rescale to the requested mean speed, switch dissipation and friction on.
-    if (!init.velocitiesGiven) {
-        const double current = sim::meanSpeed(engine);
-        if (current > 0.0) engine.scaleVelocities(spec.relax.meanSpeed / current);
-    }
-    const double meanSpeedAfterRelax = sim::meanSpeed(engine);
-    engine.setElasticSmooth(false);
-    const sim::Energies initial = engine.energies();
-    if (spec.run.removeBottomAt && config.boundaries.walls[static_cast<int>(sim::Side::Bottom)].present) {
-        if (*spec.run.removeBottomAt <= 0.0) engine.setWallPresent(sim::Side::Bottom, false);
-        else engine.schedule(*spec.run.removeBottomAt, [&engine] { engine.setWallPresent(sim::Side::Bottom, false); });
+    double meanSpeedAfterRelax = 0.0;
+    sim::Energies initial;
+    if (relaxed) {
+        if (!init.velocitiesGiven) {
+            const double current = sim::meanSpeed(engine);
+            if (current > 0.0) engine.scaleVelocities(spec.relax.meanSpeed / current);
+        }
+        meanSpeedAfterRelax = sim::meanSpeed(engine);
+        engine.setElasticSmooth(false);
+        initial = engine.energies();
     }
 
     // Outputs the scene asks for, and only those.
+    Timetable timetable(engine, false);
     std::unique_ptr<observe::TimeSeriesRecorder> series;
-    if (spec.run.sampleInterval > 0.0) {
-        const double area = spec.container.height > 0.0 ? spec.container.width * spec.container.height : 0.0;
-        series = std::make_unique<observe::TimeSeriesRecorder>(engine, out.open("timeseries.csv"), area);
-        engine.addObserver(series.get());
-        series->sample();  // t = 0 (its pressure column is 0: no interval yet)
-        const auto samples = static_cast<long>(std::floor(spec.run.duration / spec.run.sampleInterval * (1.0 + 1e-12)));
-        // k * interval may round past the end (0.009 = 9 x 0.001 + 1 ulp): clamp to it.
-        for (long k = 1; k <= samples; ++k)
-            engine.schedule(std::min(k * spec.run.sampleInterval, spec.run.duration), [&series] { series->sample(); });
-    }
-    // Dumps are kept in memory until the end, so a stalled run writes only those it reached.
-    std::vector<std::pair<std::string, std::string>> dumps;
-    for (double t : spec.run.dumpTimes) {
-        const auto write = [&engine, &dumps, t] {
-            std::ostringstream text;
-            observe::writeStateCsv(engine, text);
-            dumps.emplace_back(dumpName(t), text.str());
+    std::vector<std::string> dumps;
+    std::unique_ptr<Pictures> pictures;
+    std::unique_ptr<Figures> figures;
+    if (relaxed) {
+        if (spec.run.removeBottomAt && config.boundaries.walls[static_cast<int>(sim::Side::Bottom)].present) {
+            if (*spec.run.removeBottomAt <= 0.0) engine.setWallPresent(sim::Side::Bottom, false);
+            else
+                timetable.add("remove_bottom", {0, *spec.run.removeBottomAt},
+                              [](const Timetable::Occurrence&) { return std::nullopt; },
+                              [&engine](const Timetable::Occurrence&) { engine.setWallPresent(sim::Side::Bottom, false); });
+        }
+        if (spec.run.sampleInterval > 0.0) {
+            const double area = spec.container.height > 0.0 ? spec.container.width * spec.container.height : 0.0;
+            series = std::make_unique<observe::TimeSeriesRecorder>(engine, out.open("timeseries.csv"), area);
+            engine.addObserver(series.get());
+            series->sample();  // t = 0 (its pressure column is 0: no interval yet)
+            if (spec.run.sampleInterval <= spec.run.duration * (1.0 + 1e-12))
+                timetable.add("samples", {1, std::min(spec.run.sampleInterval, spec.run.duration)},
+                              Timetable::everyInterval(spec.run.sampleInterval, spec.run.duration),
+                              [&series](const Timetable::Occurrence&) { series->sample(); });
+        }
+        // Each dump goes to its file when it is taken: memory stays bounded, and a run that
+        // stops early keeps those it reached.
+        std::vector<double> dumpTimes = spec.run.dumpTimes;
+        std::sort(dumpTimes.begin(), dumpTimes.end());
+        const auto writeDump = [&engine, &out, &dumps](double t) {
+            const std::string name = dumpName(t);
+            observe::writeStateCsv(engine, out.open(name));
+            out.commitFile(name);
+            dumps.push_back(name);
         };
-        if (t <= 0.0) write();
-        else engine.schedule(t, write);
-    }
+        auto firstLater = dumpTimes.begin();
+        while (firstLater != dumpTimes.end() && *firstLater <= 0.0) writeDump(*firstLater++);
+        dumpTimes.erase(dumpTimes.begin(), firstLater);
+        if (!dumpTimes.empty())
+            timetable.add("dumps", {0, dumpTimes.front()}, Timetable::listed(dumpTimes),
+                          [writeDump](const Timetable::Occurrence& at) { writeDump(at.time); });
 
-    Pictures pictures(spec, engine, out, options);
-    Figures figures(spec, engine, out);
+        pictures = std::make_unique<Pictures>(spec, engine, timetable, out, options);
+        figures = std::make_unique<Figures>(spec, engine, timetable, out);
 
-    if (!stalled) {
         Progress progress(options.progress, spec.name, 0.0, spec.run.duration);
-        stalled = !runWithProgress(engine, spec.run.duration, progress);
+        end = runWithProgress(engine, spec.run.duration, progress, interruptedBy);
     }
     const double wallSeconds = std::chrono::duration<double>(Clock::now() - began).count();
 
@@ -338,7 +411,7 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     auto& s = report.summary;
     s["scene"] = spec.name;
     s["seed"] = spec.seed;
-    s["status"] = stalled ? "stalled" : "completed";
+    s["status"] = end == RunEnd::Completed ? "completed" : end == RunEnd::Stalled ? "stalled" : "interrupted";
     s["n_particles"] = engine.size();
     s["total_mass"] = engine.totalMass();
     s["gravity_z"] = config.gravity.y();
@@ -368,21 +441,30 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     s["outputs"] = nlohmann::ordered_json::array();
     s["outputs"].push_back("scene.resolved.toml");
     if (series) s["outputs"].push_back("timeseries.csv");
-    for (const auto& [name, text] : dumps) {
-        out.open(name) << text;
-        s["outputs"].push_back(name);
-    }
-    if (stalled) {
+    for (const std::string& name : dumps) s["outputs"].push_back(name);
+    std::string unreached;
+    if (end == RunEnd::Stalled) {
         report.stalled = true;
         report.stallMessage = engine.stallReport().describe();
         s["stall"] = report.stallMessage;
+        unreached = "stalled at " + timeStamp(engine.now());
+    } else if (end == RunEnd::Interrupted) {
+        report.interruptedBy = interruptedBy();
+        s["signal"] = report.interruptedBy == SIGINT ? "SIGINT" : "SIGTERM";
+        s["phase"] = relaxed ? "run" : "relaxation";
+        unreached = "interrupted at " + timeStamp(engine.now());
     }
-    pictures.finish();
-    for (const std::string& name : pictures.outputs()) s["outputs"].push_back(name);
-    figures.finish(options.glBackend);
-    for (const std::string& name : figures.outputs()) s["outputs"].push_back(name);
-    s["frames_rendered"] = pictures.framesRendered();
-    s["movies"] = pictures.movieLayouts();
+    if (pictures) {
+        pictures->finish(unreached);
+        for (const std::string& name : pictures->outputs()) s["outputs"].push_back(name);
+        s["frames_rendered"] = pictures->framesRendered();
+        s["movies"] = pictures->movieLayouts();
+        if (!pictures->dropped().empty()) s["not_written"] = pictures->dropped();
+    }
+    if (figures) {
+        figures->finish(options.glBackend);
+        for (const std::string& name : figures->outputs()) s["outputs"].push_back(name);
+    }
     out.open("summary.json") << s.dump(2) << '\n';
     out.commit();
     return report;

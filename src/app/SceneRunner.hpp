@@ -2,6 +2,7 @@
 /// Runs a scene: preparation (lattice, velocities, relaxation), the run after t = 0 with the
 /// scheduled changes, and the outputs the scene asks for.
 
+#include "app/Interrupts.hpp"
 #include "app/Progress.hpp"
 #include "scene/SceneSpec.hpp"
 
@@ -17,11 +18,15 @@ struct RunOptions {
     ProgressStyle progress = ProgressStyle::Quiet;
     std::string resolvedScene;             ///< scene.resolved.toml's text
     std::string glBackend;                 ///< --gl: overrides the scene's [render] backend when not empty
+    /// SIGINT/SIGTERM: the first stops the run at its current event and the outputs so far are
+    /// written (RunReport::interruptedBy). Null: signals are not caught.
+    Interrupts* interrupts = nullptr;
 };
 
 struct RunReport {
     bool stalled = false;
     std::string stallMessage;
+    int interruptedBy = 0;  ///< the signal that stopped the run, or 0
     std::filesystem::path outputDir;
     nlohmann::ordered_json summary;
 };

@@ -23,6 +23,8 @@ constexpr int kExitStalled = 3;   // the run stopped at a stall; outputs up to i
 } // namespace
 
 int main(int argc, char** argv) {
+    // Before any other thread: they all inherit its signal mask (app/Interrupts.hpp).
+    app::Interrupts interrupts;
     CLI::App cli{"grainreel: event-driven (ED) hard-sphere simulations of dense granular flow,\n"
                  "after Luding, Duran, Clement & Rajchenbach. Scenes are TOML files (docs/scene.md)."};
     cli.require_subcommand(1);
@@ -45,7 +47,8 @@ int main(int argc, char** argv) {
                 "  timeseries.csv       energies, momentum, collisions, pressure, wall impulses\n"
                 "                       every run.sample_interval\n"
                 "  state_t<T>.csv       per-particle state at each of run.dump_times\n"
-                "Exit status: 0 done, 1 error (nothing written), 3 stalled (outputs up to the stall).");
+                "Exit status: 0 done, 1 error (nothing written), 3 stalled (outputs up to the stall),\n"
+                "130 / 143 stopped by SIGINT / SIGTERM (outputs up to the stop; a second signal aborts).");
     run->add_option("SCENE", scenePath, "Scene file (TOML)")->required();
     run->add_option("-o,--output", outputDir, "Output folder (default: out/<scene name>)");
     run->add_option("--set", sets, "Override a scene key, e.g. --set material.particle.restitution=0.8 (repeatable)")
@@ -139,11 +142,17 @@ int main(int argc, char** argv) {
                 spec.snapshots.clear();
             }
             app::RunOptions options;
+            options.interrupts = &interrupts;
             options.outputDir = outputDir;
             options.progress = app::defaultProgressStyle(quiet);
             options.resolvedScene = scene::resolvedSceneToml(spec);
             options.glBackend = glBackend;
             const app::RunReport report = app::runScene(spec, options);
+            if (report.interruptedBy != 0) {
+                std::fprintf(stderr, "grainreel: %s: interrupted at t = %.6g s; outputs so far in %s\n", scenePath.c_str(),
+                             report.summary["sim_time"].get<double>(), report.outputDir.string().c_str());
+                return app::Interrupts::exitStatus(report.interruptedBy);
+            }
             if (report.stalled) {
                 std::fprintf(stderr, "grainreel: %s: %s\n", scenePath.c_str(), report.stallMessage.c_str());
                 return kExitStalled;

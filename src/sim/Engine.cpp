@@ -751,7 +751,6 @@ void EngineT<Queue>::resetClock(double time) {
 
 template <class Queue>
 RunStatus EngineT<Queue>::runUntil(double endTime) {
-    m_stopRequested = false;
     const int scheduleLeaf = m_count;
     while (true) {
         const double t = m_queue.minTime();
@@ -773,7 +772,7 @@ RunStatus EngineT<Queue>::runUntil(double endTime) {
             if (checkStall()) return RunStatus::Stalled;
             if (m_dilutionCells) shrinkCellsIfCrowded();
         }
-        if (m_stopRequested) return RunStatus::Stopped;
+        if (m_stopRequested.take()) return RunStatus::Stopped;
     }
     m_now = std::max(m_now, endTime);
     return RunStatus::Completed;

@@ -28,6 +28,7 @@
 #include "sim/Vec.hpp"
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <queue>
@@ -192,8 +193,9 @@ public:
     void resetClock(double time);
     /// Runs action at the given time, through the event queue (after every event before it).
     void schedule(double time, std::function<void()> action);
-    /// Ends the current runUntil after the current event.
-    void requestStop() { m_stopRequested = true; }
+    /// Ends the current runUntil after the current event, or the next one after its first
+    /// event. Safe to call from another thread (a signal watcher).
+    void requestStop() { m_stopRequested.set(); }
     void addObserver(CollisionObserver* observer) { m_observers.push_back(observer); }
 
     /// Processes events up to and including endTime; afterwards now() == endTime unless stopped
@@ -333,7 +335,17 @@ private:
     bool m_elasticSmooth = false;
     bool m_particleRough = false;
     std::array<bool, 4> m_wallRough{};
-    bool m_stopRequested = false;
+    /// An atomic flag that moves with the engine (std::atomic alone would make it immovable).
+    struct StopFlag {
+        std::atomic<bool> value{false};
+        StopFlag() = default;
+        StopFlag(StopFlag&& o) noexcept : value(o.value.load()) {}
+        StopFlag& operator=(StopFlag&& o) noexcept { value = o.value.load(); return *this; }
+        void set() { value.store(true, std::memory_order_relaxed); }
+        /// True once after set(): clears it.
+        bool take() { return value.load(std::memory_order_relaxed) && value.exchange(false); }
+    };
+    StopFlag m_stopRequested;
     bool m_deferUpdates = false;
     bool m_dilutionCells = false;      ///< the automatic cells are larger than the diameter
     bool m_keepDiameterCells = false;  ///< they were, until the particles gathered

@@ -143,6 +143,10 @@ RelaxOutcome relaxUntilSteady(Engine& engine, const SteadyCriterion& criterion) 
         for (int s = 1; s <= kSamplesPerCheck; ++s) {
             const double t = checkEnd - criterion.checkInterval * (1.0 - double(s) / kSamplesPerCheck);
             engine.runUntil(t);
+            if (criterion.stopRequested && criterion.stopRequested()) {
+                outcome.duration = engine.now() - start;
+                return outcome;
+            }
             current.add(engine, z0, criterion.binHeight);
         }
         if (havePrevious) {

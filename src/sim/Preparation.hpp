@@ -6,6 +6,7 @@
 #include "sim/Vec.hpp"
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 namespace grainreel::sim {
@@ -45,6 +46,8 @@ struct SteadyCriterion {
     int stableChecks = 3;
     double maxDuration = 1.0;
     double binHeight = 5e-3;
+    /// Asked after each slice of the run: true ends the relaxation there, unsteady.
+    std::function<bool()> stopRequested;
 };
 
 struct RelaxOutcome {
