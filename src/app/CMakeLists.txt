@@ -6,6 +6,7 @@ add_library(grainreel_app STATIC
   OutputFiles.cpp
   Pictures.cpp
   Progress.cpp
+  RunLock.cpp
   SceneBuilder.cpp
   SceneRunner.cpp
   Tradeoff.cpp
