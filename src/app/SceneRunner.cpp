@@ -385,6 +385,7 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     s["movies"] = pictures.movieLayouts();
     out.open("summary.json") << s.dump(2) << '\n';
     out.commit();
+    for (const std::string& warning : out.warnings()) std::fprintf(stderr, "grainreel: %s\n", warning.c_str());
     return report;
 }
 

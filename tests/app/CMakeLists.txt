@@ -12,3 +12,9 @@ grainreel_add_test(app_picture_tests
   SOURCES PicturesTest.cpp
   LIBS grainreel_app
   LABEL unit)
+
+# The output folder: its lock, manifest, atomic writes and clean-up of earlier runs.
+grainreel_add_test(app_output_tests
+  SOURCES OutputFilesTest.cpp
+  LIBS grainreel_app
+  LABEL unit)

@@ -2,6 +2,7 @@
 // reduced) and the grainreel command line. Every test works in its own temporary folder.
 
 #include "common/TempDir.hpp"
+#include "app/OutputFiles.hpp"
 #include "app/SceneRunner.hpp"
 #include "render/Png.hpp"
 #include "render/VideoEncoder.hpp"
@@ -208,12 +209,33 @@ TEST_F(RunScene, WritesEveryRequestedOutputAndNoTemporaryFiles) {
     EXPECT_EQ(report.outputDir, m_dir / "out");
     const std::set<std::string> expected{"scene.resolved.toml", "summary.json", "timeseries.csv",
                                          "state_t0.csv",        "state_t0.01.csv", "state_t0.02.csv"};
-    // Exactly these: in particular no ".name.tmp-PID" left over from the atomic write.
-    EXPECT_EQ(filesIn(m_dir / "out"), expected);
-    // The summary lists every output but itself.
+    // Exactly these and the manifest: in particular no ".name.tmp-PID" left over from the
+    // atomic write, and no lock file.
+    std::set<std::string> onDisk = filesIn(m_dir / "out");
+    EXPECT_EQ(onDisk.erase(app::OutputFiles::kManifestName), 1u);
+    EXPECT_EQ(onDisk, expected);
+    // The summary lists every output but itself; the manifest lists every one.
     std::set<std::string> listed{"summary.json"};
     for (const auto& name : report.summary["outputs"]) listed.insert(name.get<std::string>());
     EXPECT_EQ(listed, expected);
+    const auto manifest = nlohmann::json::parse(readText(m_dir / "out" / app::OutputFiles::kManifestName));
+    std::set<std::string> manifestListed;
+    for (const auto& name : manifest["outputs"]) manifestListed.insert(name.get<std::string>());
+    EXPECT_EQ(manifestListed, expected);
+}
+
+TEST_F(RunScene, RerunLeavesOnlyItsOwnOutputsAndNamesForeignFiles) {
+    run(parse(pileScene()));
+    write("out/notes.txt", "mine\n");
+    ::testing::internal::CaptureStderr();
+    run(parse(pileScene("[0.0]")));
+    const std::string err = ::testing::internal::GetCapturedStderr();
+    // The dumps at 0.01 and 0.02 s were the first run's only: they go.
+    EXPECT_EQ(filesIn(m_dir / "out"), (std::set<std::string>{"scene.resolved.toml", "summary.json", "timeseries.csv",
+                                                             "state_t0.csv", "notes.txt",
+                                                             app::OutputFiles::kManifestName}));
+    EXPECT_EQ(err, "grainreel: " + (m_dir / "out").string() +
+                       ": 1 file not written by grainreel left in place: notes.txt\n");
 }
 
 TEST_F(RunScene, SummaryAgreesWithTimeSeriesAndStateDumps) {
@@ -475,6 +497,17 @@ TEST_F(Cli, QuietRunPrintsNothingAndAppliesOverrides) {
     EXPECT_TRUE(fs::exists(m_dir / "result" / "state_t0.csv"));
 }
 
+TEST_F(Cli, RunIntoAFolderInUseIsRefusedNamingTheOtherRun) {
+    write("pile.toml", pileScene("[0.0]"));
+    const app::OutputFiles other(m_dir / "result");  // a run under way, in this process
+    const Outcome o = grainreel("run pile.toml -o result --quiet");
+    EXPECT_EQ(o.status, 1);
+    EXPECT_NE(o.err.find("result is in use by grainreel run (pid " + std::to_string(::getpid()) +
+                         "); wait for it or choose another -o"),
+              std::string::npos)
+        << o.err;
+}
+
 TEST_F(Cli, SceneWithTwoBadKeysExitsOneNamingBothWithFileAndLine) {
     write("bad.toml", "version = 1\n[particles]\ncount = 200\ncolour = \"red\"\n[lattice]\n[run]\nduraton = 0.1\n");
     const Outcome o = grainreel("run bad.toml -o result --quiet");
@@ -583,7 +616,9 @@ TEST_F(RunScene, MovieAndSnapshotStripAreWrittenWithTheRequestedFrames) {
     EXPECT_EQ(strip.height, 160);
     EXPECT_EQ(report.summary["frames_rendered"].get<long>(), 12);
     for (const auto& entry : std::filesystem::directory_iterator(out))
-        EXPECT_NE(entry.path().filename().string()[0], '.') << "temporary left: " << entry.path();
+        if (entry.path().filename() != app::OutputFiles::kManifestName) {
+            EXPECT_NE(entry.path().filename().string()[0], '.') << "temporary left: " << entry.path();
+        }
 }
 
 TEST_F(RunScene, PicturesDoNotChangeThePhysics) {
