@@ -7,6 +7,7 @@ add_library(grainreel_app STATIC
   OutputFiles.cpp
   Pictures.cpp
   Progress.cpp
+  RunLock.cpp
   Timetable.cpp
   SceneBuilder.cpp
   SceneRunner.cpp
