@@ -352,4 +352,121 @@ std::string VideoEncoder::codecName() const { return m_impl->codec; }
 
 long VideoEncoder::framesWritten() const { return m_impl->frames; }
 
+void concatenateMovies(const std::vector<std::string>& parts, const std::string& path) {
+    libav::quietOnce();
+    if (parts.empty()) throw std::invalid_argument("video '" + path + "': no parts to join");
+    const std::string tmpPath = temporaryPathFor(path);
+    AVFormatContext* out = nullptr;
+    AVFormatContext* in = nullptr;
+    AVPacket* packet = av_packet_alloc();
+    bool done = false;
+    struct Cleanup {
+        AVFormatContext*& out;
+        AVFormatContext*& in;
+        AVPacket*& packet;
+        const std::string& tmpPath;
+        bool& done;
+        ~Cleanup() {
+            if (in) avformat_close_input(&in);
+            if (out && out->pb) avio_closep(&out->pb);
+            if (out) avformat_free_context(out);
+            av_packet_free(&packet);
+            if (!done) {
+                std::error_code ec;
+                fs::remove(tmpPath, ec);
+            }
+        }
+    } cleanup{out, in, packet, tmpPath, done};
+    if (!packet) fail(path, "cannot allocate a packet", AVERROR(ENOMEM));
+
+    int err = avformat_alloc_output_context2(&out, nullptr, "mp4", tmpPath.c_str());
+    if (err < 0 || !out) fail(path, "cannot set up the MP4 muxer", err < 0 ? err : AVERROR(ENOMEM));
+    // Each part's reorder delay (its first packet's pts - dts) may differ: a part of one frame
+    // has none. The joined stream gets the largest, and decode times one frame apart from there,
+    // which keeps every dts <= its pts and the dts rising across the joins.
+    const auto openPart = [&](const std::string& part) -> const AVStream* {
+        err = avformat_open_input(&in, part.c_str(), nullptr, nullptr);
+        if (err < 0) fail(part, "cannot open this part of " + path, err);
+        err = avformat_find_stream_info(in, nullptr);
+        if (err < 0) fail(part, "cannot read this part of " + path, err);
+        const int index = av_find_best_stream(in, AVMEDIA_TYPE_VIDEO, -1, -1, nullptr, 0);
+        if (index < 0) fail(part, "no video stream in this part of " + path, index);
+        return in->streams[index];
+    };
+    std::vector<double> delays;  // per part, in seconds
+    for (const std::string& part : parts) {
+        const AVStream* inStream = openPart(part);
+        double delay = 0.0;
+        while ((err = av_read_frame(in, packet)) >= 0) {
+            const bool video = packet->stream_index == inStream->index;
+            if (video && packet->pts != AV_NOPTS_VALUE && packet->dts != AV_NOPTS_VALUE)
+                delay = std::max(0.0, double(packet->pts - packet->dts) * av_q2d(inStream->time_base));
+            av_packet_unref(packet);
+            if (video) break;
+        }
+        delays.push_back(delay);
+        avformat_close_input(&in);
+    }
+    const double largestDelay = *std::max_element(delays.begin(), delays.end());
+
+    AVStream* outStream = nullptr;
+    std::int64_t offset = 0;    // where the next part starts, in outStream's time base
+    std::int64_t decoded = 0;   // packets written so far
+    std::int64_t frameDuration = 0, delay = 0;
+    for (const std::string& part : parts) {
+        const AVStream* inStream = openPart(part);
+        if (!outStream) {
+            outStream = avformat_new_stream(out, nullptr);
+            if (!outStream) fail(path, "cannot add a stream", AVERROR(ENOMEM));
+            err = avcodec_parameters_copy(outStream->codecpar, inStream->codecpar);
+            if (err < 0) fail(path, "cannot copy the codec parameters", err);
+            outStream->codecpar->codec_tag = 0;
+            outStream->time_base = inStream->time_base;
+            outStream->avg_frame_rate = inStream->avg_frame_rate;
+            outStream->r_frame_rate = inStream->r_frame_rate;
+            err = avio_open(&out->pb, tmpPath.c_str(), AVIO_FLAG_WRITE);
+            if (err < 0) fail(path, "cannot create the temporary file '" + tmpPath + "'", err);
+            AVDictionary* muxOptions = nullptr;
+            av_dict_set(&muxOptions, "movflags", "+faststart", 0);
+            err = avformat_write_header(out, &muxOptions);  // may change outStream->time_base
+            av_dict_free(&muxOptions);
+            if (err < 0) fail(path, "cannot write the MP4 header", err);
+            const AVRational rate = inStream->avg_frame_rate.num > 0 ? inStream->avg_frame_rate : AVRational{25, 1};
+            frameDuration = std::max<std::int64_t>(1, av_rescale_q(1, av_inv_q(rate), outStream->time_base));
+            delay = frameDuration * std::llround(largestDelay * av_q2d(rate));
+        } else if (inStream->codecpar->codec_id != outStream->codecpar->codec_id ||
+                   inStream->codecpar->width != outStream->codecpar->width ||
+                   inStream->codecpar->height != outStream->codecpar->height) {
+            throw std::runtime_error("video '" + part + "': its codec or size differs from the first part of " + path);
+        }
+        std::int64_t first = AV_NOPTS_VALUE, end = offset;
+        while ((err = av_read_frame(in, packet)) >= 0) {
+            if (packet->stream_index != inStream->index || packet->pts == AV_NOPTS_VALUE) {
+                av_packet_unref(packet);
+                continue;
+            }
+            av_packet_rescale_ts(packet, inStream->time_base, outStream->time_base);
+            if (first == AV_NOPTS_VALUE) first = packet->pts;  // the key frame: the part's earliest
+            packet->pts = packet->pts - first + offset;
+            packet->dts = decoded++ * frameDuration - delay;
+            if (packet->duration <= 0) packet->duration = frameDuration;
+            end = std::max(end, packet->pts + packet->duration);
+            packet->stream_index = outStream->index;
+            packet->pos = -1;
+            err = av_interleaved_write_frame(out, packet);
+            if (err < 0) fail(path, "cannot write a packet of '" + part + "'", err);
+        }
+        if (err != AVERROR_EOF) fail(part, "cannot read this part of " + path, err);
+        offset = end;
+        avformat_close_input(&in);
+    }
+    err = av_write_trailer(out);
+    if (err < 0) fail(path, "cannot write the MP4 trailer", err);
+    avio_closep(&out->pb);
+    std::error_code ec;
+    fs::rename(tmpPath, path, ec);
+    if (ec) throw std::runtime_error("video '" + path + "': cannot rename the finished movie into place: " + ec.message());
+    done = true;
+}
+
 } // namespace grainreel::render

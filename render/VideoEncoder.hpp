@@ -10,6 +10,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace grainreel::render {
 
@@ -41,5 +42,11 @@ private:
     struct Impl;
     std::unique_ptr<Impl> m_impl;
 };
+
+/// Joins movies that VideoEncoder wrote with the same size and options into one at path, in
+/// order, by copying their packets (nothing is encoded again: each part starts with a key frame
+/// and the parts' timestamps follow on). Written under a temporary name and renamed into place.
+/// Throws std::runtime_error naming the part that cannot be read or does not match the first.
+void concatenateMovies(const std::vector<std::string>& parts, const std::string& path);
 
 } // namespace grainreel::render

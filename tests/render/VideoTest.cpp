@@ -349,6 +349,53 @@ TEST(VideoDecoder, DecodesEveryFrameInOrderAtTheCodedSize) {
     EXPECT_EQ(probeVideo(file).frames, 7);
 }
 
+TEST(ConcatenateMovies, JoinsPartsInOrderWithEveryFrameOnceAndNoTemporaries) {
+    // A checkpointed run's movie is made of parts, each from an encoder of its own.
+    TempDir dir;
+    const std::vector<int> lengths{5, 1, 9};
+    std::vector<std::string> parts;
+    int t = 0;
+    for (std::size_t p = 0; p < lengths.size(); ++p) {
+        parts.push_back(dir.file("part" + std::to_string(p) + ".mp4"));
+        VideoEncoder enc(parts.back(), 48, 32);
+        for (int k = 0; k < lengths[p]; ++k) enc.addFrame(movingSquare(48, 32, t++));
+        enc.finish();
+    }
+    const std::string joined = dir.file("joined.mp4");
+    concatenateMovies(parts, joined);
+    EXPECT_EQ(probeVideo(joined).frames, t);
+    VideoDecoder decoder(joined);
+    EXPECT_NEAR(decoder.info().fps, 25.0, 1e-9);
+    Image frame;
+    int n = 0;
+    while (decoder.next(frame)) {
+        const Image own = movingSquare(48, 32, n), other = movingSquare(48, 32, n + 1);
+        EXPECT_LT(pixelError(frame, own).sumSquared, pixelError(frame, other).sumSquared) << "frame " << n;
+        ++n;
+    }
+    EXPECT_EQ(n, t);
+    for (const auto& entry : fs::directory_iterator(dir.path()))
+        EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
+}
+
+TEST(ConcatenateMovies, PartOfAnotherSizeOrMissingThrowsNamingIt) {
+    TempDir dir;
+    const std::string a = dir.file("a.mp4"), b = dir.file("b.mp4");
+    for (const auto& [file, w] : {std::pair{a, 48}, std::pair{b, 64}}) {
+        VideoEncoder enc(file, w, 32);
+        enc.addFrame(movingSquare(w, 32, 0));
+        enc.finish();
+    }
+    try {
+        concatenateMovies({a, b}, dir.file("joined.mp4"));
+        FAIL() << "parts of two sizes were joined";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("b.mp4"), std::string::npos) << e.what();
+    }
+    EXPECT_THROW(concatenateMovies({a, dir.file("missing.mp4")}, dir.file("joined.mp4")), std::runtime_error);
+    EXPECT_FALSE(fs::exists(dir.file("joined.mp4")));
+}
+
 TEST(VideoDecoder, PsnrIsHighAtLowCrfAndFallsAsCrfRises) {
     TempDir dir;
     if (!hasLibx264(dir.file("probe.mp4"))) GTEST_SKIP() << "libx264 missing: crf does not apply";
