@@ -3,6 +3,7 @@
 /// source location, then fail once with the whole list.
 
 #include "scene/SceneParser.hpp"
+#include "scene/Limits.hpp"
 #include "scene/OverrideValue.hpp"
 
 #include <toml++/toml.h>
@@ -16,6 +17,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <numbers>
 #include <optional>
 #include <span>
 #include <sstream>
@@ -268,6 +270,17 @@ private:
     std::map<const toml::node*, std::string> m_created;
     std::vector<Entry> m_problems;
 };
+
+/// Refuses a key whose value makes more than `limit` of something (frames, samples, dumps):
+/// "KEY: value V gives N WHAT (HOW) (allowed: at most LIMIT WHAT: ALLOWED)".
+void checkCount(Diagnostics& diag, const Location& where, std::string_view keyPath, double value, double count,
+                double limit, std::string_view what, std::string_view how, const std::string& allowed) {
+    if (!(count > limit)) return;
+    diag.report(where, keyPath,
+                "value " + formatShort(value) + " gives " + formatShort(count) + " " + std::string(what) + " (" +
+                    std::string(how) + ")",
+                "at most " + formatShort(limit) + " " + std::string(what) + ": " + allowed);
+}
 
 // ---------------------------------------------------------------------------------------------
 // TableReader: typed, range-checked reads that remember which keys were consumed
@@ -714,6 +727,16 @@ Field<std::string> readOutputName(TableReader& reader, const std::string& fallba
         name.ok = false;
         name.value = fallback;
     }
+    // The run's own files share the output folder: timeseries.csv, summary.json,
+    // scene.resolved.toml and the dumps state_t<T>.csv.
+    const std::string& n = name.value;
+    if (name.given && name.ok &&
+        (n == "timeseries" || n == "summary" || n == "scene.resolved" || n.starts_with("state_t"))) {
+        diag.report(name.where, reader.pathOf("name"),
+                    "name " + tomlString(n) + " is taken by the run's own files",
+                    "a name other than \"timeseries\", \"summary\", \"scene.resolved\" and \"state_t...\"");
+        name.ok = false;
+    }
     return name;
 }
 
@@ -797,6 +820,13 @@ MovieSpec readMovie(TableReader& reader, const OutputContext& context, Diagnosti
     if (start.ok) endRange.lo = start.value; // the last frame comes no earlier than the first
     auto end = reader.real("end", 0.0, endRange);
     if (end.given && end.ok) movie.end = end.value;
+    if (start.ok && (end.given ? end.ok : context.duration.has_value())) {
+        const double span = (end.given ? end.value : *context.duration) - start.value;
+        checkCount(diag, reader.locationOf("frame_interval"), reader.pathOf("frame_interval"), movie.frameInterval,
+                   std::floor(span / movie.frameInterval) + 1.0, kMaxFramesPerMovie, "frames",
+                   "(end - start) / frame_interval + 1",
+                   "frame_interval >= " + formatShort(span / (kMaxFramesPerMovie - 1.0)) + " s");
+    }
     movie.fps = static_cast<int>(reader.integer("fps", 25, {1, 240}).value);
     movie.width = static_cast<int>(reader.integer("width", 360, {16, 7680}).value);
     movie.height = static_cast<int>(reader.integer("height", 1080, {16, 7680}).value);
@@ -921,6 +951,11 @@ void readSeriesKeys(TableReader& reader, const OutputContext& context, Diagnosti
     }
 
     figure.sampleInterval = reader.real("sample_interval", 1.0e-4, positive("s")).value;
+    if (context.duration)
+        checkCount(diag, reader.locationOf("sample_interval"), reader.pathOf("sample_interval"),
+                   figure.sampleInterval, std::floor(*context.duration / figure.sampleInterval), kMaxSamples,
+                   "samples", "run.duration / sample_interval",
+                   "sample_interval >= " + formatShort(*context.duration / kMaxSamples) + " s");
     figure.collisionWindow = reader.real("collision_window", 1.0e-3, positive("s")).value;
     figure.freeFallLine = reader.boolean("free_fall_line", false).value;
 }
@@ -949,7 +984,7 @@ FigureSpec readFigure(TableReader& reader, const OutputContext& context, Diagnos
     if (known) figure.kind = *known;
     figure.title = reader.string("title", "").value;
     figure.width = static_cast<int>(reader.integer("width", 640, {64, 7680}).value);
-    figure.height = static_cast<int>(reader.integer("height", 480, {64, 7680}).value);
+    figure.height = static_cast<int>(reader.integer("height", 480, {kMinFigureHeight, 7680}).value);
     figure.logY = reader.boolean("log_y", false).value;
 
     // Without a valid kind every kind's keys are checked, none required, and none is "unknown".
@@ -1079,7 +1114,8 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
     spec.particles.count = static_cast<int>(count.value);
     spec.particles.diameter = diameter.value;
     spec.particles.diameters = diameters.value;
-    spec.particles.density = particles.real("density", 3900.0, positive("kg/m^3")).value;
+    auto density = particles.real("density", 3900.0, positive("kg/m^3"));
+    spec.particles.density = density.value;
     spec.particles.inertiaFactor = particles.real("inertia_factor", 0.4, {0.0, 1.0, true, false, ""}).value;
     particles.finish();
     if (count.given && count.ok && diameters.given && diameters.ok &&
@@ -1207,12 +1243,21 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
     auto mode = relax.string("mode", "fixed", {"fixed", "steady"});
     spec.relax.mode = mode.value == "steady" ? RelaxMode::Steady : RelaxMode::Fixed;
     spec.relax.duration = relax.real("duration", 0.05, nonNegative("s")).value;
-    spec.relax.meanSpeed = relax.real("mean_speed", 0.05, positive("m/s")).value;
-    spec.relax.checkInterval = relax.real("check_interval", 0.01, positive("s")).value;
+    auto meanSpeed = relax.real("mean_speed", 0.05, positive("m/s"));
+    spec.relax.meanSpeed = meanSpeed.value;
+    auto checkInterval = relax.real("check_interval", 0.01, positive("s"));
+    spec.relax.checkInterval = checkInterval.value;
     spec.relax.tolerance = relax.real("tolerance", 0.05, positive("")).value;
     spec.relax.stableChecks = static_cast<int>(relax.integer("stable_checks", 3, {1, kIntMax}).value);
     spec.relax.maxDuration = relax.real("max_duration", 1.0, positive("s")).value;
-    spec.relax.binHeight = relax.real("bin_height", 0.0, nonNegative("m")).value;
+    // Mode steady samples the profiles ten times per check (sim/Preparation.cpp).
+    if (spec.relax.mode == RelaxMode::Steady)
+        checkCount(diag, checkInterval.where, "relax.check_interval", checkInterval.value,
+                   10.0 * std::ceil(spec.relax.maxDuration / checkInterval.value), kMaxSamples, "samples",
+                   "10 per check, relax.max_duration / relax.check_interval checks",
+                   "relax.check_interval >= " + formatShort(10.0 * spec.relax.maxDuration / kMaxSamples) + " s");
+    auto binHeight = relax.real("bin_height", 0.0, nonNegative("m"));
+    spec.relax.binHeight = binHeight.value;
     relax.finish();
 
     // [run]
@@ -1246,7 +1291,13 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
         else
             spec.run.tc = seconds;
     }
-    spec.run.sampleInterval = run.real("sample_interval", 1.0e-4, nonNegative("s")).value;
+    auto sampleInterval = run.real("sample_interval", 1.0e-4, nonNegative("s"));
+    spec.run.sampleInterval = sampleInterval.value;
+    if (duration.ok && sampleInterval.value > 0.0)
+        checkCount(diag, sampleInterval.where, "run.sample_interval", sampleInterval.value,
+                   std::floor(duration.value / sampleInterval.value), kMaxSamples, "samples",
+                   "run.duration / run.sample_interval",
+                   "0 (none) or >= " + formatShort(duration.value / kMaxSamples) + " s");
     // With an invalid duration, check dump times only for sign, not against the duration.
     auto dumpTimes = run.realArray("dump_times", {}, duration.ok ? withinRun : nonNegative("s"));
     spec.run.dumpTimes = dumpTimes.value;
@@ -1255,6 +1306,19 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
         twin != spec.run.dumpTimes.end()) {
         diag.report(dumpTimes.where, "run.dump_times", "time " + formatReal(*twin) + " is listed twice",
                     "distinct times");
+    }
+    auto dumpInterval = run.real("dump_interval", 0.0, positive("s"));
+    if (dumpInterval.given && dumpInterval.ok) spec.run.dumpInterval = dumpInterval.value;
+    const double listedDumps = static_cast<double>(spec.run.dumpTimes.size());
+    if (spec.run.dumpInterval && duration.ok) {
+        checkCount(diag, dumpInterval.where, "run.dump_interval", dumpInterval.value,
+                   std::floor(duration.value / dumpInterval.value) + listedDumps, kMaxDumps, "dumps",
+                   "run.duration / run.dump_interval, plus run.dump_times",
+                   "run.dump_interval >= " + formatShort(duration.value / std::max(1.0, kMaxDumps - listedDumps)) +
+                       " s");
+    } else {
+        checkCount(diag, dumpTimes.where, "run.dump_times", listedDumps, listedDumps, kMaxDumps, "dumps",
+                   "times listed", "fewer times");
     }
     spec.run.stallRate = run.real("stall_rate", 1.0e6, positive("")).value;
     run.finish();
@@ -1314,6 +1378,109 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
                         "cell " + formatReal(cellSize.value) + " m is smaller than the largest diameter " +
                             formatShort(maxDiameter) + " m",
                         "0 (automatic) or >= the largest diameter");
+        }
+    }
+
+    // A lattice start: every particle is known here, so the limits of docs/scene.md ("Limits")
+    // are checked at the keys that set them; a start file's rows are checked when it is read.
+    if (spec.lattice && count.given && count.ok && row.ok && gap.ok && width.ok && height.ok && diameter.ok &&
+        diameters.ok && density.ok && meanSpeed.ok && g.ok && cellSize.ok) {
+        const double d = maxDiameter;
+        const double spacing = d * (1.0 + gap.value);
+        const double rowHeight = spacing * std::sqrt(3.0) / 2.0;
+        const std::int64_t rows = latticeRows(count.value, row.value, periodicX.value);
+        // sim::triangularLattice puts the first row's centres at d (1 + gap) / 2.
+        const double z0 = 0.5 * spacing;
+        const double latticeTop = z0 + static_cast<double>(rows - 1) * rowHeight + 0.5 * d;
+        const double latticeWidth = periodicX.value ? static_cast<double>(row.value) * spacing
+                                                    : static_cast<double>(row.value - 1) * spacing + d;
+        const bool topWall = hasWall(wallList, WallSide::Top);
+        const bool boundedX = periodicX.value || (hasWall(wallList, WallSide::Left) && hasWall(wallList, WallSide::Right));
+        const bool boundedZ = periodicZ.value || (hasWall(wallList, WallSide::Bottom) && topWall);
+
+        // A top wall without a height is reported with container.walls.
+        if (topWall && hasTopSpace && latticeTop > height.value * (1.0 + kFitTolerance)) {
+            const double fitRows = std::clamp(std::floor((height.value - z0 - 0.5 * d) / rowHeight) + 1.0, 0.0,
+                                              static_cast<double>(rows));
+            const auto full = static_cast<std::int64_t>(fitRows);
+            const std::int64_t fits = periodicX.value ? full * row.value
+                                                      : (full / 2) * (2 * row.value - 1) + (full % 2) * row.value;
+            diag.report(count.where, "particles.count",
+                        std::to_string(count.value) + " particles fill " + std::to_string(rows) +
+                            " lattice rows (lattice.row = " + std::to_string(row.value) + "), reaching z = " +
+                            formatShort(latticeTop) + " m, above the top wall at container.height = " +
+                            formatShort(height.value) + " m",
+                        fits > 0 ? "count <= " + std::to_string(fits) + " (" + std::to_string(full) +
+                                       " rows) for this height, lattice.row, diameter and gap"
+                                 : std::string("a taller container: no lattice row fits"));
+        }
+
+        // The engine's neighbour grid: cells of the largest diameter (or engine.cell_size) over
+        // the box, or over twice the lattice along an open axis (sim/Engine.cpp, buildGrid).
+        const double side = std::max(cellSize.value, d);
+        const double ex = boundedX ? width.value : 2.0 * latticeWidth;
+        const double ez = boundedZ ? height.value : 2.0 * latticeTop;
+        const double cells = gridCellsFor(ex, ez, side);
+        if (cells > kMaxGridCells) {
+            const bool alongX = ex >= ez;
+            const char* key = alongX ? (boundedX ? "container.width" : "lattice.row")
+                                     : (boundedZ ? "container.height" : "particles.count");
+            const Location& where = alongX ? (boundedX ? width.where : row.where) : (boundedZ ? height.where : count.where);
+            diag.report(where, key,
+                        "the neighbour grid needs " + formatShort(cells) + " cells of " + formatShort(side) +
+                            " m (the largest diameter or engine.cell_size) for " + formatShort(ex) + " m x " +
+                            formatShort(ez) + " m",
+                        "at most " + formatShort(kMaxGridCells) + " (2^26) cells");
+        }
+        const auto periodicCells = [&](bool periodic, const Field<double>& period, const char* key) {
+            if (periodic && period.value > 0.0 && std::floor(period.value / side) < 3.0)  // 0: reported above
+                diag.report(period.where, key,
+                            "the periodic axis is " + formatShort(period.value / side) + " cells of " +
+                                formatShort(side) + " m (the largest diameter or engine.cell_size) long",
+                            ">= 3 cells: " + formatShort(3.0 * side) + " m");
+        };
+        periodicCells(periodicX.value, width, "container.width");
+        periodicCells(periodicZ.value, height, "container.height");
+
+        // The fall over the run, where nothing holds the pile: the engine's cell coordinates are ints.
+        const double gravityNorm = std::hypot(spec.gravity.gx, spec.gravity.gz);
+        const bool falls = (!periodicZ.value && (!hasWall(wallList, WallSide::Bottom) || spec.run.removeBottomAt)) ||
+                           (spec.gravity.gx != 0.0 && !boundedX);
+        const double fall = falls && duration.ok ? fallDistance(gravityNorm, meanSpeed.value, duration.value) : 0.0;
+        if (fall > kMaxExtentInDiameters * d) {
+            diag.report(duration.where, "run.duration",
+                        "value " + formatShort(duration.value) + " s: the pile falls |g| T^2 / 2 + v T = " +
+                            formatShort(fall) + " m, " + formatShort(fall / d) + " largest diameters",
+                        "a fall of at most " + formatShort(kMaxExtentInDiameters) +
+                            " diameters (the engine's cell coordinates are ints)");
+        }
+
+        // Energies of the heaviest particle (Limits.hpp, kMaxParticleEnergy).
+        const double mass = density.value * std::numbers::pi * d * d * d / 6.0;
+        const double kinetic = mass * meanSpeed.value * meanSpeed.value;
+        const double heightReached = (boundedZ ? std::max(height.value, latticeTop) : latticeTop) + fall;
+        const double potential = mass * gravityNorm * heightReached;
+        const std::string massText = "m = " + formatShort(mass) + " kg from particles.density = " +
+                                     formatShort(density.value) + " kg/m^3 and d = " + formatShort(d) + " m";
+        const std::string energyAllowed = "at most " + formatShort(kMaxParticleEnergy) + " J per particle";
+        if (!(kinetic <= kMaxParticleEnergy))
+            diag.report(meanSpeed.where, "relax.mean_speed",
+                        "value " + formatShort(meanSpeed.value) + " m/s gives the kinetic energy m v^2 = " +
+                            formatShort(kinetic) + " J (" + massText + ")",
+                        energyAllowed);
+        if (!(potential <= kMaxParticleEnergy))
+            diag.report(g.where, "gravity.g",
+                        "|g| = " + formatShort(gravityNorm) + " m/s^2 gives the potential energy m |g| h = " +
+                            formatShort(potential) + " J (" + massText + ", h = " + formatShort(heightReached) +
+                            " m: the box or pile height and the fall)",
+                        energyAllowed);
+
+        // Steady relaxation's profile bins over the box or the pile (sim/Preparation.cpp, Profiles).
+        if (spec.relax.mode == RelaxMode::Steady && binHeight.ok && binHeight.value > 0.0) {
+            const double extent = boundedZ ? height.value : latticeTop;
+            checkCount(diag, binHeight.where, "relax.bin_height", binHeight.value, std::ceil(extent / binHeight.value),
+                       kMaxProfileBins, "profile bins", "the box's or the pile's height / relax.bin_height",
+                       "0 (5 d) or >= " + formatShort(extent / kMaxProfileBins) + " m");
         }
     }
     return spec;
@@ -1533,6 +1700,7 @@ std::string resolvedSceneToml(const SceneSpec& spec) {
     writeKey(out, "tc", spec.run.tc ? tomlReal(*spec.run.tc) : "\"auto\"");
     writeKey(out, "sample_interval", tomlReal(spec.run.sampleInterval));
     writeKey(out, "dump_times", realList(spec.run.dumpTimes));
+    if (spec.run.dumpInterval) writeKey(out, "dump_interval", tomlReal(*spec.run.dumpInterval));
     writeKey(out, "stall_rate", tomlReal(spec.run.stallRate));
 
     out << "\n[engine]\n";

@@ -40,7 +40,8 @@ struct LatticeSpec {
     friend bool operator==(const LatticeSpec&, const LatticeSpec&) = default;
 };
 
-/// Start from a CSV file instead: header row, columns x,z and optionally vx,vz,omega,d,m.
+/// Start from a CSV file instead: header row, columns x,z and optionally id,vx,vz,omega,d,m
+/// (a state dump reads back as it is written).
 struct StartFileSpec {
     std::string file;                     ///< absolute path (resolved against the scene file's folder)
 
@@ -99,6 +100,8 @@ struct RunSpec {
     std::optional<double> tc;
     double sampleInterval = 1.0e-4;       ///< timeseries.csv spacing; 0 = no timeseries
     std::vector<double> dumpTimes;        ///< per-particle state dumps (sorted, within [0, duration])
+    /// s; also dump at k * dumpInterval for k = 1, 2, ... up to duration; empty = none
+    std::optional<double> dumpInterval;
     double stallRate = 1.0e6;             ///< stall when events per particle per characteristic time exceed this
 
     friend bool operator==(const RunSpec&, const RunSpec&) = default;

@@ -341,12 +341,13 @@ TEST_F(SceneParser, PeriodicLatticeMustFitThePeriod) {
 }
 
 TEST_F(SceneParser, PeriodicZLatticeMustFitTheHeight) {
-    // 10 particles in rows of 4, 3, 4 -> 3 rows of 1.01 mm * sqrt(3)/2 = 2.624 mm.
-    const std::string base = "version = 1\n[particles]\ncount = 10\n[lattice]\nrow = 4\n[container]\nperiodic_z = true\n";
-    parse(base + "height = 2.7e-3\n");
-    auto problems = problemsOf(base + "height = 2.5e-3\n");
-    EXPECT_TRUE(oneProblem(problems, {":8: container.height: lattice of 3 rows (0.00262406 m) does not fit height "
-                                       "0.0025 m"}));
+    // 18 particles in rows of 4, 3, 4, 3, 4 -> 5 rows of 1.01 mm * sqrt(3)/2 = 4.373 mm (and
+    // the period at least three diameters, as the engine's grid needs).
+    const std::string base = "version = 1\n[particles]\ncount = 18\n[lattice]\nrow = 4\n[container]\nperiodic_z = true\n";
+    parse(base + "height = 4.4e-3\n");
+    auto problems = problemsOf(base + "height = 4.3e-3\n");
+    EXPECT_TRUE(oneProblem(problems, {":8: container.height: lattice of 5 rows (0.00437343 m) does not fit height "
+                                       "0.0043 m"}));
 }
 
 TEST_F(SceneParser, PeriodicZNeedsAHeight) {
@@ -708,7 +709,7 @@ name = "fig6"
 kind = "profile"
 title = "pp(z, t)"
 width = 7680
-height = 64
+height = 200
 log_y = true
 quantity = "pressure"
 times = [0.2, 0.0, 0.1]
