@@ -3,6 +3,7 @@ add_library(grainreel_app STATIC
   Bench.cpp
   Compare.cpp
   Figures.cpp
+  InitialStateCheck.cpp
   OutputFiles.cpp
   Pictures.cpp
   Progress.cpp

@@ -1,5 +1,7 @@
 #include "app/SceneBuilder.hpp"
 
+#include "app/InitialStateCheck.hpp"
+#include "scene/SceneParser.hpp"
 #include "sim/Preparation.hpp"
 
 #include <algorithm>
@@ -37,13 +39,16 @@ std::vector<std::string> splitCsv(const std::string& line) {
     return cells;
 }
 
+/// Reads a start file: a header naming x,z and optionally id,vx,vz,omega,d,m (a state dump reads
+/// back as it is written). With id, row "id" becomes particle id (input index id - 1), so the
+/// paper's numbering carries over whatever the order of the rows. Every bad row is reported.
 InitialState readStartFile(const SceneSpec& spec) {
     const std::string& path = spec.start->file;
     std::ifstream in(path);
     if (!in) throw std::runtime_error(path + ": cannot open start file");
-    const auto fail = [&](int line, const std::string& what) {
-        throw std::runtime_error(path + ":" + std::to_string(line) + ": " + what);
-    };
+    std::vector<std::string> problems;
+    const auto at = [&](int line) { return path + ":" + std::to_string(line) + ": "; };
+    const auto fail = [&](int line, const std::string& what) { throw scene::SceneError({at(line) + what}); };
     std::string line;
     int lineNumber = 0;
     std::map<std::string, int> column;
@@ -52,52 +57,103 @@ InitialState readStartFile(const SceneSpec& spec) {
         if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
         const auto names = splitCsv(line);
         for (int c = 0; c < static_cast<int>(names.size()); ++c) {
-            static const char* known[] = {"x", "z", "vx", "vz", "omega", "d", "m"};
+            static const char* known[] = {"id", "x", "z", "vx", "vz", "omega", "d", "m"};
             if (std::find_if(std::begin(known), std::end(known), [&](const char* k) { return names[c] == k; }) ==
                 std::end(known))
-                fail(lineNumber, "unknown column '" + names[c] + "' (allowed: x, z, vx, vz, omega, d, m)");
+                fail(lineNumber, "unknown column '" + names[c] + "' (allowed: id, x, z, vx, vz, omega, d, m)");
             if (!column.emplace(names[c], c).second) fail(lineNumber, "column '" + names[c] + "' given twice");
         }
         break;
     }
     if (!column.count("x") || !column.count("z")) fail(lineNumber, "the header must name columns x and z");
     if (column.count("vx") != column.count("vz")) fail(lineNumber, "give both vx and vz, or neither");
+    const bool hasId = column.count("id") > 0;
 
     InitialState state;
     state.velocitiesGiven = column.count("vx") > 0;
+    std::vector<long long> ids;
     while (std::getline(in, line)) {
         ++lineNumber;
         if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
         const auto cells = splitCsv(line);
-        if (cells.size() != column.size())
-            fail(lineNumber, "expected " + std::to_string(column.size()) + " values, found " + std::to_string(cells.size()));
+        if (cells.size() != column.size()) {
+            problems.push_back(at(lineNumber) + "expected " + std::to_string(column.size()) + " values, found " +
+                               std::to_string(cells.size()));
+            continue;
+        }
+        bool rowOk = true;
         const auto value = [&](const char* name, double fallback) {
             const auto it = column.find(name);
             if (it == column.end()) return fallback;
             const std::string& text = cells[it->second];
             double v = 0.0;
             const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-            if (ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(v))
-                fail(lineNumber, std::string("column ") + name + ": '" + text + "' is not a finite number");
+            if (ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(v)) {
+                if (rowOk)
+                    problems.push_back(at(lineNumber) + "column " + name + ": '" + text + "' is not a finite number");
+                rowOk = false;
+            }
             return v;
         };
+        std::size_t index = state.particles.size();
+        if (hasId) {
+            const std::string& text = cells[column.at("id")];
+            long long id = 0;
+            const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), id);
+            if (ec != std::errc() || ptr != text.data() + text.size()) {
+                problems.push_back(at(lineNumber) + "column id: '" + text + "' is not an integer");
+                continue;
+            }
+            ids.push_back(id);
+            if (id >= 1) index = static_cast<std::size_t>(id - 1);
+        }
         sim::ParticleState p;
-        const std::size_t index = state.particles.size();
         const double listed = index < spec.particles.diameters.size() ? spec.particles.diameters[index]
                                                                       : spec.particles.diameter;
         p.diameter = value("d", listed);
-        if (!(p.diameter > 0.0)) fail(lineNumber, "column d: diameter must be > 0");
         p.position = sim::Vec2(value("x", 0.0), value("z", 0.0));
         p.velocity = sim::Vec2(value("vx", 0.0), value("vz", 0.0));
         p.omega = value("omega", 0.0);
         p.mass = value("m", sphereMass(spec.particles.density, p.diameter));
-        if (!(p.mass > 0.0)) fail(lineNumber, "column m: mass must be > 0");
+        if (!rowOk) continue;
+        if (!(p.diameter > 0.0)) problems.push_back(at(lineNumber) + "column d: diameter must be > 0");
+        else if (!(p.mass > 0.0) || !std::isfinite(p.mass))
+            problems.push_back(at(lineNumber) + "column m: mass " + std::to_string(p.mass) + " must be finite and > 0" +
+                               (column.count("m") ? "" : " (from particles.density)"));
         state.particles.push_back(p);
+        state.lines.push_back(lineNumber);
+        if (problems.size() > 20) break;  // a file of nothing but bad rows: the first ones tell
     }
-    if (state.particles.empty()) throw std::runtime_error(path + ": no particles in the start file");
-    if (spec.particles.count > 0 && spec.particles.count != static_cast<int>(state.particles.size()))
-        throw std::runtime_error(path + ": has " + std::to_string(state.particles.size()) +
-                                 " particles but particles.count = " + std::to_string(spec.particles.count));
+    if (!problems.empty()) throw scene::SceneError(problems);
+    if (state.particles.empty()) throw scene::SceneError({path + ": no particles in the start file"});
+    const std::size_t n = state.particles.size();
+    if (spec.particles.count > 0 && static_cast<std::size_t>(spec.particles.count) != n)
+        throw scene::SceneError({path + ": has " + std::to_string(n) + " particles but particles.count = " +
+                                 std::to_string(spec.particles.count)});
+
+    // ids: a permutation of 1..N; row id goes to input index id - 1.
+    if (hasId) {
+        std::vector<int> lineOf(n, 0);
+        for (std::size_t row = 0; row < n; ++row) {
+            const long long id = ids[row];
+            const int here = state.lines[row];
+            if (id < 1 || id > static_cast<long long>(n)) {
+                problems.push_back(at(here) + "column id: " + std::to_string(id) + " is out of range (allowed: 1.." +
+                                   std::to_string(n) + ", one per row of the " + std::to_string(n) + " rows)");
+            } else if (lineOf[id - 1] != 0) {
+                problems.push_back(at(here) + "column id: " + std::to_string(id) + " is given twice (also at line " +
+                                   std::to_string(lineOf[id - 1]) + ")");
+            } else {
+                lineOf[id - 1] = here;
+            }
+            if (problems.size() > 20) break;
+        }
+        if (!problems.empty()) throw scene::SceneError(problems);
+        std::vector<sim::ParticleState> ordered(n);
+        for (std::size_t row = 0; row < n; ++row) ordered[ids[row] - 1] = state.particles[row];
+        state.particles = std::move(ordered);
+        state.lines = std::move(lineOf);
+    }
     return state;
 }
 
@@ -164,6 +220,7 @@ InitialState initialState(const SceneSpec& spec) {
         const bool periodic = spec.container.periodicX || spec.container.periodicZ;
         sim::assignRandomVelocities(state.particles, spec.relax.meanSpeed, spec.seed, periodic);
     }
+    checkInitialState(spec, state);
     return state;
 }
 

@@ -307,7 +307,16 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     }
     // Dumps are kept in memory until the end, so a stalled run writes only those it reached.
     std::vector<std::pair<std::string, std::string>> dumps;
-    for (double t : spec.run.dumpTimes) {
+    std::vector<double> dumpTimes = spec.run.dumpTimes;
+    if (const auto interval = spec.run.dumpInterval) {
+        // k * interval, not a running sum, so that the times do not drift; clamped to the end
+        // like the samples (k * interval may round past it).
+        const auto count = static_cast<long>(std::floor(spec.run.duration / *interval * (1.0 + 1e-12)));
+        for (long k = 1; k <= count; ++k) dumpTimes.push_back(std::min(k * *interval, spec.run.duration));
+        std::sort(dumpTimes.begin(), dumpTimes.end());
+        dumpTimes.erase(std::unique(dumpTimes.begin(), dumpTimes.end()), dumpTimes.end());
+    }
+    for (double t : dumpTimes) {
         const auto write = [&engine, &dumps, t] {
             std::ostringstream text;
             observe::writeStateCsv(engine, text);

@@ -2,6 +2,7 @@
 #include "app/Bench.hpp"
 #include "app/Compare.hpp"
 #include "app/Tradeoff.hpp"
+#include "app/SceneBuilder.hpp"
 #include "app/SceneRunner.hpp"
 #include "scene/SceneParser.hpp"
 
@@ -129,6 +130,7 @@ int main(int argc, char** argv) {
     try {
         if (*check) {
             const scene::SceneSpec spec = scene::parseSceneFile(scenePath, scene::parseOverrides(sets));
+            app::initialState(spec);  // the start file and every particle, as a run reads them
             if (!quiet) std::printf("%s: valid scene '%s'\n", scenePath.c_str(), spec.name.c_str());
             return 0;
         }

@@ -109,13 +109,20 @@ void TimeSeriesRecorder::sample() {
 }
 
 void writeStateCsv(const sim::Engine& engine, std::ostream& out) {
-    out << "id,x,z,vx,vz,omega,d\n";
+    // Masses that differ between particles cannot come back from d and one density: write them.
+    bool equalMasses = true;
+    for (int k = 1; k < engine.size() && equalMasses; ++k) equalMasses = engine.mass(k) == engine.mass(0);
+    out << (equalMasses ? "id,x,z,vx,vz,omega,d\n" : "id,x,z,vx,vz,omega,d,m\n");
     for (int k = 0; k < engine.size(); ++k) {
         const sim::ParticleState s = engine.state(k);
         out << (k + 1);
         for (double x : {s.position.x(), s.position.y(), s.velocity.x(), s.velocity.y(), s.omega, s.diameter}) {
             out << ',';
             writeNumber(out, x);
+        }
+        if (!equalMasses) {
+            out << ',';
+            writeNumber(out, s.mass);
         }
         out << '\n';
     }

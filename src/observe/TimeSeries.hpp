@@ -42,7 +42,8 @@ private:
     std::array<double, 4> m_wallNormal{}, m_wallTangential{};
 };
 
-/// Per-particle state at engine.now(): id,x,z,vx,vz,omega,d (id = the paper's number).
+/// Per-particle state at engine.now(): id,x,z,vx,vz,omega,d, and m when the masses differ
+/// between particles (id = the paper's number). Reads back as a [start] file as it is.
 void writeStateCsv(const sim::Engine& engine, std::ostream& out);
 
 } // namespace grainreel::observe

@@ -28,9 +28,6 @@ constexpr std::int32_t wallCode(Side side) { return kWallEvent - static_cast<int
 constexpr bool isWallCode(std::int32_t e) { return e <= kWallEvent && e > kWallEvent - 4; }
 constexpr bool isCrossCode(std::int32_t e) { return e <= kCrossEvent && e > kCrossEvent - 4; }
 
-// A particle may sit this far outside the box at start (round-off in generated lattices).
-constexpr double kStartTolerance = 1e-9;
-
 } // namespace
 
 const char* sideName(Side side) {

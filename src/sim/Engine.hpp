@@ -38,6 +38,11 @@
 namespace grainreel::sim {
 
 enum class Side : int { Left = 0, Right = 1, Bottom = 2, Top = 3 };
+
+/// How far, in diameters, a particle may lie outside the box or overlap another at the start:
+/// the round-off of generated lattices and of positions written to text. The app's start-file
+/// check uses the same tolerance, so what it accepts the engine accepts.
+inline constexpr double kStartTolerance = 1e-9;
 inline constexpr std::array<Side, 4> kAllSides{Side::Left, Side::Right, Side::Bottom, Side::Top};
 const char* sideName(Side side);
 

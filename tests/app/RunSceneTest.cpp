@@ -369,9 +369,9 @@ TEST_F(RunScene, OverlappingStartFileIsRejectedNamingBothParticlesAndWritesNothi
     // #1 is clear of the others; #2 and #3 are 0.5 d apart.
     write("start.csv", "x,z\n0.002,0.001\n0.010,0.001\n0.0105,0.001\n");
     const scene::SceneSpec spec = scene::parseSceneText(kStartScene, (m_dir / "scene.toml").string());
-    const std::string message = messageOf<std::invalid_argument>([&] { run(spec); });
-    EXPECT_NE(message.find("#2"), std::string::npos) << message;
-    EXPECT_NE(message.find("#3"), std::string::npos) << message;
+    const std::string message = messageOf<scene::SceneError>([&] { run(spec); });
+    EXPECT_NE(message.find(spec.start->file + ":4: particle #3 overlaps particle #2 (" + spec.start->file + ":3)"),
+              std::string::npos) << message;
     EXPECT_EQ(message.find("#1"), std::string::npos) << message;
     EXPECT_TRUE(filesIn(m_dir / "out").empty());
 }

@@ -1,0 +1,253 @@
+#include "app/InitialStateCheck.hpp"
+
+#include "scene/Limits.hpp"
+#include "scene/SceneParser.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+namespace grainreel::app {
+
+using scene::WallSide;
+
+namespace {
+
+// A start file with every row wrong would otherwise print a million lines.
+constexpr std::size_t kMaxListed = 20;
+
+std::string number(double x) {
+    char buffer[64];
+    std::snprintf(buffer, sizeof buffer, "%.9g", x);
+    return buffer;
+}
+
+bool hasWall(const scene::SceneSpec& spec, WallSide side) {
+    return std::find(spec.container.walls.begin(), spec.container.walls.end(), side) != spec.container.walls.end();
+}
+
+/// Collects the problems, each named by where the particle came from.
+class Problems {
+public:
+    Problems(const scene::SceneSpec& spec, const InitialState& state) : m_spec(spec), m_state(state) {}
+
+    /// "FILE:LINE: particle #k" for a start-file row, "SCENE: particle #k" for a lattice one.
+    std::string where(int k) const {
+        if (!m_state.lines.empty()) return m_spec.start->file + ":" + std::to_string(m_state.lines[k]);
+        return m_spec.sourcePath;
+    }
+    void add(int k, const std::string& text) { add(where(k) + ": particle #" + std::to_string(k + 1) + " " + text); }
+    void add(std::string line) {
+        if (m_lines.size() < kMaxListed) m_lines.push_back(std::move(line));
+        else ++m_unlisted;
+    }
+    bool full() const { return m_lines.size() >= kMaxListed; }
+    void throwIfAny() {
+        if (m_lines.empty()) return;
+        if (m_unlisted > 0) m_lines.push_back("... and " + std::to_string(m_unlisted) + " more problems");
+        throw scene::SceneError(m_lines);
+    }
+
+private:
+    const scene::SceneSpec& m_spec;
+    const InitialState& m_state;
+    std::vector<std::string> m_lines;
+    std::size_t m_unlisted = 0;
+};
+
+/// One axis of the overlap grid: cells of at least `side`, wrapped when periodic.
+struct GridAxis {
+    bool periodic = false;
+    double period = 0.0;
+    double cell = 1.0;
+    std::int64_t count = 0;  ///< cells along a periodic axis
+    std::int64_t coordinate(double x) const {
+        const auto c = static_cast<std::int64_t>(std::floor(x / cell));
+        return periodic ? ((c % count) + count) % count : c;
+    }
+    std::int64_t neighbour(std::int64_t c, int step) const {
+        return periodic ? (c + step + count) % count : c + step;
+    }
+    double separation(double dx) const { return periodic ? dx - period * std::round(dx / period) : dx; }
+};
+
+/// Pairs overlapping by more than sim::kStartTolerance of the smaller diameter, found with a
+/// hashed cell grid of the largest diameter: each particle is compared with the earlier ones in
+/// its 3x3 cells, so coincident particles are found at once.
+void checkOverlaps(const std::vector<sim::ParticleState>& particles, const GridAxis& ax,
+                   const GridAxis& az, Problems& problems) {
+    const std::size_t n = particles.size();
+    const std::size_t capacity = std::bit_ceil(std::max<std::size_t>(2 * n, 16));
+    constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
+    std::vector<std::uint64_t> keys(capacity, kEmpty);
+    std::vector<std::int32_t> heads(capacity, -1), next(n, -1);
+    const auto keyOf = [](std::int64_t cx, std::int64_t cz) {
+        return (static_cast<std::uint64_t>(cx) << 32) ^ static_cast<std::uint32_t>(cz);
+    };
+    const auto slotOf = [&](std::uint64_t key) {
+        std::size_t slot = (key * 0x9E3779B97F4A7C15ull) >> (64 - std::countr_zero(capacity));
+        while (keys[slot] != kEmpty && keys[slot] != key) slot = (slot + 1) & (capacity - 1);
+        return slot;
+    };
+    for (std::size_t i = 0; i < n && !problems.full(); ++i) {
+        const sim::ParticleState& p = particles[i];
+        const std::int64_t cx = ax.coordinate(p.position.x()), cz = az.coordinate(p.position.y());
+        for (int dz = -1; dz <= 1; ++dz)
+            for (int dx = -1; dx <= 1; ++dx) {
+                const std::size_t slot = slotOf(keyOf(ax.neighbour(cx, dx), az.neighbour(cz, dz)));
+                for (std::int32_t j = heads[slot]; j >= 0 && !problems.full(); j = next[j]) {
+                    const sim::ParticleState& q = particles[j];
+                    const double sigma = 0.5 * (p.diameter + q.diameter);
+                    const double distance = std::hypot(ax.separation(p.position.x() - q.position.x()),
+                                                       az.separation(p.position.y() - q.position.y()));
+                    const double smaller = std::min(p.diameter, q.diameter);
+                    if (sigma - distance > sim::kStartTolerance * smaller)
+                        problems.add(static_cast<int>(i),
+                                     "overlaps particle #" + std::to_string(j + 1) + " (" + problems.where(j) +
+                                         ") by " + number((sigma - distance) / smaller) +
+                                         " of the smaller diameter: centres " + number(distance) +
+                                         " m apart, contact at " + number(sigma) +
+                                         " m (allowed: overlaps up to " + number(sim::kStartTolerance) + ")");
+                }
+            }
+        const std::size_t slot = slotOf(keyOf(cx, cz));
+        keys[slot] = keyOf(cx, cz);
+        next[i] = heads[slot];
+        heads[slot] = static_cast<std::int32_t>(i);
+    }
+}
+
+} // namespace
+
+void checkInitialState(const scene::SceneSpec& spec, const InitialState& state) {
+    Problems problems(spec, state);
+    const auto& particles = state.particles;
+    const auto& box = spec.container;
+    const int n = static_cast<int>(particles.size());
+
+    // Each particle alone: numbers, the box, its energy.
+    double dmax = 0.0, lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    int largest = 0;
+    for (int k = 0; k < n; ++k) {
+        const sim::ParticleState& p = particles[k];
+        if (!(p.diameter > 0.0) || !std::isfinite(p.diameter) || !(p.mass > 0.0) || !std::isfinite(p.mass))
+            problems.add(k, "has diameter " + number(p.diameter) + " m and mass " + number(p.mass) +
+                                " kg (allowed: both finite and > 0)");
+        if (!p.position.allFinite() || !p.velocity.allFinite() || !std::isfinite(p.omega))
+            problems.add(k, "has a number that is not finite (allowed: finite x, z, vx, vz, omega)");
+        if (p.diameter > dmax) dmax = p.diameter, largest = k;
+        for (int a = 0; a < 2; ++a) lo[a] = std::min(lo[a], p.position[a]), hi[a] = std::max(hi[a], p.position[a]);
+    }
+    problems.throwIfAny();  // the rest needs sound numbers
+
+    const bool left = hasWall(spec, WallSide::Left), right = hasWall(spec, WallSide::Right);
+    const bool bottom = hasWall(spec, WallSide::Bottom), top = hasWall(spec, WallSide::Top);
+    const double reach = scene::kMaxExtentInDiameters * dmax;
+    for (int k = 0; k < n; ++k) {
+        const sim::ParticleState& p = particles[k];
+        const double x = p.position.x(), z = p.position.y(), r = 0.5 * p.diameter;
+        const double tol = sim::kStartTolerance * p.diameter;
+        if (std::fabs(x) > reach || std::fabs(z) > reach)
+            problems.add(k, "at x = " + number(x) + " m, z = " + number(z) + " m lies more than " +
+                                number(scene::kMaxExtentInDiameters) + " largest diameters (" + number(reach) +
+                                " m) from the origin (allowed: |x|, |z| <= " + number(reach) +
+                                " m: the engine's cell coordinates are ints)");
+        const std::string xRange = "[" + number(left ? r : -INFINITY) + ", " + number(right ? box.width - r : INFINITY) + "]";
+        const std::string zRange = "[" + number(bottom ? r : -INFINITY) + ", " + number(top ? box.height - r : INFINITY) + "]";
+        const auto outside = [&](const char* what, double centre, const std::string& range, const char* axis) {
+            problems.add(k, "at " + std::string(axis) + " = " + number(centre) + " m (d = " + number(p.diameter) +
+                                " m) lies " + what + " (allowed: " + axis + " in " + range + " m)");
+        };
+        if (left && x - r < -tol) outside("beyond the left wall at x = 0", x, xRange, "x");
+        if (right && x + r > box.width + tol)
+            outside(("beyond the right wall at container.width = " + number(box.width) + " m").c_str(), x, xRange, "x");
+        if (bottom && z - r < -tol) outside("below the bottom wall at z = 0", z, zRange, "z");
+        if (top && z + r > box.height + tol)
+            outside(("above the top wall at container.height = " + number(box.height) + " m").c_str(), z, zRange, "z");
+        if (box.periodicX && !(x >= 0.0 && x < box.width))
+            outside("outside the periodic range", x, "[0, " + number(box.width) + ")", "x");
+        if (box.periodicZ && !(z >= 0.0 && z < box.height))
+            outside("outside the periodic range", z, "[0, " + number(box.height) + ")", "z");
+    }
+
+    // The neighbour grid (sim/Engine.cpp, buildGrid): cells of the largest diameter or
+    // engine.cell_size, over the box or over twice the particles' span along an open axis.
+    const std::string largestAt = problems.where(largest) + " (particle #" + std::to_string(largest + 1) + ")";
+    if (spec.engine.cellSize > 0.0 && spec.engine.cellSize < dmax)
+        problems.add(spec.sourcePath + ": engine.cell_size = " + number(spec.engine.cellSize) +
+                     " m is smaller than the largest diameter " + number(dmax) + " m at " + largestAt +
+                     " (allowed: 0 or >= the largest diameter)");
+    const double side = std::max(spec.engine.cellSize, dmax);
+    const bool boundedX = box.periodicX || (left && right), boundedZ = box.periodicZ || (bottom && top);
+    const double ex = boundedX ? box.width : 2.0 * (hi[0] - lo[0]);
+    const double ez = boundedZ ? box.height : 2.0 * (hi[1] - lo[1]);
+    if (const double cells = scene::gridCellsFor(ex, ez, side); cells > scene::kMaxGridCells)
+        problems.add(spec.sourcePath + ": the neighbour grid needs " + number(cells) + " cells of " + number(side) +
+                     " m (the largest diameter, " + largestAt + ", or engine.cell_size) for " + number(ex) +
+                     " m x " + number(ez) + " m (" + (boundedX ? "container.width" : "twice the particles' span") +
+                     " x " + (boundedZ ? "container.height" : "twice the particles' span") + ") (allowed: at most " +
+                     number(scene::kMaxGridCells) + " (2^26) cells)");
+    const auto periodicCells = [&](bool periodic, double period, const char* key) {
+        if (periodic && std::floor(period / side) < 3.0)
+            problems.add(spec.sourcePath + ": " + key + " = " + number(period) + " m: the periodic axis is " +
+                         number(period / side) + " cells of " + number(side) + " m (the largest diameter, " +
+                         largestAt + ", or engine.cell_size) long (allowed: >= 3 cells)");
+    };
+    periodicCells(box.periodicX, box.width, "container.width");
+    periodicCells(box.periodicZ, box.height, "container.height");
+
+    // The fall over the run where nothing holds the pile, and the energies it reaches.
+    double vmax = 0.0;
+    for (const auto& p : particles) vmax = std::max(vmax, p.velocity.norm());
+    const double g = std::hypot(spec.gravity.gx, spec.gravity.gz);
+    const bool falls = (!box.periodicZ && (!bottom || spec.run.removeBottomAt)) || (spec.gravity.gx != 0.0 && !boundedX);
+    const double fall = falls ? scene::fallDistance(g, std::max(vmax, spec.relax.meanSpeed), spec.run.duration) : 0.0;
+    if (fall > reach)
+        problems.add(spec.sourcePath + ": run.duration = " + number(spec.run.duration) +
+                     " s: the pile falls |g| T^2 / 2 + v T = " + number(fall) + " m, " + number(fall / dmax) +
+                     " largest diameters (allowed: at most " + number(scene::kMaxExtentInDiameters) +
+                     " diameters: the engine's cell coordinates are ints)");
+    const double pileHeight = hi[1] - lo[1] + dmax;
+    const double heightReached = (boundedZ ? std::max(box.height, pileHeight) : pileHeight) + fall;
+    for (int k = 0; k < n && !problems.full(); ++k) {
+        const sim::ParticleState& p = particles[k];
+        const double r = 0.5 * p.diameter;
+        const double kinetic = p.mass * p.velocity.squaredNorm();
+        const double rotational = spec.particles.inertiaFactor * p.mass * r * r * p.omega * p.omega;
+        const double potential = p.mass * g * heightReached;
+        const double largestEnergy = std::max({kinetic, rotational, potential});
+        if (!(largestEnergy <= scene::kMaxParticleEnergy))
+            problems.add(k, "(m = " + number(p.mass) + " kg, |v| = " + number(p.velocity.norm()) + " m/s, omega = " +
+                                number(p.omega) + " rad/s) has energies m v^2 = " + number(kinetic) +
+                                " J, q m (d/2)^2 omega^2 = " + number(rotational) + " J, m |g| h = " +
+                                number(potential) + " J (|g| = " + number(g) + " m/s^2, h = " + number(heightReached) +
+                                " m: the box or pile height and the fall) (allowed: at most " +
+                                number(scene::kMaxParticleEnergy) + " J each)");
+    }
+
+    // Steady relaxation's profile bins over the box or the pile (sim/Preparation.cpp).
+    if (spec.relax.mode == scene::RelaxMode::Steady && spec.relax.binHeight > 0.0) {
+        const double extent = boundedZ ? box.height : pileHeight;
+        if (const double bins = std::ceil(extent / spec.relax.binHeight); bins > scene::kMaxProfileBins)
+            problems.add(spec.sourcePath + ": relax.bin_height = " + number(spec.relax.binHeight) + " m gives " +
+                         number(bins) + " profile bins over " + number(extent) + " m (allowed: at most " +
+                         number(scene::kMaxProfileBins) + " bins: 0 (5 d) or >= " +
+                         number(extent / scene::kMaxProfileBins) + " m)");
+    }
+    problems.throwIfAny();  // the grid below needs the extents within bounds
+
+    GridAxis ax{box.periodicX, box.width, side, 0}, az{box.periodicZ, box.height, side, 0};
+    for (GridAxis* axis : {&ax, &az})
+        if (axis->periodic) {
+            axis->count = static_cast<std::int64_t>(std::floor(axis->period / side));
+            axis->cell = axis->period / static_cast<double>(axis->count);
+        }
+    checkOverlaps(particles, ax, az, problems);
+    problems.throwIfAny();
+}
+
+} // namespace grainreel::app
