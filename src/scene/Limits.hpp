@@ -20,6 +20,10 @@ inline constexpr double kMaxDumps = 1.0e4;
 /// heights, and with a title and both axis labels at the largest automatic font (20 px, widths
 /// >= 920) that takes 191 px (tests/app/ValidationTest.cpp checks every width).
 inline constexpr int kMinFigureHeight = 200;
+/// Smallest [[figure]] width, pixels: render/Plot.cpp refuses an axes box under two tick-label
+/// heights wide, and the y tick labels' width depends on the data (80 px suffice for
+/// "-1200"-like labels); 160 px leave room for labels twice that long.
+inline constexpr int kMinFigureWidth = 160;
 /// Cells of the engine's neighbour grid (16 bytes each at the start: 1 GB) and bins of the
 /// steady relaxation's profiles.
 inline constexpr double kMaxGridCells = 67108864.0;  // 2^26

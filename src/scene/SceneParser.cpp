@@ -983,7 +983,7 @@ FigureSpec readFigure(TableReader& reader, const OutputContext& context, Diagnos
     if (kind.given && kind.ok) known = figureKindFromName(kind.value);
     if (known) figure.kind = *known;
     figure.title = reader.string("title", "").value;
-    figure.width = static_cast<int>(reader.integer("width", 640, {64, 7680}).value);
+    figure.width = static_cast<int>(reader.integer("width", 640, {kMinFigureWidth, 7680}).value);
     figure.height = static_cast<int>(reader.integer("height", 480, {kMinFigureHeight, 7680}).value);
     figure.logY = reader.boolean("log_y", false).value;
 
@@ -1463,17 +1463,28 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
         const std::string massText = "m = " + formatShort(mass) + " kg from particles.density = " +
                                      formatShort(density.value) + " kg/m^3 and d = " + formatShort(d) + " m";
         const std::string energyAllowed = "at most " + formatShort(kMaxParticleEnergy) + " J per particle";
-        if (!(kinetic <= kMaxParticleEnergy))
-            diag.report(meanSpeed.where, "relax.mean_speed",
-                        "value " + formatShort(meanSpeed.value) + " m/s gives the kinetic energy m v^2 = " +
-                            formatShort(kinetic) + " J (" + massText + ")",
+        // Blame the density where the energy would be within the bound at the default density.
+        const double defaultMass = 3900.0 * std::numbers::pi * d * d * d / 6.0;
+        const auto blame = [&](double energy, double withDefaultDensity, const Location& where, const char* key) {
+            const bool dense = density.given && withDefaultDensity <= kMaxParticleEnergy;
+            return std::pair<const Location&, const char*>(dense ? density.where : where, dense ? "particles.density" : key);
+        };
+        if (!(kinetic <= kMaxParticleEnergy)) {
+            const auto [where, key] = blame(kinetic, defaultMass * meanSpeed.value * meanSpeed.value, meanSpeed.where,
+                                            "relax.mean_speed");
+            diag.report(where, key,
+                        "the kinetic energy m v^2 = " + formatShort(kinetic) + " J (" + massText +
+                            ", v = relax.mean_speed = " + formatShort(meanSpeed.value) + " m/s)",
                         energyAllowed);
-        if (!(potential <= kMaxParticleEnergy))
-            diag.report(g.where, "gravity.g",
-                        "|g| = " + formatShort(gravityNorm) + " m/s^2 gives the potential energy m |g| h = " +
-                            formatShort(potential) + " J (" + massText + ", h = " + formatShort(heightReached) +
+        }
+        if (!(potential <= kMaxParticleEnergy)) {
+            const auto [where, key] = blame(potential, defaultMass * gravityNorm * heightReached, g.where, "gravity.g");
+            diag.report(where, key,
+                        "the potential energy m |g| h = " + formatShort(potential) + " J (" + massText + ", |g| = " +
+                            formatShort(gravityNorm) + " m/s^2, h = " + formatShort(heightReached) +
                             " m: the box or pile height and the fall)",
                         energyAllowed);
+        }
 
         // Steady relaxation's profile bins over the box or the pile (sim/Preparation.cpp, Profiles).
         if (spec.relax.mode == RelaxMode::Steady && binHeight.ok && binHeight.value > 0.0) {

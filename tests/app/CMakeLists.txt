@@ -1,7 +1,7 @@
 # The application: runScene's outputs, their consistency, determinism and physical sanity on a
 # reduced falling pile; bad inputs; the grainreel command line (run as a process).
 grainreel_add_test(app_tests
-  SOURCES RunSceneTest.cpp
+  SOURCES RunSceneTest.cpp ValidationTest.cpp
   LIBS grainreel_app
   LABEL regression)
 target_compile_definitions(app_tests PRIVATE GRAINREEL_BINARY="$<TARGET_FILE:grainreel>")

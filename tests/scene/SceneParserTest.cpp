@@ -696,7 +696,7 @@ duration = 0.2
 name = "fig2"
 kind = "particle_series"
 title = "Fig. 2: \"#7\"\tv_z"
-width = 64
+width = 160
 height = 7680
 log_y = true
 particles = [7, 1, 10]
@@ -738,7 +738,7 @@ log_y = true
               (std::vector<ParticleQuantity>{ParticleQuantity::OmegaR, ParticleQuantity::Vz, ParticleQuantity::X,
                                              ParticleQuantity::Z, ParticleQuantity::Vx, ParticleQuantity::Omega,
                                              ParticleQuantity::Collisions}));
-    EXPECT_EQ(series.width, 64);
+    EXPECT_EQ(series.width, 160);
     EXPECT_EQ(series.height, 7680);
     EXPECT_TRUE(series.logY);
     EXPECT_EQ(series.sampleInterval, 2.5e-5);
@@ -878,14 +878,14 @@ TEST_F(SceneParser, BadFigureQuantityListsTheAllowed) {
 
 TEST_F(SceneParser, FigureValuesAreRangeChecked) {
     auto problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"profile\"\n"
-                               "times = [0.05, 0.2, 0.05]\nwidth = 63\nheight = 7681\nbin_height = -1e-3\n"
+                               "times = [0.05, 0.2, 0.05]\nwidth = 159\nheight = 7681\nbin_height = -1e-3\n"
                                "integration_time = 0\nlog_y = 1\n"
                                "[[figure]]\nname = \"s\"\nkind = \"particle_series\"\nparticles = [1]\n"
                                "quantities = \"vz\"\nsample_interval = 0\ncollision_window = -1\n"
                                "free_fall_line = \"yes\"\ntitle = 3\n");
     ASSERT_EQ(problems.size(), 11u);
     EXPECT_TRUE(contains(problems[0], {":7: figure[0].times[1]: value 0.2 is out of range (allowed: float in [0, 0.1]"}));
-    EXPECT_TRUE(contains(problems[1], {":8: figure[0].width: value 63 is out of range (allowed: integer in [64, 7680])"}));
+    EXPECT_TRUE(contains(problems[1], {":8: figure[0].width: value 159 is out of range (allowed: integer in [160, 7680])"}));
     EXPECT_TRUE(contains(problems[2], {":9: figure[0].height: value 7681 is out of range"}));
     EXPECT_TRUE(contains(problems[3], {":10: figure[0].bin_height: value -0.001 is out of range (allowed: float in [0, inf)"}));
     EXPECT_TRUE(contains(problems[4], {":11: figure[0].integration_time: value 0 is out of range (allowed: float in (0, inf)"}));
@@ -1129,6 +1129,87 @@ TEST_F(SceneParser, DocumentsEveryResolvedKey) {
     }
     // [[movie]] with end: 23 keys, [[snapshots]]: 17, [[figure]]: 11, 11 and 6 by kind
     EXPECT_GE(keys, 2 * 30 + 23 + 17 + 11 + 11 + 6);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Limits (scene/Limits.hpp): what a run would refuse or could not afford, refused at the key
+
+TEST_F(SceneParser, DumpIntervalIsReadRoundTripsAndCountsWithTheDumpTimes) {
+    const std::string text = std::string(kMinimal) + "[run]\nduration = 0.1\ndump_interval = 0.01\ndump_times = [0.005]\n";
+    const SceneSpec spec = parse(text);
+    ASSERT_TRUE(spec.run.dumpInterval.has_value());
+    EXPECT_EQ(*spec.run.dumpInterval, 0.01);
+    EXPECT_EQ(parseSceneText(resolvedSceneToml(spec), scenePath()), spec);
+    EXPECT_FALSE(parse(kMinimal).run.dumpInterval.has_value());
+    EXPECT_TRUE(oneProblem(problemsOf(std::string(kMinimal) + "[run]\ndump_interval = 0\n"),
+                           {":6: run.dump_interval: value 0 is out of range (allowed: float in (0, inf)"}));
+    // 0.1 / 1e-6 = 1e5 dumps > 1e4.
+    EXPECT_TRUE(oneProblem(problemsOf(std::string(kMinimal) + "[run]\nduration = 0.1\ndump_interval = 1e-6\n"),
+                           {":7: run.dump_interval: value 1e-06 gives 100000 dumps", "allowed: at most 10000 dumps"}));
+}
+
+TEST_F(SceneParser, CountsOfFramesAndSamplesAreBoundedNamingTheLimitAndTheKey) {
+    auto problems = problemsOf(std::string(kMinimal) + "[run]\nduration = 0.1\nsample_interval = 1e-12\n"
+                               "[[movie]]\nframe_interval = 1e-308\n");
+    ASSERT_EQ(problems.size(), 2u);
+    EXPECT_TRUE(contains(problems[0], {":7: run.sample_interval: value 1e-12 gives 1e+11 samples",
+                                       "allowed: at most 1e+07 samples: 0 (none) or >= 1e-08 s"}));
+    EXPECT_TRUE(contains(problems[1], {":9: movie[0].frame_interval: value 1e-308 gives 1e+307 frames",
+                                       "allowed: at most 1e+07 frames"}));
+    parse(std::string(kMinimal) + "[run]\nduration = 0.1\nsample_interval = 1e-8\n[[movie]]\nframe_interval = 2e-8\n");
+}
+
+TEST_F(SceneParser, OutputNamesOfTheRunsOwnFilesAreRefused) {
+    for (const char* name : {"timeseries", "summary", "scene.resolved", "state_t0.01"}) {
+        auto problems = problemsOf(std::string(kMinimal) + "[[snapshots]]\nname = \"" + name + "\"\ntimes = [0.0]\n");
+        EXPECT_TRUE(oneProblem(problems, {":6: snapshots[0].name: name \"" + std::string(name) +
+                                          "\" is taken by the run's own files"}));
+    }
+}
+
+TEST_F(SceneParser, FigureHeightBelowWhatThePlotDrawsIsRefused) {
+    const std::string figure = std::string(kMinimal) + "[[figure]]\nkind = \"crack_diagram\"\nheight = ";
+    parse(figure + "200\n");
+    EXPECT_TRUE(oneProblem(problemsOf(figure + "199\n"),
+                           {"figure[0].height: value 199 is out of range (allowed: integer in [200, 7680])"}));
+}
+
+TEST_F(SceneParser, LatticeAboveTheTopWallNamesTheCountAndHowManyFit) {
+    // Rows of 20 and 19 at 1.01 mm * sqrt(3)/2 = 0.875 mm: 22 rows (429 particles) reach
+    // 0.505 + 21 * 0.875 + 0.5 = 19.4 mm < 20 mm.
+    const std::string base = "version = 1\n[particles]\ncount = ";
+    const std::string rest = "\n[lattice]\n[container]\nheight = 0.02\n";
+    parse(base + "429" + rest);
+    EXPECT_TRUE(oneProblem(problemsOf(base + "430" + rest),
+                           {":3: particles.count: 430 particles fill 23 lattice rows (lattice.row = 20)",
+                            "above the top wall at container.height = 0.02 m",
+                            "allowed: count <= 429 (22 rows) for this height"}));
+}
+
+TEST_F(SceneParser, HugeBoxesPeriodsAndFallsAreRefusedBeforeTheGridOverflows) {
+    EXPECT_TRUE(oneProblem(problemsOf(std::string(kMinimal) + "[container]\nwidth = 2147483647\n"),
+                           {":6: container.width: the neighbour grid needs", "allowed: at most 6.71089e+07 (2^26) cells"}));
+    EXPECT_TRUE(oneProblem(problemsOf(std::string(kMinimal) + "row = 2\n[container]\nperiodic_x = true\nwidth = 2.5e-3\n"),
+                           {"container.width: the periodic axis is 2.5 cells", "allowed: >= 3 cells: 0.003 m"}));
+    // 9.81 * 1e5^2 / 2 = 4.9e10 m: 4.9e13 diameters of fall.
+    EXPECT_TRUE(oneProblem(problemsOf(std::string(kMinimal) + "[run]\nduration = 1e5\nsample_interval = 0\n"),
+                           {":6: run.duration: value 100000 s: the pile falls", "allowed: a fall of at most 1e+09"}));
+}
+
+TEST_F(SceneParser, EnergiesBeyondTheBoundAreRefusedNamingTheKeyAndTheLimit) {
+    EXPECT_TRUE(oneProblem(problemsOf(std::string(kMinimal) + "[gravity]\ng = [0.0, -1e300]\n[run]\nremove_bottom_at = \"never\"\n"),
+                           {":6: gravity.g: the potential energy m |g| h = ", "|g| = 1e+300 m/s^2", "allowed: at most 1e+30 J per particle"}));
+    // m = 1e308 * pi d^3 / 6 overflows: both energies are infinite.
+    auto problems = problemsOf("version = 1\n[particles]\ncount = 10\ndensity = 1e308\n[lattice]\n");
+    ASSERT_EQ(problems.size(), 2u);
+    EXPECT_TRUE(contains(problems[0], {"scene.toml:4: particles.density: ", "m v^2 = inf J"}));
+    EXPECT_TRUE(contains(problems[1], {"scene.toml:4: particles.density: ", "m |g| h = inf J"}));
+}
+
+TEST_F(SceneParser, ProfileBinsAreBoundedLikeTheGrid) {
+    EXPECT_TRUE(oneProblem(problemsOf(std::string(kMinimal) + "[relax]\nmode = \"steady\"\nbin_height = 5e-324\n"),
+                           {":7: relax.bin_height: value 4.94066e-324 gives inf profile bins",
+                            "allowed: at most 6.71089e+07 profile bins"}));
 }
 
 } // namespace
