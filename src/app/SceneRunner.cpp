@@ -377,7 +377,14 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
         // Each dump goes to its file when it is taken: memory stays bounded, and a run that
         // stops early keeps those it reached.
         std::vector<double> dumpTimes = spec.run.dumpTimes;
+        if (const auto interval = spec.run.dumpInterval) {
+            // k * interval, not a running sum, so that the times do not drift; clamped to the end
+            // like the samples (k * interval may round past it).
+            const auto count = static_cast<long>(std::floor(spec.run.duration / *interval * (1.0 + 1e-12)));
+            for (long k = 1; k <= count; ++k) dumpTimes.push_back(std::min(k * *interval, spec.run.duration));
+        }
         std::sort(dumpTimes.begin(), dumpTimes.end());
+        dumpTimes.erase(std::unique(dumpTimes.begin(), dumpTimes.end()), dumpTimes.end());
         const auto writeDump = [&engine, &out, &dumps](double t) {
             const std::string name = dumpName(t);
             observe::writeStateCsv(engine, out.open(name));
