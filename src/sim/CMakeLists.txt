@@ -2,6 +2,7 @@
 add_library(grainreel_sim STATIC
   CollisionRule.cpp
   Engine.cpp
+  EngineState.cpp
   Preparation.cpp
 )
 target_include_directories(grainreel_sim PUBLIC ${PROJECT_SOURCE_DIR}/src)

@@ -1,5 +1,6 @@
 #include "sim/Engine.hpp"
 
+#include "sim/EventCodes.hpp"
 #include "sim/Flight.hpp"
 #include "sim/EventTree.hpp"
 #include "sim/LadderQueue.hpp"
@@ -18,15 +19,6 @@
 namespace grainreel::sim {
 
 namespace {
-
-// Event codes stored in Body::event when it is not a pair partner.
-constexpr std::int32_t kNoEvent = -1;
-constexpr std::int32_t kWallEvent = -2;    // -2 - side
-constexpr std::int32_t kCrossEvent = -10;  // -10 - direction: 0 x-, 1 x+, 2 z-, 3 z+
-
-constexpr std::int32_t wallCode(Side side) { return kWallEvent - static_cast<int>(side); }
-constexpr bool isWallCode(std::int32_t e) { return e <= kWallEvent && e > kWallEvent - 4; }
-constexpr bool isCrossCode(std::int32_t e) { return e <= kCrossEvent && e > kCrossEvent - 4; }
 
 // A particle may sit this far outside the box at start (round-off in generated lattices).
 constexpr double kStartTolerance = 1e-9;

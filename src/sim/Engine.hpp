@@ -37,6 +37,9 @@
 
 namespace grainreel::sim {
 
+class StateWriter;  // sim/BinaryState.hpp
+class StateReader;
+
 enum class Side : int { Left = 0, Right = 1, Bottom = 2, Top = 3 };
 inline constexpr std::array<Side, 4> kAllSides{Side::Left, Side::Right, Side::Bottom, Side::Top};
 const char* sideName(Side side);
@@ -204,7 +207,30 @@ public:
     /// fraction of the (mean) diameter. O(N); for tests and debug checks.
     double currentMaxOverlap() const;
 
+    // Checkpoints (sim/BinaryState.hpp), between runUntil calls only: after a run completed,
+    // stopped (requestStop) or stalled, not from inside a scheduled action or an observer.
+    /// Writes everything that decides the rest of the trajectory: the configuration as it is
+    /// now (materials, walls, t_c), the clock, every particle's record (state at its own time,
+    /// predicted event, change counts, spin, cell), the numbering, the cell grid with the order
+    /// of the members in each cell, the flags, the counters and the stall window. Not written:
+    /// the scheduled actions and the observers (functions and pointers; see readState), and the
+    /// event queue, which readState rebuilds from the particles' predicted events (exact: see
+    /// EngineState.cpp).
+    void writeState(StateWriter& out) const;
+    /// The engine that wrote `in`, continuing exactly as it would have (same events in the same
+    /// order, same numbers), for either queue whichever wrote it. Its schedule is empty and it
+    /// has no observers: the caller schedules its pending actions again, at their times and in
+    /// the order they were first scheduled (ties at one instant run in that order), and adds
+    /// its observers (restored with their own readState). Throws std::runtime_error
+    /// ("checkpoint: ...") for a truncated or inconsistent stream.
+    static EngineT readState(StateReader& in);
+    /// The 64-bit FNV-1a hash of writeState's bytes: engines with equal digests are in the same
+    /// state, to the bit (tests compare engines with it). O(N).
+    std::uint64_t stateDigest() const;
+
 private:
+    EngineT() = default;  ///< for readState
+
     struct alignas(64) Body {
         Vec2 r;             ///< position at time t
         Vec2 v;             ///< velocity at time t

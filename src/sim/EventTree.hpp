@@ -3,6 +3,10 @@
 /// the root holds the earliest. Updating one leaf costs O(log n) comparisons and stops early as
 /// soon as an ancestor's winner is unchanged, which in an event-driven run is usually within a few
 /// levels. Ties are broken by the lower leaf index, so runs are deterministic.
+/// Every inner node holds the earlier of its children (an update stops only where a node's
+/// winner is unchanged, and then so are its ancestors'), so minLeaf and minTime are the least
+/// (time, leaf) of the leaves' present times, however they were reached: a tree rebuilt with
+/// assignAll from the same times answers the same (the engine's checkpoints rely on it).
 ///
 /// Chosen over a binary heap with a position index: the tree never moves entries, so an update
 /// touches one root-ward path of 16-byte nodes and needs no index bookkeeping (see README,

@@ -23,6 +23,23 @@
 ///
 /// Same interface as EventTree; ties are broken by the lower leaf index, so runs are
 /// deterministic and identical to those with EventTree.
+///
+/// Answers. minLeaf and minTime give the least (time, leaf) over the leaves' latest finite
+/// times, ties to the lower leaf, whatever the history of updates, stale entries and restarts:
+///  - only live entries answer: an entry is live while its stamp is the leaf's, and every
+///    update restamps the leaf, so a leaf's one live entry holds its latest time (none where it
+///    is infinite);
+///  - the tiers are ordered in time. An entry's place comes from rel = (time - origin) / width
+///    (as (time - origin) * inverseWidth, monotone in time after rounding too); origin and width
+///    change only in restart, which files every live entry anew. The bottom and the late heap
+///    hold every entry with rel < current + 1, the rung's bucket b those with b <= rel < b + 1
+///    (b > current, staged ones included, filed before a bucket is loaded), the top the rest.
+///    So an entry outside the bottom and the heap is strictly later than every entry in them,
+///    and equal times never lie in different tiers;
+///  - the bottom is sorted by (time, leaf) (sortBottom's slices are monotone in time), the heap
+///    gives its least (time, leaf), and settle answers with the lesser of the two fronts.
+/// So two ladders whose leaves hold the same times answer the same from then on, one rebuilt
+/// with assignAll included: the engine's checkpoints rely on it (Engine.cpp, "Checkpoints").
 
 #include "sim/HugePages.hpp"
 #include "sim/Vec.hpp"

@@ -1,11 +1,12 @@
-# Engine: collision-rule invariants, flights and predictions, queues (unit); analytic cases,
-# conservation and robustness runs of the engine (analytic).
+# Engine: collision-rule invariants, flights and predictions, queues, checkpoint streams
+# (unit); analytic cases, conservation and robustness runs of the engine, checkpoints that
+# change nothing (analytic).
 grainreel_add_test(sim_unit_tests
   SOURCES CollisionRuleTest.cpp FlightTest.cpp QueueTest.cpp PreparationTest.cpp BinaryStateTest.cpp
   LIBS grainreel_sim
   LABEL unit)
 grainreel_add_test(sim_engine_tests
-  SOURCES EngineTest.cpp
+  SOURCES EngineTest.cpp EngineStateTest.cpp
   LIBS grainreel_sim
   LABEL analytic)
 # Validation against hard-disk gas theory (Henderson's equation of state, Enskog's collision

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <optional>
 #include <random>
 
 using namespace grainreel::sim;
@@ -168,6 +170,40 @@ TYPED_TEST(EventQueueTest, OrdersCrowdsCloserThanTheSmallestWidth) {
     q.update(150, -1.0);
     EXPECT_EQ(q.minTime(), -kInfinity);
     EXPECT_EQ(q.minLeaf(), 0);
+}
+
+TYPED_TEST(EventQueueTest, RebuiltFromItsLeavesTimesAnswersAsBefore) {
+    // What an engine's checkpoint relies on: a queue filed anew with assignAll from its leaves'
+    // present times answers every later call as the queue with the whole history does (stale
+    // entries, restarts, an adapted width and all), at ties too. Times on a coarse grid tie
+    // often.
+    const int n = 3000;
+    TypeParam q(n);
+    RandomTimes random(n, 17);
+    std::vector<double>& times = random.times;
+    const auto ahead = [&](double now) { return now + std::ceil(random.ahead() * 64.0) / 64.0; };
+    for (int i = 0; i < n; ++i) q.update(i, times[i] = ahead(0.0));
+    std::optional<TypeParam> rebuilt;
+    for (int step = 0; step < 120000; ++step) {
+        if (step == 40000) {
+            rebuilt.emplace(n);
+            rebuilt->assignAll([&](int i) { return times[i]; });
+        }
+        const int leaf = q.minLeaf();
+        const double now = q.minTime();
+        if (rebuilt) {
+            ASSERT_EQ(rebuilt->minLeaf(), leaf) << "step " << step;
+            ASSERT_EQ(rebuilt->minTime(), now) << "step " << step;
+        }
+        const auto set = [&](int i, double t) {
+            times[i] = t;
+            q.update(i, t);
+            if (rebuilt) rebuilt->update(i, t);
+        };
+        set(leaf, step % 101 == 0 ? kInfinity : ahead(now));
+        const int other = random.anyLeaf();
+        if (step % 3 == 0) set(other, ahead(now));
+    }
 }
 
 TEST(LadderQueue, DropsStaleEntriesWhileInOneBucket) {
