@@ -57,4 +57,61 @@ const std::vector<sim::Vec2>& VelocityChangeWindow::changesAt(double t) {
     return m_sums;
 }
 
+void CollisionWindow::writeState(sim::StateWriter& out) const {
+    out.putTag("CWIN");
+    out.putVector(m_counts);
+    out.put(static_cast<std::uint64_t>(m_log.size()));
+    for (const Entry& e : m_log) {
+        out.put(e.time);
+        out.put(e.particle);
+    }
+}
+
+void CollisionWindow::readState(sim::StateReader& in) {
+    in.expectTag("CWIN");
+    std::vector<int> counts = in.getVector<int>("collision window counts", m_counts.size());
+    std::deque<Entry> log;
+    const std::uint64_t entries = in.getLength("collision window log", sizeof(double) + sizeof(int));
+    for (std::uint64_t k = 0; k < entries; ++k) {
+        const auto time = in.get<double>("collision window log");
+        const auto particle = in.get<int>("collision window log");
+        if (particle < 0 || static_cast<std::size_t>(particle) >= counts.size())
+            throw sim::corruptCheckpoint("collision window log");
+        log.push_back({time, particle});
+    }
+    m_counts = std::move(counts);
+    m_log = std::move(log);
+}
+
+void VelocityChangeWindow::writeState(sim::StateWriter& out) const {
+    out.putTag("VWIN");
+    out.putVector(m_sums);
+    out.putVector(m_entries);
+    out.put(static_cast<std::uint64_t>(m_log.size()));
+    for (const Entry& e : m_log) {
+        out.put(e.time);
+        out.put(e.particle);
+        out.put(e.change);
+    }
+}
+
+void VelocityChangeWindow::readState(sim::StateReader& in) {
+    in.expectTag("VWIN");
+    std::vector<sim::Vec2> sums = in.getVector<sim::Vec2>("velocity change sums", m_masses.size());
+    std::vector<int> entries = in.getVector<int>("velocity change entries", m_masses.size());
+    std::deque<Entry> log;
+    const std::uint64_t count = in.getLength("velocity change log", 3 * sizeof(double) + sizeof(int));
+    for (std::uint64_t k = 0; k < count; ++k) {
+        const auto time = in.get<double>("velocity change log");
+        const auto particle = in.get<int>("velocity change log");
+        const auto change = in.get<sim::Vec2>("velocity change log");
+        if (particle < 0 || static_cast<std::size_t>(particle) >= m_masses.size())
+            throw sim::corruptCheckpoint("velocity change log");
+        log.push_back({time, particle, change});
+    }
+    m_sums = std::move(sums);
+    m_entries = std::move(entries);
+    m_log = std::move(log);
+}
+
 } // namespace grainreel::observe

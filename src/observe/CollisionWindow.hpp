@@ -7,6 +7,7 @@
 /// Both keep a log of the window's collisions and running per-particle totals, so a query costs
 /// only the entries that left the window. Query times must not decrease.
 
+#include "sim/BinaryState.hpp"
 #include "sim/Engine.hpp"
 
 #include <deque>
@@ -21,6 +22,11 @@ public:
     /// Per input index: collisions in (t - window, t].
     const std::vector<int>& countsAt(double t);
     double window() const { return m_window; }
+    /// Checkpoints (sim/BinaryState.hpp): everything but the constructor's arguments.
+    void writeState(sim::StateWriter& out) const;
+    /// Into an object built with the same constructor arguments. Throws std::runtime_error
+    /// ("checkpoint: ...") for a stream that is not this observer's or is of another size.
+    void readState(sim::StateReader& in);
 
 private:
     struct Entry {
@@ -40,6 +46,11 @@ public:
     /// Per input index: the summed collisional velocity change in (t - interval, t].
     const std::vector<sim::Vec2>& changesAt(double t);
     double interval() const { return m_interval; }
+    /// Checkpoints (sim/BinaryState.hpp): everything but the constructor's arguments.
+    void writeState(sim::StateWriter& out) const;
+    /// Into an object built with the same constructor arguments. Throws std::runtime_error
+    /// ("checkpoint: ...") for a stream that is not this observer's or is of another size.
+    void readState(sim::StateReader& in);
 
 private:
     struct Entry {

@@ -531,4 +531,185 @@ std::optional<CrackOrigin> BurstTracker::originOf(const TrackedCrack& crack) con
     return CrackOrigin{crack.id, first.time, first.arch, *particle, *onsetAt(*particle, first.time)};
 }
 
+// ---------------------------------------------------------------------------------------------
+// Checkpoints
+// ---------------------------------------------------------------------------------------------
+
+namespace {
+
+void putCrack(sim::StateWriter& out, const Crack& c) {
+    for (double x : {c.zLow, c.zHigh, c.opening, c.height, c.split}) out.put(x);
+    out.put(c.particlesBelow);
+    out.put(c.minFraction);
+    out.put(c.columns.columnWidth);
+    out.putVector(c.columns.low);
+    out.putVector(c.columns.high);
+}
+
+Crack getCrack(sim::StateReader& in) {
+    Crack c;
+    for (double* x : {&c.zLow, &c.zHigh, &c.opening, &c.height, &c.split}) *x = in.get<double>("crack");
+    c.particlesBelow = in.get<int>("crack");
+    c.minFraction = in.get<double>("crack");
+    c.columns.columnWidth = in.get<double>("crack columns");
+    c.columns.low = in.getVector<double>("crack columns");
+    c.columns.high = in.getVector<double>("crack columns", c.columns.low.size());
+    return c;
+}
+
+void putArch(sim::StateWriter& out, const DynamicArch& a) {
+    for (double x : {a.zLow, a.zHigh, a.height, a.meanCollisions, a.pileMean, a.regionLow, a.regionHigh}) out.put(x);
+    out.put(a.particlesBelow);
+    out.putVector(a.members);
+}
+
+DynamicArch getArch(sim::StateReader& in) {
+    DynamicArch a;
+    for (double* x : {&a.zLow, &a.zHigh, &a.height, &a.meanCollisions, &a.pileMean, &a.regionLow, &a.regionHigh})
+        *x = in.get<double>("arch");
+    a.particlesBelow = in.get<int>("arch");
+    a.members = in.getVector<int>("arch members");
+    return a;
+}
+
+/// Bytes of the smallest crack and arch records: bounds on their counts.
+constexpr std::size_t kCrackBytes = 8 * sizeof(double) + sizeof(int) + 2 * sizeof(std::uint64_t);
+constexpr std::size_t kArchBytes = 7 * sizeof(double) + sizeof(int) + sizeof(std::uint64_t);
+
+} // namespace
+
+void CrackTracker::writeState(sim::StateWriter& out) const {
+    out.putTag("CRKT");
+    out.put(static_cast<std::uint64_t>(m_cracks.size()));
+    for (const TrackedCrack& c : m_cracks) {
+        out.put(c.id);
+        out.put(c.birth);
+        out.put(c.death.has_value());
+        out.put(c.death.value_or(0.0));
+        out.put(c.lastSeen);
+        out.put(c.particlesBelow);
+        out.put(c.maxOpening);
+        out.put(static_cast<std::uint64_t>(c.history.size()));
+        for (const CrackSample& sample : c.history) {
+            out.put(sample.time);
+            putCrack(out, sample.crack);
+        }
+    }
+    out.putVector(m_live);
+    out.putVector(m_missed);
+    out.putVector(m_firstMiss);
+    out.put(static_cast<std::uint64_t>(m_rows.size()));
+    for (const Row& row : m_rows) {
+        out.put(row.id);
+        out.put(row.sample);
+    }
+    out.put(m_lastTime);
+}
+
+void CrackTracker::readState(sim::StateReader& in) {
+    in.expectTag("CRKT");
+    const auto require = [](bool ok, const char* what) {
+        if (!ok) throw sim::corruptCheckpoint(what);
+    };
+    std::vector<TrackedCrack> cracks;
+    const std::uint64_t count = in.getLength("tracked cracks", 4 * sizeof(double) + 3 * sizeof(int));
+    for (std::uint64_t k = 0; k < count; ++k) {
+        TrackedCrack c;
+        c.id = in.get<int>("tracked crack");
+        require(c.id == static_cast<int>(k), "tracked crack ids");
+        c.birth = in.get<double>("tracked crack");
+        const bool dead = in.get<bool>("tracked crack");
+        const auto death = in.get<double>("tracked crack");
+        if (dead) c.death = death;
+        c.lastSeen = in.get<double>("tracked crack");
+        c.particlesBelow = in.get<int>("tracked crack");
+        c.maxOpening = in.get<double>("tracked crack");
+        const std::uint64_t samples = in.getLength("crack history", kCrackBytes);
+        for (std::uint64_t j = 0; j < samples; ++j) {
+            CrackSample sample;
+            sample.time = in.get<double>("crack history");
+            sample.crack = getCrack(in);
+            c.history.push_back(std::move(sample));
+        }
+        cracks.push_back(std::move(c));
+    }
+    std::vector<int> live = in.getVector<int>("live cracks");
+    for (int id : live) require(id >= 0 && static_cast<std::uint64_t>(id) < count, "live cracks");
+    std::vector<int> missed = in.getVector<int>("missed frames", count);
+    std::vector<double> firstMiss = in.getVector<double>("missed frames", count);
+    std::vector<Row> rows;
+    const std::uint64_t rowCount = in.getLength("crack rows", 2 * sizeof(int));
+    for (std::uint64_t k = 0; k < rowCount; ++k) {
+        Row row;
+        row.id = in.get<int>("crack rows");
+        row.sample = in.get<int>("crack rows");
+        require(row.id >= 0 && static_cast<std::uint64_t>(row.id) < count && row.sample >= 0 &&
+                    static_cast<std::size_t>(row.sample) < cracks[row.id].history.size(),
+                "crack rows");
+        rows.push_back(row);
+    }
+    const auto lastTime = in.get<double>("crack tracker time");
+    m_cracks = std::move(cracks);
+    m_live = std::move(live);
+    m_missed = std::move(missed);
+    m_firstMiss = std::move(firstMiss);
+    m_rows = std::move(rows);
+    m_lastTime = lastTime;
+}
+
+void BurstTracker::writeState(sim::StateWriter& out) const {
+    out.putTag("BRST");
+    out.put(static_cast<std::uint64_t>(m_episodes.size()));
+    for (const std::vector<Episode>& episodes : m_episodes) {
+        out.put(static_cast<std::uint64_t>(episodes.size()));
+        for (const Episode& e : episodes) {
+            out.put(e.onset);
+            out.put(e.end);
+        }
+    }
+    out.put(static_cast<std::uint64_t>(m_arches.size()));
+    for (const ArchRecord& record : m_arches) {
+        out.put(record.time);
+        out.put(record.sample);
+        putArch(out, record.arch);
+    }
+    out.put(static_cast<std::uint64_t>(m_now.size()));
+    for (const DynamicArch& arch : m_now) putArch(out, arch);
+    out.put(m_samples);
+    out.put(m_lastTime);
+}
+
+void BurstTracker::readState(sim::StateReader& in) {
+    in.expectTag("BRST");
+    std::vector<std::vector<Episode>> episodes(m_episodes.size());
+    in.getLength("burst episodes: particles", 1, m_episodes.size());
+    for (std::vector<Episode>& of : episodes) {
+        const std::uint64_t count = in.getLength("burst episodes", 2 * sizeof(double));
+        for (std::uint64_t k = 0; k < count; ++k) {
+            const auto onset = in.get<double>("burst episodes");
+            const auto end = in.get<double>("burst episodes");
+            of.push_back({onset, end});
+        }
+    }
+    std::vector<ArchRecord> arches;
+    const std::uint64_t recordCount = in.getLength("arch records", sizeof(double) + sizeof(int) + kArchBytes);
+    for (std::uint64_t k = 0; k < recordCount; ++k) {
+        ArchRecord record;
+        record.time = in.get<double>("arch records");
+        record.sample = in.get<int>("arch records");
+        record.arch = getArch(in);
+        arches.push_back(std::move(record));
+    }
+    std::vector<DynamicArch> now;
+    const std::uint64_t nowCount = in.getLength("arches now", kArchBytes);
+    for (std::uint64_t k = 0; k < nowCount; ++k) now.push_back(getArch(in));
+    const auto samples = in.get<int>("burst samples");
+    const auto lastTime = in.get<double>("burst samples");
+    m_episodes = std::move(episodes);
+    m_arches = std::move(arches);
+    m_now = std::move(now);
+    m_samples = samples;
+    m_lastTime = lastTime;
+}
+
 } // namespace grainreel::observe

@@ -15,6 +15,7 @@
 /// serve SI scenes (d = 1e-3 m) and tests in units of d. Particles are named by input index
 /// (the paper's #371 is index 370).
 
+#include "sim/BinaryState.hpp"
 #include "sim/Engine.hpp"
 
 #include <optional>
@@ -173,6 +174,11 @@ public:
     void writeCsv(std::ostream& out) const;
     /// id,birth,death,lifetime,max_opening,particles_below (death empty while open).
     void writeSummary(std::ostream& out) const;
+    /// Checkpoints (sim/BinaryState.hpp): everything but the constructor's arguments.
+    void writeState(sim::StateWriter& out) const;
+    /// Into an object built with the same constructor arguments. Throws std::runtime_error
+    /// ("checkpoint: ...") for a stream that is not this observer's or is of another size.
+    void readState(sim::StateReader& in);
 
 private:
     struct Row {
@@ -291,6 +297,12 @@ public:
     /// particlesBelow, followed back through consecutive samples to where it was first seen;
     /// then the member of that first sighting whose N_c rose first.
     std::optional<CrackOrigin> originOf(const TrackedCrack& crack) const;
+
+    /// Checkpoints (sim/BinaryState.hpp): everything but the constructor's arguments.
+    void writeState(sim::StateWriter& out) const;
+    /// Into an object built with the same constructor arguments. Throws std::runtime_error
+    /// ("checkpoint: ...") for a stream that is not this observer's or is of another size.
+    void readState(sim::StateReader& in);
 
 private:
     struct Episode {

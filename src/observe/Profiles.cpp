@@ -53,4 +53,38 @@ std::vector<ProfileBin> NormalImpulseProfiles::wallPressure(std::size_t k, sim::
     return bins(side == sim::Side::Left ? m_left[k] : m_right[k], 1.0 / (m_dt * m_dz));
 }
 
+void NormalImpulseProfiles::writeState(sim::StateWriter& out) const {
+    out.putTag("NIPR");
+    out.put(static_cast<std::uint64_t>(m_times.size()));
+    for (const std::vector<Histogram>* family : {&m_particle, &m_left, &m_right})
+        for (const Histogram& h : *family) {
+            out.put(static_cast<std::uint64_t>(h.size()));
+            for (const auto& [bin, entry] : h) {
+                out.put(static_cast<std::int64_t>(bin));
+                out.put(entry.first);
+                out.put(entry.second);
+            }
+        }
+}
+
+void NormalImpulseProfiles::readState(sim::StateReader& in) {
+    in.expectTag("NIPR");
+    const std::size_t windows = m_times.size();
+    in.getLength("normal impulse profiles: windows", 1, windows);
+    std::vector<Histogram> particle(windows), left(windows), right(windows);
+    for (std::vector<Histogram>* family : {&particle, &left, &right})
+        for (Histogram& h : *family) {
+            const std::uint64_t bins = in.getLength("normal impulse profiles", 2 * sizeof(double) + sizeof(int));
+            for (std::uint64_t k = 0; k < bins; ++k) {
+                const auto bin = in.get<std::int64_t>("normal impulse profiles");
+                const auto sum = in.get<double>("normal impulse profiles");
+                const auto count = in.get<int>("normal impulse profiles");
+                h.emplace_hint(h.end(), static_cast<long>(bin), std::pair<double, int>(sum, count));
+            }
+        }
+    m_particle = std::move(particle);
+    m_left = std::move(left);
+    m_right = std::move(right);
+}
+
 } // namespace grainreel::observe

@@ -1,6 +1,7 @@
 #pragma once
 /// Height profiles of Luding et al., Figs. 5 and 6, and the side walls' pressure.
 
+#include "sim/BinaryState.hpp"
 #include "sim/Engine.hpp"
 
 #include <map>
@@ -35,6 +36,11 @@ public:
     /// sum J_n / (dt dz).
     std::vector<ProfileBin> wallPressure(std::size_t k, sim::Side side) const;
     const std::vector<double>& times() const { return m_times; }
+    /// Checkpoints (sim/BinaryState.hpp): everything but the constructor's arguments.
+    void writeState(sim::StateWriter& out) const;
+    /// Into an object built with the same constructor arguments. Throws std::runtime_error
+    /// ("checkpoint: ...") for a stream that is not this observer's or is of another size.
+    void readState(sim::StateReader& in);
 
 private:
     using Histogram = std::map<long, std::pair<double, int>>;

@@ -11,17 +11,49 @@ namespace grainreel::observe {
 using sim::Side;
 using sim::Vec2;
 
-TimeSeriesRecorder::TimeSeriesRecorder(const sim::Engine& engine, std::ostream& out, double area)
+TimeSeriesRecorder::TimeSeriesRecorder(const sim::Engine& engine, std::ostream& out, double area, bool writeHeader)
     : m_engine(engine), m_out(out), m_area(area), m_baseCollisions(engine.counters().collisions),
       m_baseWallCollisions(engine.counters().wallCollisions) {
-    m_out << "t,e_trans,e_rot,e_pot,collisions,wall_collisions,momentum_x,momentum_z,pressure,z_bottom";
-    for (Side side : sim::kAllSides) {
-        const int s = static_cast<int>(side);
-        m_walls[s] = engine.config().boundaries.walls[s].present;
-        if (m_walls[s]) m_out << ",wall_" << sim::sideName(side) << "_normal,wall_" << sim::sideName(side) << "_tangential";
+    for (Side side : sim::kAllSides) m_walls[static_cast<int>(side)] = engine.config().boundaries.walls[static_cast<int>(side)].present;
+    if (writeHeader) {
+        m_out << "t,e_trans,e_rot,e_pot,collisions,wall_collisions,momentum_x,momentum_z,pressure,z_bottom";
+        for (Side side : sim::kAllSides)
+            if (m_walls[static_cast<int>(side)])
+                m_out << ",wall_" << sim::sideName(side) << "_normal,wall_" << sim::sideName(side) << "_tangential";
+        m_out << '\n';
     }
-    m_out << '\n';
     restartInterval();
+}
+
+void TimeSeriesRecorder::writeState(sim::StateWriter& out) const {
+    out.putTag("TSER");
+    for (bool wall : m_walls) out.put(wall);
+    out.put(m_baseCollisions);
+    out.put(m_baseWallCollisions);
+    for (double x : {m_intervalStart, m_virial, m_kineticIntegral, m_kineticNow, m_lastChange}) out.put(x);
+    out.put(m_momentum);
+    out.put(m_momentumTime);
+    for (int s = 0; s < 4; ++s) {
+        out.put(m_wallNormal[s]);
+        out.put(m_wallTangential[s]);
+    }
+}
+
+void TimeSeriesRecorder::readState(sim::StateReader& in) {
+    in.expectTag("TSER");
+    // The columns are those of the walls present when the recording began, whatever the
+    // engine's walls now (the bottom may be gone).
+    for (bool& wall : m_walls) wall = in.get<bool>("time series walls");
+    m_baseCollisions = in.get<std::uint64_t>("time series bases");
+    m_baseWallCollisions = in.get<std::uint64_t>("time series bases");
+    for (double* x : {&m_intervalStart, &m_virial, &m_kineticIntegral, &m_kineticNow, &m_lastChange})
+        *x = in.get<double>("time series interval");
+    m_momentum = in.get<Vec2>("time series interval");
+    m_momentumTime = in.get<double>("time series interval");
+    for (int s = 0; s < 4; ++s) {
+        m_wallNormal[s] = in.get<double>("time series wall impulses");
+        m_wallTangential[s] = in.get<double>("time series wall impulses");
+    }
 }
 
 double TimeSeriesRecorder::peculiarKineticTwice() const {

@@ -3,6 +3,7 @@
 /// bottom (z_bottom, the lowest particle surface) and the impulse each wall took, sampled at
 /// fixed intervals. Built only when a scene asks for it.
 
+#include "sim/BinaryState.hpp"
 #include "sim/Engine.hpp"
 
 #include <array>
@@ -12,14 +13,23 @@ namespace grainreel::observe {
 
 class TimeSeriesRecorder : public sim::CollisionObserver {
 public:
-    /// Writes the header at once; collision counts in the rows are since construction. area: the box area A for the pressure, m^2; 0 = use
+    /// Writes the header at once, unless writeHeader is false (a recorder to be restored with
+    /// readState, whose stream already holds the text written so far); collision counts in the
+    /// rows are since construction (of the recorder restored, after readState). area: the box area A for the pressure, m^2; 0 = use
     /// width x (extent of the particle centres in z + the largest diameter) at each sample.
-    TimeSeriesRecorder(const sim::Engine& engine, std::ostream& out, double area);
+    TimeSeriesRecorder(const sim::Engine& engine, std::ostream& out, double area, bool writeHeader = true);
 
     void onCollision(const sim::CollisionEvent& event) override;
 
     /// Writes one row for the interval since the previous sample (engine.now() is its end).
     void sample();
+
+    /// Checkpoints (sim/BinaryState.hpp): the interval's sums, the counts' bases and the walls
+    /// with columns; not the text written, which the caller keeps.
+    void writeState(sim::StateWriter& out) const;
+    /// Into a recorder built with the same engine and area (and writeHeader = false). Throws
+    /// std::runtime_error ("checkpoint: ...") for a stream that is not a recorder's.
+    void readState(sim::StateReader& in);
 
 private:
     double peculiarKineticTwice() const;  ///< sum m v^2 - |P|^2 / M, exactly, at now()

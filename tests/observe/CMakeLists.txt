@@ -1,5 +1,6 @@
-# Observers against hand-computed values on tiny scenes.
+# Observers against hand-computed values on tiny scenes; their checkpoints against runs
+# without one.
 grainreel_add_test(observe_tests
-  SOURCES WindowTest.cpp CracksTest.cpp
+  SOURCES WindowTest.cpp CracksTest.cpp ObserverStateTest.cpp
   LIBS grainreel_observe
   LABEL unit)
