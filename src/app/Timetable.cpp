@@ -71,14 +71,14 @@ void Timetable::writeState(sim::StateWriter& out) const {
 
 void Timetable::readState(sim::StateReader& in) {
     in.expectTag("TIME");
-    const auto count = in.get<std::uint64_t>();
+    const auto count = in.get<std::uint64_t>("pending action count");
     if (count > m_streams.size())
         throw std::runtime_error("checkpoint: " + std::to_string(count) + " pending actions, but the scene has " +
                                  std::to_string(m_streams.size()) + " streams");
     for (std::uint64_t i = 0; i < count; ++i) {
-        const std::string name = in.getString();
-        const auto index = in.get<std::int64_t>();
-        const auto time = in.get<double>();
+        const std::string name = in.getString("action stream");
+        const auto index = in.get<std::int64_t>("action index");
+        const auto time = in.get<double>("action time");
         const auto it = m_streams.find(name);
         if (it == m_streams.end())
             throw std::runtime_error("checkpoint: it schedules '" + name + "', which this scene does not have");
