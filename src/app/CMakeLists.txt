@@ -1,6 +1,7 @@
 # The app layer: parse -> build -> wire -> run. Thin on purpose.
 add_library(grainreel_app STATIC
   Bench.cpp
+  Checkpoint.cpp
   Compare.cpp
   Figures.cpp
   InitialStateCheck.cpp
@@ -15,6 +16,8 @@ add_library(grainreel_app STATIC
   Tradeoff.cpp
 )
 target_include_directories(grainreel_app PUBLIC ${PROJECT_SOURCE_DIR}/src)
+# The version, set once in project(): --version and the checkpoints' build identity.
+target_compile_definitions(grainreel_app PUBLIC GRAINREEL_VERSION="${PROJECT_VERSION}")
 target_link_libraries(grainreel_app PUBLIC grainreel_sim grainreel_observe grainreel_scene grainreel_render
   nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE tomlplusplus::tomlplusplus)

@@ -355,6 +355,82 @@ std::string Figures::archTable() const {
     return out.str();
 }
 
+namespace {
+
+void putBins(sim::StateWriter& out, const std::vector<std::vector<observe::ProfileBin>>& curves) {
+    out.put<std::uint64_t>(curves.size());
+    for (const auto& bins : curves) out.putVector(bins);
+}
+
+std::vector<std::vector<observe::ProfileBin>> getBins(sim::StateReader& in, std::size_t count) {
+    in.getLength("profile curves", 8, count);
+    std::vector<std::vector<observe::ProfileBin>> curves(count);
+    for (auto& bins : curves) bins = in.getVector<observe::ProfileBin>("profile bins");
+    return curves;
+}
+
+} // namespace
+
+void Figures::writeState(sim::StateWriter& out) const {
+    out.putTag("FIGS");
+    out.put<std::uint64_t>(m_series.size());
+    for (const auto& [f, data] : m_series) {
+        out.put<std::uint64_t>(f);
+        out.putVector(data.t);
+        out.put<std::uint64_t>(data.values.size());
+        for (const auto& v : data.values) out.putVector(v);
+    }
+    out.put<std::uint64_t>(m_profiles.size());
+    for (const auto& [f, data] : m_profiles) {
+        out.put<std::uint64_t>(f);
+        putBins(out, data.curves);
+        putBins(out, data.right);
+        out.putVector(data.bottoms);
+        out.put(data.impulses != nullptr);
+        if (data.impulses) data.impulses->writeState(out);
+    }
+    out.put<std::uint64_t>(m_windows.size());
+    for (const auto& [window, w] : m_windows) {
+        out.put(window);
+        w->writeState(out);
+    }
+    out.put(m_cracks != nullptr);
+    if (m_cracks) {
+        m_cracks->writeState(out);
+        m_bursts->writeState(out);
+    }
+}
+
+void Figures::readState(sim::StateReader& in) {
+    in.expectTag("FIGS");
+    in.getLength("figure series", 8, m_series.size());
+    for (auto& [f, data] : m_series) {
+        if (in.get<std::uint64_t>("figure index") != f) throw sim::corruptCheckpoint("figure index");
+        data.t = in.getVector<double>("series times");
+        in.getLength("series columns", 8, data.values.size());
+        for (auto& v : data.values) v = in.getVector<double>("series values", data.t.size());
+    }
+    in.getLength("figure profiles", 8, m_profiles.size());
+    for (auto& [f, data] : m_profiles) {
+        if (in.get<std::uint64_t>("figure index") != f) throw sim::corruptCheckpoint("figure index");
+        data.curves = getBins(in, data.curves.size());
+        data.right = getBins(in, data.right.size());
+        data.bottoms = in.getVector<double>("profile bottoms", data.bottoms.size());
+        if (in.get<bool>("profile impulses") != (data.impulses != nullptr)) throw sim::corruptCheckpoint("profile impulses");
+        if (data.impulses) data.impulses->readState(in);
+    }
+    in.getLength("figure windows", 8, m_windows.size());
+    for (auto& [window, w] : m_windows) {
+        if (in.get<double>("window") != window) throw sim::corruptCheckpoint("figure window");
+        w->readState(in);
+    }
+    if (in.get<bool>("crack diagram") != (m_cracks != nullptr)) throw sim::corruptCheckpoint("crack diagram");
+    if (m_cracks) {
+        m_cracks->readState(in);
+        m_bursts->readState(in);
+    }
+}
+
 void Figures::finish(const std::string& glBackend) {
     if (m_spec.figures.empty()) return;
     render::RendererOptions options;

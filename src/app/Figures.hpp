@@ -27,6 +27,10 @@ public:
     /// Writes every figure (CSV, SVG, PNG with the given GL backend) for the time run so far.
     void finish(const std::string& glBackend);
     const std::vector<std::string>& outputs() const { return m_outputs; }
+    /// For a checkpoint: the samples taken so far and the observers' state. readState restores
+    /// them into Figures made for the same scene (at t = 0 or on resuming).
+    void writeState(sim::StateWriter& out) const;
+    void readState(sim::StateReader& in);
     /// The crack summary of the run with each crack's origin particle (empty unless a crack
     /// diagram was asked for).
     std::string crackSummary() const;

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <sstream>
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
@@ -103,7 +104,15 @@ bool OutputFiles::isTemporaryName(std::string_view name) {
     if (name.size() < 2 || name[0] != '.') return false;
     const std::size_t at = name.rfind(".tmp-");
     if (at == std::string_view::npos || at < 2) return false;  // NAME is not empty
-    const std::string_view pid = name.substr(at + 5);
+    // PID, or PID-N: the video encoder's own temporary beside the movie's
+    // ("..NAME.mp4.tmp-PID.tmp-PID-N").
+    std::string_view pid = name.substr(at + 5);
+    if (const auto dash = pid.find('-'); dash != std::string_view::npos) {
+        const std::string_view serial = pid.substr(dash + 1);
+        if (serial.empty() || !std::all_of(serial.begin(), serial.end(), [](char c) { return c >= '0' && c <= '9'; }))
+            return false;
+        pid = pid.substr(0, dash);
+    }
     return !pid.empty() && std::all_of(pid.begin(), pid.end(), [](char c) { return c >= '0' && c <= '9'; });
 }
 
@@ -289,6 +298,49 @@ void OutputFiles::writeManifest(bool complete, const std::vector<std::string>& o
     m["complete"] = complete;
     m["outputs"] = outputs;
     writeFileAtomically(m_dir / kManifestName, m.dump(2) + "\n");
+}
+
+std::string OutputFiles::writtenSoFar(const std::string& name) {
+    const auto it = std::find_if(m_entries.begin(), m_entries.end(),
+                                 [&](const Entry& e) { return e.name == name && !e.committed && e.stream; });
+    if (it == m_entries.end()) throw std::logic_error("OutputFiles::writtenSoFar: " + name + " is not open");
+    it->stream->flush();
+    if (it->stream->fail()) throw failure(name, it->buffer->error() ? std::strerror(it->buffer->error()) : "write failed");
+    std::ifstream in(it->temporary, std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    if (!in && !in.eof()) throw failure(name, "cannot read it back");
+    return text.str();
+}
+
+bool OutputFiles::adopt(const std::string& name) {
+    if (!isOutputName(name)) throw std::logic_error("OutputFiles::adopt: '" + name + "' is not an output's name");
+    for (const Entry& e : m_entries)
+        if (e.name == name) return true;
+    std::error_code ec;
+    if (!fs::exists(m_dir / name, ec)) return false;
+    Entry& e = m_entries.emplace_back();
+    e.name = name;
+    e.committed = true;
+    return true;
+}
+
+void OutputFiles::expect(const std::string& name) {
+    if (!isOutputName(name)) throw std::logic_error("OutputFiles::expect: '" + name + "' is not an output's name");
+    for (const Entry& e : m_entries)
+        if (e.name == name) throw std::logic_error("OutputFiles::expect: " + name + " listed twice");
+    Entry& e = m_entries.emplace_back();
+    e.name = name;
+    e.committed = true;
+}
+
+void OutputFiles::removeCommitted(const std::string& name) {
+    const auto it = std::find_if(m_entries.begin(), m_entries.end(),
+                                 [&](const Entry& e) { return e.name == name && e.committed; });
+    if (it == m_entries.end()) return;
+    std::error_code ec;
+    fs::remove_all(m_dir / name, ec);
+    m_entries.erase(it);
 }
 
 void OutputFiles::discard(const std::string& name) {

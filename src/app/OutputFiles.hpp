@@ -68,6 +68,21 @@ public:
     /// not open or reserved.
     void commitFile(const std::string& name);
 
+    /// What has been written to dir/name (open, not yet committed) so far: a checkpoint keeps
+    /// the rows of a time series written during the run.
+    std::string writtenSoFar(const std::string& name);
+
+    /// Takes dir/name, already in place (an earlier run's checkpoint, movie part or state dump
+    /// that a resumed run continues from), as one of this run's outputs. False if it is missing.
+    bool adopt(const std::string& name);
+
+    /// Lists dir/name as one of this run's outputs that another thread puts in place itself
+    /// (a movie part, renamed into place by the render thread before commit() returns).
+    void expect(const std::string& name);
+
+    /// Removes dir/name, committed by this run (an older checkpoint), and unlists it.
+    void removeCommitted(const std::string& name);
+
     /// Forgets an output that will not be written after all (a movie that got no frame), and
     /// removes its temporary.
     void discard(const std::string& name);

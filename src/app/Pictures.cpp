@@ -5,6 +5,10 @@
 #include "render/Renderer.hpp"
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <fcntl.h>
+#include <unistd.h>
 #include <cmath>
 #include <cstdio>
 
@@ -224,6 +228,60 @@ void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& 
     }
 }
 
+void writeFrame(sim::StateWriter& out, const render::Frame& frame) {
+    out.putTag("FRAM");
+    out.put(frame.width);
+    out.put(frame.height);
+    out.put(frame.background);
+    out.put(frame.view);
+    out.put(frame.margin);
+    out.putVector(frame.discs);
+    out.putVector(frame.segments);
+    out.put<std::uint64_t>(frame.polylines.size());
+    for (const render::Polyline& line : frame.polylines) {
+        out.putVector(line.points);
+        out.put(line.width);
+        out.put(line.colour);
+    }
+    out.put<std::uint64_t>(frame.labels.size());
+    for (const render::Label& label : frame.labels) {
+        out.putString(label.text);
+        out.put(label.position);
+        out.put(label.inPixels);
+        out.put(label.size);
+        out.put(label.colour);
+        out.put(label.anchor);
+    }
+}
+
+render::Frame readFrame(sim::StateReader& in) {
+    in.expectTag("FRAM");
+    render::Frame frame;
+    frame.width = in.get<int>("frame width");
+    frame.height = in.get<int>("frame height");
+    frame.background = in.get<render::Rgba>("frame background");
+    frame.view = in.get<render::Rect>("frame view");
+    frame.margin = in.get<double>("frame margin");
+    frame.discs = in.getVector<render::Disc>("frame discs");
+    frame.segments = in.getVector<render::Segment>("frame segments");
+    frame.polylines.resize(in.getLength("frame polylines", 8));
+    for (render::Polyline& line : frame.polylines) {
+        line.points = in.getVector<render::Point>("polyline points");
+        line.width = in.get<double>("polyline width");
+        line.colour = in.get<render::Rgba>("polyline colour");
+    }
+    frame.labels.resize(in.getLength("frame labels", 8));
+    for (render::Label& label : frame.labels) {
+        label.text = in.getString("label text");
+        label.position = in.get<render::Point>("label position");
+        label.inPixels = in.get<bool>("label units");
+        label.size = in.get<double>("label size");
+        label.colour = in.get<render::Rgba>("label colour");
+        label.anchor = in.get<render::Anchor>("label anchor");
+    }
+    return frame;
+}
+
 double pixelScaleOf(int height, int defaultHeight) { return double(height) / double(defaultHeight); }
 
 render::Frame movieLayout(const scene::MovieSpec& movie, const render::Rect& view) {
@@ -343,6 +401,35 @@ void PictureWriter::finish() {
     rethrowIfFailed();
 }
 
+namespace {
+
+/// A part a checkpoint refers to is on disk before the checkpoint can be used.
+void syncFile(const std::filesystem::path& path) {
+    const int fd = ::open(path.c_str(), O_RDONLY);
+    if (fd < 0 || ::fsync(fd) != 0) {
+        const int error = errno;
+        if (fd >= 0) ::close(fd);
+        throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(error));
+    }
+    ::close(fd);
+}
+
+} // namespace
+
+void PictureWriter::cut(std::vector<std::pair<int, std::filesystem::path>> parts) {
+    std::unique_lock lock(m_mutex);
+    m_changed.wait(lock, [this] { return m_queue.size() < kQueueCapacity || m_error; });
+    rethrowIfFailed();
+    m_queue.push_back(Job{kCut, {}, std::move(parts)});
+    lock.unlock();
+    m_changed.notify_all();
+}
+
+void PictureWriter::setFirstFrameNumber(int target, long number) {
+    std::lock_guard lock(m_mutex);
+    m_firstFrames[target] = number;
+}
+
 void PictureWriter::work() {
     try {
         // The GL context belongs to this thread: it is made and used here only.
@@ -359,6 +446,17 @@ void PictureWriter::work() {
                 m_queue.pop_front();
             }
             m_changed.notify_all();
+            if (job.target == kCut) {
+                for (const auto& [index, part] : job.parts) {
+                    const auto encoder = encoders.find(index);
+                    if (encoder == encoders.end()) continue;
+                    encoder->second->finish();
+                    encoders.erase(encoder);
+                    std::filesystem::rename(m_targets.at(index).path, part);
+                    syncFile(part);
+                }
+                continue;
+            }
             const PictureTarget& target = m_targets.at(job.target);
             const render::Image image = renderer.render(job.frame);
             if (target.kind == PictureTarget::Kind::Png) {
@@ -371,6 +469,10 @@ void PictureWriter::work() {
                 encoder->addFrame(image);
                 if (!target.framesDir.empty()) {
                     char name[32];
+                    if (!frameNumbers.count(job.target)) {
+                        std::lock_guard lock(m_mutex);
+                        frameNumbers[job.target] = m_firstFrames.count(job.target) ? m_firstFrames[job.target] : 0;
+                    }
                     std::snprintf(name, sizeof name, "%06ld.png", frameNumbers[job.target]++);
                     render::writePng((target.framesDir / name).string(), image, target.png);
                 }

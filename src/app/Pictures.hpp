@@ -10,6 +10,7 @@
 #include "render/Renderer.hpp"
 #include "render/VideoEncoder.hpp"
 #include "scene/SceneSpec.hpp"
+#include "sim/BinaryState.hpp"
 #include "sim/Engine.hpp"
 
 #include <condition_variable>
@@ -61,6 +62,10 @@ double movieViewTopPixels(const scene::MovieSpec& movie, const render::Rect& vie
 /// One frame of a movie: width x height pixels showing view.
 render::Frame movieFrame(const scene::MovieSpec& movie, const PanelInputs& in, const render::Rect& view);
 
+/// A picture's draw list in a checkpoint (a strip's panels so far).
+void writeFrame(sim::StateWriter& out, const render::Frame& frame);
+render::Frame readFrame(sim::StateReader& in);
+
 /// A snapshot strip being filled panel by panel.
 class SnapshotStrip {
 public:
@@ -74,7 +79,11 @@ public:
     render::Frame take() { return std::move(m_frame); }
     /// The strip so far, for a checkpoint.
     const render::Frame& frame() const { return m_frame; }
-    void restore(render::Frame frame, int added) { m_frame = std::move(frame); m_added = added; }
+    void restore(render::Frame frame, int added, render::Rect view) {
+        m_frame = std::move(frame);
+        m_added = added;
+        m_view = view;
+    }
 
 private:
     /// Widens the strip to the left until the particle numbers fit inside it.
@@ -109,14 +118,22 @@ public:
     void submit(int target, render::Frame frame);
     /// Renders what is queued, closes every movie and PNG; rethrows a render-thread error.
     void finish();
+    /// After the frames queued so far, closes the movies' encoders and moves each target's file,
+    /// whole, to the path given for it (a part, for a checkpoint), synced to disk; the next frame
+    /// starts a new file at the target's path. Does not wait: the simulation goes on meanwhile.
+    void cut(std::vector<std::pair<int, std::filesystem::path>> parts);
+    /// The number of a movie's first PNG frame (a resumed run goes on from the frames before).
+    void setFirstFrameNumber(int target, long number);
 
     long framesRendered() const { return m_rendered; }
 
 private:
     struct Job {
-        int target;
+        int target;  ///< kCut: close the encoders
         render::Frame frame;
+        std::vector<std::pair<int, std::filesystem::path>> parts;  ///< kCut: where each target's file goes
     };
+    static constexpr int kCut = -1;
     void work();
     void rethrowIfFailed();
 
@@ -130,6 +147,7 @@ private:
     bool m_closed = false;
     std::exception_ptr m_error;
     long m_rendered = 0;
+    std::map<int, long> m_firstFrames;
     std::thread m_thread;
 };
 

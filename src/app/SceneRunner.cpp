@@ -1,5 +1,6 @@
 #include "app/SceneRunner.hpp"
 
+#include "app/Checkpoint.hpp"
 #include "app/Figures.hpp"
 #include "app/OutputFiles.hpp"
 #include "app/Pictures.hpp"
@@ -15,7 +16,10 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <filesystem>
+#include <fstream>
 #include <functional>
+#include <optional>
 #include <map>
 #include <sstream>
 #include <stdexcept>
@@ -28,18 +32,43 @@ constexpr int kProgressSlices = 500;  // runUntil boundaries only; they do not t
 
 enum class RunEnd { Completed, Stalled, Interrupted };
 
+/// When a run writes checkpoints (SceneRunner's writeCheckpoint).
+struct CheckpointPlan {
+    double interval = 0.0;           ///< s of simulated time; 0 = none
+    std::function<bool()> alarmDue;  ///< the wall-clock alarm rang (taken by asking)
+    std::function<void()> write;
+};
+
 /// Runs the engine to endTime in slices, reporting progress, until a stall or an interrupt
-/// (interruptedBy() != 0; the engine was asked to stop at its current event).
-RunEnd runWithProgress(sim::Engine& engine, double endTime, Progress& progress, const std::function<int()>& interruptedBy) {
+/// (interruptedBy() != 0; the engine was asked to stop at its current event). Checkpoints fall
+/// on slice ends or where the engine stopped for the alarm: neither touches the trajectory.
+RunEnd runWithProgress(sim::Engine& engine, double endTime, Progress& progress, const std::function<int()>& interruptedBy,
+                       const CheckpointPlan* plan) {
     const double start = engine.now();
+    const double interval = plan ? plan->interval : 0.0;
+    // The checkpoint times k * interval, the first after now (a resumed run's start included).
+    long next = interval > 0.0 ? static_cast<long>(std::floor(start / interval)) + 1 : 0;
+    while (interval > 0.0 && next * interval <= start) ++next;
+    const auto nextTime = [&] { return interval > 0.0 && next * interval < endTime ? next * interval : sim::kInfinity; };
     for (int k = 1; k <= kProgressSlices; ++k) {
         const double t = (k == kProgressSlices) ? endTime : start + (endTime - start) * k / kProgressSlices;
         while (true) {
             if (interruptedBy() != 0) return RunEnd::Interrupted;
-            const sim::RunStatus status = engine.runUntil(t);
+            const double target = std::min(t, nextTime());
+            const sim::RunStatus status = engine.runUntil(target);
             progress.update(engine.now(), engine.counters().events);
             if (status == sim::RunStatus::Stalled) return RunEnd::Stalled;
-            if (status == sim::RunStatus::Completed) break;
+            if (status == sim::RunStatus::Stopped) {
+                if (interruptedBy() != 0) return RunEnd::Interrupted;
+                if (plan && plan->alarmDue()) plan->write();
+                continue;
+            }
+            if (target < t) {  // a checkpoint time
+                plan->write();
+                ++next;
+                continue;
+            }
+            break;
         }
     }
     progress.finish(engine.now(), engine.counters().events);
@@ -94,7 +123,8 @@ public:
             const int msaa = movie.style.msaa;
             const int index = static_cast<int>(targets[msaa].size());
             targets[msaa].push_back(t);
-            m_movieRequests.push_back({&movie, msaa, index, pictureView(movie.style, engine, movie.end ? *movie.end : end)});
+            m_movieRequests.push_back({&movie, msaa, index, pictureView(movie.style, engine, movie.end ? *movie.end : end),
+                                       t.path, t.framesDir});
         }
         for (const scene::SnapshotsSpec& strip : spec.snapshots) {
             PictureTarget t;
@@ -141,7 +171,8 @@ public:
             const double first = *std::min_element(r->spec.times.begin(), r->spec.times.end());
             timetable.add("snapshots:" + r->spec.name, {0, first}, times, [this, r](const Timetable::Occurrence&) {
                 r->strip.addPanel(inputs(r->spec.style));
-                if (r->strip.complete()) m_writers.at(r->msaa)->submit(r->target, r->strip.take());
+                // A copy: a checkpoint after this keeps the strip, for a resumed run to write.
+                if (r->strip.complete()) m_writers.at(r->msaa)->submit(r->target, r->strip.frame());
             });
         }
     }
@@ -158,7 +189,14 @@ public:
                 }
         for (auto& [msaa, writer] : m_writers) {
             writer->finish();
-            m_rendered += writer->framesRendered();
+        }
+        // A movie made in parts (at checkpoints) is joined: the parts, then what came after.
+        for (MovieRequest& m : m_movieRequests) {
+            if (m.parts.empty()) continue;
+            std::vector<std::string> files;
+            for (const std::string& part : m.parts) files.push_back((m_out.dir() / part).string());
+            if (std::filesystem::exists(m.path)) files.push_back(m.path.string());
+            render::concatenateMovies(files, m.path.string());
         }
         if (unreached.empty()) return;
         const auto drop = [this](const std::string& name) {
@@ -173,8 +211,126 @@ public:
             }
     }
     const std::vector<std::string>& dropped() const { return m_dropped; }
+
+    /// The movie parts of a run that completed: joined into their movies, no longer needed.
+    void removeParts() {
+        for (MovieRequest& m : m_movieRequests) {
+            for (const std::string& part : m.parts) m_out.removeCommitted(part);
+            m.parts.clear();
+        }
+    }
+
+    /// For a checkpoint: closes each movie's frames since the last part as a part of its own
+    /// (".NAME.partNNNNNN.mp4"), which the render thread puts in place while the run goes on;
+    /// returns the parts the checkpoint needs (all of them, so far).
+    std::vector<std::string> cut(std::uint64_t sequence) {
+        std::map<int, std::vector<std::pair<int, std::filesystem::path>>> perWriter;
+        std::vector<std::string> needed;
+        for (std::size_t i = 0; i < m_movieRequests.size(); ++i) {
+            MovieRequest& m = m_movieRequests[i];
+            if (m_movieFrames[i] > m.framesInParts) {
+                char number[32];
+                std::snprintf(number, sizeof number, "%06llu", static_cast<unsigned long long>(sequence));
+                const std::string part = "." + m.spec->name + ".part" + number + ".mp4";
+                m_out.expect(part);
+                perWriter[m.msaa].emplace_back(m.target, m_out.dir() / part);
+                m.parts.push_back(part);
+                m.framesInParts = m_movieFrames[i];
+            }
+            needed.insert(needed.end(), m.parts.begin(), m.parts.end());
+        }
+        for (auto& [msaa, parts] : perWriter) m_writers.at(msaa)->cut(std::move(parts));
+        return needed;
+    }
+
+    void writeState(sim::StateWriter& out) const {
+        out.putTag("PICT");
+        out.put<std::uint64_t>(m_movieRequests.size());
+        for (std::size_t i = 0; i < m_movieRequests.size(); ++i) {
+            const MovieRequest& m = m_movieRequests[i];
+            out.put(m.view);
+            out.put<std::int64_t>(m_movieFrames[i]);
+            out.put<std::uint64_t>(m.parts.size());
+            for (const std::string& part : m.parts) out.putString(part);
+        }
+        out.put<std::uint64_t>(m_strips.size());
+        for (const auto& r : m_strips) {
+            out.put(r->view);
+            out.put<std::int32_t>(r->strip.panelsAdded());
+            writeFrame(out, r->strip.frame());
+        }
+        out.put<std::uint64_t>(m_trajectories.size());
+        for (const auto& [k, points] : m_trajectories) {
+            out.put<std::int32_t>(k);
+            out.putVector(points);
+        }
+        out.putVector(m_trajectoryTimes);
+        out.put<std::uint64_t>(m_collisionWindows.size());
+        for (const auto& [window, w] : m_collisionWindows) {
+            out.put(window);
+            w->writeState(out);
+        }
+        out.put<std::uint64_t>(m_velocityWindows.size());
+        for (const auto& [interval, w] : m_velocityWindows) {
+            out.put(interval);
+            w->writeState(out);
+        }
+    }
+
+    /// Restores into Pictures made for the same scene; the movies' parts are taken as this run's
+    /// outputs, and a movie's PNG frames so far are carried into its new frames folder.
+    void readState(sim::StateReader& in, std::vector<std::string>& warnings) {
+        in.expectTag("PICT");
+        in.getLength("movies", 8, m_movieRequests.size());
+        for (std::size_t i = 0; i < m_movieRequests.size(); ++i) {
+            MovieRequest& m = m_movieRequests[i];
+            m.view = in.get<render::Rect>("movie view");
+            m_movieFrames[i] = in.get<std::int64_t>("movie frames");
+            m.framesInParts = m_movieFrames[i];
+            m.parts.resize(in.getLength("movie parts", 8));
+            for (std::string& part : m.parts) {
+                part = in.getString("movie part");
+                if (!m_out.adopt(part))
+                    throw std::runtime_error("cannot resume " + (m_out.dir() / part).string() +
+                                             ": this part of movie " + m.spec->name + " is missing");
+            }
+            if (!m.framesDir.empty()) {
+                m_writers.at(m.msaa)->setFirstFrameNumber(m.target, m_movieFrames[i]);
+                carryFrames(m, m_movieFrames[i], warnings);
+            }
+        }
+        in.getLength("snapshot strips", 8, m_strips.size());
+        for (auto& r : m_strips) {
+            r->view = in.get<render::Rect>("strip view");
+            const int added = in.get<std::int32_t>("strip panels");
+            r->strip.restore(readFrame(in), added, r->view);
+            if (r->strip.complete()) m_writers.at(r->msaa)->submit(r->target, r->strip.frame());
+        }
+        in.getLength("trajectories", 8, m_trajectories.size());
+        for (auto& [k, points] : m_trajectories) {
+            if (in.get<std::int32_t>("trajectory particle") != k) throw sim::corruptCheckpoint("trajectory particle");
+            points = in.getVector<render::Point>("trajectory");
+        }
+        m_trajectoryTimes = in.getVector<double>("trajectory times");
+        in.getLength("collision windows", 8, m_collisionWindows.size());
+        for (auto& [window, w] : m_collisionWindows) {
+            if (in.get<double>("window") != window) throw sim::corruptCheckpoint("collision window");
+            w->readState(in);
+        }
+        in.getLength("velocity windows", 8, m_velocityWindows.size());
+        for (auto& [interval, w] : m_velocityWindows) {
+            if (in.get<double>("interval") != interval) throw sim::corruptCheckpoint("velocity window");
+            w->readState(in);
+        }
+    }
     const std::vector<std::string>& outputs() const { return m_outputs; }
-    long framesRendered() const { return m_rendered; }
+    /// Movie frames and strips of the whole run (a resumed one's included): what an
+    /// uninterrupted run renders.
+    long framesRendered() const {
+        long frames = static_cast<long>(m_strips.size());
+        for (long n : m_movieFrames) frames += n;
+        return frames;
+    }
     /// Per movie: the pixel row of the top of its view (the time stamp lies above it), for
     /// comparisons that leave the text out (grainreel tradeoff across resolutions).
     nlohmann::ordered_json movieLayouts() const {
@@ -194,7 +350,29 @@ private:
         int msaa;
         int target;
         render::Rect view;
+        std::filesystem::path path;       ///< where the writer puts the movie (a temporary)
+        std::filesystem::path framesDir;  ///< its PNG frames' temporary folder, or empty
+        std::vector<std::string> parts;   ///< closed at checkpoints, in order (output names)
+        long framesInParts = 0;
     };
+
+    /// The frames an interrupted run put in DIR/NAME_frames before the checkpoint, into the
+    /// new frames folder; those a killed run never put in place are named in a warning.
+    void carryFrames(const MovieRequest& m, long count, std::vector<std::string>& warnings) {
+        const std::filesystem::path earlier = m_out.dir() / (m.spec->name + "_frames");
+        long missing = 0;
+        for (long k = 0; k < count; ++k) {
+            char name[32];
+            std::snprintf(name, sizeof name, "%06ld.png", k);
+            std::error_code ec;
+            std::filesystem::copy_file(earlier / name, m.framesDir / name, ec);
+            if (ec) ++missing;
+        }
+        if (missing > 0)
+            warnings.push_back(earlier.string() + ": " + std::to_string(missing) + " of the " + std::to_string(count) +
+                               " PNG frames before the checkpoint are missing (the run before was killed before it "
+                               "wrote them); the movie has every frame");
+    }
     struct StripRequest {
         StripRequest(const scene::SnapshotsSpec& s, int m, int t, render::Rect v)
             : spec(s), msaa(m), target(t), view(v), strip(s, v) {}
@@ -272,8 +450,69 @@ private:
     std::map<int, std::vector<render::Point>> m_trajectories;
     std::vector<double> m_trajectoryTimes;
     std::vector<std::vector<render::Point>> m_trajectoryScratch;
-    long m_rendered = 0;
 };
+
+} // namespace
+
+namespace {
+
+/// What the run after t = 0 starts from besides the engine, as the summary reports it.
+struct Preparation {
+    sim::RelaxOutcome relax;
+    sim::Counters relaxCounters;
+    double meanSpeedAfterRelax = 0.0;
+    sim::Energies initial;
+    double relaxSeconds = 0.0;
+    double wallSecondsBefore = 0.0;  ///< spent by the runs this one resumes
+    std::uint64_t checkpoints = 0;   ///< written so far, resumed runs included
+
+    void write(sim::StateWriter& out) const {
+        out.putTag("RUN ");
+        out.put(relax.steady);
+        out.put(relax.duration);
+        out.put(relax.lastChange);
+        out.put(relaxCounters);
+        out.put(meanSpeedAfterRelax);
+        out.put(initial);
+        out.put(relaxSeconds);
+        out.put(wallSecondsBefore);
+        out.put(checkpoints);
+    }
+    void read(sim::StateReader& in) {
+        in.expectTag("RUN ");
+        relax.steady = in.get<bool>("relaxation");
+        relax.duration = in.get<double>("relaxation");
+        relax.lastChange = in.get<double>("relaxation");
+        relaxCounters = in.get<sim::Counters>("relaxation counts");
+        meanSpeedAfterRelax = in.get<double>("mean speed");
+        initial = in.get<sim::Energies>("initial energies");
+        relaxSeconds = in.get<double>("relaxation seconds");
+        wallSecondsBefore = in.get<double>("wall seconds");
+        checkpoints = in.get<std::uint64_t>("checkpoint count");
+    }
+};
+
+/// The checkpoint that `grainreel run --resume` continues from. Throws std::runtime_error
+/// saying why there is none.
+LoadedCheckpoint checkpointToResume(const std::filesystem::path& dir, std::uint64_t hash, const std::string& sceneName) {
+    std::vector<std::string> warnings;
+    std::optional<LoadedCheckpoint> found = newestCheckpoint(dir, hash, sceneName, warnings);
+    for (const std::string& w : warnings) std::fprintf(stderr, "grainreel: warning: %s\n", w.c_str());
+    std::string status;
+    try {
+        std::ifstream in(dir / "summary.json");
+        if (in) status = nlohmann::json::parse(in).value("status", "");
+    } catch (const std::exception&) {
+    }
+    if (status == "completed")
+        throw std::runtime_error(dir.string() + ": the run there is complete (summary.json); nothing to resume");
+    if (!found)
+        throw std::runtime_error(dir.string() + ": no valid checkpoint to resume from" +
+                                 (warnings.empty() ? "" : " (see the warnings above)") +
+                                 "; checkpoints are written every run.checkpoint_interval, every --checkpoint-every "
+                                 "minutes and when a run after t = 0 is interrupted");
+    return std::move(*found);
+}
 
 } // namespace
 
@@ -282,15 +521,39 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     const auto began = Clock::now();
     RunReport report;
     report.outputDir = options.outputDir.empty() ? std::filesystem::path("out") / spec.name : options.outputDir;
+    const std::uint64_t hash = sceneHash(options.resolvedScene, spec.start ? spec.start->file : "");
 
-    InitialState init = initialState(spec);
-    const double dmax = largestDiameter(init.particles);
-    const sim::EngineConfig config = engineConfig(spec, dmax);
+    // A resumed run takes its folder first: the checkpoint lies there.
+    std::unique_ptr<OutputFiles> outputs;
+    std::optional<LoadedCheckpoint> checkpoint;
+    if (options.resume) {
+        outputs = std::make_unique<OutputFiles>(report.outputDir);
+        checkpoint = checkpointToResume(report.outputDir, hash, spec.name);
+    }
+    std::istringstream savedState(checkpoint ? checkpoint->state : std::string());
+    sim::StateReader saved(savedState);
+    const bool resuming = checkpoint.has_value();
 
-    // Relaxation: elastic and smooth, every wall of the scene in place.
+    // The engine: relaxed here (elastic and smooth, every wall of the scene in place), or as the
+    // checkpoint left it.
+    Preparation prep;
+    std::optional<sim::Engine> engineHolder;
+    InitialState init;
     const bool fixedRelax = spec.relax.mode == scene::RelaxMode::Fixed;
-    sim::Engine engine(config, init.particles, fixedRelax ? -spec.relax.duration : 0.0);
-    OutputFiles out(report.outputDir);
+    if (resuming) {
+        prep.read(saved);
+        engineHolder.emplace(sim::Engine::readState(saved));
+    } else {
+        init = initialState(spec);
+        engineHolder.emplace(engineConfig(spec, largestDiameter(init.particles)), init.particles,
+                             fixedRelax ? -spec.relax.duration : 0.0);
+    }
+    sim::Engine& engine = *engineHolder;
+    double dmax = 0.0;
+    for (int k = 0; k < engine.size(); ++k) dmax = std::max(dmax, engine.diameter(k));
+    const sim::EngineConfig config = engineConfig(spec, dmax);
+    if (!outputs) outputs = std::make_unique<OutputFiles>(report.outputDir);
+    OutputFiles& out = *outputs;
     if (options.interrupts) {
         options.interrupts->addOutputFolder(report.outputDir);
         options.interrupts->setStopAction([&engine] { engine.requestStop(); });
@@ -298,77 +561,91 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     // Whatever way this returns, the watcher no longer points at this engine.
     struct StopActionReset {
         Interrupts* interrupts;
-        ~StopActionReset() { if (interrupts) interrupts->setStopAction({}); }
+        ~StopActionReset() {
+            if (interrupts) {
+                interrupts->setStopAction({});
+                interrupts->setAlarm({});
+            }
+        }
     } stopActionReset{options.interrupts};
     const auto interruptedBy = [&options] { return options.interrupts ? options.interrupts->signal() : 0; };
     out.open("scene.resolved.toml") << options.resolvedScene;
 
-    engine.setElasticSmooth(true);
     RunEnd end = RunEnd::Completed;
-    sim::RelaxOutcome relax;
-    if (fixedRelax) {
-        Progress progress(options.progress, "relax", engine.now(), 0.0);
-        end = runWithProgress(engine, 0.0, progress, interruptedBy);
-        relax.steady = true;
-        relax.duration = spec.relax.duration;
-    } else {
-        sim::SteadyCriterion criterion;
-        criterion.checkInterval = spec.relax.checkInterval;
-        criterion.tolerance = spec.relax.tolerance;
-        criterion.stableChecks = spec.relax.stableChecks;
-        criterion.maxDuration = spec.relax.maxDuration;
-        criterion.binHeight = spec.relax.binHeight > 0.0 ? spec.relax.binHeight : 5.0 * dmax;
-        criterion.stopRequested = [&interruptedBy] { return interruptedBy() != 0; };
-        relax = sim::relaxUntilSteady(engine, criterion);
-        if (interruptedBy() != 0) {
-            end = RunEnd::Interrupted;
-        } else if (!relax.steady) {
-            char buf[256];
-            std::snprintf(buf, sizeof buf,
-                          "%s: relax.mode = \"steady\": the profiles still changed by %.3g (> relax.tolerance = %.3g) "
-                          "after relax.max_duration = %g s",
-                          spec.sourcePath.c_str(), relax.lastChange, spec.relax.tolerance, spec.relax.maxDuration);
-            throw std::runtime_error(buf);
+    if (!resuming) {
+        engine.setElasticSmooth(true);
+        if (fixedRelax) {
+            Progress progress(options.progress, "relax", engine.now(), 0.0);
+            end = runWithProgress(engine, 0.0, progress, interruptedBy, nullptr);
+            prep.relax.steady = true;
+            prep.relax.duration = spec.relax.duration;
         } else {
-            engine.resetClock(0.0);
+            sim::SteadyCriterion criterion;
+            criterion.checkInterval = spec.relax.checkInterval;
+            criterion.tolerance = spec.relax.tolerance;
+            criterion.stableChecks = spec.relax.stableChecks;
+            criterion.maxDuration = spec.relax.maxDuration;
+            criterion.binHeight = spec.relax.binHeight > 0.0 ? spec.relax.binHeight : 5.0 * dmax;
+            criterion.stopRequested = [&interruptedBy] { return interruptedBy() != 0; };
+            prep.relax = sim::relaxUntilSteady(engine, criterion);
+            if (interruptedBy() != 0) {
+                end = RunEnd::Interrupted;
+            } else if (!prep.relax.steady) {
+                char buf[256];
+                std::snprintf(buf, sizeof buf,
+                              "%s: relax.mode = \"steady\": the profiles still changed by %.3g (> relax.tolerance = %.3g) "
+                              "after relax.max_duration = %g s",
+                              spec.sourcePath.c_str(), prep.relax.lastChange, spec.relax.tolerance, spec.relax.maxDuration);
+                throw std::runtime_error(buf);
+            } else {
+                engine.resetClock(0.0);
+            }
+        }
+        prep.relaxSeconds = std::chrono::duration<double>(Clock::now() - began).count();
+        prep.relaxCounters = engine.counters();
+        // t = 0: rescale to the requested mean speed, switch dissipation and friction on.
+        if (end == RunEnd::Completed) {
+            if (!init.velocitiesGiven) {
+                const double current = sim::meanSpeed(engine);
+                if (current > 0.0) engine.scaleVelocities(spec.relax.meanSpeed / current);
+            }
+            prep.meanSpeedAfterRelax = sim::meanSpeed(engine);
+            engine.setElasticSmooth(false);
+            prep.initial = engine.energies();
         }
     }
     const bool relaxed = end == RunEnd::Completed;
-    const double relaxSeconds = std::chrono::duration<double>(Clock::now() - began).count();
-    const sim::Counters relaxCounters = engine.counters();
 
-    // t = 0: rescale to the requested mean speed, switch dissipation and friction on.
-    double meanSpeedAfterRelax = 0.0;
-    sim::Energies initial;
-    if (relaxed) {
-        if (!init.velocitiesGiven) {
-            const double current = sim::meanSpeed(engine);
-            if (current > 0.0) engine.scaleVelocities(spec.relax.meanSpeed / current);
-        }
-        meanSpeedAfterRelax = sim::meanSpeed(engine);
-        engine.setElasticSmooth(false);
-        initial = engine.energies();
-    }
-
-    // Outputs the scene asks for, and only those.
-    Timetable timetable(engine, false);
+    // Outputs the scene asks for, and only those; on resuming, each takes its state from the
+    // checkpoint, in the order they wrote it.
+    Timetable timetable(engine, resuming);
     std::unique_ptr<observe::TimeSeriesRecorder> series;
     std::vector<std::string> dumps;
     std::unique_ptr<Pictures> pictures;
     std::unique_ptr<Figures> figures;
+    std::vector<std::string> warnings;
+    std::uint64_t checkpointBytes = 0;
+    double checkpointSeconds = 0.0;
     if (relaxed) {
         if (spec.run.removeBottomAt && config.boundaries.walls[static_cast<int>(sim::Side::Bottom)].present) {
-            if (*spec.run.removeBottomAt <= 0.0) engine.setWallPresent(sim::Side::Bottom, false);
-            else
+            if (*spec.run.removeBottomAt > 0.0)
                 timetable.add("remove_bottom", {0, *spec.run.removeBottomAt},
                               [](const Timetable::Occurrence&) { return std::nullopt; },
                               [&engine](const Timetable::Occurrence&) { engine.setWallPresent(sim::Side::Bottom, false); });
+            else if (!resuming)
+                engine.setWallPresent(sim::Side::Bottom, false);
         }
+        if (resuming) saved.expectTag("SERI");
+        if (resuming && saved.get<bool>("time series") != (spec.run.sampleInterval > 0.0))
+            throw sim::corruptCheckpoint("time series");
         if (spec.run.sampleInterval > 0.0) {
             const double area = spec.container.height > 0.0 ? spec.container.width * spec.container.height : 0.0;
-            series = std::make_unique<observe::TimeSeriesRecorder>(engine, out.open("timeseries.csv"), area);
+            std::ofstream& csv = out.open("timeseries.csv");
+            if (resuming) csv << saved.getString("time series rows");
+            series = std::make_unique<observe::TimeSeriesRecorder>(engine, csv, area, !resuming);
             engine.addObserver(series.get());
-            series->sample();  // t = 0 (its pressure column is 0: no interval yet)
+            if (resuming) series->readState(saved);
+            else series->sample();  // t = 0 (its pressure column is 0: no interval yet)
             if (spec.run.sampleInterval <= spec.run.duration * (1.0 + 1e-12))
                 timetable.add("samples", {1, std::min(spec.run.sampleInterval, spec.run.duration)},
                               Timetable::everyInterval(spec.run.sampleInterval, spec.run.duration),
@@ -392,21 +669,110 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
             dumps.push_back(name);
         };
         auto firstLater = dumpTimes.begin();
-        while (firstLater != dumpTimes.end() && *firstLater <= 0.0) writeDump(*firstLater++);
+        while (firstLater != dumpTimes.end() && *firstLater <= 0.0) {
+            if (!resuming) writeDump(*firstLater);
+            ++firstLater;
+        }
         dumpTimes.erase(dumpTimes.begin(), firstLater);
         if (!dumpTimes.empty())
             timetable.add("dumps", {0, dumpTimes.front()}, Timetable::listed(dumpTimes),
                           [writeDump](const Timetable::Occurrence& at) { writeDump(at.time); });
+        if (resuming) {
+            saved.expectTag("DUMP");
+            dumps.resize(saved.getLength("dumps", 8));
+            for (std::string& name : dumps) {
+                name = saved.getString("dump");
+                if (!out.adopt(name))
+                    warnings.push_back((out.dir() / name).string() + ": this state dump, taken before the checkpoint, "
+                                       "is missing");
+            }
+        }
 
         pictures = std::make_unique<Pictures>(spec, engine, timetable, out, options);
         figures = std::make_unique<Figures>(spec, engine, timetable, out);
+        if (resuming) {
+            pictures->readState(saved, warnings);
+            figures->readState(saved);
+            timetable.readState(saved);
+            // The checkpoints this run goes on from stay until newer ones replace them.
+            for (const auto& [sequence, name] : checkpointFiles(out.dir()))
+                if (sequence <= checkpoint->header.sequence) out.adopt(name);
+        }
 
-        Progress progress(options.progress, spec.name, 0.0, spec.run.duration);
-        end = runWithProgress(engine, spec.run.duration, progress, interruptedBy);
+        // Checkpoints: every run.checkpoint_interval of simulated time, every --checkpoint-every
+        // of wall time and at an interrupt, in the output folder; the last two are kept.
+        const auto writeCheckpoint = [&] {
+            const auto started = Clock::now();
+            const std::uint64_t sequence = ++prep.checkpoints;
+            const std::vector<std::string> parts = pictures->cut(sequence);
+            if (std::getenv("GRAINREEL_DEBUG_CKPT"))
+                std::fprintf(stderr, "cut: %.3f s\n", std::chrono::duration<double>(Clock::now() - started).count());
+            std::ostringstream state;
+            sim::StateWriter w(state);
+            Preparation now = prep;
+            now.wallSecondsBefore += std::chrono::duration<double>(Clock::now() - began).count();
+            now.write(w);
+            engine.writeState(w);
+            w.putTag("SERI");
+            w.put(series != nullptr);
+            if (series) {
+                w.putString(out.writtenSoFar("timeseries.csv"));
+                series->writeState(w);
+            }
+            w.putTag("DUMP");
+            w.put<std::uint64_t>(dumps.size());
+            for (const std::string& name : dumps) w.putString(name);
+            auto mark = [&state, t0 = Clock::now()](const char* what) {
+                if (std::getenv("GRAINREEL_DEBUG_CKPT"))
+                    std::fprintf(stderr, "%s: %zu bytes, %.3f s\n", what, static_cast<std::size_t>(state.tellp()),
+                                 std::chrono::duration<double>(Clock::now() - t0).count());
+            };
+            mark("engine+series");
+            pictures->writeState(w);
+            mark("pictures");
+            figures->writeState(w);
+            mark("figures");
+            timetable.writeState(w);
+            CheckpointHeader header;
+            header.build = buildIdentity();
+            header.sceneName = spec.name;
+            header.sceneHash = hash;
+            header.sequence = sequence;
+            header.simTime = engine.now();
+            header.needs = parts;
+            const std::string name = checkpointName(sequence);
+            const std::string bytes = packCheckpoint(header, state.str());
+            out.open(name) << bytes;
+            out.commitFile(name);
+            for (const auto& [older, file] : checkpointFiles(out.dir()))
+                if (older + 2 <= sequence) {
+                    out.removeCommitted(file);
+                    std::error_code ec;
+                    std::filesystem::remove(out.dir() / file, ec);
+                }
+            checkpointBytes = bytes.size();
+            checkpointSeconds = std::chrono::duration<double>(Clock::now() - started).count();
+        };
+        CheckpointPlan plan;
+        plan.interval = spec.run.checkpointInterval.value_or(0.0);
+        plan.alarmDue = [&options] {
+            if (!options.interrupts || !options.interrupts->alarmDue()) return false;
+            options.interrupts->takeAlarm();
+            return true;
+        };
+        plan.write = writeCheckpoint;
+        if (options.interrupts && options.checkpointEveryMinutes > 0.0)
+            options.interrupts->setAlarm(std::chrono::duration_cast<Clock::duration>(
+                std::chrono::duration<double>(60.0 * options.checkpointEveryMinutes)));
+
+        Progress progress(options.progress, spec.name, engine.now(), spec.run.duration);
+        end = runWithProgress(engine, spec.run.duration, progress, interruptedBy, &plan);
+        if (end == RunEnd::Interrupted) writeCheckpoint();
     }
-    const double wallSeconds = std::chrono::duration<double>(Clock::now() - began).count();
+    const double wallSeconds = prep.wallSecondsBefore + std::chrono::duration<double>(Clock::now() - began).count();
 
     // Counts are of the run after t = 0; the relaxation's are reported apart.
+    const sim::Counters& relaxCounters = prep.relaxCounters;
     sim::Counters c = engine.counters();
     c.events -= relaxCounters.events;
     c.collisions -= relaxCounters.collisions;
@@ -431,20 +797,28 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     s["cell_crossings"] = c.cellCrossings;
     s["sim_time"] = engine.now();
     s["wall_seconds"] = wallSeconds;
-    s["relax_wall_seconds"] = relaxSeconds;
-    const double runSeconds = wallSeconds - relaxSeconds;
+    s["relax_wall_seconds"] = prep.relaxSeconds;
+    const double runSeconds = wallSeconds - prep.relaxSeconds;
     s["events_per_second"] = runSeconds > 0.0 ? double(c.events) / runSeconds : 0.0;
     s["relax_events"] = relaxCounters.events;
     s["relax_collisions"] = relaxCounters.collisions + relaxCounters.wallCollisions;
     s["max_overlap"] = c.maxOverlap;  // relaxation included
-    s["relax_duration"] = relax.duration;
-    s["mean_speed_after_relax"] = meanSpeedAfterRelax;
-    s["e_trans_initial"] = initial.translational;
-    s["e_rot_initial"] = initial.rotational;
-    s["e_pot_initial"] = initial.potential;
+    s["relax_duration"] = prep.relax.duration;
+    s["mean_speed_after_relax"] = prep.meanSpeedAfterRelax;
+    s["e_trans_initial"] = prep.initial.translational;
+    s["e_rot_initial"] = prep.initial.rotational;
+    s["e_pot_initial"] = prep.initial.potential;
     s["e_trans"] = final.translational;
     s["e_rot"] = final.rotational;
     s["e_pot"] = final.potential;
+    if (prep.checkpoints > 0) {
+        s["checkpoints"] = prep.checkpoints;
+        if (checkpointBytes > 0) {
+            s["checkpoint_bytes"] = checkpointBytes;      // the last one this process wrote
+            s["checkpoint_seconds"] = checkpointSeconds;
+        }
+    }
+    if (resuming) s["resumed_from"] = checkpoint->file.filename().string();
     s["outputs"] = nlohmann::ordered_json::array();
     s["outputs"].push_back("scene.resolved.toml");
     if (series) s["outputs"].push_back("timeseries.csv");
@@ -463,6 +837,7 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     }
     if (pictures) {
         pictures->finish(unreached);
+        if (end == RunEnd::Completed) pictures->removeParts();
         for (const std::string& name : pictures->outputs()) s["outputs"].push_back(name);
         s["frames_rendered"] = pictures->framesRendered();
         s["movies"] = pictures->movieLayouts();
@@ -474,6 +849,7 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     }
     out.open("summary.json") << s.dump(2) << '\n';
     out.commit();
+    for (const std::string& warning : warnings) std::fprintf(stderr, "grainreel: warning: %s\n", warning.c_str());
     for (const std::string& warning : out.warnings()) std::fprintf(stderr, "grainreel: %s\n", warning.c_str());
     return report;
 }

@@ -21,6 +21,11 @@ struct RunOptions {
     /// SIGINT/SIGTERM: the first stops the run at its current event and the outputs so far are
     /// written (RunReport::interruptedBy). Null: signals are not caught.
     Interrupts* interrupts = nullptr;
+    /// --resume: continue from the newest valid checkpoint in outputDir (docs/checkpoints.md).
+    bool resume = false;
+    /// --checkpoint-every: a checkpoint every this many minutes of wall time; 0 = none (needs
+    /// interrupts, whose thread keeps the time).
+    double checkpointEveryMinutes = 0.0;
 };
 
 struct RunReport {

@@ -35,7 +35,7 @@ int main(int argc, char** argv) {
                "  grainreel check SCENE --set material.particle.restitution=0.8\n"
                "  grainreel bench --sizes 1000,10000\n"
                "'grainreel run --help' lists the outputs; docs/scene.md every scene key.");
-    cli.set_version_flag("--version", "grainreel 0.1.0");
+    cli.set_version_flag("--version", "grainreel " GRAINREEL_VERSION);
 
     std::string scenePath, outputDir;
     std::vector<std::string> sets;
@@ -55,6 +55,15 @@ int main(int argc, char** argv) {
     run->add_option("--set", sets, "Override a scene key, e.g. --set material.particle.restitution=0.8 (repeatable)")
         ->allow_extra_args(false);
     run->add_flag("-q,--quiet", quiet, "Print nothing but errors");
+    bool resume = false;
+    run->add_flag("--resume", resume,
+                  "Continue from the newest valid checkpoint in the output folder (docs/checkpoints.md); the outputs "
+                  "are those of an uninterrupted run");
+    double checkpointEvery = 0.0;
+    run->add_option("--checkpoint-every", checkpointEvery,
+                    "Also write a checkpoint every MINUTES of wall time (besides run.checkpoint_interval and at an "
+                    "interrupt)")
+        ->check(CLI::PositiveNumber);
     bool noMovies = false;
     run->add_flag("--no-movies", noMovies, "Skip the scene's [[movie]] and [[snapshots]] requests (figures stay), e.g. for timing");
     std::string glBackend;
@@ -145,6 +154,8 @@ int main(int argc, char** argv) {
             }
             app::RunOptions options;
             options.interrupts = &interrupts;
+            options.resume = resume;
+            options.checkpointEveryMinutes = checkpointEvery;
             options.outputDir = outputDir;
             options.progress = app::defaultProgressStyle(quiet);
             options.resolvedScene = scene::resolvedSceneToml(spec);

@@ -10,6 +10,9 @@ CollisionWindow::CollisionWindow(int particleCount, double window)
 }
 
 void CollisionWindow::onCollision(const sim::CollisionEvent& e) {
+    // Entries leave as time passes even when nobody asks (a movie that ended): the log holds
+    // one window's collisions, whatever the run's length.
+    countsAt(e.time);
     m_log.push_back({e.time, e.particle});
     ++m_counts[e.particle];
     if (e.partner >= 0) {
@@ -40,6 +43,7 @@ void VelocityChangeWindow::add(double time, int particle, const sim::Vec2& chang
 }
 
 void VelocityChangeWindow::onCollision(const sim::CollisionEvent& e) {
+    changesAt(e.time);  // one interval's changes are kept, whatever the run's length
     add(e.time, e.particle, e.impulse / m_masses[e.particle]);
     if (e.partner >= 0) add(e.time, e.partner, -e.impulse / m_masses[e.partner]);
 }

@@ -1307,6 +1307,8 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
         diag.report(dumpTimes.where, "run.dump_times", "time " + formatReal(*twin) + " is listed twice",
                     "distinct times");
     }
+    const auto checkpointInterval = run.real("checkpoint_interval", 0.0, positive("s"));
+    if (checkpointInterval.given && checkpointInterval.ok) spec.run.checkpointInterval = checkpointInterval.value;
     auto dumpInterval = run.real("dump_interval", 0.0, positive("s"));
     if (dumpInterval.given && dumpInterval.ok) spec.run.dumpInterval = dumpInterval.value;
     const double listedDumps = static_cast<double>(spec.run.dumpTimes.size());
@@ -1712,6 +1714,7 @@ std::string resolvedSceneToml(const SceneSpec& spec) {
     writeKey(out, "sample_interval", tomlReal(spec.run.sampleInterval));
     writeKey(out, "dump_times", realList(spec.run.dumpTimes));
     if (spec.run.dumpInterval) writeKey(out, "dump_interval", tomlReal(*spec.run.dumpInterval));
+    if (spec.run.checkpointInterval) writeKey(out, "checkpoint_interval", tomlReal(*spec.run.checkpointInterval));
     writeKey(out, "stall_rate", tomlReal(spec.run.stallRate));
 
     out << "\n[engine]\n";

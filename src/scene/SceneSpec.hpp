@@ -102,6 +102,8 @@ struct RunSpec {
     std::vector<double> dumpTimes;        ///< per-particle state dumps (sorted, within [0, duration])
     /// s; also dump at k * dumpInterval for k = 1, 2, ... up to duration; empty = none
     std::optional<double> dumpInterval;
+    /// s of simulated time between checkpoints (docs/checkpoints.md); empty = none
+    std::optional<double> checkpointInterval;
     double stallRate = 1.0e6;             ///< stall when events per particle per characteristic time exceed this
 
     friend bool operator==(const RunSpec&, const RunSpec&) = default;

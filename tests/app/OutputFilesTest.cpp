@@ -368,6 +368,9 @@ TEST_F(OutputFolder, WriteFileAtomicallyReplacesTheWholeFile) {
 TEST(OutputFilesNames, TemporariesAreDotNameDotTmpDashDigits) {
     EXPECT_TRUE(OutputFiles::isTemporaryName(".timeseries.csv.tmp-1234"));
     EXPECT_TRUE(OutputFiles::isTemporaryName(".crack_frames.old.tmp-7"));
+    EXPECT_TRUE(OutputFiles::isTemporaryName("..movie.mp4.tmp-1234.tmp-1234-3"));  // the video encoder's
+    EXPECT_FALSE(OutputFiles::isTemporaryName(".notes.tmp-12-"));
+    EXPECT_FALSE(OutputFiles::isTemporaryName(".notes.tmp-12-x"));
     EXPECT_FALSE(OutputFiles::isTemporaryName("timeseries.csv.tmp-1234"));  // not hidden
     EXPECT_FALSE(OutputFiles::isTemporaryName(".tmp-1234"));                // no name
     EXPECT_FALSE(OutputFiles::isTemporaryName(".notes.tmp-"));

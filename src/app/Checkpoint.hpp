@@ -1,0 +1,56 @@
+#pragma once
+/// Checkpoint files (docs/checkpoints.md): `checkpoint-NNNNNN.ckpt` in a run's output folder.
+/// A header names the format, the scene (its name and the hash of its resolved text and start
+/// file) and the build; then comes the run's state, and a checksum over both, so that a
+/// truncated or damaged file is recognised and the one before it used.
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace grainreel::app {
+
+/// The layout of the state a checkpoint holds; a checkpoint of another is refused.
+inline constexpr std::uint32_t kCheckpointFormat = 1;
+
+struct CheckpointHeader {
+    std::uint32_t format = kCheckpointFormat;
+    std::string build;             ///< buildIdentity() of the program that wrote it
+    std::string sceneName;
+    std::uint64_t sceneHash = 0;   ///< sceneHash() of the run
+    std::uint64_t sequence = 0;    ///< 1, 2, ... within the run, resumed runs included
+    double simTime = 0.0;          ///< s
+    /// Files of the folder it needs (movie parts): one missing makes it unusable (a run killed
+    /// before its render thread put them in place).
+    std::vector<std::string> needs;
+};
+
+/// FNV-1a 64 of the resolved scene's text and of the start file's bytes (a start file changed
+/// under the same path is another scene). Throws std::runtime_error if the start file cannot
+/// be read.
+std::uint64_t sceneHash(const std::string& resolvedScene, const std::string& startFile);
+/// The grainreel version and the engine's state layout.
+std::string buildIdentity();
+std::string checkpointName(std::uint64_t sequence);
+
+/// The file's bytes: header, state, checksum.
+std::string packCheckpoint(const CheckpointHeader& header, const std::string& state);
+
+struct LoadedCheckpoint {
+    CheckpointHeader header;
+    std::string state;
+    std::filesystem::path file;
+};
+
+/// The newest checkpoint in dir that reads back whole and belongs to this scene and build.
+/// Truncated or damaged ones are skipped with one warning line each. A whole checkpoint of
+/// another scene or build throws std::runtime_error naming both. None at all: nullopt.
+std::optional<LoadedCheckpoint> newestCheckpoint(const std::filesystem::path& dir, std::uint64_t sceneHash,
+                                                 const std::string& sceneName, std::vector<std::string>& warnings);
+
+/// The checkpoints in dir, oldest first, by their sequence numbers.
+std::vector<std::pair<std::uint64_t, std::string>> checkpointFiles(const std::filesystem::path& dir);
+
+} // namespace grainreel::app
