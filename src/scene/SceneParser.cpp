@@ -104,6 +104,16 @@ std::string describeValue(const toml::node& node) {
     return text;
 }
 
+/// Text the user gave (a --set key path or value) as a message quotes it: the first 80 bytes and
+/// "...", cut before a UTF-8 continuation byte, so that a huge argument gives a short message.
+std::string shortText(std::string_view text) {
+    constexpr std::size_t kShown = 80;
+    if (text.size() <= kShown) return std::string(text);
+    std::size_t cut = kShown;
+    while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;
+    return std::string(text.substr(0, cut)) + "...";
+}
+
 std::string joinLines(const std::vector<std::string>& lines) {
     std::string text;
     for (const auto& line : lines) {
@@ -150,6 +160,248 @@ std::string_view trim(std::string_view text) {
     if (first == std::string_view::npos) return {};
     std::size_t last = text.find_last_not_of(space);
     return text.substr(first, last - first + 1);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Limits checked before toml++ sees the text
+
+// toml++ 3.3.0 builds the tables of a [header] or dotted key by recursion and frees them the same
+// way, so a header of 60,000 segments exhausts the stack; its own limit (TOML_MAX_NESTED_VALUES,
+// 256) covers nested arrays and inline tables only. The scenes of docs/scene.md nest at most 3 key
+// segments and 2 levels of values, so these limits leave a factor of 20 and still keep toml++'s
+// recursion a few hundred frames deep.
+constexpr std::size_t kMaxKeySegments = 64;
+constexpr std::size_t kMaxNesting = 64;
+// The largest scene so far is a few kB; 10^5 per-particle diameters take about 1 MB. A file past
+// this belongs in a [start] file, and the limit keeps toml++'s node tree (about 100 B per value)
+// within a few hundred MB.
+constexpr std::size_t kMaxSceneBytes = std::size_t{8} << 20;
+// Command-line key paths: 64 segments of up to 16 characters are far beyond any schema key.
+constexpr std::size_t kMaxKeyPathLength = 1024;
+
+/// A problem of the text itself, found before TOML parsing: 1-based line and column (in code
+/// points) and the message, "problem (allowed: ...)".
+struct TextProblem {
+    std::uint32_t line = 1;
+    std::uint32_t column = 1;
+    std::string text;
+};
+
+/// The length of the UTF-8 sequence at text[at], or 0 when it is not valid UTF-8 (overlong
+/// forms, surrogates and code points past U+10FFFF included; RFC 3629, section 4).
+std::size_t utf8Length(std::string_view text, std::size_t at) {
+    auto byte = [&](std::size_t i) { return static_cast<unsigned char>(text[i]); };
+    const unsigned char lead = byte(at);
+    if (lead < 0x80) return 1;
+    std::size_t length = 0;
+    unsigned char lo = 0x80, hi = 0xBF; // the allowed range of the second byte
+    if (lead >= 0xC2 && lead <= 0xDF) length = 2;
+    else if (lead == 0xE0) length = 3, lo = 0xA0;
+    else if (lead == 0xED) length = 3, hi = 0x9F;
+    else if (lead >= 0xE1 && lead <= 0xEF) length = 3;
+    else if (lead == 0xF0) length = 4, lo = 0x90;
+    else if (lead == 0xF4) length = 4, hi = 0x8F;
+    else if (lead >= 0xF1 && lead <= 0xF3) length = 4;
+    else return 0;
+    if (at + length > text.size()) return 0;
+    if (byte(at + 1) < lo || byte(at + 1) > hi) return 0;
+    for (std::size_t i = 2; i < length; ++i)
+        if (byte(at + i) < 0x80 || byte(at + i) > 0xBF) return 0;
+    return length;
+}
+
+/// The first NUL byte or invalid UTF-8 sequence: binary files end here, not in toml++.
+std::optional<TextProblem> checkEncoding(std::string_view text) {
+    std::uint32_t line = 1, column = 1;
+    for (std::size_t at = 0; at < text.size();) {
+        if (text[at] == '\0')
+            return TextProblem{line, column, "not a text file: NUL byte (allowed: UTF-8 text)"};
+        const std::size_t length = utf8Length(text, at);
+        if (length == 0) {
+            char byte[8];
+            std::snprintf(byte, sizeof(byte), "0x%02X", static_cast<unsigned char>(text[at]));
+            return TextProblem{line, column, std::string("not UTF-8 text: invalid byte ") + byte +
+                                                 " (allowed: UTF-8 text)"};
+        }
+        if (text[at] == '\n') ++line, column = 1;
+        else ++column;
+        at += length;
+    }
+    return std::nullopt;
+}
+
+/// TOML bare-key characters (also the characters of numbers, dates and words like inf).
+bool isBareKeyChar(char c) {
+    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+}
+
+/// Counts key segments and nesting the way toml++ recurses over them, knowing only TOML's
+/// lexical rules: strings, comments, and runs of "segment . segment". That is enough to bound
+/// every key and value: a dotted run outside strings is either a key or a number or date (at most
+/// 2 segments), and brackets outside strings balance in any valid file. In an invalid file the
+/// counts may come out high; toml++ would reject such a file anyway.
+class StructureScan {
+public:
+    explicit StructureScan(std::string_view text) : m_text(text) {}
+
+    std::optional<TextProblem> run() {
+        if (m_text.starts_with("\xEF\xBB\xBF")) m_at = 3; // a byte-order mark
+        while (m_at < m_text.size() && !m_problem) {
+            const char c = m_text[m_at];
+            if (c == ' ' || c == '\t') {
+                ++m_at; // whitespace may stand around the dots of a key: the run goes on
+            } else if (c == '#') {
+                endRun();
+                while (m_at < m_text.size() && m_text[m_at] != '\n') ++m_at;
+            } else if (c == '"' || c == '\'') {
+                segment();
+                skipString(c);
+            } else if (isBareKeyChar(c)) {
+                segment();
+                while (m_at < m_text.size() && isBareKeyChar(m_text[m_at])) ++m_at;
+            } else if (c == '.') {
+                if (m_run == Run::None) m_dots = 0;
+                ++m_dots;
+                m_run = Run::Dot;
+                if (m_dots + 1 > kMaxKeySegments)
+                    fail("key of more than " + std::to_string(kMaxKeySegments) + " segments (allowed: at most " +
+                         std::to_string(kMaxKeySegments) + " dot-separated segments per key or [table] header)");
+                ++m_at;
+            } else {
+                symbol(c);
+                ++m_at;
+            }
+        }
+        return m_problem;
+    }
+
+private:
+    enum class Run { None, Segment, Dot };
+
+    /// A bare run or a string: continues a dotted run after a dot, else starts a new one.
+    void segment() {
+        if (m_run != Run::Dot) {
+            endRun();
+            m_dots = 0;
+        }
+        m_run = Run::Segment;
+        m_afterEquals = false;
+    }
+
+    void endRun() {
+        if (m_run != Run::None) m_lastRunDots = m_dots;
+        m_run = Run::None;
+        m_dots = 0;
+    }
+
+    void symbol(char c) {
+        endRun();
+        const bool afterEquals = std::exchange(m_afterEquals, false);
+        if (c == '\n') {
+            ++m_line;
+            m_lineStart = m_at + 1;
+        } else if (c == '=') {
+            m_afterEquals = true;
+            m_keyDots = m_lastRunDots;
+        } else if (c == '[' || c == '{') {
+            // A value under a dotted key sits one table deeper per dot.
+            const std::size_t weight = 1 + (afterEquals ? m_keyDots : 0);
+            m_open.push_back(weight);
+            m_depth += weight;
+            if (m_depth > kMaxNesting)
+                fail("values nested more than " + std::to_string(kMaxNesting) + " levels deep (allowed: at most " +
+                     std::to_string(kMaxNesting) +
+                     " levels of arrays and inline tables, each segment of a dotted key counting one)");
+        } else if ((c == ']' || c == '}') && !m_open.empty()) {
+            m_depth -= m_open.back();
+            m_open.pop_back();
+        }
+    }
+
+    /// Skips a basic ("), literal ('), or multi-line string starting at m_at, counting lines.
+    /// An unterminated string ends at the end of its line (single-line) or of the text.
+    void skipString(char quote) {
+        const std::string triple(3, quote);
+        const bool escapes = quote == '"';
+        if (m_text.compare(m_at, 3, triple) == 0) {
+            m_at += 3;
+            while (m_at < m_text.size()) {
+                const char c = m_text[m_at];
+                if (escapes && c == '\\') {
+                    ++m_at;
+                    if (m_at < m_text.size() && m_text[m_at] == '\n') newLine();
+                    ++m_at;
+                } else if (c == '\n') {
+                    newLine();
+                    ++m_at;
+                } else if (m_text.compare(m_at, 3, triple) == 0) {
+                    m_at += 3;
+                    // Up to two quotes may stand right before the closing three: """a""""".
+                    for (int extra = 0; extra < 2 && m_at < m_text.size() && m_text[m_at] == quote; ++extra) ++m_at;
+                    return;
+                } else {
+                    ++m_at;
+                }
+            }
+            return;
+        }
+        ++m_at;
+        while (m_at < m_text.size() && m_text[m_at] != '\n') {
+            const char c = m_text[m_at++];
+            if (c == quote) return;
+            if (escapes && c == '\\' && m_at < m_text.size() && m_text[m_at] != '\n') ++m_at;
+        }
+    }
+
+    void newLine() {
+        ++m_line;
+        m_lineStart = m_at + 1;
+    }
+
+    void fail(std::string text) {
+        // Columns count code points, as toml++'s do.
+        std::string_view before = m_text.substr(m_lineStart, m_at - m_lineStart);
+        auto column = static_cast<std::uint32_t>(
+            1 + std::count_if(before.begin(), before.end(), [](char c) { return (c & 0xC0) != 0x80; }));
+        m_problem = TextProblem{m_line, column, std::move(text)};
+    }
+
+    std::string_view m_text;
+    std::size_t m_at = 0;
+    std::uint32_t m_line = 1;
+    std::size_t m_lineStart = 0;
+    Run m_run = Run::None;
+    std::size_t m_dots = 0;          ///< dots of the current run
+    std::size_t m_lastRunDots = 0;   ///< dots of the run that ended last
+    std::size_t m_keyDots = 0;       ///< dots of the key before the last '='
+    bool m_afterEquals = false;      ///< nothing but whitespace since that '='
+    std::vector<std::size_t> m_open; ///< the weight of each open bracket
+    std::size_t m_depth = 0;         ///< the sum of m_open
+    std::optional<TextProblem> m_problem;
+};
+
+/// Everything toml++ must not see: a text too large, not UTF-8, with a NUL byte, a key of too
+/// many segments or values nested too deep. The first such problem, or nothing.
+std::optional<TextProblem> prescanText(std::string_view text) {
+    if (text.size() > kMaxSceneBytes) {
+        return TextProblem{1, 1, "text of " + std::to_string(text.size()) + " bytes is too large (allowed: at most " +
+                                     std::to_string(kMaxSceneBytes) +
+                                     " bytes; per-particle data belongs in a [start] file)"};
+    }
+    if (auto problem = checkEncoding(text)) return problem;
+    return StructureScan(text).run();
+}
+
+/// Why a --set key path is refused, or nothing: bare keys separated by '.', within the limits.
+std::optional<std::string> keyPathProblem(std::string_view path) {
+    if (path.size() > kMaxKeyPathLength)
+        return "key path of " + std::to_string(path.size()) + " characters is too long (allowed: at most " +
+               std::to_string(kMaxKeyPathLength) + " characters)";
+    const auto dots = static_cast<std::size_t>(std::count(path.begin(), path.end(), '.'));
+    if (dots + 1 > kMaxKeySegments)
+        return "key path of " + std::to_string(dots + 1) + " segments is too deep (allowed: at most " +
+               std::to_string(kMaxKeySegments) + " segments)";
+    return std::nullopt;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -588,6 +840,10 @@ void applyOverrides(toml::table& doc, const std::vector<Override>& overrides, Di
     for (const auto& override : overrides) {
         std::string label = "--set " + override.keyPath;
         Location where{label, true, 0};
+        if (auto problem = keyPathProblem(override.keyPath)) {
+            diag.report(where, shortText(override.keyPath), *problem, "");
+            continue;
+        }
         auto segments = splitKeyPath(override.keyPath);
         if (!std::all_of(segments.begin(), segments.end(), [](const std::string& s) { return isBareKey(s); })) {
             diag.report(where, override.keyPath, "not a key path",
@@ -599,7 +855,7 @@ void applyOverrides(toml::table& doc, const std::vector<Override>& overrides, Di
         std::optional<toml::table> parsed = parseOverrideValue(override.value, syntaxProblem, label);
         if (!parsed) {
             diag.report(where, override.keyPath,
-                        "value '" + std::string(override.value) + "' is not TOML (" + syntaxProblem + ")",
+                        "value '" + shortText(override.value) + "' is not TOML (" + syntaxProblem + ")",
                         "a TOML value such as 0.9, [0.0, -9.81], \"text\", true, or a bare word "
                         "matching [A-Za-z_][A-Za-z0-9_./-]*");
             continue;
@@ -1408,9 +1664,14 @@ SceneError::SceneError(std::vector<std::string> problems)
 std::optional<toml::table> parseOverrideValue(std::string_view text, std::string& problem, std::string_view source) {
     // TOML first; a bare word stands for a string (--set relax.mode=steady).
     const std::string_view valueText = trim(text);
+    const std::string assignment = "v = " + std::string(valueText);
+    if (auto textProblem = prescanText(assignment)) {
+        problem = textProblem->text;
+        return std::nullopt;
+    }
     std::optional<toml::table> parsed;
     try {
-        parsed = toml::parse("v = " + std::string(valueText), source);
+        parsed = toml::parse(assignment, source);
     } catch (const toml::parse_error& error) {
         problem = std::string(error.description());
     }
@@ -1439,37 +1700,65 @@ Override parseOverride(std::string_view text) {
                                                          "--set material.particle.restitution=0.9)"});
     }
     Override override{std::string(trim(text.substr(0, equals))), std::string(text.substr(equals + 1))};
+    if (auto problem = keyPathProblem(override.keyPath))
+        throw SceneError({"--set " + shortText(override.keyPath) + ": " + *problem});
     auto segments = splitKeyPath(override.keyPath);
     if (!std::all_of(segments.begin(), segments.end(), [](const std::string& s) { return isBareKey(s); })) {
-        throw SceneError({"--set " + std::string(text) + ": '" + override.keyPath +
+        throw SceneError({"--set " + shortText(text) + ": '" + override.keyPath +
                           "' is not a key path (allowed: keys of letters, digits, '_' and '-', separated by '.')"});
     }
     return override;
 }
 
 SceneSpec parseSceneText(std::string_view text, const std::string& sourceName, const std::vector<Override>& overrides) {
-    toml::table doc;
-    try {
-        doc = toml::parse(text, std::string_view(sourceName));
-    } catch (const toml::parse_error& error) {
-        const auto& begin = error.source().begin;
-        throw SceneError({sourceName + ":" + std::to_string(begin.line) + ":" + std::to_string(begin.column) +
-                          ": TOML syntax error: " + std::string(error.description())});
+    // Limits first: toml++ must never see what could exhaust its stack.
+    if (auto problem = prescanText(text)) {
+        throw SceneError({sourceName + ":" + std::to_string(problem->line) + ":" + std::to_string(problem->column) +
+                          ": " + problem->text});
     }
-    Diagnostics diag(sourceName);
-    applyOverrides(doc, overrides, diag);
-    SceneSpec spec = validate(doc, sourceName, diag);
-    if (!diag.empty()) throw SceneError(diag.sortedProblems());
-    return spec;
+    try {
+        toml::table doc;
+        try {
+            doc = toml::parse(text, std::string_view(sourceName));
+        } catch (const toml::parse_error& error) {
+            // toml++ reports a few errors (e.g. at the end of the text) at line 0.
+            const auto& begin = error.source().begin;
+            throw SceneError({sourceName + ":" + std::to_string(std::max<std::uint32_t>(begin.line, 1)) + ":" +
+                              std::to_string(std::max<std::uint32_t>(begin.column, 1)) +
+                              ": TOML syntax error: " + std::string(error.description())});
+        }
+        Diagnostics diag(sourceName);
+        applyOverrides(doc, overrides, diag);
+        SceneSpec spec = validate(doc, sourceName, diag);
+        if (!diag.empty()) throw SceneError(diag.sortedProblems());
+        return spec;
+    } catch (const SceneError&) {
+        throw;
+    } catch (const std::exception& error) {
+        // Anything else (e.g. std::bad_alloc) still ends as a problem of this scene, not a crash.
+        throw SceneError({sourceName + ": cannot read the scene: " + error.what()});
+    }
 }
 
 SceneSpec parseSceneFile(const std::string& path, const std::vector<Override>& overrides) {
+    std::error_code error;
+    if (std::filesystem::is_directory(path, error)) throw SceneError({path + ": is a folder, not a scene file"});
     std::ifstream in(path, std::ios::binary);
     if (!in) throw SceneError({path + ": cannot open the scene file"});
-    std::ostringstream text;
-    text << in.rdbuf();
+    // Read at most one byte past the limit, so that a huge file or a device is never read whole.
+    std::string text;
+    char chunk[1 << 16];
+    while (text.size() <= kMaxSceneBytes) {
+        in.read(chunk, sizeof(chunk));
+        if (in.gcount() <= 0) break;
+        text.append(chunk, static_cast<std::size_t>(in.gcount()));
+    }
     if (in.bad()) throw SceneError({path + ": cannot read the scene file"});
-    return parseSceneText(text.str(), path, overrides);
+    if (text.size() > kMaxSceneBytes) {
+        throw SceneError({path + ": file is too large (allowed: at most " + std::to_string(kMaxSceneBytes) +
+                          " bytes; per-particle data belongs in a [start] file)"});
+    }
+    return parseSceneText(text, path, overrides);
 }
 
 std::string resolvedSceneToml(const SceneSpec& spec) {
