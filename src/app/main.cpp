@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <sstream>
 #include <iostream>
+#include <string>
 
 using namespace grainreel;
 
@@ -19,6 +20,11 @@ namespace {
 
 constexpr int kExitError = 1;     // bad input or a failed run
 constexpr int kExitStalled = 3;   // the run stopped at a stall; outputs up to it were written
+
+/// The parser's notes (e.g. the times a shortened run dropped), on stderr.
+void printWarnings(const scene::SceneSpec& spec) {
+    for (const std::string& warning : spec.warnings) std::fprintf(stderr, "grainreel: warning: %s\n", warning.c_str());
+}
 
 } // namespace
 
@@ -129,11 +135,13 @@ int main(int argc, char** argv) {
     try {
         if (*check) {
             const scene::SceneSpec spec = scene::parseSceneFile(scenePath, scene::parseOverrides(sets));
+            if (!quiet) printWarnings(spec);  // --quiet: nothing but errors
             if (!quiet) std::printf("%s: valid scene '%s'\n", scenePath.c_str(), spec.name.c_str());
             return 0;
         }
         if (*run) {
             scene::SceneSpec spec = scene::parseSceneFile(scenePath, scene::parseOverrides(sets));
+            if (!quiet) printWarnings(spec);  // --quiet: nothing but errors
             if (noMovies) {
                 spec.movies.clear();
                 spec.snapshots.clear();

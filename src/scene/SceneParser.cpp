@@ -889,6 +889,143 @@ void applyOverrides(toml::table& doc, const std::vector<Override>& overrides, Di
 }
 
 // ---------------------------------------------------------------------------------------------
+// Shortened runs: run.duration from --set
+
+/// "1 snapshot panel", "3 snapshot panels".
+std::string countOf(std::size_t count, std::string_view noun) {
+    return std::to_string(count) + " " + std::string(noun) + (count == 1 ? "" : "s");
+}
+
+/// "a", "a and b", "a, b and c".
+std::string listOf(const std::vector<std::string>& items) {
+    std::string text;
+    for (std::size_t i = 0; i < items.size(); ++i)
+        text += (i == 0 ? "" : i + 1 == items.size() ? " and " : ", ") + items[i];
+    return text;
+}
+
+/// A number (integer or float) as a double; nothing for other types.
+std::optional<double> numberOf(const toml::node* node) {
+    if (!node) return std::nullopt;
+    if (auto f = node->as_floating_point()) return f->get();
+    if (auto i = node->as_integer()) return static_cast<double>(i->get());
+    return std::nullopt;
+}
+
+/// run.duration as the file gives it, before --set replaces it: the default when absent, and
+/// infinity when it is no valid duration (the override then decides alone).
+double fileDuration(const toml::table& doc) {
+    const toml::node* node = doc["run"]["duration"].node();
+    if (!node) return RunSpec{}.duration;
+    const std::optional<double> duration = numberOf(node);
+    return duration && *duration > 0.0 ? *duration : kInf;
+}
+
+/// A shortened run: when run.duration comes from --set, the times beyond it are dropped instead
+/// of reported, so that `--set run.duration=0.03` gives a quick look at any scene (docs/scene.md,
+/// "Shortened runs"). Snapshot times, dump times and profile-figure times beyond the duration go;
+/// a strip or profile figure left without times goes too, as does a movie that would start after
+/// the end; a movie's end beyond it is removed (so it ends at run.duration). Times beyond
+/// `fileDuration` as well stay: they are errors of the file itself. Runs on the document before
+/// validation, which then checks what is left as usual. Returns one warning line, or none when
+/// nothing was dropped or the overriding duration is itself invalid (validation reports it).
+std::vector<std::string> dropTimesBeyondOverriddenDuration(toml::table& doc, const Diagnostics& diag,
+                                                           double fileDuration) {
+    toml::table* run = doc["run"].as_table();
+    const toml::node* durationNode = run ? run->get("duration") : nullptr;
+    if (!durationNode || !diag.locate(durationNode).fromOverride) return {};
+    const std::optional<double> duration = numberOf(durationNode);
+    if (!duration || !(*duration > 0.0) || std::isinf(*duration)) return {};
+    auto beyond = [&](std::optional<double> t) { return t && *t > *duration && *t <= fileDuration; };
+
+    // Removes the numbers beyond the duration from `times`; others stay for validation to check.
+    auto dropBeyond = [&](toml::array& times) {
+        std::size_t dropped = 0;
+        for (std::size_t i = times.size(); i-- > 0;) {
+            if (beyond(numberOf(times.get(i)))) {
+                times.erase(times.cbegin() + static_cast<std::ptrdiff_t>(i));
+                ++dropped;
+            }
+        }
+        return dropped;
+    };
+    auto nameOf = [](const toml::table& table, const std::string& fallback) {
+        const std::optional<std::string> name = table["name"].value<std::string>();
+        return tomlString(name.value_or(fallback));
+    };
+
+    std::size_t dumpTimes = 0, panels = 0, figureTimes = 0;
+    std::vector<std::string> strips, figures, movies, clampedMovies;
+    if (toml::array* times = run->get_as<toml::array>("dump_times")) dumpTimes = dropBeyond(*times);
+
+    // The tables of [[key]] for which drop(table, name) returns true are removed.
+    auto eachTable = [&](const char* key, const char* fallbackName, auto drop) {
+        toml::array* tables = doc[key].as_array();
+        if (!tables) return;
+        for (std::size_t i = tables->size(); i-- > 0;) {
+            toml::table* table = tables->get_as<toml::table>(i);
+            if (table && drop(*table, nameOf(*table, fallbackName)))
+                tables->erase(tables->cbegin() + static_cast<std::ptrdiff_t>(i));
+        }
+    };
+    // A table whose times were all beyond the duration (not one given empty: validation reports that).
+    auto dropTimesOf = [&](toml::table& table, std::size_t& count) {
+        toml::array* times = table.get_as<toml::array>("times");
+        if (!times || times->empty()) return false;
+        count += dropBeyond(*times);
+        return times->empty();
+    };
+    eachTable("snapshots", "snapshots", [&](toml::table& table, const std::string& name) {
+        if (!dropTimesOf(table, panels)) return false;
+        strips.insert(strips.begin(), name);
+        return true;
+    });
+    eachTable("figure", "figure", [&](toml::table& table, const std::string& name) {
+        // Only profiles have times; another kind's "times" is an error that validation reports.
+        if (table["kind"].value<std::string>() != "profile" || !dropTimesOf(table, figureTimes)) return false;
+        figures.insert(figures.begin(), name);
+        return true;
+    });
+    eachTable("movie", "movie", [&](toml::table& table, const std::string& name) {
+        if (beyond(numberOf(table.get("start")))) {
+            movies.insert(movies.begin(), name);
+            return true;
+        }
+        if (beyond(numberOf(table.get("end")))) {
+            table.erase("end");
+            clampedMovies.insert(clampedMovies.begin(), name);
+        }
+        return false;
+    });
+
+    // One line for all of it.
+    std::vector<std::string> parts;
+    if (const std::size_t total = dumpTimes + panels + figureTimes) {
+        std::vector<std::string> kinds;
+        if (panels) kinds.push_back(countOf(panels, "snapshot panel"));
+        if (dumpTimes) kinds.push_back(countOf(dumpTimes, "dump time"));
+        if (figureTimes) kinds.push_back(countOf(figureTimes, "figure time"));
+        parts.push_back("dropped " + countOf(total, "time") + " beyond it: " + listOf(kinds));
+    }
+    if (!strips.empty())
+        parts.push_back(std::string(strips.size() == 1 ? "dropped snapshot strip " : "dropped snapshot strips ") +
+                        listOf(strips) + " (no times left)");
+    if (!figures.empty())
+        parts.push_back(std::string(figures.size() == 1 ? "dropped figure " : "dropped figures ") + listOf(figures) +
+                        " (no times left)");
+    if (!movies.empty())
+        parts.push_back(std::string(movies.size() == 1 ? "dropped movie " : "dropped movies ") + listOf(movies) +
+                        " (starting after it)");
+    if (!clampedMovies.empty())
+        parts.push_back(std::string(clampedMovies.size() == 1 ? "movie " : "movies ") + listOf(clampedMovies) +
+                        (clampedMovies.size() == 1 ? " now ends at it" : " now end at it"));
+    if (parts.empty()) return {};
+    std::string warning = "run.duration = " + formatReal(*duration) + " (from --set): ";
+    for (std::size_t i = 0; i < parts.size(); ++i) warning += (i ? "; " : "") + parts[i];
+    return {warning};
+}
+
+// ---------------------------------------------------------------------------------------------
 // Validation
 
 /// A schema enum's value by its name in `names`, which lists the enum's names in the order of its
@@ -1728,9 +1865,12 @@ SceneSpec parseSceneText(std::string_view text, const std::string& sourceName, c
                               ": TOML syntax error: " + std::string(error.description())});
         }
         Diagnostics diag(sourceName);
+        const double durationOfFile = fileDuration(doc);
         applyOverrides(doc, overrides, diag);
+        std::vector<std::string> warnings = dropTimesBeyondOverriddenDuration(doc, diag, durationOfFile);
         SceneSpec spec = validate(doc, sourceName, diag);
         if (!diag.empty()) throw SceneError(diag.sortedProblems());
+        spec.warnings = std::move(warnings);
         return spec;
     } catch (const SceneError&) {
         throw;

@@ -228,6 +228,10 @@ struct SceneSpec {
     std::vector<SnapshotsSpec> snapshots; ///< [[snapshots]]
     std::vector<FigureSpec> figures;      ///< [[figure]]
     std::string glBackend = "auto";       ///< [render] backend: "auto", "osmesa" or "egl"
+    /// What the parser changed and the user should hear of, one line each without a prefix (e.g.
+    /// the times a shortened run dropped, docs/scene.md). Not scene data: resolvedSceneToml leaves
+    /// them out, so the resolved scene of a shortened run reads back without them.
+    std::vector<std::string> warnings;
 
     friend bool operator==(const SceneSpec&, const SceneSpec&) = default;
 };

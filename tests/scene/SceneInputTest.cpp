@@ -1,5 +1,6 @@
 /// Scene input that is not a scene: the limits checked before toml++ sees the text (key segments,
-/// nesting, size, encoding), and --set key paths and values past them.
+/// nesting, size, encoding), --set key paths and values past them, and shortened runs (run.duration
+/// from --set drops the times beyond it, with one warning).
 
 #include "common/TempDir.hpp"
 #include "scene/SceneParser.hpp"
@@ -211,6 +212,93 @@ TEST_F(SceneInput, SetValueNestedTooDeepIsRefused) {
                            "...' is not TOML (values nested more than 64 levels deep"));
     problems = problemsOf(kMinimal, {parseOverride("run=" + repeated("{ a.a = ", 40) + "1" + repeated("}", 40))});
     EXPECT_TRUE(oneProblem(problems, "--set run: run: value '{ a.a", kTooDeep));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Shortened runs: run.duration from --set drops the times beyond it
+
+std::string paperScene() {
+    std::ifstream in(fs::path(GRAINREEL_SOURCE_DIR) / "examples" / "paper" / "fig1b.toml");
+    EXPECT_TRUE(in.good());
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+TEST_F(SceneInput, ShortenedPaperSceneDropsTheLaterTimesWithOneWarning) {
+    SceneSpec spec = parse(paperScene(), {parseOverride("run.duration=0.03")});
+    EXPECT_EQ(spec.run.duration, 0.03);
+    ASSERT_EQ(spec.warnings.size(), 1u);
+    EXPECT_EQ(spec.warnings[0],
+              "run.duration = 0.03 (from --set): dropped 30 times beyond it: 16 snapshot panels, 5 dump times and 9 "
+              "figure times; dropped snapshot strips \"fig1b_snapshots\", \"fig1c_particles\" and \"fig7b_dv\" (no "
+              "times left); dropped figure \"fig5b\" (no times left)");
+    EXPECT_TRUE(spec.run.dumpTimes.empty());
+    EXPECT_TRUE(spec.snapshots.empty());
+    ASSERT_EQ(spec.movies.size(), 1u);
+    EXPECT_FALSE(spec.movies[0].end.has_value());
+    ASSERT_EQ(spec.figures.size(), 6u);
+    for (const FigureSpec& figure : spec.figures) {
+        EXPECT_NE(figure.name, "fig5b");
+        if (figure.kind == FigureKind::Profile) {
+            EXPECT_EQ(figure.times, std::vector<double>{0.02}) << figure.name;
+        }
+    }
+    // The resolved scene is a plain scene of the shorter run: no warnings when read back.
+    SceneSpec again = parse(resolvedSceneToml(spec));
+    EXPECT_TRUE(again.warnings.empty());
+    spec.warnings.clear();
+    EXPECT_EQ(again, spec);
+}
+
+TEST_F(SceneInput, ShortenedRunEndsMoviesAtTheDurationAndDropsLateOnes) {
+    SceneSpec spec = parse(std::string(kMinimal) + "[run]\ndump_times = [0.01]\n"
+                                                   "[[movie]]\nname = \"whole\"\nend = 0.08\n"
+                                                   "[[movie]]\nname = \"late\"\nstart = 0.05\n"
+                                                   "[[movie]]\nname = \"early\"\nend = 0.02\n",
+                           {parseOverride("run.duration=0.04")});
+    ASSERT_EQ(spec.warnings.size(), 1u);
+    EXPECT_EQ(spec.warnings[0], "run.duration = 0.04 (from --set): dropped movie \"late\" (starting after it); movie "
+                                "\"whole\" now ends at it");
+    ASSERT_EQ(spec.movies.size(), 2u);
+    EXPECT_EQ(spec.movies[0].name, "whole");
+    EXPECT_FALSE(spec.movies[0].end.has_value());
+    EXPECT_EQ(spec.movies[1].end, 0.02);
+    EXPECT_EQ(spec.run.dumpTimes, std::vector<double>{0.01});
+}
+
+TEST_F(SceneInput, NothingDroppedMeansNoWarning) {
+    EXPECT_TRUE(parse(paperScene(), {parseOverride("run.duration=0.2")}).warnings.empty());
+    EXPECT_TRUE(parse(paperScene(), {parseOverride("run.duration=0.1")}).warnings.empty());
+    EXPECT_TRUE(parse(paperScene()).warnings.empty());
+}
+
+TEST_F(SceneInput, TimesBeyondTheDurationOfTheFileItselfStayErrors) {
+    const std::string scene = std::string(kMinimal) + "[run]\nduration = 0.03\ndump_times = [0.04]\n";
+    EXPECT_TRUE(oneProblem(problemsOf(scene), scenePath() + ":7: run.dump_times[0]: ", "value 0.04 is out of range"));
+    // An override of another key shortens nothing.
+    EXPECT_TRUE(oneProblem(problemsOf(scene, {parseOverride("seed=2")}), scenePath() + ":7: run.dump_times[0]: ",
+                           "value 0.04 is out of range"));
+    // A shorter run drops what lay within the file's duration only; the rest stays an error.
+    auto problems = problemsOf(std::string(kMinimal) + "[run]\ndump_times = [0.05, 0.2]\n[[movie]]\nstart = 0.3\n",
+                               {parseOverride("run.duration=0.02")});
+    ASSERT_EQ(problems.size(), 2u);
+    EXPECT_TRUE(problems[0].starts_with(scenePath() + ":6: run.dump_times[0]: value 0.2 is out of range"))
+        << problems[0];
+    EXPECT_TRUE(problems[1].starts_with(scenePath() + ":8: movie[0].start: value 0.3 is out of range"))
+        << problems[1];
+}
+
+TEST_F(SceneInput, ShortenedRunWithAnInvalidDurationReportsTheDuration) {
+    auto problems = problemsOf(paperScene(), {parseOverride("run.duration=-1")});
+    EXPECT_TRUE(oneProblem(problems, "--set run.duration: run.duration: ", "value -1 is out of range"));
+    problems = problemsOf(paperScene(), {parseOverride("run.duration=nan")});
+    EXPECT_TRUE(oneProblem(problems, "--set run.duration: run.duration: ", "value nan is out of range"));
+}
+
+// Times the shortening leaves in place are still checked: a wrong type is not "beyond" anything.
+TEST_F(SceneInput, ShortenedRunStillChecksTheTimesItKeeps) {
+    auto problems = problemsOf(std::string(kMinimal) + "[[snapshots]]\ntimes = [0.05, \"x\"]\n",
+                               {parseOverride("run.duration=0.03")});
+    EXPECT_TRUE(oneProblem(problems, scenePath() + ":6: snapshots[0].times[0]: ", "expected a float, got string"));
 }
 
 } // namespace
