@@ -4,3 +4,9 @@ grainreel_add_test(scene_tests
   SOURCES SceneParserTest.cpp SceneInputTest.cpp
   LIBS grainreel_scene
   LABEL unit)
+# Thousands of generated bad scenes through the parser in-process: each must end in a SceneError
+# that names its place, or in a valid scene (label fuzz; part of the default run, a few seconds).
+grainreel_add_test(scene_fuzz_tests
+  SOURCES SceneFuzzTest.cpp
+  LIBS grainreel_scene
+  LABEL fuzz)
