@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <memory>
 #include <sstream>
 #include <iostream>
 #include <string>
@@ -19,7 +20,23 @@ using namespace grainreel;
 namespace {
 
 constexpr int kExitError = 1;     // bad input or a failed run
+constexpr int kExitUsage = 2;     // the command line itself: unknown subcommand or option, missing argument
 constexpr int kExitStalled = 3;   // the run stopped at a stall; outputs up to it were written
+
+/// A command-line error: the message, the usage line of the (sub)command the arguments reached
+/// and where to read more, on stderr.
+void printUsageError(const CLI::App& cli, const CLI::ParseError& error) {
+    const CLI::App* app = &cli;
+    std::string name = "grainreel";
+    while (!app->get_subcommands().empty()) {
+        app = app->get_subcommands().front();
+        name += " " + app->get_name();
+    }
+    std::fprintf(stderr, "grainreel: %s\n", error.what());
+    if (const auto formatter = std::dynamic_pointer_cast<CLI::Formatter>(app->get_formatter()))
+        std::fprintf(stderr, "%s", formatter->make_usage(app, name).c_str());
+    std::fprintf(stderr, "Run '%s --help' for more information.\n", name.c_str());
+}
 
 /// The parser's notes (e.g. the times a shortened run dropped), on stderr.
 void printWarnings(const scene::SceneSpec& spec) {
@@ -128,8 +145,10 @@ int main(int argc, char** argv) {
     try {
         cli.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        const int code = cli.exit(e);
-        return (code != 0 && compare->parsed()) ? 2 : code;  // compare promises 2 on any error
+        if (e.get_exit_code() == 0) return cli.exit(e);  // --help, --version
+        // CLI11's own codes (106 and others) would leak out; README promises 2 for every usage error.
+        printUsageError(cli, e);
+        return kExitUsage;
     }
 
     try {

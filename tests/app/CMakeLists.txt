@@ -12,3 +12,10 @@ grainreel_add_test(app_picture_tests
   SOURCES PicturesTest.cpp
   LIBS grainreel_app
   LABEL unit)
+
+# The grainreel command's exit statuses, usage lines and warnings (runs the binary only).
+grainreel_add_test(app_cli_tests
+  SOURCES CliTest.cpp
+  LABEL regression)
+target_compile_definitions(app_cli_tests PRIVATE GRAINREEL_BINARY="$<TARGET_FILE:grainreel>")
+add_dependencies(app_cli_tests grainreel)
