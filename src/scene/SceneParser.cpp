@@ -168,13 +168,13 @@ std::string_view trim(std::string_view text) {
 // toml++ 3.3.0 builds the tables of a [header] or dotted key by recursion and frees them the same
 // way, so a header of 60,000 segments exhausts the stack; its own limit (TOML_MAX_NESTED_VALUES,
 // 256) covers nested arrays and inline tables only. The scenes of docs/scene.md nest at most 3 key
-// segments and 2 levels of values, so these limits leave a factor of 20 and still keep toml++'s
-// recursion a few hundred frames deep.
+// segments and 2 levels of values, so these limits leave a factor of 20 or more, and with them
+// toml++'s recursion stays under 200 frames (header, dotted key and values added up).
 constexpr std::size_t kMaxKeySegments = 64;
 constexpr std::size_t kMaxNesting = 64;
-// The largest scene so far is a few kB; 10^5 per-particle diameters take about 1 MB. A file past
-// this belongs in a [start] file, and the limit keeps toml++'s node tree (about 100 B per value)
-// within a few hundred MB.
+// The paper's scenes are a few kB; 10^5 per-particle diameters take about 1 MB. A file past this
+// belongs in a [start] file, and the limit keeps toml++'s node tree (about 100 B per value) within
+// a few hundred MB.
 constexpr std::size_t kMaxSceneBytes = std::size_t{8} << 20;
 // Command-line key paths: 64 segments of up to 16 characters are far beyond any schema key.
 constexpr std::size_t kMaxKeyPathLength = 1024;
@@ -838,12 +838,13 @@ private:
 /// Inserts each override into the parsed document, creating sub-tables and replacing values.
 void applyOverrides(toml::table& doc, const std::vector<Override>& overrides, Diagnostics& diag) {
     for (const auto& override : overrides) {
-        std::string label = "--set " + override.keyPath;
-        Location where{label, true, 0};
         if (auto problem = keyPathProblem(override.keyPath)) {
-            diag.report(where, shortText(override.keyPath), *problem, "");
+            const std::string path = shortText(override.keyPath);
+            diag.report(Location{"--set " + path, true, 0}, path, *problem, "");
             continue;
         }
+        std::string label = "--set " + override.keyPath;
+        Location where{label, true, 0};
         auto segments = splitKeyPath(override.keyPath);
         if (!std::all_of(segments.begin(), segments.end(), [](const std::string& s) { return isBareKey(s); })) {
             diag.report(where, override.keyPath, "not a key path",

@@ -203,6 +203,7 @@ TEST_F(SceneInput, SetKeyPathOfTooManySegmentsIsRefusedQuickly) {
     // An Override made without parseOverride is checked when applied.
     auto problems = problemsOf(kMinimal, {Override{repeated("a", 30000, "."), "1"}});
     EXPECT_TRUE(oneProblem(problems, "--set a.a.a", "is too long"));
+    EXPECT_LT(problems.at(0).size(), 300u);
     EXPECT_LT(std::chrono::steady_clock::now() - begin, std::chrono::seconds(2));
 }
 
