@@ -18,6 +18,17 @@ if(GRAINREEL_NATIVE)
   add_compile_options(-march=native)
 endif()
 
+# Sanitizer builds (scripts/test-sanitizers.sh), e.g. -DGRAINREEL_SANITIZE=address,undefined.
+# Undefined behaviour aborts instead of printing and going on, so that it fails the test.
+set(GRAINREEL_SANITIZE "" CACHE STRING "Sanitizers to build with, as for -fsanitize= (e.g. address,undefined); empty: none")
+if(GRAINREEL_SANITIZE)
+  add_compile_options(-fsanitize=${GRAINREEL_SANITIZE} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${GRAINREEL_SANITIZE})
+  if(GRAINREEL_SANITIZE MATCHES "undefined")
+    add_compile_options(-fno-sanitize-recover=undefined)
+  endif()
+endif()
+
 # A missing dependency fails configure and names the Debian package to install.
 macro(grainreel_require_package name debian)
   find_package(${name} CONFIG QUIET)
