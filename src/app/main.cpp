@@ -11,15 +11,38 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <memory>
 #include <sstream>
 #include <iostream>
+#include <string>
 
 using namespace grainreel;
 
 namespace {
 
 constexpr int kExitError = 1;     // bad input or a failed run
+constexpr int kExitUsage = 2;     // the command line itself: unknown subcommand or option, missing argument
 constexpr int kExitStalled = 3;   // the run stopped at a stall; outputs up to it were written
+
+/// A command-line error: the message, the usage line of the (sub)command the arguments reached
+/// and where to read more, on stderr.
+void printUsageError(const CLI::App& cli, const CLI::ParseError& error) {
+    const CLI::App* app = &cli;
+    std::string name = "grainreel";
+    while (!app->get_subcommands().empty()) {
+        app = app->get_subcommands().front();
+        name += " " + app->get_name();
+    }
+    std::fprintf(stderr, "grainreel: %s\n", error.what());
+    if (const auto formatter = std::dynamic_pointer_cast<CLI::Formatter>(app->get_formatter()))
+        std::fprintf(stderr, "%s", formatter->make_usage(app, name).c_str());
+    std::fprintf(stderr, "Run '%s --help' for more information.\n", name.c_str());
+}
+
+/// The parser's notes (e.g. the times a shortened run dropped), on stderr.
+void printWarnings(const scene::SceneSpec& spec) {
+    for (const std::string& warning : spec.warnings) std::fprintf(stderr, "grainreel: warning: %s\n", warning.c_str());
+}
 
 } // namespace
 
@@ -135,19 +158,23 @@ int main(int argc, char** argv) {
     try {
         cli.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        const int code = cli.exit(e);
-        return (code != 0 && compare->parsed()) ? 2 : code;  // compare promises 2 on any error
+        if (e.get_exit_code() == 0) return cli.exit(e);  // --help, --version
+        // CLI11's own codes (106 and others) would leak out; README promises 2 for every usage error.
+        printUsageError(cli, e);
+        return kExitUsage;
     }
 
     try {
         if (*check) {
             const scene::SceneSpec spec = scene::parseSceneFile(scenePath, scene::parseOverrides(sets));
+            if (!quiet) printWarnings(spec);  // --quiet: nothing but errors
             app::initialState(spec);  // the start file and every particle, as a run reads them
             if (!quiet) std::printf("%s: valid scene '%s'\n", scenePath.c_str(), spec.name.c_str());
             return 0;
         }
         if (*run) {
             scene::SceneSpec spec = scene::parseSceneFile(scenePath, scene::parseOverrides(sets));
+            if (!quiet) printWarnings(spec);  // --quiet: nothing but errors
             if (noMovies) {
                 spec.movies.clear();
                 spec.snapshots.clear();

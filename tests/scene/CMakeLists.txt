@@ -1,5 +1,12 @@
-# Scene parser: schema, messages, --set overrides, resolved round trip (writes only to temp dirs).
+# Scene parser: schema, messages, --set overrides, resolved round trip, the limits on what reaches
+# toml++ and shortened runs (writes only to temp dirs).
 grainreel_add_test(scene_tests
-  SOURCES SceneParserTest.cpp
+  SOURCES SceneParserTest.cpp SceneInputTest.cpp
   LIBS grainreel_scene
   LABEL unit)
+# Thousands of generated bad scenes through the parser in-process: each must end in a SceneError
+# that names its place, or in a valid scene (label fuzz; part of the default run, a few seconds).
+grainreel_add_test(scene_fuzz_tests
+  SOURCES SceneFuzzTest.cpp
+  LIBS grainreel_scene
+  LABEL fuzz)
