@@ -1,10 +1,13 @@
 #include "app/Bench.hpp"
 
+#include "app/Checkpoint.hpp"
+#include "app/OutputFiles.hpp"
 #include "app/SceneRunner.hpp"
 #include "render/Png.hpp"
 #include "render/Renderer.hpp"
 #include "render/VideoEncoder.hpp"
 #include "scene/SceneParser.hpp"
+#include "sim/BinaryState.hpp"
 #include "sim/ElasticGas.hpp"
 #include "sim/Engine.hpp"
 
@@ -15,6 +18,7 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 #include <unistd.h>
@@ -160,6 +164,57 @@ void benchScene(const std::string& path) {
     std::filesystem::remove_all(options.outputDir, ec);
 }
 
+/// What a checkpoint costs: the paper scene through runScene (its observers and figures, no
+/// pictures, whose render thread would share the cores), and the engine state of the largest gas
+/// written, checksummed and synced to a file, then read back.
+void benchCheckpoints(const std::string& path, int largest) {
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::temp_directory_path() / ("grainreel-bench-checkpoints-" + std::to_string(::getpid()));
+    if (!path.empty()) {
+        scene::SceneSpec spec = scene::parseSceneFile(path, scene::parseOverrides({"run.checkpoint_interval=0.01"}));
+        spec.movies.clear();
+        spec.snapshots.clear();
+        RunOptions options;
+        options.outputDir = dir / "scene";
+        options.resolvedScene = scene::resolvedSceneToml(spec);
+        const auto& s = runScene(spec, options).summary;
+        std::printf("checkpoints: %s every 0.01 s (no pictures): %d written, %.1f ms each (largest %.1f ms), "
+                    "the last %.2f MB\n",
+                    path.c_str(), s["checkpoints"].get<int>(), 1e3 * s["checkpoint_seconds"].get<double>(),
+                    1e3 * s["checkpoint_seconds_max"].get<double>(), s["checkpoint_bytes"].get<double>() / 1e6);
+    }
+    if (largest > 0) {
+        auto engine = sim::makeBenchGas<sim::LadderQueue>(largest);
+        runCollisions(engine, 2.0 * largest);
+        fs::create_directories(dir);
+        const auto began = Clock::now();
+        CheckpointHeader header;
+        header.build = buildIdentity();
+        std::uint64_t size = 0;
+        {
+            OutputFiles out(dir);  // as a run writes them: synced, renamed into place, listed
+            CheckpointStream stream(out.open(checkpointName(1)), header);
+            engine.writeState(stream.state());
+            size = stream.finish();
+            out.commitFile(checkpointName(1));
+            out.commit();
+        }
+        const double written = seconds(began);
+        const auto readBegan = Clock::now();
+        std::vector<std::string> warnings;
+        auto loaded = newestCheckpoint(dir, 0, "", warnings);
+        std::istringstream stateStream(loaded->state);
+        sim::StateReader reader(stateStream);
+        const auto restored = sim::Engine::readState(reader);
+        const double read = seconds(readBegan);
+        std::printf("checkpoints: engine of an N = %d gas: %.2f MB written and synced in %.3f s, read back in %.3f s%s\n",
+                    largest, size / 1e6, written, read,
+                    restored.stateDigest() == engine.stateDigest() ? "" : " (DIFFERENT STATE)");
+    }
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+}
+
 /// n discs on a triangular lattice filling a 1920 x 1080 view, greyscale like a collision picture.
 render::Frame benchFrame(int n) {
     render::Frame f;
@@ -263,6 +318,7 @@ int runBench(const BenchOptions& o) {
     }
     if (o.longRunCollisions > 0.0) longRun<sim::LadderQueue>(o.longRunCollisions);
     if (o.render) benchPictures(o);
+    if (o.checkpoints) benchCheckpoints(o.scenePath, *largest);
     return 0;
 }
 

@@ -6,9 +6,15 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <memory>
+#include <ostream>
 #include <optional>
+#include <stdexcept>
+#include <streambuf>
 #include <string>
 #include <vector>
+
+#include "sim/BinaryState.hpp"
 
 namespace grainreel::app {
 
@@ -35,8 +41,41 @@ std::uint64_t sceneHash(const std::string& resolvedScene, const std::string& sta
 std::string buildIdentity();
 std::string checkpointName(std::uint64_t sequence);
 
-/// The file's bytes: header, state, checksum.
+/// Writes a checkpoint file as it goes: the header at once, then whatever is written to
+/// state(), then, at finish(), the state's length and the checksum of everything before it.
+/// Nothing is held in memory beyond a buffer of a megabyte (an N = 10^6 engine is 150 MB).
+class CheckpointStream {
+public:
+    CheckpointStream(std::ostream& file, const CheckpointHeader& header);
+    ~CheckpointStream();
+    CheckpointStream(const CheckpointStream&) = delete;
+    CheckpointStream& operator=(const CheckpointStream&) = delete;
+
+    sim::StateWriter& state() { return m_writer; }
+    /// Writes the trailer and flushes to the file; returns the file's size in bytes.
+    std::uint64_t finish();
+
+private:
+    class ChecksumBuf;
+    std::unique_ptr<ChecksumBuf> m_buffer;
+    std::unique_ptr<std::ostream> m_stream;
+    sim::StateWriter m_writer;
+    std::uint64_t m_stateStart = 0;
+};
+
+/// The file's bytes: header, state, checksum (CheckpointStream, in memory).
 std::string packCheckpoint(const CheckpointHeader& header, const std::string& state);
+
+/// A whole checkpoint of another format: refused, not passed over.
+struct ForeignCheckpoint : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+/// An input stream over a loaded state, without copying it.
+class StateView : public std::streambuf {
+public:
+    explicit StateView(std::string& bytes) { setg(bytes.data(), bytes.data(), bytes.data() + bytes.size()); }
+};
 
 struct LoadedCheckpoint {
     CheckpointHeader header;

@@ -530,7 +530,9 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
         outputs = std::make_unique<OutputFiles>(report.outputDir);
         checkpoint = checkpointToResume(report.outputDir, hash, spec.name);
     }
-    std::istringstream savedState(checkpoint ? checkpoint->state : std::string());
+    std::string noState;
+    StateView savedBytes(checkpoint ? checkpoint->state : noState);
+    std::istream savedState(&savedBytes);
     sim::StateReader saved(savedState);
     const bool resuming = checkpoint.has_value();
 
@@ -625,7 +627,8 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     std::unique_ptr<Figures> figures;
     std::vector<std::string> warnings;
     std::uint64_t checkpointBytes = 0;
-    double checkpointSeconds = 0.0;
+    double checkpointSeconds = 0.0, checkpointSecondsMax = 0.0;  // this process's, summed and largest
+    long checkpointsHere = 0;
     if (relaxed) {
         if (spec.run.removeBottomAt && config.boundaries.walls[static_cast<int>(sim::Side::Bottom)].present) {
             if (*spec.run.removeBottomAt > 0.0)
@@ -705,10 +708,16 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
             const auto started = Clock::now();
             const std::uint64_t sequence = ++prep.checkpoints;
             const std::vector<std::string> parts = pictures->cut(sequence);
-            if (std::getenv("GRAINREEL_DEBUG_CKPT"))
-                std::fprintf(stderr, "cut: %.3f s\n", std::chrono::duration<double>(Clock::now() - started).count());
-            std::ostringstream state;
-            sim::StateWriter w(state);
+            CheckpointHeader header;
+            header.build = buildIdentity();
+            header.sceneName = spec.name;
+            header.sceneHash = hash;
+            header.sequence = sequence;
+            header.simTime = engine.now();
+            header.needs = parts;
+            const std::string name = checkpointName(sequence);
+            CheckpointStream stream(out.open(name), header);
+            sim::StateWriter& w = stream.state();
             Preparation now = prep;
             now.wallSecondsBefore += std::chrono::duration<double>(Clock::now() - began).count();
             now.write(w);
@@ -721,28 +730,11 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
             }
             w.putTag("DUMP");
             w.put<std::uint64_t>(dumps.size());
-            for (const std::string& name : dumps) w.putString(name);
-            auto mark = [&state, t0 = Clock::now()](const char* what) {
-                if (std::getenv("GRAINREEL_DEBUG_CKPT"))
-                    std::fprintf(stderr, "%s: %zu bytes, %.3f s\n", what, static_cast<std::size_t>(state.tellp()),
-                                 std::chrono::duration<double>(Clock::now() - t0).count());
-            };
-            mark("engine+series");
+            for (const std::string& dump : dumps) w.putString(dump);
             pictures->writeState(w);
-            mark("pictures");
             figures->writeState(w);
-            mark("figures");
             timetable.writeState(w);
-            CheckpointHeader header;
-            header.build = buildIdentity();
-            header.sceneName = spec.name;
-            header.sceneHash = hash;
-            header.sequence = sequence;
-            header.simTime = engine.now();
-            header.needs = parts;
-            const std::string name = checkpointName(sequence);
-            const std::string bytes = packCheckpoint(header, state.str());
-            out.open(name) << bytes;
+            const std::uint64_t bytes = stream.finish();
             out.commitFile(name);
             for (const auto& [older, file] : checkpointFiles(out.dir()))
                 if (older + 2 <= sequence) {
@@ -750,8 +742,11 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
                     std::error_code ec;
                     std::filesystem::remove(out.dir() / file, ec);
                 }
-            checkpointBytes = bytes.size();
-            checkpointSeconds = std::chrono::duration<double>(Clock::now() - started).count();
+            checkpointBytes = bytes;
+            const double took = std::chrono::duration<double>(Clock::now() - started).count();
+            checkpointSeconds += took;
+            checkpointSecondsMax = std::max(checkpointSecondsMax, took);
+            ++checkpointsHere;
         };
         CheckpointPlan plan;
         plan.interval = spec.run.checkpointInterval.value_or(0.0);
@@ -813,9 +808,10 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     s["e_pot"] = final.potential;
     if (prep.checkpoints > 0) {
         s["checkpoints"] = prep.checkpoints;
-        if (checkpointBytes > 0) {
-            s["checkpoint_bytes"] = checkpointBytes;      // the last one this process wrote
-            s["checkpoint_seconds"] = checkpointSeconds;
+        if (checkpointsHere > 0) {
+            s["checkpoint_bytes"] = checkpointBytes;  // the last one this process wrote
+            s["checkpoint_seconds"] = checkpointSeconds / checkpointsHere;  // mean
+            s["checkpoint_seconds_max"] = checkpointSecondsMax;
         }
     }
     if (resuming) s["resumed_from"] = checkpoint->file.filename().string();

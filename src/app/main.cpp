@@ -110,6 +110,8 @@ int main(int argc, char** argv) {
     benchCmd->add_flag("--render", bench.render,
                        "Also time pictures: draw, readback, PNG, encode per 1080p frame, and the paper scene's movie end to end");
     benchCmd->add_option("--render-sizes", bench.renderSizes, "Disc counts for --render")->delimiter(',');
+    benchCmd->add_flag("--checkpoints", bench.checkpoints,
+                       "Also time checkpoints: the scene's (every 0.01 s, no pictures) and the largest gas's engine");
     benchCmd->add_option("--drop-rounds", bench.dropRounds,
                          "Rounds in which the smallest and largest gas run in turns, for their speed ratio (0: none)")
         ->check(CLI::NonNegativeNumber);

@@ -68,12 +68,13 @@ public:
         if (tag.size() != 4) throw std::invalid_argument("StateWriter::putTag: a tag has four letters");
         writeBytes(tag.data(), 4);
     }
-
-private:
+    /// Raw bytes (a state written elsewhere, passed on whole).
     void writeBytes(const void* data, std::size_t bytes) {
         m_out.write(static_cast<const char*>(data), static_cast<std::streamsize>(bytes));
         if (!m_out) throw std::runtime_error("checkpoint: writing failed");
     }
+
+private:
     std::ostream& m_out;
 };
 
