@@ -25,3 +25,11 @@ grainreel_add_test(app_cli_tests
   LABEL regression)
 target_compile_definitions(app_cli_tests PRIVATE GRAINREEL_BINARY="$<TARGET_FILE:grainreel>")
 add_dependencies(app_cli_tests grainreel)
+
+# Checkpoints and resume, signals: the grainreel command killed, stopped and resumed.
+grainreel_add_test(app_checkpoint_tests
+  SOURCES CheckpointTest.cpp
+  LIBS grainreel_render
+  LABEL regression)
+target_compile_definitions(app_checkpoint_tests PRIVATE GRAINREEL_BINARY="$<TARGET_FILE:grainreel>")
+add_dependencies(app_checkpoint_tests grainreel)
