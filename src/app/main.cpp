@@ -70,7 +70,8 @@ int main(int argc, char** argv) {
                 "  summary.json         counts, timings, energies, largest overlap, status\n"
                 "  timeseries.csv       energies, momentum, collisions, pressure, wall impulses\n"
                 "                       every run.sample_interval\n"
-                "  state_t<T>.csv       per-particle state at each of run.dump_times\n"
+                "  state_t<T>.csv       per-particle state at each of run.dump_times (and run.dump_interval)\n"
+                "  checkpoint-N.ckpt    what --resume continues from (docs/checkpoints.md)\n"
                 "Exit status: 0 done, 1 error (nothing written), 3 stalled (outputs up to the stall),\n"
                 "130 / 143 stopped by SIGINT / SIGTERM (outputs up to the stop; a second signal aborts).");
     run->add_option("SCENE", scenePath, "Scene file (TOML)")->required();

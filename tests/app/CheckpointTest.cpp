@@ -278,6 +278,28 @@ TEST_F(Checkpoints, ResumingAnotherSceneIsRefusedNamingBoth) {
     EXPECT_TRUE(fs::exists(dir("other") / "timeseries.csv"));
 }
 
+TEST_F(Checkpoints, WallClockCheckpointsLeaveTheRunAsItWas) {
+    copyReference("reference");
+    Child child(m_temp.path(), arguments("wall", {"--checkpoint-every", "0.004"}));  // every 0.24 s
+    ASSERT_EQ(child.wait(), 0) << child.errors();
+    EXPECT_GE(std::stoi(summaryValue(dir("wall"), "checkpoints")), 1);
+    expectSameRun("reference", "wall");
+}
+
+TEST_F(Checkpoints, StalledRunWritesEveryPictureWithThePanelsItReached) {
+    // A resting pile without t_c collapses at once (docs/checkpoints.md: exit 3).
+    Child child(m_temp.path(), arguments("stalled", {"--set", "run.remove_bottom_at=never", "--set", "run.tc=0", "--set",
+                                                     "material.particle.restitution=0.5"}));
+    EXPECT_EQ(child.wait(), 3);
+    EXPECT_NE(child.errors().find("stall at t = "), std::string::npos) << child.errors();
+    EXPECT_EQ(summaryValue(dir("stalled"), "status"), "stalled");
+    EXPECT_NE(summaryValue(dir("stalled"), "stall"), "");
+    for (const char* file : {"summary.json", "timeseries.csv", "fig1b_collisions.mp4", "fig1b_snapshots.png",
+                             "fig1c_particles.png", "fig7b_dv.png", "fig2b.png", "fig1b_cracks.csv"})
+        EXPECT_TRUE(fs::exists(dir("stalled") / file)) << file;
+    EXPECT_FALSE(hasTemporaries(dir("stalled")));
+}
+
 TEST_F(Checkpoints, NothingToResumeSaysWhy) {
     fs::create_directories(dir("empty"));
     Child none(m_temp.path(), arguments("empty", {"--resume"}));
