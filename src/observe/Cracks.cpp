@@ -281,29 +281,45 @@ std::vector<int> CrackTracker::update(double time, std::span<const Crack> cracks
     std::vector<std::size_t> order(cracks.size());
     std::iota(order.begin(), order.end(), std::size_t{0});
     std::sort(order.begin(), order.end(), [&](std::size_t p, std::size_t q) { return ids[p] < ids[q]; });
+    m_lastFrame.clear();
     for (std::size_t i : order) {
         TrackedCrack& tracked = m_cracks[ids[i]];
+        // Without the history only the last frame stays: the next update matches against it.
+        if (!m_config.keepHistory) tracked.history.clear();
         tracked.history.push_back({time, cracks[i]});
         tracked.lastSeen = time;
         tracked.maxOpening = std::max(tracked.maxOpening, cracks[i].opening);
-        m_rows.push_back({ids[i], static_cast<int>(tracked.history.size()) - 1});
+        if (m_config.keepHistory) m_rows.push_back({ids[i], static_cast<int>(tracked.history.size()) - 1});
+        m_lastFrame.push_back(ids[i]);
     }
     return ids;
 }
 
+namespace {
+
+void writeCrackRow(std::ostream& out, int id, const CrackSample& s) {
+    writeNumber(out, s.time);
+    out << ',' << id << ',';
+    writeNumber(out, s.crack.zLow);
+    out << ',';
+    writeNumber(out, s.crack.zHigh);
+    out << ',';
+    writeNumber(out, s.crack.opening);
+    out << ',' << s.crack.particlesBelow << '\n';
+}
+
+} // namespace
+
+void CrackTracker::writeCsvHeader(std::ostream& out) { out << "time,id,z_low,z_high,opening,particles_below\n"; }
+
 void CrackTracker::writeCsv(std::ostream& out) const {
-    out << "time,id,z_low,z_high,opening,particles_below\n";
-    for (const Row& row : m_rows) {
-        const CrackSample& s = m_cracks[row.id].history[row.sample];
-        writeNumber(out, s.time);
-        out << ',' << row.id << ',';
-        writeNumber(out, s.crack.zLow);
-        out << ',';
-        writeNumber(out, s.crack.zHigh);
-        out << ',';
-        writeNumber(out, s.crack.opening);
-        out << ',' << s.crack.particlesBelow << '\n';
-    }
+    if (!m_config.keepHistory) throw std::logic_error("CrackTracker::writeCsv: needs keepHistory");
+    writeCsvHeader(out);
+    for (const Row& row : m_rows) writeCrackRow(out, row.id, m_cracks[row.id].history[row.sample]);
+}
+
+void CrackTracker::writeLastFrame(std::ostream& out) const {
+    for (int id : m_lastFrame) writeCrackRow(out, id, m_cracks[id].history.back());
 }
 
 void CrackTracker::writeSummary(std::ostream& out) const {
@@ -418,7 +434,10 @@ std::vector<DynamicArch> detectDynamicArches(std::span<const Disc> discs, std::s
 // ---------------------------------------------------------------------------------------------
 
 BurstTracker::BurstTracker(int particleCount, ArchCriteria criteria)
-    : m_criteria(criteria), m_episodes(static_cast<std::size_t>(std::max(0, particleCount))) {
+    : m_criteria(criteria),
+      m_episodes(static_cast<std::size_t>(std::max(0, particleCount))),
+      m_firstOnset(m_episodes.size(), kInfinity),
+      m_pinned(m_episodes.size(), 0) {
     if (particleCount < 0) throw std::invalid_argument("BurstTracker: particle count must be >= 0");
     if (!(criteria.factor > 0.0)) throw std::invalid_argument("BurstTracker: factor must be > 0");
 }
@@ -436,8 +455,15 @@ void BurstTracker::record(double time, std::span<const double> collisions) {
         std::vector<Episode>& episodes = m_episodes[i];
         const bool inProgress = !episodes.empty() && episodes.back().end == kInfinity;
         const bool above = mean > 0.0 && collisions[i] > threshold;
-        if (above && !inProgress) episodes.push_back({time, kInfinity});
-        else if (!above && inProgress) episodes.back().end = time;
+        if (above && !inProgress) {
+            episodes.push_back({time, kInfinity});
+            m_pinned[i] = 0;
+            m_firstOnset[i] = std::min(m_firstOnset[i], time);
+        } else if (!above && inProgress) {
+            // Only an episode that some recorded arch was seen in can be asked for again.
+            if (m_pinned[i]) episodes.back().end = time;
+            else episodes.pop_back();
+        }
     }
     ++m_samples;
 }
@@ -456,7 +482,12 @@ const std::vector<DynamicArch>& BurstTracker::sample(double time, std::span<cons
                                                      std::span<const double> collisions, double width) {
     record(time, collisions);
     m_now = detectDynamicArches(discs, collisions, width, m_criteria);
-    for (const DynamicArch& arch : m_now) m_arches.push_back({time, m_samples - 1, arch});
+    for (const DynamicArch& arch : m_now) {
+        m_arches.push_back({time, m_samples - 1, arch});
+        // origin() asks for these members' episodes at this time: keep those in progress.
+        for (int p : arch.members)
+            if (!m_episodes[p].empty() && m_episodes[p].back().end == kInfinity) m_pinned[p] = 1;
+    }
     return m_now;
 }
 
@@ -467,9 +498,9 @@ const std::vector<DynamicArch>& BurstTracker::sample(double time, std::span<cons
 }
 
 std::optional<double> BurstTracker::firstExceeded(int particle) const {
-    const std::vector<Episode>& episodes = m_episodes.at(particle);
-    if (episodes.empty()) return std::nullopt;
-    return episodes.front().onset;
+    const double onset = m_firstOnset.at(particle);
+    if (onset == kInfinity) return std::nullopt;
+    return onset;
 }
 
 std::optional<double> BurstTracker::onsetAt(int particle, double time) const {
@@ -603,6 +634,7 @@ void CrackTracker::writeState(sim::StateWriter& out) const {
         out.put(row.id);
         out.put(row.sample);
     }
+    out.putVector(m_lastFrame);
     out.put(m_lastTime);
 }
 
@@ -648,8 +680,12 @@ void CrackTracker::readState(sim::StateReader& in) {
                 "crack rows");
         rows.push_back(row);
     }
+    std::vector<int> lastFrame = in.getVector<int>("last crack frame");
+    for (int id : lastFrame)
+        require(id >= 0 && static_cast<std::uint64_t>(id) < count && !cracks[id].history.empty(), "last crack frame");
     const auto lastTime = in.get<double>("crack tracker time");
     m_cracks = std::move(cracks);
+    m_lastFrame = std::move(lastFrame);
     m_live = std::move(live);
     m_missed = std::move(missed);
     m_firstMiss = std::move(firstMiss);
@@ -667,6 +703,8 @@ void BurstTracker::writeState(sim::StateWriter& out) const {
             out.put(e.end);
         }
     }
+    out.putVector(m_firstOnset);
+    out.putVector(m_pinned);
     out.put(static_cast<std::uint64_t>(m_arches.size()));
     for (const ArchRecord& record : m_arches) {
         out.put(record.time);
@@ -691,6 +729,8 @@ void BurstTracker::readState(sim::StateReader& in) {
             of.push_back({onset, end});
         }
     }
+    std::vector<double> firstOnset = in.getVector<double>("burst first onsets", m_episodes.size());
+    std::vector<std::uint8_t> pinned = in.getVector<std::uint8_t>("burst kept episodes", m_episodes.size());
     std::vector<ArchRecord> arches;
     const std::uint64_t recordCount = in.getLength("arch records", sizeof(double) + sizeof(int) + kArchBytes);
     for (std::uint64_t k = 0; k < recordCount; ++k) {
@@ -706,6 +746,8 @@ void BurstTracker::readState(sim::StateReader& in) {
     const auto samples = in.get<int>("burst samples");
     const auto lastTime = in.get<double>("burst samples");
     m_episodes = std::move(episodes);
+    m_firstOnset = std::move(firstOnset);
+    m_pinned = std::move(pinned);
     m_arches = std::move(arches);
     m_now = std::move(now);
     m_samples = samples;

@@ -18,6 +18,7 @@
 #include "sim/BinaryState.hpp"
 #include "sim/Engine.hpp"
 
+#include <cstdint>
 #include <optional>
 #include <ostream>
 #include <span>
@@ -140,6 +141,11 @@ struct CrackTrackerConfig {
     int maxCountChange = 8;
     /// Frames a crack may go undetected (flicker near the thresholds) before it is dead.
     int maxMissedFrames = 0;
+    /// Keep every frame of every crack (TrackedCrack::history, and the rows writeCsv writes).
+    /// Off, a crack's history holds only the last frame it was seen in, so memory grows with
+    /// the number of cracks and not with the run's length; the caller then writes cracks.csv as
+    /// it goes, with writeCsvHeader and writeLastFrame after each update.
+    bool keepHistory = true;
 };
 
 struct CrackSample {
@@ -154,7 +160,7 @@ struct TrackedCrack {
     double lastSeen = 0.0;
     int particlesBelow = 0;       ///< at birth
     double maxOpening = 0.0;
-    std::vector<CrackSample> history;  ///< every frame it was detected in
+    std::vector<CrackSample> history;  ///< every frame it was detected in (keepHistory), else the last
     bool open() const { return !death.has_value(); }
     /// death - birth, or lastSeen - birth while open.
     double lifetime() const { return (death ? *death : lastSeen) - birth; }
@@ -170,8 +176,14 @@ public:
     /// One frame; times must not decrease. Returns the id given to each detection, in order.
     std::vector<int> update(double time, std::span<const Crack> cracks);
     const std::vector<TrackedCrack>& cracks() const { return m_cracks; }
-    /// cracks.csv: time,id,z_low,z_high,opening,particles_below; one row per crack per frame.
+    /// cracks.csv: time,id,z_low,z_high,opening,particles_below; one row per crack per frame,
+    /// by frame, then id. Needs keepHistory (else throws std::logic_error).
     void writeCsv(std::ostream& out) const;
+    /// cracks.csv's header line.
+    static void writeCsvHeader(std::ostream& out);
+    /// The cracks.csv rows of the last update's frame: writeCsvHeader and then this after every
+    /// update write what writeCsv writes at the end.
+    void writeLastFrame(std::ostream& out) const;
     /// id,birth,death,lifetime,max_opening,particles_below (death empty while open).
     void writeSummary(std::ostream& out) const;
     /// Checkpoints (sim/BinaryState.hpp): everything but the constructor's arguments.
@@ -190,7 +202,8 @@ private:
     std::vector<int> m_live;    ///< ids still open
     std::vector<int> m_missed;        ///< per id: frames missed in a row
     std::vector<double> m_firstMiss;  ///< per id: the first frame of the current miss
-    std::vector<Row> m_rows;          ///< cracks.csv rows in output order (by frame, then id)
+    std::vector<Row> m_rows;          ///< cracks.csv rows in output order (keepHistory only)
+    std::vector<int> m_lastFrame;     ///< ids detected in the last frame, ascending
     double m_lastTime = -sim::kInfinity;
 };
 
@@ -265,8 +278,16 @@ struct CrackOrigin {
     double onset = 0.0;     ///< when its N_c rose above the threshold
 };
 
-/// Fed N_c snapshots in time order: keeps each particle's episodes above factor x the snapshot's
-/// mean N_c (onset and end, at sample times) and, when given positions, the dynamic arches.
+/// Fed N_c snapshots in time order: follows each particle's episodes above factor x the
+/// snapshot's mean N_c (onset and end, at sample times) and, when given positions, records the
+/// dynamic arches.
+///
+/// Memory stays bounded by the arches, whatever the run's length. Naming an origin (origin,
+/// originOf) asks for a member's episode only at the time of an arch recorded with it, so the
+/// tracker keeps per particle its first onset, the episode in progress and each ended episode
+/// that was in progress at a recorded arch the particle belonged to; any other episode is
+/// dropped when it ends. That is at most one episode per particle plus one per (arch, member)
+/// pair recorded, and the arches are what the crack diagram writes out.
 class BurstTracker {
 public:
     explicit BurstTracker(int particleCount, ArchCriteria criteria = {});
@@ -283,7 +304,9 @@ public:
     /// When the particle's N_c first exceeded the threshold, if ever.
     std::optional<double> firstExceeded(int particle) const;
     /// Onset of the particle's episode above threshold in progress at `time` (the last sample
-    /// at or before it found the particle above), if any.
+    /// at or before it found the particle above), if any. Exact at or after the last sample and,
+    /// for an arch's members, at the arch's time; at other past times a dropped episode (see the
+    /// class) reads as none.
     std::optional<double> onsetAt(int particle, double time) const;
     /// Of the candidates above threshold at `time`, the one whose episode began first (ties: the
     /// lowest index). Episodes that ended before `time` are ignored, so an unrelated early
@@ -312,7 +335,10 @@ private:
     void record(double time, std::span<const double> collisions);
 
     ArchCriteria m_criteria;
-    std::vector<std::vector<Episode>> m_episodes;  ///< per particle, in time order
+    /// Per particle, in time order: the kept episodes (see the class), the one in progress last.
+    std::vector<std::vector<Episode>> m_episodes;
+    std::vector<double> m_firstOnset;    ///< per particle; +infinity while never above
+    std::vector<std::uint8_t> m_pinned;  ///< per particle: the episode in progress is kept when it ends
     std::vector<ArchRecord> m_arches;
     std::vector<DynamicArch> m_now;
     int m_samples = 0;

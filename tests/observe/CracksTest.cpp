@@ -1,10 +1,12 @@
 // Crack and dynamic-arch detection against constructed configurations whose answers follow from
 // the lattice geometry (Luding et al., section "Results": triangular lattice, Delta = 0.01).
 #include "observe/Cracks.hpp"
+#include "sim/BinaryState.hpp"
 #include "sim/Preparation.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <sstream>
@@ -363,6 +365,36 @@ TEST(CrackTracker, FollowsACrackThatFallsAndOpensUntilItCloses) {
     EXPECT_EQ(rowB[5], "585");
 }
 
+TEST(CrackTracker, RowsWrittenAsTheyComeEqualTheCsvOfTheWholeHistory) {
+    // Without the history each frame's rows are written after its update and only the last
+    // frame of a crack is kept; the file and the summary are the same.
+    const FallingPile pile;
+    observe::CrackTracker whole;
+    observe::CrackTrackerConfig config;
+    config.keepHistory = false;
+    observe::CrackTracker streamed(config);
+    std::ostringstream rows;
+    observe::CrackTracker::writeCsvHeader(rows);
+    for (int ms = 0; ms <= 80; ++ms) {
+        const auto cracks = observe::detectCracks(pile.at(ms), pile.base.width);
+        EXPECT_EQ(whole.update(ms * 1e-3, cracks), streamed.update(ms * 1e-3, cracks)) << ms;
+        streamed.writeLastFrame(rows);
+    }
+    std::ostringstream csv, wholeSummary, streamedSummary;
+    whole.writeCsv(csv);
+    EXPECT_EQ(rows.str(), csv.str());
+    whole.writeSummary(wholeSummary);
+    streamed.writeSummary(streamedSummary);
+    EXPECT_EQ(wholeSummary.str(), streamedSummary.str());
+    ASSERT_EQ(streamed.cracks().size(), 3u);
+    for (const observe::TrackedCrack& c : streamed.cracks()) {
+        ASSERT_EQ(c.history.size(), 1u);
+        EXPECT_EQ(c.history.back().time, c.lastSeen);
+    }
+    std::ostringstream refused;
+    EXPECT_THROW(streamed.writeCsv(refused), std::logic_error);
+}
+
 TEST(CrackTracker, MissedFramesToleratesAFlicker) {
     observe::Crack c;
     c.particlesBelow = 100;
@@ -510,4 +542,47 @@ TEST(BurstTracker, OriginIsTheMemberWhoseCollisionsRoseFirst) {
     // Without the arch's history there is nothing to name.
     observe::BurstTracker empty(n);
     EXPECT_FALSE(empty.originOf(crack).has_value());
+}
+
+TEST(BurstTracker, KeepsOnlyTheEpisodesAnArchCanAskFor) {
+    // A particle that flickers above the threshold at every other sample, far from any arch,
+    // leaves nothing behind: the tracker's state is as large after 2000 flickers as after 2,
+    // while the episode in progress, the first onset and an arch's members stay answered.
+    Lattice l = lattice(40, 20);
+    const int n = static_cast<int>(l.discs.size());
+    const int flicker = 5;
+    const auto run = [&](int flickers) {
+        observe::BurstTracker bursts(n);
+        std::vector<double> nc(n, 2.0);
+        int step = 0;
+        for (; step < 2 * flickers; ++step) {
+            nc[flicker] = step % 2 == 0 ? 30.0 : 2.0;
+            bursts.sample(step, l.discs, nc, l.width);
+        }
+        // Then an arch in rows 25 and 26, and the flickering particle above once more.
+        for (int i = 0; i < n; ++i)
+            if (l.row[i] == 25 || l.row[i] == 26) nc[i] = 40.0;
+        nc[flicker] = 30.0;
+        EXPECT_EQ(bursts.sample(step, l.discs, nc, l.width).size(), 1u);
+        std::fill(nc.begin(), nc.end(), 2.0);
+        bursts.sample(step + 1, l.discs, nc, l.width);
+        nc[flicker] = 30.0;
+        bursts.sample(step + 2, l.discs, nc, l.width);
+        return bursts;
+    };
+    const observe::BurstTracker few = run(1), many = run(1000);
+    const auto bytes = [](const observe::BurstTracker& bursts) {
+        std::ostringstream out;
+        sim::StateWriter w(out);
+        bursts.writeState(w);
+        return out.str().size();
+    };
+    EXPECT_EQ(bytes(few), bytes(many));
+    EXPECT_EQ(many.firstExceeded(flicker), 0.0);
+    EXPECT_EQ(many.onsetAt(flicker, 2002.0), 2002.0);           // in progress
+    EXPECT_FALSE(many.onsetAt(flicker, 1000.0).has_value());     // dropped: no arch asked for it
+    ASSERT_EQ(many.arches().size(), 1u);
+    const observe::ArchRecord& arch = many.arches()[0];
+    for (int p : arch.arch.members) EXPECT_EQ(many.onsetAt(p, arch.time), 2000.0) << p;
+    EXPECT_FALSE(many.onsetAt(arch.arch.members[0], 2001.0).has_value());
 }

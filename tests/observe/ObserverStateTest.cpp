@@ -218,19 +218,30 @@ TEST(ObserverState, CrackAndBurstTrackersContinueExactly) {
     observe::BurstTracker wholeBursts(n), firstBursts(n), secondBursts(n);
     observe::CrackTracker* cracks = &firstCracks;
     observe::BurstTracker* bursts = &firstBursts;
+    // The same without the history, its rows written frame by frame (as the app does).
+    observe::CrackTrackerConfig streaming = config;
+    streaming.keepHistory = false;
+    observe::CrackTracker firstStreamed(streaming), secondStreamed(streaming);
+    observe::CrackTracker* streamed = &firstStreamed;
+    std::ostringstream streamedCsv;
+    observe::CrackTracker::writeCsvHeader(streamedCsv);
     std::vector<observe::Disc> discs;
     std::vector<double> nc;
     for (int step = 0; step < 16; ++step) {
         if (step == 7) {
             carryOver(firstCracks, secondCracks);
             carryOver(firstBursts, secondBursts);
+            carryOver(firstStreamed, secondStreamed);
             cracks = &secondCracks;
             bursts = &secondBursts;
+            streamed = &secondStreamed;
         }
         const double t = 0.25 * step;
         frame(step, discs, nc);
         const auto found = observe::detectCracks(discs, 20.0);
         EXPECT_EQ(wholeCracks.update(t, found), cracks->update(t, found)) << step;
+        streamed->update(t, found);
+        streamed->writeLastFrame(streamedCsv);
         if (step % 5 == 4) {
             wholeBursts.sample(t, nc);
             bursts->sample(t, nc);
@@ -246,6 +257,7 @@ TEST(ObserverState, CrackAndBurstTrackersContinueExactly) {
     wholeCracks.writeSummary(wholeSummary);
     secondCracks.writeSummary(secondSummary);
     EXPECT_EQ(wholeCsv.str(), secondCsv.str());
+    EXPECT_EQ(wholeCsv.str(), streamedCsv.str());
     EXPECT_EQ(wholeSummary.str(), secondSummary.str());
     ASSERT_GT(wholeCracks.cracks().size(), 1u);
     ASSERT_GT(wholeBursts.arches().size(), 3u);
@@ -259,6 +271,9 @@ TEST(ObserverState, CrackAndBurstTrackersContinueExactly) {
         EXPECT_EQ(wholeBursts.firstExceeded(i), secondBursts.firstExceeded(i)) << i;
         for (double t : {0.5, 1.6, 2.75, 3.5}) EXPECT_EQ(wholeBursts.onsetAt(i, t), secondBursts.onsetAt(i, t)) << i;
     }
+    // What origin() asks for: the members' episodes at their arch's time.
+    for (const observe::ArchRecord& r : wholeBursts.arches())
+        for (int p : r.arch.members) EXPECT_EQ(wholeBursts.onsetAt(p, r.time), secondBursts.onsetAt(p, r.time)) << p;
     int origins = 0;
     for (const observe::TrackedCrack& crack : wholeCracks.cracks()) {
         const auto a = wholeBursts.originOf(crack), b = secondBursts.originOf(crack);
