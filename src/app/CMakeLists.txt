@@ -3,6 +3,7 @@ add_library(grainreel_app STATIC
   Bench.cpp
   Checkpoint.cpp
   Compare.cpp
+  CurveDecimator.cpp
   Figures.cpp
   InitialStateCheck.cpp
   Interrupts.cpp

@@ -13,6 +13,12 @@ grainreel_add_test(app_picture_tests
   LIBS grainreel_app
   LABEL unit)
 
+# The figures' plot-resolution reduction of long curves.
+grainreel_add_test(app_figure_tests
+  SOURCES CurveDecimatorTest.cpp
+  LIBS grainreel_app
+  LABEL unit)
+
 # The output folder: its lock, manifest, atomic writes and clean-up of earlier runs.
 grainreel_add_test(app_output_tests
   SOURCES OutputFilesTest.cpp
