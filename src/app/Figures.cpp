@@ -79,7 +79,9 @@ Figures::Figures(const scene::SceneSpec& spec, sim::Engine& engine, Timetable& t
         switch (fig.kind) {
         case FigureKind::ParticleSeries: {
             SeriesData& data = m_series[f];
-            data.values.resize(fig.particles.size() * fig.quantities.size());
+            for (std::size_t s = 0; s < fig.particles.size() * fig.quantities.size(); ++s)
+                data.curves.push_back(newCurve(f));
+            m_csv[f].out = &out.open(fig.name + ".csv");
             if (std::find(fig.quantities.begin(), fig.quantities.end(), ParticleQuantity::Collisions) != fig.quantities.end())
                 collisionWindow(fig.collisionWindow);
             timetable.add("figure:" + fig.name, {0, 0.0}, Timetable::accumulating(fig.sampleInterval, spec.run.duration),
@@ -109,8 +111,12 @@ Figures::Figures(const scene::SceneSpec& spec, sim::Engine& engine, Timetable& t
             break;
         }
         case FigureKind::CrackDiagram:
+            m_csv[f].out = &out.open(fig.name + ".csv");
             if (!m_cracks) {
-                m_cracks = std::make_unique<observe::CrackTracker>();
+                m_crackFigure = f;
+                observe::CrackTrackerConfig config;
+                config.keepHistory = false;  // the rows go to the CSVs, the heights to m_crackCurves
+                m_cracks = std::make_unique<observe::CrackTracker>(config);
                 m_bursts = std::make_unique<observe::BurstTracker>(engine.size());
                 collisionWindow(kArchWindow);
                 timetable.add("cracks", {0, 0.0}, Timetable::accumulating(kCrackInterval, spec.run.duration),
@@ -119,6 +125,33 @@ Figures::Figures(const scene::SceneSpec& spec, sim::Engine& engine, Timetable& t
             break;
         }
     }
+}
+
+CurveDecimator Figures::newCurve(std::size_t f) const {
+    // Two bins per pixel of the figure's width over the run: the axis spans at least the run,
+    // so a bin is at most half a pixel column. The crack curves share the widest diagram's bins.
+    int width = m_spec.figures[f].width;
+    if (m_spec.figures[f].kind == FigureKind::CrackDiagram)
+        for (const scene::FigureSpec& fig : m_spec.figures)
+            if (fig.kind == FigureKind::CrackDiagram) width = std::max(width, fig.width);
+    const double duration = m_spec.run.duration > 0.0 ? m_spec.run.duration : 1.0;
+    return CurveDecimator(0.0, duration, 2 * width);
+}
+
+void Figures::startCsv(std::size_t f) {
+    StreamedCsv& csv = m_csv.at(f);
+    if (csv.started) return;
+    csv.started = true;
+    const scene::FigureSpec& fig = m_spec.figures[f];
+    std::ostream& out = *csv.out;
+    if (fig.kind == FigureKind::CrackDiagram) {
+        observe::CrackTracker::writeCsvHeader(out);
+        return;
+    }
+    out << "t";
+    for (int number : fig.particles)
+        for (ParticleQuantity q : fig.quantities) out << ",p" << number << "_" << scene::particleQuantityName(q);
+    out << '\n';
 }
 
 observe::CollisionWindow& Figures::collisionWindow(double window) {
@@ -152,7 +185,11 @@ void Figures::sampleSeries(std::size_t f, double t) {
     {
         const scene::FigureSpec& fig = m_spec.figures[f];
         SeriesData& data = m_series[f];
-        data.t.push_back(t);
+        startCsv(f);
+        std::ostream& csv = *m_csv[f].out;
+        writeNumber(csv, t);
+        ++data.samples;
+        data.lastTime = t;
         const std::vector<int>* counts = nullptr;
         if (std::find(fig.quantities.begin(), fig.quantities.end(), ParticleQuantity::Collisions) != fig.quantities.end())
             counts = &collisionWindow(fig.collisionWindow).countsAt(t);
@@ -172,13 +209,16 @@ void Figures::sampleSeries(std::size_t f, double t) {
                 case ParticleQuantity::OmegaR: v = -0.5 * m_engine.diameter(k) * m_engine.omega(k); break;
                 case ParticleQuantity::Collisions: v = (*counts)[k] / (fig.collisionWindow / 1.0e-3); break;
                 }
-                data.values[s++].push_back(v);
+                csv << ',';
+                writeNumber(csv, v);
+                data.curves[s++].add(t, v);
             }
         }
+        csv << '\n';
     }
 }
 
-render::PlotSpec Figures::seriesPlot(std::size_t f, std::ostream& csv) const {
+render::PlotSpec Figures::seriesPlot(std::size_t f) const {
     const scene::FigureSpec& fig = m_spec.figures[f];
     const SeriesData& data = m_series.at(f);
     render::PlotSpec plot = basePlot(fig);
@@ -188,32 +228,21 @@ render::PlotSpec Figures::seriesPlot(std::size_t f, std::ostream& csv) const {
         if (std::find(axes.begin(), axes.end(), quantityAxis(q)) == axes.end()) axes.push_back(quantityAxis(q));
     for (const std::string& a : axes) plot.yLabel += (plot.yLabel.empty() ? "" : ", ") + a;
 
-    csv << "t";
     std::size_t s = 0;
     for (int number : fig.particles)
         for (ParticleQuantity q : fig.quantities) {
-            csv << ",p" << number << "_" << scene::particleQuantityName(q);
             render::PlotSeries series;
             series.label = std::string("#").append(std::to_string(number)).append(" ").append(quantityName(q));
-            series.x = data.t;
-            series.y = data.values[s];
+            series.x = data.curves[s].x();
+            series.y = data.curves[s].y();
             plot.series.push_back(std::move(series));
             ++s;
         }
-    csv << '\n';
-    for (std::size_t i = 0; i < data.t.size(); ++i) {
-        writeNumber(csv, data.t[i]);
-        for (const auto& v : data.values) {
-            csv << ',';
-            writeNumber(csv, v[i]);
-        }
-        csv << '\n';
-    }
     if (!fig.logY) plot.lines.push_back(render::PlotLine{0.0, false, "", render::Dash::Dotted});
-    if (fig.freeFallLine && !data.t.empty()) {
+    if (fig.freeFallLine && data.samples > 0) {
         // Luding et al., Fig. 2: the velocity of a freely falling particle, -g t.
         const double g = -m_engine.config().gravity.y();
-        const double t1 = data.t.back();
+        const double t1 = data.lastTime;
         plot.segments.push_back(render::PlotSegmentLine{0.0, 0.0, t1, -g * t1, "−g t", render::Dash::Dashed});
     }
     return plot;
@@ -262,13 +291,23 @@ render::PlotSpec Figures::profilePlot(std::size_t f, std::ostream& csv) const {
 void Figures::sampleCracks(double t) {
     const std::vector<observe::Disc> discs = observe::discsOf(m_engine);
     const double width = m_engine.config().boundaries.width;
-    m_cracks->update(t, observe::detectCracks(discs, width));
+    const std::vector<observe::Crack> cracks = observe::detectCracks(discs, width);
+    const std::vector<int> ids = m_cracks->update(t, cracks);
+    for (std::size_t i = 0; i < cracks.size(); ++i) {
+        while (m_crackCurves.size() <= static_cast<std::size_t>(ids[i])) m_crackCurves.push_back(newCurve(m_crackFigure));
+        m_crackCurves[ids[i]].add(t, cracks[i].height);
+    }
+    for (auto& [f, csv] : m_csv) {
+        if (m_spec.figures[f].kind != FigureKind::CrackDiagram) continue;
+        startCsv(f);
+        m_cracks->writeLastFrame(*csv.out);
+    }
     // Dynamic arches: bands across the width with N_c far above the pile's mean.
     const std::vector<int>& counts = collisionWindow(kArchWindow).countsAt(t);
     m_bursts->sample(t, discs, std::span<const int>(counts), width);
 }
 
-render::PlotSpec Figures::crackPlot(std::size_t f, std::ostream& csv) const {
+render::PlotSpec Figures::crackPlot(std::size_t f) const {
     // Each crack as a line of its height against time, from birth to death (Luding et al. name
     // cracks but never measure them: docs/reproduction.md).
     const scene::FigureSpec& fig = m_spec.figures[f];
@@ -276,14 +315,12 @@ render::PlotSpec Figures::crackPlot(std::size_t f, std::ostream& csv) const {
     plot.xLabel = "t (s)";
     plot.yLabel = "crack height z (m)";
     plot.legend = false;
-    for (const observe::TrackedCrack& crack : m_cracks->cracks()) {
+    for (const CurveDecimator& curve : m_crackCurves) {
         render::PlotSeries series;
         series.dash = render::Dash::Solid;
         series.markers = true;
-        for (const observe::CrackSample& sample : crack.history) {
-            series.x.push_back(sample.time);
-            series.y.push_back(sample.crack.height);
-        }
+        series.x = curve.x();
+        series.y = curve.y();
         plot.series.push_back(std::move(series));
     }
     if (m_bursts && !m_bursts->arches().empty()) {
@@ -307,7 +344,6 @@ render::PlotSpec Figures::crackPlot(std::size_t f, std::ostream& csv) const {
         plot.xMax = m_spec.run.duration;
         plot.title += plot.title.empty() ? "no crack detected" : " (no crack detected)";
     }
-    m_cracks->writeCsv(csv);
     return plot;
 }
 
@@ -376,10 +412,19 @@ void Figures::writeState(sim::StateWriter& out) const {
     out.put<std::uint64_t>(m_series.size());
     for (const auto& [f, data] : m_series) {
         out.put<std::uint64_t>(f);
-        out.putVector(data.t);
-        out.put<std::uint64_t>(data.values.size());
-        for (const auto& v : data.values) out.putVector(v);
+        out.put<std::uint64_t>(data.samples);
+        out.put(data.lastTime);
+        out.put<std::uint64_t>(data.curves.size());
+        for (const CurveDecimator& curve : data.curves) curve.writeState(out);
     }
+    // The CSVs written during the run: their text so far, as the time series' (SceneRunner).
+    out.put<std::uint64_t>(m_csv.size());
+    for (const auto& [f, csv] : m_csv) {
+        out.put<std::uint64_t>(f);
+        out.put(csv.started);
+        out.putString(m_out.writtenSoFar(m_spec.figures[f].name + ".csv"));
+    }
+
     out.put<std::uint64_t>(m_profiles.size());
     for (const auto& [f, data] : m_profiles) {
         out.put<std::uint64_t>(f);
@@ -398,6 +443,8 @@ void Figures::writeState(sim::StateWriter& out) const {
     if (m_cracks) {
         m_cracks->writeState(out);
         m_bursts->writeState(out);
+        out.put<std::uint64_t>(m_crackCurves.size());
+        for (const CurveDecimator& curve : m_crackCurves) curve.writeState(out);
     }
 }
 
@@ -406,10 +453,18 @@ void Figures::readState(sim::StateReader& in) {
     in.getLength("figure series", 8, m_series.size());
     for (auto& [f, data] : m_series) {
         if (in.get<std::uint64_t>("figure index") != f) throw sim::corruptCheckpoint("figure index");
-        data.t = in.getVector<double>("series times");
-        in.getLength("series columns", 8, data.values.size());
-        for (auto& v : data.values) v = in.getVector<double>("series values", data.t.size());
+        data.samples = in.get<std::uint64_t>("series samples");
+        data.lastTime = in.get<double>("series samples");
+        in.getLength("series columns", 8, data.curves.size());
+        for (CurveDecimator& curve : data.curves) curve.readState(in);
     }
+    in.getLength("figure CSVs", 8, m_csv.size());
+    for (auto& [f, csv] : m_csv) {
+        if (in.get<std::uint64_t>("figure index") != f) throw sim::corruptCheckpoint("figure index");
+        csv.started = in.get<bool>("figure CSV");
+        *csv.out << in.getString("figure CSV rows");
+    }
+
     in.getLength("figure profiles", 8, m_profiles.size());
     for (auto& [f, data] : m_profiles) {
         if (in.get<std::uint64_t>("figure index") != f) throw sim::corruptCheckpoint("figure index");
@@ -428,6 +483,13 @@ void Figures::readState(sim::StateReader& in) {
     if (m_cracks) {
         m_cracks->readState(in);
         m_bursts->readState(in);
+        std::vector<CurveDecimator> curves;
+        in.getLength("crack curves", 8, m_cracks->cracks().size());
+        for (std::size_t k = 0; k < m_cracks->cracks().size(); ++k) {
+            curves.push_back(newCurve(m_crackFigure));
+            curves.back().readState(in);
+        }
+        m_crackCurves = std::move(curves);
     }
 }
 
@@ -438,12 +500,17 @@ void Figures::finish(const std::string& glBackend) {
     render::Renderer renderer(options);
     for (std::size_t f = 0; f < m_spec.figures.size(); ++f) {
         const scene::FigureSpec& fig = m_spec.figures[f];
-        std::ofstream& csv = m_out.open(fig.name + ".csv");
         render::PlotSpec plot;
         switch (fig.kind) {
-        case FigureKind::ParticleSeries: plot = seriesPlot(f, csv); break;
-        case FigureKind::Profile: plot = profilePlot(f, csv); break;
-        case FigureKind::CrackDiagram: plot = crackPlot(f, csv); break;
+        case FigureKind::ParticleSeries:
+            startCsv(f);  // written during the run
+            plot = seriesPlot(f);
+            break;
+        case FigureKind::Profile: plot = profilePlot(f, m_out.open(fig.name + ".csv")); break;
+        case FigureKind::CrackDiagram:
+            startCsv(f);
+            plot = crackPlot(f);
+            break;
         }
         m_out.open(fig.name + ".svg") << render::plotSvg(plot);
         if (fig.kind == FigureKind::CrackDiagram) {

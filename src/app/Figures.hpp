@@ -1,9 +1,15 @@
 #pragma once
 /// [[figure]] requests: the paper's line plots (Figs. 2-6) and the crack diagram. Samples are
 /// taken by scheduled actions and collision observers built only for the figures asked for; at
-/// the end each figure is written as <name>.csv (exactly the plotted numbers), <name>.svg and
-/// <name>.png.
+/// the end each figure is written as <name>.csv (every sample the plot is drawn from),
+/// <name>.svg and <name>.png.
+///
+/// Memory does not grow with the run's length: a particle series' and the crack diagram's CSV
+/// rows go to the file as they are taken, and their curves are kept for the plot at its
+/// resolution (CurveDecimator), so a long run's plot is drawn from a bounded reduction of the
+/// CSV's points. The profiles keep only the curves at their listed times.
 
+#include "app/CurveDecimator.hpp"
 #include "app/OutputFiles.hpp"
 #include "app/Timetable.hpp"
 #include "observe/CollisionWindow.hpp"
@@ -39,8 +45,14 @@ public:
 
 private:
     struct SeriesData {
-        std::vector<double> t;
-        std::vector<std::vector<double>> values;  ///< per (particle, quantity) pair
+        std::size_t samples = 0;
+        double lastTime = 0.0;                ///< of the last sample: the free-fall line ends there
+        std::vector<CurveDecimator> curves;   ///< per (particle, quantity) pair
+    };
+    /// A CSV written row by row during the run.
+    struct StreamedCsv {
+        std::ofstream* out = nullptr;
+        bool started = false;  ///< the header is written
     };
     struct ProfileData {
         std::vector<std::vector<observe::ProfileBin>> curves;  ///< per time (K(z) or the pressures)
@@ -55,9 +67,11 @@ private:
     void sampleSeries(std::size_t f, double t);
     void sampleProfile(std::size_t f, std::size_t k);
     void sampleCracks(double t);
-    render::PlotSpec seriesPlot(std::size_t f, std::ostream& csv) const;
+    void startCsv(std::size_t f);
+    CurveDecimator newCurve(std::size_t f) const;
+    render::PlotSpec seriesPlot(std::size_t f) const;
     render::PlotSpec profilePlot(std::size_t f, std::ostream& csv) const;
-    render::PlotSpec crackPlot(std::size_t f, std::ostream& csv) const;
+    render::PlotSpec crackPlot(std::size_t f) const;
     observe::CollisionWindow& collisionWindow(double window);
     double lowestSurface() const;
 
@@ -67,6 +81,9 @@ private:
     double m_diameter = 0.0;
     std::vector<std::string> m_outputs;
     std::map<std::size_t, SeriesData> m_series;
+    std::map<std::size_t, StreamedCsv> m_csv;  ///< per particle series and crack diagram
+    std::vector<CurveDecimator> m_crackCurves;  ///< per crack id: its height against time
+    std::size_t m_crackFigure = 0;              ///< the first crack diagram
     std::map<std::size_t, ProfileData> m_profiles;
     std::map<double, std::unique_ptr<observe::CollisionWindow>> m_windows;
     std::unique_ptr<observe::CrackTracker> m_cracks;
