@@ -91,7 +91,7 @@ template <class Queue> void benchGas(int n, const BenchOptions& o, const char* q
 /// The drop in speed from the smallest gas to the largest, the two run in turns in one process:
 /// each round times a chunk of each, so both see the host as it is then. Run one after the
 /// other, the sizes see different hours of a shared host, and the ratio of the table's rows
-/// moved by up to 25 % between runs (README, "Engine speed").
+/// moved by up to 25 % between runs (docs/performance.md).
 template <class Queue>
 void benchDrop(int small, int large, int rounds, double minimumCollisions, const char* queueName) {
     struct Gas {

@@ -197,10 +197,9 @@ template <class Queue>
 double EngineT<Queue>::automaticCellSide(const double lo[2], const double hi[2]) const {
     // Cells of the largest diameter where the particles are dense. In a dilute system nearly
     // every event would be a cell crossing (70 per collision at area fraction 0.01), so the
-    // cells grow to hold about one particle each, once that is twice the diameter or more:
-    // measured on an elastic gas of 10^4 discs, these cells (8.9 d) ran 6x the collisions per
-    // second of cells of d at area fraction 0.01, and (2.8 d) 1.4x at 0.1. Denser than about
-    // 0.2, larger cells hold more than a block's 3 members and cost (-36% at 0.5).
+    // cells grow to hold about one particle each, once that is twice the diameter or more.
+    // Denser than about 0.2, larger cells hold more than a block's 3 members and cost
+    // (docs/performance.md).
     const Boundaries& box = m_config.boundaries;
     const auto extent = [&](int a, bool periodic, double period, bool bounded) {
         return periodic || bounded ? period : hi[a] - lo[a] + m_maxDiameter;
@@ -222,8 +221,7 @@ void EngineT<Queue>::shrinkCellsIfCrowded() {
     // into a pile, clusters of a cooling granular gas): a scan gathers 9 cells, so it grows
     // with the square of the cell side. The occupancy a particle sees, sum n_c^2 / N, is 2 for
     // one particle per cell at random; above 4, the cells go back to the largest diameter for
-    // good (measured: a gas at area fraction 0.05 settling under gravity ran at 0.49 x 10^6
-    // events/s in its pile with cells of 4 d, 2.31 x 10^6 with cells of d).
+    // good (docs/performance.md).
     double sum = 0.0;
     for (std::size_t c = m_cellBlock - 1; c < m_cells.size(); c += m_cellBlock)
         sum += double(m_cells[c]) * double(m_cells[c]);
@@ -372,8 +370,7 @@ void EngineT<Queue>::scanNeighbours(int i, double& best, std::int32_t& partner) 
         for (int column : columns) {
             const std::int32_t* cell = rowCells + static_cast<std::size_t>(column) * block;
             // Fixed sizes copy in a few moves; blocks of 8 are common with the automatic cells
-            // of dilute systems (one particle per cell on average; measured 1.3x at area
-            // fraction 0.01 over the generic copy).
+            // of dilute systems (docs/performance.md).
             if (block == kInitialCellBlock) gather.template operator()<kInitialCellBlock>(cell);
             else if (block == 2 * kInitialCellBlock) gather.template operator()<2 * kInitialCellBlock>(cell);
             else gather.template operator()<0>(cell);
@@ -768,8 +765,7 @@ template <class Queue>
 inline std::array<const std::int32_t*, 9> EngineT<Queue>::upcomingNeighbourCells(int i) const {
     const Extra& x = m_extra[i];
     // A cell crossing is followed by a prediction in the cell entered: its neighbourhood is the
-    // one to fetch. Fetching the current one left 2.1 of the 4.6 neighbours it scans unfetched
-    // (counted at N = 10^6; measured 4% faster there).
+    // one to fetch (docs/performance.md).
     int wx = x.wrappedX, wz = x.wrappedZ;
     if (const std::int32_t e = m_bodies[i].event; isCrossCode(e)) {
         const int direction = kCrossEvent - e;
@@ -831,9 +827,7 @@ inline void EngineT<Queue>::prefetchUpcoming() {
     // uses what the one before fetched. A particle's body and partner first; 3 particles
     // later, the cell rows; 3 more, the neighbours in them; 3 more, the partner's neighbours
     // that are not i's. Up to 2 per event, to refill it after the queue moved on to a new
-    // bucket. Distances measured at N = 10^6 (stages 2 apart gave 5% less). The fourth stage
-    // gained 8% there (in-process comparison, two runs) once a pair event no longer wrote its
-    // partner; before, when it fetched all the partner's neighbours, it lost 8%.
+    // bucket. Distances and stages chosen by measurement at N = 10^6 (docs/performance.md).
     constexpr int kHorizon = Queue::kUpcomingHorizon, kPerEvent = 2, kB = 3, kC = 6, kD = 9;
     static_assert(kD < kUpcoming);
     for (int n = 0; n < kPerEvent; ++n) {
@@ -889,7 +883,7 @@ template <class Queue>
 int EngineT<Queue>::processEvent(int i) {
     // The queue updates wait until the event is done: their cache misses (the stamps, the
     // bucket tails) then overlap with each other and with the predictions instead of each
-    // stalling (measured: 3% at N = 10^6).
+    // stalling (docs/performance.md).
     m_deferUpdates = m_lookAhead;
     const int partner = carryOut(i);
     m_deferUpdates = false;
@@ -903,8 +897,7 @@ int EngineT<Queue>::carryOut(int i) {
     const std::int32_t e = m_bodies[i].event;
     if (e >= 0) {
         // The collision needs the partner's mass and spin too: start that miss while the counts
-        // are compared (the comparison reads i's Extra itself). Prefetching both Extras gained
-        // 3% at N = 10^4 when the check read Bodies only.
+        // are compared (the comparison reads i's Extra itself; docs/performance.md).
         __builtin_prefetch(&m_extra[e]);
         if (m_bodies[e].changes == m_extra[i].partnerChanges) {
             collidePair(i, e);

@@ -156,10 +156,8 @@ public:
     EngineT& operator=(EngineT&&) = default;
 
     /// From this many particles on, the events to come are prefetched and the queue updates of
-    /// an event batched: below, everything is in cache and that costs a few per cent (in-process
-    /// comparisons on the reference machine, session 9: 0.94x at N = 2 x 10^4, 0.97x at
-    /// 2.8 x 10^4, 1.17x at 3.4 x 10^4, 1.29x at 4 x 10^4; README, "Engine speed"). Results
-    /// are the same.
+    /// an event batched: below, everything is in cache and that costs a few per cent
+    /// (docs/performance.md). Results are the same.
     static constexpr int kLookAheadFrom = 30000;
 
     int size() const { return m_count; }
@@ -420,7 +418,7 @@ private:
     StallReport m_stall;
 };
 
-/// The engine with the queue chosen by measurement (README, "Engine speed").
+/// The engine with the queue chosen by measurement (docs/performance.md).
 using Engine = EngineT<LadderQueue>;
 
 } // namespace grainreel::sim

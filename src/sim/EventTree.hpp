@@ -9,8 +9,7 @@
 /// assignAll from the same times answers the same (the engine's checkpoints rely on it).
 ///
 /// Chosen over a binary heap with a position index: the tree never moves entries, so an update
-/// touches one root-ward path of 16-byte nodes and needs no index bookkeeping (see README,
-/// "Engine speed", for the measurement).
+/// touches one root-ward path of 16-byte nodes and needs no index bookkeeping.
 
 #include "sim/Vec.hpp"
 

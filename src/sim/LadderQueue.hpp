@@ -15,9 +15,8 @@
 /// (K lines, hot at small N; at large N the stage lets a batch's tail misses overlap), where a
 /// calendar queue's touches the leaf record and the old and new buckets, scattered over memory;
 /// and the events to come are known exactly (the sorted bottom), which
-/// makes prefetching them precise (nextUpcoming). Measured against a bounded calendar queue
-/// (Paul 2007), which it replaced: equal at N = 10^3-10^4, 1.2x faster at 10^5 and 1.5x at 10^6
-/// (README, "Engine speed").
+/// makes prefetching them precise (nextUpcoming). It replaced a bounded calendar queue (Paul
+/// 2007), which was slower from N = 10^5 on (docs/performance.md).
 ///
 /// The width adapts so a bucket holds about m_target live events.
 ///
@@ -66,10 +65,7 @@ public:
         // The rung covers about 4 N events, but K stays at most 2048: the tails of the buckets
         // being filled must stay in cache. A new event lies about N events ahead; one beyond the
         // rung goes to the top, and each restart reads the stamp of every entry there, a random
-        // line at large N. Measured on the hard-disk gas: at N = 10^3, 8 beats 16 by 5%; at 10^4,
-        // 32-64 are best; K = 2048 beats 8192 by 10%. At 10^6, 2048 buckets of 2048 events (4 N)
-        // against 2048 of 512 (N): 3.6 -> 1.3 stamps read in restarts per collision, 1.05-1.07x
-        // faster (paired runs, both orders); a rung of 2 N gains half of that.
+        // line at large N. Sizes chosen by measurement on the hard-disk gas (docs/performance.md).
         m_target = 8;
         while (m_target < 2048 && m_target * 256 < leafCount) m_target <<= 1;
         m_crowded = 16 * m_target;
@@ -308,8 +304,7 @@ private:
     /// 10^4 and more) are first distributed over as many equal slices of the bucket's width as
     /// they hold entries, then each slice is sorted, mostly by insertion of its one to three
     /// entries: linear time, where std::sort's comparisons of random times are mispredicted
-    /// half the time. The order is the same either way. Measured in paired runs: 8.5% faster at
-    /// N = 10^6 (buckets of 512), 3% at 10^4 (buckets of 64).
+    /// half the time. The order is the same either way (docs/performance.md).
     void sortBottom() {
         const std::size_t n = m_bottom.size();
         if (n < kDistributeFrom) {
@@ -440,7 +435,7 @@ private:
         Entry entry;
         std::uint32_t bucket;
     };
-    static constexpr std::size_t kStagedBatch = 32;  ///< 16 and 64: 0.99-1.00x and 0.97-1.02x of 32 at N = 10^6
+    static constexpr std::size_t kStagedBatch = 32;  ///< 16 and 64 are no faster (docs/performance.md)
     std::vector<Staged> m_staged;  ///< rung entries not yet in their buckets (fileStaged)
     std::int64_t m_inRung = 0;    ///< entries in the rung, stale ones included
     std::vector<Entry> m_top;
