@@ -7,11 +7,13 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
+#include <string_view>
 
 namespace grainreel::app {
 
@@ -28,15 +30,53 @@ double sphereMass(double density, double diameter) {
     return density * std::numbers::pi * diameter * diameter * diameter / 6.0;
 }
 
-std::vector<std::string> splitCsv(const std::string& line) {
+/// A cell or column name as a message shows it: printable ASCII as it is, any other byte as \xHH
+/// (a binary file's NULs and escape codes would garble a terminal), and at most 40 bytes of it
+/// (a megabyte-long cell would fill the screen).
+std::string quoted(std::string_view text) {
+    constexpr std::size_t kShown = 40;
+    std::string out = "'";
+    for (std::size_t i = 0; i < std::min(text.size(), kShown); ++i) {
+        const auto byte = static_cast<unsigned char>(text[i]);
+        if (byte >= 0x20 && byte < 0x7F) {
+            out += static_cast<char>(byte);
+        } else {
+            char hex[8];
+            std::snprintf(hex, sizeof hex, "\\x%02X", byte);
+            out += hex;
+        }
+    }
+    out += "'";
+    if (text.size() > kShown) out += " (" + std::to_string(text.size()) + " bytes, the first " + std::to_string(kShown) + " shown)";
+    return out;
+}
+
+std::string number(double x) {
+    char buffer[64];
+    std::snprintf(buffer, sizeof buffer, "%.9g", x);
+    return buffer;
+}
+
+/// The cells of a CSV line, trimmed; as std::getline splits, no cell follows a final comma. One
+/// pass with find: a line of a million commas takes milliseconds.
+std::vector<std::string> splitCsv(std::string_view line) {
     std::vector<std::string> cells;
-    std::string cell;
-    std::istringstream in(line);
-    while (std::getline(in, cell, ',')) {
+    std::size_t begin = 0;
+    while (begin < line.size()) {
+        std::size_t end = line.find(',', begin);
+        if (end == std::string_view::npos) end = line.size();
+        const std::string_view cell = line.substr(begin, end - begin);
         const auto b = cell.find_first_not_of(" \t\r"), e = cell.find_last_not_of(" \t\r");
-        cells.push_back(b == std::string::npos ? "" : cell.substr(b, e - b + 1));
+        cells.emplace_back(b == std::string_view::npos ? std::string_view() : cell.substr(b, e - b + 1));
+        begin = end + 1;
     }
     return cells;
+}
+
+/// splitCsv(line).size() without making the cells: a row of the wrong width is reported as such.
+std::size_t countCells(std::string_view line) {
+    if (line.empty()) return 0;
+    return static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) + (line.back() == ',' ? 0 : 1);
 }
 
 /// Reads a start file: a header naming x,z and optionally id,vx,vz,omega,d,m (a state dump reads
@@ -52,56 +92,71 @@ InitialState readStartFile(const SceneSpec& spec) {
     std::string line;
     int lineNumber = 0;
     std::map<std::string, int> column;
+    bool headerFound = false;
     while (std::getline(in, line)) {
         ++lineNumber;
+        // A byte-order mark, as spreadsheets write before a CSV file's first line.
+        if (lineNumber == 1 && line.starts_with("\xEF\xBB\xBF")) line.erase(0, 3);
         if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
+        headerFound = true;
         const auto names = splitCsv(line);
         for (int c = 0; c < static_cast<int>(names.size()); ++c) {
             static const char* known[] = {"id", "x", "z", "vx", "vz", "omega", "d", "m"};
             if (std::find_if(std::begin(known), std::end(known), [&](const char* k) { return names[c] == k; }) ==
                 std::end(known))
-                fail(lineNumber, "unknown column '" + names[c] + "' (allowed: id, x, z, vx, vz, omega, d, m)");
-            if (!column.emplace(names[c], c).second) fail(lineNumber, "column '" + names[c] + "' given twice");
+                fail(lineNumber, "unknown column " + quoted(names[c]) + " (allowed: id, x, z, vx, vz, omega, d, m)");
+            if (!column.emplace(names[c], c).second) fail(lineNumber, "column " + quoted(names[c]) + " given twice");
         }
         break;
     }
+    if (!headerFound)
+        throw scene::SceneError({path + ": " + (lineNumber == 0 ? "empty" : "only blank and comment lines") +
+                                 ": no header (allowed: a first line naming columns x and z, and any of id, vx, vz, "
+                                 "omega, d, m, then one row per particle)"});
     if (!column.count("x") || !column.count("z")) fail(lineNumber, "the header must name columns x and z");
     if (column.count("vx") != column.count("vz")) fail(lineNumber, "give both vx and vz, or neither");
     const bool hasId = column.count("id") > 0;
 
     InitialState state;
     state.velocitiesGiven = column.count("vx") > 0;
+    state.massesGiven = column.count("m") > 0;
     std::vector<long long> ids;
+    // Each column's cell, -1 when absent: found once, not once a row.
+    const auto cellOf = [&](const char* name) {
+        const auto it = column.find(name);
+        return it == column.end() ? -1 : it->second;
+    };
+    const int idCell = cellOf("id"), xCell = cellOf("x"), zCell = cellOf("z"), vxCell = cellOf("vx"),
+              vzCell = cellOf("vz"), omegaCell = cellOf("omega"), dCell = cellOf("d"), mCell = cellOf("m");
     while (std::getline(in, line)) {
         ++lineNumber;
         if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
-        const auto cells = splitCsv(line);
-        if (cells.size() != column.size()) {
+        if (const std::size_t found = countCells(line); found != column.size()) {
             problems.push_back(at(lineNumber) + "expected " + std::to_string(column.size()) + " values, found " +
-                               std::to_string(cells.size()));
+                               std::to_string(found));
             continue;
         }
+        const auto cells = splitCsv(line);
         bool rowOk = true;
-        const auto value = [&](const char* name, double fallback) {
-            const auto it = column.find(name);
-            if (it == column.end()) return fallback;
-            const std::string& text = cells[it->second];
+        const auto value = [&](const char* name, int cell, double fallback) {
+            if (cell < 0) return fallback;
+            const std::string& text = cells[cell];
             double v = 0.0;
             const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
             if (ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(v)) {
                 if (rowOk)
-                    problems.push_back(at(lineNumber) + "column " + name + ": '" + text + "' is not a finite number");
+                    problems.push_back(at(lineNumber) + "column " + name + ": " + quoted(text) + " is not a finite number");
                 rowOk = false;
             }
             return v;
         };
         std::size_t index = state.particles.size();
         if (hasId) {
-            const std::string& text = cells[column.at("id")];
+            const std::string& text = cells[idCell];
             long long id = 0;
             const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), id);
             if (ec != std::errc() || ptr != text.data() + text.size()) {
-                problems.push_back(at(lineNumber) + "column id: '" + text + "' is not an integer");
+                problems.push_back(at(lineNumber) + "column id: " + quoted(text) + " is not an integer");
                 continue;
             }
             ids.push_back(id);
@@ -110,16 +165,19 @@ InitialState readStartFile(const SceneSpec& spec) {
         sim::ParticleState p;
         const double listed = index < spec.particles.diameters.size() ? spec.particles.diameters[index]
                                                                       : spec.particles.diameter;
-        p.diameter = value("d", listed);
-        p.position = sim::Vec2(value("x", 0.0), value("z", 0.0));
-        p.velocity = sim::Vec2(value("vx", 0.0), value("vz", 0.0));
-        p.omega = value("omega", 0.0);
-        p.mass = value("m", sphereMass(spec.particles.density, p.diameter));
+        p.diameter = value("d", dCell, listed);
+        p.position = sim::Vec2(value("x", xCell, 0.0), value("z", zCell, 0.0));
+        p.velocity = sim::Vec2(value("vx", vxCell, 0.0), value("vz", vzCell, 0.0));
+        p.omega = value("omega", omegaCell, 0.0);
+        p.mass = value("m", mCell, sphereMass(spec.particles.density, p.diameter));
         if (!rowOk) continue;
         if (!(p.diameter > 0.0)) problems.push_back(at(lineNumber) + "column d: diameter must be > 0");
         else if (!(p.mass > 0.0) || !std::isfinite(p.mass))
-            problems.push_back(at(lineNumber) + "column m: mass " + std::to_string(p.mass) + " must be finite and > 0" +
-                               (column.count("m") ? "" : " (from particles.density)"));
+            problems.push_back(at(lineNumber) + "mass " + number(p.mass) + " kg " +
+                               (column.count("m") ? std::string("in column m")
+                                                  : "from particles.density = " + number(spec.particles.density) +
+                                                        " kg/m^3 and d = " + number(p.diameter) + " m") +
+                               " (allowed: finite and > 0)");
         state.particles.push_back(p);
         state.lines.push_back(lineNumber);
         if (problems.size() > 20) break;  // a file of nothing but bad rows: the first ones tell

@@ -11,6 +11,7 @@ namespace grainreel::app {
 struct InitialState {
     std::vector<sim::ParticleState> particles;
     bool velocitiesGiven = false;  ///< the start file had vx,vz: no random velocities, no rescaling
+    bool massesGiven = false;      ///< the start file had m; else the masses come from particles.density
     std::vector<int> lines;        ///< the start file's line of each particle (input index); empty for a lattice
 };
 
