@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -137,12 +138,32 @@ void checkInitialState(const scene::SceneSpec& spec, const InitialState& state) 
         if (!(p.diameter > 0.0) || !std::isfinite(p.diameter) || !(p.mass > 0.0) || !std::isfinite(p.mass))
             problems.add(k, "has diameter " + number(p.diameter) + " m and mass " + number(p.mass) +
                                 " kg (allowed: both finite and > 0)");
-        if (!p.position.allFinite() || !p.velocity.allFinite() || !std::isfinite(p.omega))
+        // Velocities the file does not give come from relax.mean_speed, checked below.
+        if (!p.position.allFinite() || (state.velocitiesGiven && !p.velocity.allFinite()) || !std::isfinite(p.omega))
             problems.add(k, "has a number that is not finite (allowed: finite x, z, vx, vz, omega)");
         if (p.diameter > dmax) dmax = p.diameter, largest = k;
         for (int a = 0; a < 2; ++a) lo[a] = std::min(lo[a], p.position[a]), hi[a] = std::max(hi[a], p.position[a]);
     }
     problems.throwIfAny();  // the rest needs sound numbers
+
+    // Random velocities of rms relax.mean_speed: the key is to blame for their energies, as the
+    // parser blames it for a lattice start's, when the velocities overflow or even a particle of
+    // the largest diameter and the default density would get m v^2 above the limit; otherwise
+    // the rows' energies below name the heavy rows.
+    if (!state.velocitiesGiven) {
+        const double v = spec.relax.meanSpeed, density = scene::ParticlesSpec{}.density;
+        const double defaultMass = density * std::numbers::pi * dmax * dmax * dmax / 6.0;
+        bool finite = true;
+        for (const auto& p : particles) finite = finite && p.velocity.allFinite();
+        if (!finite || !(defaultMass * v * v <= scene::kMaxParticleEnergy))
+            problems.add(spec.sourcePath + ": relax.mean_speed = " + number(v) + " m/s gives m v^2 = " +
+                         number(defaultMass * v * v) + " J for a particle of the largest diameter, " + number(dmax) +
+                         " m (" + problems.where(largest) + ", particle #" + std::to_string(largest + 1) +
+                         "), and the default density " + number(density) + " kg/m^3" +
+                         (spec.start ? " (the start file gives no vx, vz)" : "") + " (allowed: at most " +
+                         number(scene::kMaxParticleEnergy) + " J)");
+        problems.throwIfAny();
+    }
 
     const bool left = hasWall(spec, WallSide::Left), right = hasWall(spec, WallSide::Right);
     const bool bottom = hasWall(spec, WallSide::Bottom), top = hasWall(spec, WallSide::Top);
@@ -156,18 +177,24 @@ void checkInitialState(const scene::SceneSpec& spec, const InitialState& state) 
                                 number(scene::kMaxExtentInDiameters) + " largest diameters (" + number(reach) +
                                 " m) from the origin (allowed: |x|, |z| <= " + number(reach) +
                                 " m: the engine's cell coordinates are ints)");
-        const std::string xRange = "[" + number(left ? r : -INFINITY) + ", " + number(right ? box.width - r : INFINITY) + "]";
-        const std::string zRange = "[" + number(bottom ? r : -INFINITY) + ", " + number(top ? box.height - r : INFINITY) + "]";
-        const auto outside = [&](const char* what, double centre, const std::string& range, const char* axis) {
+        // The ranges are formatted only for a particle outside: 10^5 rows would spend most of the
+        // check in snprintf.
+        const auto xRange = [&] {
+            return "[" + number(left ? r : -INFINITY) + ", " + number(right ? box.width - r : INFINITY) + "]";
+        };
+        const auto zRange = [&] {
+            return "[" + number(bottom ? r : -INFINITY) + ", " + number(top ? box.height - r : INFINITY) + "]";
+        };
+        const auto outside = [&](const std::string& what, double centre, const std::string& range, const char* axis) {
             problems.add(k, "at " + std::string(axis) + " = " + number(centre) + " m (d = " + number(p.diameter) +
                                 " m) lies " + what + " (allowed: " + axis + " in " + range + " m)");
         };
-        if (left && x - r < -tol) outside("beyond the left wall at x = 0", x, xRange, "x");
+        if (left && x - r < -tol) outside("beyond the left wall at x = 0", x, xRange(), "x");
         if (right && x + r > box.width + tol)
-            outside(("beyond the right wall at container.width = " + number(box.width) + " m").c_str(), x, xRange, "x");
-        if (bottom && z - r < -tol) outside("below the bottom wall at z = 0", z, zRange, "z");
+            outside("beyond the right wall at container.width = " + number(box.width) + " m", x, xRange(), "x");
+        if (bottom && z - r < -tol) outside("below the bottom wall at z = 0", z, zRange(), "z");
         if (top && z + r > box.height + tol)
-            outside(("above the top wall at container.height = " + number(box.height) + " m").c_str(), z, zRange, "z");
+            outside("above the top wall at container.height = " + number(box.height) + " m", z, zRange(), "z");
         if (box.periodicX && !(x >= 0.0 && x < box.width))
             outside("outside the periodic range", x, "[0, " + number(box.width) + ")", "x");
         if (box.periodicZ && !(z >= 0.0 && z < box.height))
@@ -208,7 +235,9 @@ void checkInitialState(const scene::SceneSpec& spec, const InitialState& state) 
     const double fall = falls ? scene::fallDistance(g, std::max(vmax, spec.relax.meanSpeed), spec.run.duration) : 0.0;
     if (fall > reach)
         problems.add(spec.sourcePath + ": run.duration = " + number(spec.run.duration) +
-                     " s: the pile falls |g| T^2 / 2 + v T = " + number(fall) + " m, " + number(fall / dmax) +
+                     " s: the pile falls |g| T^2 / 2 + v T = " + number(fall) + " m (|g| = " + number(g) +
+                     " m/s^2 from gravity.g, v = " + number(std::max(vmax, spec.relax.meanSpeed)) +
+                     " m/s, the fastest particle's or relax.mean_speed), " + number(fall / dmax) +
                      " largest diameters (allowed: at most " + number(scene::kMaxExtentInDiameters) +
                      " diameters: the engine's cell coordinates are ints)");
     const double pileHeight = hi[1] - lo[1] + dmax;
@@ -221,7 +250,11 @@ void checkInitialState(const scene::SceneSpec& spec, const InitialState& state) 
         const double potential = p.mass * g * heightReached;
         const double largestEnergy = std::max({kinetic, rotational, potential});
         if (!(largestEnergy <= scene::kMaxParticleEnergy))
-            problems.add(k, "(m = " + number(p.mass) + " kg, |v| = " + number(p.velocity.norm()) + " m/s, omega = " +
+            problems.add(k, "(m = " + number(p.mass) + " kg" +
+                                (state.massesGiven ? std::string()
+                                                   : " from particles.density = " + number(spec.particles.density) +
+                                                         " kg/m^3") +
+                                ", |v| = " + number(p.velocity.norm()) + " m/s, omega = " +
                                 number(p.omega) + " rad/s) has energies m v^2 = " + number(kinetic) +
                                 " J, q m (d/2)^2 omega^2 = " + number(rotational) + " J, m |g| h = " +
                                 number(potential) + " J (|g| = " + number(g) + " m/s^2, h = " + number(heightReached) +
