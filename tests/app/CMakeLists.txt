@@ -25,3 +25,11 @@ grainreel_add_test(app_cli_tests
   LABEL regression)
 target_compile_definitions(app_cli_tests PRIVATE GRAINREEL_BINARY="$<TARGET_FILE:grainreel>")
 add_dependencies(app_cli_tests grainreel)
+
+# Hundreds of generated bad start files beside a small scene, and the expensive scenes of
+# docs/scene.md's limits, through parseSceneFile and initialState in-process: each must end in a
+# located error or a valid initial state, quickly (label fuzz; no GL needed, a few seconds).
+grainreel_add_test(app_start_fuzz_tests
+  SOURCES StartFileFuzzTest.cpp ExpensiveInputTest.cpp
+  LIBS grainreel_app
+  LABEL fuzz)
