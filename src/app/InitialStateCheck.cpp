@@ -60,65 +60,133 @@ private:
     std::size_t m_unlisted = 0;
 };
 
-/// One axis of the overlap grid: cells of at least `side`, wrapped when periodic.
+/// One axis of a level's overlap grid: cells of at least `cell`, wrapped when periodic.
 struct GridAxis {
     bool periodic = false;
     double period = 0.0;
     double cell = 1.0;
     std::int64_t count = 0;  ///< cells along a periodic axis
-    std::int64_t coordinate(double x) const {
-        const auto c = static_cast<std::int64_t>(std::floor(x / cell));
-        return periodic ? ((c % count) + count) % count : c;
+
+    /// Cells of at least `side` (m) along this axis; a periodic axis gets a whole number of them.
+    GridAxis(bool isPeriodic, double axisPeriod, double side) : periodic(isPeriodic), period(axisPeriod), cell(side) {
+        if (periodic) {
+            count = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::floor(period / side)));
+            cell = period / static_cast<double>(count);
+        }
     }
-    std::int64_t neighbour(std::int64_t c, int step) const {
-        return periodic ? (c + step + count) % count : c + step;
-    }
+    std::int64_t coordinate(double x) const { return wrap(static_cast<std::int64_t>(std::floor(x / cell))); }
+    std::int64_t wrap(std::int64_t c) const { return periodic ? ((c % count) + count) % count : c; }
     double separation(double dx) const { return periodic ? dx - period * std::round(dx / period) : dx; }
+    /// The cells within `reach` of x, each once (a periodic axis shorter than the range: all).
+    template <class Visit>
+    bool forEachNear(double x, double reach, Visit&& visit) const {
+        const auto lo = static_cast<std::int64_t>(std::floor((x - reach) / cell));
+        const auto hi = static_cast<std::int64_t>(std::floor((x + reach) / cell));
+        if (periodic && hi - lo + 1 >= count) {
+            for (std::int64_t c = 0; c < count; ++c)
+                if (!visit(c)) return false;
+            return true;
+        }
+        for (std::int64_t c = lo; c <= hi; ++c)
+            if (!visit(wrap(c))) return false;
+        return true;
+    }
 };
 
-/// Pairs overlapping by more than sim::kStartTolerance of the smaller diameter, found with a
-/// hashed cell grid of the largest diameter: each particle is compared with the earlier ones in
-/// its 3x3 cells, so coincident particles are found at once.
-void checkOverlaps(const std::vector<sim::ParticleState>& particles, const GridAxis& ax,
-                   const GridAxis& az, Problems& problems) {
+/// Levels of sizes: level l holds diameters in [2^-(l+1), 2^-l) d_max, the last one every
+/// smaller diameter. 2^-20 keeps cell coordinates below 1e9 * 2^21 (~2e15, exact in a double
+/// and an int64) for positions within the 1e9 largest diameters of scene/Limits.hpp.
+constexpr int kLevels = 21;
+
+/// Pairs overlapping by more than sim::kStartTolerance of the smaller diameter. Each level of
+/// sizes has a hashed cell grid of its largest diameter (at least its lower bound), and a particle
+/// is compared with those of its own and the larger levels in the few cells around it: a cell
+/// holds O(1) particles that do not overlap, so the check is O(N * levels) whatever the spread of
+/// sizes (one grid of the largest diameter took seconds for 4e4 grains of d_max / 500 in one
+/// cell). Below 2^-20 d_max the cells hold up to (2^-20 d_max / d)^2 particles. Coincident
+/// particles are found at once; each pair is listed once, the later particle first.
+void checkOverlaps(const std::vector<sim::ParticleState>& particles, const scene::ContainerSpec& box, double dmax,
+                   Problems& problems) {
     const std::size_t n = particles.size();
-    const std::size_t capacity = std::bit_ceil(std::max<std::size_t>(2 * n, 16));
-    constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
-    std::vector<std::uint64_t> keys(capacity, kEmpty);
-    std::vector<std::int32_t> heads(capacity, -1), next(n, -1);
-    const auto keyOf = [](std::int64_t cx, std::int64_t cz) {
-        return (static_cast<std::uint64_t>(cx) << 32) ^ static_cast<std::uint32_t>(cz);
+    const int top = std::ilogb(dmax);
+    std::vector<std::uint8_t> levelOf(n);
+    std::vector<double> largestIn(kLevels, 0.0);
+    for (std::size_t i = 0; i < n; ++i) {
+        const int level = std::clamp(top - std::ilogb(particles[i].diameter), 0, kLevels - 1);
+        levelOf[i] = static_cast<std::uint8_t>(level);
+        largestIn[level] = std::max(largestIn[level], particles[i].diameter);
+    }
+    std::vector<GridAxis> axisX, axisZ;
+    for (int level = 0; level < kLevels; ++level) {
+        const double side = std::max(largestIn[level], std::ldexp(1.0, top - level));
+        axisX.emplace_back(box.periodicX, box.width, side);
+        axisZ.emplace_back(box.periodicZ, box.height, side);
+    }
+
+    // One open-addressed table for all levels: (level, cell) -> the particles in it, by index.
+    struct Key {
+        std::int64_t cx = 0, cz = 0;
+        int level = -1;  ///< -1: an empty slot
+        bool operator==(const Key&) const = default;
     };
-    const auto slotOf = [&](std::uint64_t key) {
-        std::size_t slot = (key * 0x9E3779B97F4A7C15ull) >> (64 - std::countr_zero(capacity));
-        while (keys[slot] != kEmpty && keys[slot] != key) slot = (slot + 1) & (capacity - 1);
+    const std::size_t capacity = std::bit_ceil(std::max<std::size_t>(2 * n, 16));
+    std::vector<Key> keys(capacity);
+    std::vector<std::int32_t> heads(capacity, -1), next(n, -1);
+    const auto slotOf = [&](const Key& key) {
+        std::uint64_t h = static_cast<std::uint64_t>(key.cx) * 0x9E3779B97F4A7C15ull;
+        h ^= (static_cast<std::uint64_t>(key.cz) + 0x632BE59BD9B4E019ull + (h << 6) + (h >> 2)) * 0xBF58476D1CE4E5B9ull;
+        h ^= static_cast<std::uint64_t>(key.level) * 0x94D049BB133111EBull;
+        std::size_t slot = (h ^ (h >> 31)) & (capacity - 1);
+        while (keys[slot].level >= 0 && !(keys[slot] == key)) slot = (slot + 1) & (capacity - 1);
         return slot;
     };
-    for (std::size_t i = 0; i < n && !problems.full(); ++i) {
-        const sim::ParticleState& p = particles[i];
-        const std::int64_t cx = ax.coordinate(p.position.x()), cz = az.coordinate(p.position.y());
-        for (int dz = -1; dz <= 1; ++dz)
-            for (int dx = -1; dx <= 1; ++dx) {
-                const std::size_t slot = slotOf(keyOf(ax.neighbour(cx, dx), az.neighbour(cz, dz)));
-                for (std::int32_t j = heads[slot]; j >= 0 && !problems.full(); j = next[j]) {
-                    const sim::ParticleState& q = particles[j];
-                    const double sigma = 0.5 * (p.diameter + q.diameter);
-                    const double distance = std::hypot(ax.separation(p.position.x() - q.position.x()),
-                                                       az.separation(p.position.y() - q.position.y()));
-                    const double smaller = std::min(p.diameter, q.diameter);
-                    if (sigma - distance > sim::kStartTolerance * smaller)
-                        problems.add(static_cast<int>(i),
-                                     "overlaps particle #" + std::to_string(j + 1) + " (" + problems.where(j) +
-                                         ") by " + number((sigma - distance) / smaller) +
-                                         " of the smaller diameter: centres " + number(distance) +
-                                         " m apart, contact at " + number(sigma) +
-                                         " m (allowed: overlaps up to " + number(sim::kStartTolerance) + ")");
-                }
-            }
-        const std::size_t slot = slotOf(keyOf(cx, cz));
-        keys[slot] = keyOf(cx, cz);
+    const auto cellOf = [&](std::size_t i, int level) {
+        return Key{axisX[level].coordinate(particles[i].position.x()), axisZ[level].coordinate(particles[i].position.y()),
+                   level};
+    };
+    // Inserted last to first, so each cell lists its particles in index order.
+    for (std::size_t i = n; i-- > 0;) {
+        const Key key = cellOf(i, levelOf[i]);
+        const std::size_t slot = slotOf(key);
+        keys[slot] = key;
         next[i] = heads[slot];
         heads[slot] = static_cast<std::int32_t>(i);
+    }
+
+    const auto compare = [&](std::size_t i, std::size_t j) {
+        const sim::ParticleState& p = particles[i];
+        const sim::ParticleState& q = particles[j];
+        const double sigma = 0.5 * (p.diameter + q.diameter);
+        const double distance = std::hypot(axisX[0].separation(p.position.x() - q.position.x()),
+                                           axisZ[0].separation(p.position.y() - q.position.y()));
+        const double smaller = std::min(p.diameter, q.diameter);
+        if (!(sigma - distance > sim::kStartTolerance * smaller)) return;
+        const std::size_t later = std::max(i, j), earlier = std::min(i, j);
+        problems.add(static_cast<int>(later),
+                     "overlaps particle #" + std::to_string(earlier + 1) + " (" + problems.where(static_cast<int>(earlier)) +
+                         ") by " + number((sigma - distance) / smaller) + " of the smaller diameter: centres " +
+                         number(distance) + " m apart, contact at " + number(sigma) +
+                         " m (allowed: overlaps up to " + number(sim::kStartTolerance) + ")");
+    };
+    for (std::size_t i = 0; i < n && !problems.full(); ++i) {
+        const double x = particles[i].position.x(), z = particles[i].position.y();
+        for (int level = 0; level <= levelOf[i] && !problems.full(); ++level) {
+            if (largestIn[level] == 0.0) continue;
+            // Centres closer than the contact distance, at most half of both diameters.
+            const double reach = 0.5 * (particles[i].diameter + largestIn[level]);
+            const bool own = level == levelOf[i];
+            axisZ[level].forEachNear(z, reach, [&](std::int64_t cz) {
+                return axisX[level].forEachNear(x, reach, [&](std::int64_t cx) {
+                    const std::size_t slot = slotOf(Key{cx, cz, level});
+                    for (std::int32_t j = heads[slot]; j >= 0 && !problems.full(); j = next[j]) {
+                        // Pairs within a level once, from the later particle.
+                        if (own && static_cast<std::size_t>(j) >= i) break;
+                        compare(i, static_cast<std::size_t>(j));
+                    }
+                    return !problems.full();
+                });
+            });
+        }
     }
 }
 
@@ -273,13 +341,7 @@ void checkInitialState(const scene::SceneSpec& spec, const InitialState& state) 
     }
     problems.throwIfAny();  // the grid below needs the extents within bounds
 
-    GridAxis ax{box.periodicX, box.width, side, 0}, az{box.periodicZ, box.height, side, 0};
-    for (GridAxis* axis : {&ax, &az})
-        if (axis->periodic) {
-            axis->count = static_cast<std::int64_t>(std::floor(axis->period / side));
-            axis->cell = axis->period / static_cast<double>(axis->count);
-        }
-    checkOverlaps(particles, ax, az, problems);
+    checkOverlaps(particles, box, dmax, problems);
     problems.throwIfAny();
 }
 

@@ -169,5 +169,24 @@ TEST_F(ExpensiveInput, AHundredThousandCoincidentParticlesAreRefusedFastAndSmall
     EXPECT_LT(growth, kLimit);
 }
 
+// One grain of 1 mm beside 4 * 10^4 of 2 um packed into less than one of its cells: a single
+// grid of the largest diameter compares them all with each other (8 * 10^8 pairs, seconds).
+TEST_F(ExpensiveInput, AWideSpreadOfSizesIsCheckedFast) {
+    std::string text = "x,z,d,m\n0.008,0.003,0.001,2e-6\n";
+    for (int i = 0; i < 200; ++i)
+        for (int j = 0; j < 200; ++j) {
+            char row[96];
+            std::snprintf(row, sizeof row, "%.9g,%.9g,2e-6,1e-14\n", 2.0e-4 + 4.0e-6 * i, 2.0e-4 + 4.0e-6 * j);
+            text += row;
+        }
+    const std::string scene = writeStartScene(text);
+    const auto begin = std::chrono::steady_clock::now();
+    EXPECT_EQ(initialState(scene::parseSceneFile(scene)).particles.size(), 40001u);
+    const auto elapsed = std::chrono::steady_clock::now() - begin;
+    std::printf("40001 particles of two sizes 500 apart checked in %.1f ms\n",
+                std::chrono::duration<double, std::milli>(elapsed).count());
+    EXPECT_LT(elapsed, std::chrono::milliseconds(500));
+}
+
 } // namespace
 } // namespace grainreel::app

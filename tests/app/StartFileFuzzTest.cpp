@@ -18,6 +18,7 @@
 #include <atomic>
 #include <cctype>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <cstdint>
 #include <cstdio>
@@ -523,6 +524,63 @@ TEST_F(StartFileFuzz, OverlapsAndParticlesOutsideTheBox) {
     // Far from the origin where nothing holds the particle (open top): 10^9 diameters at most.
     expectHandled("open-top-far-above", moved(23, "0.005", "1e7"));
     expectAtLeast(60);
+}
+
+// Diameters spread over 2^25 (past the 2^20 of the check's size levels), in the open and in the
+// periodic box, spread out or crowded together: refused exactly when a pair, found by comparing
+// every pair, overlaps by more than 1e-9 of the smaller diameter (Engine.hpp, kStartTolerance).
+TEST_F(StartFileFuzz, MixedSizesAreRefusedExactlyWhenTwoOverlap) {
+    Random random(14);
+    const auto uniform = [&] { return static_cast<double>(random.next() >> 11) * 0x1.0p-53; };
+    std::size_t overlapping = 0;
+    for (int i = 0; i < 300; ++i) {
+        const bool periodic = i % 3 == 2;
+        const double width = periodic ? 9.0e-3 : 10.0e-3, height = 6.0e-3;
+        const bool crowded = random.below(2) == 0;
+        const std::size_t n = 2 + random.below(crowded ? 6 : 30);
+        std::vector<sim::ParticleState> particles(n);
+        for (std::size_t k = 0; k < n; ++k) {
+            sim::ParticleState& p = particles[k];
+            p.diameter = k == 0 ? 1.9e-3 : 1.0e-3 * std::ldexp(1.0 + 0.9 * uniform(), -static_cast<int>(random.below(26)));
+            const double r = periodic ? 0.0 : 0.5 * p.diameter;
+            const double x0 = crowded ? 3.0e-3 : r, x1 = crowded ? 6.0e-3 : width - r;
+            const double z0 = crowded ? 1.5e-3 : r, z1 = crowded ? 4.5e-3 : height - r;
+            p.position = sim::Vec2(x0 + (x1 - x0) * uniform(), z0 + (z1 - z0) * uniform());
+            // Beside an earlier one, 2e-9 of the contact distance closer or farther: at the tolerance.
+            if (k > 1 && random.below(4) == 0) {
+                const sim::ParticleState& q = particles[random.below(k)];
+                const double angle = 6.283185307179586 * uniform();
+                const double gap = 0.5 * (p.diameter + q.diameter) * (1.0 + (uniform() - 0.5) * 4e-9);
+                p.position = q.position + gap * sim::Vec2(std::cos(angle), std::sin(angle));
+                if (periodic) p.position = sim::Vec2(std::fmod(p.position.x() + width, width), std::fmod(p.position.y() + height, height));
+                else if (p.position.x() < r || p.position.x() > width - r || p.position.y() < r) p.position = q.position + sim::Vec2(0.0, 0.5 * (p.diameter + q.diameter) * 1.01);
+            }
+        }
+        bool overlap = false;
+        for (std::size_t a = 0; a < n; ++a)
+            for (std::size_t b = 0; b < a; ++b) {
+                sim::Vec2 d = particles[a].position - particles[b].position;
+                if (periodic) d = sim::Vec2(d.x() - width * std::round(d.x() / width), d.y() - height * std::round(d.y() / height));
+                const double sigma = 0.5 * (particles[a].diameter + particles[b].diameter);
+                const double smaller = std::min(particles[a].diameter, particles[b].diameter);
+                overlap = overlap || sigma - std::hypot(d.x(), d.y()) > 1e-9 * smaller;
+            }
+        overlapping += overlap;
+        std::string text = "x,z,d\n";
+        for (const sim::ParticleState& p : particles) {
+            char row[96];
+            std::snprintf(row, sizeof row, "%.17g,%.17g,%.17g\n", p.position.x(), p.position.y(), p.diameter);
+            text += row;
+        }
+        const std::vector<sim::ParticleState> read =
+            expectHandled("mixed-" + std::to_string(i), text, overlap ? Expect::Refused : Expect::Valid,
+                          periodic ? kPeriodicBox : kOpenBox);
+        if (!read.empty()) EXPECT_EQ(read[0].position, particles[0].position) << "mixed-" << i << " reads back";
+    }
+    std::printf("%zu of them with an overlap\n", overlapping);
+    EXPECT_GT(overlapping, 50u);
+    EXPECT_LT(overlapping, 250u);
+    expectAtLeast(300);
 }
 
 TEST_F(StartFileFuzz, TruncatedGarbledAndBinaryFiles) {
