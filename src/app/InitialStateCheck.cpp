@@ -118,7 +118,9 @@ void checkOverlaps(const std::vector<sim::ParticleState>& particles, const scene
     }
     std::vector<GridAxis> axisX, axisZ;
     for (int level = 0; level < kLevels; ++level) {
-        const double side = std::max(largestIn[level], std::ldexp(1.0, top - level));
+        // An empty level's grid is never looked at; d_max keeps its cells finite (2^(top - level)
+        // is 0 below the smallest double).
+        const double side = largestIn[level] > 0.0 ? std::max(largestIn[level], std::ldexp(1.0, top - level)) : dmax;
         axisX.emplace_back(box.periodicX, box.width, side);
         axisZ.emplace_back(box.periodicZ, box.height, side);
     }

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <sstream>
@@ -94,6 +95,8 @@ InitialState readStartFile(const SceneSpec& spec) {
     std::map<std::string, int> column;
     bool headerFound = false;
     while (std::getline(in, line)) {
+        if (lineNumber == std::numeric_limits<int>::max())
+            fail(lineNumber, "no header in the first " + std::to_string(lineNumber) + " lines");
         ++lineNumber;
         // A byte-order mark, as spreadsheets write before a CSV file's first line.
         if (lineNumber == 1 && line.starts_with("\xEF\xBB\xBF")) line.erase(0, 3);
@@ -129,6 +132,10 @@ InitialState readStartFile(const SceneSpec& spec) {
     const int idCell = cellOf("id"), xCell = cellOf("x"), zCell = cellOf("z"), vxCell = cellOf("vx"),
               vzCell = cellOf("vz"), omegaCell = cellOf("omega"), dCell = cellOf("d"), mCell = cellOf("m");
     while (std::getline(in, line)) {
+        // Line numbers and particle indices are ints (2^31 - 1 lines is a file of over 2 GB).
+        if (lineNumber == std::numeric_limits<int>::max())
+            fail(lineNumber, "more than " + std::to_string(lineNumber) + " lines (allowed: at most " +
+                                 std::to_string(lineNumber) + ")");
         ++lineNumber;
         if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
         if (const std::size_t found = countCells(line); found != column.size()) {

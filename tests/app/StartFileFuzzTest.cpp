@@ -484,6 +484,12 @@ TEST_F(StartFileFuzz, BadIdsDiametersAndMasses) {
     expectHandled("d-huge-without-m", "x,z,d\n0.002,0.001,1e200\n");
     expectHandled("m-denormal", "x,z,m\n0.002,0.001,1e-320\n", Expect::Either);
     expectHandled("m-huge-at-rest", "x,z,m\n0.002,0.001,1e300\n");
+    // A periodic box of four cells and diameters at the bottom of double: the overlap check's
+    // smaller size levels would have cells of 2^-1077 m, which is 0.
+    for (const char* d : {"1e-318", "4.9e-324", "1e-323"})
+        expectHandled(std::string("denormal-periodic-box-") + d,
+                      std::string("x,z,d,m\n0,0,1e-318,1\n2e-318,2e-318,") + d + ",1\n", Expect::Valid, kPeriodicBox,
+                      {scene::Override{"container.width", "4e-318"}, scene::Override{"container.height", "4e-318"}});
     expectAtLeast(85);
 }
 
