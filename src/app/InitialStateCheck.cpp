@@ -102,8 +102,8 @@ constexpr int kLevels = 21;
 /// sizes has a hashed cell grid of its largest diameter (at least its lower bound), and a particle
 /// is compared with those of its own and the larger levels in the few cells around it: a cell
 /// holds O(1) particles that do not overlap, so the check is O(N * levels) whatever the spread of
-/// sizes (one grid of the largest diameter took seconds for 4e4 grains of d_max / 500 in one
-/// cell). Below 2^-20 d_max the cells hold up to (2^-20 d_max / d)^2 particles. Coincident
+/// sizes; one grid of the largest diameter would compare all the small grains in a cell with
+/// each other. Below 2^-20 d_max the cells hold up to (2^-20 d_max / d)^2 particles. Coincident
 /// particles are found at once; each pair is listed once, the later particle first.
 void checkOverlaps(const std::vector<sim::ParticleState>& particles, const scene::ContainerSpec& box, double dmax,
                    Problems& problems) {

@@ -170,7 +170,7 @@ TEST_F(ExpensiveInput, AHundredThousandCoincidentParticlesAreRefusedFastAndSmall
 }
 
 // One grain of 1 mm beside 4 * 10^4 of 2 um packed into less than one of its cells: a single
-// grid of the largest diameter compares them all with each other (8 * 10^8 pairs, seconds).
+// grid of the largest diameter would compare them all with each other (8 * 10^8 pairs).
 TEST_F(ExpensiveInput, AWideSpreadOfSizesIsCheckedFast) {
     std::string text = "x,z,d,m\n0.008,0.003,0.001,2e-6\n";
     for (int i = 0; i < 200; ++i)
