@@ -24,6 +24,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
+#if defined(__SANITIZE_ADDRESS__)
+// scripts/test-sanitizers.sh's build runs these 5 to 10 times slower (10^5 rows: 50 ms, 530 ms).
+constexpr int kSlowdown = 10;
+#else
+constexpr int kSlowdown = 1;
+#endif
+
 /// 24 particles of 1 mm in a box 10 mm wide, from start.csv without velocities (relax.mean_speed
 /// gives them) and without masses (particles.density gives them).
 constexpr const char* kStartScene = R"(version = 1
@@ -83,7 +90,7 @@ protected:
         const double ms = std::chrono::duration<double, std::milli>(elapsed).count();
         std::printf("%-28s refused in %7.2f ms: %s\n", name.c_str(), ms,
                     problems.empty() ? "" : problems.front().substr(0, 160).c_str());
-        EXPECT_LT(elapsed, limit) << name;
+        EXPECT_LT(elapsed, kSlowdown * limit) << name;
         bool named = false;
         for (const std::string& problem : problems)
             named = named || (problem.find(key) != std::string::npos && problem.find("allowed") != std::string::npos);
@@ -162,7 +169,7 @@ TEST_F(ExpensiveInput, AHundredThousandCoincidentParticlesAreRefusedFastAndSmall
     std::printf("peak resident memory grew by %.1f MiB\n", static_cast<double>(growth) / (1 << 20));
 #if defined(__SANITIZE_ADDRESS__)
     // AddressSanitizer's shadow memory and quarantine multiply what a run holds.
-    constexpr long long kLimit = 1024ll << 20;
+    constexpr long long kLimit = 256ll << 20;  // 47 MB measured with GCC 12
 #else
     constexpr long long kLimit = 128ll << 20;  // 12 MB of particles, lines and grid, and the row strings
 #endif
@@ -185,7 +192,7 @@ TEST_F(ExpensiveInput, AWideSpreadOfSizesIsCheckedFast) {
     const auto elapsed = std::chrono::steady_clock::now() - begin;
     std::printf("40001 particles of two sizes 500 apart checked in %.1f ms\n",
                 std::chrono::duration<double, std::milli>(elapsed).count());
-    EXPECT_LT(elapsed, std::chrono::milliseconds(500));
+    EXPECT_LT(elapsed, kSlowdown * std::chrono::milliseconds(500));
 }
 
 } // namespace
