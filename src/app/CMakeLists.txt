@@ -9,11 +9,13 @@ add_library(grainreel_app STATIC
   Interrupts.cpp
   OutputFiles.cpp
   Pictures.cpp
+  Processes.cpp
   Progress.cpp
   RunLock.cpp
   Timetable.cpp
   SceneBuilder.cpp
   SceneRunner.cpp
+  Sweep.cpp
   Tradeoff.cpp
 )
 target_include_directories(grainreel_app PUBLIC ${PROJECT_SOURCE_DIR}/src)

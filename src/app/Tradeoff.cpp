@@ -1,5 +1,7 @@
 #include "app/Tradeoff.hpp"
 
+#include "app/Processes.hpp"
+
 #include "render/ImageCompare.hpp"
 #include "render/Plot.hpp"
 #include "render/Png.hpp"
@@ -11,9 +13,6 @@
 #include <nlohmann/json.hpp>
 #include <toml++/toml.h>
 
-#include <spawn.h>
-#include <sys/resource.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <chrono>
@@ -30,7 +29,6 @@
 #include <sstream>
 #include <stdexcept>
 
-extern char** environ;
 
 namespace grainreel::app {
 
@@ -231,19 +229,12 @@ RunResult runOnce(const std::string& self, const std::string& scenePath, const s
         args.push_back(s);
     }
     if (!keepPictures) args.push_back("--no-movies");
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
     RunResult r;
-    pid_t pid = 0;
-    const auto began = std::chrono::steady_clock::now();
-    if (posix_spawn(&pid, self.c_str(), nullptr, nullptr, argv.data(), environ) != 0) return r;
-    int status = 0;
-    rusage usage{};
-    if (wait4(pid, &status, 0, &usage) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) return r;
-    r.processSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
-    r.cpuSeconds = usage.ru_utime.tv_sec + usage.ru_stime.tv_sec + 1e-6 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
-    r.peakMiB = usage.ru_maxrss / 1024.0;
+    const ChildResult child = runChild(args);
+    if (child.exitStatus != 0) return r;
+    r.processSeconds = child.seconds;
+    r.cpuSeconds = child.cpuSeconds;
+    r.peakMiB = child.peakMiB;
     readOutputs(spec, dir, r);
     r.ok = true;
     return r;

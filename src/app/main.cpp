@@ -1,5 +1,6 @@
 // grainreel: event-driven simulations of dense granular flow (Luding et al.), headless.
 #include "app/Bench.hpp"
+#include "app/Sweep.hpp"
 #include "app/Compare.hpp"
 #include "app/Tradeoff.hpp"
 #include "app/SceneBuilder.hpp"
@@ -133,6 +134,37 @@ int main(int argc, char** argv) {
     compare->footer("Metric: per pixel, the largest absolute difference over the channels; the images pass when\n"
                     "they have the same size, max <= --max-diff and mean <= --mean-diff.");
 
+    app::SweepOptions sweep;
+    std::vector<std::string> grid;
+    CLI::App* sweepCmd = cli.add_subcommand(
+        "sweep", "Run a scene over a grid of parameters and seeds, on all cores or on Slurm (docs/sweep.md)");
+    sweepCmd->add_option("TARGET", sweep.target, "Scene or sweep file; with --resume, --status, --task, --gather: the sweep's DIR")
+        ->required();
+    sweepCmd->add_option("--grid", grid, "KEY=V1,V2,... an axis (repeatable; the product of the axes, or zipped with --zip)")
+        ->allow_extra_args(false);
+    sweepCmd->add_flag("--zip", sweep.zip, "The axes vary together (each the same number of values)");
+    sweepCmd->add_option("--seeds", sweep.seeds, "Seeds of every point, e.g. 1-8 or 1,3,5 (default 1)");
+    sweepCmd->add_option("-o,--output", sweep.outputDir, "Sweep folder (default out/sweep)");
+    sweepCmd->add_option("--set", sweep.sets, "Override a scene key in every run (repeatable)")->allow_extra_args(false);
+    sweepCmd->add_option("--pictures", sweep.pictures, "Which runs render movies and strips: none (default), first-seed, all")
+        ->check(CLI::IsMember({"none", "first-seed", "all"}));
+    sweepCmd->add_option("--jobs", sweep.jobs, "Runs at once (default: every core)")->check(CLI::PositiveNumber);
+    sweepCmd->add_flag("--resume", sweep.resume, "Go on with the sweep in DIR: complete runs are skipped, interrupted ones resumed");
+    sweepCmd->add_flag("--retry-failed", sweep.retryFailed, "Run failed runs again");
+    sweepCmd->add_flag("--status", sweep.status, "Print the counts of DIR's runs and each failure's reason");
+    sweepCmd->add_option("--task", sweep.task, "Run the sweep's run I only (a Slurm array task)")->check(CLI::NonNegativeNumber);
+    sweepCmd->add_flag("--gather", sweep.gather, "Write DIR/sweep.csv from the runs there");
+    sweepCmd->add_flag("-q,--quiet", sweep.quiet, "Print nothing but errors");
+    sweepCmd->add_flag("--slurm", sweep.slurm.enabled, "Submit the runs as a Slurm job array, and a gather job after it");
+    sweepCmd->add_option("--partition", sweep.slurm.partition, "Slurm partition");
+    sweepCmd->add_option("--time", sweep.slurm.time, "Slurm time limit of a run, e.g. 2:00:00");
+    sweepCmd->add_option("--mem", sweep.slurm.mem, "Slurm memory of a run, e.g. 2G");
+    sweepCmd->add_option("--array-max", sweep.slurm.arrayMax, "Runs at once on Slurm (the array's % limit)")
+        ->check(CLI::PositiveNumber);
+    sweepCmd->add_option("--sbatch-arg", sweep.slurm.sbatchArgs, "An argument passed to sbatch as it is (repeatable)")
+        ->allow_extra_args(false);
+    sweepCmd->add_flag("--dry-run", sweep.slurm.dryRun, "With --slurm: print the batch scripts and sbatch lines, submit nothing");
+
     app::TradeoffOptions tradeoff;
     std::vector<std::string> vary;
     CLI::App* tradeoffCmd = cli.add_subcommand(
@@ -218,6 +250,11 @@ int main(int argc, char** argv) {
             return 0;
         }
         if (*benchCmd) return app::runBench(bench);
+        if (*sweepCmd) {
+            for (const std::string& text : grid) sweep.axes.push_back(app::parseSweepAxis(text));
+            scenePath = sweep.target;
+            return app::runSweep(sweep, std::filesystem::read_symlink("/proc/self/exe").string(), &interrupts);
+        }
         if (*tradeoffCmd) {
             for (const std::string& text : vary) {
                 const auto eq = text.find('=');

@@ -2028,6 +2028,12 @@ Override parseOverride(std::string_view text) {
     return override;
 }
 
+std::string tomlTextProblem(std::string_view text, const std::string& sourceName) {
+    const auto problem = prescanText(text);
+    if (!problem) return "";
+    return sourceName + ":" + std::to_string(problem->line) + ":" + std::to_string(problem->column) + ": " + problem->text;
+}
+
 SceneSpec parseSceneText(std::string_view text, const std::string& sourceName, const std::vector<Override>& overrides) {
     // Limits first: toml++ must never see what could exhaust its stack.
     if (auto problem = prescanText(text)) {

@@ -37,6 +37,11 @@ SceneSpec parseSceneFile(const std::string& path, const std::vector<Override>& o
 SceneSpec parseSceneText(std::string_view text, const std::string& sourceName,
                          const std::vector<Override>& overrides = {});
 
+/// What would make the TOML library crash or hang on a text (too large, not UTF-8, keys or
+/// nesting too deep: docs/scene.md, "Limits"), as "SOURCE:LINE:COLUMN: problem"; empty if none.
+/// For other TOML files of the project (sweep files) read before toml++ sees them.
+std::string tomlTextProblem(std::string_view text, const std::string& sourceName);
+
 /// The scene with every default filled in, as TOML that parseSceneText accepts unchanged.
 std::string resolvedSceneToml(const SceneSpec& spec);
 

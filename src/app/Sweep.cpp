@@ -1,0 +1,729 @@
+#include "app/Sweep.hpp"
+
+#include "app/Checkpoint.hpp"
+#include "app/Interrupts.hpp"
+#include "app/OutputFiles.hpp"
+#include "app/Processes.hpp"
+#include "scene/SceneParser.hpp"
+
+#include <nlohmann/json.hpp>
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <chrono>
+#include <csignal>
+#include <cstring>
+#include <cstdio>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include <fcntl.h>
+#include <unistd.h>
+
+namespace grainreel::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+using Clock = std::chrono::steady_clock;
+
+constexpr int kManifestVersion = 1;
+
+std::string readText(const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+/// The last non-empty line of a log: a failed run's one-line reason.
+std::string lastLine(const fs::path& log) {
+    std::istringstream in(readText(log));
+    std::string line, last;
+    while (std::getline(in, line))
+        if (line.find_first_not_of(" \t\r") != std::string::npos) last = line;
+    return last;
+}
+
+std::string joined(const std::vector<std::string>& items, const char* separator) {
+    std::string out;
+    for (const std::string& s : items) out += (out.empty() ? "" : separator) + s;
+    return out;
+}
+
+struct Run {
+    std::string name;  ///< p003-s2
+    int point = 0;
+    int seed = 0;
+    std::vector<std::string> sets;  ///< every --set of its `grainreel run`
+    bool pictures = false;
+    std::string resolved;           ///< its scene.resolved.toml, as `grainreel run` writes it
+};
+
+/// A sweep's definition and its runs, validated.
+struct Plan {
+    std::string scenePath;
+    std::vector<SweepAxis> axes;
+    bool zip = false;
+    std::vector<int> seeds;
+    std::vector<std::string> sets;
+    std::string pictures = "none";
+    std::vector<std::vector<std::string>> points;  ///< per point, a value per axis
+    std::vector<Run> runs;
+    std::uint64_t sceneHash = 0;                   ///< of the scene file and its start file
+
+    std::string pointName(std::size_t p) const {
+        char buf[16];
+        std::snprintf(buf, sizeof buf, "p%03zu", p);
+        return buf;
+    }
+    Json manifest() const {
+        Json m;
+        m["format"] = "grainreel sweep";
+        m["version"] = kManifestVersion;
+        m["grainreel"] = GRAINREEL_VERSION;
+        m["scene"] = scenePath;
+        char hash[24];
+        std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(sceneHash));
+        m["scene_hash"] = hash;
+        m["sets"] = sets;
+        m["axes"] = Json::array();
+        for (const SweepAxis& a : axes) m["axes"].push_back({{"key", a.key}, {"values", a.values}});
+        m["zip"] = zip;
+        m["seeds"] = seeds;
+        m["pictures"] = pictures;
+        m["points"] = Json::array();
+        for (std::size_t p = 0; p < points.size(); ++p) {
+            Json values = Json::object();
+            for (std::size_t a = 0; a < axes.size(); ++a) values[axes[a].key] = points[p][a];
+            m["points"].push_back({{"name", pointName(p)}, {"values", values}});
+        }
+        m["runs"] = Json::array();
+        for (const Run& r : runs) m["runs"].push_back({{"name", r.name}, {"point", pointName(r.point)}, {"seed", r.seed}});
+        return m;
+    }
+};
+
+} // namespace
+
+SweepAxis parseSweepAxis(const std::string& text) {
+    const auto eq = text.find('=');
+    if (eq == std::string::npos || eq == 0) throw std::invalid_argument("--grid " + text + ": wants KEY=V1,V2,...");
+    SweepAxis axis{text.substr(0, eq), {}};
+    std::string item;
+    int depth = 0;
+    char quote = 0;
+    for (char c : text.substr(eq + 1)) {
+        if (quote) {
+            if (c == quote) quote = 0;
+        } else if (c == '"' || c == '\'') {
+            quote = c;
+        } else if (c == '[' || c == '{') {
+            ++depth;
+        } else if (c == ']' || c == '}') {
+            --depth;
+        } else if (c == ',' && depth == 0) {
+            axis.values.push_back(item);
+            item.clear();
+            continue;
+        }
+        item += c;
+    }
+    axis.values.push_back(item);
+    for (const std::string& v : axis.values)
+        if (v.find_first_not_of(" \t") == std::string::npos)
+            throw std::invalid_argument("--grid " + axis.key + ": an empty value (allowed: TOML values separated by commas)");
+    return axis;
+}
+
+namespace {
+
+/// A sweep file: scene, seeds, zip, pictures, set and [[axis]] (key, values), docs/sweep.md.
+void readSweepFile(const std::string& path, SweepOptions& o, std::string& scene) {
+    const std::string text = readText(path);
+    if (const std::string problem = scene::tomlTextProblem(text, path); !problem.empty()) throw std::runtime_error(problem);
+    toml::table doc;
+    try {
+        doc = toml::parse(text, std::string_view(path));
+    } catch (const toml::parse_error& e) {
+        throw std::runtime_error(path + ":" + std::to_string(std::max<std::uint32_t>(e.source().begin.line, 1)) +
+                                 ": TOML syntax error: " + std::string(e.description()));
+    }
+    const auto fail = [&path](const toml::node* node, const std::string& what) {
+        const int line = node ? static_cast<int>(node->source().begin.line) : 1;
+        throw std::runtime_error(path + ":" + std::to_string(line) + ": " + what);
+    };
+    static const std::set<std::string> known{"scene", "seeds", "zip", "pictures", "set", "axis", "jobs"};
+    for (const auto& [key, node] : doc)
+        if (!known.count(std::string(key.str())))
+            fail(&node, "unknown key '" + std::string(key.str()) +
+                            "' (allowed: scene, seeds, zip, pictures, set, jobs, [[axis]])");
+    const auto* sceneNode = doc.get_as<std::string>("scene");
+    if (!sceneNode) fail(doc.get("scene"), "scene: a string naming the scene file is required");
+    scene = sceneNode->get();
+    if (fs::path(scene).is_relative()) scene = (fs::path(path).parent_path() / scene).lexically_normal().string();
+    if (const toml::node* seeds = doc.get("seeds")) {
+        if (const auto* text = seeds->as_string()) o.seeds = text->get();
+        else if (const auto* list = seeds->as_array()) {
+            std::string joinedSeeds;
+            for (const auto& s : *list) {
+                if (!s.is_integer()) fail(&s, "seeds: integers, or a string like \"1-8\"");
+                joinedSeeds += (joinedSeeds.empty() ? "" : ",") + std::to_string(s.as_integer()->get());
+            }
+            o.seeds = joinedSeeds;
+        } else fail(seeds, "seeds: integers, or a string like \"1-8\"");
+    }
+    if (const toml::node* zip = doc.get("zip")) {
+        if (!zip->is_boolean()) fail(zip, "zip: true or false");
+        o.zip = zip->as_boolean()->get();
+    }
+    if (const toml::node* pictures = doc.get("pictures")) {
+        if (!pictures->is_string()) fail(pictures, "pictures: \"none\", \"first-seed\" or \"all\"");
+        o.pictures = pictures->as_string()->get();
+    }
+    if (const toml::node* jobs = doc.get("jobs")) {
+        if (!jobs->is_integer() || jobs->as_integer()->get() < 1) fail(jobs, "jobs: an integer >= 1");
+        if (o.jobs == 0) o.jobs = static_cast<int>(jobs->as_integer()->get());
+    }
+    if (const toml::node* sets = doc.get("set")) {
+        const auto* list = sets->as_array();
+        if (!list) fail(sets, "set: a list of \"key.path=value\" strings");
+        for (const auto& s : *list) {
+            if (!s.is_string()) fail(&s, "set: a list of \"key.path=value\" strings");
+            o.sets.push_back(s.as_string()->get());
+        }
+    }
+    const auto* axes = doc.get_as<toml::array>("axis");
+    if (!axes) fail(doc.get("axis"), "[[axis]]: at least one, each with key and values");
+    for (const auto& a : *axes) {
+        const auto* table = a.as_table();
+        if (!table) fail(&a, "[[axis]]: a table with key and values");
+        const auto* key = table->get_as<std::string>("key");
+        const auto* values = table->get_as<toml::array>("values");
+        if (!key || !values || values->empty()) fail(&a, "[[axis]]: key (a scene key) and values (a non-empty list)");
+        SweepAxis axis{key->get(), {}};
+        for (const auto& v : *values) {
+            std::ostringstream text;
+            if (const auto* s = v.as_string()) text << toml::value<std::string>(s->get());
+            else if (const auto* arr = v.as_array()) text << *arr;
+            else if (const auto* t = v.as_table()) text << *t;
+            else if (const auto* d = v.as_floating_point()) text << d->get();
+            else if (const auto* i = v.as_integer()) text << i->get();
+            else if (const auto* b = v.as_boolean()) text << (b->get() ? "true" : "false");
+            else fail(&v, "[[axis]] values: TOML values");
+            axis.values.push_back(text.str());
+        }
+        o.axes.push_back(std::move(axis));
+    }
+}
+
+/// A sweep file names its scene and axes; a scene file has neither key at the top.
+bool isSweepFile(const std::string& path) {
+    const std::string text = readText(path);
+    if (!scene::tomlTextProblem(text, path).empty()) return false;  // the scene parser says what is wrong
+    try {
+        const toml::table doc = toml::parse(text, std::string_view(path));
+        return doc.contains("axis") || doc.contains("scene");
+    } catch (const std::exception&) {
+        return false;
+    }
+}
+
+/// Every point x seed, each scene parsed and validated: one bad point fails the whole sweep at
+/// once, naming it, and nothing is written.
+Plan makePlan(SweepOptions o) {
+    Plan plan;
+    plan.scenePath = o.target;
+    if (isSweepFile(o.target)) readSweepFile(o.target, o, plan.scenePath);
+    if (o.axes.empty()) throw std::invalid_argument("grainreel sweep: no axis (--grid KEY=V1,V2,... or [[axis]] in a sweep file)");
+    plan.axes = o.axes;
+    plan.zip = o.zip;
+    plan.seeds = parseSeeds(o.seeds.empty() ? "1" : o.seeds);
+    plan.sets = o.sets;
+    plan.pictures = o.pictures.empty() ? "none" : o.pictures;
+    if (plan.pictures != "none" && plan.pictures != "first-seed" && plan.pictures != "all")
+        throw std::invalid_argument("--pictures " + plan.pictures + ": allowed none, first-seed, all");
+    std::set<std::string> keys;
+    for (const SweepAxis& a : plan.axes)
+        if (!keys.insert(a.key).second) throw std::invalid_argument("--grid " + a.key + ": the key is given twice");
+    if (plan.zip)
+        for (const SweepAxis& a : plan.axes)
+            if (a.values.size() != plan.axes.front().values.size())
+                throw std::invalid_argument("--zip: " + a.key + " has " + std::to_string(a.values.size()) +
+                                            " values, " + plan.axes.front().key + " " +
+                                            std::to_string(plan.axes.front().values.size()) + " (allowed: the same number)");
+    // Points: zipped, or the product with the last axis fastest.
+    if (plan.zip) {
+        for (std::size_t k = 0; k < plan.axes.front().values.size(); ++k) {
+            std::vector<std::string> point;
+            for (const SweepAxis& a : plan.axes) point.push_back(a.values[k]);
+            plan.points.push_back(point);
+        }
+    } else {
+        plan.points.push_back({});
+        for (const SweepAxis& a : plan.axes) {
+            std::vector<std::vector<std::string>> next;
+            for (const auto& prefix : plan.points)
+                for (const std::string& v : a.values) {
+                    next.push_back(prefix);
+                    next.back().push_back(v);
+                }
+            plan.points = std::move(next);
+        }
+    }
+    std::vector<std::string> problems;
+    for (std::size_t p = 0; p < plan.points.size(); ++p) {
+        std::vector<std::string> described;
+        for (std::size_t a = 0; a < plan.axes.size(); ++a) described.push_back(plan.axes[a].key + "=" + plan.points[p][a]);
+        for (std::size_t s = 0; s < plan.seeds.size(); ++s) {
+            Run run;
+            run.point = static_cast<int>(p);
+            run.seed = plan.seeds[s];
+            run.name = plan.pointName(p) + "-s" + std::to_string(run.seed);
+            run.sets = plan.sets;
+            run.sets.push_back("seed=" + std::to_string(run.seed));
+            run.sets.insert(run.sets.end(), described.begin(), described.end());
+            run.pictures = plan.pictures == "all" || (plan.pictures == "first-seed" && s == 0);
+            try {
+                scene::SceneSpec spec = scene::parseSceneFile(plan.scenePath, scene::parseOverrides(run.sets));
+                if (!run.pictures) {
+                    spec.movies.clear();
+                    spec.snapshots.clear();
+                }
+                run.resolved = scene::resolvedSceneToml(spec);
+                if (p == 0 && s == 0) plan.sceneHash = sceneHash(readText(plan.scenePath), spec.start ? spec.start->file : "");
+            } catch (const scene::SceneError& e) {
+                // The seed changes no allowed range: one seed's problems are every seed's.
+                if (s == 0)
+                    for (const std::string& problem : e.problems())
+                        problems.push_back("point " + plan.pointName(p) + " (" + joined(described, ", ") + "): " + problem);
+            }
+            plan.runs.push_back(std::move(run));
+        }
+    }
+    if (!problems.empty()) throw scene::SceneError(problems);
+    return plan;
+}
+
+/// The plan of the sweep in dir, from its manifest, validated again.
+Plan planOf(const fs::path& dir, const SweepOptions& given) {
+    const fs::path manifestPath = dir / "sweep.json";
+    if (!fs::exists(manifestPath)) throw std::runtime_error(dir.string() + ": no sweep here (no sweep.json)");
+    Json m;
+    try {
+        m = Json::parse(readText(manifestPath));
+    } catch (const std::exception& e) {
+        throw std::runtime_error(manifestPath.string() + ": not a sweep manifest (" + e.what() + ")");
+    }
+    SweepOptions o = given;
+    o.target = m.at("scene").get<std::string>();
+    o.axes.clear();
+    for (const auto& a : m.at("axes")) o.axes.push_back({a.at("key").get<std::string>(), a.at("values").get<std::vector<std::string>>()});
+    o.zip = m.at("zip").get<bool>();
+    std::string seeds;
+    for (int s : m.at("seeds")) seeds += (seeds.empty() ? "" : ",") + std::to_string(s);
+    o.seeds = seeds;
+    o.sets = m.at("sets").get<std::vector<std::string>>();
+    o.pictures = m.at("pictures").get<std::string>();
+    Plan plan = makePlan(o);
+    if (plan.manifest()["scene_hash"] != m.at("scene_hash"))
+        throw std::runtime_error(dir.string() + ": the scene " + o.target + " (or its start file) changed since this sweep "
+                                 "began; results of two scenes are never mixed: choose another -o");
+    return plan;
+}
+
+enum class RunState { Pending, Complete, Stalled, Interrupted, Failed };
+
+const char* stateName(RunState s) {
+    switch (s) {
+    case RunState::Pending: return "pending";
+    case RunState::Complete: return "completed";
+    case RunState::Stalled: return "stalled";
+    case RunState::Interrupted: return "interrupted";
+    case RunState::Failed: return "failed";
+    }
+    return "?";
+}
+
+fs::path runDir(const fs::path& dir, const Run& run) { return dir / "runs" / run.name; }
+fs::path logOf(const fs::path& dir, const Run& run) { return dir / "logs" / (run.name + ".log"); }
+
+/// What is on disk of a run: its summary, its resolved scene, its checkpoints, its log.
+RunState stateOf(const fs::path& dir, const Run& run) {
+    const fs::path out = runDir(dir, run);
+    if (fs::exists(out / "summary.json")) {
+        std::string status;
+        try {
+            status = Json::parse(readText(out / "summary.json")).value("status", "");
+        } catch (const std::exception&) {
+        }
+        const bool sameScene = readText(out / "scene.resolved.toml") == run.resolved;
+        if (status == "completed" && sameScene) return RunState::Complete;
+        if (status == "stalled" && sameScene) return RunState::Stalled;
+        if (status == "interrupted" && sameScene && !checkpointFiles(out).empty()) return RunState::Interrupted;
+    } else if (!checkpointFiles(out).empty()) {
+        return RunState::Interrupted;  // killed (SIGKILL, a node lost) after a checkpoint
+    }
+    if (fs::exists(logOf(dir, run))) return RunState::Failed;
+    return RunState::Pending;
+}
+
+std::vector<std::string> runArguments(const std::string& self, const Plan& plan, const Run& run, const fs::path& dir,
+                                      bool resume) {
+    std::vector<std::string> args{self, "run", plan.scenePath, "-o", runDir(dir, run).string(), "--quiet"};
+    for (const std::string& s : run.sets) {
+        args.push_back("--set");
+        args.push_back(s);
+    }
+    if (!run.pictures) args.push_back("--no-movies");
+    if (resume) args.push_back("--resume");
+    return args;
+}
+
+/// One row a run of sweep.csv: the axis values, the seed, the status, every scalar of its
+/// summary.json, and the observables its figures define.
+void writeTable(const fs::path& dir, const Plan& plan) {
+    std::vector<std::map<std::string, std::string>> rows;
+    std::vector<std::string> columns{"run", "point", "seed"};
+    for (const SweepAxis& a : plan.axes) columns.push_back(a.key);
+    columns.push_back("status");
+    columns.push_back("reason");
+    const auto addColumn = [&columns](const std::string& c) {
+        if (std::find(columns.begin(), columns.end(), c) == columns.end()) columns.push_back(c);
+    };
+    for (const Run& run : plan.runs) {
+        std::map<std::string, std::string> row{{"run", run.name}, {"point", plan.pointName(run.point)},
+                                               {"seed", std::to_string(run.seed)}};
+        for (std::size_t a = 0; a < plan.axes.size(); ++a) row[plan.axes[a].key] = plan.points[run.point][a];
+        const RunState state = stateOf(dir, run);
+        row["status"] = stateName(state);
+        if (state == RunState::Failed) row["reason"] = lastLine(logOf(dir, run));
+        const fs::path out = runDir(dir, run);
+        if (fs::exists(out / "summary.json")) {
+            Json s;
+            try {
+                s = Json::parse(readText(out / "summary.json"));
+            } catch (const std::exception&) {
+            }
+            for (auto it = s.begin(); it != s.end(); ++it) {
+                if (it.key() == "status" || it.key() == "scene" || it.value().is_structured()) continue;
+                addColumn(it.key());
+                row[it.key()] = it.value().is_string() ? it.value().get<std::string>() : it.value().dump();
+            }
+            // The pile's momentum against free fall's at the end: 1 falls freely, 0 is held.
+            std::istringstream series(readText(out / "timeseries.csv"));
+            std::string header, line, last;
+            std::getline(series, header);
+            while (std::getline(series, line))
+                if (!line.empty()) last = line;
+            if (!last.empty() && s.contains("total_mass") && s.contains("gravity_z")) {
+                std::vector<std::string> names, values;
+                std::string cell;
+                for (std::istringstream h(header); std::getline(h, cell, ',');) names.push_back(cell);
+                for (std::istringstream v(last); std::getline(v, cell, ',');) values.push_back(cell);
+                const auto column = [&](const std::string& n) {
+                    const auto at = std::find(names.begin(), names.end(), n);
+                    return at == names.end() || std::size_t(at - names.begin()) >= values.size()
+                               ? std::nan("")
+                               : std::stod(values[at - names.begin()]);
+                };
+                const double t = column("t"), pz = column("momentum_z");
+                const double freeFall = s["total_mass"].get<double>() * s["gravity_z"].get<double>() * t;
+                addColumn("momentum_over_free_fall");
+                char buf[32];
+                std::snprintf(buf, sizeof buf, "%.6g", freeFall != 0.0 ? pz / freeFall : std::nan(""));
+                row["momentum_over_free_fall"] = buf;
+            }
+            // Crack diagrams: how many cracks, when the first dynamic arch.
+            for (const auto& entry : fs::directory_iterator(out)) {
+                const std::string file = entry.path().filename().string();
+                if (file.size() > 12 && file.ends_with("_summary.csv")) {
+                    const std::string figure = file.substr(0, file.size() - 12);
+                    std::istringstream in(readText(entry.path()));
+                    std::string first;
+                    std::getline(in, first);
+                    long count = 0;
+                    for (std::string l; std::getline(in, l);) count += !l.empty();
+                    addColumn(figure + "_cracks");
+                    row[figure + "_cracks"] = std::to_string(count);
+                    std::istringstream arches(readText(out / (figure + "_arches.csv")));
+                    std::string archLine;
+                    std::getline(arches, archLine);
+                    addColumn(figure + "_first_arch_t");
+                    if (std::getline(arches, archLine) && !archLine.empty())
+                        row[figure + "_first_arch_t"] = archLine.substr(0, archLine.find(','));
+                }
+            }
+        }
+        rows.push_back(std::move(row));
+    }
+    std::ostringstream csv;
+    const auto quoted = [](const std::string& v) {
+        if (v.find_first_of(",\"\n") == std::string::npos) return v;
+        std::string q = "\"";
+        for (char c : v) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+        return q + "\"";
+    };
+    csv << joined(columns, ",") << '\n';
+    for (const auto& row : rows) {
+        for (std::size_t c = 0; c < columns.size(); ++c) {
+            if (c) csv << ',';
+            const auto it = row.find(columns[c]);
+            if (it != row.end()) csv << quoted(it->second);
+        }
+        csv << '\n';
+    }
+    writeFileAtomically(dir / "sweep.csv", csv.str());
+}
+
+struct Counts {
+    int complete = 0, stalled = 0, interrupted = 0, failed = 0, pending = 0;
+};
+
+Counts countStates(const fs::path& dir, const Plan& plan) {
+    Counts c;
+    for (const Run& run : plan.runs) {
+        switch (stateOf(dir, run)) {
+        case RunState::Complete: ++c.complete; break;
+        case RunState::Stalled: ++c.stalled; break;
+        case RunState::Interrupted: ++c.interrupted; break;
+        case RunState::Failed: ++c.failed; break;
+        case RunState::Pending: ++c.pending; break;
+        }
+    }
+    return c;
+}
+
+int printStatus(const fs::path& dir, const Plan& plan) {
+    const Counts c = countStates(dir, plan);
+    std::printf("%s: %zu runs (%zu points x %zu seeds): %d completed, %d stalled, %d interrupted, %d failed, %d not run\n",
+                dir.string().c_str(), plan.runs.size(), plan.points.size(), plan.seeds.size(), c.complete, c.stalled,
+                c.interrupted, c.failed, c.pending);
+    for (const Run& run : plan.runs)
+        if (stateOf(dir, run) == RunState::Failed)
+            std::printf("  %s failed: %s\n", run.name.c_str(), lastLine(logOf(dir, run)).c_str());
+    return c.failed > 0 ? 1 : 0;
+}
+
+/// Where a program is on PATH, or empty.
+std::string onPath(const std::string& program) {
+    const char* path = std::getenv("PATH");
+    std::istringstream dirs(path ? path : "");
+    for (std::string d; std::getline(dirs, d, ':');)
+        if (!d.empty() && ::access((fs::path(d) / program).c_str(), X_OK) == 0) return (fs::path(d) / program).string();
+    return "";
+}
+
+int submitToSlurm(const fs::path& dir, const Plan& plan, const SweepOptions& o, const std::string& self) {
+    std::vector<int> tasks;
+    for (std::size_t i = 0; i < plan.runs.size(); ++i) {
+        const RunState s = stateOf(dir, plan.runs[i]);
+        if (s == RunState::Pending || s == RunState::Interrupted || (s == RunState::Failed && o.retryFailed))
+            tasks.push_back(static_cast<int>(i));
+    }
+    const fs::path absolute = fs::absolute(dir);
+    std::string header = "#!/bin/bash\n";
+    const auto directive = [&header](const std::string& line) { header += "#SBATCH " + line + "\n"; };
+    if (!o.slurm.partition.empty()) directive("--partition=" + o.slurm.partition);
+    if (!o.slurm.time.empty()) directive("--time=" + o.slurm.time);
+    if (!o.slurm.mem.empty()) directive("--mem=" + o.slurm.mem);
+    const std::string task = header + "#SBATCH --job-name=grainreel-sweep\n#SBATCH --output=" + (absolute / "slurm").string() +
+                             "/task-%a.out\n# One run of the sweep a task; at the time limit Slurm sends SIGTERM: the run\n"
+                             "# writes its outputs and a checkpoint, and `grainreel sweep --resume` goes on from it.\n"
+                             "exec '" + self + "' sweep --task \"$SLURM_ARRAY_TASK_ID\" '" + absolute.string() + "'\n";
+    const std::string gather = header + "#SBATCH --job-name=grainreel-gather\n#SBATCH --output=" + (absolute / "slurm").string() +
+                               "/gather.out\nexec '" + self + "' sweep --gather '" + absolute.string() + "'\n";
+    std::string array;
+    for (int t : tasks) array += (array.empty() ? "" : ",") + std::to_string(t);
+    if (o.slurm.arrayMax > 0) array += "%" + std::to_string(o.slurm.arrayMax);
+    std::vector<std::string> submit{"sbatch", "--parsable", "--array=" + array};
+    submit.insert(submit.end(), o.slurm.sbatchArgs.begin(), o.slurm.sbatchArgs.end());
+    submit.push_back((absolute / "slurm" / "sweep.sbatch").string());
+    if (o.slurm.dryRun) {
+        std::printf("# %s\n%s\n# %s\n%s\n", (absolute / "slurm" / "sweep.sbatch").string().c_str(), task.c_str(),
+                    (absolute / "slurm" / "gather.sbatch").string().c_str(), gather.c_str());
+        std::printf("%s\nsbatch --parsable --dependency=afterany:<array job> %s\n", joined(submit, " ").c_str(),
+                    (absolute / "slurm" / "gather.sbatch").string().c_str());
+        return 0;
+    }
+    if (tasks.empty()) {
+        std::printf("%s: every run is complete; nothing to submit\n", dir.string().c_str());
+        writeTable(dir, plan);
+        return 0;
+    }
+    const std::string sbatch = onPath("sbatch");
+    if (sbatch.empty())
+        throw std::runtime_error("--slurm: sbatch not found on PATH (Slurm's client, Debian package slurm-client)");
+    fs::create_directories(absolute / "slurm");
+    writeFileAtomically(absolute / "slurm" / "sweep.sbatch", task);
+    writeFileAtomically(absolute / "slurm" / "gather.sbatch", gather);
+    submit[0] = sbatch;
+    const fs::path answer = absolute / "slurm" / "sbatch.out";
+    const auto jobOf = [&answer](const ChildResult& r, const std::string& what) {
+        const std::string text = readText(answer);
+        if (r.exitStatus != 0)
+            throw std::runtime_error("sbatch refused the " + what + " (exit " + std::to_string(r.exitStatus) + "): " + lastLine(answer));
+        return text.substr(0, text.find_first_of(";\n"));
+    };
+    const std::string arrayJob = jobOf(runChild(submit, answer), "job array");
+    const std::string gatherJob = jobOf(runChild({sbatch, "--parsable", "--dependency=afterany:" + arrayJob,
+                                                  (absolute / "slurm" / "gather.sbatch").string()},
+                                                 answer),
+                                        "gather job");
+    std::printf("%s: submitted job array %s (%zu runs) and gather job %s; `grainreel sweep --status %s` counts them\n",
+                dir.string().c_str(), arrayJob.c_str(), tasks.size(), gatherJob.c_str(), dir.string().c_str());
+    return 0;
+}
+
+/// Runs the runs that are not complete on `jobs` processes at once.
+int runLocally(const fs::path& dir, const Plan& plan, const SweepOptions& o, const std::string& self,
+               Interrupts* interrupts) {
+    std::vector<std::size_t> todo;
+    for (std::size_t i = 0; i < plan.runs.size(); ++i) {
+        const RunState s = stateOf(dir, plan.runs[i]);
+        if (s == RunState::Pending || s == RunState::Interrupted || (s == RunState::Failed && o.retryFailed)) todo.push_back(i);
+    }
+    const int jobs = o.jobs > 0 ? o.jobs : std::max(1u, std::thread::hardware_concurrency());
+    ProcessPool pool(jobs);
+    if (interrupts) interrupts->setStopAction([&pool] { pool.signalAll(SIGTERM); });
+    struct Reset {
+        Interrupts* interrupts;
+        ~Reset() {
+            if (interrupts) interrupts->setStopAction({});
+        }
+    } reset{interrupts};
+    fs::create_directories(dir / "logs");
+    const auto began = Clock::now();
+    int done = 0, failed = 0;
+    const bool terminal = ::isatty(2);
+    const auto report = [&] {
+        if (o.quiet) return;
+        const double wall = std::chrono::duration<double>(Clock::now() - began).count();
+        const double eta = done > 0 ? wall / done * double(todo.size() - done) : 0.0;
+        std::fprintf(stderr, "%ssweep: %d of %zu runs done, %d running, %d failed, ETA %.0f s%s", terminal ? "\r" : "",
+                     done, todo.size(), pool.running(), failed, eta, terminal ? "   " : "\n");
+        std::fflush(stderr);
+    };
+    for (std::size_t i : todo) {
+        if (interrupts && interrupts->signal()) break;
+        const Run& run = plan.runs[i];
+        const bool resume = stateOf(dir, run) == RunState::Interrupted;
+        fs::create_directories(runDir(dir, run).parent_path());
+        pool.start(runArguments(self, plan, run, dir, resume), logOf(dir, run), [&](const ChildResult& r) {
+            ++done;
+            // 0 complete, 3 stalled (a result), 130/143 interrupted (resumable): not failures.
+            if (r.exitStatus != 0 && r.exitStatus != 3 && r.exitStatus != 130 && r.exitStatus != 143) ++failed;
+            report();
+        });
+        report();
+    }
+    pool.wait();
+    if (!o.quiet && terminal) std::fprintf(stderr, "\n");
+    writeTable(dir, plan);
+    if (interrupts && interrupts->signal()) {
+        std::fprintf(stderr, "grainreel: sweep %s interrupted; `grainreel sweep --resume %s` goes on\n",
+                     dir.string().c_str(), dir.string().c_str());
+        return Interrupts::exitStatus(interrupts->signal());
+    }
+    const Counts c = countStates(dir, plan);
+    if (!o.quiet)
+        std::printf("%s: %d completed, %d stalled, %d failed of %zu runs; sweep.csv written\n", dir.string().c_str(), c.complete,
+                    c.stalled, c.failed, plan.runs.size());
+    return c.failed > 0 || c.pending > 0 || c.interrupted > 0 ? 1 : 0;
+}
+
+} // namespace
+
+std::vector<int> parseSeeds(const std::string& text) {
+    std::vector<int> seeds;
+    std::istringstream items(text);
+    const auto number = [&text](const std::string& s) {
+        std::size_t used = 0;
+        long v = -1;
+        try {
+            v = std::stol(s, &used);
+        } catch (const std::exception&) {
+        }
+        if (used != s.size() || v < 0 || v > 2147483647)
+            throw std::invalid_argument("--seeds " + text + ": '" + s + "' is not a seed (allowed: 0..2147483647, as 1-8 or 1,3,5)");
+        return static_cast<int>(v);
+    };
+    for (std::string item; std::getline(items, item, ',');) {
+        const auto dash = item.find('-', 1);
+        if (dash == std::string::npos) {
+            seeds.push_back(number(item));
+            continue;
+        }
+        const int from = number(item.substr(0, dash)), to = number(item.substr(dash + 1));
+        if (to < from || to - from > 100000)
+            throw std::invalid_argument("--seeds " + text + ": '" + item + "' is not a range (allowed: FROM-TO, FROM <= TO)");
+        for (int s = from; s <= to; ++s) seeds.push_back(s);
+    }
+    if (seeds.empty()) throw std::invalid_argument("--seeds " + text + ": no seed");
+    std::vector<int> unique;
+    for (int s : seeds)
+        if (std::find(unique.begin(), unique.end(), s) == unique.end()) unique.push_back(s);
+    return unique;
+}
+
+int runSweep(const SweepOptions& o, const std::string& self, Interrupts* interrupts) {
+    const bool existing = o.resume || o.status || o.task >= 0 || o.gather;
+    const fs::path dir = existing ? fs::path(o.outputDir.empty() ? o.target : o.outputDir)
+                                  : fs::path(o.outputDir.empty() ? "out/sweep" : o.outputDir);
+    Plan plan;
+    if (existing) {
+        plan = planOf(dir, o);
+    } else {
+        plan = makePlan(o);
+        // The same sweep again resumes it; another one in the same folder is refused.
+        if (fs::exists(dir / "sweep.json")) {
+            const Plan earlier = planOf(dir, o);
+            if (earlier.manifest() != plan.manifest())
+                throw std::runtime_error(dir.string() + " holds another sweep (its sweep.json differs: scene, axes, seeds, "
+                                         "--set or --pictures); `grainreel sweep --resume " + dir.string() +
+                                         "` goes on with it, or choose another -o");
+        } else {
+            fs::create_directories(dir);
+            writeFileAtomically(dir / "sweep.json", plan.manifest().dump(2) + "\n");
+        }
+    }
+    if (o.status) return printStatus(dir, plan);
+    if (o.gather) {
+        writeTable(dir, plan);
+        return 0;
+    }
+    if (o.task >= 0) {
+        if (o.task >= static_cast<int>(plan.runs.size()))
+            throw std::invalid_argument("--task " + std::to_string(o.task) + ": the sweep has runs 0.." +
+                                        std::to_string(plan.runs.size() - 1));
+        const Run& run = plan.runs[o.task];
+        const RunState state = stateOf(dir, run);
+        if (state == RunState::Complete || state == RunState::Stalled) return 0;
+        fs::create_directories(dir / "logs");
+        fs::create_directories(runDir(dir, run).parent_path());
+        // The task becomes the run (exec): Slurm's SIGTERM at the time limit reaches it alone.
+        const int log = ::open(logOf(dir, run).c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        if (log >= 0) {
+            ::dup2(log, 1);
+            ::dup2(log, 2);
+        }
+        std::vector<std::string> args = runArguments(self, plan, run, dir, state == RunState::Interrupted);
+        std::vector<char*> argv;
+        for (std::string& a : args) argv.push_back(a.data());
+        argv.push_back(nullptr);
+        sigset_t none;
+        sigemptyset(&none);
+        pthread_sigmask(SIG_SETMASK, &none, nullptr);
+        ::execv(argv[0], argv.data());
+        throw std::runtime_error("cannot start " + self + ": " + std::strerror(errno));
+    }
+    if (o.slurm.enabled) return submitToSlurm(dir, plan, o, self);
+    return runLocally(dir, plan, o, self, interrupts);
+}
+
+} // namespace grainreel::app
