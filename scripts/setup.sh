@@ -10,6 +10,7 @@ packages=(
   libosmesa6-dev libegl-dev libgl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri
   libpng-dev libfreetype-dev fonts-dejavu-core
   libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
+  slurmctld slurmd slurm-client munge
 )
 
 missing=()
