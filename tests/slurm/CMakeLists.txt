@@ -1,0 +1,11 @@
+# A real one-node Slurm (scripts/slurm-local.sh): job arrays, a dependent job and cancellation, as
+# parameter sweeps use them. Needs root and scripts/setup.sh's packages, and fails without them.
+# Its cluster has its own folder and ports; the lock only keeps another copy of the test from
+# running at once. It takes about 12 s on a 2-core machine, most of it starting and stopping.
+add_test(NAME SlurmLocal.ArrayDependentJobAndCancel
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/local_cluster_test.sh
+          ${PROJECT_SOURCE_DIR}/scripts/slurm-local.sh)
+set_tests_properties(SlurmLocal.ArrayDependentJobAndCancel PROPERTIES
+  LABELS slurm
+  TIMEOUT 120
+  RESOURCE_LOCK grainreel_slurm)
