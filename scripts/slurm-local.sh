@@ -112,14 +112,14 @@ make_state_dir() {
 }
 
 write_conf() {
-  local found cpus mem
-  # slurmd drains a node that claims more than it finds, so take what slurmd itself detects
-  # (a line such as "NodeName=vm CPUs=2 ... RealMemory=24105").
-  found=$(slurmd -C 2>/dev/null || true)
-  cpus=$(sed -n 's/.*CPUs=\([0-9]*\).*/\1/p' <<<"$found")
-  mem=$(sed -n 's/.*RealMemory=\([0-9]*\).*/\1/p' <<<"$found")
-  [ -n "$cpus" ] || cpus=$(nproc)
-  [ -n "$mem" ] || mem=$(awk '/^MemTotal:/ {print int($2 / 1024)}' /proc/meminfo)
+  local hardware
+  # slurmd drains a node that claims more than it finds, so describe the node as slurmd itself
+  # finds it: "NodeName=vm CPUs=2 Boards=1 SocketsPerBoard=1 CoresPerSocket=2 ThreadsPerCore=1
+  # RealMemory=24105" less its name.
+  hardware=$(slurmd -C 2>/dev/null | sed -n 's/^NodeName=[^ ]* \(CPUs=.*RealMemory=[0-9]*\).*/\1/p')
+  if [ -z "$hardware" ]; then
+    hardware="CPUs=$(nproc) RealMemory=$(awk '/^MemTotal:/ {print int($2 / 1024)}' /proc/meminfo)"
+  fi
   cat >"$conf.tmp" <<EOF
 # Written by scripts/slurm-local.sh: a one-node cluster whose state lies under $state.
 ClusterName=grainreel
@@ -159,7 +159,7 @@ InactiveLimit=0
 # adds 3 s to every step of a sweep (array tasks beyond the CPUs, then the dependent job).
 SchedulerParameters=batch_sched_delay=0
 # slurmd -N localhost registers under this name, whatever the machine's hostname.
-NodeName=localhost NodeAddr=127.0.0.1 CPUs=$cpus RealMemory=$mem State=UNKNOWN
+NodeName=localhost NodeAddr=127.0.0.1 $hardware State=UNKNOWN
 PartitionName=local Nodes=localhost Default=YES MaxTime=INFINITE State=UP
 EOF
   mv "$conf.tmp" "$conf"
