@@ -198,7 +198,11 @@ stop_daemons_named() {
   rm -f "${files[@]}"
 }
 
-not_alive() { ! kill -0 "$1" 2>/dev/null; }
+# Gone, or a zombie: a daemon's parent may be slow to reap it, or never do (a container's PID 1).
+not_alive() {
+  kill -0 "$1" 2>/dev/null || return 0
+  [ "$(sed -n 's/^State:[[:space:]]*\([A-Z]\).*/\1/p' "/proc/$1/status" 2>/dev/null)" = Z ]
+}
 
 # Every process below the given ones, found through the parent pids in /proc.
 descendants() {
@@ -224,8 +228,8 @@ no_steps() { [ -z "$(step_pids)" ]; }
 queue_empty() { [ -z "$(SLURM_CONF=$conf squeue -h -o %A 2>/dev/null)" ]; }
 
 # slurmstepd processes of this cluster: slurmd hands each its log file and working folder, both
-# under the state folder, which tells them from another cluster's steps. Shell builtins only, as
-# this looks at every process.
+# under the state folder, which tells them from another cluster's steps. Every process's name is
+# read with a builtin, which keeps the scan quick (a program per process took 3 s).
 step_pids() {
   local dir comm fd
   for dir in /proc/[0-9]*; do
