@@ -177,7 +177,8 @@ wait_for() {
 }
 
 # Ends daemons, given as pairs of pid file and program name, together: SIGTERM, then SIGKILL for
-# any that outlasts the timeout. Each takes about 2 s to exit, so they are not waited for in turn.
+# any that outlasts the timeout. All are signalled before any is waited for, so that their
+# shutdowns overlap.
 stop_daemons_named() {
   local pids=() files=() pid
   while [ $# -ge 2 ]; do

@@ -1,7 +1,7 @@
 # A real one-node Slurm (scripts/slurm-local.sh): job arrays, a dependent job and cancellation, as
 # parameter sweeps use them. Needs root and scripts/setup.sh's packages, and fails without them.
 # Its cluster has its own folder and ports; the lock only keeps another copy of the test from
-# running at once. It takes about 12 s on a 2-core machine, most of it starting and stopping.
+# running at once. It takes about 8 s on a 2-core machine.
 add_test(NAME SlurmLocal.ArrayDependentJobAndCancel
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/local_cluster_test.sh
           ${PROJECT_SOURCE_DIR}/scripts/slurm-local.sh)

@@ -41,6 +41,13 @@ mkdir -p "$work/out" "$work/log"
 
 daemon_pids=()
 
+# Alive and not a zombie: a dead daemon stays a zombie until its parent, possibly a slow PID 1,
+# reaps it.
+running() {
+  kill -0 "$1" 2>/dev/null || return 1
+  [ "$(sed -n 's/^State:[[:space:]]*\([A-Z]\).*/\1/p' "/proc/$1/status" 2>/dev/null)" != Z ]
+}
+
 # Stops the cluster whatever happened; on failure shows the daemons' logs and keeps the folder.
 finish() {
   local status=$?
@@ -51,7 +58,7 @@ finish() {
   fi
   local pid
   for pid in "${daemon_pids[@]}"; do
-    if kill -0 "$pid" 2>/dev/null; then
+    if running "$pid"; then
       echo "FAIL: daemon $pid ($(cat "/proc/$pid/comm" 2>/dev/null)) still runs after stop" >&2
       status=1
     fi
@@ -155,5 +162,5 @@ wait_for "$signal_timeout" jobs_done "$long_id" || fail "the cancelled task is s
 states=$(job_states "$long_id")
 [ "$states" = CANCELLED ] || fail "the cancelled task ended as '$states'"
 sleep_pid=$(cat "$work/out/long.sleep-pid")
-wait_for "$signal_timeout" eval "! kill -0 $sleep_pid 2>/dev/null" ||
+wait_for "$signal_timeout" eval "! running $sleep_pid" ||
   fail "the cancelled task's child $sleep_pid still runs"
