@@ -365,7 +365,8 @@ RunState stateOf(const fs::path& dir, const Run& run) {
         const bool sameScene = readText(out / "scene.resolved.toml") == run.resolved;
         if (status == "completed" && sameScene) return RunState::Complete;
         if (status == "stalled" && sameScene) return RunState::Stalled;
-        if (status == "interrupted" && sameScene && !checkpointFiles(out).empty()) return RunState::Interrupted;
+        if (status == "interrupted" && sameScene)  // in its relaxation, it has no checkpoint: it starts again
+            return checkpointFiles(out).empty() ? RunState::Pending : RunState::Interrupted;
     } else if (!checkpointFiles(out).empty()) {
         return RunState::Interrupted;  // killed (SIGKILL, a node lost) after a checkpoint
     }
@@ -620,7 +621,7 @@ int runLocally(const fs::path& dir, const Plan& plan, const SweepOptions& o, con
             if (r.exitStatus != 0 && r.exitStatus != 3 && r.exitStatus != 130 && r.exitStatus != 143) ++failed;
             report();
         });
-        report();
+        if (terminal) report();  // a terminal's line shows the runs starting too; a log gets one line a run
     }
     pool.wait();
     if (!o.quiet && terminal) std::fprintf(stderr, "\n");

@@ -47,3 +47,11 @@ grainreel_add_test(app_start_fuzz_tests
   SOURCES StartFileFuzzTest.cpp ExpensiveInputTest.cpp
   LIBS grainreel_app
   LABEL fuzz)
+
+# grainreel sweep on this machine's cores: runs, the table, resume, bad points (runs the binary).
+grainreel_add_test(app_sweep_tests
+  SOURCES SweepTest.cpp
+  LIBS grainreel_app
+  LABEL regression)
+target_compile_definitions(app_sweep_tests PRIVATE GRAINREEL_BINARY="$<TARGET_FILE:grainreel>")
+add_dependencies(app_sweep_tests grainreel)

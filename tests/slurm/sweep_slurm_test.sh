@@ -1,0 +1,101 @@
+#!/usr/bin/env bash
+# grainreel sweep through a real Slurm on localhost (scripts/slurm-local.sh): a 2 x 2 x 2-seed
+# sweep as a job array with a gather job; one task is cancelled while it runs (scancel: SIGTERM,
+# so the run writes its checkpoint), `grainreel sweep --resume DIR --slurm` submits only what is
+# not complete, and the gathered sweep.csv equals the same sweep run locally, column for column
+# except the wall-clock timings and the checkpoints' bookkeeping.
+#
+# usage: sweep_slurm_test.sh path/to/grainreel path/to/slurm-local.sh path/to/scene.toml
+set -euo pipefail
+grainreel=${1:?usage: $0 grainreel slurm-local.sh scene.toml}
+cluster_script=${2:?}
+scene=${3:?}
+
+fail() {
+  echo "FAIL: $*" >&2
+  exit 1
+}
+[ "$EUID" -eq 0 ] || fail "must run as root: slurmd starts the jobs (CI runs the tests as root)"
+command -v sbatch >/dev/null || fail "sbatch not found: run scripts/setup.sh (it installs slurm-client, slurmctld, slurmd, munge)"
+
+tmp=$(mktemp -d /tmp/grainreel-sweep-slurm.XXXXXX)
+chmod 0755 "$tmp"  # munged, as the munge user, must reach the cluster's folder below
+export GRAINREEL_SLURM_DIR=$tmp/cluster
+port_free() { ! (exec 3<>"/dev/tcp/127.0.0.1/$1") 2>/dev/null; }
+port=18817
+while ! { port_free "$port" && port_free $((port + 1)); }; do
+  port=$((port + 2))
+  [ "$port" -lt 19817 ] || fail "no free pair of ports in 18817-19816"
+done
+export GRAINREEL_SLURM_PORT=$port
+finish() {
+  local status=$?
+  trap - EXIT
+  "$cluster_script" stop || status=1
+  if [ "$status" -eq 0 ]; then rm -rf "$tmp"; else echo "kept $tmp" >&2; fi
+  exit "$status"
+}
+trap finish EXIT
+eval "$("$cluster_script" start)"
+
+# Each run is the pile's first 80 ms: about 1 s of relaxation, 1.5 s after.
+sweep_args=("$scene" --grid material.wall.friction=0.5,2 --grid material.particle.restitution=0.9,0.96
+            --seeds 1-2 --set run.duration=0.08 --quiet)
+
+# Waits until no job of this cluster is queued or running (at most a minute and a half).
+wait_jobs() {
+  local k
+  for k in $(seq 1 180); do
+    [ -z "$(squeue -h -o %i)" ] && return 0
+    sleep 0.5
+  done
+  squeue
+  fail "jobs still queued after 90 s"
+}
+
+"$grainreel" sweep "${sweep_args[@]}" -o "$tmp/slurm" --slurm --array-max 2
+# Cancel the first task seen running once it is past its relaxation (its time series has begun).
+cancelled=""
+for k in $(seq 1 120); do
+  for task in $(squeue -h -t R -o %K 2>/dev/null); do
+    case "$task" in *[!0-9]*|"") continue ;; esac
+    name=$(jq -r ".runs[$task].name" "$tmp/slurm/sweep.json" 2>/dev/null || true)
+    [ -n "$name" ] || name=$(python3 -c "import json,sys; print(json.load(open('$tmp/slurm/sweep.json'))['runs'][$task]['name'])")
+    if ls -a "$tmp/slurm/runs/$name" 2>/dev/null | grep -q '^\.timeseries\.csv\.tmp-'; then
+      job=$(squeue -h -t R -o '%i %K' | awk -v t="$task" '$2 == t {print $1; exit}')
+      scancel "$job"
+      cancelled=$name
+      break 2
+    fi
+  done
+  sleep 0.25
+done
+[ -n "$cancelled" ] || fail "no task was seen running after its relaxation"
+wait_jobs
+status=$(python3 -c "import json; print(json.load(open('$tmp/slurm/runs/$cancelled/summary.json'))['status'])")
+[ "$status" = interrupted ] || fail "the cancelled run $cancelled says status '$status', not interrupted"
+ls "$tmp/slurm/runs/$cancelled"/checkpoint-*.ckpt >/dev/null || fail "the cancelled run $cancelled left no checkpoint"
+"$grainreel" sweep --status "$tmp/slurm" || true
+
+"$grainreel" sweep --resume "$tmp/slurm" --slurm
+wait_jobs
+"$grainreel" sweep --status "$tmp/slurm" || fail "the resumed sweep is not complete"
+grep -q resumed_from "$tmp/slurm/runs/$cancelled/summary.json" || fail "$cancelled was not resumed from its checkpoint"
+
+"$grainreel" sweep "${sweep_args[@]}" -o "$tmp/local" --jobs 2
+python3 - "$tmp/slurm/sweep.csv" "$tmp/local/sweep.csv" <<'PY'
+import csv, sys
+bookkeeping = {"wall_seconds", "relax_wall_seconds", "events_per_second", "checkpoints", "checkpoint_bytes",
+               "checkpoint_seconds", "checkpoint_seconds_max", "resumed_from"}
+def table(path):
+    return [{k: v for k, v in row.items() if k not in bookkeeping} for row in csv.DictReader(open(path))]
+slurm, local = table(sys.argv[1]), table(sys.argv[2])
+if len(slurm) != 8 or slurm != local:
+    for a, b in zip(slurm, local):
+        for k in sorted(set(a) | set(b)):
+            if a.get(k) != b.get(k):
+                print(f"{a.get('run')}: {k}: slurm {a.get(k)!r}, local {b.get(k)!r}", file=sys.stderr)
+    sys.exit(f"FAIL: sweep.csv through Slurm ({len(slurm)} rows) differs from the local one ({len(local)} rows)")
+print("sweep.csv through Slurm equals the local one: 8 runs")
+PY
+echo "PASS"
