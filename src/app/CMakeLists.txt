@@ -11,6 +11,7 @@ add_library(grainreel_app STATIC
   Pictures.cpp
   Processes.cpp
   Progress.cpp
+  RelaxedState.cpp
   RunLock.cpp
   Timetable.cpp
   SceneBuilder.cpp

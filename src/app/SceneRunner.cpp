@@ -4,6 +4,7 @@
 #include "app/Figures.hpp"
 #include "app/OutputFiles.hpp"
 #include "app/Pictures.hpp"
+#include "app/RelaxedState.hpp"
 #include "app/SceneBuilder.hpp"
 #include "app/Timetable.hpp"
 #include "observe/TimeSeries.hpp"
@@ -492,6 +493,52 @@ struct Preparation {
     }
 };
 
+/// The relaxation (elastic and smooth, every wall of the scene in place) and, at t = 0, the
+/// rescale to the requested mean speed; prep gets the outcome and counts. Throws when a steady
+/// relaxation never settles.
+RunEnd relaxAndRescale(sim::Engine& engine, const scene::SceneSpec& spec, bool velocitiesGiven, double dmax,
+                       ProgressStyle style, const std::function<int()>& interruptedBy, Preparation& prep) {
+    RunEnd end = RunEnd::Completed;
+    engine.setElasticSmooth(true);
+    if (spec.relax.mode == scene::RelaxMode::Fixed) {
+        Progress progress(style, "relax", engine.now(), 0.0);
+        end = runWithProgress(engine, 0.0, progress, interruptedBy, nullptr);
+        prep.relax.steady = true;
+        prep.relax.duration = spec.relax.duration;
+    } else {
+        sim::SteadyCriterion criterion;
+        criterion.checkInterval = spec.relax.checkInterval;
+        criterion.tolerance = spec.relax.tolerance;
+        criterion.stableChecks = spec.relax.stableChecks;
+        criterion.maxDuration = spec.relax.maxDuration;
+        criterion.binHeight = spec.relax.binHeight > 0.0 ? spec.relax.binHeight : 5.0 * dmax;
+        criterion.stopRequested = [&interruptedBy] { return interruptedBy() != 0; };
+        prep.relax = sim::relaxUntilSteady(engine, criterion);
+        if (interruptedBy() != 0) {
+            end = RunEnd::Interrupted;
+        } else if (!prep.relax.steady) {
+            char buf[256];
+            std::snprintf(buf, sizeof buf,
+                          "%s: relax.mode = \"steady\": the profiles still changed by %.3g (> relax.tolerance = %.3g) "
+                          "after relax.max_duration = %g s",
+                          spec.sourcePath.c_str(), prep.relax.lastChange, spec.relax.tolerance, spec.relax.maxDuration);
+            throw std::runtime_error(buf);
+        } else {
+            engine.resetClock(0.0);
+        }
+    }
+    prep.relaxCounters = engine.counters();
+    if (end == RunEnd::Completed) {
+        if (!velocitiesGiven) {
+            const double current = sim::meanSpeed(engine);
+            if (current > 0.0) engine.scaleVelocities(spec.relax.meanSpeed / current);
+        }
+        prep.meanSpeedAfterRelax = sim::meanSpeed(engine);
+        engine.setElasticSmooth(false);
+    }
+    return end;
+}
+
 /// The checkpoint that `grainreel run --resume` continues from. Throws std::runtime_error
 /// saying why there is none.
 LoadedCheckpoint checkpointToResume(const std::filesystem::path& dir, std::uint64_t hash, const std::string& sceneName) {
@@ -542,9 +589,13 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     std::optional<sim::Engine> engineHolder;
     InitialState init;
     const bool fixedRelax = spec.relax.mode == scene::RelaxMode::Fixed;
+    std::optional<RelaxedState> fromFile;
     if (resuming) {
         prep.read(saved);
         engineHolder.emplace(sim::Engine::readState(saved));
+    } else if (!options.relaxedState.empty()) {
+        fromFile = readRelaxedState(options.relaxedState, preparationHash(spec));
+        engineHolder.emplace(engineConfig(spec, largestDiameter(fromFile->particles)), fromFile->particles, 0.0);
     } else {
         init = initialState(spec);
         engineHolder.emplace(engineConfig(spec, largestDiameter(init.particles)), init.particles,
@@ -574,45 +625,19 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     out.open("scene.resolved.toml") << options.resolvedScene;
 
     RunEnd end = RunEnd::Completed;
-    if (!resuming) {
-        engine.setElasticSmooth(true);
-        if (fixedRelax) {
-            Progress progress(options.progress, "relax", engine.now(), 0.0);
-            end = runWithProgress(engine, 0.0, progress, interruptedBy, nullptr);
-            prep.relax.steady = true;
-            prep.relax.duration = spec.relax.duration;
-        } else {
-            sim::SteadyCriterion criterion;
-            criterion.checkInterval = spec.relax.checkInterval;
-            criterion.tolerance = spec.relax.tolerance;
-            criterion.stableChecks = spec.relax.stableChecks;
-            criterion.maxDuration = spec.relax.maxDuration;
-            criterion.binHeight = spec.relax.binHeight > 0.0 ? spec.relax.binHeight : 5.0 * dmax;
-            criterion.stopRequested = [&interruptedBy] { return interruptedBy() != 0; };
-            prep.relax = sim::relaxUntilSteady(engine, criterion);
-            if (interruptedBy() != 0) {
-                end = RunEnd::Interrupted;
-            } else if (!prep.relax.steady) {
-                char buf[256];
-                std::snprintf(buf, sizeof buf,
-                              "%s: relax.mode = \"steady\": the profiles still changed by %.3g (> relax.tolerance = %.3g) "
-                              "after relax.max_duration = %g s",
-                              spec.sourcePath.c_str(), prep.relax.lastChange, spec.relax.tolerance, spec.relax.maxDuration);
-                throw std::runtime_error(buf);
-            } else {
-                engine.resetClock(0.0);
-            }
-        }
+    if (!resuming && fromFile) {
+        prep.relax = fromFile->relax;
+        prep.relaxCounters = fromFile->counters;
+        prep.meanSpeedAfterRelax = fromFile->meanSpeedAfterRelax;
+        prep.initial = engine.energies();
+    } else if (!resuming) {
+        end = relaxAndRescale(engine, spec, init.velocitiesGiven, dmax, options.progress, interruptedBy, prep);
         prep.relaxSeconds = std::chrono::duration<double>(Clock::now() - began).count();
-        prep.relaxCounters = engine.counters();
-        // t = 0: rescale to the requested mean speed, switch dissipation and friction on.
         if (end == RunEnd::Completed) {
-            if (!init.velocitiesGiven) {
-                const double current = sim::meanSpeed(engine);
-                if (current > 0.0) engine.scaleVelocities(spec.relax.meanSpeed / current);
-            }
-            prep.meanSpeedAfterRelax = sim::meanSpeed(engine);
-            engine.setElasticSmooth(false);
+            // Every run starts from an engine built afresh at t = 0, whether it relaxed itself or
+            // read the relaxed state of a shared preparation: the two give the same run to the bit.
+            const std::vector<sim::ParticleState> atZero = engine.states();
+            engineHolder.emplace(config, atZero, 0.0);
             prep.initial = engine.energies();
         }
     }
@@ -767,14 +792,10 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     const double wallSeconds = prep.wallSecondsBefore + std::chrono::duration<double>(Clock::now() - began).count();
 
     // Counts are of the run after t = 0; the relaxation's are reported apart.
+    // The engine counts from t = 0 (it was built afresh there); the relaxation's counts apart.
     const sim::Counters& relaxCounters = prep.relaxCounters;
     sim::Counters c = engine.counters();
-    c.events -= relaxCounters.events;
-    c.collisions -= relaxCounters.collisions;
-    c.wallCollisions -= relaxCounters.wallCollisions;
-    c.tcCollisions -= relaxCounters.tcCollisions;
-    c.staleEvents -= relaxCounters.staleEvents;
-    c.cellCrossings -= relaxCounters.cellCrossings;
+    c.maxOverlap = std::max(c.maxOverlap, relaxCounters.maxOverlap);
     const sim::Energies final = engine.energies();
     auto& s = report.summary;
     s["scene"] = spec.name;
@@ -815,6 +836,8 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
         }
     }
     if (resuming) s["resumed_from"] = checkpoint->file.filename().string();
+    if (fromFile) s["relaxed_from"] = options.relaxedState.string();
+    s["preparation_hash"] = hashText(preparationHash(spec));
     s["outputs"] = nlohmann::ordered_json::array();
     s["outputs"].push_back("scene.resolved.toml");
     if (series) s["outputs"].push_back("timeseries.csv");
@@ -848,6 +871,34 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     for (const std::string& warning : warnings) std::fprintf(stderr, "grainreel: warning: %s\n", warning.c_str());
     for (const std::string& warning : out.warnings()) std::fprintf(stderr, "grainreel: %s\n", warning.c_str());
     return report;
+}
+
+double relaxScene(const scene::SceneSpec& spec, const std::filesystem::path& file, const RunOptions& options) {
+    const auto began = std::chrono::steady_clock::now();
+    InitialState init = initialState(spec);
+    const double dmax = largestDiameter(init.particles);
+    const bool fixedRelax = spec.relax.mode == scene::RelaxMode::Fixed;
+    sim::Engine engine(engineConfig(spec, dmax), init.particles, fixedRelax ? -spec.relax.duration : 0.0);
+    if (options.interrupts) options.interrupts->setStopAction([&engine] { engine.requestStop(); });
+    struct StopActionReset {
+        Interrupts* interrupts;
+        ~StopActionReset() {
+            if (interrupts) interrupts->setStopAction({});
+        }
+    } reset{options.interrupts};
+    const auto interruptedBy = [&options] { return options.interrupts ? options.interrupts->signal() : 0; };
+    Preparation prep;
+    if (relaxAndRescale(engine, spec, init.velocitiesGiven, dmax, options.progress, interruptedBy, prep) != RunEnd::Completed)
+        throw std::runtime_error("interrupted in the relaxation: nothing written");
+    RelaxedState state;
+    state.particles = engine.states();
+    state.relax = prep.relax;
+    state.counters = prep.relaxCounters;
+    state.meanSpeedAfterRelax = prep.meanSpeedAfterRelax;
+    state.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
+    state.preparationHash = preparationHash(spec);
+    writeRelaxedState(file, state);
+    return state.seconds;
 }
 
 } // namespace grainreel::app

@@ -26,6 +26,8 @@ struct RunOptions {
     /// --checkpoint-every: a checkpoint every this many minutes of wall time; 0 = none (needs
     /// interrupts, whose thread keeps the time).
     double checkpointEveryMinutes = 0.0;
+    /// --relaxed: start at t = 0 from this relaxed state (grainreel relax) instead of relaxing.
+    std::filesystem::path relaxedState;
 };
 
 struct RunReport {
@@ -41,5 +43,10 @@ struct RunReport {
 /// left in the output folder then. A stall is not an exception: the outputs up to the stall are
 /// written and the report says so.
 RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options);
+
+/// `grainreel relax`: the preparation alone, written as a relaxed state (app/RelaxedState.hpp)
+/// to file and file.json. Returns its wall seconds; throws as runScene does, and when
+/// interrupted (nothing is written then).
+double relaxScene(const scene::SceneSpec& spec, const std::filesystem::path& file, const RunOptions& options);
 
 } // namespace grainreel::app

@@ -4,6 +4,7 @@
 #include "app/Interrupts.hpp"
 #include "app/OutputFiles.hpp"
 #include "app/Processes.hpp"
+#include "app/RelaxedState.hpp"
 #include "scene/SceneParser.hpp"
 
 #include <nlohmann/json.hpp>
@@ -63,6 +64,7 @@ struct Run {
     std::vector<std::string> sets;  ///< every --set of its `grainreel run`
     bool pictures = false;
     std::string resolved;           ///< its scene.resolved.toml, as `grainreel run` writes it
+    std::uint64_t preparation = 0;  ///< its preparation's hash: runs of one share a relaxation
 };
 
 /// A sweep's definition and its runs, validated.
@@ -296,6 +298,7 @@ Plan makePlan(SweepOptions o) {
                     spec.snapshots.clear();
                 }
                 run.resolved = scene::resolvedSceneToml(spec);
+                run.preparation = preparationHash(spec);
                 if (p == 0 && s == 0) plan.sceneHash = sceneHash(readText(plan.scenePath), spec.start ? spec.start->file : "");
             } catch (const scene::SceneError& e) {
                 // The seed changes no allowed range: one seed's problems are every seed's.
@@ -374,9 +377,15 @@ RunState stateOf(const fs::path& dir, const Run& run) {
     return RunState::Pending;
 }
 
+fs::path relaxedFile(const fs::path& dir, const Run& run) { return dir / "relaxed" / (hashText(run.preparation) + ".csv"); }
+
 std::vector<std::string> runArguments(const std::string& self, const Plan& plan, const Run& run, const fs::path& dir,
                                       bool resume) {
     std::vector<std::string> args{self, "run", plan.scenePath, "-o", runDir(dir, run).string(), "--quiet"};
+    if (!resume && fs::exists(fs::path(relaxedFile(dir, run).string() + ".json"))) {
+        args.push_back("--relaxed");
+        args.push_back(relaxedFile(dir, run).string());
+    }
     for (const std::string& s : run.sets) {
         args.push_back("--set");
         args.push_back(s);
@@ -599,6 +608,24 @@ int runLocally(const fs::path& dir, const Plan& plan, const SweepOptions& o, con
         }
     } reset{interrupts};
     fs::create_directories(dir / "logs");
+    // Each distinct preparation is relaxed once, all of them in parallel first; its runs start
+    // from the state (bit-identical to relaxing on their own, app/RelaxedState.hpp).
+    std::map<std::uint64_t, const Run*> preparations;
+    for (std::size_t i : todo)
+        if (stateOf(dir, plan.runs[i]) != RunState::Interrupted) preparations.emplace(plan.runs[i].preparation, &plan.runs[i]);
+    fs::create_directories(dir / "relaxed");
+    for (const auto& [hash, run] : preparations) {
+        if (interrupts && interrupts->signal()) break;
+        if (fs::exists(fs::path(relaxedFile(dir, *run).string() + ".json"))) continue;
+        std::vector<std::string> args{self, "relax", plan.scenePath, "-o", relaxedFile(dir, *run).string(), "--quiet"};
+        for (const std::string& set : run->sets) {
+            args.push_back("--set");
+            args.push_back(set);
+        }
+        const fs::path log = dir / "relaxed" / (hashText(hash) + ".log");
+        pool.start(args, log, [](const ChildResult&) {});  // a failed relaxation: its runs relax on their own
+    }
+    pool.wait();
     const auto began = Clock::now();
     int done = 0, failed = 0;
     const bool terminal = ::isatty(2);

@@ -84,6 +84,9 @@ int main(int argc, char** argv) {
     run->add_flag("--resume", resume,
                   "Continue from the newest valid checkpoint in the output folder (docs/checkpoints.md); the outputs "
                   "are those of an uninterrupted run");
+    std::string relaxedState;
+    run->add_option("--relaxed", relaxedState,
+                    "Start at t = 0 from this relaxed state (written by grainreel relax) instead of relaxing");
     double checkpointEvery = 0.0;
     run->add_option("--checkpoint-every", checkpointEvery,
                     "Also write a checkpoint every MINUTES of wall time (besides run.checkpoint_interval and at an "
@@ -94,6 +97,14 @@ int main(int argc, char** argv) {
     std::string glBackend;
     run->add_option("--gl", glBackend, "OpenGL backend for pictures: osmesa, egl or auto (default: the scene's [render] backend)")
         ->check(CLI::IsMember({"osmesa", "egl", "auto"}));
+
+    std::string relaxOutput;
+    CLI::App* relaxCmd = cli.add_subcommand(
+        "relax", "Relax a scene's pile and write its state at t = 0 (a [start] file, and grainreel run --relaxed)");
+    relaxCmd->add_option("SCENE", scenePath, "Scene file (TOML)")->required();
+    relaxCmd->add_option("-o,--output", relaxOutput, "The state's file (CSV; its record beside it as FILE.json)")->required();
+    relaxCmd->add_option("--set", sets, "Override a scene key (repeatable)")->allow_extra_args(false);
+    relaxCmd->add_flag("-q,--quiet", quiet, "Print nothing but errors");
 
     CLI::App* check = cli.add_subcommand("check", "Validate a scene without running it");
     check->add_option("SCENE", scenePath, "Scene file (TOML)")->required();
@@ -218,6 +229,7 @@ int main(int argc, char** argv) {
             options.interrupts = &interrupts;
             options.resume = resume;
             options.checkpointEveryMinutes = checkpointEvery;
+            options.relaxedState = relaxedState;
             options.outputDir = outputDir;
             options.progress = app::defaultProgressStyle(quiet);
             options.resolvedScene = scene::resolvedSceneToml(spec);
@@ -247,6 +259,16 @@ int main(int argc, char** argv) {
                 if (!movies.empty()) std::printf("movies:\n%s", movies.c_str());
                 if (!pictures.empty()) std::printf("figures (PNG; SVG and CSV beside the plots):\n%s", pictures.c_str());
             }
+            return 0;
+        }
+        if (*relaxCmd) {
+            const scene::SceneSpec spec = scene::parseSceneFile(scenePath, scene::parseOverrides(sets));
+            if (!quiet) printWarnings(spec);
+            app::RunOptions options;
+            options.interrupts = &interrupts;
+            options.progress = app::defaultProgressStyle(quiet);
+            const double seconds = app::relaxScene(spec, relaxOutput, options);
+            if (!quiet) std::printf("%s: relaxed in %.3g s; the state at t = 0 is %s\n", spec.name.c_str(), seconds, relaxOutput.c_str());
             return 0;
         }
         if (*benchCmd) return app::runBench(bench);

@@ -124,6 +124,30 @@ TEST_F(Sweep, RunsEveryPointAndSeedAndGathersOneRowEach) {
     EXPECT_NE(other.err.find("holds another sweep"), std::string::npos) << other.err;
 }
 
+TEST_F(Sweep, RunsOfOnePreparationShareItsRelaxationAndEqualRunsThatRelaxOnTheirOwn) {
+    // Four points (wall friction x restitution: materials only) and two seeds: two preparations.
+    const Outcome sweep = grainreel(sweepArgs("shared"));
+    ASSERT_EQ(sweep.status, 0) << sweep.err;
+    int states = 0;
+    for (const auto& e : fs::directory_iterator(m_dir / "shared" / "relaxed")) states += e.path().extension() == ".csv";
+    EXPECT_EQ(states, 2);
+    EXPECT_NE(readText(m_dir / "shared" / "runs" / "p003-s2" / "summary.json").find("\"relaxed_from\""), std::string::npos);
+    // p003 is friction 2, restitution 0.96; seed 2: the same run alone, relaxing itself.
+    const Outcome alone = grainreel("run '" + kScene + "' --set run.duration=0.02 --set seed=2 --set material.wall.friction=2 "
+                                    "--set material.particle.restitution=0.96 --no-movies -q -o '" + (m_dir / "alone").string() + "'");
+    ASSERT_EQ(alone.status, 0) << alone.err;
+    for (const char* file : {"timeseries.csv", "fig2b.csv", "fig4b.csv", "fig1b_cracks.csv"})
+        EXPECT_TRUE(readText(m_dir / "alone" / file) == readText(m_dir / "shared" / "runs" / "p003-s2" / file)) << file;
+    // A relaxed state is refused by a scene of another preparation, naming both hashes.
+    fs::path csv;
+    for (const auto& e : fs::directory_iterator(m_dir / "shared" / "relaxed"))
+        if (e.path().extension() == ".csv") csv = e.path();
+    const Outcome other = grainreel("run '" + kScene + "' --set seed=9 --no-movies -q --relaxed '" + csv.string() + "' -o '" +
+                                    (m_dir / "other").string() + "'");
+    EXPECT_EQ(other.status, 1);
+    EXPECT_NE(other.err.find("is the relaxed state of another preparation"), std::string::npos) << other.err;
+}
+
 TEST_F(Sweep, BadValueAtAnyPointFailsTheWholeSweepNamingPointAndKeyAndWritesNothing) {
     const Outcome bad = grainreel("sweep '" + kScene + "' --grid material.wall.friction=0.5,-1 --grid material.particle.restitution=0.9,1.5 "
                                   "-q -o '" + (m_dir / "bad").string() + "'");

@@ -2,8 +2,9 @@
 # grainreel sweep through a real Slurm on localhost (scripts/slurm-local.sh): a 2 x 2 x 2-seed
 # sweep as a job array with a gather job; one task is cancelled while it runs (scancel: SIGTERM,
 # so the run writes its checkpoint), `grainreel sweep --resume DIR --slurm` submits only what is
-# not complete, and the gathered sweep.csv equals the same sweep run locally, column for column
-# except the wall-clock timings and the checkpoints' bookkeeping.
+# not complete, and the gathered sweep.csv equals the same sweep run locally (where the runs of a
+# preparation share its relaxation), column for column except the wall-clock timings and the
+# bookkeeping of checkpoints and relaxed states.
 #
 # usage: sweep_slurm_test.sh path/to/grainreel path/to/slurm-local.sh path/to/scene.toml
 set -euo pipefail
@@ -86,7 +87,7 @@ grep -q resumed_from "$tmp/slurm/runs/$cancelled/summary.json" || fail "$cancell
 python3 - "$tmp/slurm/sweep.csv" "$tmp/local/sweep.csv" <<'PY'
 import csv, sys
 bookkeeping = {"wall_seconds", "relax_wall_seconds", "events_per_second", "checkpoints", "checkpoint_bytes",
-               "checkpoint_seconds", "checkpoint_seconds_max", "resumed_from"}
+               "checkpoint_seconds", "checkpoint_seconds_max", "resumed_from", "relaxed_from"}
 def table(path):
     return [{k: v for k, v in row.items() if k not in bookkeeping} for row in csv.DictReader(open(path))]
 slurm, local = table(sys.argv[1]), table(sys.argv[2])
