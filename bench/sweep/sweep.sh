@@ -32,6 +32,25 @@ for jobs in 1 2; do
 done
 python3 -c "print('speed-up of --jobs 2 over --jobs 1: %.2fx' % (${took[1]} / ${took[2]}))"
 
+# Materials only, 8 seeds: one preparation a seed, relaxed once and shared, or by every run.
+materials=("$root/examples/paper/fig1b.toml" --grid material.wall.friction=0.5,2 --grid material.particle.restitution=0.9,0.96
+           --seeds 1-8 --set run.duration=0.03 -q --jobs 2)
+for mode in shared own; do
+  extra=(); [ "$mode" = own ] && extra=(--no-shared-relax)
+  start=$(seconds)
+  "$grainreel" sweep "${materials[@]}" "${extra[@]}" -o "$work/materials-$mode"
+  took[$mode]=$(python3 -c "print($(seconds) - $start)")
+done
+python3 - "$work" "${took[shared]}" "${took[own]}" <<'PY'
+import csv, sys, json, glob
+work, shared, own = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
+runs = list(csv.DictReader(open(work + "/materials-own/sweep.csv")))
+paid = sum(int(r["relax_events"]) for r in runs)
+once = sum(json.load(open(f))["counters"]["events"] for f in glob.glob(work + "/materials-shared/relaxed/*.json"))
+print("materials only, 4 points x 8 seeds (32 runs, 8 preparations): relaxation events %.3g when each run relaxes, "
+      "%.3g shared (%.0f%% saved); %.1f s against %.1f s" % (paid, once, 100 * (1 - once / paid), shared, own))
+PY
+
 if [ "$EUID" -eq 0 ] && command -v sbatch >/dev/null; then
   export GRAINREEL_SLURM_DIR=$work/cluster GRAINREEL_SLURM_PORT=20817
   eval "$("$root/scripts/slurm-local.sh" start)"

@@ -612,7 +612,8 @@ int runLocally(const fs::path& dir, const Plan& plan, const SweepOptions& o, con
     // from the state (bit-identical to relaxing on their own, app/RelaxedState.hpp).
     std::map<std::uint64_t, const Run*> preparations;
     for (std::size_t i : todo)
-        if (stateOf(dir, plan.runs[i]) != RunState::Interrupted) preparations.emplace(plan.runs[i].preparation, &plan.runs[i]);
+        if (o.sharedRelaxation && stateOf(dir, plan.runs[i]) != RunState::Interrupted)
+            preparations.emplace(plan.runs[i].preparation, &plan.runs[i]);
     fs::create_directories(dir / "relaxed");
     for (const auto& [hash, run] : preparations) {
         if (interrupts && interrupts->signal()) break;

@@ -39,6 +39,7 @@ struct SweepOptions {
     int task = -1;                     ///< --task I DIR: run I only (a Slurm array task)
     bool gather = false;               ///< --gather DIR: write sweep.csv only
     bool quiet = false;
+    bool sharedRelaxation = true;      ///< relax each distinct preparation once (--no-shared-relax: every run)
     SlurmOptions slurm;
 };
 

@@ -166,6 +166,9 @@ int main(int argc, char** argv) {
     sweepCmd->add_option("--task", sweep.task, "Run the sweep's run I only (a Slurm array task)")->check(CLI::NonNegativeNumber);
     sweepCmd->add_flag("--gather", sweep.gather, "Write DIR/sweep.csv from the runs there");
     sweepCmd->add_flag("-q,--quiet", sweep.quiet, "Print nothing but errors");
+    bool noSharedRelax = false;
+    sweepCmd->add_flag("--no-shared-relax", noSharedRelax,
+                       "Relax every run on its own (the results are the same; for measuring what sharing saves)");
     sweepCmd->add_flag("--slurm", sweep.slurm.enabled, "Submit the runs as a Slurm job array, and a gather job after it");
     sweepCmd->add_option("--partition", sweep.slurm.partition, "Slurm partition");
     sweepCmd->add_option("--time", sweep.slurm.time, "Slurm time limit of a run, e.g. 2:00:00");
@@ -274,6 +277,7 @@ int main(int argc, char** argv) {
         if (*benchCmd) return app::runBench(bench);
         if (*sweepCmd) {
             for (const std::string& text : grid) sweep.axes.push_back(app::parseSweepAxis(text));
+            sweep.sharedRelaxation = !noSharedRelax;
             scenePath = sweep.target;
             return app::runSweep(sweep, std::filesystem::read_symlink("/proc/self/exe").string(), &interrupts);
         }
