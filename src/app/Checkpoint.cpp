@@ -18,26 +18,19 @@ namespace {
 constexpr char kMagic[] = "GRAINREEL CHECKPOINT\n";  // 21 bytes, the NUL left out
 constexpr std::size_t kMagicBytes = sizeof(kMagic) - 1;
 
-std::uint64_t fnv1a(std::string_view bytes, std::uint64_t hash = 0xcbf29ce484222325ull) {
-    for (const unsigned char c : bytes) {
-        hash ^= c;
-        hash *= 0x100000001b3ull;  // the FNV-1a 64-bit prime
-    }
-    return hash;
-}
 
 /// The checksum of a checkpoint: FNV-1a over 64-bit words (the tail bytewise), eight times
 /// faster than bytewise on a checkpoint of megabytes, and as sensitive to any changed bit.
 std::uint64_t checksum(std::string_view bytes) {
-    std::uint64_t hash = 0xcbf29ce484222325ull;
+    std::uint64_t hash = sim::kFnvOffsetBasis;
     const std::size_t words = bytes.size() / 8;
     for (std::size_t k = 0; k < words; ++k) {
         std::uint64_t word;
         std::memcpy(&word, bytes.data() + 8 * k, 8);
         hash ^= word;
-        hash *= 0x100000001b3ull;
+        hash *= sim::kFnvPrime;
     }
-    return fnv1a(bytes.substr(8 * words), hash);
+    return sim::fnv1a(bytes.substr(8 * words), hash);
 }
 
 std::string hex(std::uint64_t value) {
@@ -109,13 +102,13 @@ LoadedCheckpoint unpack(const fs::path& file) {
 } // namespace
 
 std::uint64_t sceneHash(const std::string& resolvedScene, const std::string& startFile) {
-    std::uint64_t hash = fnv1a(resolvedScene);
+    std::uint64_t hash = sim::fnv1a(resolvedScene);
     if (!startFile.empty()) {
         std::ifstream in(startFile, std::ios::binary);
         if (!in) throw std::runtime_error(startFile + ": cannot open start file");
         std::ostringstream bytes;
         bytes << in.rdbuf();
-        hash = fnv1a(bytes.str(), hash ^ 0x5354415254ull);  // "START": the two parts never run together
+        hash = sim::fnv1a(bytes.str(), hash ^ 0x5354415254ull);  // "START": the two parts never run together
     }
     return hash;
 }
@@ -143,7 +136,7 @@ public:
         const std::size_t n = static_cast<std::size_t>(pptr() - pbase());
         const std::size_t words = n / 8 * 8;
         hashWords(m_block.data(), words);
-        m_hash = fnv1a(std::string_view(m_block.data() + words, n - words), m_hash);
+        m_hash = sim::fnv1a(std::string_view(m_block.data() + words, n - words), m_hash);
         m_file.write(m_block.data(), static_cast<std::streamsize>(n));
         m_flushed += n;
         setp(m_block.data(), m_block.data() + m_block.size());
@@ -167,7 +160,7 @@ private:
             std::uint64_t word;
             std::memcpy(&word, data + k, 8);
             m_hash ^= word;
-            m_hash *= 0x100000001b3ull;
+            m_hash *= sim::kFnvPrime;
         }
     }
     void flushBlock() {  // only ever called with the block full: a whole number of words
@@ -178,7 +171,7 @@ private:
     }
     std::ostream& m_file;
     std::vector<char> m_block;
-    std::uint64_t m_hash = 0xcbf29ce484222325ull;
+    std::uint64_t m_hash = sim::kFnvOffsetBasis;
     std::uint64_t m_flushed = 0;
 };
 

@@ -1,8 +1,11 @@
 #include "app/RelaxedState.hpp"
 
+#include "app/Checkpoint.hpp"
 #include "app/OutputFiles.hpp"
 #include "observe/CsvNumber.hpp"
 #include "scene/SceneParser.hpp"
+
+#include "sim/BinaryState.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -19,13 +22,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::uint64_t fnv1a(std::string_view bytes, std::uint64_t hash = 0xcbf29ce484222325ull) {
-    for (const unsigned char c : bytes) {
-        hash ^= c;
-        hash *= 0x100000001b3ull;  // the FNV-1a 64-bit prime
-    }
-    return hash;
-}
 
 std::string readText(const fs::path& path) {
     std::ifstream in(path, std::ios::binary);
@@ -56,9 +52,7 @@ std::uint64_t preparationHash(const scene::SceneSpec& spec) {
     prep.engine = spec.engine;
     prep.run.stallRate = spec.run.stallRate;
     prep.name = "preparation";
-    std::uint64_t hash = fnv1a(scene::resolvedSceneToml(prep));
-    if (spec.start) hash = fnv1a(readText(spec.start->file), hash ^ 0x5354415254ull);  // "START"
-    return hash;
+    return sceneHash(scene::resolvedSceneToml(prep), spec.start ? spec.start->file : "");
 }
 
 void writeRelaxedState(const fs::path& file, const RelaxedState& state) {

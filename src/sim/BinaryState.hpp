@@ -165,6 +165,18 @@ private:
     std::istream& m_in;
 };
 
+/// The 64-bit FNV-1a hash (Fowler, Noll, Vo): fast, and any changed byte changes it; not
+/// cryptographic. `hash` continues an earlier one.
+inline constexpr std::uint64_t kFnvOffsetBasis = 0xcbf29ce484222325ull;
+inline constexpr std::uint64_t kFnvPrime = 0x100000001b3ull;
+inline std::uint64_t fnv1a(std::string_view bytes, std::uint64_t hash = kFnvOffsetBasis) {
+    for (const unsigned char c : bytes) {
+        hash ^= c;
+        hash *= kFnvPrime;
+    }
+    return hash;
+}
+
 /// A stream that keeps only the 64-bit FNV-1a hash of what is written to it: a state's digest
 /// without holding its bytes.
 class DigestBuffer : public std::streambuf {
@@ -184,9 +196,9 @@ protected:
 private:
     void add(unsigned char byte) {
         m_hash ^= byte;
-        m_hash *= 0x100000001b3ull;  // the FNV-1a 64-bit prime
+        m_hash *= kFnvPrime;
     }
-    std::uint64_t m_hash = 0xcbf29ce484222325ull;  // the FNV-1a 64-bit offset basis
+    std::uint64_t m_hash = kFnvOffsetBasis;
 };
 
 } // namespace grainreel::sim
