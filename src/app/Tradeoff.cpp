@@ -15,6 +15,9 @@
 
 
 #include <algorithm>
+#include <atomic>
+#include <mutex>
+#include <thread>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -606,10 +609,14 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
     std::vector<std::vector<RunResult>> results(count);
     std::vector<std::vector<int>> seedsRun(count);
     int failures = 0;
+    std::mutex serial;
     const auto runSetting = [&](const std::string& what, const fs::path& dir, const Setting& s,
-                                const std::optional<scene::SceneSpec>& spec, int seed) {
+                                const std::optional<scene::SceneSpec>& spec, int seed, std::mutex& printing) {
         fs::create_directories(dir);
-        std::fprintf(stderr, "tradeoff: %s, seed %d\n", what.c_str(), seed);
+        {
+            std::lock_guard lock(printing);
+            std::fprintf(stderr, "tradeoff: %s, seed %d\n", what.c_str(), seed);
+        }
         RunResult r;
         if (spec) {
             // A picture knob: the child runs the setting's own scene file (--set cannot reach
@@ -623,25 +630,40 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
             r = runOnce(self, o.scenePath, all, o.keepPictures, seed, dir, base);
         }
         if (!r.ok) {
+            std::lock_guard lock(printing);
             std::fprintf(stderr, "tradeoff: the run %s, seed %d failed (see %s)\n", what.c_str(), seed, dir.string().c_str());
             ++failures;
         }
         return r;
     };
+    // --jobs runs at once, each a process of its own; gathered in the order of settings and seeds.
+    std::vector<std::pair<std::size_t, int>> tasks;
     for (std::size_t v = 0; v < count; ++v)
-        for (int seed : o.seeds) {
-            const fs::path dir = runDir(v, seed);
-            RunResult r = runSetting(keys + " = " + settings[v].label, dir, settings[v], settings[v].spec, seed);
-            if (!r.ok) continue;
-            results[v].push_back(std::move(r));
-            seedsRun[v].push_back(seed);
-        }
+        for (int seed : o.seeds) tasks.emplace_back(v, seed);
+    std::vector<RunResult> done(tasks.size());
+    {
+        std::atomic<std::size_t> next{0};
+        const auto work = [&] {
+            for (std::size_t k; (k = next++) < tasks.size();) {
+                const auto [v, seed] = tasks[k];
+                done[k] = runSetting(keys + " = " + settings[v].label, runDir(v, seed), settings[v], settings[v].spec, seed,
+                                     serial);
+            }
+        };
+        std::vector<std::thread> workers;
+        for (int j = 0; j < std::max(1, o.jobs); ++j) workers.emplace_back(work);
+        for (std::thread& t : workers) t.join();
+    }
+    for (std::size_t k = 0; k < tasks.size(); ++k) {
+        if (!done[k].ok) continue;
+        results[tasks[k].first].push_back(std::move(done[k]));
+        seedsRun[tasks[k].first].push_back(tasks[k].second);
+    }
     // The lossless truth of a movie knob: the reference setting with every frame also as PNG.
     if (pictures && kind == PictureKind::Movie) {
         const scene::SceneSpec truth = withPngFrames(*settings[o.reference].spec);
         for (int seed : o.seeds)
-            runSetting("lossless reference (PNG frames)", truthDirOf(seed),
-                       settings[o.reference], truth, seed);
+            runSetting("lossless reference (PNG frames)", truthDirOf(seed), settings[o.reference], truth, seed, serial);
     }
 
     // Across resolutions, each other setting once more with PNG frames: its lossless pictures,
@@ -663,7 +685,7 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
             const scene::SceneSpec twin = withPngFrames(*settings[v].spec);
             for (int seed : seedsRun[v])
                 runSetting(keys + " = " + settings[v].label + " with PNG frames (lossless)", losslessDir(v, seed),
-                           settings[v], twin, seed);
+                           settings[v], twin, seed, serial);
         }
 
     const std::vector<RunResult>& ref = results.at(o.reference);

@@ -31,6 +31,7 @@ struct TradeoffOptions {
     std::string outputDir;                  ///< default out/tradeoff-<first key>
     bool keepPictures = false;              ///< keep [[movie]]/[[snapshots]] (implied for picture keys)
     std::vector<std::string> sets;          ///< further --set overrides for every run
+    int jobs = 1;                           ///< runs at once (--jobs); wall seconds then share the cores
 
     std::size_t settings() const { return vary.empty() ? 0 : vary.front().values.size(); }
 };

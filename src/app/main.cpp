@@ -193,6 +193,9 @@ int main(int argc, char** argv) {
     tradeoffCmd->add_option("--reference", tradeoff.reference, "Index of the reference setting in --vary (default 0)");
     tradeoffCmd->add_option("-o,--output", tradeoff.outputDir, "Output folder (default out/tradeoff-KEY)");
     tradeoffCmd->add_option("--set", tradeoff.sets, "Further overrides for every run (repeatable)")->allow_extra_args(false);
+    tradeoffCmd->add_option("--jobs", tradeoff.jobs,
+                            "Runs at once, each a process of its own (default 1: wall seconds then measure one run alone)")
+        ->check(CLI::PositiveNumber);
     tradeoffCmd->add_flag("--keep-movies", tradeoff.keepPictures,
                           "Keep the scene's movies and snapshot strips (implied when a picture key is varied)");
     tradeoffCmd->footer("Physics knobs (any --set key). Cost: wall seconds, events, collisions, peak memory (each run is its\n"
