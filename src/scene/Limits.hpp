@@ -7,14 +7,14 @@
 
 namespace grainreel::scene {
 
-/// Frames of one [[movie]]: every frame is scheduled before the run (~50 bytes each), so 10^7
-/// frames hold ~0.5 GB before the first is drawn, and encode for hours at 1080p.
+/// Frames of one [[movie]]: 10^7 frames take hours to draw and encode at 1080p and are a movie of
+/// days at 25 fps; more is a mistake in frame_interval, not a movie.
 inline constexpr double kMaxFramesPerMovie = 1.0e7;
-/// Samples of the time series or of one particle_series figure: scheduled before the run like
-/// frames (~0.5 GB for 10^7) and ~200 bytes of CSV each (2 GB).
+/// Samples of the time series or of one particle_series figure: ~200 bytes of CSV each, so 10^7
+/// samples are 2 GB of CSV.
 inline constexpr double kMaxSamples = 1.0e7;
-/// State dumps (run.dump_times with run.dump_interval): one file each, held in memory until the
-/// run ends (10^4 dumps of the paper's 2000 particles are ~3 GB).
+/// State dumps (run.dump_times with run.dump_interval): one file each, written when taken, so 10^4
+/// dumps of the paper's 2000 particles are ~3 GB of files.
 inline constexpr double kMaxDumps = 1.0e4;
 /// Smallest [[figure]] height, pixels: render/Plot.cpp refuses an axes box under two tick-label
 /// heights, and with a title and both axis labels at the largest automatic font (20 px, widths
