@@ -716,7 +716,7 @@ int runSweep(const SweepOptions& o, const std::string& self, Interrupts* interru
                 throw std::runtime_error(dir.string() + " holds another sweep (its sweep.json differs: scene, axes, seeds, "
                                          "--set or --pictures); `grainreel sweep --resume " + dir.string() +
                                          "` goes on with it, or choose another -o");
-        } else {
+        } else if (!o.slurm.dryRun) {  // a dry run writes nothing
             fs::create_directories(dir);
             writeFileAtomically(dir / "sweep.json", plan.manifest().dump(2) + "\n");
         }
