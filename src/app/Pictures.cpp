@@ -386,7 +386,7 @@ void PictureWriter::submit(int target, render::Frame frame) {
     std::unique_lock lock(m_mutex);
     m_changed.wait(lock, [this] { return m_queue.size() < kQueueCapacity || m_error; });
     rethrowIfFailed();
-    m_queue.push_back(Job{target, std::move(frame)});
+    m_queue.push_back(Job{target, std::move(frame), {}});
     lock.unlock();
     m_changed.notify_all();
 }
@@ -454,6 +454,13 @@ void PictureWriter::work() {
                     encoders.erase(encoder);
                     std::filesystem::rename(m_targets.at(index).path, part);
                     syncFile(part);
+                    // The PNG frames so far go where a killed run leaves them for the next.
+                    const PictureTarget& t = m_targets.at(index);
+                    if (t.framesDir.empty()) continue;
+                    std::filesystem::create_directories(t.keptFramesDir);
+                    for (const auto& frame : std::filesystem::directory_iterator(t.framesDir))
+                        std::filesystem::rename(frame.path(), t.keptFramesDir / frame.path().filename());
+                    syncFile(t.keptFramesDir);
                 }
                 continue;
             }

@@ -100,6 +100,9 @@ struct PictureTarget {
     enum class Kind { Movie, Png } kind = Kind::Png;
     std::filesystem::path path;                ///< the .mp4 or .png
     std::filesystem::path framesDir;           ///< movie: PNG frames too, when not empty
+    /// movie with PNG frames: where a checkpoint's cut moves the frames so far, so that they
+    /// outlive a killed run (framesDir is a temporary)
+    std::filesystem::path keptFramesDir;
     render::VideoOptions video;
     render::PngOptions png;
 };

@@ -113,7 +113,10 @@ public:
             PictureTarget t;
             t.kind = PictureTarget::Kind::Movie;
             t.path = out.reservePath(movie.name + ".mp4");
-            if (movie.pngFrames) t.framesDir = out.reservePath(movie.name + "_frames", true);
+            if (movie.pngFrames) {
+                t.framesDir = out.reservePath(movie.name + "_frames", true);
+                t.keptFramesDir = out.dir() / keptFramesName(movie);
+            }
             t.video.fps = movie.fps;
             t.video.crf = movie.crf;
             t.video.preset = movie.preset;
@@ -125,7 +128,7 @@ public:
             const int index = static_cast<int>(targets[msaa].size());
             targets[msaa].push_back(t);
             m_movieRequests.push_back({&movie, msaa, index, pictureView(movie.style, engine, movie.end ? *movie.end : end),
-                                       t.path, t.framesDir});
+                                       t.path, t.framesDir, {}, 0, t.keptFramesDir});
         }
         for (const scene::SnapshotsSpec& strip : spec.snapshots) {
             PictureTarget t;
@@ -191,8 +194,10 @@ public:
         for (auto& [msaa, writer] : m_writers) {
             writer->finish();
         }
-        // A movie made in parts (at checkpoints) is joined: the parts, then what came after.
+        // A movie made in parts (at checkpoints) is joined: the parts, then what came after; so
+        // are its PNG frames.
         for (MovieRequest& m : m_movieRequests) {
+            if (!m.keptFramesDir.empty()) linkKeptFrames(m);
             if (m.parts.empty()) continue;
             std::vector<std::string> files;
             for (const std::string& part : m.parts) files.push_back((m_out.dir() / part).string());
@@ -218,6 +223,7 @@ public:
         for (MovieRequest& m : m_movieRequests) {
             for (const std::string& part : m.parts) m_out.removeCommitted(part);
             m.parts.clear();
+            if (!m.keptFramesDir.empty()) m_out.removeCommitted(keptFramesName(*m.spec));
         }
     }
 
@@ -234,6 +240,8 @@ public:
                 std::snprintf(number, sizeof number, "%06llu", static_cast<unsigned long long>(sequence));
                 const std::string part = "." + m.spec->name + ".part" + number + ".mp4";
                 m_out.expect(part);
+                if (!m.keptFramesDir.empty() && m.parts.empty() && !m_out.adopt(keptFramesName(*m.spec)))
+                    m_out.expect(keptFramesName(*m.spec));
                 perWriter[m.msaa].emplace_back(m.target, m_out.dir() / part);
                 m.parts.push_back(part);
                 m.framesInParts = m_movieFrames[i];
@@ -355,16 +363,32 @@ private:
         std::filesystem::path framesDir;  ///< its PNG frames' temporary folder, or empty
         std::vector<std::string> parts;   ///< closed at checkpoints, in order (output names)
         long framesInParts = 0;
+        std::filesystem::path keptFramesDir;  ///< PNG frames closed at checkpoints, or empty
     };
 
-    /// The frames an interrupted run put in DIR/NAME_frames before the checkpoint, into the
-    /// new frames folder; those a killed run never put in place are named in a warning.
+    static std::string keptFramesName(const scene::MovieSpec& movie) { return "." + movie.name + "_frames.kept"; }
+
+    /// Links (or copies) the PNG frames kept at checkpoints into the movie's frames folder.
+    static void linkKeptFrames(const MovieRequest& m) {
+        std::error_code ec;
+        for (std::filesystem::directory_iterator it(m.keptFramesDir, ec), end; !ec && it != end; it.increment(ec)) {
+            const std::filesystem::path to = m.framesDir / it->path().filename();
+            std::error_code linkError;
+            std::filesystem::create_hard_link(it->path(), to, linkError);
+            if (linkError) std::filesystem::copy_file(it->path(), to, std::filesystem::copy_options::overwrite_existing, linkError);
+        }
+    }
+
+    /// The frames before the checkpoint, from where the checkpoints kept them (or, from an
+    /// older run, its NAME_frames), into the new frames folder; missing ones are named.
     void carryFrames(const MovieRequest& m, long count, std::vector<std::string>& warnings) {
         const std::filesystem::path earlier = m_out.dir() / (m.spec->name + "_frames");
+        m_out.adopt(keptFramesName(*m.spec));
         long missing = 0;
         for (long k = 0; k < count; ++k) {
             char name[32];
             std::snprintf(name, sizeof name, "%06ld.png", k);
+            if (std::filesystem::exists(m.keptFramesDir / name)) continue;  // linked in at the end
             std::error_code ec;
             std::filesystem::copy_file(earlier / name, m.framesDir / name, ec);
             if (ec) ++missing;
@@ -542,9 +566,6 @@ RunEnd relaxAndRescale(sim::Engine& engine, const scene::SceneSpec& spec, bool v
 /// The checkpoint that `grainreel run --resume` continues from. Throws std::runtime_error
 /// saying why there is none.
 LoadedCheckpoint checkpointToResume(const std::filesystem::path& dir, std::uint64_t hash, const std::string& sceneName) {
-    std::vector<std::string> warnings;
-    std::optional<LoadedCheckpoint> found = newestCheckpoint(dir, hash, sceneName, warnings);
-    for (const std::string& w : warnings) std::fprintf(stderr, "grainreel: warning: %s\n", w.c_str());
     std::string status;
     try {
         std::ifstream in(dir / "summary.json");
@@ -553,6 +574,9 @@ LoadedCheckpoint checkpointToResume(const std::filesystem::path& dir, std::uint6
     }
     if (status == "completed")
         throw std::runtime_error(dir.string() + ": the run there is complete (summary.json); nothing to resume");
+    std::vector<std::string> warnings;
+    std::optional<LoadedCheckpoint> found = newestCheckpoint(dir, hash, sceneName, warnings);
+    for (const std::string& w : warnings) std::fprintf(stderr, "grainreel: warning: %s\n", w.c_str());
     if (!found)
         throw std::runtime_error(dir.string() + ": no valid checkpoint to resume from" +
                                  (warnings.empty() ? "" : " (see the warnings above)") +

@@ -80,7 +80,7 @@ struct Plan {
     std::uint64_t sceneHash = 0;                   ///< of the scene file and its start file
 
     std::string pointName(std::size_t p) const {
-        char buf[16];
+        char buf[32];
         std::snprintf(buf, sizeof buf, "p%03zu", p);
         return buf;
     }

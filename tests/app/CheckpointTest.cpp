@@ -300,6 +300,44 @@ TEST_F(Checkpoints, StalledRunWritesEveryPictureWithThePanelsItReached) {
     EXPECT_FALSE(hasTemporaries(dir("stalled")));
 }
 
+TEST_F(Checkpoints, PngFramesBeforeTheCheckpointOutliveASigkill) {
+    // The movie's PNG frames too: those drawn before a checkpoint are kept where a killed run
+    // leaves them, so the resumed run's frames folder is the uninterrupted run's.
+    std::string text = readText(m_scene);
+    const std::string size = "width = 120\nheight = 360";
+    text.replace(text.find(size), size.size(), "width = 90\nheight = 270\npng_frames = true");
+    const std::string scene = (m_temp.path() / "frames.toml").string();
+    std::ofstream(scene) << text;
+    const auto args = [&](const std::string& out, std::vector<std::string> extra) {
+        std::vector<std::string> a{"run", scene, "-o", dir(out).string(), "--quiet", "--set", "run.checkpoint_interval=0.02"};
+        a.insert(a.end(), extra.begin(), extra.end());
+        return a;
+    };
+    {
+        Child whole(m_temp.path(), args("whole", {}));
+        ASSERT_EQ(whole.wait(), 0) << whole.errors();
+    }
+    {
+        Child killed(m_temp.path(), args("killed", {}));
+        ASSERT_TRUE(waitFor([&] { return fs::exists(dir("killed") / "checkpoint-000002.ckpt"); })) << killed.errors();
+        killed.signal(SIGKILL);
+        killed.wait();
+    }
+    Child resumed(m_temp.path(), args("killed", {"--resume"}));
+    ASSERT_EQ(resumed.wait(), 0) << resumed.errors();
+    // (Killed as the checkpoint appeared, its movie part may not be in place yet: the run then
+    // resumes from the one before, saying so; no frame is lost either way.)
+    EXPECT_EQ(resumed.errors().find("PNG frames before the checkpoint are missing"), std::string::npos) << resumed.errors();
+    int frames = 0;
+    for (const auto& e : fs::directory_iterator(dir("whole") / "fig1b_collisions_frames")) {
+        ++frames;
+        EXPECT_TRUE(readText(e.path()) == readText(dir("killed") / "fig1b_collisions_frames" / e.path().filename()))
+            << e.path().filename();
+    }
+    EXPECT_EQ(frames, 201);
+    EXPECT_FALSE(fs::exists(dir("killed") / ".fig1b_collisions_frames.kept"));
+}
+
 TEST_F(Checkpoints, NothingToResumeSaysWhy) {
     fs::create_directories(dir("empty"));
     Child none(m_temp.path(), arguments("empty", {"--resume"}));
