@@ -5,12 +5,19 @@
 #include "app/OutputFiles.hpp"
 #include "app/Processes.hpp"
 #include "app/RelaxedState.hpp"
+#include "observe/CsvNumber.hpp"
+#include "render/Plot.hpp"
+#include "render/Png.hpp"
+#include "render/Renderer.hpp"
 #include "scene/SceneParser.hpp"
 
 #include <nlohmann/json.hpp>
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <optional>
 #include <chrono>
 #include <csignal>
 #include <cstring>
@@ -395,6 +402,87 @@ std::vector<std::string> runArguments(const std::string& self, const Plan& plan,
     return args;
 }
 
+/// The sweep's figures, DIR/figures/<observable>_vs_<axis>.{png,svg,csv}: for each numeric axis,
+/// the seed mean of an observable at each of its values (the error bar: the seeds' standard
+/// deviation, as min and max lines in the CSV), one curve for each setting of the other axes.
+void writeFigures(const fs::path& dir, const Plan& plan, const std::vector<std::map<std::string, std::string>>& rows) {
+    static const std::vector<std::pair<std::string, std::string>> observables{
+        {"momentum_over_free_fall", "momentum over free fall's at the end"}, {"collisions", "collisions after t = 0"}};
+    const auto number = [](const std::string& text, double& value) {
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+        return ec == std::errc() && end == text.data() + text.size() && std::isfinite(value);
+    };
+    std::vector<std::pair<std::string, std::string>> files;  // name, bytes
+    std::vector<render::PlotSpec> plots;
+    for (std::size_t a = 0; a < plan.axes.size(); ++a) {
+        double probe;
+        if (!std::all_of(plan.axes[a].values.begin(), plan.axes[a].values.end(),
+                         [&](const std::string& v) { return number(v, probe); }))
+            continue;  // a figure needs numbers along x
+        for (const auto& [observable, meaning] : observables) {
+            // curve (the other axes' values) -> x -> the seeds' values
+            std::map<std::string, std::map<double, std::vector<double>>> curves;
+            for (std::size_t r = 0; r < rows.size(); ++r) {
+                const Run& run = plan.runs[r];
+                const auto it = rows[r].find(observable);
+                double x, y;
+                if (it == rows[r].end() || !number(it->second, y) || !number(plan.points[run.point][a], x)) continue;
+                std::string others;
+                for (std::size_t b = 0; b < plan.axes.size(); ++b)
+                    if (b != a) others += (others.empty() ? "" : ", ") + plan.axes[b].key + " = " + plan.points[run.point][b];
+                curves[others][x].push_back(y);
+            }
+            if (curves.empty()) continue;
+            render::PlotSpec plot;
+            plot.title = meaning;
+            plot.xLabel = plan.axes[a].key;
+            plot.yLabel = observable + " (mean over the seeds)";
+            plot.width = 800;
+            plot.height = 560;
+            std::ostringstream csv;
+            csv << "curve," << plan.axes[a].key << ",mean,std,seeds\n";
+            for (const auto& [label, points] : curves) {
+                render::PlotSeries series;
+                series.label = label;
+                series.markers = true;
+                for (const auto& [x, ys] : points) {
+                    double mean = 0.0, var = 0.0;
+                    for (double y : ys) mean += y / ys.size();
+                    for (double y : ys) var += (y - mean) * (y - mean);
+                    const double sd = ys.size() > 1 ? std::sqrt(var / (ys.size() - 1)) : 0.0;
+                    series.x.push_back(x);
+                    series.y.push_back(mean);
+                    csv << '"' << label << "\",";
+                    observe::writeNumber(csv, x);
+                    csv << ',';
+                    observe::writeNumber(csv, mean);
+                    csv << ',';
+                    observe::writeNumber(csv, sd);
+                    csv << ',' << ys.size() << '\n';
+                }
+                plot.series.push_back(std::move(series));
+            }
+            const std::string name = observable + "_vs_" + plan.axes[a].key;
+            files.emplace_back(name + ".csv", csv.str());
+            files.emplace_back(name + ".svg", render::plotSvg(plot));
+            plots.push_back(plot);
+            files.emplace_back(name + ".png", "");  // rendered below
+        }
+    }
+    if (files.empty()) return;
+    fs::create_directories(dir / "figures");
+    std::optional<render::Renderer> renderer;
+    std::size_t p = 0;
+    for (const auto& [name, bytes] : files) {
+        if (name.ends_with(".png")) {
+            if (!renderer) renderer.emplace(render::RendererOptions{});
+            render::writePng((dir / "figures" / name).string(), renderer->render(render::plotFrame(plots[p++])));
+        } else {
+            writeFileAtomically(dir / "figures" / name, bytes);
+        }
+    }
+}
+
 /// One row a run of sweep.csv: the axis values, the seed, the status, every scalar of its
 /// summary.json, and the observables its figures define.
 void writeTable(const fs::path& dir, const Plan& plan) {
@@ -489,6 +577,7 @@ void writeTable(const fs::path& dir, const Plan& plan) {
         csv << '\n';
     }
     writeFileAtomically(dir / "sweep.csv", csv.str());
+    writeFigures(dir, plan, rows);
 }
 
 struct Counts {
