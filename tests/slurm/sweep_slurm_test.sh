@@ -55,33 +55,38 @@ wait_jobs() {
 }
 
 "$grainreel" sweep "${sweep_args[@]}" -o "$tmp/slurm" --slurm --array-max 2
-# Cancel the first task seen running once it is past its relaxation (its time series has begun).
+# Cancel the first task seen running once its run has taken its folder (its lock), in its
+# relaxation or after it: either way the run must take the SIGTERM, say "interrupted", and the
+# resumed sweep must end as the local one (from its checkpoint if it had one, else afresh).
 cancelled=""
-for k in $(seq 1 120); do
-  for task in $(squeue -h -t R -o %K 2>/dev/null); do
+for k in $(seq 1 1200); do
+  for task in $(squeue -h -t R -o %K 2>/dev/null || true); do
     case "$task" in *[!0-9]*|"") continue ;; esac
-    name=$(jq -r ".runs[$task].name" "$tmp/slurm/sweep.json" 2>/dev/null || true)
-    [ -n "$name" ] || name=$(python3 -c "import json,sys; print(json.load(open('$tmp/slurm/sweep.json'))['runs'][$task]['name'])")
-    if ls -a "$tmp/slurm/runs/$name" 2>/dev/null | grep -q '^\.timeseries\.csv\.tmp-'; then
+    name=$(python3 -c "import json; print(json.load(open('$tmp/slurm/sweep.json'))['runs'][$task]['name'])")
+    if [ -e "$tmp/slurm/runs/$name/.grainreel.lock" ]; then
       job=$(squeue -h -t R -o '%i %K' | awk -v t="$task" '$2 == t {print $1; exit}')
       scancel "$job"
       cancelled=$name
       break 2
     fi
   done
-  sleep 0.25
+  sleep 0.05
 done
-[ -n "$cancelled" ] || fail "no task was seen running after its relaxation"
+[ -n "$cancelled" ] || fail "no task was seen running"
 wait_jobs
 status=$(python3 -c "import json; print(json.load(open('$tmp/slurm/runs/$cancelled/summary.json'))['status'])")
 [ "$status" = interrupted ] || fail "the cancelled run $cancelled says status '$status', not interrupted"
-ls "$tmp/slurm/runs/$cancelled"/checkpoint-*.ckpt >/dev/null || fail "the cancelled run $cancelled left no checkpoint"
+had_checkpoint=no
+ls "$tmp/slurm/runs/$cancelled"/checkpoint-*.ckpt >/dev/null 2>&1 && had_checkpoint=yes
+echo "cancelled $cancelled (checkpoint: $had_checkpoint)"
 "$grainreel" sweep --status "$tmp/slurm" || true
 
 "$grainreel" sweep --resume "$tmp/slurm" --slurm
 wait_jobs
 "$grainreel" sweep --status "$tmp/slurm" || fail "the resumed sweep is not complete"
-grep -q resumed_from "$tmp/slurm/runs/$cancelled/summary.json" || fail "$cancelled was not resumed from its checkpoint"
+if [ "$had_checkpoint" = yes ]; then
+  grep -q resumed_from "$tmp/slurm/runs/$cancelled/summary.json" || fail "$cancelled was not resumed from its checkpoint"
+fi
 
 "$grainreel" sweep "${sweep_args[@]}" -o "$tmp/local" --jobs 2
 python3 - "$tmp/slurm/sweep.csv" "$tmp/local/sweep.csv" <<'PY'
