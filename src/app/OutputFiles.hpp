@@ -32,6 +32,8 @@ namespace grainreel::app {
 /// a crash or a power cut. Throws std::runtime_error naming path and the system's reason (e.g.
 /// "No space left on device"); the temporary is removed then.
 void writeFileAtomically(const std::filesystem::path& path, std::string_view bytes);
+/// The whole of a file's bytes; empty if it cannot be read.
+std::string readFile(const std::filesystem::path& path);
 
 class OutputFiles {
 public:

@@ -23,11 +23,6 @@ namespace fs = std::filesystem;
 namespace {
 
 
-std::string readText(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
 constexpr const char* kColumns = "id,x,z,vx,vz,omega,d,m";
 
 } // namespace
@@ -90,7 +85,7 @@ RelaxedState readRelaxedState(const fs::path& file, std::uint64_t expectedHash) 
     RelaxedState state;
     nlohmann::json j;
     try {
-        j = nlohmann::json::parse(readText(sidecar));
+        j = nlohmann::json::parse(readFile(sidecar));
         state.preparationHash = std::stoull(j.at("preparation_hash").get<std::string>(), nullptr, 16);
         state.relax.steady = j.at("relax_steady").get<bool>();
         state.relax.duration = j.at("relax_duration").get<double>();
@@ -114,7 +109,7 @@ RelaxedState readRelaxedState(const fs::path& file, std::uint64_t expectedHash) 
         throw std::runtime_error(file.string() + " is the relaxed state of another preparation (hash " +
                                  hashText(state.preparationHash) + ", this scene's is " + hashText(expectedHash) +
                                  "): particles, lattice, start, container, gravity, relax, engine or seed differ");
-    std::istringstream in(readText(file));
+    std::istringstream in(readFile(file));
     std::string line;
     int lineNumber = 1;
     if (!std::getline(in, line) || line.substr(0, line.find_last_not_of("\r") + 1) != kColumns)

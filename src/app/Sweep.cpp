@@ -44,14 +44,9 @@ using Clock = std::chrono::steady_clock;
 
 constexpr int kManifestVersion = 1;
 
-std::string readText(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
 /// The last non-empty line of a log: a failed run's one-line reason.
 std::string lastLine(const fs::path& log) {
-    std::istringstream in(readText(log));
+    std::istringstream in(readFile(log));
     std::string line, last;
     while (std::getline(in, line))
         if (line.find_first_not_of(" \t\r") != std::string::npos) last = line;
@@ -154,7 +149,7 @@ namespace {
 
 /// A sweep file: scene, seeds, zip, pictures, set and [[axis]] (key, values), docs/sweep.md.
 void readSweepFile(const std::string& path, SweepOptions& o, std::string& scene) {
-    const std::string text = readText(path);
+    const std::string text = readFile(path);
     if (const std::string problem = scene::tomlTextProblem(text, path); !problem.empty()) throw std::runtime_error(problem);
     toml::table doc;
     try {
@@ -233,7 +228,7 @@ void readSweepFile(const std::string& path, SweepOptions& o, std::string& scene)
 
 /// A sweep file names its scene and axes; a scene file has neither key at the top.
 bool isSweepFile(const std::string& path) {
-    const std::string text = readText(path);
+    const std::string text = readFile(path);
     if (!scene::tomlTextProblem(text, path).empty()) return false;  // the scene parser says what is wrong
     try {
         const toml::table doc = toml::parse(text, std::string_view(path));
@@ -306,7 +301,7 @@ Plan makePlan(SweepOptions o) {
                 }
                 run.resolved = scene::resolvedSceneToml(spec);
                 run.preparation = preparationHash(spec);
-                if (p == 0 && s == 0) plan.sceneHash = sceneHash(readText(plan.scenePath), spec.start ? spec.start->file : "");
+                if (p == 0 && s == 0) plan.sceneHash = sceneHash(readFile(plan.scenePath), spec.start ? spec.start->file : "");
             } catch (const scene::SceneError& e) {
                 // The seed changes no allowed range: one seed's problems are every seed's.
                 if (s == 0)
@@ -326,7 +321,7 @@ Plan planOf(const fs::path& dir, const SweepOptions& given) {
     if (!fs::exists(manifestPath)) throw std::runtime_error(dir.string() + ": no sweep here (no sweep.json)");
     Json m;
     try {
-        m = Json::parse(readText(manifestPath));
+        m = Json::parse(readFile(manifestPath));
     } catch (const std::exception& e) {
         throw std::runtime_error(manifestPath.string() + ": not a sweep manifest (" + e.what() + ")");
     }
@@ -369,10 +364,10 @@ RunState stateOf(const fs::path& dir, const Run& run) {
     if (fs::exists(out / "summary.json")) {
         std::string status;
         try {
-            status = Json::parse(readText(out / "summary.json")).value("status", "");
+            status = Json::parse(readFile(out / "summary.json")).value("status", "");
         } catch (const std::exception&) {
         }
-        const bool sameScene = readText(out / "scene.resolved.toml") == run.resolved;
+        const bool sameScene = readFile(out / "scene.resolved.toml") == run.resolved;
         if (status == "completed" && sameScene) return RunState::Complete;
         if (status == "stalled" && sameScene) return RunState::Stalled;
         if (status == "interrupted" && sameScene)  // in its relaxation, it has no checkpoint: it starts again
@@ -505,7 +500,7 @@ void writeTable(const fs::path& dir, const Plan& plan) {
         if (fs::exists(out / "summary.json")) {
             Json s;
             try {
-                s = Json::parse(readText(out / "summary.json"));
+                s = Json::parse(readFile(out / "summary.json"));
             } catch (const std::exception&) {
             }
             for (auto it = s.begin(); it != s.end(); ++it) {
@@ -514,7 +509,7 @@ void writeTable(const fs::path& dir, const Plan& plan) {
                 row[it.key()] = it.value().is_string() ? it.value().get<std::string>() : it.value().dump();
             }
             // The pile's momentum against free fall's at the end: 1 falls freely, 0 is held.
-            std::istringstream series(readText(out / "timeseries.csv"));
+            std::istringstream series(readFile(out / "timeseries.csv"));
             std::string header, line, last;
             std::getline(series, header);
             while (std::getline(series, line))
@@ -542,14 +537,14 @@ void writeTable(const fs::path& dir, const Plan& plan) {
                 const std::string file = entry.path().filename().string();
                 if (file.size() > 12 && file.ends_with("_summary.csv")) {
                     const std::string figure = file.substr(0, file.size() - 12);
-                    std::istringstream in(readText(entry.path()));
+                    std::istringstream in(readFile(entry.path()));
                     std::string first;
                     std::getline(in, first);
                     long count = 0;
                     for (std::string l; std::getline(in, l);) count += !l.empty();
                     addColumn(figure + "_cracks");
                     row[figure + "_cracks"] = std::to_string(count);
-                    std::istringstream arches(readText(out / (figure + "_arches.csv")));
+                    std::istringstream arches(readFile(out / (figure + "_arches.csv")));
                     std::string archLine;
                     std::getline(arches, archLine);
                     addColumn(figure + "_first_arch_t");
@@ -664,7 +659,7 @@ int submitToSlurm(const fs::path& dir, const Plan& plan, const SweepOptions& o, 
     submit[0] = sbatch;
     const fs::path answer = absolute / "slurm" / "sbatch.out";
     const auto jobOf = [&answer](const ChildResult& r, const std::string& what) {
-        const std::string text = readText(answer);
+        const std::string text = readFile(answer);
         if (r.exitStatus != 0)
             throw std::runtime_error("sbatch refused the " + what + " (exit " + std::to_string(r.exitStatus) + "): " + lastLine(answer));
         return text.substr(0, text.find_first_of(";\n"));
