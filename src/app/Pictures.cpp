@@ -452,15 +452,17 @@ void PictureWriter::work() {
                     if (encoder == encoders.end()) continue;
                     encoder->second->finish();
                     encoders.erase(encoder);
-                    std::filesystem::rename(m_targets.at(index).path, part);
-                    syncFile(part);
-                    // The PNG frames so far go where a killed run leaves them for the next.
+                    // The PNG frames so far go where a killed run leaves them for the next, before
+                    // the part appears: a checkpoint is used only once its parts exist.
                     const PictureTarget& t = m_targets.at(index);
-                    if (t.framesDir.empty()) continue;
-                    std::filesystem::create_directories(t.keptFramesDir);
-                    for (const auto& frame : std::filesystem::directory_iterator(t.framesDir))
-                        std::filesystem::rename(frame.path(), t.keptFramesDir / frame.path().filename());
-                    syncFile(t.keptFramesDir);
+                    if (!t.framesDir.empty()) {
+                        std::filesystem::create_directories(t.keptFramesDir);
+                        for (const auto& frame : std::filesystem::directory_iterator(t.framesDir))
+                            std::filesystem::rename(frame.path(), t.keptFramesDir / frame.path().filename());
+                        syncFile(t.keptFramesDir);
+                    }
+                    std::filesystem::rename(t.path, part);
+                    syncFile(part);
                 }
                 continue;
             }
