@@ -2,7 +2,8 @@
 # Prints what a sweep's parallelism costs and gains (docs/sweep.md, "Speed"):
 #  - 16 runs of the paper's Fig. 1(b) scene cut to 30 ms, with --jobs 1 and --jobs 2: the speed-up;
 #  - the same 16 runs through the local Slurm (scripts/slurm-local.sh; needs root and sbatch):
-#    the time each task costs beyond its run, (wall x cores - the runs' own wall seconds) / runs.
+#    what Slurm adds to a task, (Slurm's wall - the local --jobs 2 wall) x cores / runs, both with
+#    the relaxations shared (through Slurm: a relaxation array the runs' array depends on).
 #
 #   bench/sweep/sweep.sh [path/to/grainreel]
 set -euo pipefail
@@ -60,8 +61,9 @@ if [ "$EUID" -eq 0 ] && command -v sbatch >/dev/null; then
   while [ -n "$(squeue -h -o %i)" ]; do sleep 0.2; done
   wall=$(python3 -c "print($(seconds) - $start)")
   python3 -c "
-wall, runs, cores = $wall, $(runs_wall "$work/slurm"), $cores
-print('through Slurm: %.1f s for 16 runs on %d cores; beyond the runs, %.2f s a task' % (wall, cores, (wall * cores - runs) / 16))"
+wall, local, cores = $wall, ${took[2]}, $cores
+print('through Slurm: %.1f s for 16 runs on %d cores (locally, --jobs %d: %.1f s); Slurm adds %.2f s a task' %
+      (wall, cores, cores, local, (wall - local) * cores / 16))"
 else
   echo "through Slurm: skipped (needs root and sbatch: scripts/setup.sh)"
 fi

@@ -20,6 +20,7 @@
 #include <optional>
 #include <chrono>
 #include <csignal>
+#include <cerrno>
 #include <cstring>
 #include <cstdio>
 #include <fstream>
@@ -342,7 +343,9 @@ Plan planOf(const fs::path& dir, const SweepOptions& given) {
     return plan;
 }
 
-enum class RunState { Pending, Complete, Stalled, Interrupted, Failed };
+/// NoRoom: failed because the disk was full (or a quota reached); the run is not to blame, so a
+/// resumed sweep runs it again once there is room, without --retry-failed.
+enum class RunState { Pending, Complete, Stalled, Interrupted, Failed, NoRoom };
 
 const char* stateName(RunState s) {
     switch (s) {
@@ -351,6 +354,7 @@ const char* stateName(RunState s) {
     case RunState::Stalled: return "stalled";
     case RunState::Interrupted: return "interrupted";
     case RunState::Failed: return "failed";
+    case RunState::NoRoom: return "no_room";
     }
     return "?";
 }
@@ -375,11 +379,59 @@ RunState stateOf(const fs::path& dir, const Run& run) {
     } else if (!checkpointFiles(out).empty()) {
         return RunState::Interrupted;  // killed (SIGKILL, a node lost) after a checkpoint
     }
-    if (fs::exists(logOf(dir, run))) return RunState::Failed;
+    if (fs::exists(logOf(dir, run))) {
+        const std::string reason = lastLine(logOf(dir, run));
+        const bool noRoom = reason.find(std::strerror(ENOSPC)) != std::string::npos ||
+                            reason.find(std::strerror(EDQUOT)) != std::string::npos;
+        return noRoom ? RunState::NoRoom : RunState::Failed;
+    }
     return RunState::Pending;
 }
 
+/// Whether a sweep (run again, resumed or submitted) starts this run.
+bool toRun(RunState s, bool retryFailed) {
+    return s == RunState::Pending || s == RunState::Interrupted || s == RunState::NoRoom ||
+           (s == RunState::Failed && retryFailed);
+}
+
 fs::path relaxedFile(const fs::path& dir, const Run& run) { return dir / "relaxed" / (hashText(run.preparation) + ".csv"); }
+
+/// The `grainreel relax` that writes a run's shared relaxed state (its log beside it).
+std::vector<std::string> relaxArguments(const std::string& self, const Plan& plan, const Run& run, const fs::path& dir) {
+    std::vector<std::string> args{self, "relax", plan.scenePath, "-o", relaxedFile(dir, run).string(), "--quiet"};
+    for (const std::string& set : run.sets) {
+        args.push_back("--set");
+        args.push_back(set);
+    }
+    return args;
+}
+fs::path relaxLogOf(const fs::path& dir, const Run& run) { return dir / "relaxed" / (hashText(run.preparation) + ".log"); }
+
+/// The plan's distinct preparations in the order of their first runs: `--relax-task K` relaxes
+/// the K-th.
+std::vector<std::uint64_t> preparationsOf(const Plan& plan) {
+    std::vector<std::uint64_t> all;
+    for (const Run& run : plan.runs)
+        if (std::find(all.begin(), all.end(), run.preparation) == all.end()) all.push_back(run.preparation);
+    return all;
+}
+
+/// The preparations worth relaxing once for `todo` (runs about to start fresh): those shared by
+/// two runs or more and not relaxed yet, each by its first run, in plan order.
+std::vector<const Run*> preparationsToRelax(const fs::path& dir, const Plan& plan, const std::vector<std::size_t>& todo) {
+    std::map<std::uint64_t, int> uses;
+    std::vector<const Run*> first;
+    for (std::size_t i : todo) {
+        const Run& run = plan.runs[i];
+        if (stateOf(dir, run) == RunState::Interrupted) continue;  // resumes from its checkpoint
+        if (uses[run.preparation]++ == 0) first.push_back(&run);
+    }
+    std::vector<const Run*> chosen;
+    for (const Run* run : first)
+        if (uses[run->preparation] >= 2 && !fs::exists(fs::path(relaxedFile(dir, *run).string() + ".json")))
+            chosen.push_back(run);
+    return chosen;
+}
 
 std::vector<std::string> runArguments(const std::string& self, const Plan& plan, const Run& run, const fs::path& dir,
                                       bool resume) {
@@ -495,7 +547,7 @@ void writeTable(const fs::path& dir, const Plan& plan) {
         for (std::size_t a = 0; a < plan.axes.size(); ++a) row[plan.axes[a].key] = plan.points[run.point][a];
         const RunState state = stateOf(dir, run);
         row["status"] = stateName(state);
-        if (state == RunState::Failed) row["reason"] = lastLine(logOf(dir, run));
+        if (state == RunState::Failed || state == RunState::NoRoom) row["reason"] = lastLine(logOf(dir, run));
         const fs::path out = runDir(dir, run);
         if (fs::exists(out / "summary.json")) {
             Json s;
@@ -576,7 +628,7 @@ void writeTable(const fs::path& dir, const Plan& plan) {
 }
 
 struct Counts {
-    int complete = 0, stalled = 0, interrupted = 0, failed = 0, pending = 0;
+    int complete = 0, stalled = 0, interrupted = 0, failed = 0, noRoom = 0, pending = 0;
 };
 
 Counts countStates(const fs::path& dir, const Plan& plan) {
@@ -587,6 +639,7 @@ Counts countStates(const fs::path& dir, const Plan& plan) {
         case RunState::Stalled: ++c.stalled; break;
         case RunState::Interrupted: ++c.interrupted; break;
         case RunState::Failed: ++c.failed; break;
+        case RunState::NoRoom: ++c.noRoom; break;
         case RunState::Pending: ++c.pending; break;
         }
     }
@@ -597,11 +650,16 @@ int printStatus(const fs::path& dir, const Plan& plan) {
     const Counts c = countStates(dir, plan);
     std::printf("%s: %zu runs (%zu points x %zu seeds): %d completed, %d stalled, %d interrupted, %d failed, %d not run\n",
                 dir.string().c_str(), plan.runs.size(), plan.points.size(), plan.seeds.size(), c.complete, c.stalled,
-                c.interrupted, c.failed, c.pending);
-    for (const Run& run : plan.runs)
-        if (stateOf(dir, run) == RunState::Failed)
+                c.interrupted, c.failed + c.noRoom, c.pending);
+    if (c.noRoom > 0)
+        std::printf("  %d of the failures for lack of room: `grainreel sweep --resume %s` runs them again once there is room\n",
+                    c.noRoom, dir.string().c_str());
+    for (const Run& run : plan.runs) {
+        const RunState state = stateOf(dir, run);
+        if (state == RunState::Failed || state == RunState::NoRoom)
             std::printf("  %s failed: %s\n", run.name.c_str(), lastLine(logOf(dir, run)).c_str());
-    return c.failed > 0 ? 1 : 0;
+    }
+    return c.failed + c.noRoom > 0 ? 1 : 0;
 }
 
 /// Where a program is on PATH, or empty.
@@ -613,12 +671,28 @@ std::string onPath(const std::string& program) {
     return "";
 }
 
+/// Becomes `args` (exec), its output in `log`: Slurm's SIGTERM at the time limit reaches the
+/// run alone. Returns only by throwing.
+[[noreturn]] void execInto(const fs::path& log, std::vector<std::string> args) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+        ::dup2(fd, 1);
+        ::dup2(fd, 2);
+    }
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    sigset_t none;
+    sigemptyset(&none);
+    pthread_sigmask(SIG_SETMASK, &none, nullptr);
+    ::execv(argv[0], argv.data());
+    throw std::runtime_error("cannot start " + args[0] + ": " + std::strerror(errno));
+}
+
 int submitToSlurm(const fs::path& dir, const Plan& plan, const SweepOptions& o, const std::string& self) {
     std::vector<int> tasks;
     for (std::size_t i = 0; i < plan.runs.size(); ++i) {
-        const RunState s = stateOf(dir, plan.runs[i]);
-        if (s == RunState::Pending || s == RunState::Interrupted || (s == RunState::Failed && o.retryFailed))
-            tasks.push_back(static_cast<int>(i));
+        if (toRun(stateOf(dir, plan.runs[i]), o.retryFailed)) tasks.push_back(static_cast<int>(i));
     }
     const fs::path absolute = fs::absolute(dir);
     std::string header = "#!/bin/bash\n";
@@ -632,17 +706,43 @@ int submitToSlurm(const fs::path& dir, const Plan& plan, const SweepOptions& o, 
                              "exec '" + self + "' sweep --task \"$SLURM_ARRAY_TASK_ID\" '" + absolute.string() + "'\n";
     const std::string gather = header + "#SBATCH --job-name=grainreel-gather\n#SBATCH --output=" + (absolute / "slurm").string() +
                                "/gather.out\nexec '" + self + "' sweep --gather '" + absolute.string() + "'\n";
+    // The preparations shared by several runs are relaxed first, one array task each; the runs
+    // wait for them (afterany: a failed relaxation only means its runs relax on their own).
+    const std::vector<const Run*> relaxations =
+        o.sharedRelaxation ? preparationsToRelax(dir, plan, std::vector<std::size_t>(tasks.begin(), tasks.end()))
+                           : std::vector<const Run*>{};
+    const std::vector<std::uint64_t> preparations = preparationsOf(plan);
+    std::string relaxArray;
+    for (const Run* run : relaxations) {
+        const auto k = std::find(preparations.begin(), preparations.end(), run->preparation) - preparations.begin();
+        relaxArray += (relaxArray.empty() ? "" : ",") + std::to_string(k);
+    }
+    const std::string relax = header + "#SBATCH --job-name=grainreel-relax\n#SBATCH --output=" + (absolute / "slurm").string() +
+                              "/relax-%a.out\n# One shared relaxation a task, before the runs that start from it.\n"
+                              "exec '" + self + "' sweep --relax-task \"$SLURM_ARRAY_TASK_ID\" '" + absolute.string() + "'\n";
     std::string array;
     for (int t : tasks) array += (array.empty() ? "" : ",") + std::to_string(t);
-    if (o.slurm.arrayMax > 0) array += "%" + std::to_string(o.slurm.arrayMax);
-    std::vector<std::string> submit{"sbatch", "--parsable", "--array=" + array};
-    submit.insert(submit.end(), o.slurm.sbatchArgs.begin(), o.slurm.sbatchArgs.end());
-    submit.push_back((absolute / "slurm" / "sweep.sbatch").string());
+    if (o.slurm.arrayMax > 0) {
+        array += "%" + std::to_string(o.slurm.arrayMax);
+        if (!relaxArray.empty()) relaxArray += "%" + std::to_string(o.slurm.arrayMax);
+    }
+    const auto sbatchLine = [&o](std::vector<std::string> line, const fs::path& script) {
+        line.insert(line.end(), o.slurm.sbatchArgs.begin(), o.slurm.sbatchArgs.end());
+        line.push_back(script.string());
+        return line;
+    };
+    const fs::path relaxScript = absolute / "slurm" / "relax.sbatch", taskScript = absolute / "slurm" / "sweep.sbatch",
+                   gatherScript = absolute / "slurm" / "gather.sbatch";
     if (o.slurm.dryRun) {
-        std::printf("# %s\n%s\n# %s\n%s\n", (absolute / "slurm" / "sweep.sbatch").string().c_str(), task.c_str(),
-                    (absolute / "slurm" / "gather.sbatch").string().c_str(), gather.c_str());
-        std::printf("%s\nsbatch --parsable --dependency=afterany:<array job> %s\n", joined(submit, " ").c_str(),
-                    (absolute / "slurm" / "gather.sbatch").string().c_str());
+        if (!relaxArray.empty())
+            std::printf("# %s\n%s\n%s\n", relaxScript.string().c_str(), relax.c_str(),
+                        joined(sbatchLine({"sbatch", "--parsable", "--array=" + relaxArray}, relaxScript), " ").c_str());
+        std::vector<std::string> runsLine{"sbatch", "--parsable", "--array=" + array};
+        if (!relaxArray.empty()) runsLine.push_back("--dependency=afterany:<relax array job>");
+        std::printf("# %s\n%s\n%s\n", taskScript.string().c_str(), task.c_str(),
+                    joined(sbatchLine(runsLine, taskScript), " ").c_str());
+        std::printf("# %s\n%s\nsbatch --parsable --dependency=afterany:<array job> %s\n", gatherScript.string().c_str(),
+                    gather.c_str(), gatherScript.string().c_str());
         return 0;
     }
     if (tasks.empty()) {
@@ -654,23 +754,29 @@ int submitToSlurm(const fs::path& dir, const Plan& plan, const SweepOptions& o, 
     if (sbatch.empty())
         throw std::runtime_error("--slurm: sbatch not found on PATH (Slurm's client, Debian package slurm-client)");
     fs::create_directories(absolute / "slurm");
-    writeFileAtomically(absolute / "slurm" / "sweep.sbatch", task);
-    writeFileAtomically(absolute / "slurm" / "gather.sbatch", gather);
-    submit[0] = sbatch;
+    fs::create_directories(absolute / "relaxed");
+    writeFileAtomically(taskScript, task);
+    writeFileAtomically(gatherScript, gather);
+    if (!relaxArray.empty()) writeFileAtomically(relaxScript, relax);
     const fs::path answer = absolute / "slurm" / "sbatch.out";
-    const auto jobOf = [&answer](const ChildResult& r, const std::string& what) {
+    const auto submit = [&](std::vector<std::string> line, const std::string& what) {
+        const ChildResult r = runChild(line, answer);
         const std::string text = readFile(answer);
         if (r.exitStatus != 0)
             throw std::runtime_error("sbatch refused the " + what + " (exit " + std::to_string(r.exitStatus) + "): " + lastLine(answer));
         return text.substr(0, text.find_first_of(";\n"));
     };
-    const std::string arrayJob = jobOf(runChild(submit, answer), "job array");
-    const std::string gatherJob = jobOf(runChild({sbatch, "--parsable", "--dependency=afterany:" + arrayJob,
-                                                  (absolute / "slurm" / "gather.sbatch").string()},
-                                                 answer),
-                                        "gather job");
-    std::printf("%s: submitted job array %s (%zu runs) and gather job %s; `grainreel sweep --status %s` counts them\n",
-                dir.string().c_str(), arrayJob.c_str(), tasks.size(), gatherJob.c_str(), dir.string().c_str());
+    std::string relaxJob;
+    if (!relaxArray.empty())
+        relaxJob = submit(sbatchLine({sbatch, "--parsable", "--array=" + relaxArray}, relaxScript), "relaxation array");
+    std::vector<std::string> runsLine{sbatch, "--parsable", "--array=" + array};
+    if (!relaxJob.empty()) runsLine.push_back("--dependency=afterany:" + relaxJob);
+    const std::string arrayJob = submit(sbatchLine(runsLine, taskScript), "job array");
+    const std::string gatherJob = submit({sbatch, "--parsable", "--dependency=afterany:" + arrayJob, gatherScript.string()}, "gather job");
+    std::printf("%s: submitted %sjob array %s (%zu runs) and gather job %s; `grainreel sweep --status %s` counts them\n",
+                dir.string().c_str(),
+                relaxJob.empty() ? "" : ("relaxation array " + relaxJob + " (" + std::to_string(relaxations.size()) + " preparations), ").c_str(),
+                arrayJob.c_str(), tasks.size(), gatherJob.c_str(), dir.string().c_str());
     return 0;
 }
 
@@ -679,8 +785,7 @@ int runLocally(const fs::path& dir, const Plan& plan, const SweepOptions& o, con
                Interrupts* interrupts) {
     std::vector<std::size_t> todo;
     for (std::size_t i = 0; i < plan.runs.size(); ++i) {
-        const RunState s = stateOf(dir, plan.runs[i]);
-        if (s == RunState::Pending || s == RunState::Interrupted || (s == RunState::Failed && o.retryFailed)) todo.push_back(i);
+        if (toRun(stateOf(dir, plan.runs[i]), o.retryFailed)) todo.push_back(i);
     }
     const int jobs = o.jobs > 0 ? o.jobs : std::max(1u, std::thread::hardware_concurrency());
     ProcessPool pool(jobs);
@@ -692,24 +797,15 @@ int runLocally(const fs::path& dir, const Plan& plan, const SweepOptions& o, con
         }
     } reset{interrupts};
     fs::create_directories(dir / "logs");
-    // Each distinct preparation is relaxed once, all of them in parallel first; its runs start
-    // from the state (bit-identical to relaxing on their own, app/RelaxedState.hpp).
-    std::map<std::uint64_t, const Run*> preparations;
-    for (std::size_t i : todo)
-        if (o.sharedRelaxation && stateOf(dir, plan.runs[i]) != RunState::Interrupted)
-            preparations.emplace(plan.runs[i].preparation, &plan.runs[i]);
+    // Each preparation shared by several runs is relaxed once, all of them in parallel first; its
+    // runs start from the state (bit-identical to relaxing on their own, app/RelaxedState.hpp).
     fs::create_directories(dir / "relaxed");
-    for (const auto& [hash, run] : preparations) {
-        if (interrupts && interrupts->signal()) break;
-        if (fs::exists(fs::path(relaxedFile(dir, *run).string() + ".json"))) continue;
-        std::vector<std::string> args{self, "relax", plan.scenePath, "-o", relaxedFile(dir, *run).string(), "--quiet"};
-        for (const std::string& set : run->sets) {
-            args.push_back("--set");
-            args.push_back(set);
+    if (o.sharedRelaxation)
+        for (const Run* run : preparationsToRelax(dir, plan, todo)) {
+            if (interrupts && interrupts->signal()) break;
+            // A failed relaxation: its runs relax on their own, and fail there with the reason.
+            pool.start(relaxArguments(self, plan, *run, dir), relaxLogOf(dir, *run), [](const ChildResult&) {});
         }
-        const fs::path log = dir / "relaxed" / (hashText(hash) + ".log");
-        pool.start(args, log, [](const ChildResult&) {});  // a failed relaxation: its runs relax on their own
-    }
     pool.wait();
     const auto began = Clock::now();
     int done = 0, failed = 0;
@@ -746,8 +842,8 @@ int runLocally(const fs::path& dir, const Plan& plan, const SweepOptions& o, con
     const Counts c = countStates(dir, plan);
     if (!o.quiet)
         std::printf("%s: %d completed, %d stalled, %d failed of %zu runs; sweep.csv written\n", dir.string().c_str(), c.complete,
-                    c.stalled, c.failed, plan.runs.size());
-    return c.failed > 0 || c.pending > 0 || c.interrupted > 0 ? 1 : 0;
+                    c.stalled, c.failed + c.noRoom, plan.runs.size());
+    return c.failed + c.noRoom > 0 || c.pending > 0 || c.interrupted > 0 ? 1 : 0;
 }
 
 } // namespace
@@ -785,7 +881,7 @@ std::vector<int> parseSeeds(const std::string& text) {
 }
 
 int runSweep(const SweepOptions& o, const std::string& self, Interrupts* interrupts) {
-    const bool existing = o.resume || o.status || o.task >= 0 || o.gather;
+    const bool existing = o.resume || o.status || o.task >= 0 || o.relaxTask >= 0 || o.gather;
     const fs::path dir = existing ? fs::path(o.outputDir.empty() ? o.target : o.outputDir)
                                   : fs::path(o.outputDir.empty() ? "out/sweep" : o.outputDir);
     Plan plan;
@@ -819,21 +915,18 @@ int runSweep(const SweepOptions& o, const std::string& self, Interrupts* interru
         if (state == RunState::Complete || state == RunState::Stalled) return 0;
         fs::create_directories(dir / "logs");
         fs::create_directories(runDir(dir, run).parent_path());
-        // The task becomes the run (exec): Slurm's SIGTERM at the time limit reaches it alone.
-        const int log = ::open(logOf(dir, run).c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        if (log >= 0) {
-            ::dup2(log, 1);
-            ::dup2(log, 2);
-        }
-        std::vector<std::string> args = runArguments(self, plan, run, dir, state == RunState::Interrupted);
-        std::vector<char*> argv;
-        for (std::string& a : args) argv.push_back(a.data());
-        argv.push_back(nullptr);
-        sigset_t none;
-        sigemptyset(&none);
-        pthread_sigmask(SIG_SETMASK, &none, nullptr);
-        ::execv(argv[0], argv.data());
-        throw std::runtime_error("cannot start " + self + ": " + std::strerror(errno));
+        execInto(logOf(dir, run), runArguments(self, plan, run, dir, state == RunState::Interrupted));
+    }
+    if (o.relaxTask >= 0) {
+        const std::vector<std::uint64_t> preparations = preparationsOf(plan);
+        if (o.relaxTask >= static_cast<int>(preparations.size()))
+            throw std::invalid_argument("--relax-task " + std::to_string(o.relaxTask) + ": the sweep has preparations 0.." +
+                                        std::to_string(preparations.size() - 1));
+        const Run& run = *std::find_if(plan.runs.begin(), plan.runs.end(),
+                                       [&](const Run& r) { return r.preparation == preparations[o.relaxTask]; });
+        if (fs::exists(fs::path(relaxedFile(dir, run).string() + ".json"))) return 0;
+        fs::create_directories(dir / "relaxed");
+        execInto(relaxLogOf(dir, run), relaxArguments(self, plan, run, dir));
     }
     if (o.slurm.enabled) return submitToSlurm(dir, plan, o, self);
     return runLocally(dir, plan, o, self, interrupts);

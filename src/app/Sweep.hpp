@@ -37,6 +37,7 @@ struct SweepOptions {
     bool retryFailed = false;
     bool status = false;               ///< --status DIR
     int task = -1;                     ///< --task I DIR: run I only (a Slurm array task)
+    int relaxTask = -1;                ///< --relax-task K DIR: relax the K-th shared preparation only
     bool gather = false;               ///< --gather DIR: write sweep.csv only
     bool quiet = false;
     bool sharedRelaxation = true;      ///< relax each distinct preparation once (--no-shared-relax: every run)

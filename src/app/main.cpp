@@ -164,6 +164,8 @@ int main(int argc, char** argv) {
     sweepCmd->add_flag("--retry-failed", sweep.retryFailed, "Run failed runs again");
     sweepCmd->add_flag("--status", sweep.status, "Print the counts of DIR's runs and each failure's reason");
     sweepCmd->add_option("--task", sweep.task, "Run the sweep's run I only (a Slurm array task)")->check(CLI::NonNegativeNumber);
+    sweepCmd->add_option("--relax-task", sweep.relaxTask, "Relax the sweep's K-th preparation only (a Slurm array task)")
+        ->check(CLI::NonNegativeNumber);
     sweepCmd->add_flag("--gather", sweep.gather, "Write DIR/sweep.csv from the runs there");
     sweepCmd->add_flag("-q,--quiet", sweep.quiet, "Print nothing but errors");
     bool noSharedRelax = false;

@@ -218,5 +218,32 @@ TEST_F(Sweep, InterruptedSweepResumesItsRunsFromTheirCheckpoints) {
     }
 }
 
+TEST_F(Sweep, SlurmDryRunPrintsTheRelaxationRunAndGatherJobsAndWritesNothing) {
+    const Outcome dry = grainreel(sweepArgs("dry", "--slurm --dry-run --array-max 3 --time 1:00:00"));
+    ASSERT_EQ(dry.status, 0) << dry.err;
+    const std::string out = readText(m_dir / "out.txt");
+    // Two preparations (one a seed), each shared by its four runs: a relaxation array of two.
+    EXPECT_NE(out.find("sweep --relax-task \"$SLURM_ARRAY_TASK_ID\""), std::string::npos) << out;
+    EXPECT_NE(out.find("--array=0,1%3"), std::string::npos) << out;
+    EXPECT_NE(out.find("--array=0,1,2,3,4,5,6,7%3 --dependency=afterany:<relax array job>"), std::string::npos) << out;
+    EXPECT_NE(out.find("sweep --task \"$SLURM_ARRAY_TASK_ID\""), std::string::npos) << out;
+    EXPECT_NE(out.find("--dependency=afterany:<array job>"), std::string::npos) << out;
+    EXPECT_NE(out.find("#SBATCH --time=1:00:00"), std::string::npos) << out;
+    EXPECT_FALSE(fs::exists(m_dir / "dry"));
+    // Without relaxation sharing the runs depend on nothing.
+    const Outcome own = grainreel(sweepArgs("dry", "--slurm --dry-run --no-shared-relax"));
+    ASSERT_EQ(own.status, 0) << own.err;
+    EXPECT_EQ(readText(m_dir / "out.txt").find("--relax-task"), std::string::npos);
+}
+
+TEST_F(Sweep, SlurmWithoutSbatchSaysSoNamingIt) {
+    const std::string command = "PATH=/nonexistent '" + std::string(GRAINREEL_BINARY) + "' sweep '" + kScene +
+                                "' --grid material.wall.friction=0.5,2 -q --slurm -o '" + (m_dir / "n").string() + "' 2>'" +
+                                (m_dir / "err.txt").string() + "'";
+    const int raw = std::system(command.c_str());
+    EXPECT_EQ(WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, 1);
+    EXPECT_NE(readText(m_dir / "err.txt").find("sbatch not found on PATH"), std::string::npos) << readText(m_dir / "err.txt");
+}
+
 } // namespace
 } // namespace grainreel

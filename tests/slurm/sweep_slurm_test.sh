@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # grainreel sweep through a real Slurm on localhost (scripts/slurm-local.sh): a 2 x 2 x 2-seed
-# sweep as a job array with a gather job; one task is cancelled while it runs (scancel: SIGTERM,
+# sweep as a job array after a relaxation array (one task a shared preparation) and with a gather
+# job; one task is cancelled while it runs (scancel: SIGTERM,
 # so the run writes its checkpoint), `grainreel sweep --resume DIR --slurm` submits only what is
 # not complete, and the gathered sweep.csv equals the same sweep run locally (where the runs of a
 # preparation share its relaxation), column for column except the wall-clock timings and the
@@ -60,11 +61,11 @@ wait_jobs() {
 # resumed sweep must end as the local one (from its checkpoint if it had one, else afresh).
 cancelled=""
 for k in $(seq 1 1200); do
-  for task in $(squeue -h -t R -o %K 2>/dev/null || true); do
+  for task in $(squeue -h -t R -n grainreel-sweep -o %K 2>/dev/null || true); do
     case "$task" in *[!0-9]*|"") continue ;; esac
     name=$(python3 -c "import json; print(json.load(open('$tmp/slurm/sweep.json'))['runs'][$task]['name'])")
     if [ -e "$tmp/slurm/runs/$name/.grainreel.lock" ]; then
-      job=$(squeue -h -t R -o '%i %K' | awk -v t="$task" '$2 == t {print $1; exit}')
+      job=$(squeue -h -t R -n grainreel-sweep -o '%i %K' | awk -v t="$task" '$2 == t {print $1; exit}')
       scancel "$job"
       cancelled=$name
       break 2
@@ -74,6 +75,13 @@ for k in $(seq 1 1200); do
 done
 [ -n "$cancelled" ] || fail "no task was seen running"
 wait_jobs
+# The two preparations (one a seed) were relaxed once each, by the relaxation array, before the runs.
+relaxed=$(ls "$tmp/slurm/relaxed"/*.csv | wc -l)
+[ "$relaxed" -eq 2 ] || fail "$relaxed shared relaxed states, not 2"
+for run in "$tmp"/slurm/runs/*/; do
+  [ "$run" = "$tmp/slurm/runs/$cancelled/" ] && continue
+  grep -q relaxed_from "$run/summary.json" || fail "$run did not start from the shared relaxation"
+done
 status=$(python3 -c "import json; print(json.load(open('$tmp/slurm/runs/$cancelled/summary.json'))['status'])")
 [ "$status" = interrupted ] || fail "the cancelled run $cancelled says status '$status', not interrupted"
 had_checkpoint=no
