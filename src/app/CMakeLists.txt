@@ -16,6 +16,7 @@ add_library(grainreel_app STATIC
   Timetable.cpp
   SceneBuilder.cpp
   SceneRunner.cpp
+  Slurm.cpp
   Sweep.cpp
   Tradeoff.cpp
 )

@@ -5,6 +5,7 @@
 #include "app/OutputFiles.hpp"
 #include "app/Processes.hpp"
 #include "app/RelaxedState.hpp"
+#include "app/Slurm.hpp"
 #include "observe/CsvNumber.hpp"
 #include "render/Plot.hpp"
 #include "render/Png.hpp"
@@ -662,15 +663,6 @@ int printStatus(const fs::path& dir, const Plan& plan) {
     return c.failed + c.noRoom > 0 ? 1 : 0;
 }
 
-/// Where a program is on PATH, or empty.
-std::string onPath(const std::string& program) {
-    const char* path = std::getenv("PATH");
-    std::istringstream dirs(path ? path : "");
-    for (std::string d; std::getline(dirs, d, ':');)
-        if (!d.empty() && ::access((fs::path(d) / program).c_str(), X_OK) == 0) return (fs::path(d) / program).string();
-    return "";
-}
-
 /// Becomes `args` (exec), its output in `log`: Slurm's SIGTERM at the time limit reaches the
 /// run alone. Returns only by throwing.
 [[noreturn]] void execInto(const fs::path& log, std::vector<std::string> args) {
@@ -690,92 +682,49 @@ std::string onPath(const std::string& program) {
 }
 
 int submitToSlurm(const fs::path& dir, const Plan& plan, const SweepOptions& o, const std::string& self) {
-    std::vector<int> tasks;
-    for (std::size_t i = 0; i < plan.runs.size(); ++i) {
-        if (toRun(stateOf(dir, plan.runs[i]), o.retryFailed)) tasks.push_back(static_cast<int>(i));
-    }
-    const fs::path absolute = fs::absolute(dir);
-    std::string header = "#!/bin/bash\n";
-    const auto directive = [&header](const std::string& line) { header += "#SBATCH " + line + "\n"; };
-    if (!o.slurm.partition.empty()) directive("--partition=" + o.slurm.partition);
-    if (!o.slurm.time.empty()) directive("--time=" + o.slurm.time);
-    if (!o.slurm.mem.empty()) directive("--mem=" + o.slurm.mem);
-    const std::string task = header + "#SBATCH --job-name=grainreel-sweep\n#SBATCH --output=" + (absolute / "slurm").string() +
-                             "/task-%a.out\n# One run of the sweep a task; at the time limit Slurm sends SIGTERM: the run\n"
-                             "# writes its outputs and a checkpoint, and `grainreel sweep --resume` goes on from it.\n"
-                             "exec '" + self + "' sweep --task \"$SLURM_ARRAY_TASK_ID\" '" + absolute.string() + "'\n";
-    const std::string gather = header + "#SBATCH --job-name=grainreel-gather\n#SBATCH --output=" + (absolute / "slurm").string() +
-                               "/gather.out\nexec '" + self + "' sweep --gather '" + absolute.string() + "'\n";
-    // The preparations shared by several runs are relaxed first, one array task each; the runs
-    // wait for them (afterany: a failed relaxation only means its runs relax on their own).
-    const std::vector<const Run*> relaxations =
-        o.sharedRelaxation ? preparationsToRelax(dir, plan, std::vector<std::size_t>(tasks.begin(), tasks.end()))
-                           : std::vector<const Run*>{};
-    const std::vector<std::uint64_t> preparations = preparationsOf(plan);
-    std::string relaxArray;
-    for (const Run* run : relaxations) {
-        const auto k = std::find(preparations.begin(), preparations.end(), run->preparation) - preparations.begin();
-        relaxArray += (relaxArray.empty() ? "" : ",") + std::to_string(k);
-    }
-    const std::string relax = header + "#SBATCH --job-name=grainreel-relax\n#SBATCH --output=" + (absolute / "slurm").string() +
-                              "/relax-%a.out\n# One shared relaxation a task, before the runs that start from it.\n"
-                              "exec '" + self + "' sweep --relax-task \"$SLURM_ARRAY_TASK_ID\" '" + absolute.string() + "'\n";
-    std::string array;
-    for (int t : tasks) array += (array.empty() ? "" : ",") + std::to_string(t);
-    if (o.slurm.arrayMax > 0) {
-        array += "%" + std::to_string(o.slurm.arrayMax);
-        if (!relaxArray.empty()) relaxArray += "%" + std::to_string(o.slurm.arrayMax);
-    }
-    const auto sbatchLine = [&o](std::vector<std::string> line, const fs::path& script) {
-        line.insert(line.end(), o.slurm.sbatchArgs.begin(), o.slurm.sbatchArgs.end());
-        line.push_back(script.string());
-        return line;
-    };
-    const fs::path relaxScript = absolute / "slurm" / "relax.sbatch", taskScript = absolute / "slurm" / "sweep.sbatch",
-                   gatherScript = absolute / "slurm" / "gather.sbatch";
-    if (o.slurm.dryRun) {
-        if (!relaxArray.empty())
-            std::printf("# %s\n%s\n%s\n", relaxScript.string().c_str(), relax.c_str(),
-                        joined(sbatchLine({"sbatch", "--parsable", "--array=" + relaxArray}, relaxScript), " ").c_str());
-        std::vector<std::string> runsLine{"sbatch", "--parsable", "--array=" + array};
-        if (!relaxArray.empty()) runsLine.push_back("--dependency=afterany:<relax array job>");
-        std::printf("# %s\n%s\n%s\n", taskScript.string().c_str(), task.c_str(),
-                    joined(sbatchLine(runsLine, taskScript), " ").c_str());
-        std::printf("# %s\n%s\nsbatch --parsable --dependency=afterany:<array job> %s\n", gatherScript.string().c_str(),
-                    gather.c_str(), gatherScript.string().c_str());
-        return 0;
-    }
-    if (tasks.empty()) {
+    std::vector<std::size_t> tasks;
+    for (std::size_t i = 0; i < plan.runs.size(); ++i)
+        if (toRun(stateOf(dir, plan.runs[i]), o.retryFailed)) tasks.push_back(i);
+    if (tasks.empty() && !o.slurm.dryRun) {
         std::printf("%s: every run is complete; nothing to submit\n", dir.string().c_str());
         writeTable(dir, plan);
         return 0;
     }
-    const std::string sbatch = onPath("sbatch");
-    if (sbatch.empty())
-        throw std::runtime_error("--slurm: sbatch not found on PATH (Slurm's client, Debian package slurm-client)");
-    fs::create_directories(absolute / "slurm");
-    fs::create_directories(absolute / "relaxed");
-    writeFileAtomically(taskScript, task);
-    writeFileAtomically(gatherScript, gather);
-    if (!relaxArray.empty()) writeFileAtomically(relaxScript, relax);
-    const fs::path answer = absolute / "slurm" / "sbatch.out";
-    const auto submit = [&](std::vector<std::string> line, const std::string& what) {
-        const ChildResult r = runChild(line, answer);
-        const std::string text = readFile(answer);
-        if (r.exitStatus != 0)
-            throw std::runtime_error("sbatch refused the " + what + " (exit " + std::to_string(r.exitStatus) + "): " + lastLine(answer));
-        return text.substr(0, text.find_first_of(";\n"));
-    };
-    std::string relaxJob;
+    const fs::path absolute = fs::absolute(dir);
+    SlurmSubmitter slurm(absolute / "slurm", o.slurm);
+    const std::string sweep = shellQuoted(self) + " sweep ";
+    const std::string folder = " " + shellQuoted(absolute.string());
+    // The preparations shared by several runs are relaxed first, one array task each; the runs
+    // wait for them (afterany: a failed relaxation only means its runs relax on their own).
+    std::string relaxArray;
+    const std::vector<std::uint64_t> preparations = preparationsOf(plan);
+    const std::vector<const Run*> relaxations =
+        o.sharedRelaxation ? preparationsToRelax(dir, plan, tasks) : std::vector<const Run*>{};
+    for (const Run* run : relaxations) {
+        const auto k = std::find(preparations.begin(), preparations.end(), run->preparation) - preparations.begin();
+        relaxArray += (relaxArray.empty() ? "" : ",") + std::to_string(k);
+    }
+    if (!o.slurm.dryRun) fs::create_directories(absolute / "relaxed");
+    std::vector<std::string> after;
     if (!relaxArray.empty())
-        relaxJob = submit(sbatchLine({sbatch, "--parsable", "--array=" + relaxArray}, relaxScript), "relaxation array");
-    std::vector<std::string> runsLine{sbatch, "--parsable", "--array=" + array};
-    if (!relaxJob.empty()) runsLine.push_back("--dependency=afterany:" + relaxJob);
-    const std::string arrayJob = submit(sbatchLine(runsLine, taskScript), "job array");
-    const std::string gatherJob = submit({sbatch, "--parsable", "--dependency=afterany:" + arrayJob, gatherScript.string()}, "gather job");
+        after.push_back(slurm.submit("relaxation array", "relax", "relax-%a.out",
+                                     "One shared relaxation a task, before the runs that start from it.",
+                                     sweep + "--relax-task \"$SLURM_ARRAY_TASK_ID\"" + folder, relaxArray));
+    std::string array;
+    for (std::size_t t : tasks) array += (array.empty() ? "" : ",") + std::to_string(t);
+    const std::string arrayJob =
+        slurm.submit("job array", "sweep", "task-%a.out",
+                     "One run of the sweep a task; at the time limit Slurm sends SIGTERM: the run writes its outputs\n"
+                     "# and a checkpoint, and `grainreel sweep --resume` goes on from it.",
+                     sweep + "--task \"$SLURM_ARRAY_TASK_ID\"" + folder, array, after);
+    const std::string gatherJob =
+        slurm.submit("gather job", "gather", "gather.out", "sweep.csv and the sweep's figures, once every run has ended.",
+                     sweep + "--gather" + folder, "", {arrayJob});
+    if (o.slurm.dryRun) return 0;
     std::printf("%s: submitted %sjob array %s (%zu runs) and gather job %s; `grainreel sweep --status %s` counts them\n",
                 dir.string().c_str(),
-                relaxJob.empty() ? "" : ("relaxation array " + relaxJob + " (" + std::to_string(relaxations.size()) + " preparations), ").c_str(),
+                after.empty() ? "" : ("relaxation array " + after.front() + " (" + std::to_string(relaxations.size()) +
+                                      " preparations), ").c_str(),
                 arrayJob.c_str(), tasks.size(), gatherJob.c_str(), dir.string().c_str());
     return 0;
 }

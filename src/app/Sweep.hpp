@@ -5,6 +5,8 @@
 /// A sweep is resumable and idempotent: running it again skips what is complete, resumes what was
 /// interrupted from its checkpoint and reruns failures only when asked.
 
+#include "app/Slurm.hpp"
+
 #include <string>
 #include <vector>
 
@@ -16,13 +18,6 @@ struct SweepAxis {
     std::vector<std::string> values;
 };
 
-struct SlurmOptions {
-    bool enabled = false;
-    std::string partition, time, mem;
-    int arrayMax = 0;                  ///< the array's % limit: tasks at once (0: none)
-    std::vector<std::string> sbatchArgs;
-    bool dryRun = false;               ///< print the scripts and the sbatch lines, submit nothing
-};
 
 struct SweepOptions {
     std::string target;                ///< the scene or sweep file; with resume/status/task/gather: DIR

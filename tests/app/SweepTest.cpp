@@ -225,9 +225,9 @@ TEST_F(Sweep, SlurmDryRunPrintsTheRelaxationRunAndGatherJobsAndWritesNothing) {
     // Two preparations (one a seed), each shared by its four runs: a relaxation array of two.
     EXPECT_NE(out.find("sweep --relax-task \"$SLURM_ARRAY_TASK_ID\""), std::string::npos) << out;
     EXPECT_NE(out.find("--array=0,1%3"), std::string::npos) << out;
-    EXPECT_NE(out.find("--array=0,1,2,3,4,5,6,7%3 --dependency=afterany:<relax array job>"), std::string::npos) << out;
+    EXPECT_NE(out.find("--array=0,1,2,3,4,5,6,7%3 --dependency=afterany:<relaxation array>"), std::string::npos) << out;
     EXPECT_NE(out.find("sweep --task \"$SLURM_ARRAY_TASK_ID\""), std::string::npos) << out;
-    EXPECT_NE(out.find("--dependency=afterany:<array job>"), std::string::npos) << out;
+    EXPECT_NE(out.find("--dependency=afterany:<job array>"), std::string::npos) << out;
     EXPECT_NE(out.find("#SBATCH --time=1:00:00"), std::string::npos) << out;
     EXPECT_FALSE(fs::exists(m_dir / "dry"));
     // Without relaxation sharing the runs depend on nothing.
