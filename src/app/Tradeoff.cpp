@@ -1,6 +1,8 @@
 #include "app/Tradeoff.hpp"
 
+#include "app/OutputFiles.hpp"
 #include "app/Processes.hpp"
+#include "app/Slurm.hpp"
 
 #include "render/ImageCompare.hpp"
 #include "render/Plot.hpp"
@@ -221,10 +223,9 @@ void readOutputs(const scene::SceneSpec& spec, const fs::path& dir, RunResult& r
     }
 }
 
-/// Runs `self run SCENE ...` as a child process; its peak memory and CPU time come from wait4's
-/// rusage.
-RunResult runOnce(const std::string& self, const std::string& scenePath, const std::vector<std::string>& sets,
-                  bool keepPictures, int seed, const fs::path& dir, const scene::SceneSpec& spec) {
+/// `self run SCENE ...` for one run of the study.
+std::vector<std::string> runArguments(const std::string& self, const std::string& scenePath, const std::vector<std::string>& sets,
+                                      bool keepPictures, int seed, const fs::path& dir) {
     std::vector<std::string> args{self, "run", scenePath, "-o", dir.string(), "--quiet", "--set",
                                   "seed=" + std::to_string(seed)};
     for (const std::string& s : sets) {
@@ -232,15 +233,59 @@ RunResult runOnce(const std::string& self, const std::string& scenePath, const s
         args.push_back(s);
     }
     if (!keepPictures) args.push_back("--no-movies");
+    return args;
+}
+
+/// Beside a run's folder: what its process cost (wait4's rusage), for whichever process gathers.
+fs::path costFile(const fs::path& dir) { return dir.parent_path() / (dir.filename().string() + ".cost.json"); }
+
+void writeCost(const fs::path& dir, const ChildResult& child) {
+    const nlohmann::json cost{{"exit_status", child.exitStatus},
+                              {"process_seconds", child.seconds},
+                              {"cpu_seconds", child.cpuSeconds},
+                              {"peak_mib", child.peakMiB}};
+    writeFileAtomically(costFile(dir), cost.dump() + "\n");
+}
+
+/// A run as its folder and its cost file tell it; not ok when it failed or never ran.
+RunResult readRun(const fs::path& dir, const scene::SceneSpec& spec) {
     RunResult r;
-    const ChildResult child = runChild(args);
-    if (child.exitStatus != 0) return r;
-    r.processSeconds = child.seconds;
-    r.cpuSeconds = child.cpuSeconds;
-    r.peakMiB = child.peakMiB;
+    if (!fs::exists(costFile(dir))) return r;
+    const nlohmann::json cost = nlohmann::json::parse(readFile(costFile(dir)));
+    if (cost.at("exit_status").get<int>() != 0) return r;
+    r.processSeconds = cost.at("process_seconds").get<double>();
+    r.cpuSeconds = cost.at("cpu_seconds").get<double>();
+    r.peakMiB = cost.at("peak_mib").get<double>();
     readOutputs(spec, dir, r);
     r.ok = true;
     return r;
+}
+
+/// One run of the study: what it is, where, and whether it is one of the compared settings (not
+/// a lossless twin or the truth).
+struct PlannedRun {
+    std::string what;
+    fs::path dir;
+    std::size_t setting = 0;
+    int seed = 0;
+    std::optional<scene::SceneSpec> spec;  ///< picture knobs: the scene as run
+    bool compared = true;
+};
+
+/// The study's own command line (absolute paths), for its Slurm tasks and gather job.
+std::string studyCommand(const std::string& self, const TradeoffOptions& o, const fs::path& out) {
+    std::string command = shellQuoted(self) + " tradeoff " + shellQuoted(fs::absolute(o.scenePath).string());
+    for (const VariedKey& v : o.vary) {
+        std::string values;
+        for (const std::string& value : v.values) values += (values.empty() ? "" : ",") + value;
+        command += " --vary " + shellQuoted(v.key + "=" + values);
+    }
+    std::string seeds;
+    for (int seed : o.seeds) seeds += (seeds.empty() ? "" : ",") + std::to_string(seed);
+    command += " --seeds " + seeds + " --reference " + std::to_string(o.reference);
+    for (const std::string& set : o.sets) command += " --set " + shellQuoted(set);
+    if (o.keepPictures) command += " --keep-movies";
+    return command + " -o " + shellQuoted(out.string());
 }
 
 // ------------------------------------------------------------------------------ statistics
@@ -597,75 +642,28 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
         }
     }
 
-    // ---- the runs
+    // ---- the runs, planned first: every process of a Slurm study (each task, the gather job)
+    // makes the same plan from the same options.
     const fs::path out = o.outputDir.empty() ? fs::path("out") / ("tradeoff-" + o.vary.front().key) : fs::path(o.outputDir);
-    fs::create_directories(out);
     // Each run's folder: runs/setting<v>/seed<s> (with PNG frames: lossless-seed<s>); the
     // lossless reference's: runs/truth/seed<s>.
     const auto settingDir = [&out](std::size_t v) { return out / "runs" / ("setting" + std::to_string(v)); };
     const auto runDir = [&settingDir](std::size_t v, int seed) { return settingDir(v) / ("seed" + std::to_string(seed)); };
     const fs::path truthRoot = out / "runs" / "truth";
     const auto truthDirOf = [&truthRoot](int seed) { return truthRoot / ("seed" + std::to_string(seed)); };
-    std::vector<std::vector<RunResult>> results(count);
-    std::vector<std::vector<int>> seedsRun(count);
-    int failures = 0;
-    std::mutex serial;
-    const auto runSetting = [&](const std::string& what, const fs::path& dir, const Setting& s,
-                                const std::optional<scene::SceneSpec>& spec, int seed, std::mutex& printing) {
-        fs::create_directories(dir);
-        {
-            std::lock_guard lock(printing);
-            std::fprintf(stderr, "tradeoff: %s, seed %d\n", what.c_str(), seed);
-        }
-        RunResult r;
-        if (spec) {
-            // A picture knob: the child runs the setting's own scene file (--set cannot reach
-            // into [[movie]] tables), kept beside the run: seed3.scene.toml for seed3/.
-            const fs::path file = dir.parent_path() / (dir.filename().string() + ".scene.toml");
-            std::ofstream(file) << scene::resolvedSceneToml(*spec);
-            r = runOnce(self, file.string(), {}, true, seed, dir, *spec);
-        } else {
-            std::vector<std::string> all = o.sets;
-            all.insert(all.end(), s.overrides.begin(), s.overrides.end());
-            r = runOnce(self, o.scenePath, all, o.keepPictures, seed, dir, base);
-        }
-        if (!r.ok) {
-            std::lock_guard lock(printing);
-            std::fprintf(stderr, "tradeoff: the run %s, seed %d failed (see %s)\n", what.c_str(), seed, dir.string().c_str());
-            ++failures;
-        }
-        return r;
+    const auto losslessDir = [&settingDir](std::size_t v, int seed) {
+        return settingDir(v) / ("lossless-seed" + std::to_string(seed));
     };
-    // --jobs runs at once, each a process of its own; gathered in the order of settings and seeds.
-    std::vector<std::pair<std::size_t, int>> tasks;
+    std::vector<PlannedRun> plan;
     for (std::size_t v = 0; v < count; ++v)
-        for (int seed : o.seeds) tasks.emplace_back(v, seed);
-    std::vector<RunResult> done(tasks.size());
-    {
-        std::atomic<std::size_t> next{0};
-        const auto work = [&] {
-            for (std::size_t k; (k = next++) < tasks.size();) {
-                const auto [v, seed] = tasks[k];
-                done[k] = runSetting(keys + " = " + settings[v].label, runDir(v, seed), settings[v], settings[v].spec, seed,
-                                     serial);
-            }
-        };
-        std::vector<std::thread> workers;
-        for (int j = 0; j < std::max(1, o.jobs); ++j) workers.emplace_back(work);
-        for (std::thread& t : workers) t.join();
-    }
-    for (std::size_t k = 0; k < tasks.size(); ++k) {
-        if (!done[k].ok) continue;
-        results[tasks[k].first].push_back(std::move(done[k]));
-        seedsRun[tasks[k].first].push_back(tasks[k].second);
-    }
+        for (int seed : o.seeds)
+            plan.push_back({keys + " = " + settings[v].label, runDir(v, seed), v, seed, settings[v].spec, true});
     // The lossless truth of a movie knob: the reference setting with every frame also as PNG.
     if (pictures && kind == PictureKind::Movie) {
         const scene::SceneSpec truth = withPngFrames(*settings[o.reference].spec);
         for (int seed : o.seeds)
-            runSetting("lossless reference (PNG frames)", truthDirOf(seed), settings[o.reference], truth, seed, serial);
+            plan.push_back({"lossless reference (PNG frames)", truthDirOf(seed), std::size_t(o.reference), seed, truth, false});
     }
-
     // Across resolutions, each other setting once more with PNG frames: its lossless pictures,
     // so that the resolution's loss is told apart from the encoder's.
     bool sizesVary = false;
@@ -676,17 +674,77 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
                 sizesVary = sizesVary || settings[v].spec->movies[m].width != r.movies[m].width ||
                             settings[v].spec->movies[m].height != r.movies[m].height;
     }
-    const auto losslessDir = [&settingDir](std::size_t v, int seed) {
-        return settingDir(v) / ("lossless-seed" + std::to_string(seed));
-    };
     if (sizesVary)
         for (std::size_t v = 0; v < count; ++v) {
             if (v == static_cast<std::size_t>(o.reference)) continue;
-            const scene::SceneSpec twin = withPngFrames(*settings[v].spec);
-            for (int seed : seedsRun[v])
-                runSetting(keys + " = " + settings[v].label + " with PNG frames (lossless)", losslessDir(v, seed),
-                           settings[v], twin, seed, serial);
+            for (int seed : o.seeds)
+                plan.push_back({keys + " = " + settings[v].label + " with PNG frames (lossless)", losslessDir(v, seed), v,
+                                seed, withPngFrames(*settings[v].spec), false});
         }
+
+    // A run's command; a picture knob's child runs the setting's own scene file (--set cannot
+    // reach into [[movie]] tables), kept beside the run: seed3.scene.toml for seed3/.
+    const auto argumentsOf = [&](const PlannedRun& r) {
+        fs::create_directories(r.dir);
+        if (r.spec) {
+            const fs::path file = r.dir.parent_path() / (r.dir.filename().string() + ".scene.toml");
+            writeFileAtomically(file, scene::resolvedSceneToml(*r.spec));
+            return runArguments(self, file.string(), {}, true, r.seed, r.dir);
+        }
+        std::vector<std::string> all = o.sets;
+        all.insert(all.end(), settings[r.setting].overrides.begin(), settings[r.setting].overrides.end());
+        return runArguments(self, o.scenePath, all, o.keepPictures, r.seed, r.dir);
+    };
+    if (o.task >= 0) {  // one run (a Slurm array task), its cost measured here
+        if (o.task >= static_cast<int>(plan.size()))
+            throw std::invalid_argument("--task " + std::to_string(o.task) + ": the study has runs 0.." +
+                                        std::to_string(plan.size() - 1));
+        const PlannedRun& r = plan[o.task];
+        std::fprintf(stderr, "tradeoff: %s, seed %d\n", r.what.c_str(), r.seed);
+        const ChildResult child = runChild(argumentsOf(r));
+        writeCost(r.dir, child);
+        return child.exitStatus == 0 ? 0 : 1;
+    }
+    if (o.slurm.enabled) {
+        const fs::path absolute = fs::absolute(out);
+        SlurmSubmitter slurm(absolute / "slurm", o.slurm);
+        const std::string study = studyCommand(self, o, absolute);
+        const std::string array = "0-" + std::to_string(plan.size() - 1);
+        const std::string runs = slurm.submit("job array", "tradeoff", "task-%a.out",
+                                              "One run of the study a task, its cost measured by the task.",
+                                              study + " --task \"$SLURM_ARRAY_TASK_ID\"", array);
+        const std::string gather = slurm.submit("gather job", "tradeoff-gather", "gather.out",
+                                                "The comparison, once every run has ended.", study + " --gather", "", {runs});
+        if (!o.slurm.dryRun)
+            std::printf("%s: submitted job array %s (%zu runs) and gather job %s, which writes tradeoff.md\n",
+                        out.string().c_str(), runs.c_str(), plan.size(), gather.c_str());
+        return 0;
+    }
+    fs::create_directories(out);
+    if (!o.gather) {
+        // --jobs runs at once, each a process of its own.
+        ProcessPool pool(std::max(1, o.jobs));
+        for (const PlannedRun& r : plan) {
+            std::fprintf(stderr, "tradeoff: %s, seed %d\n", r.what.c_str(), r.seed);
+            pool.start(argumentsOf(r), {}, [&r](const ChildResult& child) { writeCost(r.dir, child); });
+        }
+        pool.wait();
+    }
+
+    // ---- what the runs wrote, in the order of settings and seeds
+    std::vector<std::vector<RunResult>> results(count);
+    std::vector<std::vector<int>> seedsRun(count);
+    int failures = 0;
+    for (const PlannedRun& r : plan) {
+        RunResult result = readRun(r.dir, r.spec ? *r.spec : base);
+        if (!result.ok) {
+            std::fprintf(stderr, "tradeoff: the run %s, seed %d failed (see %s)\n", r.what.c_str(), r.seed, r.dir.string().c_str());
+            ++failures;
+        } else if (r.compared) {
+            results[r.setting].push_back(std::move(result));
+            seedsRun[r.setting].push_back(r.seed);
+        }
+    }
 
     const std::vector<RunResult>& ref = results.at(o.reference);
     std::ofstream csv(out / "tradeoff.csv");

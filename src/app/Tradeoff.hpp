@@ -10,6 +10,8 @@
 ///   of the same seed (PSNR, largest difference) beside the output's size and the run's cost.
 /// The definitions are in docs/tradeoffs.md.
 
+#include "app/Slurm.hpp"
+
 #include <string>
 #include <vector>
 
@@ -32,6 +34,9 @@ struct TradeoffOptions {
     bool keepPictures = false;              ///< keep [[movie]]/[[snapshots]] (implied for picture keys)
     std::vector<std::string> sets;          ///< further --set overrides for every run
     int jobs = 1;                           ///< runs at once (--jobs); wall seconds then share the cores
+    int task = -1;                          ///< --task I: run I of the study only (a Slurm array task)
+    bool gather = false;                    ///< --gather: compare the runs in the output folder, run none
+    SlurmOptions slurm;                     ///< --slurm: the runs as a job array, the comparison after it
 
     std::size_t settings() const { return vary.empty() ? 0 : vary.front().values.size(); }
 };

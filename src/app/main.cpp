@@ -45,6 +45,19 @@ void printWarnings(const scene::SceneSpec& spec) {
     for (const std::string& warning : spec.warnings) std::fprintf(stderr, "grainreel: warning: %s\n", warning.c_str());
 }
 
+/// The Slurm options of sweep and tradeoff (docs/sweep.md, "Slurm").
+void addSlurmOptions(CLI::App* command, app::SlurmOptions& slurm) {
+    command->add_flag("--slurm", slurm.enabled, "Submit the runs as a Slurm job array, and a gather job after it");
+    command->add_option("--partition", slurm.partition, "Slurm partition");
+    command->add_option("--time", slurm.time, "Slurm time limit of a run, e.g. 2:00:00");
+    command->add_option("--mem", slurm.mem, "Slurm memory of a run, e.g. 2G");
+    command->add_option("--array-max", slurm.arrayMax, "Runs at once on Slurm (the array's % limit)")
+        ->check(CLI::PositiveNumber);
+    command->add_option("--sbatch-arg", slurm.sbatchArgs, "An argument passed to sbatch as it is (repeatable)")
+        ->allow_extra_args(false);
+    command->add_flag("--dry-run", slurm.dryRun, "With --slurm: print the batch scripts and sbatch lines, submit nothing");
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -171,15 +184,7 @@ int main(int argc, char** argv) {
     bool noSharedRelax = false;
     sweepCmd->add_flag("--no-shared-relax", noSharedRelax,
                        "Relax every run on its own (the results are the same; for measuring what sharing saves)");
-    sweepCmd->add_flag("--slurm", sweep.slurm.enabled, "Submit the runs as a Slurm job array, and a gather job after it");
-    sweepCmd->add_option("--partition", sweep.slurm.partition, "Slurm partition");
-    sweepCmd->add_option("--time", sweep.slurm.time, "Slurm time limit of a run, e.g. 2:00:00");
-    sweepCmd->add_option("--mem", sweep.slurm.mem, "Slurm memory of a run, e.g. 2G");
-    sweepCmd->add_option("--array-max", sweep.slurm.arrayMax, "Runs at once on Slurm (the array's % limit)")
-        ->check(CLI::PositiveNumber);
-    sweepCmd->add_option("--sbatch-arg", sweep.slurm.sbatchArgs, "An argument passed to sbatch as it is (repeatable)")
-        ->allow_extra_args(false);
-    sweepCmd->add_flag("--dry-run", sweep.slurm.dryRun, "With --slurm: print the batch scripts and sbatch lines, submit nothing");
+    addSlurmOptions(sweepCmd, sweep.slurm);
 
     app::TradeoffOptions tradeoff;
     std::vector<std::string> vary;
@@ -198,6 +203,10 @@ int main(int argc, char** argv) {
     tradeoffCmd->add_option("--jobs", tradeoff.jobs,
                             "Runs at once, each a process of its own (default 1: wall seconds then measure one run alone)")
         ->check(CLI::PositiveNumber);
+    tradeoffCmd->add_option("--task", tradeoff.task, "Run the study's run I only (a Slurm array task)")
+        ->check(CLI::NonNegativeNumber);
+    tradeoffCmd->add_flag("--gather", tradeoff.gather, "Compare the runs already in the output folder; run none");
+    addSlurmOptions(tradeoffCmd, tradeoff.slurm);
     tradeoffCmd->add_flag("--keep-movies", tradeoff.keepPictures,
                           "Keep the scene's movies and snapshot strips (implied when a picture key is varied)");
     tradeoffCmd->footer("Physics knobs (any --set key). Cost: wall seconds, events, collisions, peak memory (each run is its\n"

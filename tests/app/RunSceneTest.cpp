@@ -693,6 +693,23 @@ TEST_F(Cli, TradeoffTablesCostAndErrorOfEachSetting) {
     EXPECT_GE(table.column("err_cracks"), 0);
     EXPECT_TRUE(std::filesystem::exists(m_dir / "trade" / "pareto.png"));
     EXPECT_TRUE(std::filesystem::exists(m_dir / "trade" / "tradeoff.md"));
+    // The same study as a Slurm array runs it, one task at a time, then gathered: the same errors
+    // (the costs are the processes' own).
+    for (int task = 0; task < 4; ++task) {
+        const Outcome one = grainreel("tradeoff pile.toml --vary run.tc=0,1e-5 --seeds 1,2 -o tasks --task " + std::to_string(task));
+        ASSERT_EQ(one.status, 0) << one.err;
+    }
+    EXPECT_FALSE(std::filesystem::exists(m_dir / "tasks" / "tradeoff.csv"));
+    const Outcome gathered = grainreel("tradeoff pile.toml --vary run.tc=0,1e-5 --seeds 1,2 -o tasks --gather");
+    ASSERT_EQ(gathered.status, 0) << gathered.err;
+    const Table tasks = readTable(m_dir / "tasks" / "tradeoff.csv");
+    ASSERT_EQ(tasks.rows.size(), 2u);
+    for (const char* column : {"runs", "events", "collisions", "err_z_cm", "spread_z_cm", "err_energy", "err_pressure",
+                               "dissipated", "cracks"})
+        for (std::size_t r = 0; r < 2; ++r) EXPECT_EQ(tasks.at(r, column), table.at(r, column)) << column << " " << r;
+    const Outcome beyond = grainreel("tradeoff pile.toml --vary run.tc=0,1e-5 --seeds 1,2 -o tasks --task 4");
+    EXPECT_EQ(beyond.status, 1);
+    EXPECT_NE(beyond.err.find("--task 4: the study has runs 0..3"), std::string::npos) << beyond.err;
     // A setting that is not a valid scene is refused before anything runs.
     const Outcome bad = grainreel("tradeoff pile.toml --vary material.particle.restitution=0.5,2 -o bad");
     EXPECT_EQ(bad.status, 1);

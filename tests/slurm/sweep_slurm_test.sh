@@ -5,7 +5,7 @@
 # so the run writes its checkpoint), `grainreel sweep --resume DIR --slurm` submits only what is
 # not complete, and the gathered sweep.csv equals the same sweep run locally (where the runs of a
 # preparation share its relaxation), column for column except the wall-clock timings and the
-# bookkeeping of checkpoints and relaxed states.
+# bookkeeping of checkpoints and relaxed states. Then a grainreel tradeoff through the same cluster.
 #
 # usage: sweep_slurm_test.sh path/to/grainreel path/to/slurm-local.sh path/to/scene.toml
 set -euo pipefail
@@ -111,5 +111,22 @@ if len(slurm) != 8 or slurm != local:
                 print(f"{a.get('run')}: {k}: slurm {a.get(k)!r}, local {b.get(k)!r}", file=sys.stderr)
     sys.exit(f"FAIL: sweep.csv through Slurm ({len(slurm)} rows) differs from the local one ({len(local)} rows)")
 print("sweep.csv through Slurm equals the local one: 8 runs")
+PY
+# grainreel tradeoff through the same cluster: its runs an array, its comparison the gather job;
+# the table's errors equal the same study's run locally.
+trade_args=("$scene" --vary run.tc=1e-8,1e-7 --seeds 1,2 --set run.duration=0.02)
+"$grainreel" tradeoff "${trade_args[@]}" -o "$tmp/trade-slurm" --slurm >/dev/null
+wait_jobs
+[ -f "$tmp/trade-slurm/tradeoff.md" ] || fail "the tradeoff's gather job wrote no tradeoff.md: $(cat "$tmp/trade-slurm/slurm/gather.out")"
+"$grainreel" tradeoff "${trade_args[@]}" -o "$tmp/trade-local" --jobs 2 >/dev/null 2>&1 || fail "the local tradeoff failed"
+python3 - "$tmp/trade-slurm/tradeoff.csv" "$tmp/trade-local/tradeoff.csv" <<'PY'
+import csv, sys
+costs = {"wall_seconds", "process_seconds", "cpu_seconds", "peak_mib", "output_mib"}
+def table(path):
+    return [{k: v for k, v in row.items() if k not in costs} for row in csv.DictReader(open(path))]
+slurm, local = table(sys.argv[1]), table(sys.argv[2])
+if len(slurm) != 2 or slurm != local:
+    sys.exit(f"FAIL: tradeoff.csv through Slurm differs from the local one:\n{slurm}\n{local}")
+print("tradeoff.csv through Slurm equals the local one: 2 settings x 2 seeds")
 PY
 echo "PASS"
