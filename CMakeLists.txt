@@ -12,8 +12,12 @@ endif()
 
 option(GRAINREEL_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(GRAINREEL_NATIVE "Optimise for this CPU (-march=native)" OFF)
+option(GRAINREEL_WERROR "Treat compiler warnings as errors" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+if(GRAINREEL_WERROR)
+  add_compile_options(-Werror)
+endif()
 if(GRAINREEL_NATIVE)
   add_compile_options(-march=native)
 endif()
