@@ -33,6 +33,11 @@ if(GRAINREEL_SANITIZE)
   endif()
 endif()
 
+# Internal invariants (src/sim/Check.hpp) are checked where speed is not measured.
+if(CMAKE_BUILD_TYPE STREQUAL "Debug" OR GRAINREEL_SANITIZE)
+  add_compile_definitions(GRAINREEL_CHECKS)
+endif()
+
 # A missing dependency fails configure and names the Debian package to install.
 macro(grainreel_require_package name debian)
   find_package(${name} CONFIG QUIET)

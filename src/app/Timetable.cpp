@@ -1,5 +1,7 @@
 #include "app/Timetable.hpp"
 
+#include "sim/Check.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -18,10 +20,14 @@ void Timetable::put(const std::string& name, Stream& stream, Occurrence occurren
     stream.pending = occurrence;
     stream.order = m_order++;
     m_engine.schedule(occurrence.time, [this, &name, &stream] {
+        GRAINREEL_CHECK(stream.pending, "a stream has one occurrence in the engine's queue, the pending one");
         const Occurrence now = *stream.pending;
         stream.pending.reset();
         stream.action(now);
-        if (const auto following = stream.next(now)) put(name, stream, *following);
+        if (const auto following = stream.next(now)) {
+            GRAINREEL_CHECK(following->time >= now.time && following->index > now.index, "a stream goes forward");
+            put(name, stream, *following);
+        }
     });
 }
 

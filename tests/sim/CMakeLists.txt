@@ -1,8 +1,8 @@
-# Engine: collision-rule invariants, flights and predictions, queues, checkpoint streams
-# (unit); analytic cases, conservation and robustness runs of the engine, checkpoints that
-# change nothing (analytic).
+# Engine: collision-rule invariants, flights and predictions, queues, checkpoint streams, the
+# internal-check macro (unit); analytic cases, conservation and robustness runs of the engine,
+# checkpoints that change nothing (analytic).
 grainreel_add_test(sim_unit_tests
-  SOURCES CollisionRuleTest.cpp FlightTest.cpp QueueTest.cpp PreparationTest.cpp BinaryStateTest.cpp
+  SOURCES CollisionRuleTest.cpp FlightTest.cpp QueueTest.cpp PreparationTest.cpp BinaryStateTest.cpp CheckTest.cpp
   LIBS grainreel_sim
   LABEL unit)
 grainreel_add_test(sim_engine_tests
@@ -11,8 +11,8 @@ grainreel_add_test(sim_engine_tests
   LABEL analytic)
 # Validation against hard-disk gas theory (Henderson's equation of state, Enskog's collision
 # frequency, the Maxwell distribution) and granular cooling theory (Haff's law, the two-temperature
-# homogeneous cooling of rough discs, equipartition of perfectly rough ones); outside the quick
-# tiers, run by CI with -L validate.
+# homogeneous cooling of rough discs, equipartition of perfectly rough ones): a tier of its own
+# (ctest -L validate); the README's test command, which CI runs, runs every tier.
 grainreel_add_test(sim_validation_tests
   SOURCES GasTheoryTest.cpp CoolingTheoryTest.cpp
   LIBS grainreel_sim grainreel_observe
