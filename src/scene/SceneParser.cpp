@@ -1861,12 +1861,12 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
         const std::string energyAllowed = "at most " + formatShort(kMaxParticleEnergy) + " J per particle";
         // Blame the density where the energy would be within the bound at the default density.
         const double defaultMass = 3900.0 * std::numbers::pi * d * d * d / 6.0;
-        const auto blame = [&](double energy, double withDefaultDensity, const Location& where, const char* key) {
+        const auto blame = [&](double withDefaultDensity, const Location& where, const char* key) {
             const bool dense = density.given && withDefaultDensity <= kMaxParticleEnergy;
             return std::pair<const Location&, const char*>(dense ? density.where : where, dense ? "particles.density" : key);
         };
         if (!(kinetic <= kMaxParticleEnergy)) {
-            const auto [where, key] = blame(kinetic, defaultMass * meanSpeed.value * meanSpeed.value, meanSpeed.where,
+            const auto [where, key] = blame(defaultMass * meanSpeed.value * meanSpeed.value, meanSpeed.where,
                                             "relax.mean_speed");
             diag.report(where, key,
                         "the kinetic energy m v^2 = " + formatShort(kinetic) + " J (" + massText +
@@ -1874,7 +1874,7 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
                         energyAllowed);
         }
         if (!(potential <= kMaxParticleEnergy)) {
-            const auto [where, key] = blame(potential, defaultMass * gravityNorm * heightReached, g.where, "gravity.g");
+            const auto [where, key] = blame(defaultMass * gravityNorm * heightReached, g.where, "gravity.g");
             diag.report(where, key,
                         "the potential energy m |g| h = " + formatShort(potential) + " J (" + massText + ", |g| = " +
                             formatShort(gravityNorm) + " m/s^2, h = " + formatShort(heightReached) +
