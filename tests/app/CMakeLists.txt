@@ -13,6 +13,13 @@ grainreel_add_test(app_picture_tests
   LIBS grainreel_app
   LABEL unit)
 
+# The render thread against the thread that feeds it, the signal watcher against a running
+# engine (also run under ThreadSanitizer: scripts/test-sanitizers.sh, label threads).
+grainreel_add_test(app_thread_tests
+  SOURCES PictureWriterTest.cpp InterruptsTest.cpp
+  LIBS grainreel_app
+  LABEL threads)
+
 # The figures' plot-resolution reduction of long curves.
 grainreel_add_test(app_figure_tests
   SOURCES CurveDecimatorTest.cpp
