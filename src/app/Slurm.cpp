@@ -51,7 +51,7 @@ SlurmSubmitter::SlurmSubmitter(fs::path folder, SlurmOptions options)
 
 std::string SlurmSubmitter::submit(const std::string& what, const std::string& name, const std::string& output,
                                    const std::string& comment, const std::string& command, const std::string& array,
-                                   const std::vector<std::string>& afterAny) {
+                                   const std::vector<std::string>& afterAny, const std::string& setup) {
     std::string script = "#!/bin/bash\n";
     const auto directive = [&script](const std::string& line) { script += "#SBATCH " + line + "\n"; };
     if (!m_options.partition.empty()) directive("--partition=" + m_options.partition);
@@ -59,12 +59,15 @@ std::string SlurmSubmitter::submit(const std::string& what, const std::string& n
     if (!m_options.mem.empty()) directive("--mem=" + m_options.mem);
     directive("--job-name=grainreel-" + name);
     directive("--output=" + (m_folder / output).string());
-    script += "# " + comment + "\nexec " + command + "\n";
+    script += "# " + comment + "\n" + setup + "exec " + command + "\n";
 
     const fs::path file = m_folder / (name + ".sbatch");
     std::vector<std::string> line{m_options.dryRun ? "sbatch" : m_sbatch, "--parsable"};
-    if (!array.empty())
-        line.push_back("--array=" + array + (m_options.arrayMax > 0 ? "%" + std::to_string(m_options.arrayMax) : ""));
+    if (!array.empty()) {
+        std::string option = "--array=" + array;
+        if (m_options.arrayMax > 0) option.append("%").append(std::to_string(m_options.arrayMax));
+        line.push_back(option);
+    }
     if (!afterAny.empty()) {
         std::string jobs;
         for (const std::string& job : afterAny) jobs += (jobs.empty() ? "" : ":") + job;

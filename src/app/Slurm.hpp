@@ -29,10 +29,11 @@ public:
     /// Writes folder/<name>.sbatch, a script that runs `command` (exec'd, so that Slurm's SIGTERM
     /// at the time limit reaches it) with its output in folder/<output>, and submits it: as a job
     /// array over `array` (task ids, e.g. "0,3,4"; empty: one job) after the jobs in `afterAny`.
+    /// `setup`: shell lines before the command (e.g. a table the task id indexes).
     /// Returns the job id; in a dry run "<what>".
     std::string submit(const std::string& what, const std::string& name, const std::string& output,
                        const std::string& comment, const std::string& command, const std::string& array,
-                       const std::vector<std::string>& afterAny = {});
+                       const std::vector<std::string>& afterAny = {}, const std::string& setup = "");
 
 private:
     std::filesystem::path m_folder;

@@ -681,6 +681,53 @@ int printStatus(const fs::path& dir, const Plan& plan) {
     throw std::runtime_error("cannot start " + args[0] + ": " + std::strerror(errno));
 }
 
+/// --task I[,J,...]: the runs of one Slurm array task. One run: the task becomes it (exec), so
+/// Slurm's SIGTERM reaches the run alone. Several: one after another, each a child that a SIGTERM
+/// is passed on to; the runs not begun stay pending for a resumed sweep.
+int runTasks(const fs::path& dir, const Plan& plan, const SweepOptions& o, const std::string& self, Interrupts* interrupts) {
+    std::vector<std::size_t> runs;
+    std::istringstream items(o.task);
+    for (std::string item; std::getline(items, item, ',');) {
+        std::size_t used = 0;
+        long k = -1;
+        try {
+            k = std::stol(item, &used);
+        } catch (const std::exception&) {
+        }
+        if (used != item.size() || k < 0 || k >= static_cast<long>(plan.runs.size()))
+            throw std::invalid_argument("--task " + o.task + ": '" + item + "' is not a run (allowed: 0.." +
+                                        std::to_string(plan.runs.size() - 1) + ", as I or I,J,...)");
+        runs.push_back(static_cast<std::size_t>(k));
+    }
+    fs::create_directories(dir / "logs");
+    const auto arguments = [&](const Run& run) {
+        fs::create_directories(runDir(dir, run).parent_path());
+        return runArguments(self, plan, run, dir, stateOf(dir, run) == RunState::Interrupted);
+    };
+    const auto done = [&](const Run& run) {
+        const RunState state = stateOf(dir, run);
+        return state == RunState::Complete || state == RunState::Stalled;
+    };
+    if (runs.size() == 1) {
+        const Run& run = plan.runs[runs.front()];
+        if (done(run)) return 0;
+        execInto(logOf(dir, run), arguments(run));
+    }
+    ProcessPool pool(1);
+    if (interrupts) interrupts->setStopAction([&pool] { pool.signalAll(SIGTERM); });
+    int failed = 0;
+    for (std::size_t k : runs) {
+        if (interrupts && interrupts->signal()) break;
+        const Run& run = plan.runs[k];
+        if (done(run)) continue;
+        pool.start(arguments(run), logOf(dir, run), [&failed](const ChildResult& r) { failed += r.exitStatus != 0 && r.exitStatus != 3; });
+        pool.wait();
+    }
+    if (interrupts) interrupts->setStopAction({});
+    if (interrupts && interrupts->signal()) return Interrupts::exitStatus(interrupts->signal());
+    return failed > 0 ? 1 : 0;
+}
+
 int submitToSlurm(const fs::path& dir, const Plan& plan, const SweepOptions& o, const std::string& self) {
     std::vector<std::size_t> tasks;
     for (std::size_t i = 0; i < plan.runs.size(); ++i)
@@ -710,13 +757,32 @@ int submitToSlurm(const fs::path& dir, const Plan& plan, const SweepOptions& o, 
         after.push_back(slurm.submit("relaxation array", "relax", "relax-%a.out",
                                      "One shared relaxation a task, before the runs that start from it.",
                                      sweep + "--relax-task \"$SLURM_ARRAY_TASK_ID\"" + folder, relaxArray));
-    std::string array;
-    for (std::size_t t : tasks) array += (array.empty() ? "" : ",") + std::to_string(t);
+    // One run a task (the array's ids are the runs'), or --runs-per-task K of them, listed in the
+    // script: Slurm's start of a job costs about as much as a short run.
+    std::string array, command, comment, setup;
+    const std::size_t perTask = static_cast<std::size_t>(std::max(1, o.runsPerTask));
+    if (perTask == 1) {
+        for (std::size_t t : tasks) array += (array.empty() ? "" : ",") + std::to_string(t);
+        command = sweep + "--task \"$SLURM_ARRAY_TASK_ID\"" + folder;
+        comment = "One run of the sweep a task";
+    } else {
+        std::string bundles;
+        for (std::size_t b = 0; b * perTask < tasks.size(); ++b) {
+            std::string runs;
+            for (std::size_t k = b * perTask; k < std::min(tasks.size(), (b + 1) * perTask); ++k)
+                runs += (runs.empty() ? "" : ",") + std::to_string(tasks[k]);
+            bundles += (bundles.empty() ? "" : " ") + runs;
+            array = "0-" + std::to_string(b);
+        }
+        setup = "runs=(" + bundles + ")\n";
+        command = sweep + "--task \"${runs[$SLURM_ARRAY_TASK_ID]}\"" + folder;
+        comment = "Up to " + std::to_string(perTask) + " runs of the sweep a task, one after another";
+    }
     const std::string arrayJob =
         slurm.submit("job array", "sweep", "task-%a.out",
-                     "One run of the sweep a task; at the time limit Slurm sends SIGTERM: the run writes its outputs\n"
+                     comment + "; at the time limit Slurm sends SIGTERM: the run writes its outputs\n"
                      "# and a checkpoint, and `grainreel sweep --resume` goes on from it.",
-                     sweep + "--task \"$SLURM_ARRAY_TASK_ID\"" + folder, array, after);
+                     command, array, after, setup);
     const std::string gatherJob =
         slurm.submit("gather job", "gather", "gather.out", "sweep.csv and the sweep's figures, once every run has ended.",
                      sweep + "--gather" + folder, "", {arrayJob});
@@ -830,7 +896,7 @@ std::vector<int> parseSeeds(const std::string& text) {
 }
 
 int runSweep(const SweepOptions& o, const std::string& self, Interrupts* interrupts) {
-    const bool existing = o.resume || o.status || o.task >= 0 || o.relaxTask >= 0 || o.gather;
+    const bool existing = o.resume || o.status || !o.task.empty() || o.relaxTask >= 0 || o.gather;
     const fs::path dir = existing ? fs::path(o.outputDir.empty() ? o.target : o.outputDir)
                                   : fs::path(o.outputDir.empty() ? "out/sweep" : o.outputDir);
     Plan plan;
@@ -855,17 +921,7 @@ int runSweep(const SweepOptions& o, const std::string& self, Interrupts* interru
         writeTable(dir, plan);
         return 0;
     }
-    if (o.task >= 0) {
-        if (o.task >= static_cast<int>(plan.runs.size()))
-            throw std::invalid_argument("--task " + std::to_string(o.task) + ": the sweep has runs 0.." +
-                                        std::to_string(plan.runs.size() - 1));
-        const Run& run = plan.runs[o.task];
-        const RunState state = stateOf(dir, run);
-        if (state == RunState::Complete || state == RunState::Stalled) return 0;
-        fs::create_directories(dir / "logs");
-        fs::create_directories(runDir(dir, run).parent_path());
-        execInto(logOf(dir, run), runArguments(self, plan, run, dir, state == RunState::Interrupted));
-    }
+    if (!o.task.empty()) return runTasks(dir, plan, o, self, interrupts);
     if (o.relaxTask >= 0) {
         const std::vector<std::uint64_t> preparations = preparationsOf(plan);
         if (o.relaxTask >= static_cast<int>(preparations.size()))

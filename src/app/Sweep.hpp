@@ -31,7 +31,8 @@ struct SweepOptions {
     bool resume = false;               ///< --resume DIR
     bool retryFailed = false;
     bool status = false;               ///< --status DIR
-    int task = -1;                     ///< --task I DIR: run I only (a Slurm array task)
+    std::string task;                  ///< --task I[,J,...] DIR: these runs only, one after another (a Slurm array task)
+    int runsPerTask = 1;               ///< --runs-per-task K: on Slurm, K runs an array task
     int relaxTask = -1;                ///< --relax-task K DIR: relax the K-th shared preparation only
     bool gather = false;               ///< --gather DIR: write sweep.csv only
     bool quiet = false;

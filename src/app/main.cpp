@@ -176,7 +176,9 @@ int main(int argc, char** argv) {
     sweepCmd->add_flag("--resume", sweep.resume, "Go on with the sweep in DIR: complete runs are skipped, interrupted ones resumed");
     sweepCmd->add_flag("--retry-failed", sweep.retryFailed, "Run failed runs again");
     sweepCmd->add_flag("--status", sweep.status, "Print the counts of DIR's runs and each failure's reason");
-    sweepCmd->add_option("--task", sweep.task, "Run the sweep's run I only (a Slurm array task)")->check(CLI::NonNegativeNumber);
+    sweepCmd->add_option("--task", sweep.task, "Run the sweep's runs I[,J,...] only, one after another (a Slurm array task)");
+    sweepCmd->add_option("--runs-per-task", sweep.runsPerTask, "With --slurm: runs an array task runs, one after another (default 1)")
+        ->check(CLI::PositiveNumber);
     sweepCmd->add_option("--relax-task", sweep.relaxTask, "Relax the sweep's K-th preparation only (a Slurm array task)")
         ->check(CLI::NonNegativeNumber);
     sweepCmd->add_flag("--gather", sweep.gather, "Write DIR/sweep.csv from the runs there");

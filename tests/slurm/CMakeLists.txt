@@ -11,11 +11,12 @@ set_tests_properties(SlurmLocal.ArrayDependentJobAndCancel PROPERTIES
   RESOURCE_LOCK grainreel_slurm)
 
 # grainreel sweep --slurm against the same kind of cluster: a task cancelled, the sweep resumed,
-# and its sweep.csv equal to a local run's (about 40 s on 2 cores).
+# and its sweep.csv equal to a local run's; the same sweep with three runs a task; a tradeoff
+# through the cluster (about 70 s on 2 cores).
 add_test(NAME SlurmSweep.CancelledTaskResumesToTheLocalResult
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_slurm_test.sh $<TARGET_FILE:grainreel>
           ${PROJECT_SOURCE_DIR}/scripts/slurm-local.sh ${PROJECT_SOURCE_DIR}/examples/paper/fig1b.toml)
 set_tests_properties(SlurmSweep.CancelledTaskResumesToTheLocalResult PROPERTIES
   LABELS slurm
-  TIMEOUT 300
+  TIMEOUT 600
   RESOURCE_LOCK grainreel_slurm)

@@ -112,6 +112,21 @@ if len(slurm) != 8 or slurm != local:
     sys.exit(f"FAIL: sweep.csv through Slurm ({len(slurm)} rows) differs from the local one ({len(local)} rows)")
 print("sweep.csv through Slurm equals the local one: 8 runs")
 PY
+# The same sweep with three runs an array task (3 + 3 + 2): the same table.
+"$grainreel" sweep "${sweep_args[@]}" -o "$tmp/bundled" --slurm --runs-per-task 3 >/dev/null
+wait_jobs
+grep -q 'runs=(0,1,2 3,4,5 6,7)' "$tmp/bundled/slurm/sweep.sbatch" || fail "the bundled array's script: $(cat "$tmp/bundled/slurm/sweep.sbatch")"
+python3 - "$tmp/bundled/sweep.csv" "$tmp/local/sweep.csv" <<'PY'
+import csv, sys
+bookkeeping = {"wall_seconds", "relax_wall_seconds", "events_per_second", "checkpoints", "checkpoint_bytes",
+               "checkpoint_seconds", "checkpoint_seconds_max", "resumed_from", "relaxed_from"}
+def table(path):
+    return [{k: v for k, v in row.items() if k not in bookkeeping} for row in csv.DictReader(open(path))]
+if table(sys.argv[1]) != table(sys.argv[2]):
+    sys.exit("FAIL: the bundled sweep's sweep.csv differs from the local one")
+print("sweep.csv with three runs a task equals the local one")
+PY
+
 # grainreel tradeoff through the same cluster: its runs an array, its comparison the gather job;
 # the table's errors equal the same study's run locally.
 trade_args=("$scene" --vary run.tc=1e-8,1e-7 --seeds 1,2 --set run.duration=0.02)
