@@ -84,7 +84,7 @@ Figures::Figures(const scene::SceneSpec& spec, sim::Engine& engine, Timetable& t
             m_csv[f].out = &out.open(fig.name + ".csv");
             if (std::find(fig.quantities.begin(), fig.quantities.end(), ParticleQuantity::Collisions) != fig.quantities.end())
                 collisionWindow(fig.collisionWindow);
-            timetable.add("figure:" + fig.name, {0, 0.0}, Timetable::accumulating(fig.sampleInterval, spec.run.duration),
+            timetable.add("figure:" + fig.name, {0, 0.0}, Timetable::everyInterval(fig.sampleInterval, spec.run.duration),
                           [this, f](const Timetable::Occurrence& at) { sampleSeries(f, at.time); });
             break;
         }
@@ -119,7 +119,7 @@ Figures::Figures(const scene::SceneSpec& spec, sim::Engine& engine, Timetable& t
                 m_cracks = std::make_unique<observe::CrackTracker>(config);
                 m_bursts = std::make_unique<observe::BurstTracker>(engine.size());
                 collisionWindow(kArchWindow);
-                timetable.add("cracks", {0, 0.0}, Timetable::accumulating(kCrackInterval, spec.run.duration),
+                timetable.add("cracks", {0, 0.0}, Timetable::everyInterval(kCrackInterval, spec.run.duration),
                               [this](const Timetable::Occurrence& at) { sampleCracks(at.time); });
             }
             break;

@@ -104,7 +104,7 @@ public:
         for (const auto* style : styles(spec))
             for (int number : style->particles) m_trajectories.emplace(number - 1, std::vector<render::Point>{});
         if (!m_trajectories.empty())
-            timetable.add("trajectories", {0, 0.0}, Timetable::accumulating(kTrajectoryInterval, end),
+            timetable.add("trajectories", {0, 0.0}, Timetable::everyInterval(kTrajectoryInterval, end),
                           [this](const Timetable::Occurrence& at) { sampleTrajectories(at.time); });
 
         // One writer (render thread) per anti-aliasing setting in use.

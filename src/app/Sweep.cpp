@@ -528,9 +528,9 @@ void writeTable(const fs::path& dir, const Plan& plan) {
                 const double t = column("t"), pz = column("momentum_z");
                 const double freeFall = s["total_mass"].get<double>() * s["gravity_z"].get<double>() * t;
                 addColumn("momentum_over_free_fall");
-                char buf[32];
-                std::snprintf(buf, sizeof buf, "%.6g", freeFall != 0.0 ? pz / freeFall : std::nan(""));
-                row["momentum_over_free_fall"] = buf;
+                std::ostringstream ratio;
+                observe::writeNumber(ratio, freeFall != 0.0 ? pz / freeFall : std::nan(""));
+                row["momentum_over_free_fall"] = ratio.str();
             }
             // Crack diagrams: how many cracks, when the first dynamic arch.
             for (const auto& entry : fs::directory_iterator(out)) {

@@ -34,14 +34,6 @@ Timetable::Next Timetable::everyInterval(double interval, double end, double sta
     };
 }
 
-Timetable::Next Timetable::accumulating(double interval, double end) {
-    return [interval, end](const Occurrence& current) -> std::optional<Occurrence> {
-        const double t = current.time + interval;
-        if (!(t <= end * (1.0 + 1e-12))) return std::nullopt;
-        return Occurrence{current.index + 1, std::min(t, end)};
-    };
-}
-
 Timetable::Next Timetable::listed(std::vector<double> times) {
     std::sort(times.begin(), times.end());
     auto shared = std::make_shared<const std::vector<double>>(std::move(times));

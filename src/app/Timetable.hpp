@@ -38,8 +38,6 @@ public:
     /// Times t_k = start + k * interval (computed so, not accumulated) up to end, the last one
     /// clamped to end where it rounds past it (0.009 = 9 x 0.001 + 1 ulp).
     static Next everyInterval(double interval, double end, double start = 0.0);
-    /// Times t_{k+1} = t_k + interval while they stay within end (clamped to it).
-    static Next accumulating(double interval, double end);
     /// The given times, in ascending order (index k = position in the list).
     static Next listed(std::vector<double> times);
 
