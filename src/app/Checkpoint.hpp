@@ -19,7 +19,7 @@
 namespace grainreel::app {
 
 /// The layout of the state a checkpoint holds; a checkpoint of another is refused.
-inline constexpr std::uint32_t kCheckpointFormat = 1;
+inline constexpr std::uint32_t kCheckpointFormat = 2;
 
 struct CheckpointHeader {
     std::uint32_t format = kCheckpointFormat;

@@ -29,6 +29,13 @@ constexpr double kMarginPixels = 24.0;    // room for the time stamp, at the def
 constexpr double kOutlineWidthPixels = 1.0;      // disc outlines, at the default height
 constexpr double kOutlineMinRadiusPixels = 3.0;  // outlines only on discs this big, at the default height
 constexpr double kArrowWidthPixels = 1.5;        // velocity-change arrows (Fig. 7(b)), at the default height
+constexpr double kDashPixels = 8.0, kDashGapPixels = 6.0;  // periodic edges, at the default height
+constexpr double kMarkLengthPixels = 14.0;       // the bar marking a particle's height (Fig. 1(b))
+constexpr double kMarkGapPixels = 3.0;           // between that bar and the panel's left edge
+constexpr double kKeyWidthPixels = 124.0;        // the key right of a picture, at the default height
+// Automatic dv_scale: this quantile of the non-zero |Delta v| is drawn this many diameters long.
+// The largest (one hard collision) would leave the momentum wave of Fig. 7(b) a field of dots.
+constexpr double kDvQuantile = 0.9, kDvQuantileDiameters = 1.5;
 // The heights the pixel sizes above are for: a 1080-pixel movie and a 900-pixel strip (the
 // schema's first defaults); other heights scale them.
 constexpr int kMovieHeightPixels = 1080, kStripHeightPixels = 900;
@@ -39,50 +46,207 @@ std::string timeText(double t) {
     return buf;
 }
 
-/// Colour of particle k for the modes that colour discs; automatic ranges are per picture.
-struct Colouring {
-    ColourMode mode;
-    double scale = 1.0;  // maxCollisions, maxSpeed or maxOmega in use
-
-    Colouring(const PanelInputs& in) : mode(in.style.colour) {
-        const sim::Engine& e = in.engine;
-        switch (mode) {
-        case ColourMode::Collisions: scale = in.style.maxCollisions; break;
-        case ColourMode::Speed:
-            scale = in.style.maxSpeed;
-            if (scale <= 0.0)
-                for (int k = 0; k < e.size(); ++k) scale = std::max(scale, e.velocity(k).norm());
-            break;
-        case ColourMode::Omega:
-            scale = in.style.maxOmega;
-            if (scale <= 0.0)
-                for (int k = 0; k < e.size(); ++k) scale = std::max(scale, std::abs(e.omega(k)));
-            break;
-        default: break;
-        }
-        if (!(scale > 0.0)) scale = 1.0;
+/// The quantity a colour mode maps, for particle k (NaN for modes without a colour scale).
+double quantityOf(const PanelInputs& in, int k) {
+    switch (in.style.colour) {
+    case ColourMode::Collisions: return (*in.collisionCounts)[k];
+    case ColourMode::Speed: return in.engine.velocity(k).norm();
+    case ColourMode::Omega: return in.engine.omega(k);
+    default: return std::nan("");
     }
+}
 
-    Rgba of(const PanelInputs& in, int k) const {
-        switch (mode) {
-        case ColourMode::Collisions:
-            return render::ColorMap::greyscale().at((*in.collisionCounts)[k] / scale);
-        case ColourMode::Spin: {
-            // Luding et al. Fig. 7(a): black clockwise (omega < 0 with z up), grey counter-clockwise.
-            const double w = in.engine.omega(k);
-            if (w == 0.0) return kNoSpin;
-            return render::ColorMap::twoTone().at(w < 0.0 ? 0.0 : 1.0);
-        }
-        case ColourMode::Speed: return render::ColorMap::viridis().at(in.engine.velocity(k).norm() / scale);
-        case ColourMode::Omega: return render::ColorMap::diverging().at(0.5 + 0.5 * in.engine.omega(k) / scale);
-        case ColourMode::Dv: return Rgba{255, 255, 255, 255};
-        case ColourMode::Plain: return kPlainGrey;
-        }
-        return kPlainGrey;
+bool hasColourScale(ColourMode mode) {
+    return mode == ColourMode::Collisions || mode == ColourMode::Speed || mode == ColourMode::Omega;
+}
+
+const render::ColorMap& mapOf(ColourMode mode) {
+    switch (mode) {
+    case ColourMode::Speed: return render::ColorMap::viridis();
+    case ColourMode::Omega: return render::ColorMap::diverging();
+    default: return render::ColorMap::greyscale();
     }
-};
+}
+
+/// The colour of a value of the mode's quantity on the picture's fixed range.
+Rgba colourOfValue(ColourMode mode, const PictureScale& scale, double value) {
+    const double span = scale.high - scale.low;
+    return mapOf(mode).at(span > 0.0 ? (value - scale.low) / span : 0.0);
+}
+
+/// Colour of particle k.
+Rgba colourOf(const PanelInputs& in, const PictureScale& scale, int k) {
+    switch (in.style.colour) {
+    case ColourMode::Collisions:
+    case ColourMode::Speed:
+    case ColourMode::Omega: return colourOfValue(in.style.colour, scale, quantityOf(in, k));
+    case ColourMode::Spin: {
+        // Luding et al. Fig. 7(a): black clockwise (omega < 0 with z up), grey counter-clockwise.
+        const double w = in.engine.omega(k);
+        if (w == 0.0) return kNoSpin;
+        return render::ColorMap::twoTone().at(w < 0.0 ? 0.0 : 1.0);
+    }
+    case ColourMode::Dv: return Rgba{255, 255, 255, 255};
+    case ColourMode::Plain: return kPlainGrey;
+    }
+    return kPlainGrey;
+}
+
+/// 1, 2 or 5 x 10^n, the largest not above x (x > 0).
+double roundDown125(double x) {
+    const double decade = std::pow(10.0, std::floor(std::log10(x)));
+    const double m = x / decade;
+    return (m >= 5.0 ? 5.0 : m >= 2.0 ? 2.0 : 1.0) * decade;
+}
+
+std::string shortNumber(double x) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.3g", x == 0.0 ? 0.0 : x);  // no "-0"
+    return buf;
+}
+
+/// Dashes of a periodic edge from a to b (world), dash and gap in pixels.
+void dashedLine(render::Frame& frame, render::Point a, render::Point b, double pixelsPerWorld, double pixelScale,
+                Rgba colour) {
+    const double dash = kDashPixels * pixelScale / pixelsPerWorld, gap = kDashGapPixels * pixelScale / pixelsPerWorld;
+    const double length = std::hypot(b.x - a.x, b.y - a.y);
+    if (!(length > 0.0) || !(dash > 0.0)) return;
+    const double ux = (b.x - a.x) / length, uy = (b.y - a.y) / length;
+    for (double t = 0.0; t < length; t += dash + gap) {
+        const double e = std::min(t + dash, length);
+        frame.segments.push_back(render::Segment{{a.x + ux * t, a.y + uy * t}, {a.x + ux * e, a.y + uy * e},
+                                                 kWallWidthPixels * 0.75 * pixelScale, colour, false, render::LineCap::Butt});
+    }
+}
 
 } // namespace
+
+PictureScale initialScale(const scene::PictureStyle& style, const sim::Engine& engine, double end) {
+    PictureScale scale;
+    scale.dvScale = style.dvScale;
+    if (style.scale.size() == 2) {
+        scale.low = style.scale[0];
+        scale.high = style.scale[1];
+        return scale;
+    }
+    // The automatic bounds of speed and omega: free fall from rest by `end`, or the fastest now.
+    double speed = std::abs(engine.config().gravity.y()) * end, dmax = 0.0;
+    for (int k = 0; k < engine.size(); ++k) {
+        speed = std::max(speed, engine.velocity(k).norm());
+        dmax = std::max(dmax, engine.diameter(k));
+    }
+    switch (style.colour) {
+    case ColourMode::Collisions: scale.high = style.maxCollisions; break;
+    case ColourMode::Speed: scale.high = style.maxSpeed > 0.0 ? style.maxSpeed : speed; break;
+    case ColourMode::Omega:
+        scale.high = style.maxOmega > 0.0 ? style.maxOmega : dmax > 0.0 ? speed / dmax : 0.0;
+        scale.low = -scale.high;
+        break;
+    default: break;
+    }
+    if (!(scale.high > scale.low)) scale.high = scale.low + 1.0;
+    return scale;
+}
+
+bool scaleOverPanels(const scene::PictureStyle& style) {
+    if (style.scaleOverRun) return true;
+    if (!style.scale.empty()) return false;
+    return (style.colour == ColourMode::Speed && style.maxSpeed <= 0.0) ||
+           (style.colour == ColourMode::Omega && style.maxOmega <= 0.0);
+}
+
+int keyWidthPixels(double pixelScale) { return std::max(2, 2 * static_cast<int>(std::lround(0.5 * kKeyWidthPixels * pixelScale))); }
+
+void drawKey(render::Frame& frame, const scene::PictureStyle& style, const PictureScale& scale, double keyLeftWorld,
+             double pixelScale) {
+    const render::PixelFromWorld t = render::pixelFromWorld(frame);
+    const auto world = [&t](double x, double y) { return render::Point{(x - t.offsetX) / t.scale, (t.offsetY - y) / t.scale}; };
+    const double ps = pixelScale;
+    const double x0 = t.apply({keyLeftWorld, 0.0}).x + 10.0 * ps;
+    const double viewTop = t.apply({0.0, frame.view.top}).y, viewBottom = t.apply({0.0, frame.view.bottom}).y;
+    const double top = viewTop + 44.0 * ps;  // below the title, which sits in the top margin's height
+    const double titleSize = 12.0 * ps, textSize = 11.0 * ps;
+    const auto label = [&](const std::string& text, double x, double y, double size, render::Anchor anchor) {
+        frame.labels.push_back(render::Label{text, world(x, y), false, size, kBlack, anchor});
+    };
+    const auto line = [&](double xa, double ya, double xb, double yb, double width, Rgba colour) {
+        frame.segments.push_back(render::Segment{world(xa, ya), world(xb, yb), width, colour, false, render::LineCap::Butt});
+    };
+    const double window = style.colour == ColourMode::Dv ? style.dvInterval : style.collisionWindow;
+    const std::string per = "in " + shortNumber(window * 1e3) + " ms";
+    double end = top;  // the lowest pixel row of what the key shows so far
+
+    if (hasColourScale(style.colour)) {
+        // A colour bar, bottom = low, top = high, its ends and middle labelled.
+        // Two fifths of the view's height, at least 100 and at most 320 px, within the frame.
+        const double barWidth = 14.0 * ps;
+        const double barHeight = std::max(std::min({std::clamp(0.4 * (viewBottom - viewTop), 100.0 * ps, 320.0 * ps),
+                                                    frame.height - top - 30.0 * ps}),
+                                          10.0 * ps);
+        const int steps = 64;
+        const double step = barHeight / steps;
+        for (int i = 0; i < steps; ++i) {
+            const double y = top + barHeight - (i + 0.5) * step;
+            // A third of a pixel of overlap, so that no background shows between the steps.
+            line(x0, y, x0 + barWidth, y, step + 0.35, mapOf(style.colour).at((i + 0.5) / steps));
+        }
+        const double w = std::max(1.0, kOutlineWidthPixels * ps);
+        line(x0, top, x0 + barWidth, top, w, kOutline);
+        line(x0, top + barHeight, x0 + barWidth, top + barHeight, w, kOutline);
+        line(x0, top - 0.5 * w, x0, top + barHeight + 0.5 * w, w, kOutline);
+        line(x0 + barWidth, top - 0.5 * w, x0 + barWidth, top + barHeight + 0.5 * w, w, kOutline);
+        const double mid = 0.5 * (scale.low + scale.high);
+        const std::string highText = (style.colour == ColourMode::Collisions ? "≥ " : "") + shortNumber(scale.high);
+        const std::pair<double, std::string> ticks[] = {
+            {top + barHeight, shortNumber(scale.low)}, {top + 0.5 * barHeight, shortNumber(mid)}, {top, highText}};
+        for (const auto& [y, text] : ticks) {
+            line(x0 + barWidth, y, x0 + barWidth + 4.0 * ps, y, w, kBlack);
+            label(text, x0 + barWidth + 6.0 * ps, y, textSize, render::Anchor::CentreLeft);
+        }
+        const std::string title = style.colour == ColourMode::Collisions ? "collisions\n" + per
+                                  : style.colour == ColourMode::Speed   ? std::string("|v| (m/s)")
+                                                                        : std::string("ω (rad/s)");
+        label(title, x0, top - 8.0 * ps, titleSize, render::Anchor::BottomLeft);
+        end = top + barHeight + 0.5 * textSize;
+    } else if (style.colour == ColourMode::Spin) {
+        // Swatches of the three colours of Fig. 7(a).
+        const std::pair<Rgba, const char*> swatches[] = {{render::ColorMap::twoTone().at(0.0), "clockwise"},
+                                                         {render::ColorMap::twoTone().at(1.0), "counter-\nclockwise"},
+                                                         {kNoSpin, "ω = 0"}};
+        const double radius = 6.0 * ps;
+        double y = top + radius;
+        for (const auto& [colour, text] : swatches) {
+            render::Disc disc{world(x0 + radius, y), radius / t.scale, colour, kOutline, kOutlineWidthPixels * ps};
+            frame.discs.push_back(disc);
+            label(text, x0 + 2.0 * radius + 6.0 * ps, y, textSize, render::Anchor::CentreLeft);
+            end = y + textSize;
+            y += 34.0 * ps;
+        }
+        label("spin", x0, top - 8.0 * ps, titleSize, render::Anchor::BottomLeft);
+    } else if (style.colour == ColourMode::Dv) {
+        // An arrow of a round Delta v at the picture's scale, about 60 pixels long.
+        const double y = top + 8.0 * ps;
+        if (scale.dvScale > 0.0) {
+            const double pixelsPerMps = scale.dvScale * t.scale;
+            const double dv = roundDown125(60.0 * ps / pixelsPerMps);
+            frame.segments.push_back(render::Segment{world(x0, y), world(x0 + dv * pixelsPerMps, y),
+                                                     kArrowWidthPixels * ps, kBlack, true});
+            label(shortNumber(dv) + " m/s", x0, y + 8.0 * ps, textSize, render::Anchor::TopLeft);
+        } else {
+            label("none", x0, y, textSize, render::Anchor::CentreLeft);
+        }
+        label("Δv " + per, x0, top - 8.0 * ps, titleSize, render::Anchor::BottomLeft);
+        end = y + 8.0 * ps + 1.2 * textSize;
+    }
+    if (!style.markParticles.empty()) {
+        // What the bars beside the panels mark.
+        std::string numbers;
+        for (int number : style.markParticles) numbers += (numbers.empty() ? "#" : ", #") + std::to_string(number);
+        const double y = end + 30.0 * ps;
+        line(x0, y, x0 + kMarkLengthPixels * ps, y, kWallWidthPixels * ps, kBlack);
+        label("height of\n" + numbers, x0 + (kMarkLengthPixels + 6.0) * ps, y, textSize, render::Anchor::CentreLeft);
+    }
+}
 
 render::Rect pictureView(const scene::PictureStyle& style, const sim::Engine& engine, double until) {
     if (style.view.size() == 4) return render::Rect{style.view[0], style.view[1], style.view[2], style.view[3]};
@@ -130,7 +294,9 @@ void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& 
     const sim::Engine& e = in.engine;
     const scene::PictureStyle& style = in.style;
     const render::PixelFromWorld px = render::pixelFromWorld(frame);
-    const Colouring colouring(in);
+    PictureScale own;
+    if (!in.scale) own = initialScale(style, e, in.time);
+    PictureScale& scale = in.scale ? *in.scale : own;
 
     const auto point = [xOffset](const sim::Vec2& r) { return render::Point{r.x() + xOffset, r.y()}; };
     // Outlines only where discs are big enough on screen for one to read as an edge: a radius
@@ -150,28 +316,35 @@ void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& 
             const sim::Vec2 r = e.position(k);
             const double radius = 0.5 * e.diameter(k);
             if (!inView(r, radius)) continue;
-            render::Disc disc{point(r), radius, colouring.of(in, k)};
+            render::Disc disc{point(r), radius, colourOf(in, scale, k)};
             if (outlines || style.colour == ColourMode::Dv) {
                 disc.outline = kOutline;
                 disc.outlineWidth = kOutlineWidthPixels * in.pixelScale;
             }
             frame.discs.push_back(disc);
+            if (in.values) in.values->push_back(quantityOf(in, k));
         }
         if (style.colour == ColourMode::Dv) {
             // Luding et al. Fig. 7(b): the velocity change due to collisions in the last dt.
             const std::vector<sim::Vec2>& dv = *in.velocityChanges;
-            double scale = style.dvScale;
-            if (scale <= 0.0) {  // automatic: the largest change drawn two diameters long
-                double largest = 0.0;
-                for (const sim::Vec2& v : dv) largest = std::max(largest, v.norm());
-                scale = largest > 0.0 ? 2.0 * dmax / largest : 0.0;
+            if (scale.dvScale <= 0.0) {
+                // Automatic, once for the picture: a high quantile of the changes, not the largest.
+                std::vector<double> sizes;
+                for (const sim::Vec2& v : dv)
+                    if (v.squaredNorm() > 0.0) sizes.push_back(v.norm());
+                if (!sizes.empty()) {
+                    const auto at = sizes.begin() + static_cast<std::ptrdiff_t>(kDvQuantile * double(sizes.size() - 1));
+                    std::nth_element(sizes.begin(), at, sizes.end());
+                    scale.dvLength = kDvQuantileDiameters * dmax;
+                    scale.dvScale = scale.dvLength / *at;
+                }
             }
             for (int k = 0; k < e.size(); ++k) {
                 if (dv[k].squaredNorm() == 0.0) continue;
                 const sim::Vec2 r = e.position(k);
                 if (!inView(r, 0.5 * e.diameter(k))) continue;
-                frame.segments.push_back(
-                    render::Segment{point(r), point(r + scale * dv[k]), kArrowWidthPixels * in.pixelScale, kBlack, true});
+                frame.segments.push_back(render::Segment{point(r), point(r + scale.dvScale * dv[k]),
+                                                         kArrowWidthPixels * in.pixelScale, kBlack, true});
             }
         }
     } else {
@@ -188,6 +361,7 @@ void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& 
                 frame.polylines.push_back(std::move(line));
             }
             frame.discs.push_back(render::Disc{point(e.position(k)), 0.5 * e.diameter(k), kBlack});
+            if (in.values) in.values->push_back(std::nan(""));
             chosen.emplace_back(e.position(k), k + 1);
         }
         if (in.numberLabels && !chosen.empty()) {
@@ -210,6 +384,22 @@ void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& 
         }
     }
 
+    if (in.bands) {
+        // Translucent tints over the particles, one colour per kind (Okabe-Ito sky blue, orange,
+        // bluish green), so the particles stay visible through them.
+        static constexpr Rgba kTints[] = {{86, 180, 233, 90}, {230, 159, 0, 90}, {0, 158, 115, 90}};
+        for (const ShadedBand& band : *in.bands) {
+            const double bottom = std::max(band.bottom, view.bottom), top = std::min(band.top, view.top);
+            if (!(top > bottom)) continue;
+            const double middle = 0.5 * (bottom + top);
+            // Across the box (or the view, where that is narrower).
+            const double left = std::max(view.left, 0.0), right = std::min(view.right, e.config().boundaries.width);
+            frame.segments.push_back(render::Segment{{left + xOffset, middle}, {right + xOffset, middle},
+                                                     (top - bottom) * px.scale,
+                                                     kTints[static_cast<std::size_t>(std::abs(band.kind)) % std::size(kTints)],
+                                                     false, render::LineCap::Butt});
+        }
+    }
     if (style.walls) {
         const sim::Boundaries& box = e.config().boundaries;
         const auto wall = [&](double x0, double z0, double x1, double z1) {
@@ -220,6 +410,24 @@ void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& 
         if (box.walls[1].present) wall(box.width, view.bottom, box.width, view.top);
         if (box.walls[2].present) wall(0.0, 0.0, box.width, 0.0);
         if (box.walls[3].present) wall(0.0, box.height, box.width, box.height);
+        // Periodic edges dashed: particles cross them, walls they are not.
+        if (box.periodicX)
+            for (double x : {0.0, box.width})
+                if (x >= view.left && x <= view.right)
+                    dashedLine(frame, {x + xOffset, view.bottom}, {x + xOffset, view.top}, px.scale, in.pixelScale, kWallColour);
+        if (box.periodicZ && box.height > 0.0)
+            for (double z : {0.0, box.height})
+                if (z >= view.bottom && z <= view.top)
+                    dashedLine(frame, {view.left + xOffset, z}, {view.right + xOffset, z}, px.scale, in.pixelScale, kWallColour);
+    }
+    // The heights of marked particles, a short bar left of the panel (Luding et al. Fig. 1(b), #371).
+    for (int number : style.markParticles) {
+        if (number < 1 || number > e.size()) continue;
+        const double z = e.position(number - 1).y();
+        if (z < view.bottom || z > view.top) continue;
+        const double right = view.left + xOffset - kMarkGapPixels * in.pixelScale / px.scale;
+        frame.segments.push_back(render::Segment{{right - kMarkLengthPixels * in.pixelScale / px.scale, z}, {right, z},
+                                                 kWallWidthPixels * in.pixelScale, kBlack, false, render::LineCap::Butt});
     }
     if (style.timeLabel) {
         render::Label label{timeText(in.time), {0.5 * (view.left + view.right) + xOffset, view.top}, false, 14.0 * in.pixelScale, kBlack,
@@ -290,6 +498,13 @@ render::Frame movieLayout(const scene::MovieSpec& movie, const render::Rect& vie
     frame.height = movie.height;
     frame.view = view;
     frame.margin = kMarginPixels * pixelScaleOf(movie.height, kMovieHeightPixels);  // room for the time stamp
+    if (movie.key) {
+        // Room for the key at the same scale: the frame and its view grow by the same width.
+        const render::PixelFromWorld t = render::pixelFromWorld(frame);
+        const int grow = keyWidthPixels(pixelScaleOf(movie.height, kMovieHeightPixels));
+        frame.width += grow;
+        frame.view.right += grow / t.scale;
+    }
     return frame;
 }
 
@@ -303,10 +518,15 @@ render::Frame movieFrame(const scene::MovieSpec& movie, const PanelInputs& in, c
     PanelInputs scaled = in;
     scaled.pixelScale = pixelScaleOf(movie.height, kMovieHeightPixels);
     drawPanel(frame, scaled, view, 0.0);
+    if (movie.key) {
+        const PictureScale own = initialScale(in.style, in.engine, in.time);
+        drawKey(frame, in.style, in.scale ? *in.scale : own, view.right, scaled.pixelScale);
+    }
     return frame;
 }
 
-SnapshotStrip::SnapshotStrip(const scene::SnapshotsSpec& spec, const render::Rect& view) : m_spec(spec), m_view(view) {
+SnapshotStrip::SnapshotStrip(const scene::SnapshotsSpec& spec, const render::Rect& view, PictureScale scale)
+    : m_spec(spec), m_view(view), m_scale(scale) {
     const int panels = static_cast<int>(spec.times.size());
     const double width = view.right - view.left;
     const double gap = 0.25 * width;  // white space between panels
@@ -320,9 +540,66 @@ void SnapshotStrip::addPanel(PanelInputs in) {
     const double width = m_view.right - m_view.left;
     in.numberLabels = (m_added == 0);  // particle numbers once, in the first panel
     in.pixelScale = pixelScaleOf(m_spec.height, kStripHeightPixels);
+    in.scale = &m_scale;
+    if (scaleOverPanels(m_spec.style)) in.values = &m_values;
     drawPanel(m_frame, in, m_view, m_added * 1.25 * width);
     if (in.numberLabels) keepLabelsInside();
     ++m_added;
+    if (complete()) finishPanels();
+}
+
+void SnapshotStrip::finishPanels() {
+    const ColourMode mode = m_spec.style.colour;
+    if (scaleOverPanels(m_spec.style) && hasColourScale(mode)) {
+        // The range over every panel: from 0 (or -max |omega|, so white stays omega = 0) to the largest.
+        double high = 0.0;
+        for (double v : m_values)
+            if (std::isfinite(v)) high = std::max(high, mode == ColourMode::Omega ? std::abs(v) : v);
+        m_scale.low = mode == ColourMode::Omega ? -high : 0.0;
+        m_scale.high = high > 0.0 ? high : m_scale.low + 1.0;
+        for (std::size_t i = 0; i < m_values.size() && i < m_frame.discs.size(); ++i)
+            if (std::isfinite(m_values[i])) m_frame.discs[i].fill = colourOfValue(mode, m_scale, m_values[i]);
+    }
+    if (mode == ColourMode::Dv && m_spec.style.dvScale <= 0.0 && m_scale.dvLength > 0.0) {
+        // An automatic arrow scale over every panel, as the colour ranges: the arrows so far were
+        // drawn at the first panel's, and are stretched alike.
+        std::vector<double> lengths;
+        for (const render::Segment& s : m_frame.segments)
+            if (s.arrowHead) lengths.push_back(std::hypot(s.to.x - s.from.x, s.to.y - s.from.y));
+        if (!lengths.empty()) {
+            const auto at = lengths.begin() + static_cast<std::ptrdiff_t>(kDvQuantile * double(lengths.size() - 1));
+            std::nth_element(lengths.begin(), at, lengths.end());
+            const double stretch = *at > 0.0 ? m_scale.dvLength / *at : 1.0;
+            for (render::Segment& s : m_frame.segments)
+                if (s.arrowHead) s.to = {s.from.x + stretch * (s.to.x - s.from.x), s.from.y + stretch * (s.to.y - s.from.y)};
+            m_scale.dvScale *= stretch;
+        }
+    }
+    if (!m_spec.key || mode == ColourMode::Plain) return;
+    // Room for the key right of the last panel, at the same scale (the frame and the view grow alike).
+    const double pixelScale = pixelScaleOf(m_spec.height, kStripHeightPixels);
+    const render::PixelFromWorld t = render::pixelFromWorld(m_frame);
+    const double keyLeft = m_frame.view.right;
+    const int grow = keyWidthPixels(pixelScale);
+    m_frame.width += grow;
+    m_frame.view.right += grow / t.scale;
+    drawKey(m_frame, m_spec.style, m_scale, keyLeft, pixelScale);
+}
+
+void SnapshotStrip::writeState(sim::StateWriter& out) const {
+    out.put(m_scale.low);
+    out.put(m_scale.high);
+    out.put(m_scale.dvScale);
+    out.put(m_scale.dvLength);
+    out.putVector(m_values);
+}
+
+void SnapshotStrip::readState(sim::StateReader& in) {
+    m_scale.low = in.get<double>("strip scale low");
+    m_scale.high = in.get<double>("strip scale high");
+    m_scale.dvScale = in.get<double>("strip dv scale");
+    m_scale.dvLength = in.get<double>("strip dv length");
+    m_values = in.getVector<double>("strip values");
 }
 
 void SnapshotStrip::markUnreached(const std::string& reason) {
@@ -340,6 +617,7 @@ void SnapshotStrip::markUnreached(const std::string& reason) {
         m_frame.labels.push_back(render::Label{"(" + reason + ")", {centre, middle - 0.04 * (m_view.top - m_view.bottom)},
                                                false, 0.8 * size, kBlack, render::Anchor::TopCentre});
     }
+    finishPanels();
 }
 
 void SnapshotStrip::keepLabelsInside() {

@@ -26,6 +26,30 @@
 
 namespace grainreel::app {
 
+/// The scales of one whole picture (a movie or a strip), set once so that a colour or a length
+/// means the same in every frame and panel.
+struct PictureScale {
+    double low = 0.0, high = 1.0;  ///< colour range in the mode's unit (collisions, m/s, rad/s)
+    double dvScale = 0.0;          ///< m of arrow per m/s of Delta v; 0 = set by the first Delta v drawn
+    double dvLength = 0.0;         ///< automatic dvScale: the length (m) its quantile of |Delta v| is drawn
+};
+
+/// The scales a picture of `style` starts with: scale, max_collisions, max_speed or max_omega
+/// where given; else for speed |g| end (free fall from rest) or the fastest particle now, if
+/// faster, and for omega that over the largest diameter (docs/scene.md, `scale`).
+PictureScale initialScale(const scene::PictureStyle& style, const sim::Engine& engine, double end);
+
+/// Whether a strip of `style` measures its colour range over its panels (scale = "run", or
+/// automatic speed or omega).
+bool scaleOverPanels(const scene::PictureStyle& style);
+
+/// A horizontal band to shade across a panel (a crack), heights in m; kind picks the tint, so
+/// that any detector's classes (0, 1, ...) can be told apart.
+struct ShadedBand {
+    double bottom = 0.0, top = 0.0;
+    int kind = 0;
+};
+
 /// What one panel shows, read from the engine at one instant.
 struct PanelInputs {
     const sim::Engine& engine;
@@ -39,7 +63,22 @@ struct PanelInputs {
     /// height and scale with it, so that a picture at another resolution is the same picture
     /// sampled finer or coarser (docs/scene.md; grainreel tradeoff compares resolutions so).
     double pixelScale = 1.0;
+    /// The picture's scales; null: initialScale's, for this panel alone. drawPanel sets an
+    /// automatic dvScale at the first Delta v it draws.
+    PictureScale* scale = nullptr;
+    /// When set, one value per disc drawn (the mode's quantity, NaN for none), for a strip that
+    /// colours its discs once its range is known.
+    std::vector<double>* values = nullptr;
+    const std::vector<ShadedBand>* bands = nullptr;              ///< style.shadeCracks
 };
+
+/// The width in pixels a key takes right of a picture of this height (even, for the video encoder).
+int keyWidthPixels(double pixelScale);
+
+/// Draws the key of style into frame, in the keyWidthPixels right of the frame's view, which
+/// must have been widened for it (pixelScale as for the panels).
+void drawKey(render::Frame& frame, const scene::PictureStyle& style, const PictureScale& scale, double keyLeftWorld,
+             double pixelScale);
 
 /// The pixel scale of a picture: its height over the height the pixel sizes are set for (1080
 /// for a movie, 900 for a snapshot strip, docs/scene.md).
@@ -59,7 +98,7 @@ render::Frame movieLayout(const scene::MovieSpec& movie, const render::Rect& vie
 /// drawn above it, in the margin, and nothing else is but the walls' round ends.
 double movieViewTopPixels(const scene::MovieSpec& movie, const render::Rect& view);
 
-/// One frame of a movie: width x height pixels showing view.
+/// One frame of a movie: width x height pixels showing view, and right of it the key if asked for.
 render::Frame movieFrame(const scene::MovieSpec& movie, const PanelInputs& in, const render::Rect& view);
 
 /// A picture's draw list in a checkpoint (a strip's panels so far).
@@ -69,7 +108,9 @@ render::Frame readFrame(sim::StateReader& in);
 /// A snapshot strip being filled panel by panel.
 class SnapshotStrip {
 public:
-    SnapshotStrip(const scene::SnapshotsSpec& spec, const render::Rect& view);
+    /// scale: initialScale of the strip's style (its colour range is replaced at the end when
+    /// scaleOverPanels).
+    SnapshotStrip(const scene::SnapshotsSpec& spec, const render::Rect& view, PictureScale scale);
     void addPanel(PanelInputs in);  ///< the next of spec.times
     bool complete() const { return m_added == static_cast<int>(m_spec.times.size()); }
     int panelsAdded() const { return m_added; }
@@ -84,15 +125,23 @@ public:
         m_added = added;
         m_view = view;
     }
+    /// The rest of the strip's state in a checkpoint: its scales and the values of its discs.
+    void writeState(sim::StateWriter& out) const;
+    void readState(sim::StateReader& in);
+    const PictureScale& scale() const { return m_scale; }
 
 private:
     /// Widens the strip to the left until the particle numbers fit inside it.
     void keepLabelsInside();
+    /// Once the last panel is in (or the run ended): colours over the panels' range, the key.
+    void finishPanels();
 
     const scene::SnapshotsSpec& m_spec;
     render::Rect m_view;
     render::Frame m_frame;
     int m_added = 0;
+    PictureScale m_scale;
+    std::vector<double> m_values;  ///< per disc of m_frame, when the range is over the panels
 };
 
 /// Where rendered frames go.

@@ -7,6 +7,7 @@
 #include "app/RelaxedState.hpp"
 #include "app/SceneBuilder.hpp"
 #include "app/Timetable.hpp"
+#include "observe/Cracks.hpp"
 #include "observe/TimeSeries.hpp"
 #include "sim/Preparation.hpp"
 
@@ -127,8 +128,9 @@ public:
             const int msaa = movie.style.msaa;
             const int index = static_cast<int>(targets[msaa].size());
             targets[msaa].push_back(t);
-            m_movieRequests.push_back({&movie, msaa, index, pictureView(movie.style, engine, movie.end ? *movie.end : end),
-                                       t.path, t.framesDir, {}, 0, t.keptFramesDir});
+            const double movieEnd = movie.end ? *movie.end : end;
+            m_movieRequests.push_back({&movie, msaa, index, pictureView(movie.style, engine, movieEnd), t.path,
+                                       t.framesDir, {}, 0, t.keptFramesDir, initialScale(movie.style, engine, movieEnd)});
         }
         for (const scene::SnapshotsSpec& strip : spec.snapshots) {
             PictureTarget t;
@@ -140,7 +142,8 @@ public:
             const int index = static_cast<int>(targets[msaa].size());
             targets[msaa].push_back(t);
             const double last = *std::max_element(strip.times.begin(), strip.times.end());
-            m_strips.push_back(std::make_unique<StripRequest>(strip, msaa, index, pictureView(strip.style, engine, last)));
+            m_strips.push_back(std::make_unique<StripRequest>(strip, msaa, index, pictureView(strip.style, engine, last),
+                                                              initialScale(strip.style, engine, last)));
         }
         for (auto& [msaa, list] : targets) {
             render::RendererOptions ro;
@@ -164,7 +167,8 @@ public:
             timetable.add("movie:" + m.spec->name, {0, m.spec->start},
                           Timetable::everyInterval(m.spec->frameInterval, last, m.spec->start),
                           [this, &m, i](const Timetable::Occurrence&) {
-                              const PanelInputs in = inputs(m.spec->style);
+                              PanelInputs in = inputs(m.spec->style);
+                              in.scale = &m_movieRequests[i].scale;
                               m_writers.at(m.msaa)->submit(m.target, movieFrame(*m.spec, in, m.view));
                               ++m_movieFrames[i];
                           });
@@ -261,12 +265,17 @@ public:
             out.put<std::int64_t>(m_movieFrames[i]);
             out.put<std::uint64_t>(m.parts.size());
             for (const std::string& part : m.parts) out.putString(part);
+            out.put(m.scale.low);
+            out.put(m.scale.high);
+            out.put(m.scale.dvScale);
+            out.put(m.scale.dvLength);
         }
         out.put<std::uint64_t>(m_strips.size());
         for (const auto& r : m_strips) {
             out.put(r->view);
             out.put<std::int32_t>(r->strip.panelsAdded());
             writeFrame(out, r->strip.frame());
+            r->strip.writeState(out);
         }
         out.put<std::uint64_t>(m_trajectories.size());
         for (const auto& [k, points] : m_trajectories) {
@@ -303,6 +312,10 @@ public:
                     throw std::runtime_error("cannot resume " + (m_out.dir() / part).string() +
                                              ": this part of movie " + m.spec->name + " is missing");
             }
+            m.scale.low = in.get<double>("movie scale low");
+            m.scale.high = in.get<double>("movie scale high");
+            m.scale.dvScale = in.get<double>("movie dv scale");
+            m.scale.dvLength = in.get<double>("movie dv length");
             if (!m.framesDir.empty()) {
                 m_writers.at(m.msaa)->setFirstFrameNumber(m.target, m_movieFrames[i]);
                 carryFrames(m, m_movieFrames[i], warnings);
@@ -313,6 +326,7 @@ public:
             r->view = in.get<render::Rect>("strip view");
             const int added = in.get<std::int32_t>("strip panels");
             r->strip.restore(readFrame(in), added, r->view);
+            r->strip.readState(in);
             if (r->strip.complete()) m_writers.at(r->msaa)->submit(r->target, r->strip.frame());
         }
         in.getLength("trajectories", 8, m_trajectories.size());
@@ -364,6 +378,7 @@ private:
         std::vector<std::string> parts;   ///< closed at checkpoints, in order (output names)
         long framesInParts = 0;
         std::filesystem::path keptFramesDir;  ///< PNG frames closed at checkpoints, or empty
+        PictureScale scale;                   ///< the same for every frame
     };
 
     static std::string keptFramesName(const scene::MovieSpec& movie) { return "." + movie.name + "_frames.kept"; }
@@ -399,8 +414,8 @@ private:
                                "wrote them); the movie has every frame");
     }
     struct StripRequest {
-        StripRequest(const scene::SnapshotsSpec& s, int m, int t, render::Rect v)
-            : spec(s), msaa(m), target(t), view(v), strip(s, v) {}
+        StripRequest(const scene::SnapshotsSpec& s, int m, int t, render::Rect v, PictureScale scale)
+            : spec(s), msaa(m), target(t), view(v), strip(s, v, scale) {}
         const scene::SnapshotsSpec& spec;
         int msaa;
         int target;
@@ -429,6 +444,14 @@ private:
         PanelInputs in{m_engine, style, m_engine.now()};
         if (style.colour == scene::ColourMode::Collisions) in.collisionCounts = &collisionWindow(style.collisionWindow).countsAt(m_engine.now());
         if (style.colour == scene::ColourMode::Dv) in.velocityChanges = &velocityWindow(style.dvInterval).changesAt(m_engine.now());
+        if (style.shadeCracks) {
+            // The crack diagram's detector, at this instant: a pure function of the positions.
+            m_bands.clear();
+            for (const observe::Crack& crack :
+                 observe::detectCracks(observe::discsOf(m_engine), m_engine.config().boundaries.width))
+                m_bands.push_back(ShadedBand{crack.zLow, crack.zHigh, 0});
+            in.bands = &m_bands;
+        }
         if (!style.particles.empty()) {
             // The last kTrail of each path.
             m_trajectoryScratch.clear();
@@ -467,6 +490,7 @@ private:
     std::vector<std::string> m_outputs;
     std::vector<MovieRequest> m_movieRequests;
     std::vector<long> m_movieFrames;  ///< per movie: frames submitted
+    std::vector<ShadedBand> m_bands;  ///< the last panel's cracks (shade_cracks)
     std::vector<std::string> m_dropped;
     std::vector<std::unique_ptr<StripRequest>> m_strips;
     std::map<int, std::unique_ptr<PictureWriter>> m_writers;

@@ -1135,7 +1135,7 @@ Field<std::string> readOutputName(TableReader& reader, const std::string& fallba
 }
 
 /// The picture-style keys shared by [[movie]] and [[snapshots]].
-PictureStyle readStyle(TableReader& reader, const OutputContext& context, Diagnostics& diag) {
+PictureStyle readStyle(TableReader& reader, const OutputContext& context, Diagnostics& diag, bool forStrip) {
     PictureStyle style;
     style.colour = colourFromName(reader.string("colour", "collisions", kColourNames).value);
     style.collisionWindow = reader.real("collision_window", 1.0e-3, positive("s")).value;
@@ -1160,6 +1160,39 @@ PictureStyle readStyle(TableReader& reader, const OutputContext& context, Diagno
         }
     }
 
+    auto marks = reader.intArray("mark_particles", numbers,
+                                 "array of particle numbers, each " + numbers.describe() +
+                                     (context.particleCount ? " (particles.count)" : ""));
+    if (marks.ok)
+        for (auto number : marks.value) style.markParticles.push_back(static_cast<int>(number));
+
+    // scale: [] (automatic), [min, max] with min < max, or "run" (snapshot strips only).
+    const std::string scaleAllowed = std::string("[] (automatic), [min, max] of finite floats with min < max") +
+                                     (forStrip ? ", or \"run\"" : "; \"run\" is for [[snapshots]] only");
+    const Location scaleWhere = reader.locationOf("scale");
+    if (const toml::node* scale = reader.node("scale")) {
+        if (auto text = scale->as_string()) {
+            if (text->get() == "run" && forStrip) style.scaleOverRun = true;
+            else diag.report(scaleWhere, reader.pathOf("scale"), "value " + tomlString(text->get()) + " is not allowed", scaleAllowed);
+        } else if (const toml::array* range = scale->as_array()) {
+            std::vector<double> v;
+            for (const toml::node& element : *range) {
+                const auto x = element.value<double>();
+                if (!x || !std::isfinite(*x)) break;
+                v.push_back(*x);
+            }
+            if (v.size() != range->size() || (!v.empty() && (v.size() != 2 || !(v[0] < v[1]))))
+                diag.report(scaleWhere, reader.pathOf("scale"), "expected [] or [min, max], got " + describeValue(*scale),
+                            scaleAllowed);
+            else
+                style.scale = v;
+        } else {
+            diag.report(scaleWhere, reader.pathOf("scale"), "expected an array or a string, got " + describeValue(*scale),
+                        scaleAllowed);
+        }
+    }
+
+    style.shadeCracks = reader.boolean("shade_cracks", false).value;
     style.walls = reader.boolean("walls", true).value;
     style.timeLabel = reader.boolean("time_label", true).value;
 
@@ -1206,7 +1239,7 @@ MovieSpec readMovie(TableReader& reader, const OutputContext& context, Diagnosti
     MovieSpec movie;
     name = readOutputName(reader, "movie", diag);
     movie.name = name.value;
-    movie.style = readStyle(reader, context, diag);
+    movie.style = readStyle(reader, context, diag, false);
     movie.frameInterval = reader.real("frame_interval", 1.0e-3, positive("s")).value;
     auto start = reader.real("start", 0.0, withinDuration(context));
     movie.start = start.value;
@@ -1228,6 +1261,7 @@ MovieSpec readMovie(TableReader& reader, const OutputContext& context, Diagnosti
     movie.preset = reader.string("preset", "veryfast", kPresetNames).value;
     movie.pngFrames = reader.boolean("png_frames", false).value;
     movie.pngCompression = static_cast<int>(reader.integer("png_compression", 2, {0, 9}).value);
+    movie.key = reader.boolean("key", false).value;
     reader.finish();
     return movie;
 }
@@ -1259,11 +1293,12 @@ SnapshotsSpec readSnapshots(TableReader& reader, const OutputContext& context, D
     SnapshotsSpec snapshots;
     name = readOutputName(reader, "snapshots", diag);
     snapshots.name = name.value;
-    snapshots.style = readStyle(reader, context, diag);
+    snapshots.style = readStyle(reader, context, diag, true);
     snapshots.times = readTimes(reader, context, diag, true);
     snapshots.panelWidth = static_cast<int>(reader.integer("panel_width", 200, {16, 4096}).value);
     snapshots.height = static_cast<int>(reader.integer("height", 900, {16, 7680}).value);
     snapshots.pngCompression = static_cast<int>(reader.integer("png_compression", 6, {0, 9}).value);
+    snapshots.key = reader.boolean("key", true).value;
     reader.finish();
     return snapshots;
 }
@@ -1274,7 +1309,8 @@ SnapshotsSpec readSnapshots(TableReader& reader, const OutputContext& context, D
 const std::vector<std::string_view> kFigureKindNames = {"particle_series", "profile", "crack_diagram"};
 const std::vector<std::string_view> kProfileQuantityNames = {"kinetic_energy", "pressure", "wall_pressure"};
 
-const std::vector<std::string_view> kFigureCommonKeys = {"name", "kind", "title", "width", "height", "log_y"};
+const std::vector<std::string_view> kFigureCommonKeys = {"name", "kind", "title", "width", "height", "log_y",
+                                                         "size_in", "dpi"};
 const std::vector<std::string_view> kSeriesKeys = {"particles", "quantities", "sample_interval",
                                                    "collision_window", "free_fall_line"};
 const std::vector<std::string_view> kProfileKeys = {"quantity", "times", "bin_height", "integration_time",
@@ -1380,6 +1416,27 @@ FigureSpec readFigure(TableReader& reader, const OutputContext& context, Diagnos
     figure.width = static_cast<int>(reader.integer("width", 640, {kMinFigureWidth, 7680}).value);
     figure.height = static_cast<int>(reader.integer("height", 480, {kMinFigureHeight, 7680}).value);
     figure.logY = reader.boolean("log_y", false).value;
+    auto sizeIn = reader.realArray("size_in", {}, RealRange{0.5, 40.0, false, false, "in"});
+    figure.dpi = static_cast<int>(reader.integer("dpi", 300, {72, 1200}).value);
+    if (sizeIn.given && sizeIn.ok && !sizeIn.value.empty()) {
+        const std::string allowed = "[] or [width, height] in inches, each in [0.5, 40], giving " +
+                                    std::to_string(kMinFigureWidth) + "-7680 by " + std::to_string(kMinFigureHeight) +
+                                    "-7680 pixels at dpi";
+        const auto& v = sizeIn.value;
+        const long w = v.size() == 2 ? std::lround(v[0] * figure.dpi) : 0, h = v.size() == 2 ? std::lround(v[1] * figure.dpi) : 0;
+        if (v.size() != 2) {
+            diag.report(sizeIn.where, reader.pathOf("size_in"), "expected 2 elements or none, got " + std::to_string(v.size()), allowed);
+        } else if (w < kMinFigureWidth || w > 7680 || h < kMinFigureHeight || h > 7680) {
+            diag.report(sizeIn.where, reader.pathOf("size_in"),
+                        "gives " + std::to_string(w) + " x " + std::to_string(h) + " pixels at dpi = " + std::to_string(figure.dpi),
+                        allowed);
+        } else {
+            // The pixel size follows from the physical one.
+            figure.sizeIn = v;
+            figure.width = static_cast<int>(w);
+            figure.height = static_cast<int>(h);
+        }
+    }
 
     // Without a valid kind every kind's keys are checked, none required, and none is "unknown".
     if (!known || *known == FigureKind::ParticleSeries) readSeriesKeys(reader, context, diag, figure, known.has_value());
@@ -1927,6 +1984,8 @@ void writeFigure(std::ostringstream& out, const FigureSpec& figure) {
     writeKey(out, "width", std::to_string(figure.width));
     writeKey(out, "height", std::to_string(figure.height));
     writeKey(out, "log_y", tomlBool(figure.logY));
+    writeKey(out, "size_in", realList(figure.sizeIn));
+    writeKey(out, "dpi", std::to_string(figure.dpi));
     switch (figure.kind) {
     case FigureKind::ParticleSeries: {
         writeKey(out, "particles", intList(figure.particles));
@@ -1957,7 +2016,10 @@ void writeStyle(std::ostringstream& out, const PictureStyle& style) {
     writeKey(out, "dv_scale", tomlReal(style.dvScale));
     writeKey(out, "max_speed", tomlReal(style.maxSpeed));
     writeKey(out, "max_omega", tomlReal(style.maxOmega));
+    writeKey(out, "scale", style.scaleOverRun ? tomlString("run") : realList(style.scale));
     writeKey(out, "particles", intList(style.particles));
+    writeKey(out, "mark_particles", intList(style.markParticles));
+    writeKey(out, "shade_cracks", tomlBool(style.shadeCracks));
     writeKey(out, "walls", tomlBool(style.walls));
     writeKey(out, "time_label", tomlBool(style.timeLabel));
     writeKey(out, "view", realList(style.view));
@@ -2175,6 +2237,7 @@ std::string resolvedSceneToml(const SceneSpec& spec) {
         writeKey(out, "preset", tomlString(movie.preset));
         writeKey(out, "png_frames", tomlBool(movie.pngFrames));
         writeKey(out, "png_compression", std::to_string(movie.pngCompression));
+        writeKey(out, "key", tomlBool(movie.key));
     }
     for (const auto& snapshots : spec.snapshots) {
         out << "\n[[snapshots]]\n";
@@ -2184,6 +2247,7 @@ std::string resolvedSceneToml(const SceneSpec& spec) {
         writeKey(out, "panel_width", std::to_string(snapshots.panelWidth));
         writeKey(out, "height", std::to_string(snapshots.height));
         writeKey(out, "png_compression", std::to_string(snapshots.pngCompression));
+        writeKey(out, "key", tomlBool(snapshots.key));
     }
     for (const auto& figure : spec.figures) writeFigure(out, figure);
     return out.str();

@@ -133,8 +133,16 @@ struct PictureStyle {
     double maxCollisions = 10.0;          ///< collisions in the window shown white (paper: 10 or 20)
     double dvInterval = 1.0e-3;           ///< s; delta t of colour "dv" (paper: 1 ms)
     double dvScale = 0.0;                 ///< m of drawn segment per m/s of Delta v; 0 = automatic
-    double maxSpeed = 0.0;                ///< m/s at the top of the "speed" map; 0 = automatic per picture
-    double maxOmega = 0.0;                ///< rad/s at the ends of the "omega" map; 0 = automatic per picture
+    double maxSpeed = 0.0;                ///< m/s at the top of the "speed" map; 0 = automatic (see scale)
+    double maxOmega = 0.0;                ///< rad/s at the ends of the "omega" map; 0 = automatic (see scale)
+    /// The colour scale of a whole picture, [min, max] in the mode's unit; empty = automatic
+    /// (max_collisions, max_speed, max_omega where set, else as scaleOverRun); never per frame.
+    std::vector<double> scale;
+    /// scale = "run": the extremes over every panel of the strip, taken when it is complete
+    /// ([[snapshots]] only; a movie is encoded while the run goes on).
+    bool scaleOverRun = false;
+    std::vector<int> markParticles;       ///< particle numbers (1-based) whose height a bar beside the panel marks (Fig. 1b)
+    bool shadeCracks = false;             ///< shade the bands the crack detector finds (observe/Cracks.hpp)
     std::vector<int> particles;           ///< draw only these particle numbers (1-based) and their trajectories; empty = all
     bool walls = true;                    ///< draw the container's walls
     bool timeLabel = true;                ///< print "t = ... s"
@@ -157,6 +165,7 @@ struct MovieSpec {
     std::string preset = "veryfast";      ///< x264 preset (ultrafast ... veryslow)
     bool pngFrames = false;               ///< also <name>_frames/NNNNNN.png
     int pngCompression = 2;               ///< zlib level of the PNG frames, 0-9
+    bool key = false;                     ///< a key (colour bar, swatches or scale arrow) right of the frame, which widens it
 
     friend bool operator==(const MovieSpec&, const MovieSpec&) = default;
 };
@@ -168,6 +177,7 @@ struct SnapshotsSpec {
     int panelWidth = 200;                 ///< pixels per panel
     int height = 900;                     ///< pixels
     int pngCompression = 6;               ///< zlib level, 0-9
+    bool key = true;                      ///< a key (colour bar, swatches or scale arrow) right of the last panel
 
     friend bool operator==(const SnapshotsSpec&, const SnapshotsSpec&) = default;
 };
@@ -195,6 +205,10 @@ struct FigureSpec {
     int width = 640;                      ///< pixels of the PNG (the SVG has the same size in px)
     int height = 480;
     bool logY = false;                    ///< log-lin plot (Figs. 4, 6)
+    /// [width, height] in inches; empty = width x height pixels. Given, the PNG is size_in x dpi
+    /// pixels, text 8 pt and lines as at 96 dpi, and the SVG and PDF are size_in large.
+    std::vector<double> sizeIn;
+    int dpi = 300;                        ///< pixels per inch with size_in (one-column print: 3.4 x 2.6 in at 300)
     // ParticleSeries
     std::vector<int> particles;           ///< particle numbers (1-based)
     std::vector<ParticleQuantity> quantities;  ///< one series per particle and quantity

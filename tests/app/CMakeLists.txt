@@ -55,3 +55,12 @@ grainreel_add_test(app_sweep_tests
   LABEL regression)
 target_compile_definitions(app_sweep_tests PRIVATE GRAINREEL_BINARY="$<TARGET_FILE:grainreel>")
 add_dependencies(app_sweep_tests grainreel)
+
+# Golden images of the keys, markers and edges the pictures add (tests/golden/README.md).
+grainreel_add_test(app_picture_gl_tests
+  SOURCES PicturesGoldenTest.cpp
+  LIBS grainreel_app
+  LABEL gl)
+target_include_directories(app_picture_gl_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/render)
+target_compile_definitions(app_picture_gl_tests PRIVATE
+  GRAINREEL_GOLDEN_FAILURE_DIR="${CMAKE_CURRENT_BINARY_DIR}/golden-failures")

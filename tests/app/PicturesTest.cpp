@@ -28,7 +28,7 @@ TEST(SnapshotStrip, ParticleNumbersStayInsideTheStrip) {
     spec.style.particles = {1, 2, 3};
     spec.times = {0.0, 0.1};
     const render::Rect view{0.0, 0.0, 3.0e-3, 3.0e-3};
-    SnapshotStrip strip(spec, view);
+    SnapshotStrip strip(spec, view, PictureScale{});
     for (double t : spec.times) strip.addPanel(PanelInputs{engine, spec.style, t});
     const render::Frame frame = strip.take();
     const render::PixelFromWorld toPixels = render::pixelFromWorld(frame);

@@ -574,6 +574,7 @@ colour = "dv"
 times = [0.01, 0.02]
 panel_width = 64
 height = 160
+key = false
 )";
 
 /// K(z) at two times, pp(z) log-lin at one, and the crack diagram.

@@ -513,7 +513,7 @@ TEST_F(SceneParser, EveryColourModeAndBackendIsAccepted) {
 TEST_F(SceneParser, UnknownKeyInAMovieNamesTheElementAndLine) {
     auto problems = problemsOf(std::string(kMinimal) + "[[movie]]\nname = \"a\"\n[[movie]]\nname = \"b\"\nfsp = 30\n");
     EXPECT_TRUE(oneProblem(problems, {scenePath() + ":9: movie[1].fsp: unknown key",
-                                       "allowed: name, colour, collision_window,", "fps", "png_compression)"}));
+                                       "allowed: name, colour, collision_window,", "fps", "png_compression, key)"}));
 }
 
 TEST_F(SceneParser, BadColourListsTheModes) {
@@ -765,8 +765,8 @@ log_y = true
                                     "integration_time = 0.005\nbottom_marker = true\n",
                                     "[[figure]]\nname = \"cracks\"\nkind = \"crack_diagram\"\ntitle = \"cracks\"\n"
                                     "width = 1000\nheight = 300\nlog_y = true\n"}));
-    // Only the keys of each kind: the crack diagram is the last table and ends with log_y.
-    EXPECT_EQ(resolved.substr(resolved.size() - 13), "log_y = true\n");
+    // Only the keys of each kind: the crack diagram is the last table and ends with the common keys.
+    EXPECT_EQ(resolved.substr(resolved.size() - 36), "log_y = true\nsize_in = []\ndpi = 300\n");
     SceneSpec again = parse(resolved);
     EXPECT_EQ(again, spec) << resolved;
     EXPECT_EQ(resolvedSceneToml(again), resolved);
@@ -785,7 +785,7 @@ TEST_F(SceneParser, FigureKindIsRequiredAndKnown) {
                                          "\"particle_series\", \"profile\", \"crack_diagram\")");
     EXPECT_TRUE(contains(problems[1], {":8: figure[0].particles[0]: value 11 is out of range"}));
     EXPECT_TRUE(contains(problems[2], {":9: figure[0].bins: unknown key (allowed: name, kind, title, width, height, "
-                                       "log_y, particles, quantities, sample_interval, collision_window, "
+                                       "log_y, size_in, dpi, particles, quantities, sample_interval, collision_window, "
                                        "free_fall_line, quantity, times, bin_height, integration_time, "
                                        "bottom_marker)"}));
 }
@@ -796,26 +796,26 @@ TEST_F(SceneParser, FigureKeyOfAnotherKindIsRejectedNamingIt) {
                                "times = [0.0]\nbottom_marker = true\nlines = 2\n");
     ASSERT_EQ(problems.size(), 3u);
     EXPECT_EQ(problems[0], scenePath() + ":9: figure[0].times: not a key of kind \"particle_series\" (allowed: name, "
-                                         "kind, title, width, height, log_y, particles, quantities, sample_interval, "
-                                         "collision_window, free_fall_line)");
+                                         "kind, title, width, height, log_y, size_in, dpi, particles, quantities, "
+                                         "sample_interval, collision_window, free_fall_line)");
     EXPECT_TRUE(contains(problems[1], {":10: figure[0].bottom_marker: not a key of kind \"particle_series\""}));
     // A key of no kind is unknown, and the message lists this kind's keys only.
     EXPECT_EQ(problems[2], scenePath() + ":11: figure[0].lines: unknown key (allowed: name, kind, title, width, "
-                                         "height, log_y, particles, quantities, sample_interval, collision_window, "
-                                         "free_fall_line)");
+                                         "height, log_y, size_in, dpi, particles, quantities, sample_interval, "
+                                         "collision_window, free_fall_line)");
 
     problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"profile\"\ntimes = [0.0]\n"
                           "sample_interval = 1e-3\n");
     ASSERT_EQ(problems.size(), 1u);
     EXPECT_EQ(problems[0], scenePath() + ":8: figure[0].sample_interval: not a key of kind \"profile\" (allowed: "
-                                         "name, kind, title, width, height, log_y, quantity, times, bin_height, "
-                                         "integration_time, bottom_marker)");
+                                         "name, kind, title, width, height, log_y, size_in, dpi, quantity, times, "
+                                         "bin_height, integration_time, bottom_marker)");
 
     problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"crack_diagram\"\nparticles = [1]\n"
                           "bin_height = 0.002\n");
     ASSERT_EQ(problems.size(), 2u);
     EXPECT_EQ(problems[0], scenePath() + ":7: figure[0].particles: not a key of kind \"crack_diagram\" (allowed: "
-                                         "name, kind, title, width, height, log_y)");
+                                         "name, kind, title, width, height, log_y, size_in, dpi)");
     EXPECT_TRUE(contains(problems[1], {":8: figure[0].bin_height: not a key of kind \"crack_diagram\""}));
 }
 
@@ -1049,6 +1049,48 @@ times = [0.1]
     EXPECT_EQ(resolvedSceneToml(again), resolved);
 }
 
+TEST_F(SceneParser, PictureKeysScaleMarksKeyAndShadingAreReadAndRoundTrip) {
+    const SceneSpec spec = parse(std::string(kMinimal) +
+                                 "[[movie]]\ncolour = \"speed\"\nscale = [0, 0.5]\nmark_particles = [10, 2]\nkey = true\n"
+                                 "[[snapshots]]\ncolour = \"omega\"\nscale = \"run\"\nshade_cracks = true\ntimes = [0.0]\n");
+    EXPECT_EQ(spec.movies[0].style.scale, (std::vector<double>{0.0, 0.5}));
+    EXPECT_EQ(spec.movies[0].style.markParticles, (std::vector<int>{10, 2}));
+    EXPECT_TRUE(spec.movies[0].key);
+    EXPECT_TRUE(spec.snapshots[0].style.scaleOverRun);
+    EXPECT_TRUE(spec.snapshots[0].style.shadeCracks);
+    EXPECT_TRUE(spec.snapshots[0].key) << "a strip has its key by default";
+    EXPECT_FALSE(parse(std::string(kMinimal) + "[[movie]]\n").movies[0].key) << "a movie keeps its width by default";
+    EXPECT_EQ(parse(resolvedSceneToml(spec)), spec) << resolvedSceneToml(spec);
+}
+
+TEST_F(SceneParser, BadPictureScalesAndMarksNameTheKeyAndWhatIsAllowed) {
+    const std::string movie = std::string(kMinimal) + "[[movie]]\n";
+    EXPECT_TRUE(oneProblem(problemsOf(movie + "scale = \"run\"\n"),
+                           {"scene.toml:6: movie[0].scale: value \"run\" is not allowed",
+                            "\"run\" is for [[snapshots]] only"}));
+    EXPECT_TRUE(oneProblem(problemsOf(movie + "scale = [2, 1]\n"),
+                           {"scene.toml:6: movie[0].scale: expected [] or [min, max]", "min < max"}));
+    EXPECT_TRUE(oneProblem(problemsOf(movie + "scale = [0, 1, 2]\n"), {"movie[0].scale: expected [] or [min, max]"}));
+    EXPECT_TRUE(oneProblem(problemsOf(movie + "scale = 3\n"), {"movie[0].scale: expected an array or a string"}));
+    EXPECT_TRUE(oneProblem(problemsOf(movie + "mark_particles = [11]\n"),
+                           {"scene.toml:6: movie[0].mark_particles[0]: value 11 is out of range", "[1, 10]"}));
+    parse(std::string(kMinimal) + "[[snapshots]]\ntimes = [0.0]\nscale = []\n");
+}
+
+TEST_F(SceneParser, FigureSizeInInchesSetsThePixelsAtTheResolution) {
+    const std::string figure = std::string(kMinimal) + "[[figure]]\nkind = \"crack_diagram\"\n";
+    const SceneSpec spec = parse(figure + "size_in = [3.4, 2.6]\n");
+    EXPECT_EQ(spec.figures[0].width, 1020);
+    EXPECT_EQ(spec.figures[0].height, 780);
+    EXPECT_EQ(spec.figures[0].dpi, 300);
+    EXPECT_EQ(parse(resolvedSceneToml(spec)), spec);
+    EXPECT_EQ(parse(figure + "size_in = [3.4, 2.6]\ndpi = 600\n").figures[0].width, 2040);
+    EXPECT_EQ(parse(figure).figures[0].width, 640) << "without size_in, pixels";
+    EXPECT_TRUE(oneProblem(problemsOf(figure + "size_in = [1, 0.5]\ndpi = 100\n"),
+                           {"scene.toml:7: figure[0].size_in: gives 100 x 50 pixels at dpi = 100"}));
+    EXPECT_TRUE(oneProblem(problemsOf(figure + "dpi = 50\n"), {"figure[0].dpi: value 50 is out of range", "[72, 1200]"}));
+}
+
 TEST_F(SceneParser, ResolvedStartFileSceneRoundTrips) {
     write("start.csv", "x,z\n0.001,0.001\n");
     SceneSpec spec = parse("version = 1\n[start]\nfile = \"start.csv\"\n[container]\nwalls = [\"left\"]\n");
@@ -1127,8 +1169,8 @@ TEST_F(SceneParser, DocumentsEveryResolvedKey) {
         EXPECT_NE(doc.find("| `" + key + "` |"), std::string::npos) << key << " is not documented in docs/scene.md";
         ++keys;
     }
-    // [[movie]] with end: 23 keys, [[snapshots]]: 17, [[figure]]: 11, 11 and 6 by kind
-    EXPECT_GE(keys, 2 * 30 + 23 + 17 + 11 + 11 + 6);
+    // [[movie]] with end: 27 keys, [[snapshots]]: 21, [[figure]]: 13, 13 and 8 by kind
+    EXPECT_GE(keys, 2 * 30 + 27 + 21 + 13 + 13 + 8);
 }
 
 // ---------------------------------------------------------------------------------------------
