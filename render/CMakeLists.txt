@@ -11,6 +11,7 @@ grainreel_require_pkg(OSMESA osmesa libosmesa6-dev)
 grainreel_require_pkg(EGL egl libegl-dev)
 grainreel_require_pkg(LIBPNG libpng libpng-dev)
 grainreel_require_pkg(FREETYPE freetype2 libfreetype-dev)
+grainreel_require_pkg(CAIRO cairo libcairo2-dev)
 grainreel_require_pkg(LIBAV "libavcodec;libavformat;libswscale;libavutil"
                       "libavcodec-dev libavformat-dev libswscale-dev libavutil-dev")
 
@@ -37,6 +38,7 @@ add_library(grainreel_render STATIC
   GlContext.cpp
   ImageCompare.cpp
   Plot.cpp
+  PlotPdf.cpp
   Png.cpp
   Renderer.cpp
   Utf8.cpp
@@ -49,4 +51,4 @@ target_include_directories(grainreel_render PUBLIC ${PROJECT_SOURCE_DIR}
 target_compile_definitions(grainreel_render PRIVATE
   GRAINREEL_DEFAULT_FONT="/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf")
 target_link_libraries(grainreel_render
-  PRIVATE PkgConfig::OSMESA PkgConfig::EGL PkgConfig::LIBPNG PkgConfig::FREETYPE PkgConfig::LIBAV)
+  PRIVATE PkgConfig::OSMESA PkgConfig::EGL PkgConfig::LIBPNG PkgConfig::FREETYPE PkgConfig::LIBAV PkgConfig::CAIRO)

@@ -357,12 +357,56 @@ AxisTicks logTicks(double dataMin, double dataMax, std::optional<double> min, st
     return t;
 }
 
-double textWidth(const std::string& text, double size) {
-    const int px = pixelSize(size);
+namespace {
+
+/// Width of plain text (no markup) at a whole pixel size.
+double plainWidth(const std::string& text, int px) {
     long width = 0;
     for (char32_t cp : decodeUtf8(text))
         width += (long(advanceUnits(cp)) * px + kUnitsPerEm / 2) / kUnitsPerEm;
     return double(width);
+}
+
+} // namespace
+
+std::vector<TextRun> textRuns(const std::string& text) {
+    std::vector<TextRun> runs;
+    const auto add = [&runs](std::string piece, int script) {
+        if (piece.empty()) return;
+        if (!runs.empty() && runs.back().script == script) runs.back().text += piece;
+        else runs.push_back({std::move(piece), script});
+    };
+    std::string plain;
+    for (std::size_t i = 0; i < text.size(); ++i) {
+        const char c = text[i];
+        const std::size_t close = (c == '_' || c == '^') && i + 1 < text.size() && text[i + 1] == '{'
+                                      ? text.find('}', i + 2)
+                                      : std::string::npos;
+        if (close == std::string::npos) {
+            plain += c;
+            continue;
+        }
+        add(std::move(plain), 0);
+        plain.clear();
+        add(text.substr(i + 2, close - i - 2), c == '_' ? -1 : 1);
+        i = close;
+    }
+    add(std::move(plain), 0);
+    return runs;
+}
+
+int scriptPixelSize(int px) { return std::max(1, int(std::lround(0.7 * px))); }
+
+int scriptShiftPixels(int px, int script) {
+    // Down a fifth of an em for a subscript, up two fifths for a superscript (TeX's are close).
+    return script < 0 ? int(std::lround(0.2 * px)) : script > 0 ? -int(std::lround(0.4 * px)) : 0;
+}
+
+double textWidth(const std::string& text, double size) {
+    const int px = pixelSize(size);
+    double width = 0.0;
+    for (const TextRun& run : textRuns(text)) width += plainWidth(run.text, run.script ? scriptPixelSize(px) : px);
+    return width;
 }
 
 std::vector<double> dashPattern(Dash dash, double width) {
@@ -505,14 +549,22 @@ struct DefaultStyle {
     Dash dash;
 };
 
-/// Series without a colour or dash: solid, dashed, dotted, dash-dot in black and dark grey,
-/// then the same again in lighter greys.
+/// Series without a colour or dash: the Okabe-Ito colours (Okabe & Ito 2008, told apart with
+/// every common colour-vision deficiency; their yellow left out, too faint on white) and, so
+/// that the plot also reads in black and white, solid, dashed, dotted and dash-dot.
 DefaultStyle defaultStyle(std::size_t index) {
     static const Dash dashes[] = {Dash::Solid, Dash::Dashed, Dash::Dotted, Dash::DashDot};
-    const int level = std::min(190, int(index % 2 ? 90 : 0) + 60 * int(index / 4));
-    const auto g = std::uint8_t(level);
-    return {{g, g, g, 255}, dashes[index % 4]};
+    static const Rgba colours[] = {{0, 0, 0, 255},     {213, 94, 0, 255},   {0, 114, 178, 255},
+                                   {0, 158, 115, 255}, {230, 159, 0, 255},  {204, 121, 167, 255},
+                                   {86, 180, 233, 255}};
+    return {colours[index % std::size(colours)], dashes[index % 4]};
 }
+
+} // namespace
+
+Rgba defaultSeriesColour(std::size_t index) { return defaultStyle(index).colour; }
+
+namespace {
 
 struct LegendEntry {
     std::string label;
@@ -571,11 +623,14 @@ void validate(const PlotSpec& spec) {
 
 } // namespace
 
-PlotLayout layoutPlot(const PlotSpec& spec) {
-    validate(spec);
+namespace {
+
+/// The layout; with outsideLegend, the legend goes right of the axes box, which narrows for it.
+PlotLayout layoutPlotWith(const PlotSpec& spec, bool outsideLegend) {
     PlotLayout out;
     out.width = spec.width;
     out.height = spec.height;
+    out.dpi = spec.dpi;
     out.background = spec.background;
     const int W = spec.width, H = spec.height;
 
@@ -628,8 +683,20 @@ PlotLayout layoutPlot(const PlotSpec& spec) {
     for (const std::string& s : out.y.labels) yLabelsWidth = std::max(yLabelsWidth, textWidth(s, fs));
     box.left = snap(pad + yLabelsWidth + 0.4 * fs);
 
-    // x axis: fewer intervals while the labels crowd; the right margin holds the last label.
+    // x axis: fewer intervals while the labels crowd; the right margin holds the last label
+    // (and the legend, when it goes outside).
     box.right = snap(W - std::max(pad, 1.2 * fs));
+    const double sampleLength = std::round(2.4 * fs);
+    double outsideWidth = 0.0;
+    if (outsideLegend) {
+        double widest = 0.0;
+        for (const PlotSeries& s : spec.series)
+            if (!s.label.empty()) widest = std::max(widest, textWidth(sanitizeText(s.label), legendSize));
+        for (const PlotSegmentLine& s : spec.segments)
+            if (!s.label.empty()) widest = std::max(widest, textWidth(sanitizeText(s.label), legendSize));
+        outsideWidth = sampleLength + 0.5 * fs + widest;
+        box.right = snap(W - pad - outsideWidth - 0.8 * fs);
+    }
     int xIntervals = std::clamp(int((box.right - box.left) / (3.5 * fs)), 2, 10);
     for (int attempt = 0; attempt < 8; ++attempt) {
         out.x = linearTicks(xLo, xHi, spec.xMin, spec.xMax, xIntervals);
@@ -776,7 +843,6 @@ PlotLayout layoutPlot(const PlotSpec& spec) {
     // Legend: series, then segments; its corner is the one that hides least of the data.
     std::vector<LegendEntry> entries = legendSeries;
     entries.insert(entries.end(), legendSegments.begin(), legendSegments.end());
-    const double sampleLength = std::round(2.4 * fs);
     const double rowHeight = std::round(1.3 * legendSize);
     const double legendPad = std::round(0.4 * fs);
     if (spec.legend && !entries.empty()) {
@@ -792,7 +858,10 @@ PlotLayout layoutPlot(const PlotSpec& spec) {
             return PixelBox{x0, y0, x0 + w, y0 + h};
         };
         LegendPosition where = spec.legendPosition;
-        if (where == LegendPosition::Auto) {
+        if (outsideLegend) {
+            const double x0 = std::round(box.right + 0.8 * fs);
+            out.legend = PixelBox{x0, box.top, x0 + w, box.top + h};
+        } else if (where == LegendPosition::Auto) {
             std::size_t best = std::numeric_limits<std::size_t>::max();
             for (LegendPosition p : {LegendPosition::TopRight, LegendPosition::TopLeft, LegendPosition::BottomRight,
                                      LegendPosition::BottomLeft}) {
@@ -800,7 +869,7 @@ PlotLayout layoutPlot(const PlotSpec& spec) {
                 if (n < best) best = n, where = p;
             }
         }
-        out.legend = at(where);
+        if (!outsideLegend) out.legend = at(where);
         const PixelBox hole = grown(*out.legend, legendPad);
         holes.push_back(hole);
         // Data cut away behind the legend: a thin grey frame says it is covered, not missing.
@@ -911,6 +980,33 @@ PlotLayout layoutPlot(const PlotSpec& spec) {
                  Anchor::CentreLeft);
         }
     }
+    if (spec.strokeScale != 1.0) {
+        for (PlotStroke& stroke : out.strokes) stroke.width *= spec.strokeScale;
+        for (PlotMarker& marker : out.markers) marker.radius *= spec.strokeScale;
+    }
+    return out;
+}
+
+} // namespace
+
+PlotLayout layoutPlot(const PlotSpec& spec) {
+    validate(spec);
+    const bool outside = spec.legendPosition == LegendPosition::Outside;
+    PlotLayout out = layoutPlotWith(spec, outside);
+    // Auto: a corner that covers data (the legend then has its frame) gives way to the outside,
+    // when the axes keep at least half the width.
+    const auto covers = [](const PlotLayout& l) {
+        return std::any_of(l.strokes.begin(), l.strokes.end(),
+                           [](const PlotStroke& s) { return s.role == PlotStroke::Role::LegendFrame; });
+    };
+    if (spec.legendPosition == LegendPosition::Auto && out.legend && covers(out)) {
+        try {
+            PlotLayout beside = layoutPlotWith(spec, true);
+            if (beside.axes.right - beside.axes.left >= 0.5 * (out.axes.right - out.axes.left)) return beside;
+        } catch (const std::invalid_argument&) {
+            // Too narrow for the legend beside the axes: it stays in its corner.
+        }
+    }
     return out;
 }
 
@@ -977,7 +1073,24 @@ Frame plotFrame(const PlotLayout& layout) {
             f.polylines.push_back(std::move(p));
         }
     }
-    for (const PlotText& t : layout.texts) f.labels.push_back({t.text, t.at, true, double(t.size), t.colour, t.anchor});
+    for (const PlotText& t : layout.texts) {
+        const std::vector<TextRun> runs = textRuns(t.text);
+        if (runs.size() <= 1 && (runs.empty() || runs[0].script == 0)) {
+            f.labels.push_back({runs.empty() ? std::string() : runs[0].text, t.at, true, double(t.size), t.colour, t.anchor});
+            continue;
+        }
+        // Sub- and superscripts: one label per run, at a smaller size, on a shifted baseline
+        // (the renderer puts a top-left label's baseline at its top plus the ascender).
+        const PixelBox box = textBox(t.text, t.at, t.size, t.anchor);
+        const long baseline = std::lround(box.top + ascenderPx(t.size));
+        double x = box.left;
+        for (const TextRun& run : runs) {
+            const int px = run.script ? scriptPixelSize(t.size) : t.size;
+            const double top = double(baseline + scriptShiftPixels(t.size, run.script) - ascenderPx(px));
+            f.labels.push_back({run.text, {x, top}, true, double(px), t.colour, Anchor::TopLeft});
+            x += plainWidth(run.text, px);
+        }
+    }
     return f;
 }
 
@@ -1060,8 +1173,11 @@ const char* roleName(PlotText::Role role) {
 std::string plotSvg(const PlotLayout& layout) {
     std::ostringstream os;
     os << "<?xml version=\"1.0\" encoding=\"UTF-8\" standalone=\"no\"?>\n"
-       << "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" << layout.width << "\" height=\""
-       << layout.height << "\" viewBox=\"0 0 " << layout.width << ' ' << layout.height << "\">\n";
+       << "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"";
+    // With a resolution the SVG has the physical size; its coordinates stay the PNG's pixels.
+    if (layout.dpi > 0.0) os << number(layout.width / layout.dpi) << "in\" height=\"" << number(layout.height / layout.dpi) << "in";
+    else os << layout.width << "\" height=\"" << layout.height;
+    os << "\" viewBox=\"0 0 " << layout.width << ' ' << layout.height << "\">\n";
     for (const PlotText& t : layout.texts)
         if (t.role == PlotText::Role::Title) os << "<title>" << escapeXml(t.text) << "</title>\n";
     if (layout.background.a != 0)
@@ -1121,7 +1237,22 @@ std::string plotSvg(const PlotLayout& layout) {
         const double baseline = double(std::lround(boxTop + ascenderPx(t.size)));
         os << "<text class=\"" << roleName(t.role) << "\" x=\"" << number(t.at.x) << "\" y=\"" << number(baseline)
            << "\" font-family=\"DejaVu Sans, sans-serif\" font-size=\"" << t.size << "\" text-anchor=\"" << anchor
-           << "\"" << paint("fill", t.colour) << ">" << escapeXml(t.text) << "</text>\n";
+           << "\"" << paint("fill", t.colour) << ">";
+        // Sub- and superscripts as <tspan>s with their own size, each shifted from the baseline
+        // and back (dy is relative to the last glyph).
+        int shift = 0;
+        for (const TextRun& run : textRuns(t.text)) {
+            const int wanted = scriptShiftPixels(t.size, run.script);
+            if (run.script == 0 && wanted == shift) {
+                os << escapeXml(run.text);
+                continue;
+            }
+            os << "<tspan dy=\"" << (wanted - shift) << "\"";
+            if (run.script) os << " font-size=\"" << scriptPixelSize(t.size) << "\"";
+            os << ">" << escapeXml(run.text) << "</tspan>";
+            shift = wanted;
+        }
+        os << "</text>\n";
     }
     os << "</svg>\n";
     return os.str();

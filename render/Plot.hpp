@@ -6,12 +6,14 @@
 ///
 /// Style: a closed axes box with inward ticks on all four sides (1-2-5 steps; on a log y axis
 /// decades with minor ticks at 2..9), no grid, DejaVu Sans, the y label written horizontally
-/// above the axis at the top-left. Series without a colour or dash cycle through solid, dashed,
-/// dotted, dash-dot in black and dark grey, so a plot reads in black and white. Everything the
+/// above the axis at the top-left. Series without a colour or dash cycle through the Okabe-Ito
+/// colours and solid, dashed, dotted, dash-dot, so a plot reads in colour and in black and white.
+/// Texts take sub- and superscripts, "V_{z}", "10^{-3}" (textRuns). Everything the
 /// data draws is clipped to the axes box here (the renderer does not clip), and dashes are
 /// polylines cut in pixel space. The legend and the reference lines' labels are opaque: data
 /// lines are cut away behind them (and the legend gets a thin grey frame when that happens).
-/// The legend sits in the corner, a line's label on the side of its line, that hides least data.
+/// The legend sits in the corner, a line's label on the side of its line, that hides least data;
+/// a legend that would hide data in every corner goes beside the axes.
 
 #include "render/Frame.hpp"
 #include "render/Image.hpp"
@@ -60,7 +62,11 @@ struct PlotSegmentLine {
     double width = 1.0;
 };
 
-enum class LegendPosition { Auto, TopRight, TopLeft, BottomRight, BottomLeft };
+enum class LegendPosition { Auto, TopRight, TopLeft, BottomRight, BottomLeft, Outside };
+
+/// The colour a series without one gets at this index (Okabe-Ito), e.g. for a reference line
+/// that belongs to it.
+Rgba defaultSeriesColour(std::size_t index);
 
 struct PlotSpec {
     std::string title, xLabel, yLabel;  ///< units go in the labels: "t (s)", "v (m/s)"
@@ -74,8 +80,13 @@ struct PlotSpec {
     int width = 640, height = 480;      ///< pixels, 64 .. 16384
     double fontSize = 0.0;              ///< tick labels' pixel size; 0: from the width
                                         ///< (13 px at 400 px wide, 16 px at 640)
+    /// > 0: the picture's resolution, pixels per inch: the SVG and the PDF are width / dpi x
+    /// height / dpi inches. 0: sized in pixels (the PDF at 96 per inch, CSS's).
+    double dpi = 0.0;
+    double strokeScale = 1.0;           ///< every line width and marker radius times this (print)
     bool legend = true;                 ///< shown when some series or segment has a label
-    /// Auto: top-right, unless another corner covers less of the data (then that one).
+    /// Auto: top-right, unless another corner covers less of the data (then that one); where
+    /// every corner covers some, Outside. Outside: right of the axes box, which narrows for it.
     LegendPosition legendPosition = LegendPosition::Auto;
     Rgba background{255, 255, 255, 255};
 };
@@ -114,8 +125,20 @@ AxisTicks logTicks(double dataMin, double dataMax, std::optional<double> min = {
 /// "10" followed by the exponent in Unicode superscripts: 10⁻³, 10⁰, 10¹².
 std::string powerOfTenLabel(int exponent);
 
+/// Math-style text: "V_{z}" is V with a subscript z, "10^{-3}" a superscript; any other '_'
+/// or '^' is itself. A run is a piece of the text at one level (script: 0, -1 sub, +1 super).
+struct TextRun {
+    std::string text;
+    int script = 0;
+};
+std::vector<TextRun> textRuns(const std::string& text);
+/// Pixel size of a sub- or superscript of text at px, and how far its baseline moves (down > 0).
+int scriptPixelSize(int px);
+int scriptShiftPixels(int px, int script);
+
 /// Pixel width of a single-line UTF-8 text in DejaVu Sans at `size` pixels, as the renderer
-/// sets it (whole-pixel advances, kerning ignored: within a pixel or two).
+/// sets it (whole-pixel advances, kerning ignored: within a pixel or two); sub- and superscripts
+/// at their size.
 double textWidth(const std::string& text, double size);
 
 // ----------------------------------------------------------------------------- layout
@@ -162,6 +185,7 @@ struct PixelBox {
 
 struct PlotLayout {
     int width = 640, height = 480;
+    double dpi = 0.0;               ///< PlotSpec::dpi
     Rgba background{255, 255, 255, 255};
     PixelBox axes;                  ///< the axes box (centre of its 1 px frame line)
     std::optional<PixelBox> legend; ///< where the legend sits, when there is one
@@ -204,5 +228,10 @@ std::string plotSvg(const PlotSpec& spec);
 /// Writes plotSvg(spec) to path under a temporary name, renamed when complete. Throws
 /// std::runtime_error naming the file and the reason.
 void writePlotSvg(const std::string& path, const PlotSpec& spec);
+
+/// PDF of the same layout through cairo (vector lines, DejaVu Sans text at the layout's
+/// positions), width / dpi x height / dpi inches; written as writePlotSvg writes.
+void writePlotPdf(const std::string& path, const PlotLayout& layout);
+void writePlotPdf(const std::string& path, const PlotSpec& spec);
 
 } // namespace grainreel::render

@@ -18,6 +18,7 @@
 #include <atomic>
 #include <cerrno>
 #include <csetjmp>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
@@ -75,6 +76,10 @@ bool writeBody(png_structp png, png_infop info, int width, int height, bool opaq
     png_set_IHDR(png, info, png_uint_32(width), png_uint_32(height), 8,
                  opaque ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_RGB_ALPHA, PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    if (options->dpi > 0.0) {
+        const auto perMetre = png_uint_32(std::lround(options->dpi / 0.0254));
+        png_set_pHYs(png, info, perMetre, perMetre, PNG_RESOLUTION_METER);
+    }
     png_set_compression_level(png, options->compressionLevel);
     png_set_filter(png, PNG_FILTER_TYPE_BASE, options->filters ? PNG_ALL_FILTERS : PNG_FILTER_NONE);
     png_write_info(png, info);

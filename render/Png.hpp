@@ -10,6 +10,7 @@ namespace grainreel::render {
 struct PngOptions {
     int compressionLevel = 2;   ///< zlib level 0-9; default fast (measured: docs/tradeoffs.md later)
     bool filters = false;       ///< false: filter "none" (fastest); true: libpng's adaptive filters
+    double dpi = 0.0;           ///< > 0: written as the image's resolution (pHYs), for print
 };
 
 /// Writes image to path under a temporary name, renamed when complete. Throws std::runtime_error

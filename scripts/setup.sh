@@ -8,7 +8,7 @@ packages=(
   libeigen3-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libosmesa6-dev libegl-dev libgl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri
-  libpng-dev libfreetype-dev fonts-dejavu-core
+  libpng-dev libfreetype-dev fonts-dejavu-core libcairo2-dev
   libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
   slurmctld slurmd slurm-client munge
 )

@@ -22,11 +22,11 @@ const char* quantityName(ParticleQuantity q) {
     switch (q) {
     case ParticleQuantity::X: return "x";
     case ParticleQuantity::Z: return "z";
-    case ParticleQuantity::Vx: return "V_x";
-    case ParticleQuantity::Vz: return "V_z";
+    case ParticleQuantity::Vx: return "V_{x}";
+    case ParticleQuantity::Vz: return "V_{z}";
     case ParticleQuantity::Omega: return "ω";
-    case ParticleQuantity::OmegaR: return "ωr";
-    case ParticleQuantity::Collisions: return "N_c";
+    case ParticleQuantity::OmegaR: return "ω r";
+    case ParticleQuantity::Collisions: return "N_{c}";
     }
     return "?";
 }
@@ -41,7 +41,7 @@ std::string quantityAxis(ParticleQuantity q) {
     case ParticleQuantity::Vz:
     case ParticleQuantity::OmegaR: return "velocity (m/s)";
     case ParticleQuantity::Omega: return "ω (rad/s)";
-    case ParticleQuantity::Collisions: return "N_c (collisions per ms)";
+    case ParticleQuantity::Collisions: return "N_{c} (collisions per ms)";
     }
     return "";
 }
@@ -55,6 +55,12 @@ render::PlotSpec basePlot(const scene::FigureSpec& fig) {
     plot.width = fig.width;
     plot.height = fig.height;
     plot.logY = fig.logY;
+    if (!fig.sizeIn.empty()) {
+        // Print: 8 pt text, and lines as wide as on a 96 dpi screen.
+        plot.dpi = fig.dpi;
+        plot.fontSize = 8.0 * fig.dpi / 72.0;
+        plot.strokeScale = fig.dpi / 96.0;
+    }
     return plot;
 }
 
@@ -71,7 +77,7 @@ Figures::Figures(const scene::SceneSpec& spec, sim::Engine& engine, Timetable& t
     for (int k = 0; k < engine.size(); ++k) m_diameter = std::max(m_diameter, engine.diameter(k));
     for (std::size_t f = 0; f < spec.figures.size(); ++f) {
         const scene::FigureSpec& fig = spec.figures[f];
-        for (const char* ext : {".csv", ".svg", ".png"}) m_outputs.push_back(fig.name + ext);
+        for (const char* ext : {".csv", ".svg", ".pdf", ".png"}) m_outputs.push_back(fig.name + ext);
         if (fig.kind == FigureKind::CrackDiagram) {
             m_outputs.push_back(fig.name + "_summary.csv");
             m_outputs.push_back(fig.name + "_arches.csv");
@@ -282,8 +288,11 @@ render::PlotSpec Figures::profilePlot(std::size_t f, std::ostream& csv) const {
         };
         addCurve(data.curves[k], wall ? "left" : "all");
         if (wall) addCurve(data.right[k], "right");
+        // The pile's bottom at each time (Fig. 5), in its curve's colour; one label says what
+        // the lines are.
         if (fig.bottomMarker)
-            plot.lines.push_back(render::PlotLine{data.bottoms[k], true, "", render::Dash::Dotted});
+            plot.lines.push_back(render::PlotLine{data.bottoms[k], true, k == 0 ? "bottom" : "", render::Dash::Dotted,
+                                                  render::defaultSeriesColour(plot.series.size() - (wall ? 2 : 1))});
     }
     return plot;
 }
@@ -512,12 +521,16 @@ void Figures::finish(const std::string& glBackend) {
             plot = crackPlot(f);
             break;
         }
-        m_out.open(fig.name + ".svg") << render::plotSvg(plot);
+        const render::PlotLayout layout = render::layoutPlot(plot);  // one layout for the SVG, PDF and PNG
+        m_out.open(fig.name + ".svg") << render::plotSvg(layout);
         if (fig.kind == FigureKind::CrackDiagram) {
             m_out.open(fig.name + "_summary.csv") << crackSummary();
             m_out.open(fig.name + "_arches.csv") << archTable();
         }
-        render::writePng(m_out.reservePath(fig.name + ".png").string(), renderer.render(render::plotFrame(plot)));
+        render::writePlotPdf(m_out.reservePath(fig.name + ".pdf").string(), layout);
+        render::PngOptions png;
+        png.dpi = plot.dpi;
+        render::writePng(m_out.reservePath(fig.name + ".png").string(), renderer.render(render::plotFrame(layout)), png);
     }
 }
 

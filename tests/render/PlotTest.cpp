@@ -497,22 +497,22 @@ TEST(PlotLayoutTest, PointLabelsSitBesideTheirPointsWithoutOverlapping) {
     EXPECT_EQ(labels[0]->text, "1e-9");
 }
 
-TEST(PlotLayoutTest, DefaultStylesReadInBlackAndWhite) {
+TEST(PlotLayoutTest, DefaultStylesAreColourBlindSafeAndDashed) {
     PlotSpec spec;
-    for (int i = 0; i < 5; ++i) spec.series.push_back({"s" + std::to_string(i), {0, 1}, {double(i), i + 1.0}});
+    for (int i = 0; i < 8; ++i) spec.series.push_back({"s" + std::to_string(i), {0, 1}, {double(i), i + 1.0}});
     const PlotLayout layout = layoutPlot(spec);
-    const Dash expected[] = {Dash::Solid, Dash::Dashed, Dash::Dotted, Dash::DashDot, Dash::Solid};
+    const Dash expected[] = {Dash::Solid, Dash::Dashed, Dash::Dotted, Dash::DashDot};
     std::map<int, const PlotStroke*> byIndex;
     for (const PlotStroke* s : strokesOf(layout, PlotStroke::Role::Series)) byIndex[s->index] = s;
-    ASSERT_EQ(byIndex.size(), 5u);
-    for (int i = 0; i < 5; ++i) {
-        const PlotStroke& s = *byIndex[i];
-        EXPECT_EQ(s.dash, expected[i]) << i;
-        EXPECT_EQ(s.colour.r, s.colour.g) << "grey";
-        EXPECT_EQ(s.colour.g, s.colour.b) << "grey";
-        EXPECT_LE(s.colour.r, i < 4 ? 90 : 190) << "dark";
+    ASSERT_EQ(byIndex.size(), 8u);
+    // Okabe & Ito's colours, black first, seven apart; dashes as well, for print in grey.
+    EXPECT_EQ(byIndex[0]->colour, (Rgba{0, 0, 0, 255}));
+    EXPECT_EQ(byIndex[2]->colour, (Rgba{0, 114, 178, 255})) << "Okabe-Ito blue";
+    for (int i = 0; i < 8; ++i) {
+        EXPECT_EQ(byIndex[i]->dash, expected[i % 4]) << i;
+        for (int j = 0; j < i && i < 7; ++j) EXPECT_NE(byIndex[i]->colour, byIndex[j]->colour) << i << " " << j;
     }
-    EXPECT_NE(byIndex[0]->colour, byIndex[4]->colour) << "the fifth differs from the first";
+    EXPECT_EQ(byIndex[7]->colour, byIndex[0]->colour) << "the eighth starts over, with another dash";
     EXPECT_TRUE(dashPattern(Dash::Solid, 1.5).empty());
     EXPECT_EQ(dashPattern(Dash::Dashed, 1.5).size(), 2u);
     EXPECT_EQ(dashPattern(Dash::Dotted, 1.5)[0], 0.0) << "dots: round caps only";
@@ -756,6 +756,97 @@ TEST(PlotTextTest, WidthsMatchTheRenderer) {
     }
 }
 
+TEST(PlotTextTest, SubAndSuperscriptsAreRunsAtASmallerSizeOnShiftedBaselines) {
+    const std::vector<TextRun> runs = textRuns("V_{z} (m/s)");
+    ASSERT_EQ(runs.size(), 3u);
+    EXPECT_EQ(runs[0].text, "V");
+    EXPECT_EQ(runs[1].text, "z");
+    EXPECT_EQ(runs[1].script, -1);
+    EXPECT_EQ(runs[2].text, " (m/s)");
+    EXPECT_EQ(textRuns("10^{-3}")[1].script, 1);
+    // Without braces '_' and '^' are themselves (file names, "a^b").
+    ASSERT_EQ(textRuns("fig1b_cracks a^b").size(), 1u);
+    EXPECT_EQ(textRuns("fig1b_cracks a^b")[0].text, "fig1b_cracks a^b");
+    EXPECT_EQ(textWidth("V_{z}", 16), textWidth("V", 16) + textWidth("z", scriptPixelSize(16)));
+
+    PlotSpec spec;
+    spec.width = 320;
+    spec.height = 240;
+    spec.yLabel = "V_{z} (m/s)";
+    spec.series.push_back({"", {0, 1}, {0, 1}});
+    const PlotLayout layout = layoutPlot(spec);
+    const Frame f = plotFrame(layout);
+    const Label *v = nullptr, *z = nullptr, *unit = nullptr;
+    for (const Label& l : f.labels) {
+        if (l.text == "V") v = &l;
+        if (l.text == "z") z = &l;
+        if (l.text == " (m/s)") unit = &l;
+    }
+    ASSERT_TRUE(v && z && unit);
+    EXPECT_LT(z->size, v->size);
+    EXPECT_EQ(z->size, double(scriptPixelSize(int(v->size))));
+    EXPECT_EQ(unit->size, v->size);
+    EXPECT_GT(z->position.x, v->position.x);
+    EXPECT_GT(unit->position.x, z->position.x);
+    // The subscript's baseline is below the letter's: top + ascender lower by scriptShiftPixels.
+    EXPECT_NE(z->position.y, v->position.y);
+    const std::string svg = plotSvg(layout);
+    EXPECT_NE(svg.find("V<tspan dy=\"" + std::to_string(scriptShiftPixels(int(v->size), -1)) + "\" font-size=\"" +
+                       std::to_string(scriptPixelSize(int(v->size))) + "\">z</tspan><tspan dy=\"-"),
+              std::string::npos)
+        << svg;
+}
+
+/// Two crossing diagonals: every corner of the axes has data in it.
+PlotSpec crossSpec() {
+    PlotSpec spec;
+    spec.width = 360;
+    spec.height = 240;
+    spec.xLabel = "t (s)";
+    spec.yLabel = "V_{z}, \xCF\x89 r (m/s)";
+    PlotSeries up{"#371 V_{z}"}, down{"#371 \xCF\x89 r"};
+    for (int k = 0; k <= 40; ++k) {
+        up.x.push_back(k / 40.0), up.y.push_back(k / 40.0);
+        down.x.push_back(k / 40.0), down.y.push_back(1.0 - k / 40.0);
+    }
+    down.markers = true;
+    spec.series = {up, down};
+    return spec;
+}
+
+TEST(PlotLayoutTest, LegendGoesOutsideWhereEveryCornerHasData) {
+    const PlotLayout layout = layoutPlot(crossSpec());
+    ASSERT_TRUE(layout.legend);
+    EXPECT_GT(layout.legend->left, layout.axes.right) << "beside the axes";
+    EXPECT_LE(layout.legend->right, layout.width);
+    EXPECT_TRUE(strokesOf(layout, PlotStroke::Role::LegendFrame).empty()) << "it covers nothing";
+    // A corner asked for is kept, covering data or not.
+    PlotSpec corner = crossSpec();
+    corner.legendPosition = LegendPosition::TopRight;
+    EXPECT_LT(layoutPlot(corner).legend->right, layoutPlot(corner).axes.right);
+}
+
+TEST(PlotPdfTest, WritesAPdfOfThePhysicalSizeAndNamesTheFileOnError) {
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("grainreel-pdf-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir);
+    PlotSpec spec = crossSpec();
+    spec.width = 1020, spec.height = 780, spec.dpi = 300.0;  // 3.4 x 2.6 in
+    writePlotPdf((dir / "a.pdf").string(), spec);
+    std::ifstream in(dir / "a.pdf", std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_EQ(bytes.substr(0, 5), "%PDF-");
+    EXPECT_NE(bytes.find("244.8 187.2"), std::string::npos) << "MediaBox of 3.4 x 2.6 in, in points";
+    EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir), std::filesystem::directory_iterator()), 1)
+        << "no temporary left";
+    try {
+        writePlotPdf((dir / "missing" / "b.pdf").string(), spec);
+        ADD_FAILURE() << "no error";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("b.pdf"), std::string::npos) << e.what();
+    }
+    std::filesystem::remove_all(dir);
+}
+
 TEST(PlotFrameTest, IsTheImageInPixelsWithYUp) {
     const PlotLayout layout = layoutPlot(freeFallSpec());
     const Frame f = plotFrame(layout);
@@ -786,6 +877,10 @@ TEST_F(GoldenPlotTest, LinearWithFreeFallLine) {
 
 TEST_F(GoldenPlotTest, LogLinearFourDecades) {
     expectMatchesGolden(renderer.render(plotFrame(decaySpec())), "plot-log-decay", kShapes);
+}
+
+TEST_F(GoldenPlotTest, SubscriptsAndLegendBesideTheAxes) {
+    expectMatchesGolden(renderer.render(plotFrame(crossSpec())), "plot-subscripts-legend-outside", kShapes);
 }
 
 } // namespace
