@@ -386,6 +386,7 @@ void writePlot(const fs::path& out, render::PlotSpec& plot) {
     plot.width = 800;
     plot.height = 560;
     render::writePlotSvg((out / "pareto.svg").string(), plot);
+    render::writePlotPdf((out / "pareto.pdf").string(), plot);
     render::Renderer renderer;
     render::writePng((out / "pareto.png").string(), renderer.render(render::plotFrame(plot)));
 }
