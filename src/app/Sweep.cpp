@@ -461,6 +461,7 @@ void writeFigures(const fs::path& dir, const Plan& plan, const std::vector<std::
             files.emplace_back(name + ".csv", csv.str());
             files.emplace_back(name + ".svg", render::plotSvg(plot));
             plots.push_back(plot);
+            files.emplace_back(name + ".pdf", "");  // drawn below, from the same plot
             files.emplace_back(name + ".png", "");  // rendered below
         }
     }
@@ -469,7 +470,9 @@ void writeFigures(const fs::path& dir, const Plan& plan, const std::vector<std::
     std::optional<render::Renderer> renderer;
     std::size_t p = 0;
     for (const auto& [name, bytes] : files) {
-        if (name.ends_with(".png")) {
+        if (name.ends_with(".pdf")) {
+            render::writePlotPdf((dir / "figures" / name).string(), plots[p]);  // the PNG after it takes the same
+        } else if (name.ends_with(".png")) {
             if (!renderer) renderer.emplace(render::RendererOptions{});
             render::writePng((dir / "figures" / name).string(), renderer->render(render::plotFrame(plots[p++])));
         } else {

@@ -107,7 +107,7 @@ TEST_F(Sweep, RunsEveryPointAndSeedAndGathersOneRowEach) {
     EXPECT_LT(ratio, 1.0);
     // The sweep's figures: an observable against each numeric axis, seed means.
     for (const char* figure : {"momentum_over_free_fall_vs_material.wall.friction", "collisions_vs_material.particle.restitution"})
-        for (const char* ext : {".png", ".svg", ".csv"})
+        for (const char* ext : {".png", ".svg", ".pdf", ".csv"})
             EXPECT_TRUE(fs::exists(m_dir / "s" / "figures" / (std::string(figure) + ext))) << figure << ext;
     // No pictures by default: a sweep is for numbers.
     EXPECT_FALSE(fs::exists(m_dir / "s" / "runs" / "p000-s1" / "fig1b_collisions.mp4"));
