@@ -514,6 +514,7 @@ void writeFigures(const fs::path& dir, const Plan& plan, const std::vector<std::
             files.emplace_back(name + ".csv", csv.str());
             files.emplace_back(name + ".svg", render::plotSvg(plot));
             plots.push_back(plot);
+            files.emplace_back(name + ".pdf", "");  // drawn below, from the same plot
             files.emplace_back(name + ".png", "");  // rendered below
         }
     }
@@ -522,7 +523,9 @@ void writeFigures(const fs::path& dir, const Plan& plan, const std::vector<std::
     std::optional<render::Renderer> renderer;
     std::size_t p = 0;
     for (const auto& [name, bytes] : files) {
-        if (name.ends_with(".png")) {
+        if (name.ends_with(".pdf")) {
+            render::writePlotPdf((dir / "figures" / name).string(), plots[p]);  // the PNG after it takes the same
+        } else if (name.ends_with(".png")) {
             if (!renderer) renderer.emplace(render::RendererOptions{});
             render::writePng((dir / "figures" / name).string(), renderer->render(render::plotFrame(plots[p++])));
         } else {
@@ -581,9 +584,9 @@ void writeTable(const fs::path& dir, const Plan& plan) {
                 const double t = column("t"), pz = column("momentum_z");
                 const double freeFall = s["total_mass"].get<double>() * s["gravity_z"].get<double>() * t;
                 addColumn("momentum_over_free_fall");
-                char buf[32];
-                std::snprintf(buf, sizeof buf, "%.6g", freeFall != 0.0 ? pz / freeFall : std::nan(""));
-                row["momentum_over_free_fall"] = buf;
+                std::ostringstream ratio;
+                observe::writeNumber(ratio, freeFall != 0.0 ? pz / freeFall : std::nan(""));
+                row["momentum_over_free_fall"] = ratio.str();
             }
             // Crack diagrams: how many cracks, when the first dynamic arch.
             for (const auto& entry : fs::directory_iterator(out)) {
