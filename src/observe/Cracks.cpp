@@ -9,6 +9,7 @@
 #include <numbers>
 #include <numeric>
 #include <stdexcept>
+#include <unordered_map>
 
 namespace grainreel::observe {
 
@@ -205,6 +206,243 @@ std::vector<Crack> detectCracks(std::span<const Disc> discs, double width, const
         a = b;
     }
     return cracks;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Continuous crack measures
+// ---------------------------------------------------------------------------------------------
+
+const char* crackClassName(CrackClass kind) {
+    switch (kind) {
+    case CrackClass::None: return "none";
+    case CrackClass::Diffuse: return "diffuse";
+    case CrackClass::Open: return "open";
+    }
+    return "?";
+}
+
+namespace {
+
+/// phi in windows of height h starting every h / m from the lowest disc bottom (the windows of
+/// detectCracks).
+struct Windows {
+    std::vector<double> phi;
+    double zOrigin = 0.0, step = 0.0, height = 0.0;
+    double centre(double k) const { return zOrigin + k * step + 0.5 * height; }
+};
+
+Windows windowedFraction(std::span<const Disc> discs, double width, double h, int m) {
+    Windows w;
+    w.height = h;
+    w.step = h / m;
+    const AreaFractionProfile fine = areaFractionProfile(discs, width, w.step);
+    w.zOrigin = fine.zOrigin;
+    const int bands = static_cast<int>(fine.phi.size());
+    if (bands < m) return w;
+    std::vector<double> prefix(bands + 1, 0.0);
+    for (int k = 0; k < bands; ++k) prefix[k + 1] = prefix[k] + fine.phi[k];
+    w.phi.resize(bands - m + 1);
+    for (int k = 0; k + m <= bands; ++k) w.phi[k] = (prefix[k + m] - prefix[k]) / m;
+    return w;
+}
+
+struct Link {
+    double gap;  ///< surface gap, m (>= 0)
+    int i, j;
+};
+
+/// Pairs of discs closer than `range` surface to surface, found in a grid of cells of side
+/// (largest diameter + range), so each pair lies in neighbouring cells.
+std::vector<Link> linksWithin(std::span<const Disc> discs, double range) {
+    double dmax = 0.0, xmin = kInfinity, zmin = kInfinity;
+    for (const Disc& d : discs) dmax = std::max(dmax, d.diameter), xmin = std::min(xmin, d.x), zmin = std::min(zmin, d.z);
+    const double cell = dmax + range;
+    std::unordered_map<std::int64_t, std::vector<int>> cells;
+    const auto key = [](std::int64_t cx, std::int64_t cz) { return (cz << 32) ^ (cx & 0xffffffff); };
+    std::vector<std::pair<std::int64_t, std::int64_t>> at(discs.size());
+    for (std::size_t k = 0; k < discs.size(); ++k) {
+        at[k] = {static_cast<std::int64_t>(std::floor((discs[k].x - xmin) / cell)),
+                 static_cast<std::int64_t>(std::floor((discs[k].z - zmin) / cell))};
+        cells[key(at[k].first, at[k].second)].push_back(static_cast<int>(k));
+    }
+    std::vector<Link> links;
+    for (std::size_t k = 0; k < discs.size(); ++k) {
+        for (std::int64_t dz = -1; dz <= 1; ++dz)
+            for (std::int64_t dx = -1; dx <= 1; ++dx) {
+                const auto it = cells.find(key(at[k].first + dx, at[k].second + dz));
+                if (it == cells.end()) continue;
+                for (int j : it->second) {
+                    if (j <= static_cast<int>(k)) continue;
+                    const Disc& a = discs[k];
+                    const Disc& b = discs[j];
+                    const double gap = std::hypot(a.x - b.x, a.z - b.z) - 0.5 * (a.diameter + b.diameter);
+                    if (gap < range) links.push_back({std::max(0.0, gap), static_cast<int>(k), j});
+                }
+            }
+    }
+    return links;
+}
+
+/// Union-find over the discs with each part's size and centre heights.
+struct Parts {
+    std::vector<int> parent, size;
+    std::vector<double> zMin, zMax, zSum;
+    explicit Parts(std::span<const Disc> discs)
+        : parent(discs.size()), size(discs.size(), 1), zMin(discs.size()), zMax(discs.size()), zSum(discs.size()) {
+        std::iota(parent.begin(), parent.end(), 0);
+        for (std::size_t k = 0; k < discs.size(); ++k) zMin[k] = zMax[k] = zSum[k] = discs[k].z;
+    }
+    int find(int k) {
+        while (parent[k] != k) k = parent[k] = parent[parent[k]];
+        return k;
+    }
+    void join(int a, int b) {
+        if (size[a] < size[b]) std::swap(a, b);
+        parent[b] = a;
+        size[a] += size[b];
+        zMin[a] = std::min(zMin[a], zMin[b]);
+        zMax[a] = std::max(zMax[a], zMax[b]);
+        zSum[a] += zSum[b];
+    }
+};
+
+/// Two parts of at least minPart joined by a link: a bottleneck of that link's gap.
+struct Junction {
+    double gap;     ///< m
+    double height;  ///< m
+};
+
+} // namespace
+
+CrackMeasures measureCracks(std::span<const Disc> discs, double width, const CrackMeasureCriteria& c) {
+    if (!(width > 0.0)) throw std::invalid_argument("measureCracks: width must be > 0");
+    if (!(c.openGap > 0.0) || !(c.linkRange > c.openGap) || !(c.diffuseFraction > 0.0) ||
+        !(c.denseFraction > c.diffuseFraction) || c.minPart < 1 || !(c.bandHeight > 0.0) || c.subdivisions < 1)
+        throw std::invalid_argument("measureCracks: need 0 < openGap < linkRange, 0 < diffuseFraction < denseFraction, "
+                                    "minPart >= 1, bandHeight > 0 and subdivisions >= 1");
+    CrackMeasures out;
+    const double nan = std::nan("");
+    out.bottleneckHeight = out.lowestFraction = out.lowestFractionHeight = nan;
+    if (discs.empty()) return out;
+    const double d = meanDiameter(discs);
+    const auto countBelow = [&](double z) {
+        return static_cast<int>(std::count_if(discs.begin(), discs.end(), [z](const Disc& q) { return q.z < z; }));
+    };
+
+    // Bottlenecks: join the discs along links in order of increasing gap (Kruskal); a link that
+    // joins two parts of at least M each is the narrowest way between them, so below its gap
+    // they are apart. The largest such gap is the bottleneck opening.
+    std::vector<Link> links = linksWithin(discs, c.linkRange * d);
+    std::sort(links.begin(), links.end(), [](const Link& p, const Link& q) {
+        return p.gap != q.gap ? p.gap < q.gap : (p.i != q.i ? p.i < q.i : p.j < q.j);
+    });
+    Parts parts(discs);
+    std::vector<Junction> junctions;
+    for (const Link& l : links) {
+        const int a = parts.find(l.i), b = parts.find(l.j);
+        if (a == b) continue;
+        if (parts.size[a] >= c.minPart && parts.size[b] >= c.minPart)
+            junctions.push_back({l.gap, 0.5 * (discs[l.i].z + discs[l.j].z)});
+        parts.join(a, b);
+    }
+    // Large parts no link joins are further apart than linkRange: one bottleneck of linkRange
+    // between each two that are neighbours in height.
+    std::vector<int> apart;
+    for (int k = 0; k < static_cast<int>(discs.size()); ++k)
+        if (parts.find(k) == k && parts.size[k] >= c.minPart) apart.push_back(k);
+    std::sort(apart.begin(), apart.end(),
+              [&](int p, int q) { return parts.zSum[p] / parts.size[p] < parts.zSum[q] / parts.size[q]; });
+    for (std::size_t k = 1; k < apart.size(); ++k)
+        junctions.push_back({c.linkRange * d, 0.5 * (parts.zMax[apart[k - 1]] + parts.zMin[apart[k]])});
+    for (const Junction& j : junctions) {
+        if (j.gap / d > out.bottleneck || std::isnan(out.bottleneckHeight)) {
+            out.bottleneck = j.gap / d;
+            out.bottleneckHeight = j.height;
+        }
+    }
+    if (!std::isnan(out.bottleneckHeight)) out.bottleneckBelow = countBelow(out.bottleneckHeight);
+
+    // Open bands: every junction of at least openGap.
+    std::vector<CrackBand> open;
+    for (const Junction& j : junctions) {
+        if (j.gap < c.openGap * d) continue;
+        CrackBand band;
+        band.kind = CrackClass::Open;
+        band.height = j.height;
+        band.zLow = j.height - 0.5 * j.gap;
+        band.zHigh = j.height + 0.5 * j.gap;
+        band.opening = j.gap / d;
+        band.minFraction = nan;
+        band.particlesBelow = countBelow(j.height);
+        open.push_back(band);
+    }
+
+    // Area fraction between dense material: the lowest window, and the stretches of non-dense
+    // windows that dip below diffuseFraction. A stretch around an open band belongs to it.
+    const Windows w = windowedFraction(discs, width, c.bandHeight * d, c.subdivisions);
+    const auto isDense = [&](double p) { return p >= c.denseFraction; };
+    const auto firstDense = std::find_if(w.phi.begin(), w.phi.end(), isDense);
+    std::vector<CrackBand> bands;
+    if (firstDense != w.phi.end()) {
+        const int kd0 = static_cast<int>(firstDense - w.phi.begin());
+        const int kd1 = static_cast<int>(std::find_if(w.phi.rbegin(), w.phi.rend(), isDense).base() - w.phi.begin()) - 1;
+        const auto emptiest = [&](int a, int b) {  // centre index of the emptiest windows in [a, b]
+            const int k = static_cast<int>(std::min_element(w.phi.begin() + a, w.phi.begin() + b + 1) - w.phi.begin());
+            int ka = k, kb = k;
+            while (ka > a && tied(w.phi[ka - 1], w.phi[k])) --ka;
+            while (kb < b && tied(w.phi[kb + 1], w.phi[k])) ++kb;
+            return std::pair{w.phi[k], 0.5 * (ka + kb)};
+        };
+        if (kd1 > kd0 + 1) {
+            const auto [lowest, at] = emptiest(kd0 + 1, kd1 - 1);
+            out.lowestFraction = lowest;
+            out.lowestFractionHeight = w.centre(at);
+        }
+        for (int a = kd0 + 1; a < kd1; ++a) {
+            if (isDense(w.phi[a])) continue;
+            int b = a;
+            while (!isDense(w.phi[b + 1])) ++b;
+            const auto [lowest, at] = emptiest(a, b);
+            // Window centres a .. b are not dense: the band reaches half a window beyond them.
+            const double zLow = w.centre(a) - 0.5 * w.height, zHigh = w.centre(b) + 0.5 * w.height;
+            bool inOpen = false;
+            for (CrackBand& o : open)
+                if (o.height >= zLow && o.height <= zHigh) {
+                    inOpen = true;
+                    o.minFraction = std::isnan(o.minFraction) ? lowest : std::min(o.minFraction, lowest);
+                }
+            if (!inOpen && lowest < c.diffuseFraction) {
+                CrackBand band;
+                band.kind = CrackClass::Diffuse;
+                band.zLow = zLow;
+                band.zHigh = zHigh;
+                band.height = w.centre(at);
+                band.minFraction = lowest;
+                for (const Junction& j : junctions)
+                    if (j.height >= zLow && j.height <= zHigh) band.opening = std::max(band.opening, j.gap / d);
+                band.particlesBelow = countBelow(band.height);
+                bands.push_back(band);
+            }
+            a = b;
+        }
+    }
+    bands.insert(bands.end(), open.begin(), open.end());
+    std::sort(bands.begin(), bands.end(), [](const CrackBand& p, const CrackBand& q) { return p.height < q.height; });
+    for (const CrackBand& b : bands) out.kind = std::max(out.kind, b.kind);
+    out.bands = std::move(bands);
+    return out;
+}
+
+Crack crackOfBand(const CrackBand& band, double diameter) {
+    Crack crack;
+    crack.zLow = band.zLow;
+    crack.zHigh = band.zHigh;
+    crack.opening = band.opening * diameter;
+    crack.height = band.height;
+    crack.split = band.height;
+    crack.particlesBelow = band.particlesBelow;
+    crack.minFraction = band.minFraction;
+    return crack;
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -130,6 +130,79 @@ struct Crack {
 std::vector<Crack> detectCracks(std::span<const Disc> discs, double width, const CrackCriteria& criteria = {});
 
 // ---------------------------------------------------------------------------------------------
+// Continuous crack measures
+// ---------------------------------------------------------------------------------------------
+
+/// How far a pile is from cracking, measured every sample, and the bands it cracks in.
+///  - open: upper and lower parts that only links of at least openGap join: a gap across the
+///    width (the paper's cracks, Fig. 1b at 0.068 s);
+///  - diffuse: a band of low area fraction between dense parts that particles still bridge (the
+///    dilute, bridged band the model shows instead: docs/reproduction.md).
+enum class CrackClass { None, Diffuse, Open };
+/// "none", "diffuse", "open": the timeline's and the band tables' class column.
+const char* crackClassName(CrackClass kind);
+
+/// Thresholds of measureCracks; lengths in mean diameters d.
+struct CrackMeasureCriteria {
+    /// An open band needs a bottleneck of at least this. Half a diameter is the width of a gap
+    /// the eye sees as a crack in the paper's Fig. 1b, and the narrowest the window detector
+    /// above sees (0.55 d).
+    double openGap = 0.5;
+    /// A diffuse band needs a window with phi below this: under half the lattice's 0.889 and
+    /// about a loose layer at half a row's density (0.39).
+    double diffuseFraction = 0.4;
+    /// Dense material, required above and below a band: 0.7 is 4/5 of the lattice and below
+    /// 2D random loose packing (~0.8), so a compact part counts and a dilating one does not.
+    double denseFraction = 0.7;
+    /// M: the upper and the lower part each hold at least this many particles, so the fluidised
+    /// top layers or particles raining out of the bottom make no bottleneck. The figure key
+    /// min_part_rows gives it in rows of the box (3 rows: 60 particles for L = 20.2 d).
+    int minPart = 60;
+    double bandHeight = 1.0;  ///< window height, as CrackCriteria::bandHeight
+    int subdivisions = 8;     ///< windows start every bandHeight / subdivisions
+    /// Links of the contact graph: pairs whose surface gap is below this. Three diameters is
+    /// wider than any gap the paper shows; parts further apart than that read as a bottleneck
+    /// of linkRange (a lower bound).
+    double linkRange = 3.0;
+};
+
+/// One band of one class at one instant.
+struct CrackBand {
+    CrackClass kind = CrackClass::None;
+    double zLow = 0.0;        ///< m: the band's lower edge
+    double zHigh = 0.0;       ///< m: its upper edge
+    double height = 0.0;      ///< m: open: the bottleneck link's midpoint; diffuse: the emptiest window's centre
+    double opening = 0.0;     ///< d: the bottleneck across the band (0 when none is found in it)
+    double minFraction = 0.0; ///< the lowest windowed phi in the band (NaN for an open band outside any window stretch)
+    int particlesBelow = 0;   ///< discs with centre below `height`: the band's identity over time
+};
+
+/// Every measure of one instant.
+struct CrackMeasures {
+    /// d: the largest surface gap g such that cutting every contact-graph link of at least g
+    /// splits the pile into an upper and a lower part of at least minPart each; 0 when the pile
+    /// has fewer than 2 minPart particles.
+    double bottleneck = 0.0;
+    double bottleneckHeight = 0.0;  ///< m: midpoint of that link (NaN when bottleneck is 0)
+    int bottleneckBelow = 0;        ///< discs with centre below bottleneckHeight
+    /// The lowest phi of the 1 d windows between the lowest and the highest dense window (NaN
+    /// when there are not two dense windows with a window between), and the window's centre.
+    double lowestFraction = 0.0;
+    double lowestFractionHeight = 0.0;
+    CrackClass kind = CrackClass::None;  ///< open if any band is, else diffuse if any, else none
+    std::vector<CrackBand> bands;        ///< bottom to top
+};
+
+/// The measures at one instant (centres, diameters, box width). Links are built in a cell grid,
+/// so the cost is O(N log N). The x direction is taken as walled (no links across a period).
+/// Throws std::invalid_argument for width <= 0 or bad criteria.
+CrackMeasures measureCracks(std::span<const Disc> discs, double width, const CrackMeasureCriteria& criteria = {});
+
+/// A band as a Crack, for CrackTracker: edges, height, particlesBelow, opening in m
+/// (band.opening d) and minFraction; split = height.
+Crack crackOfBand(const CrackBand& band, double diameter);
+
+// ---------------------------------------------------------------------------------------------
 // Tracking cracks over time
 // ---------------------------------------------------------------------------------------------
 

@@ -586,3 +586,191 @@ TEST(BurstTracker, KeepsOnlyTheEpisodesAnArchCanAskFor) {
     for (int p : arch.arch.members) EXPECT_EQ(many.onsetAt(p, arch.time), 2000.0) << p;
     EXPECT_FALSE(many.onsetAt(arch.arch.members[0], 2001.0).has_value());
 }
+
+// ---------------------------------------------------------------------------------------------
+// Continuous crack measures
+// ---------------------------------------------------------------------------------------------
+
+namespace {
+
+/// Surface gap between a disc of row r and its diagonal neighbour of row r + 1 once everything
+/// from row r + 1 up is lifted by dz: the narrowest link across the cut.
+double liftedGap(const Lattice& l, double dz) { return std::hypot(0.5 * l.a, l.spacing + dz) - l.d; }
+
+} // namespace
+
+TEST(CrackMeasures, DenseLatticeHasBottleneckDeltaAndNoClass) {
+    const Lattice l = lattice(30, 20);
+    const observe::CrackMeasures m = observe::measureCracks(l.discs, l.width);
+    // Every neighbour link is the lattice's gap Delta d.
+    EXPECT_NEAR(m.bottleneck, kGap, 1e-9);
+    EXPECT_EQ(m.kind, observe::CrackClass::None);
+    EXPECT_TRUE(m.bands.empty());
+    // The lowest window between dense ones is dense itself: 39/40 of the lattice's phi (odd rows
+    // hold 19), less the few per cent by which 1 d windows ripple.
+    EXPECT_GT(m.lowestFraction, 0.8);
+    EXPECT_LT(m.lowestFraction, latticeFraction() * 39.0 / 40.0);
+}
+
+TEST(CrackMeasures, LiftedUpperPartIsOpenWithTheGapOfItsNarrowestLink) {
+    Lattice l = lattice(30, 20);
+    const int cut = 15;
+    const double dz = 0.6;
+    l.shift([&](int r, double) { return r >= cut; }, dz);
+    const observe::CrackMeasures m = observe::measureCracks(l.discs, l.width);
+    EXPECT_NEAR(m.bottleneck, liftedGap(l, dz), 1e-9);
+    EXPECT_GT(m.bottleneckHeight, l.rowZ(cut - 1));
+    EXPECT_LT(m.bottleneckHeight, l.rowZ(cut) + dz);
+    EXPECT_EQ(m.bottleneckBelow, l.countBelowRow(cut));
+    EXPECT_EQ(m.kind, observe::CrackClass::Open);
+    ASSERT_EQ(m.bands.size(), 1u);
+    EXPECT_EQ(m.bands[0].kind, observe::CrackClass::Open);
+    EXPECT_EQ(m.bands[0].particlesBelow, l.countBelowRow(cut));
+    EXPECT_NEAR(m.bands[0].opening, m.bottleneck, 1e-12);
+    // The gap's windows are below the dense threshold, and their minimum is the band's.
+    EXPECT_LT(m.bands[0].minFraction, 0.7);
+    EXPECT_NEAR(m.lowestFraction, m.bands[0].minFraction, 1e-12);
+}
+
+TEST(CrackMeasures, OpenGapIsTheThresholdOfTheOpenClass) {
+    Lattice l = lattice(30, 20);
+    l.shift([](int r, double) { return r >= 15; }, 0.4);
+    const double gap = liftedGap(l, 0.4);  // 0.37 d
+    observe::CrackMeasureCriteria c;
+    c.openGap = gap + 1e-6;
+    EXPECT_NE(observe::measureCracks(l.discs, l.width, c).kind, observe::CrackClass::Open);
+    c.openGap = gap - 1e-6;
+    EXPECT_EQ(observe::measureCracks(l.discs, l.width, c).kind, observe::CrackClass::Open);
+}
+
+TEST(CrackMeasures, UpperPartSmallerThanMinPartIsNoBottleneck) {
+    Lattice l = lattice(30, 20);
+    l.shift([](int r, double) { return r >= 28; }, 1.0);  // two rows: 39 discs
+    observe::CrackMeasureCriteria c;
+    c.minPart = 40;
+    const observe::CrackMeasures small = observe::measureCracks(l.discs, l.width, c);
+    EXPECT_NEAR(small.bottleneck, kGap, 1e-9);
+    EXPECT_NE(small.kind, observe::CrackClass::Open);
+    c.minPart = 39;
+    const observe::CrackMeasures counted = observe::measureCracks(l.discs, l.width, c);
+    EXPECT_NEAR(counted.bottleneck, liftedGap(l, 1.0), 1e-9);
+    // Two rows fill 1 d windows densely, so there is dense material above the gap.
+    EXPECT_EQ(counted.kind, observe::CrackClass::Open);
+}
+
+TEST(CrackMeasures, PartsBeyondTheLinkRangeReadAsTheRange) {
+    Lattice l = lattice(30, 20);
+    l.shift([](int r, double) { return r >= 15; }, 5.0);
+    const observe::CrackMeasures m = observe::measureCracks(l.discs, l.width);
+    EXPECT_EQ(m.bottleneck, observe::CrackMeasureCriteria{}.linkRange);
+    EXPECT_EQ(m.bottleneckBelow, l.countBelowRow(15));
+    EXPECT_EQ(m.kind, observe::CrackClass::Open);
+}
+
+namespace {
+
+/// A 20-per-row lattice with rows [from, to) thinned to `kept` discs (every (20 / kept)-th).
+/// The first disc of every row is kept, and the first discs of neighbouring rows touch, so a
+/// chain at the left wall bridges the thinned band.
+Lattice thinned(int rows, int from, int to, int kept) {
+    const Lattice full = lattice(rows, 20);
+    Lattice l = full;
+    l.discs.clear();
+    l.row.clear();
+    std::vector<int> seen(rows, 0);
+    for (std::size_t i = 0; i < full.discs.size(); ++i) {
+        const int r = full.row[i];
+        const int k = seen[r]++;
+        const bool band = r >= from && r < to;
+        if (band && !(k % (20 / kept) == 0 && k / (20 / kept) < kept)) continue;
+        l.discs.push_back(full.discs[i]);
+        l.row.push_back(r);
+    }
+    return l;
+}
+
+} // namespace
+
+TEST(CrackMeasures, DiluteBridgedBandIsDiffuse) {
+    // Rows 10-12 keep 4 discs each: phi about 0.889 x 4 / 20 = 0.18 there; the first disc of
+    // each row touches the first of the next (a chain at the left wall), so the band is bridged.
+    const Lattice l = thinned(30, 10, 13, 4);
+    const observe::CrackMeasures m = observe::measureCracks(l.discs, l.width);
+    EXPECT_EQ(m.kind, observe::CrackClass::Diffuse);
+    ASSERT_EQ(m.bands.size(), 1u);
+    const observe::CrackBand& band = m.bands[0];
+    EXPECT_EQ(band.kind, observe::CrackClass::Diffuse);
+    EXPECT_LT(band.minFraction, 0.4);
+    EXPECT_GT(band.height, l.rowZ(9));
+    EXPECT_LT(band.height, l.rowZ(13));
+    EXPECT_LT(m.bottleneck, 0.5);
+    EXPECT_NEAR(m.lowestFraction, band.minFraction, 1e-12);
+    EXPECT_NEAR(m.lowestFractionHeight, band.height, 1e-12);
+}
+
+TEST(CrackMeasures, DiffusePhiIsTheThresholdOfTheDiffuseClass) {
+    const Lattice l = thinned(30, 10, 13, 10);  // phi about 0.44 in the band
+    const observe::CrackMeasures m = observe::measureCracks(l.discs, l.width);
+    EXPECT_EQ(m.kind, observe::CrackClass::None);
+    EXPECT_GT(m.lowestFraction, 0.4);
+    observe::CrackMeasureCriteria c;
+    c.diffuseFraction = m.lowestFraction + 1e-6;
+    EXPECT_EQ(observe::measureCracks(l.discs, l.width, c).kind, observe::CrackClass::Diffuse);
+    c.diffuseFraction = m.lowestFraction - 1e-6;
+    EXPECT_EQ(observe::measureCracks(l.discs, l.width, c).kind, observe::CrackClass::None);
+}
+
+TEST(CrackMeasures, DenseFractionIsRequiredOnBothSides) {
+    const Lattice l = thinned(30, 10, 13, 4);
+    observe::CrackMeasureCriteria c;
+    c.denseFraction = 0.95;  // above the lattice's 0.889: nothing is dense
+    const observe::CrackMeasures m = observe::measureCracks(l.discs, l.width, c);
+    EXPECT_EQ(m.kind, observe::CrackClass::None);
+    EXPECT_TRUE(std::isnan(m.lowestFraction));
+    // A dilute band at the top, with no dense material above it, is none either.
+    const Lattice top = thinned(30, 26, 30, 4);
+    EXPECT_EQ(observe::measureCracks(top.discs, top.width).kind, observe::CrackClass::None);
+}
+
+TEST(CrackMeasures, OpenAndDiffuseBandsAreListedBottomToTop) {
+    Lattice l = thinned(40, 8, 11, 4);
+    l.shift([](int r, double) { return r >= 25; }, 1.0);
+    const observe::CrackMeasures m = observe::measureCracks(l.discs, l.width);
+    ASSERT_EQ(m.bands.size(), 2u);
+    EXPECT_EQ(m.bands[0].kind, observe::CrackClass::Diffuse);
+    EXPECT_EQ(m.bands[1].kind, observe::CrackClass::Open);
+    EXPECT_EQ(m.kind, observe::CrackClass::Open);
+    EXPECT_NEAR(m.bottleneck, liftedGap(l, 1.0), 1e-9);
+}
+
+TEST(CrackMeasures, BandsAreTrackedFromBirthToDeath) {
+    observe::CrackTrackerConfig config;
+    observe::CrackTracker tracker(config);
+    for (int frame = 0; frame < 6; ++frame) {
+        Lattice l = lattice(30, 20);
+        const double dz = frame < 4 ? 0.3 * frame : 0.0;  // opens, then closes at frame 4
+        l.shift([](int r, double) { return r >= 15; }, dz);
+        std::vector<observe::Crack> open;
+        for (const observe::CrackBand& b : observe::measureCracks(l.discs, l.width).bands)
+            if (b.kind == observe::CrackClass::Open) open.push_back(observe::crackOfBand(b, l.d));
+        tracker.update(0.001 * frame, open);
+    }
+    ASSERT_EQ(tracker.cracks().size(), 1u);
+    const observe::TrackedCrack& crack = tracker.cracks()[0];
+    EXPECT_DOUBLE_EQ(crack.birth, 0.002);  // 0.6 d lift: gap 0.54 d
+    ASSERT_TRUE(crack.death.has_value());
+    EXPECT_DOUBLE_EQ(*crack.death, 0.004);
+    EXPECT_NEAR(crack.maxOpening, liftedGap(lattice(30, 20), 0.9), 1e-9);
+}
+
+TEST(CrackMeasures, BadCriteriaAreRefused) {
+    const Lattice l = lattice(4, 20);
+    observe::CrackMeasureCriteria c;
+    c.openGap = 0.0;
+    EXPECT_THROW(observe::measureCracks(l.discs, l.width, c), std::invalid_argument);
+    c = {};
+    c.diffuseFraction = 0.8;  // above denseFraction
+    EXPECT_THROW(observe::measureCracks(l.discs, l.width, c), std::invalid_argument);
+    EXPECT_THROW(observe::measureCracks(l.discs, 0.0), std::invalid_argument);
+    EXPECT_STREQ(observe::crackClassName(observe::CrackClass::Diffuse), "diffuse");
+}
