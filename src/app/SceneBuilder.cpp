@@ -12,6 +12,7 @@
 #include <limits>
 #include <map>
 #include <numbers>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 #include <string_view>
@@ -265,6 +266,15 @@ InitialState initialState(const SceneSpec& spec) {
         const int n = spec.particles.count;
         std::vector<double> diameters(n, spec.particles.diameter);
         if (!spec.particles.diameters.empty()) diameters = spec.particles.diameters;
+        if (spec.particles.diameterSpread > 0.0) {
+            // d (1 - s u), u uniform in [0, 1): d stays the largest, so the lattice constant d (1 + Delta)
+            // and its fit in the box are those of the monodisperse scene. A stream of its own (the
+            // seed's velocities are drawn as without a spread); 53 bits make u the same on every
+            // platform, unlike std::uniform_real_distribution.
+            std::mt19937_64 draw(spec.seed ^ 0x9e3779b97f4a7c15ULL);
+            for (double& d : diameters)
+                d = spec.particles.diameter * (1.0 - spec.particles.diameterSpread * static_cast<double>(draw() >> 11) * 0x1.0p-53);
+        }
         sim::LatticeLayout layout;
         layout.count = n;
         layout.row = spec.lattice->row;

@@ -1279,6 +1279,7 @@ const std::vector<std::string_view> kSeriesKeys = {"particles", "quantities", "s
                                                    "collision_window", "free_fall_line"};
 const std::vector<std::string_view> kProfileKeys = {"quantity", "times", "bin_height", "integration_time",
                                                     "bottom_marker"};
+const std::vector<std::string_view> kCrackKeys = {"open_gap", "diffuse_phi", "min_part_rows"};
 
 FigureKind figureKindFromName(std::string_view name) {
     return enumFromName(kFigureKindNames, name, FigureKind::ParticleSeries);
@@ -1297,6 +1298,7 @@ std::vector<std::string_view> figureKeysOf(FigureKind kind) {
     std::vector<std::string_view> keys = kFigureCommonKeys;
     if (kind == FigureKind::ParticleSeries) keys.insert(keys.end(), kSeriesKeys.begin(), kSeriesKeys.end());
     if (kind == FigureKind::Profile) keys.insert(keys.end(), kProfileKeys.begin(), kProfileKeys.end());
+    if (kind == FigureKind::CrackDiagram) keys.insert(keys.end(), kCrackKeys.begin(), kCrackKeys.end());
     return keys;
 }
 
@@ -1364,6 +1366,14 @@ void readProfileKeys(TableReader& reader, const OutputContext& context, Diagnost
     figure.bottomMarker = reader.boolean("bottom_marker", true).value;
 }
 
+/// Keys of kind crack_diagram: the thresholds of the crack classes (observe::CrackMeasureCriteria).
+/// open_gap stays below the graph's link range (3 d) and diffuse_phi below the dense 0.7.
+void readCrackKeys(TableReader& reader, FigureSpec& figure) {
+    figure.openGap = reader.real("open_gap", 0.5, {0.0, 3.0, true, true, ""}).value;
+    figure.diffusePhi = reader.real("diffuse_phi", 0.4, {0.0, 0.7, true, true, ""}).value;
+    figure.minPartRows = reader.real("min_part_rows", 3.0, {0.0, kInf, true, true, ""}).value;
+}
+
 FigureSpec readFigure(TableReader& reader, const OutputContext& context, Diagnostics& diag,
                       Field<std::string>& name) {
     FigureSpec figure;
@@ -1384,11 +1394,12 @@ FigureSpec readFigure(TableReader& reader, const OutputContext& context, Diagnos
     // Without a valid kind every kind's keys are checked, none required, and none is "unknown".
     if (!known || *known == FigureKind::ParticleSeries) readSeriesKeys(reader, context, diag, figure, known.has_value());
     if (!known || *known == FigureKind::Profile) readProfileKeys(reader, context, diag, figure, known.has_value());
+    if (!known || *known == FigureKind::CrackDiagram) readCrackKeys(reader, figure);
     if (known) {
         std::vector<std::string_view> own = figureKeysOf(*known);
         std::string allowed;
         for (auto key : own) allowed += (allowed.empty() ? "" : ", ") + std::string(key);
-        for (const auto* keys : {&kSeriesKeys, &kProfileKeys}) {
+        for (const auto* keys : {&kSeriesKeys, &kProfileKeys, &kCrackKeys}) {
             for (auto key : *keys) {
                 if (!reader.has(key) || std::find(own.begin(), own.end(), key) != own.end()) continue;
                 diag.report(reader.locationOf(key), reader.pathOf(key),
@@ -1508,6 +1519,8 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
     spec.particles.count = static_cast<int>(count.value);
     spec.particles.diameter = diameter.value;
     spec.particles.diameters = diameters.value;
+    auto spread = particles.real("diameter_spread", 0.0, {0.0, 0.5, false, false, ""});
+    spec.particles.diameterSpread = spread.value;
     auto density = particles.real("density", 3900.0, positive("kg/m^3"));
     spec.particles.density = density.value;
     spec.particles.inertiaFactor = particles.real("inertia_factor", 0.4, {0.0, 1.0, true, false, ""}).value;
@@ -1539,6 +1552,11 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
         diag.report(root.where(), "lattice", "the scene has neither [lattice] nor [start]",
                     "exactly one of [lattice] or [start]");
     }
+    // The spread draws diameters for a lattice; listed diameters or a start file's are given.
+    if (spread.given && spread.ok && spread.value > 0.0 && (diameters.given || start.present()))
+        diag.report(spread.where, particles.pathOf("diameter_spread"),
+                    diameters.given ? "given together with particles.diameters" : "given with a [start] file",
+                    "0 unless the start is a [lattice] without particles.diameters");
     if (lattice.present()) {
         spec.lattice = LatticeSpec{static_cast<int>(row.value), gap.value};
         if (!count.given) {
@@ -1945,7 +1963,11 @@ void writeFigure(std::ostringstream& out, const FigureSpec& figure) {
         writeKey(out, "integration_time", tomlReal(figure.integrationTime));
         writeKey(out, "bottom_marker", tomlBool(figure.bottomMarker));
         break;
-    case FigureKind::CrackDiagram: break;
+    case FigureKind::CrackDiagram:
+        writeKey(out, "open_gap", tomlReal(figure.openGap));
+        writeKey(out, "diffuse_phi", tomlReal(figure.diffusePhi));
+        writeKey(out, "min_part_rows", tomlReal(figure.minPartRows));
+        break;
     }
 }
 
@@ -2100,6 +2122,7 @@ std::string resolvedSceneToml(const SceneSpec& spec) {
     if (spec.particles.count > 0) writeKey(out, "count", std::to_string(spec.particles.count));
     writeKey(out, "diameter", tomlReal(spec.particles.diameter));
     if (!spec.particles.diameters.empty()) writeKey(out, "diameters", realList(spec.particles.diameters));
+    writeKey(out, "diameter_spread", tomlReal(spec.particles.diameterSpread));
     writeKey(out, "density", tomlReal(spec.particles.density));
     writeKey(out, "inertia_factor", tomlReal(spec.particles.inertiaFactor));
 

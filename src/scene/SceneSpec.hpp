@@ -26,6 +26,9 @@ struct ParticlesSpec {
     int count = 0;                        ///< N (with a lattice start); with a start file: taken from the file
     double diameter = 1.0e-3;             ///< d, used when no per-particle diameter is given
     std::vector<double> diameters;        ///< optional per-particle diameters (polydisperse), length = count
+    /// s: with a lattice start and no `diameters`, particle k's diameter is d (1 - s u_k), u_k
+    /// uniform in [0, 1) from the seed, so d stays the largest and the lattice is unchanged; 0 = all d
+    double diameterSpread = 0.0;
     double density = 3900.0;              ///< mass = density * pi d^3 / 6 unless a start file gives "m"
     double inertiaFactor = 0.4;           ///< q in I = q m (d/2)^2; 0.4 solid spheres, 0.5 disks
 
@@ -207,6 +210,10 @@ struct FigureSpec {
     double binHeight = 0.0;               ///< dz in m; 0 = 2 mm for K(z), sqrt(3) d for the pressures (the paper's)
     double integrationTime = 5.0e-3;      ///< dt of pp(z, t) and wall pressure, s (paper: 5 ms)
     bool bottomMarker = true;             ///< vertical line at the pile's bottom at each time (Fig. 5)
+    // CrackDiagram (observe::CrackMeasureCriteria)
+    double openGap = 0.5;                 ///< d: a bottleneck at least this is an open crack
+    double diffusePhi = 0.4;              ///< a band with phi below this between dense parts is a diffuse crack
+    double minPartRows = 3.0;             ///< M in rows of the box (L / d particles each): the smallest part a bottleneck separates
 
     friend bool operator==(const FigureSpec&, const FigureSpec&) = default;
 };

@@ -787,7 +787,7 @@ TEST_F(SceneParser, FigureKindIsRequiredAndKnown) {
     EXPECT_TRUE(contains(problems[2], {":9: figure[0].bins: unknown key (allowed: name, kind, title, width, height, "
                                        "log_y, particles, quantities, sample_interval, collision_window, "
                                        "free_fall_line, quantity, times, bin_height, integration_time, "
-                                       "bottom_marker)"}));
+                                       "bottom_marker, open_gap, diffuse_phi, min_part_rows)"}));
 }
 
 TEST_F(SceneParser, FigureKeyOfAnotherKindIsRejectedNamingIt) {
@@ -815,8 +815,37 @@ TEST_F(SceneParser, FigureKeyOfAnotherKindIsRejectedNamingIt) {
                           "bin_height = 0.002\n");
     ASSERT_EQ(problems.size(), 2u);
     EXPECT_EQ(problems[0], scenePath() + ":7: figure[0].particles: not a key of kind \"crack_diagram\" (allowed: "
-                                         "name, kind, title, width, height, log_y)");
+                                         "name, kind, title, width, height, log_y, open_gap, diffuse_phi, "
+                                         "min_part_rows)");
     EXPECT_TRUE(contains(problems[1], {":8: figure[0].bin_height: not a key of kind \"crack_diagram\""}));
+}
+
+TEST_F(SceneParser, CrackDiagramThresholdsAreReadAndRangeChecked) {
+    SceneSpec spec = parse(std::string(kMinimal) + "[[figure]]\nkind = \"crack_diagram\"\nopen_gap = 0.3\n"
+                           "diffuse_phi = 0.35\nmin_part_rows = 2\n");
+    ASSERT_EQ(spec.figures.size(), 1u);
+    EXPECT_EQ(spec.figures[0].openGap, 0.3);
+    EXPECT_EQ(spec.figures[0].diffusePhi, 0.35);
+    EXPECT_EQ(spec.figures[0].minPartRows, 2.0);
+    EXPECT_EQ(parse(resolvedSceneToml(spec)), spec);
+    auto problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"crack_diagram\"\nopen_gap = 3\n"
+                               "diffuse_phi = 0.7\nmin_part_rows = 0\n");
+    ASSERT_EQ(problems.size(), 3u);
+    EXPECT_TRUE(contains(problems[0], {":7: figure[0].open_gap: value 3 is out of range (allowed: float in (0, 3))"}));
+    EXPECT_TRUE(contains(problems[1], {":8: figure[0].diffuse_phi: value 0.7 is out of range (allowed: float in (0, 0.7))"}));
+    EXPECT_TRUE(contains(problems[2], {":9: figure[0].min_part_rows: value 0 is out of range"}));
+}
+
+TEST_F(SceneParser, DiameterSpreadNeedsALatticeWithoutListedDiameters) {
+    SceneSpec spec = parse("version = 1\n[particles]\ncount = 4\ndiameter_spread = 0.2\n[lattice]\n");
+    EXPECT_EQ(spec.particles.diameterSpread, 0.2);
+    EXPECT_EQ(parse(resolvedSceneToml(spec)), spec);
+    auto problems = problemsOf("version = 1\n[particles]\ncount = 2\ndiameters = [1e-3, 1e-3]\n"
+                               "diameter_spread = 0.1\n[lattice]\n");
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_TRUE(contains(problems[0], {":5: particles.diameter_spread: given together with particles.diameters"}));
+    problems = problemsOf("version = 1\n[particles]\ncount = 4\ndiameter_spread = 0.6\n[lattice]\n");
+    EXPECT_TRUE(contains(problems.back(), {"particles.diameter_spread: value 0.6 is out of range (allowed: float in [0, 0.5])"}));
 }
 
 TEST_F(SceneParser, FigureRequiredKeysMustBeGiven) {
