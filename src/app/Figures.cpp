@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <fstream>
 #include <sstream>
+#include <tuple>
 
 namespace grainreel::app {
 
@@ -76,6 +77,9 @@ Figures::Figures(const scene::SceneSpec& spec, sim::Engine& engine, Timetable& t
             m_outputs.push_back(fig.name + "_summary.csv");
             m_outputs.push_back(fig.name + "_arches.csv");
         }
+        if (fig.kind == FigureKind::CrackDiagram && !m_timeline)
+            for (const char* file : {"_timeline.csv", "_bands.csv", "_band_tracks.csv", "_bottleneck.svg", "_bottleneck.png"})
+                m_outputs.push_back(fig.name + file);
         switch (fig.kind) {
         case FigureKind::ParticleSeries: {
             SeriesData& data = m_series[f];
@@ -121,6 +125,17 @@ Figures::Figures(const scene::SceneSpec& spec, sim::Engine& engine, Timetable& t
                 collisionWindow(kArchWindow);
                 timetable.add("cracks", {0, 0.0}, Timetable::accumulating(kCrackInterval, spec.run.duration),
                               [this](const Timetable::Occurrence& at) { sampleCracks(at.time); });
+                // The continuous measures, with this diagram's thresholds; M in rows of the box.
+                double meanDiameter = 0.0;
+                for (int k = 0; k < engine.size(); ++k) meanDiameter += engine.diameter(k) / engine.size();
+                m_measureCriteria.openGap = fig.openGap;
+                m_measureCriteria.diffuseFraction = fig.diffusePhi;
+                const double perRow = engine.config().boundaries.width / meanDiameter;
+                m_measureCriteria.minPart = std::max(1, static_cast<int>(std::lround(fig.minPartRows * perRow)));
+                for (BandClass* c : {&m_openBands, &m_diffuseBands}) c->tracker = std::make_unique<observe::CrackTracker>(config);
+                m_bottleneck = {newCurve(f), newCurve(f)};
+                m_timeline = &out.open(fig.name + "_timeline.csv");
+                m_bandRows = &out.open(fig.name + "_bands.csv");
             }
             break;
         }
@@ -305,6 +320,102 @@ void Figures::sampleCracks(double t) {
     // Dynamic arches: bands across the width with N_c far above the pile's mean.
     const std::vector<int>& counts = collisionWindow(kArchWindow).countsAt(t);
     m_bursts->sample(t, discs, std::span<const int>(counts), width);
+    sampleBands(t, discs, width);
+}
+
+void Figures::sampleBands(double t, std::span<const observe::Disc> discs, double width) {
+    const observe::CrackMeasures m = observe::measureCracks(discs, width, m_measureCriteria);
+    if (m_timeline->tellp() == 0) {
+        *m_timeline << "t,bottleneck_d,bottleneck_z,bottleneck_below,lowest_phi,lowest_phi_z,class,open_bands,diffuse_bands\n";
+        *m_bandRows << "t,class,id,z_low,z_high,height,opening_d,min_phi,particles_below\n";
+    }
+    const auto number = [](std::ostream& out, double x) {
+        out << ',';
+        if (std::isfinite(x)) writeNumber(out, x);  // NaN: empty, "not measured"
+    };
+    int open = 0, diffuse = 0;
+    for (const observe::CrackBand& b : m.bands) (b.kind == observe::CrackClass::Open ? open : diffuse) += 1;
+    writeNumber(*m_timeline, t);
+    number(*m_timeline, m.bottleneck);
+    number(*m_timeline, m.bottleneckHeight);
+    *m_timeline << ',' << m.bottleneckBelow;
+    number(*m_timeline, m.lowestFraction);
+    number(*m_timeline, m.lowestFractionHeight);
+    *m_timeline << ',' << observe::crackClassName(m.kind) << ',' << open << ',' << diffuse << '\n';
+    m_bottleneck[0].add(t, m.bottleneck);
+    m_bottleneck[1].add(t, std::isfinite(m.lowestFraction) ? m.lowestFraction : std::nan(""));
+
+    for (auto [kind, data] : {std::pair{observe::CrackClass::Open, &m_openBands}, std::pair{observe::CrackClass::Diffuse, &m_diffuseBands}}) {
+        std::vector<observe::CrackBand> bands;
+        std::vector<observe::Crack> cracks;
+        for (const observe::CrackBand& b : m.bands)
+            if (b.kind == kind) bands.push_back(b), cracks.push_back(observe::crackOfBand(b, m_diameter));
+        const std::vector<int> ids = data->tracker->update(t, cracks);
+        for (std::size_t i = 0; i < bands.size(); ++i) {
+            while (data->curves.size() <= static_cast<std::size_t>(ids[i])) data->curves.push_back(newCurve(m_crackFigure));
+            data->curves[ids[i]].add(t, bands[i].height);
+            writeNumber(*m_bandRows, t);
+            *m_bandRows << ',' << observe::crackClassName(kind) << ',' << ids[i];
+            for (double x : {bands[i].zLow, bands[i].zHigh, bands[i].height, bands[i].opening, bands[i].minFraction})
+                number(*m_bandRows, x);
+            *m_bandRows << ',' << bands[i].particlesBelow << '\n';
+        }
+    }
+    m_lastBands = m.bands;
+}
+
+render::PlotSpec Figures::bottleneckPlot(std::size_t f) const {
+    // How close the pile comes to cracking: the bottleneck against open_gap, the lowest phi
+    // between dense parts against diffuse_phi.
+    const scene::FigureSpec& fig = m_spec.figures[f];
+    render::PlotSpec plot = basePlot(fig);
+    plot.logY = false;
+    plot.title = fig.title.empty() ? "crack measures" : fig.title + ": crack measures";
+    plot.xLabel = "t (s)";
+    plot.yLabel = "bottleneck opening (d), lowest φ";
+    plot.xMin = 0.0;
+    plot.xMax = m_spec.run.duration;
+    plot.yMin = 0.0;
+    const char* labels[] = {"bottleneck opening g (d)", "lowest φ between dense parts"};
+    for (std::size_t k = 0; k < m_bottleneck.size(); ++k) {
+        render::PlotSeries series;
+        series.label = labels[k];
+        series.x = m_bottleneck[k].x();
+        series.y = m_bottleneck[k].y();
+        plot.series.push_back(std::move(series));
+    }
+    plot.lines.push_back(render::PlotLine{fig.openGap, false, "open_gap", render::Dash::Dashed});
+    plot.lines.push_back(render::PlotLine{fig.diffusePhi, false, "diffuse_phi", render::Dash::Dotted});
+    return plot;
+}
+
+std::string Figures::bandTracks() const {
+    // One row a tracked band, with the particle where the burst before it began (BurstTracker).
+    std::ostringstream out;
+    out << "class,id,birth,death,lifetime,max_opening_d,particles_below,origin_particle,origin_onset,arch_time\n";
+    for (auto [kind, data] : {std::pair{observe::CrackClass::Open, &m_openBands}, std::pair{observe::CrackClass::Diffuse, &m_diffuseBands}}) {
+        for (const observe::TrackedCrack& band : data->tracker->cracks()) {
+            out << observe::crackClassName(kind) << ',' << band.id << ',';
+            writeNumber(out, band.birth);
+            out << ',';
+            if (band.death) writeNumber(out, *band.death);
+            out << ',';
+            writeNumber(out, band.lifetime());
+            out << ',';
+            writeNumber(out, band.maxOpening / m_diameter);
+            out << ',' << band.particlesBelow;
+            if (const auto origin = m_bursts->originOf(band)) {
+                out << ',' << (origin->particle + 1) << ',';
+                writeNumber(out, origin->onset);
+                out << ',';
+                writeNumber(out, origin->archTime);
+            } else {
+                out << ",,,";
+            }
+            out << '\n';
+        }
+    }
+    return out.str();
 }
 
 render::PlotSpec Figures::crackPlot(std::size_t f) const {
@@ -323,6 +434,25 @@ render::PlotSpec Figures::crackPlot(std::size_t f) const {
         series.y = curve.y();
         plot.series.push_back(std::move(series));
     }
+    // The bands of the continuous measures: open red, diffuse blue dashed; the first of each
+    // class carries the legend label.
+    if (f == m_crackFigure && m_openBands.tracker) {
+        for (auto [data, label, colour, dash] :
+             {std::tuple{&m_openBands, "open band", render::Rgba{200, 30, 30, 255}, render::Dash::Solid},
+              std::tuple{&m_diffuseBands, "diffuse band", render::Rgba{30, 80, 200, 255}, render::Dash::Dashed}}) {
+            for (std::size_t k = 0; k < data->curves.size(); ++k) {
+                render::PlotSeries series;
+                series.label = k == 0 ? label : "";
+                series.colour = colour;
+                series.dash = dash;
+                series.markers = true;
+                series.x = data->curves[k].x();
+                series.y = data->curves[k].y();
+                plot.series.push_back(std::move(series));
+                plot.legend = true;
+            }
+        }
+    }
     if (m_bursts && !m_bursts->arches().empty()) {
         // Dynamic arches as dots at their band's height: where cracks come from.
         render::PlotSeries arches;
@@ -338,11 +468,15 @@ render::PlotSpec Figures::crackPlot(std::size_t f) const {
         plot.series.push_back(std::move(arches));
         plot.legend = true;
     }
-    if (m_cracks->cracks().empty()) {
+    const bool noBands = !m_openBands.tracker || (m_openBands.tracker->cracks().empty() && m_diffuseBands.tracker->cracks().empty());
+    if (m_cracks->cracks().empty() && noBands) {
         // No crack: the diagram says so.
         plot.xMin = 0.0;
         plot.xMax = m_spec.run.duration;
         plot.title += plot.title.empty() ? "no crack detected" : " (no crack detected)";
+    } else if (m_cracks->cracks().empty()) {
+        plot.xMin = 0.0;
+        plot.xMax = m_spec.run.duration;
     }
     return plot;
 }
@@ -445,6 +579,15 @@ void Figures::writeState(sim::StateWriter& out) const {
         m_bursts->writeState(out);
         out.put<std::uint64_t>(m_crackCurves.size());
         for (const CurveDecimator& curve : m_crackCurves) curve.writeState(out);
+        for (const BandClass* c : {&m_openBands, &m_diffuseBands}) {
+            c->tracker->writeState(out);
+            for (const CurveDecimator& curve : c->curves) curve.writeState(out);
+        }
+        for (const CurveDecimator& curve : m_bottleneck) curve.writeState(out);
+        const std::string& name = m_spec.figures[m_crackFigure].name;
+        out.putString(m_out.writtenSoFar(name + "_timeline.csv"));
+        out.putString(m_out.writtenSoFar(name + "_bands.csv"));
+        out.putVector(m_lastBands);
     }
 }
 
@@ -490,6 +633,18 @@ void Figures::readState(sim::StateReader& in) {
             curves.back().readState(in);
         }
         m_crackCurves = std::move(curves);
+        for (BandClass* c : {&m_openBands, &m_diffuseBands}) {
+            c->tracker->readState(in);
+            c->curves.clear();
+            for (std::size_t k = 0; k < c->tracker->cracks().size(); ++k) {
+                c->curves.push_back(newCurve(m_crackFigure));
+                c->curves.back().readState(in);
+            }
+        }
+        for (CurveDecimator& curve : m_bottleneck) curve.readState(in);
+        *m_timeline << in.getString("crack timeline rows");
+        *m_bandRows << in.getString("crack band rows");
+        m_lastBands = in.getVector<observe::CrackBand>("crack bands");
     }
 }
 
@@ -516,6 +671,13 @@ void Figures::finish(const std::string& glBackend) {
         if (fig.kind == FigureKind::CrackDiagram) {
             m_out.open(fig.name + "_summary.csv") << crackSummary();
             m_out.open(fig.name + "_arches.csv") << archTable();
+            if (f == m_crackFigure) {
+                m_out.open(fig.name + "_band_tracks.csv") << bandTracks();
+                const render::PlotSpec measures = bottleneckPlot(f);
+                m_out.open(fig.name + "_bottleneck.svg") << render::plotSvg(measures);
+                render::writePng(m_out.reservePath(fig.name + "_bottleneck.png").string(),
+                                 renderer.render(render::plotFrame(measures)));
+            }
         }
         render::writePng(m_out.reservePath(fig.name + ".png").string(), renderer.render(render::plotFrame(plot)));
     }

@@ -42,6 +42,9 @@ public:
     std::string crackSummary() const;
     /// Every dynamic arch seen: t, band, mean N_c per ms, the pile's mean.
     std::string archTable() const;
+    /// The open and diffuse bands (heights, class) of the last crack sample, bottom to top; empty
+    /// without a crack diagram. For pictures that mark them (a strip's bands).
+    const std::vector<observe::CrackBand>& bands() const { return m_lastBands; }
 
 private:
     struct SeriesData {
@@ -88,6 +91,21 @@ private:
     std::map<double, std::unique_ptr<observe::CollisionWindow>> m_windows;
     std::unique_ptr<observe::CrackTracker> m_cracks;
     std::unique_ptr<observe::BurstTracker> m_bursts;  ///< dynamic arches and the crack origins
+    /// The continuous crack measures (observe::measureCracks) of the first crack diagram: its
+    /// thresholds, the bands of each class tracked over time, their heights and the timeline.
+    struct BandClass {
+        std::unique_ptr<observe::CrackTracker> tracker;
+        std::vector<CurveDecimator> curves;  ///< per band id: its height against time
+    };
+    observe::CrackMeasureCriteria m_measureCriteria;
+    BandClass m_openBands, m_diffuseBands;
+    std::vector<CurveDecimator> m_bottleneck;  ///< [0]: bottleneck opening (d), [1]: lowest phi
+    std::ofstream* m_timeline = nullptr;       ///< <name>_timeline.csv, a row a sample
+    std::ofstream* m_bandRows = nullptr;       ///< <name>_bands.csv, a row a band a sample
+    std::vector<observe::CrackBand> m_lastBands;  ///< the bands of the last sample (bands())
+    void sampleBands(double t, std::span<const observe::Disc> discs, double width);
+    render::PlotSpec bottleneckPlot(std::size_t f) const;
+    std::string bandTracks() const;
     static constexpr double kArchWindow = 1.0e-3;       // s: N_c per ms, as in the paper
 };
 

@@ -34,6 +34,7 @@ const std::vector<std::string> kDataFiles{
     "timeseries.csv",  "state_t0.04.csv", "state_t0.048.csv", "state_t0.056.csv", "state_t0.06.csv",
     "state_t0.068.csv", "fig2b.csv",      "fig3b.csv",        "fig4b.csv",        "fig5b.csv",
     "fig6b.csv",       "fig1b_cracks.csv", "fig1b_cracks_summary.csv", "fig1b_cracks_arches.csv",
+    "fig1b_cracks_timeline.csv", "fig1b_cracks_bands.csv", "fig1b_cracks_band_tracks.csv",
     "fig1b_wall_pressure.csv", "fig1b_snapshots.png", "fig1c_particles.png", "fig7b_dv.png",
     "fig2b.png",       "fig1b_cracks.png"};
 
