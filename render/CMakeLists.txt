@@ -35,6 +35,7 @@ add_custom_command(
 add_library(grainreel_render STATIC
   ColorMap.cpp
   GlContext.cpp
+  HeatMap.cpp
   ImageCompare.cpp
   Plot.cpp
   Png.cpp

@@ -6,6 +6,7 @@
 #include "app/Processes.hpp"
 #include "app/RelaxedState.hpp"
 #include "observe/CsvNumber.hpp"
+#include "render/HeatMap.hpp"
 #include "render/Plot.hpp"
 #include "render/Png.hpp"
 #include "render/Renderer.hpp"
@@ -478,6 +479,136 @@ void writeFigures(const fs::path& dir, const Plan& plan, const std::vector<std::
     }
 }
 
+/// A crack diagram's timeline (Figures::sampleBands) reduced to one run's crack columns:
+/// whether an open / a diffuse band was ever seen (1 or 0), the largest bottleneck opening (d),
+/// the lowest phi between dense parts and the first time a band of either class was seen
+/// (empty: never).
+template <class AddColumn>
+void crackColumns(const fs::path& timeline, const std::string& figure, std::map<std::string, std::string>& row,
+                  AddColumn& addColumn) {
+    std::istringstream in(readFile(timeline));
+    std::string line;
+    std::getline(in, line);
+    std::vector<std::string> names;
+    std::string cell;
+    for (std::istringstream h(line); std::getline(h, cell, ',');) names.push_back(cell);
+    const auto index = [&](const char* n) { return std::size_t(std::find(names.begin(), names.end(), n) - names.begin()); };
+    const std::size_t t = index("t"), gap = index("bottleneck_d"), phi = index("lowest_phi"), kind = index("class");
+    bool open = false, diffuse = false;
+    double maxGap = 0.0, minPhi = INFINITY, first = NAN;
+    while (std::getline(in, line)) {
+        if (line.empty()) continue;
+        std::vector<std::string> v;
+        for (std::istringstream r(line); std::getline(r, cell, ',');) v.push_back(cell);
+        v.resize(names.size());
+        const auto num = [&](std::size_t k) { return k < v.size() && !v[k].empty() ? std::stod(v[k]) : NAN; };
+        open = open || v[kind] == "open";
+        diffuse = diffuse || v[index("diffuse_bands")] != "0";
+        if (std::isfinite(num(gap))) maxGap = std::max(maxGap, num(gap));
+        if (std::isfinite(num(phi))) minPhi = std::min(minPhi, num(phi));
+        if (std::isnan(first) && v[kind] != "none") first = num(t);
+    }
+    const auto put = [&](const std::string& column, double x) {
+        addColumn(figure + column);
+        if (!std::isfinite(x)) return;
+        char buf[32];
+        std::snprintf(buf, sizeof buf, "%.6g", x);
+        row[figure + column] = buf;
+    };
+    put("_open", open ? 1.0 : 0.0);
+    put("_diffuse", diffuse ? 1.0 : 0.0);
+    put("_max_bottleneck_d", maxGap);
+    put("_min_phi", minPhi);
+    put("_first_crack_t", first);
+}
+
+/// The crack phase diagram: for each two numeric axes with at least two values each, a heat map
+/// DIR/figures/map_<observable>_<axis>_<axis>.{png,svg,csv} of P(open crack), P(diffuse crack),
+/// the median largest bottleneck, the median first crack time (over the runs that cracked) and
+/// the mean momentum over free fall; a cell pools every run at its two values (all seeds, all
+/// values of the other axes).
+void writeHeatMaps(const fs::path& dir, const Plan& plan, const std::vector<std::map<std::string, std::string>>& rows,
+                   std::optional<render::Renderer>& renderer) {
+    std::string crack;  // the first crack diagram's name
+    for (const auto& row : rows)
+        for (const auto& [key, value] : row)
+            if (key.ends_with("_max_bottleneck_d") && (crack.empty() || key < crack + "_max_bottleneck_d"))
+                crack = key.substr(0, key.size() - 17);
+    enum class Pool { Mean, Median };
+    struct Observable {
+        std::string column, name, meaning;
+        Pool pool;
+        bool probability;
+    };
+    std::vector<Observable> observables{{"momentum_over_free_fall", "momentum", "momentum over free fall's at the end (mean)", Pool::Mean, false}};
+    if (!crack.empty()) {
+        observables.push_back({crack + "_open", "p_open", "P(open crack): runs with a gap >= open_gap", Pool::Mean, true});
+        observables.push_back({crack + "_diffuse", "p_diffuse", "P(diffuse crack): runs with a bridged dilute band", Pool::Mean, true});
+        observables.push_back({crack + "_max_bottleneck_d", "bottleneck", "median largest bottleneck opening (d)", Pool::Median, false});
+        observables.push_back({crack + "_first_crack_t", "first_crack_t", "median first crack time (s), runs that cracked", Pool::Median, false});
+    }
+    const auto number = [](const std::string& text, double& value) {
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+        return ec == std::errc() && end == text.data() + text.size() && std::isfinite(value);
+    };
+    const auto numeric = [&](const SweepAxis& axis) {
+        double v;
+        return axis.values.size() >= 2 && std::all_of(axis.values.begin(), axis.values.end(), [&](const std::string& x) { return number(x, v); });
+    };
+    for (std::size_t a = 0; a < plan.axes.size(); ++a) {
+        for (std::size_t b = a + 1; b < plan.axes.size(); ++b) {
+            if (!numeric(plan.axes[a]) || !numeric(plan.axes[b])) continue;
+            const std::vector<std::string>& xs = plan.axes[a].values;
+            const std::vector<std::string>& ys = plan.axes[b].values;
+            for (const Observable& o : observables) {
+                std::vector<std::vector<double>> pooled(xs.size() * ys.size());
+                for (std::size_t r = 0; r < rows.size(); ++r) {
+                    const auto it = rows[r].find(o.column);
+                    double v;
+                    if (it == rows[r].end() || !number(it->second, v)) continue;
+                    const std::vector<std::string>& point = plan.points[plan.runs[r].point];
+                    const std::size_t i = std::find(xs.begin(), xs.end(), point[a]) - xs.begin();
+                    const std::size_t j = std::find(ys.begin(), ys.end(), point[b]) - ys.begin();
+                    pooled[j * xs.size() + i].push_back(v);
+                }
+                render::HeatMapSpec map;
+                map.title = o.meaning;
+                map.xLabel = plan.axes[a].key;
+                map.yLabel = plan.axes[b].key;
+                map.valueLabel = o.name;
+                map.columns = xs;
+                map.rows = ys;
+                if (o.probability) map.min = 0.0, map.max = 1.0;
+                std::ostringstream csv;
+                csv << plan.axes[a].key << ',' << plan.axes[b].key << ',' << o.name << ",runs\n";
+                for (std::size_t j = 0; j < ys.size(); ++j) {
+                    for (std::size_t i = 0; i < xs.size(); ++i) {
+                        std::vector<double>& v = pooled[j * xs.size() + i];
+                        double value = NAN;
+                        if (!v.empty() && o.pool == Pool::Mean) {
+                            value = 0.0;
+                            for (double x : v) value += x / v.size();
+                        } else if (!v.empty()) {
+                            std::sort(v.begin(), v.end());
+                            value = v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+                        }
+                        map.values.push_back(value);
+                        csv << xs[i] << ',' << ys[j] << ',';
+                        if (std::isfinite(value)) observe::writeNumber(csv, value);
+                        csv << ',' << v.size() << '\n';
+                    }
+                }
+                const std::string name = "map_" + o.name + "_" + plan.axes[a].key + "_" + plan.axes[b].key;
+                fs::create_directories(dir / "figures");
+                writeFileAtomically(dir / "figures" / (name + ".csv"), csv.str());
+                writeFileAtomically(dir / "figures" / (name + ".svg"), render::heatMapSvg(map));
+                if (!renderer) renderer.emplace(render::RendererOptions{});
+                render::writePng((dir / "figures" / (name + ".png")).string(), renderer->render(render::heatMapFrame(map)));
+            }
+        }
+    }
+}
+
 /// One row a run of sweep.csv: the axis values, the seed, the status, every scalar of its
 /// summary.json, and the observables its figures define.
 void writeTable(const fs::path& dir, const Plan& plan) {
@@ -550,6 +681,7 @@ void writeTable(const fs::path& dir, const Plan& plan) {
                     addColumn(figure + "_first_arch_t");
                     if (std::getline(arches, archLine) && !archLine.empty())
                         row[figure + "_first_arch_t"] = archLine.substr(0, archLine.find(','));
+                    if (fs::exists(out / (figure + "_timeline.csv"))) crackColumns(out / (figure + "_timeline.csv"), figure, row, addColumn);
                 }
             }
         }
@@ -573,6 +705,8 @@ void writeTable(const fs::path& dir, const Plan& plan) {
     }
     writeFileAtomically(dir / "sweep.csv", csv.str());
     writeFigures(dir, plan, rows);
+    std::optional<render::Renderer> renderer;
+    writeHeatMaps(dir, plan, rows, renderer);
 }
 
 struct Counts {

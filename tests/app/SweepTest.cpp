@@ -109,6 +109,26 @@ TEST_F(Sweep, RunsEveryPointAndSeedAndGathersOneRowEach) {
     for (const char* figure : {"momentum_over_free_fall_vs_material.wall.friction", "collisions_vs_material.particle.restitution"})
         for (const char* ext : {".png", ".svg", ".csv"})
             EXPECT_TRUE(fs::exists(m_dir / "s" / "figures" / (std::string(figure) + ext))) << figure << ext;
+    // The crack columns from each run's timeline, and the crack phase diagram over the two axes:
+    // a cell pools its point's two seeds, and P(diffuse) is the mean of the runs' 0/1 column.
+    for (const char* name : {"fig1b_cracks_open", "fig1b_cracks_diffuse", "fig1b_cracks_max_bottleneck_d",
+                             "fig1b_cracks_min_phi", "fig1b_cracks_first_crack_t"})
+        EXPECT_LT(column(name), header.size()) << name;
+    const std::string map = "map_p_diffuse_material.wall.friction_material.particle.restitution";
+    for (const char* ext : {".png", ".svg", ".csv"})
+        EXPECT_TRUE(fs::exists(m_dir / "s" / "figures" / (map + ext))) << map << ext;
+    const auto cells = table(m_dir / "s" / "figures" / (map + ".csv"));
+    ASSERT_EQ(cells.size(), 5u);  // header + 2 x 2 cells
+    for (std::size_t c = 1; c < cells.size(); ++c) {
+        double sum = 0.0;
+        int runs = 0;
+        for (std::size_t r = 1; r < rows.size(); ++r)
+            if (rows[r][column("material.wall.friction")] == cells[c][0] &&
+                rows[r][column("material.particle.restitution")] == cells[c][1])
+                sum += std::stod(rows[r][column("fig1b_cracks_diffuse")]), ++runs;
+        EXPECT_EQ(cells[c][3], "2");
+        EXPECT_NEAR(std::stod(cells[c][2]), sum / runs, 1e-12) << cells[c][0] << ", " << cells[c][1];
+    }
     // No pictures by default: a sweep is for numbers.
     EXPECT_FALSE(fs::exists(m_dir / "s" / "runs" / "p000-s1" / "fig1b_collisions.mp4"));
 

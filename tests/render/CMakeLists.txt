@@ -1,6 +1,6 @@
 # Golden images of synthetic frames, the comparator, colour maps and PNG (label gl); video (label video).
 grainreel_add_test(render_gl_tests
-  SOURCES RendererTest.cpp ImageTest.cpp PlotTest.cpp
+  SOURCES RendererTest.cpp ImageTest.cpp PlotTest.cpp HeatMapTest.cpp
   LIBS grainreel_render
   LABEL gl)
 # A failing golden test writes <name>-actual.png and <name>-diff.png here (and prints the paths).
