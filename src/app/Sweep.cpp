@@ -204,8 +204,11 @@ void readSweepFile(const std::string& path, SweepOptions& o, std::string& scene)
         }
     }
     const auto* axes = doc.get_as<toml::array>("axis");
-    if (!axes) fail(doc.get("axis"), "[[axis]]: at least one, each with key and values");
-    for (const auto& a : *axes) {
+    if (!axes && doc.get("axis")) fail(doc.get("axis"), "[[axis]]: tables, each with key and values");
+    static const toml::array kNoAxes;
+    const toml::array* list = axes;
+    if (!list) list = &kNoAxes;
+    for (const auto& a : *list) {
         const auto* table = a.as_table();
         if (!table) fail(&a, "[[axis]]: a table with key and values");
         const auto* key = table->get_as<std::string>("key");
@@ -245,7 +248,8 @@ Plan makePlan(SweepOptions o) {
     Plan plan;
     plan.scenePath = o.target;
     if (isSweepFile(o.target)) readSweepFile(o.target, o, plan.scenePath);
-    if (o.axes.empty()) throw std::invalid_argument("grainreel sweep: no axis (--grid KEY=V1,V2,... or [[axis]] in a sweep file)");
+    // No axis is one point: the scene over the seeds alone (scripts/reproduce.sh).
+    if (o.axes.empty() && o.zip) throw std::invalid_argument("grainreel sweep: --zip needs an axis (--grid KEY=V1,V2,... or [[axis]] in a sweep file)");
     plan.axes = o.axes;
     plan.zip = o.zip;
     plan.seeds = parseSeeds(o.seeds.empty() ? "1" : o.seeds);
