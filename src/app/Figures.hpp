@@ -45,6 +45,10 @@ public:
     /// The open and diffuse bands (heights, class) of the last crack sample, bottom to top; empty
     /// without a crack diagram. For pictures that mark them (a strip's bands).
     const std::vector<observe::CrackBand>& bands() const { return m_lastBands; }
+    /// The thresholds the bands are classed by (the first crack diagram's keys), so a picture
+    /// taken between crack samples can measure its own instant: observe::measureCracks(
+    /// observe::discsOf(engine), width, crackCriteria()).
+    const observe::CrackMeasureCriteria& crackCriteria() const { return m_measureCriteria; }
 
 private:
     struct SeriesData {

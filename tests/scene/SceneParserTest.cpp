@@ -764,9 +764,10 @@ log_y = true
                                     "quantity = \"wall_pressure\"\ntimes = [0.01]\nbin_height = 0.0\n"
                                     "integration_time = 0.005\nbottom_marker = true\n",
                                     "[[figure]]\nname = \"cracks\"\nkind = \"crack_diagram\"\ntitle = \"cracks\"\n"
-                                    "width = 1000\nheight = 300\nlog_y = true\n"}));
-    // Only the keys of each kind: the crack diagram is the last table and ends with log_y.
-    EXPECT_EQ(resolved.substr(resolved.size() - 13), "log_y = true\n");
+                                    "width = 1000\nheight = 300\nlog_y = true\nopen_gap = 0.5\n"}));
+    // Only the keys of each kind: the crack diagram is the last table and ends with its own.
+    const std::string crackKeys = "open_gap = 0.5\ndiffuse_phi = 0.4\nmin_part_rows = 3.0\n";
+    EXPECT_EQ(resolved.substr(resolved.size() - crackKeys.size()), crackKeys);
     SceneSpec again = parse(resolved);
     EXPECT_EQ(again, spec) << resolved;
     EXPECT_EQ(resolvedSceneToml(again), resolved);
