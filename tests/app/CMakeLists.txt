@@ -55,3 +55,10 @@ grainreel_add_test(app_sweep_tests
   LABEL regression)
 target_compile_definitions(app_sweep_tests PRIVATE GRAINREEL_BINARY="$<TARGET_FILE:grainreel>")
 add_dependencies(app_sweep_tests grainreel)
+
+# scripts/reproduce.sh on shortened paper scenes (one seed, 20 ms, a short relaxation) into a
+# copy of docs/reproduction.md: every generated block is filled and the page's prose kept; a page
+# without the markers is refused. The full generation (8 seeds, 0.1 s) is too slow for CI.
+add_test(NAME ReproduceScript.FillsEveryMarkedTable
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproduce_test.sh $<TARGET_FILE:grainreel> ${PROJECT_SOURCE_DIR})
+set_tests_properties(ReproduceScript.FillsEveryMarkedTable PROPERTIES LABELS regression TIMEOUT 300)

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Runs the paper scenes (examples/paper/fig1a.toml, fig1b.toml) over seeds 1-8 with the current
+# build and writes every number of docs/reproduction.md's tables between the page's markers
+# (scripts/reproduce.py). About 15 minutes on 2 cores.
+#
+#   scripts/reproduce.sh [-o DIR] [--seeds 1-8] [--set key=value]... [--page FILE] [--bin GRAINREEL]
+#
+# DIR (default out/reproduce) keeps the two sweeps, so a second call only redoes what changed.
+# --set shortens the scenes for a check (e.g. --set run.duration=0.02); the page then holds
+# those numbers, so keep it out of a commit.
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+out="$here/out/reproduce"
+seeds="1-8"
+page="$here/docs/reproduction.md"
+bin="$here/build/bin/grainreel"
+sets=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    -o) out="$2"; shift 2 ;;
+    --seeds) seeds="$2"; shift 2 ;;
+    --set) sets+=(--set "$2"); shift 2 ;;
+    --page) page="$2"; shift 2 ;;
+    --bin) bin="$2"; shift 2 ;;
+    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
+    *) echo "reproduce.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
+  esac
+done
+[ -x "$bin" ] || { echo "reproduce.sh: no grainreel at $bin (build first, or --bin)" >&2; exit 2; }
+for scene in fig1a fig1b; do
+  "$bin" sweep "$here/examples/paper/$scene.toml" --seeds "$seeds" ${sets[@]+"${sets[@]}"} -o "$out/$scene" -q
+done
+command="scripts/reproduce.sh --seeds $seeds${sets[*]:+ ${sets[*]}}"
+python3 "$here/scripts/reproduce.py" --page "$page" --command "$command" --version "$("$bin" --version)" \
+  "$out/fig1a" "$out/fig1b"
+echo "reproduce.sh: wrote the tables of $page"
