@@ -50,6 +50,11 @@ def fmt(v, digits=3):
     return f"{v:.{digits}g}"
 
 
+def omega(v):
+    """A spin in whole rad/s with its sign."""
+    return "–" if not math.isfinite(v) else f"{v:+.0f}".replace("-", "−")
+
+
 def spread(values, digits=3):
     """median (min–max) of the finite values, or – when there are none."""
     v = sorted(x for x in values if isinstance(x, float) and math.isfinite(x))
@@ -154,7 +159,7 @@ def seed_table(scene):
         lines.append(
             f"| {row['seed']} | {fmt(num(row.get('collisions')))} | {fmt(num(row.get('momentum_over_free_fall')))} "
             f"| {fmt(num(row.get(c + '_first_arch_t')))} | {stick_text} "
-            f"| {signs} ({', '.join(fmt(v, 2) for v in values)}) | {fmt(peak)} at {fmt(at)} "
+            f"| {signs} ({', '.join(omega(v) for v in values)}) | {fmt(peak)} at {fmt(at)} "
             f"| {fmt(num(row.get(c + '_max_bottleneck_d')))} | {fmt(num(row.get(c + '_min_phi')))} "
             f"| {', '.join(kinds) if kinds else 'none'} | {fmt(num(row.get(c + '_first_crack_t')))} |")
     return "\n".join(lines)
