@@ -75,7 +75,7 @@ HeatMapLayout layoutHeatMap(const HeatMapSpec& spec) {
     // Margins: title on top, x label and categories below, y categories left, colour bar right.
     const double font = std::clamp(spec.width / 50.0, 11.0, 18.0);
     const double left = 0.2 * spec.width, right = spec.width - 0.2 * spec.width;
-    const double top = 2.6 * font, bottom = spec.height - 3.6 * font;
+    const double top = 3.8 * font, bottom = spec.height - 3.6 * font;  // title, then the y label, above the grid
     const double cw = (right - left) / nx, ch = (bottom - top) / ny;
     for (std::size_t j = 0; j < ny; ++j) {
         for (std::size_t i = 0; i < nx; ++i) {
@@ -92,15 +92,18 @@ HeatMapLayout layoutHeatMap(const HeatMapSpec& spec) {
         layout.texts.push_back({spec.rows[j], {left - 0.5 * font, bottom - (j + 0.5) * ch}, font, Anchor::CentreRight});
     layout.texts.push_back({spec.title, {0.5 * spec.width, 0.6 * font}, 1.15 * font, Anchor::TopCentre});
     layout.texts.push_back({spec.xLabel, {0.5 * (left + right), bottom + 2.0 * font}, font, Anchor::TopCentre});
-    layout.texts.push_back({spec.yLabel, {left, top - 0.3 * font}, font, Anchor::BottomRight});
+    // The y label above the row labels, from the image's left edge (a long sweep key would run
+    // off the picture if it ended at the grid).
+    layout.texts.push_back({spec.yLabel, {0.5 * font, top - 0.3 * font}, font, Anchor::BottomLeft});
 
     // Colour bar: steps from min (bottom) to max (top), ticks at the ends and the middle.
     const double barLeft = right + 0.04 * spec.width, barRight = barLeft + 0.03 * spec.width;
     const double step = (bottom - top) / kColourBarSteps;
     for (int k = 0; k < kColourBarSteps; ++k) {
         const double t = (k + 0.5) / kColourBarSteps;
-        layout.cells.push_back({barLeft, bottom - (k + 1) * step, barRight, bottom - k * step,
-                                map.at(t)});
+        // Each step reaches half a pixel into the next, so anti-aliased edges leave no seam.
+        layout.cells.push_back({barLeft, bottom - (k + 1) * step - (k + 1 < kColourBarSteps ? 0.5 : 0.0), barRight,
+                                bottom - k * step, map.at(t)});
     }
     for (double t : {0.0, 0.5, 1.0})
         layout.texts.push_back({cellText(layout.min + t * (layout.max - layout.min)),

@@ -546,7 +546,7 @@ void writeHeatMaps(const fs::path& dir, const Plan& plan, const std::vector<std:
     };
     std::vector<Observable> observables{{"momentum_over_free_fall", "momentum", "momentum over free fall's at the end (mean)", Pool::Mean, false}};
     if (!crack.empty()) {
-        observables.push_back({crack + "_open", "p_open", "P(open crack): runs with a gap >= open_gap", Pool::Mean, true});
+        observables.push_back({crack + "_open", "p_open", "P(open crack): runs with a gap ≥ open_gap", Pool::Mean, true});
         observables.push_back({crack + "_diffuse", "p_diffuse", "P(diffuse crack): runs with a bridged dilute band", Pool::Mean, true});
         observables.push_back({crack + "_max_bottleneck_d", "bottleneck", "median largest bottleneck opening (d)", Pool::Median, false});
         observables.push_back({crack + "_first_crack_t", "first_crack_t", "median first crack time (s), runs that cracked", Pool::Median, false});
