@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs the paper scenes (examples/paper/fig1a.toml, fig1b.toml) over seeds 1-8 with the current
 # build and writes every number of docs/reproduction.md's tables between the page's markers
-# (scripts/reproduce.py). About 15 minutes on 2 cores.
+# (scripts/reproduce.py). It took 170 s on two shared cores (16 runs of 0.1 s and their relaxations).
 #
 #   scripts/reproduce.sh [-o DIR] [--seeds 1-8] [--set key=value]... [--page FILE] [--bin GRAINREEL]
 #
