@@ -13,6 +13,9 @@ inline constexpr double kMaxFramesPerMovie = 1.0e7;
 /// Samples of the time series or of one particle_series figure: ~200 bytes of CSV each, so 10^7
 /// samples are 2 GB of CSV.
 inline constexpr double kMaxSamples = 1.0e7;
+/// Frames of one [[trajectory]]: a frame of the paper's 1562 particles is ~150 kB of extxyz, so
+/// 10^6 frames are ~150 GB; more is a mistake in its interval.
+inline constexpr double kMaxTrajectoryFrames = 1.0e6;
 /// State dumps (run.dump_times with run.dump_interval): one file each, written when taken, so 10^4
 /// dumps of the paper's 2000 particles are ~3 GB of files.
 inline constexpr double kMaxDumps = 1.0e4;

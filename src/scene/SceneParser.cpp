@@ -937,8 +937,8 @@ double fileDuration(const toml::table& doc) {
 
 /// A shortened run: when run.duration comes from --set, the times beyond it are dropped instead
 /// of reported, so that `--set run.duration=0.03` gives a quick look at any scene (docs/scene.md,
-/// "Shortened runs"). Snapshot times, dump times and profile-figure times beyond the duration go;
-/// a strip or profile figure left without times goes too, as does a movie that would start after
+/// "Shortened runs"). Snapshot, dump, profile-figure and trajectory times beyond the duration go;
+/// a strip, profile figure or trajectory left without times goes too, as does a movie that would start after
 /// the end; a movie's end beyond it is removed (so it ends at run.duration). Times beyond
 /// `fileDuration` as well stay: they are errors of the file itself. Runs on the document before
 /// validation, which then checks what is left as usual. Returns one warning line, or none when
@@ -968,8 +968,8 @@ std::vector<std::string> dropTimesBeyondOverriddenDuration(toml::table& doc, con
         return tomlString(name.value_or(fallback));
     };
 
-    std::size_t dumpTimes = 0, panels = 0, figureTimes = 0;
-    std::vector<std::string> strips, figures, movies, clampedMovies;
+    std::size_t dumpTimes = 0, panels = 0, figureTimes = 0, frameTimes = 0;
+    std::vector<std::string> strips, figures, movies, clampedMovies, trajectories;
     if (toml::array* times = run->get_as<toml::array>("dump_times")) dumpTimes = dropBeyond(*times);
 
     // The tables of [[key]] for which drop(table, name) returns true are removed.
@@ -1000,6 +1000,11 @@ std::vector<std::string> dropTimesBeyondOverriddenDuration(toml::table& doc, con
         figures.insert(figures.begin(), name);
         return true;
     });
+    eachTable("trajectory", "trajectory", [&](toml::table& table, const std::string& name) {
+        if (!dropTimesOf(table, frameTimes)) return false;
+        trajectories.insert(trajectories.begin(), name);
+        return true;
+    });
     eachTable("movie", "movie", [&](toml::table& table, const std::string& name) {
         if (beyond(numberOf(table.get("start")))) {
             movies.insert(movies.begin(), name);
@@ -1014,11 +1019,12 @@ std::vector<std::string> dropTimesBeyondOverriddenDuration(toml::table& doc, con
 
     // One line for all of it.
     std::vector<std::string> parts;
-    if (const std::size_t total = dumpTimes + panels + figureTimes) {
+    if (const std::size_t total = dumpTimes + panels + figureTimes + frameTimes) {
         std::vector<std::string> kinds;
         if (panels) kinds.push_back(countOf(panels, "snapshot panel"));
         if (dumpTimes) kinds.push_back(countOf(dumpTimes, "dump time"));
         if (figureTimes) kinds.push_back(countOf(figureTimes, "figure time"));
+        if (frameTimes) kinds.push_back(countOf(frameTimes, "trajectory time"));
         parts.push_back("dropped " + countOf(total, "time") + " beyond it: " + listOf(kinds));
     }
     if (!strips.empty())
@@ -1027,6 +1033,9 @@ std::vector<std::string> dropTimesBeyondOverriddenDuration(toml::table& doc, con
     if (!figures.empty())
         parts.push_back(std::string(figures.size() == 1 ? "dropped figure " : "dropped figures ") + listOf(figures) +
                         " (no times left)");
+    if (!trajectories.empty())
+        parts.push_back(std::string(trajectories.size() == 1 ? "dropped trajectory " : "dropped trajectories ") +
+                        listOf(trajectories) + " (no times left)");
     if (!movies.empty())
         parts.push_back(std::string(movies.size() == 1 ? "dropped movie " : "dropped movies ") + listOf(movies) +
                         " (starting after it)");
@@ -1401,6 +1410,78 @@ FigureSpec readFigure(TableReader& reader, const OutputContext& context, Diagnos
     return figure;
 }
 
+/// [[trajectory]]: frames every `interval` from t = 0, or at the listed `times`.
+TrajectorySpec readTrajectory(TableReader& reader, const OutputContext& context, const SceneSpec& spec,
+                              Diagnostics& diag, Field<std::string>& name) {
+    TrajectorySpec trajectory;
+    name = readOutputName(reader, "trajectory", diag);
+    trajectory.name = name.value;
+    trajectory.format = enumFromName(kTrajectoryFormatNames,
+                                     reader.string("format", "extxyz", {kTrajectoryFormatNames.begin(),
+                                                                        kTrajectoryFormatNames.end()}).value,
+                                     TrajectoryFormat::Extxyz);
+    auto interval = reader.real("interval", 1.0e-3, positive("s"));
+    trajectory.interval = interval.value;
+    if (reader.has("times")) {
+        if (interval.given)
+            diag.report(interval.where, reader.pathOf("interval"), "interval and times are both given",
+                        "one of interval (frames every interval from t = 0) and times");
+        trajectory.times = readTimes(reader, context, diag, false);
+    } else if (interval.ok && context.duration) {
+        checkCount(diag, interval.where, reader.pathOf("interval"), trajectory.interval,
+                   std::floor(*context.duration / trajectory.interval) + 1.0, kMaxTrajectoryFrames, "frames",
+                   "run.duration / interval + 1",
+                   "interval >= " + formatShort(*context.duration / (kMaxTrajectoryFrames - 1.0)) + " s");
+    }
+
+    const std::string fieldsAllowed =
+        "non-empty array of distinct strings from " + TableReader::choiceList(kTrajectoryFieldNames);
+    auto fields = reader.choiceArray("fields", kTrajectoryFieldNames);
+    if (fields.given && fields.ok && fields.value.empty()) {
+        diag.report(fields.where, reader.pathOf("fields"), "no fields given", fieldsAllowed);
+    } else if (fields.given && fields.ok) {
+        trajectory.fields.clear();
+        for (const auto& [fieldName, where] : fields.value) {
+            const auto field = enumFromName(kTrajectoryFieldNames, fieldName, TrajectoryField::Position);
+            if (std::find(trajectory.fields.begin(), trajectory.fields.end(), field) != trajectory.fields.end()) {
+                diag.report(where, reader.pathOf("fields"), "field " + tomlString(fieldName) + " is listed twice",
+                            "distinct fields");
+                continue;
+            }
+            // The collision count is the one a picture already keeps: a trajectory measures nothing of its own.
+            const auto counts = [](const PictureStyle& style) { return style.colour == ColourMode::Collisions; };
+            const bool measured = std::any_of(spec.movies.begin(), spec.movies.end(),
+                                              [&](const MovieSpec& m) { return counts(m.style); }) ||
+                                  std::any_of(spec.snapshots.begin(), spec.snapshots.end(),
+                                              [&](const SnapshotsSpec& s) { return counts(s.style); });
+            if (field == TrajectoryField::Collisions && !measured) {
+                diag.report(where, reader.pathOf("fields"),
+                            "field \"collisions\" needs a [[movie]] or [[snapshots]] with colour = \"collisions\"",
+                            "fields without \"collisions\" in a scene without such a picture");
+                continue;
+            }
+            trajectory.fields.push_back(field);
+        }
+        std::sort(trajectory.fields.begin(), trajectory.fields.end());
+    }
+
+    IntRange numbers{1, context.particleCount.value_or(kIntMax)};
+    auto particles = reader.intArray("particles", numbers,
+                                     "array of distinct particle numbers, each " + numbers.describe() +
+                                         (context.particleCount ? " (particles.count)" : "") + "; [] = all");
+    if (particles.ok) {
+        auto sorted = particles.value;
+        std::sort(sorted.begin(), sorted.end());
+        if (auto twin = std::adjacent_find(sorted.begin(), sorted.end()); twin != sorted.end())
+            diag.report(particles.where, reader.pathOf("particles"),
+                        "particle " + std::to_string(*twin) + " is listed twice", "distinct particle numbers");
+        else
+            for (auto number : sorted) trajectory.particles.push_back(static_cast<int>(number));
+    }
+    reader.finish();
+    return trajectory;
+}
+
 /// An array of tables ([[key]]): calls read(reader, index) for each element.
 template <class Read>
 void readTableArray(TableReader& root, const std::string& key, Diagnostics& diag, Read read) {
@@ -1450,7 +1531,7 @@ void readOutputs(TableReader& root, const OutputContext& context, SceneSpec& spe
                 diag.report(name.where, path + ".name",
                             "name " + tomlString(name.value) + " is already used by " + other.path + " (" +
                                 other.where.text + ")",
-                            "a name that no other [[movie]], [[snapshots]] or [[figure]] has");
+                            "a name that no other [[movie]], [[snapshots]], [[figure]] or [[trajectory]] has");
                 return;
             }
         }
@@ -1470,6 +1551,11 @@ void readOutputs(TableReader& root, const OutputContext& context, SceneSpec& spe
         Field<std::string> name;
         spec.figures.push_back(readFigure(reader, context, diag, name));
         claim(name, "figure[" + std::to_string(i) + "]");
+    });
+    readTableArray(root, "trajectory", diag, [&](TableReader& reader, std::size_t i) {
+        Field<std::string> name;
+        spec.trajectories.push_back(readTrajectory(reader, context, spec, diag, name));
+        claim(name, "trajectory[" + std::to_string(i) + "]");
     });
 }
 
@@ -2186,6 +2272,18 @@ std::string resolvedSceneToml(const SceneSpec& spec) {
         writeKey(out, "png_compression", std::to_string(snapshots.pngCompression));
     }
     for (const auto& figure : spec.figures) writeFigure(out, figure);
+    for (const auto& trajectory : spec.trajectories) {
+        out << "\n[[trajectory]]\n";
+        writeKey(out, "name", tomlString(trajectory.name));
+        writeKey(out, "format", tomlString(trajectoryFormatName(trajectory.format)));
+        // One of the two schedules, as given, so that the round trip reads the same one.
+        if (trajectory.times.empty()) writeKey(out, "interval", tomlReal(trajectory.interval));
+        else writeKey(out, "times", realList(trajectory.times));
+        std::vector<std::string> fields;
+        for (auto field : trajectory.fields) fields.emplace_back(trajectoryFieldName(field));
+        writeKey(out, "fields", stringList(fields));
+        writeKey(out, "particles", intList(trajectory.particles));
+    }
     return out.str();
 }
 

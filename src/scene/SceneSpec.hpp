@@ -211,6 +211,29 @@ struct FigureSpec {
     friend bool operator==(const FigureSpec&, const FigureSpec&) = default;
 };
 
+/// File format of a [[trajectory]] (docs/scene.md, "Trajectories").
+enum class TrajectoryFormat {
+    Extxyz,  ///< extended XYZ text, one file, frames appended (OVITO, ASE)
+    Gsd,     ///< HOOMD-blue's GSD, one file, HOOMD schema (OVITO, HOOMD, freud)
+    Vtp,     ///< VTK XML PolyData, one .vtp per frame and a .pvd collection (ParaView)
+};
+/// Per-particle columns of a trajectory frame.
+enum class TrajectoryField { Position, Velocity, Omega, Diameter, Id, Collisions };
+
+/// A trajectory ([[trajectory]]): frames of chosen particles at an interval or at listed times.
+struct TrajectorySpec {
+    std::string name = "trajectory";      ///< the file stem in the output folder
+    TrajectoryFormat format = TrajectoryFormat::Extxyz;
+    double interval = 1.0e-3;             ///< s between frames from t = 0; unused when `times` is given
+    std::vector<double> times;            ///< s, sorted, in [0, run.duration]; empty = every `interval`
+    /// Written columns, in schema order; "collisions" needs a picture coloured by collisions.
+    std::vector<TrajectoryField> fields{TrajectoryField::Position, TrajectoryField::Velocity, TrajectoryField::Omega,
+                                        TrajectoryField::Diameter, TrajectoryField::Id};
+    std::vector<int> particles;           ///< particle numbers (1-based), ascending; empty = all
+
+    friend bool operator==(const TrajectorySpec&, const TrajectorySpec&) = default;
+};
+
 struct SceneSpec {
     int version = 1;
     std::string name;                     ///< default: the scene file's stem
@@ -232,6 +255,7 @@ struct SceneSpec {
     std::vector<MovieSpec> movies;        ///< [[movie]]
     std::vector<SnapshotsSpec> snapshots; ///< [[snapshots]]
     std::vector<FigureSpec> figures;      ///< [[figure]]
+    std::vector<TrajectorySpec> trajectories; ///< [[trajectory]]
     std::string glBackend = "auto";       ///< [render] backend: "auto", "osmesa" or "egl"
     /// What the parser changed and the user should hear of, one line each without a prefix (e.g.
     /// the times a shortened run dropped, docs/scene.md). Not scene data: resolvedSceneToml leaves
@@ -247,8 +271,18 @@ inline constexpr std::array<std::string_view, 7> kParticleQuantityNames{"x",    
                                                                         "omega", "omega_r", "collisions"};
 inline constexpr std::array<std::string_view, 4> kWallSideNames{"left", "right", "bottom", "top"};
 
+inline constexpr std::array<std::string_view, 3> kTrajectoryFormatNames{"extxyz", "gsd", "vtp"};
+inline constexpr std::array<std::string_view, 6> kTrajectoryFieldNames{"position", "velocity", "omega",
+                                                                       "diameter", "id",       "collisions"};
+
 inline const char* particleQuantityName(ParticleQuantity quantity) {
     return kParticleQuantityNames[static_cast<std::size_t>(quantity)].data();  // literals: terminated
+}
+inline const char* trajectoryFormatName(TrajectoryFormat format) {
+    return kTrajectoryFormatNames[static_cast<std::size_t>(format)].data();
+}
+inline const char* trajectoryFieldName(TrajectoryField field) {
+    return kTrajectoryFieldNames[static_cast<std::size_t>(field)].data();
 }
 inline const char* wallSideName(WallSide side) { return kWallSideNames[static_cast<std::size_t>(side)].data(); }
 

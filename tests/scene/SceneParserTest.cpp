@@ -1115,7 +1115,8 @@ TEST_F(SceneParser, DocumentsEveryResolvedKey) {
                                                    "[[figure]]\nname = \"a\"\nkind = \"particle_series\"\n"
                                                    "particles = [1]\nquantities = [\"vz\"]\n"
                                                    "[[figure]]\nname = \"b\"\nkind = \"profile\"\ntimes = [0.0]\n"
-                                                   "[[figure]]\nname = \"c\"\nkind = \"crack_diagram\"\n")) +
+                                                   "[[figure]]\nname = \"c\"\nkind = \"crack_diagram\"\n"
+                                                   "[[trajectory]]\n")) +
                            resolvedSceneToml(parse("version = 1\n[start]\nfile = \"start.csv\"\n"));
     std::istringstream lines(resolved);
     std::string line;
@@ -1127,12 +1128,51 @@ TEST_F(SceneParser, DocumentsEveryResolvedKey) {
         EXPECT_NE(doc.find("| `" + key + "` |"), std::string::npos) << key << " is not documented in docs/scene.md";
         ++keys;
     }
-    // [[movie]] with end: 23 keys, [[snapshots]]: 17, [[figure]]: 11, 11 and 6 by kind
-    EXPECT_GE(keys, 2 * 30 + 23 + 17 + 11 + 11 + 6);
+    // [[movie]] with end: 23 keys, [[snapshots]]: 17, [[figure]]: 11, 11 and 6 by kind, [[trajectory]]: 5
+    EXPECT_GE(keys, 2 * 30 + 23 + 17 + 11 + 11 + 6 + 5);
 }
 
 // ---------------------------------------------------------------------------------------------
 // Limits (scene/Limits.hpp): what a run would refuse or could not afford, refused at the key
+
+TEST_F(SceneParser, TrajectoriesAreReadRoundTripAndRefuseWhatTheyCannotWrite) {
+    const std::string text = std::string(kMinimal) +
+                             "[run]\nduration = 0.1\n[[snapshots]]\ntimes = [0.0]\n"
+                             "[[trajectory]]\nname = \"a\"\nformat = \"gsd\"\ninterval = 0.002\n"
+                             "fields = [\"id\", \"position\", \"collisions\"]\nparticles = [5, 2]\n"
+                             "[[trajectory]]\nname = \"b\"\nformat = \"vtp\"\ntimes = [0.05, 0.0]\n";
+    const SceneSpec spec = parse(text);
+    ASSERT_EQ(spec.trajectories.size(), 2u);
+    EXPECT_EQ(spec.trajectories[0].format, TrajectoryFormat::Gsd);
+    EXPECT_EQ(spec.trajectories[0].interval, 0.002);
+    EXPECT_EQ(spec.trajectories[0].fields, (std::vector<TrajectoryField>{TrajectoryField::Position, TrajectoryField::Id,
+                                                                          TrajectoryField::Collisions}));
+    EXPECT_EQ(spec.trajectories[0].particles, (std::vector<int>{2, 5}));
+    EXPECT_EQ(spec.trajectories[1].times, (std::vector<double>{0.0, 0.05}));
+    EXPECT_EQ(spec.trajectories[1].fields.size(), 5u);  // the default: all but collisions
+    EXPECT_EQ(parseSceneText(resolvedSceneToml(spec), scenePath()), spec);
+
+    const std::string trajectory = std::string(kMinimal) + "[run]\nduration = 0.1\n[[trajectory]]\n";
+    EXPECT_TRUE(oneProblem(problemsOf(trajectory + "interval = 0.01\ntimes = [0.0]\n"),
+                           {":7: trajectory[0].interval: interval and times are both given"}));
+    EXPECT_TRUE(oneProblem(problemsOf(trajectory + "fields = [\"collisions\"]\n"),
+                           {"trajectory[0].fields: field \"collisions\" needs a [[movie]] or [[snapshots]]"}));
+    EXPECT_TRUE(oneProblem(problemsOf(trajectory + "format = \"pdb\"\n"),
+                           {":7: trajectory[0].format: unknown value \"pdb\"", "\"extxyz\", \"gsd\", \"vtp\""}));
+    EXPECT_TRUE(oneProblem(problemsOf(trajectory + "fields = [\"spin\"]\n"), {"trajectory[0].fields[0]"}));
+    EXPECT_TRUE(oneProblem(problemsOf(trajectory + "particles = [11]\n"), {"trajectory[0].particles[0]: value 11"}));
+    EXPECT_TRUE(oneProblem(problemsOf(trajectory + "times = [0.2]\n"), {"trajectory[0].times[0]"}));
+    EXPECT_TRUE(oneProblem(problemsOf(trajectory + "interval = 1e-8\n"),
+                           {":7: trajectory[0].interval: value 1e-08 gives 1e+07 frames", "at most 1e+06 frames"}));
+    EXPECT_TRUE(oneProblem(problemsOf(trajectory + "name = \"x\"\n[[figure]]\nname = \"x\"\nkind = \"crack_diagram\"\n"),
+                           {"trajectory[0].name: name \"x\" is already used by figure[0]"}));
+    // A shortened run drops the times beyond it, and a trajectory left without times.
+    const SceneSpec shortened = parse(std::string(kMinimal) + "[run]\nduration = 0.1\n[[trajectory]]\nname = \"c\"\n"
+                                      "times = [0.0, 0.08]\n[[trajectory]]\nname = \"d\"\ntimes = [0.09]\n",
+                                      {{"run.duration", "0.05"}});
+    ASSERT_EQ(shortened.trajectories.size(), 1u);
+    EXPECT_EQ(shortened.trajectories[0].times, std::vector<double>{0.0});
+}
 
 TEST_F(SceneParser, DumpIntervalIsReadRoundTripsAndCountsWithTheDumpTimes) {
     const std::string text = std::string(kMinimal) + "[run]\nduration = 0.1\ndump_interval = 0.01\ndump_times = [0.005]\n";
