@@ -18,6 +18,7 @@ add_library(grainreel_app STATIC
   SceneRunner.cpp
   Sweep.cpp
   Tradeoff.cpp
+  Trajectories.cpp
 )
 target_include_directories(grainreel_app PUBLIC ${PROJECT_SOURCE_DIR}/src)
 # The version, set once in project(): --version and the checkpoints' build identity.

@@ -7,6 +7,7 @@
 #include "app/RelaxedState.hpp"
 #include "app/SceneBuilder.hpp"
 #include "app/Timetable.hpp"
+#include "app/Trajectories.hpp"
 #include "observe/TimeSeries.hpp"
 #include "sim/Preparation.hpp"
 
@@ -44,8 +45,10 @@ struct CheckpointPlan {
 /// (interruptedBy() != 0; the engine was asked to stop at its current event). Checkpoints fall
 /// on slice ends or where the engine stopped for the alarm: neither touches the trajectory.
 RunEnd runWithProgress(sim::Engine& engine, double endTime, Progress& progress, const std::function<int()>& interruptedBy,
-                       const CheckpointPlan* plan) {
+                       const CheckpointPlan* plan, RunPacer* pacer) {
     const double start = engine.now();
+    // A pacer's limits are runUntil boundaries too, and pauses wait between events.
+    double allowed = pacer ? pacer->wait(engine) : sim::kInfinity;
     const double interval = plan ? plan->interval : 0.0;
     // The checkpoint times k * interval, the first after now (a resumed run's start included).
     long next = interval > 0.0 ? static_cast<long>(std::floor(start / interval)) + 1 : 0;
@@ -55,13 +58,19 @@ RunEnd runWithProgress(sim::Engine& engine, double endTime, Progress& progress, 
         const double t = (k == kProgressSlices) ? endTime : start + (endTime - start) * k / kProgressSlices;
         while (true) {
             if (interruptedBy() != 0) return RunEnd::Interrupted;
-            const double target = std::min(t, nextTime());
+            const double limit = std::min(t, nextTime());
+            const double target = std::min(limit, allowed);
             const sim::RunStatus status = engine.runUntil(target);
             progress.update(engine.now(), engine.counters().events);
             if (status == sim::RunStatus::Stalled) return RunEnd::Stalled;
             if (status == sim::RunStatus::Stopped) {
                 if (interruptedBy() != 0) return RunEnd::Interrupted;
+                if (pacer && pacer->paused()) allowed = pacer->wait(engine);
                 if (plan && plan->alarmDue()) plan->write();
+                continue;
+            }
+            if (target < limit) {  // the pacer's limit
+                allowed = pacer->wait(engine);
                 continue;
             }
             if (target < t) {  // a checkpoint time
@@ -152,6 +161,8 @@ public:
         // The sliding windows must see every collision from t = 0 on: build them now, and only
         // those the colour modes ask for.
         for (const auto* style : styles(spec)) {
+            if (style->colour == scene::ColourMode::Collisions && !m_firstCollisionWindow)
+                m_firstCollisionWindow = style->collisionWindow;
             if (style->colour == scene::ColourMode::Collisions) collisionWindow(style->collisionWindow);
             if (style->colour == scene::ColourMode::Dv) velocityWindow(style->dvInterval);
         }
@@ -333,6 +344,12 @@ public:
         }
     }
     const std::vector<std::string>& outputs() const { return m_outputs; }
+    /// Collisions per particle at now() in the window of the first picture coloured by
+    /// collisions (a trajectory's "collisions" column, which the parser allows only then).
+    const std::vector<int>& collisionCounts() {
+        if (!m_firstCollisionWindow) throw std::logic_error("Pictures::collisionCounts: no picture counts collisions");
+        return collisionWindow(*m_firstCollisionWindow).countsAt(m_engine.now());
+    }
     /// Movie frames and strips of the whole run (a resumed one's included): what an
     /// uninterrupted run renders.
     long framesRendered() const {
@@ -471,6 +488,7 @@ private:
     std::vector<std::unique_ptr<StripRequest>> m_strips;
     std::map<int, std::unique_ptr<PictureWriter>> m_writers;
     std::map<double, std::unique_ptr<observe::CollisionWindow>> m_collisionWindows;
+    std::optional<double> m_firstCollisionWindow;
     std::map<double, std::unique_ptr<observe::VelocityChangeWindow>> m_velocityWindows;
     std::map<int, std::vector<render::Point>> m_trajectories;
     std::vector<double> m_trajectoryTimes;
@@ -521,12 +539,13 @@ struct Preparation {
 /// rescale to the requested mean speed; prep gets the outcome and counts. Throws when a steady
 /// relaxation never settles.
 RunEnd relaxAndRescale(sim::Engine& engine, const scene::SceneSpec& spec, bool velocitiesGiven, double dmax,
-                       ProgressStyle style, const std::function<int()>& interruptedBy, Preparation& prep) {
+                       ProgressStyle style, const std::function<int()>& interruptedBy, Preparation& prep,
+                       RunPacer* pacer) {
     RunEnd end = RunEnd::Completed;
     engine.setElasticSmooth(true);
     if (spec.relax.mode == scene::RelaxMode::Fixed) {
         Progress progress(style, "relax", engine.now(), 0.0);
-        end = runWithProgress(engine, 0.0, progress, interruptedBy, nullptr);
+        end = runWithProgress(engine, 0.0, progress, interruptedBy, nullptr, pacer);
         prep.relax.steady = true;
         prep.relax.duration = spec.relax.duration;
     } else {
@@ -631,20 +650,24 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     const sim::EngineConfig config = engineConfig(spec, dmax);
     if (!outputs) outputs = std::make_unique<OutputFiles>(report.outputDir);
     OutputFiles& out = *outputs;
+    checkTrajectoryPaths(spec, out.dir());
     if (options.interrupts) {
         options.interrupts->addOutputFolder(report.outputDir);
         options.interrupts->setStopAction([&engine] { engine.requestStop(); });
     }
-    // Whatever way this returns, the watcher no longer points at this engine.
+    if (options.pacer) options.pacer->attach(&engine);
+    // Whatever way this returns, the watcher and the pacer no longer point at this engine.
     struct StopActionReset {
         Interrupts* interrupts;
+        RunPacer* pacer;
         ~StopActionReset() {
             if (interrupts) {
                 interrupts->setStopAction({});
                 interrupts->setAlarm({});
             }
+            if (pacer) pacer->attach(nullptr);
         }
-    } stopActionReset{options.interrupts};
+    } stopActionReset{options.interrupts, options.pacer};
     const auto interruptedBy = [&options] { return options.interrupts ? options.interrupts->signal() : 0; };
     out.open("scene.resolved.toml") << options.resolvedScene;
 
@@ -655,7 +678,8 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
         prep.meanSpeedAfterRelax = fromFile->meanSpeedAfterRelax;
         prep.initial = engine.energies();
     } else if (!resuming) {
-        end = relaxAndRescale(engine, spec, init.velocitiesGiven, dmax, options.progress, interruptedBy, prep);
+        end = relaxAndRescale(engine, spec, init.velocitiesGiven, dmax, options.progress, interruptedBy, prep,
+                              options.pacer);
         prep.relaxSeconds = std::chrono::duration<double>(Clock::now() - began).count();
         if (end == RunEnd::Completed) {
             // Every run starts from an engine built afresh at t = 0, whether it relaxed itself or
@@ -674,6 +698,7 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     std::vector<std::string> dumps;
     std::unique_ptr<Pictures> pictures;
     std::unique_ptr<Figures> figures;
+    std::unique_ptr<Trajectories> trajectories;
     std::vector<std::string> warnings;
     std::uint64_t checkpointBytes = 0;
     double checkpointSeconds = 0.0, checkpointSecondsMax = 0.0;  // this process's, summed and largest
@@ -742,9 +767,17 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
 
         pictures = std::make_unique<Pictures>(spec, engine, timetable, out, options);
         figures = std::make_unique<Figures>(spec, engine, timetable, out);
+        if (!spec.trajectories.empty())
+            trajectories = std::make_unique<Trajectories>(spec, engine, timetable, out,
+                                                          [&pictures]() -> const std::vector<int>& {
+                                                              return pictures->collisionCounts();
+                                                          });
         if (resuming) {
             pictures->readState(saved, warnings);
             figures->readState(saved);
+            saved.expectTag("TRJS");
+            if (saved.get<bool>("trajectories") != (trajectories != nullptr)) throw sim::corruptCheckpoint("trajectories");
+            if (trajectories) trajectories->readState(saved, warnings);
             timetable.readState(saved);
             // The checkpoints this run goes on from stay until newer ones replace them.
             for (const auto& [sequence, name] : checkpointFiles(out.dir()))
@@ -782,6 +815,9 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
             for (const std::string& dump : dumps) w.putString(dump);
             pictures->writeState(w);
             figures->writeState(w);
+            w.putTag("TRJS");
+            w.put(trajectories != nullptr);
+            if (trajectories) trajectories->writeState(w);
             timetable.writeState(w);
             const std::uint64_t bytes = stream.finish();
             out.commitFile(name);
@@ -810,10 +846,11 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
                 std::chrono::duration<double>(60.0 * options.checkpointEveryMinutes)));
 
         Progress progress(options.progress, spec.name, engine.now(), spec.run.duration);
-        end = runWithProgress(engine, spec.run.duration, progress, interruptedBy, &plan);
+        end = runWithProgress(engine, spec.run.duration, progress, interruptedBy, &plan, options.pacer);
         if (end == RunEnd::Interrupted) writeCheckpoint();
     }
     const double wallSeconds = prep.wallSecondsBefore + std::chrono::duration<double>(Clock::now() - began).count();
+    if (options.pacer) options.pacer->done(engine);
 
     // Counts are of the run after t = 0; the relaxation's are reported apart.
     // The engine counts from t = 0 (it was built afresh there); the relaxation's counts apart.
@@ -890,6 +927,10 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
         figures->finish(options.glBackend);
         for (const std::string& name : figures->outputs()) s["outputs"].push_back(name);
     }
+    if (trajectories) {
+        trajectories->finish();
+        for (const std::string& name : trajectories->outputs()) s["outputs"].push_back(name);
+    }
     out.open("summary.json") << s.dump(2) << '\n';
     out.commit();
     for (const std::string& warning : warnings) std::fprintf(stderr, "grainreel: warning: %s\n", warning.c_str());
@@ -912,7 +953,8 @@ double relaxScene(const scene::SceneSpec& spec, const std::filesystem::path& fil
     } reset{options.interrupts};
     const auto interruptedBy = [&options] { return options.interrupts ? options.interrupts->signal() : 0; };
     Preparation prep;
-    if (relaxAndRescale(engine, spec, init.velocitiesGiven, dmax, options.progress, interruptedBy, prep) != RunEnd::Completed)
+    if (relaxAndRescale(engine, spec, init.velocitiesGiven, dmax, options.progress, interruptedBy, prep, nullptr) !=
+        RunEnd::Completed)
         throw std::runtime_error("interrupted in the relaxation: nothing written");
     RelaxedState state;
     state.particles = engine.states();

@@ -5,6 +5,7 @@
 #include "app/Interrupts.hpp"
 #include "app/Progress.hpp"
 #include "scene/SceneSpec.hpp"
+#include "sim/Engine.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -12,6 +13,22 @@
 #include <string>
 
 namespace grainreel::app {
+
+/// Lets a caller on another thread run a scene in steps (the Python module). The run thread
+/// calls wait() between events, where the engine may be read; it returns when the run may go on.
+/// Pausing never changes the trajectory: a pause is a runUntil boundary or a requested stop.
+class RunPacer {
+public:
+    virtual ~RunPacer() = default;
+    /// The engine the run uses (null once runScene returns): the one to ask to stop.
+    virtual void attach(sim::Engine* engine) = 0;
+    /// Blocks the run thread until the run may go past engine.now(); returns how far it may go.
+    virtual double wait(const sim::Engine& engine) = 0;
+    /// After the engine stopped at a request: whether the caller asked for it (wait comes next).
+    virtual bool paused() = 0;
+    /// The run ended (completed, stalled or interrupted), before the outputs are written.
+    virtual void done(const sim::Engine& engine) = 0;
+};
 
 struct RunOptions {
     std::filesystem::path outputDir;       ///< empty: out/<scene name>
@@ -28,6 +45,8 @@ struct RunOptions {
     double checkpointEveryMinutes = 0.0;
     /// --relaxed: start at t = 0 from this relaxed state (grainreel relax) instead of relaxing.
     std::filesystem::path relaxedState;
+    /// Null: the run goes to its end at once.
+    RunPacer* pacer = nullptr;
 };
 
 struct RunReport {

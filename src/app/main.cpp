@@ -230,6 +230,9 @@ int main(int argc, char** argv) {
             if (noMovies) {
                 spec.movies.clear();
                 spec.snapshots.clear();
+                // A trajectory's collision count is a picture's: without pictures there is none.
+                for (scene::TrajectorySpec& t : spec.trajectories)
+                    std::erase(t.fields, scene::TrajectoryField::Collisions);
             }
             app::RunOptions options;
             options.interrupts = &interrupts;
