@@ -11,6 +11,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(GRAINREEL_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(GRAINREEL_PYTHON "Build the Python module where Python, numpy and pybind11 are found" ON)
 option(GRAINREEL_NATIVE "Optimise for this CPU (-march=native)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
@@ -44,11 +45,44 @@ grainreel_require_package(CLI11 libcli11-dev)
 
 find_package(Threads REQUIRED)
 
+# The Python module links the same static libraries into a shared object.
+if(GRAINREEL_PYTHON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
+
 add_subdirectory(render)
 add_subdirectory(src/sim)
 add_subdirectory(src/observe)
 add_subdirectory(src/scene)
 add_subdirectory(src/app)
+
+# Python: Debian's interpreter (/usr/bin/python3), whose dist-packages hold python3-numpy,
+# python3-gsd and the others, not a pyenv or venv python3 that PATH may find first.
+set(GRAINREEL_PYTHON_FOUND OFF)
+if(GRAINREEL_PYTHON)
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python 3.9 COMPONENTS Interpreter Development.Module NumPy QUIET)
+  if(Python_FOUND)
+    set(PYBIND11_FINDPYTHON ON)
+    find_package(pybind11 2.10 CONFIG QUIET)
+  endif()
+  if(Python_FOUND AND pybind11_FOUND)
+    set(GRAINREEL_PYTHON_FOUND ON)
+    set(GRAINREEL_PYTHON_DIR ${PROJECT_BINARY_DIR}/python)
+    # The interpreter's own site-packages (/usr/local/lib/python3.11/dist-packages on Debian),
+    # which it searches whatever CMAKE_INSTALL_PREFIX is; -DGRAINREEL_PYTHON_SITE=... to change.
+    if(NOT GRAINREEL_PYTHON_SITE)
+      execute_process(COMMAND ${Python_EXECUTABLE} -c "import sysconfig; print(sysconfig.get_path('platlib'))"
+        OUTPUT_VARIABLE GRAINREEL_PYTHON_SITE OUTPUT_STRIP_TRAILING_WHITESPACE)
+    endif()
+    add_subdirectory(python)
+    message(STATUS "grainreel: Python module for ${Python_EXECUTABLE} (${Python_VERSION}), installed to ${GRAINREEL_PYTHON_SITE}")
+  else()
+    message(STATUS "grainreel: no Python module (needs python3-dev, python3-numpy, pybind11-dev: scripts/setup.sh)")
+  endif()
+endif()
 
 if(GRAINREEL_BUILD_TESTS)
   grainreel_require_package(GTest libgtest-dev)

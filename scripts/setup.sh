@@ -11,6 +11,8 @@ packages=(
   libpng-dev libfreetype-dev fonts-dejavu-core
   libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
   slurmctld slurmd slurm-client munge
+  pybind11-dev python3-dev python3-numpy python3-pytest
+  python3-ase python3-gsd python3-vtk9 python3-matplotlib
 )
 
 missing=()

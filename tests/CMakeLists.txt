@@ -17,3 +17,8 @@ add_subdirectory(scene)
 add_subdirectory(app)
 add_subdirectory(render)
 add_subdirectory(slurm)
+
+# Python tests (pytest, label python): the trajectories through their real readers and the module.
+if(GRAINREEL_PYTHON_FOUND)
+  add_subdirectory(python)
+endif()
