@@ -208,11 +208,27 @@ public:
         d["max_overlap"] = c.maxOverlap;
         return d;
     }
-    /// The particles' state at time(), in the paper's numbering (row k is particle k + 1): copies.
-    std::vector<sim::ParticleState> states() const {
-        if (m_pacer.m_final) return *m_pacer.m_final;
-        return engine().states();
+    /// One per-particle quantity at time(), in the paper's numbering (row k is particle k + 1),
+    /// copied once from the engine into a new array.
+    py::array_t<double> column(const std::string& name) const {
+        const sim::Engine& e = engine();
+        const int n = e.size();
+        const auto fill = [&](int width, auto value) {
+            py::array_t<double> a(width == 2 ? std::vector<py::ssize_t>{n, 2} : std::vector<py::ssize_t>{n});
+            double* out = a.mutable_data();
+            for (int k = 0; k < n; ++k) value(k, out + std::ptrdiff_t(width) * k);
+            return a;
+        };
+        if (name == "positions")
+            return fill(2, [&](int k, double* o) { const sim::Vec2 r = e.position(k); o[0] = r.x(), o[1] = r.y(); });
+        if (name == "velocities")
+            return fill(2, [&](int k, double* o) { const sim::Vec2 v = e.velocity(k); o[0] = v.x(), o[1] = v.y(); });
+        if (name == "omega") return fill(1, [&](int k, double* o) { *o = e.omega(k); });
+        if (name == "diameters") return fill(1, [&](int k, double* o) { *o = e.diameter(k); });
+        if (name == "masses") return fill(1, [&](int k, double* o) { *o = e.mass(k); });
+        throw py::value_error("no per-particle column " + name);
     }
+    int size() const { return engine().size(); }
     py::dict summary() const {
         if (!m_pacer.m_finished) throw std::runtime_error("the run is not finished: run() first");
         return py::module_::import("json").attr("loads")(m_pacer.m_report.summary.dump());
@@ -290,15 +306,6 @@ private:
     std::string m_backend;
 };
 
-py::array_t<double> column(const std::vector<sim::ParticleState>& states, int width,
-                           void (*fill)(const sim::ParticleState&, double*)) {
-    py::array_t<double> a(width == 1 ? std::vector<py::ssize_t>{py::ssize_t(states.size())}
-                                     : std::vector<py::ssize_t>{py::ssize_t(states.size()), width});
-    double* out = a.mutable_data();
-    for (const sim::ParticleState& s : states) fill(s, out), out += width;
-    return a;
-}
-
 } // namespace
 
 PYBIND11_MODULE(_grainreel, m) {
@@ -359,17 +366,10 @@ PYBIND11_MODULE(_grainreel, m) {
         .def_property_readonly("counts", &Simulation::counts)
         .def_property_readonly("output_dir", &Simulation::outputDir)
         .def("summary", &Simulation::summary)
-        .def("state", [](const Simulation& sim) {
-            const std::vector<sim::ParticleState> s = sim.states();
-            py::dict d;
-            d["positions"] = column(s, 2, [](const sim::ParticleState& p, double* o) { o[0] = p.position.x(), o[1] = p.position.y(); });
-            d["velocities"] = column(s, 2, [](const sim::ParticleState& p, double* o) { o[0] = p.velocity.x(), o[1] = p.velocity.y(); });
-            d["omega"] = column(s, 1, [](const sim::ParticleState& p, double* o) { o[0] = p.omega; });
-            d["diameters"] = column(s, 1, [](const sim::ParticleState& p, double* o) { o[0] = p.diameter; });
-            d["masses"] = column(s, 1, [](const sim::ParticleState& p, double* o) { o[0] = p.mass; });
-            py::array_t<std::int64_t> ids(py::ssize_t(s.size()));
-            for (std::size_t k = 0; k < s.size(); ++k) ids.mutable_data()[k] = std::int64_t(k + 1);
-            d["ids"] = ids;
-            return d;
+        .def("column", &Simulation::column, py::arg("name"))
+        .def("ids", [](const Simulation& sim) {
+            py::array_t<std::int64_t> ids(sim.size());
+            for (py::ssize_t k = 0; k < ids.size(); ++k) ids.mutable_data()[k] = k + 1;
+            return ids;
         });
 }

@@ -146,28 +146,33 @@ class Simulation:
         return _pathlib.Path(self._core.output_dir)
 
     def state(self):
-        """Every per-particle array at time, copies: {positions, velocities, omega, diameters, masses, ids}."""
-        return self._core.state()
+        """Every per-particle array at time: {positions, velocities, omega, diameters, masses, ids}."""
+        names = ("positions", "velocities", "omega", "diameters", "masses")
+        return {**{name: self._core.column(name) for name in names}, "ids": self._core.ids()}
 
     @property
     def positions(self):
-        return self.state()["positions"]
+        """N x 2 (x, z) in m, a copy; row k is particle k + 1."""
+        return self._core.column("positions")
 
     @property
     def velocities(self):
-        return self.state()["velocities"]
+        """N x 2 (vx, vz) in m/s, a copy."""
+        return self._core.column("velocities")
 
     @property
     def omega(self):
-        return self.state()["omega"]
+        """Angular velocities in rad/s (counter-clockwise positive), a copy."""
+        return self._core.column("omega")
 
     @property
     def diameters(self):
-        return self.state()["diameters"]
+        return self._core.column("diameters")
 
     @property
     def ids(self):
-        return self.state()["ids"]
+        """The paper's particle numbers, 1 to N."""
+        return self._core.ids()
 
     def collisions(self):
         """Collisions per particle (with particles and walls) in the last collision_window, a copy."""

@@ -438,9 +438,15 @@ public:
         m_text += "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
         for (std::size_t i = 1; i <= n; ++i) appendInteger(m_text, static_cast<long long>(i)), m_text += '\n';
         m_text += "</DataArray>\n</Verts>\n</Piece>\n</PolyData>\n</VTKFile>\n";
-        std::ofstream& file = m_out.open(name);
+        // Written whole and closed now; put in place with the run's other outputs, or at a
+        // checkpoint (commitFile rewrites the manifest, too dear for every frame).
+        const std::filesystem::path path = m_out.reservePath(name);
+        std::ofstream file(path, std::ios::binary);
         file.write(m_text.data(), static_cast<std::streamsize>(m_text.size()));
-        m_out.commitFile(name);
+        file.close();
+        if (!file)
+            throw std::runtime_error(path.string() + ": the trajectory frame could not be written: " +
+                                     std::strerror(errno));
         m_frames.push_back({m_engine.now(), name});
     }
 
@@ -457,6 +463,8 @@ public:
     }
 
     void writeState(sim::StateWriter& out) override {
+        // The frames so far outlive a killed run: a resumed one adopts them.
+        for (; m_committed < m_frames.size(); ++m_committed) m_out.commitFile(m_frames[m_committed].second);
         out.put<std::uint64_t>(m_frames.size());
         for (const auto& [time, file] : m_frames) {
             out.put(time);
@@ -472,6 +480,7 @@ public:
                 warnings.push_back((m_out.dir() / file).string() + ": this trajectory frame, written before the "
                                    "checkpoint, is missing");
         }
+        m_committed = m_frames.size();
     }
     std::vector<std::string> outputs() const override {
         std::vector<std::string> all{trajectoryFileName(m_spec)};
@@ -481,6 +490,7 @@ public:
 
 private:
     std::vector<std::pair<double, std::string>> m_frames;  ///< time and file of each frame written
+    std::size_t m_committed = 0;                            ///< frames put in place (at checkpoints)
     std::string m_text;
 };
 

@@ -9,8 +9,8 @@
 ///   that ParaView opens.
 ///
 /// The plane x-z of the simulation is written as 3D with y = 0. The files follow the run's output
-/// rules (OutputFiles): the single-file formats are temporaries until the run commits; each .vtp
-/// is put in place when taken, like a state dump. A checkpoint keeps what was written, so a
+/// rules (OutputFiles): every file is a temporary until the run commits; at a checkpoint the
+/// .vtp frames so far are put in place. A checkpoint keeps what was written, so a
 /// resumed run writes the same bytes as one that was never interrupted. Memory does not grow with
 /// the number of frames beyond a GSD index entry per chunk (32 bytes).
 
