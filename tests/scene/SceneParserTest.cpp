@@ -548,8 +548,8 @@ TEST_F(SceneParser, OutputNamesMustBeDistinctFileNames) {
                                "[[snapshots]]\nname = \"movie\"\ntimes = [0.0]\n");
     ASSERT_EQ(problems.size(), 2u);
     EXPECT_EQ(problems[0], scenePath() + ":6: movie[1].name: name \"movie\" is already used by movie[0] (" +
-                               scenePath() + ":5) (allowed: a name that no other [[movie]], [[snapshots]] or "
-                                             "[[figure]] has)");
+                               scenePath() + ":5) (allowed: a name that no other [[movie]], [[snapshots]], "
+                                             "[[figure]] or [[trajectory]] has)");
     EXPECT_TRUE(contains(problems[1], {":9: snapshots[0].name: name \"movie\" is already used by movie[0]"}));
 
     problems = problemsOf(std::string(kMinimal) + "[[movie]]\nname = \"../up\"\n[[movie]]\nname = \"\"\n");
@@ -907,8 +907,8 @@ TEST_F(SceneParser, FigureNamesShareOneNameSpaceWithMoviesAndStrips) {
                                "[[figure]]\nname = \"a/b\"\nkind = \"crack_diagram\"\n");
     ASSERT_EQ(problems.size(), 4u);
     EXPECT_EQ(problems[0], scenePath() + ":8: figure[0].name: name \"fig2\" is already used by movie[0] (" +
-                               scenePath() + ":6) (allowed: a name that no other [[movie]], [[snapshots]] or "
-                                             "[[figure]] has)");
+                               scenePath() + ":6) (allowed: a name that no other [[movie]], [[snapshots]], "
+                                             "[[figure]] or [[trajectory]] has)");
     // Snapshots are read before figures: the unnamed figures collide with the strip and each other.
     EXPECT_TRUE(contains(problems[1], {":10: figure[1].name: name \"figure\" is already used by snapshots[0]"}));
     EXPECT_TRUE(contains(problems[2], {":12: figure[2].name: name \"figure\" is already used by snapshots[0]"}));
@@ -1154,16 +1154,16 @@ TEST_F(SceneParser, TrajectoriesAreReadRoundTripAndRefuseWhatTheyCannotWrite) {
 
     const std::string trajectory = std::string(kMinimal) + "[run]\nduration = 0.1\n[[trajectory]]\n";
     EXPECT_TRUE(oneProblem(problemsOf(trajectory + "interval = 0.01\ntimes = [0.0]\n"),
-                           {":7: trajectory[0].interval: interval and times are both given"}));
+                           {":8: trajectory[0].interval: interval and times are both given"}));
     EXPECT_TRUE(oneProblem(problemsOf(trajectory + "fields = [\"collisions\"]\n"),
                            {"trajectory[0].fields: field \"collisions\" needs a [[movie]] or [[snapshots]]"}));
     EXPECT_TRUE(oneProblem(problemsOf(trajectory + "format = \"pdb\"\n"),
-                           {":7: trajectory[0].format: unknown value \"pdb\"", "\"extxyz\", \"gsd\", \"vtp\""}));
+                           {":8: trajectory[0].format: unknown value \"pdb\"", "\"extxyz\", \"gsd\", \"vtp\""}));
     EXPECT_TRUE(oneProblem(problemsOf(trajectory + "fields = [\"spin\"]\n"), {"trajectory[0].fields[0]"}));
     EXPECT_TRUE(oneProblem(problemsOf(trajectory + "particles = [11]\n"), {"trajectory[0].particles[0]: value 11"}));
     EXPECT_TRUE(oneProblem(problemsOf(trajectory + "times = [0.2]\n"), {"trajectory[0].times[0]"}));
     EXPECT_TRUE(oneProblem(problemsOf(trajectory + "interval = 1e-8\n"),
-                           {":7: trajectory[0].interval: value 1e-08 gives 1e+07 frames", "at most 1e+06 frames"}));
+                           {":8: trajectory[0].interval: value 1e-08 gives 1e+07 frames", "at most 1e+06 frames"}));
     EXPECT_TRUE(oneProblem(problemsOf(trajectory + "name = \"x\"\n[[figure]]\nname = \"x\"\nkind = \"crack_diagram\"\n"),
                            {"trajectory[0].name: name \"x\" is already used by figure[0]"}));
     // A shortened run drops the times beyond it, and a trajectory left without times.
