@@ -143,3 +143,13 @@ def test_sweep_returns_the_gathered_table_as_columns(tmp_path):
                             overrides={"run.duration": 0.004}, jobs=2)
     assert len(table["collisions"]) == 2
     assert table["collisions"][0] != table["collisions"][1]
+
+
+def test_tradeoff_returns_the_table_of_its_settings(tmp_path):
+    scene = tmp_path / "s.toml"
+    scene.write_text(SMALL_SCENE.replace("dump_interval = 2e-3\n", "") +
+                     '[[figure]]\nname = "k"\nkind = "profile"\ntimes = [0.004]\n')
+    table = grainreel.tradeoff(scene, {"material.particle.restitution": [0.9, 0.8]}, tmp_path / "tradeoff",
+                               seeds=(1, 2), overrides={"run.duration": 0.004}, jobs=2)
+    assert len(table["collisions"]) == 2 and "err_k" in table
+    assert (tmp_path / "tradeoff" / "pareto.png").exists()
