@@ -47,6 +47,7 @@ public:
     }
     double wait(const sim::Engine& engine) override {
         std::unique_lock lock(m_mutex);
+        m_pacing = true;
         // The run's first wait after the relaxation comes at t = 0, before any event: a window
         // asked for sees every collision from there, as a picture's does.
         if (m_windowLength > 0.0 && !m_window && engine.now() >= 0.0 && m_engine) {
@@ -81,6 +82,7 @@ public:
     double m_allowed = -std::numeric_limits<double>::infinity();
     bool m_pause = false;    ///< Ctrl-C: stop at the current event
     bool m_waiting = false;  ///< the run thread is blocked in wait()
+    bool m_pacing = false;   ///< wait() was called: a stop is taken where the run can wait
     bool m_finished = false; ///< runScene returned (or threw)
     std::uint64_t m_request = 0;   ///< Python's run_until calls so far
     std::uint64_t m_answered = 0;  ///< the request the run thread waits after
@@ -165,7 +167,10 @@ public:
                         // Stop at the current event and wait there: the state stays whole.
                         interrupted = true;
                         m_pacer.m_pause = true;
-                        if (m_pacer.m_engine) m_pacer.m_engine->requestStop();
+                        // A steady relaxation samples its profiles at runUntil's ends and has no
+                        // pause: the run then waits at t = 0, once it is relaxed.
+                        const bool steady = m_spec.relax.mode == scene::RelaxMode::Steady;
+                        if (m_pacer.m_engine && (!steady || m_pacer.m_pacing)) m_pacer.m_engine->requestStop();
                         ++m_pacer.m_request;
                         m_pacer.m_changed.wait(lock, [&] { return m_pacer.reached(); });
                         break;
