@@ -54,7 +54,7 @@ public:
             m_window = std::make_unique<observe::CollisionWindow>(engine.size(), m_windowLength);
             m_engine->addObserver(m_window.get());
         }
-        while (m_pause || !(m_allowed > engine.now())) {
+        while ((m_pause || !(m_allowed > engine.now())) && !m_abandon) {
             // Answers the latest request: Python's run_until returns once this is its own.
             m_waiting = true;
             m_answered = m_request;
@@ -62,7 +62,11 @@ public:
             m_changed.wait(lock);
         }
         m_waiting = false;
-        return m_allowed;
+        return m_abandon ? std::numeric_limits<double>::infinity() : m_allowed;
+    }
+    bool abandoned() override {
+        std::lock_guard lock(m_mutex);
+        return m_abandon;
     }
     bool paused() override {
         std::lock_guard lock(m_mutex);
@@ -82,7 +86,8 @@ public:
     double m_allowed = -std::numeric_limits<double>::infinity();
     bool m_pause = false;    ///< Ctrl-C: stop at the current event
     bool m_waiting = false;  ///< the run thread is blocked in wait()
-    bool m_pacing = false;   ///< wait() was called: a stop is taken where the run can wait
+    bool m_pacing = false;
+    bool m_abandon = false;  ///< the Simulation is dropped before the run's end   ///< wait() was called: a stop is taken where the run can wait
     bool m_finished = false; ///< runScene returned (or threw)
     std::uint64_t m_request = 0;   ///< Python's run_until calls so far
     std::uint64_t m_answered = 0;  ///< the request the run thread waits after
@@ -115,10 +120,10 @@ public:
     }
     ~Simulation() {
         if (!m_thread.joinable()) return;
-        {  // a Simulation dropped mid-run finishes it, writing its outputs
+        {  // a Simulation dropped mid-run ends it as Ctrl-C ends `grainreel run`
             std::lock_guard lock(m_pacer.m_mutex);
-            m_pacer.m_pause = false;
-            m_pacer.m_allowed = std::numeric_limits<double>::infinity();
+            m_pacer.m_abandon = true;
+            if (m_pacer.m_engine) m_pacer.m_engine->requestStop();
         }
         m_pacer.m_changed.notify_all();
         py::gil_scoped_release release;

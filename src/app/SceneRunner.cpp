@@ -668,7 +668,10 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
             if (pacer) pacer->attach(nullptr);
         }
     } stopActionReset{options.interrupts, options.pacer};
-    const auto interruptedBy = [&options] { return options.interrupts ? options.interrupts->signal() : 0; };
+    const auto interruptedBy = [&options] {
+        if (options.pacer && options.pacer->abandoned()) return SIGINT;
+        return options.interrupts ? options.interrupts->signal() : 0;
+    };
     out.open("scene.resolved.toml") << options.resolvedScene;
 
     RunEnd end = RunEnd::Completed;

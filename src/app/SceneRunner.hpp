@@ -28,6 +28,9 @@ public:
     virtual bool paused() = 0;
     /// The run ended (completed, stalled or interrupted), before the outputs are written.
     virtual void done(const sim::Engine& engine) = 0;
+    /// The caller gave the run up: it ends as a run interrupted by SIGINT does (outputs so far, a
+    /// checkpoint), at once where wait() returns.
+    virtual bool abandoned() = 0;
 };
 
 struct RunOptions {

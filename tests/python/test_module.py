@@ -153,3 +153,22 @@ def test_tradeoff_returns_the_table_of_its_settings(tmp_path):
                                seeds=(1, 2), overrides={"run.duration": 0.004}, jobs=2)
     assert len(table["collisions"]) == 2 and "err_k" in table
     assert (tmp_path / "tradeoff" / "pareto.png").exists()
+
+
+def test_a_simulation_dropped_mid_run_stops_as_ctrl_c_stops_the_cli_and_resumes(tmp_path):
+    import gc
+
+    scene_file = tmp_path / "s.toml"
+    scene_file.write_text(SMALL_SCENE)
+    sim = grainreel.Simulation(grainreel.Scene.load(scene_file), output_dir=tmp_path / "py")
+    sim.run_until(0.004)
+    del sim
+    gc.collect()
+    import json
+
+    summary = json.loads((tmp_path / "py" / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["sim_time"] == 0.004
+    subprocess.run([binary(), "run", str(scene_file), "-o", str(tmp_path / "py"), "--resume", "--quiet"], check=True)
+    whole = run_scene(tmp_path, SMALL_SCENE)
+    for name in ["timeseries.csv", "state_t0.01.csv", "strip.png"]:
+        assert (tmp_path / "py" / name).read_bytes() == (whole / name).read_bytes(), name
