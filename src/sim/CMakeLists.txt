@@ -1,5 +1,6 @@
 # The engine: particles, event queue, flights, the collision rule (Eq. 1-3), walls, preparation.
 add_library(grainreel_sim STATIC
+  CellGrid.cpp
   CollisionRule.cpp
   Engine.cpp
   EngineState.cpp

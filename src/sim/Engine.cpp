@@ -44,11 +44,6 @@ std::string StallReport::describe() const {
 }
 
 template <class Queue>
-int EngineT<Queue>::Axis::coordinate(double x) const {
-    return static_cast<int>(std::floor((x - origin) / cell));
-}
-
-template <class Queue>
 EngineT<Queue>::EngineT(const EngineConfig& config, const std::vector<ParticleState>& particles, double startTime)
     : m_config(config), m_count(static_cast<int>(particles.size())), m_now(startTime) {
     const Boundaries& box = m_config.boundaries;
@@ -149,83 +144,23 @@ void EngineT<Queue>::buildGrid() {
         }
     m_dilutionCells = false;
     if (m_config.cellSize <= 0.0 && m_count > 0 && !m_keepDiameterCells) {
-        side = automaticCellSide(lo, hi);
+        side = CellGrid::automaticSide(box, m_count, m_maxDiameter, lo, hi);
         m_dilutionCells = side > m_maxDiameter;
     }
-    const auto setUp = [&](Axis& axis, int a, bool periodic, double period, bool bounded, double extent) {
-        axis.periodic = periodic;
-        axis.period = period;
-        if (periodic) {
-            axis.origin = 0.0;
-            axis.count = static_cast<int>(std::floor(period / side));
-            if (axis.count < 3)
-                throw std::invalid_argument("periodic box must be at least three largest diameters wide along " +
-                                            std::string(a == 0 ? "x" : "z"));
-            axis.cell = period / axis.count;
-            return;
-        }
-        // Open axis: the grid wraps like a hash, so any extent works; make it large enough that
-        // distant particles rarely share a cell list. Two spare cells keep walls from aliasing.
-        axis.cell = side;
-        if (bounded) {
-            axis.origin = 0.0;
-            axis.count = static_cast<int>(std::ceil(extent / side)) + 2;
-        } else {
-            axis.origin = (m_count > 0) ? lo[a] - 0.5 * side : 0.0;
-            const double span = (m_count > 0) ? hi[a] - lo[a] : 0.0;
-            axis.count = static_cast<int>(std::ceil(2.0 * span / side)) + 4;
-        }
-        axis.count = std::max(axis.count, 3);
-    };
-    setUp(m_axisX, 0, box.periodicX, box.width, box.walledX(), box.width);
-    setUp(m_axisZ, 1, box.periodicZ, box.height, box.walledZ(), box.height);
-    // Keep the cell heads bounded for enormous hashed extents.
-    const std::size_t cells = static_cast<std::size_t>(m_axisX.count) * m_axisZ.count;
-    m_cellBlock = kInitialCellBlock;
-    m_cells.assign(cells * m_cellBlock, 0);
+    m_grid.build(box, side, m_count == 0, lo, hi);
     sizeScanScratch();
     for (int i = 0; i < m_count; ++i) {
-        Body& b = m_bodies[i];
-        int cx = m_axisX.coordinate(b.r.x()), cz = m_axisZ.coordinate(b.r.y());
-        if (m_axisX.periodic) cx = std::clamp(cx, 0, m_axisX.count - 1);
-        if (m_axisZ.periodic) cz = std::clamp(cz, 0, m_axisZ.count - 1);
+        const auto [cx, cz] = m_grid.coordinatesOf(m_bodies[i].r);
         placeInCell(i, cx, cz);
     }
-}
-
-template <class Queue>
-double EngineT<Queue>::automaticCellSide(const double lo[2], const double hi[2]) const {
-    // Cells of the largest diameter where the particles are dense. In a dilute system nearly
-    // every event would be a cell crossing (70 per collision at area fraction 0.01), so the
-    // cells grow to hold about one particle each, once that is twice the diameter or more.
-    // Denser than about 0.2, larger cells hold more than a block's 3 members and cost
-    // (docs/performance.md).
-    const Boundaries& box = m_config.boundaries;
-    const auto extent = [&](int a, bool periodic, double period, bool bounded) {
-        return periodic || bounded ? period : hi[a] - lo[a] + m_maxDiameter;
-    };
-    const double area = extent(0, box.periodicX, box.width, box.walledX()) *
-                        extent(1, box.periodicZ, box.height, box.walledZ());
-    const double spacing = std::sqrt(area / m_count);  // of one particle per cell
-    if (!(spacing >= 2.0 * m_maxDiameter)) return m_maxDiameter;
-    double side = spacing;
-    // A periodic axis needs three cells or more.
-    if (box.periodicX) side = std::min(side, box.width / 3.0);
-    if (box.periodicZ) side = std::min(side, box.height / 3.0);
-    return std::max(side, m_maxDiameter);
 }
 
 template <class Queue>
 void EngineT<Queue>::shrinkCellsIfCrowded() {
     // Cells sized for a dilute start become a cost where the particles gather (a gas settling
     // into a pile, clusters of a cooling granular gas): a scan gathers 9 cells, so it grows
-    // with the square of the cell side. The occupancy a particle sees, sum n_c^2 / N, is 2 for
-    // one particle per cell at random; above 4, the cells go back to the largest diameter for
-    // good (docs/performance.md).
-    double sum = 0.0;
-    for (std::size_t c = m_cellBlock - 1; c < m_cells.size(); c += m_cellBlock)
-        sum += double(m_cells[c]) * double(m_cells[c]);
-    if (sum <= 4.0 * m_count) return;
+    // with the square of the cell side. Once crowded, the cells are the largest diameter for good.
+    if (!m_grid.crowded(m_count)) return;
     for (int i = 0; i < m_count; ++i) advance(i);
     m_keepDiameterCells = true;
     buildGrid();
@@ -234,56 +169,21 @@ void EngineT<Queue>::shrinkCellsIfCrowded() {
 
 template <class Queue>
 void EngineT<Queue>::placeInCell(int i, int cx, int cz) {
-    m_extra[i].cellX = cx;
-    m_extra[i].cellZ = cz;
-    m_extra[i].wrappedX = m_axisX.wrap(cx);
-    m_extra[i].wrappedZ = m_axisZ.wrap(cz);
-    const int cell = m_extra[i].wrappedX + m_axisX.count * m_extra[i].wrappedZ;
-    m_extra[i].cell = cell;
-    std::int32_t* block = cellBlock(cell);
-    if (block[m_cellBlock - 1] == m_cellBlock - 1) {
-        growCells();
-        block = cellBlock(cell);
-    }
-    std::int32_t& members = block[m_cellBlock - 1];
-    block[members++] = i;
-}
-
-template <class Queue>
-void EngineT<Queue>::unlinkFromCell(int i) {
-    // The cell's last member takes i's place. The place is found in the block, whose line the
-    // crossing's look-ahead fetched (the cell left is next to the one entered), rather than
-    // kept in an array of its own: that was one more line per crossing.
-    std::int32_t* block = cellBlock(m_extra[i].cell);
-    std::int32_t& members = block[m_cellBlock - 1];
-    // Over the whole block, selecting: a loop over the 1-3 members mispredicts its exit.
-    int place = 0;
-    for (int k = 1; k < m_cellBlock - 1; ++k) place = (k < members) & (block[k] == i) ? k : place;
-    block[place] = block[--members];
+    Extra& x = m_extra[i];
+    const CellGrid::Place place = m_grid.placeOf(cx, cz);
+    x.cellX = cx;
+    x.cellZ = cz;
+    x.wrappedX = place.wrappedX;
+    x.wrappedZ = place.wrappedZ;
+    x.cell = place.cell;
+    if (m_grid.insert(place.cell, i)) sizeScanScratch();
 }
 
 template <class Queue>
 void EngineT<Queue>::sizeScanScratch() {
-    // A neighbourhood gathers 9 whole blocks: at most 9 (block - 1) members, plus the last
-    // block's spare slots.
-    m_scanStride = 10 * m_cellBlock;
+    m_scanStride = m_grid.gatherCapacity();
     m_candidates.assign(static_cast<std::size_t>(m_scanStride), 0);
     m_scanColumns.assign(static_cast<std::size_t>(6) * m_scanStride, 0.0);
-}
-
-template <class Queue>
-void EngineT<Queue>::growCells() {
-    // Doubling keeps the members in their order.
-    const int oldBlock = m_cellBlock;
-    m_cellBlock *= 2;
-    const std::size_t cells = m_cells.size() / oldBlock;
-    LargeVector<std::int32_t> grown(cells * m_cellBlock, 0);
-    for (std::size_t c = 0; c < cells; ++c) {
-        std::copy_n(&m_cells[c * oldBlock], oldBlock - 1, &grown[c * m_cellBlock]);
-        grown[c * m_cellBlock + m_cellBlock - 1] = m_cells[c * oldBlock + oldBlock - 1];
-    }
-    m_cells.swap(grown);
-    sizeScanScratch();
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -350,32 +250,10 @@ void EngineT<Queue>::scanNeighbours(int i, double& best, std::int32_t& partner) 
     const Vec2 g = m_config.gravity;
     const Vec2 ra = a.r, va = a.v;
     const double now = m_now, radiusA = a.radius;
-    const int nx = m_axisX.count;
-    const auto columns = m_axisX.around(ax.wrappedX), rows = m_axisZ.around(ax.wrappedZ);
 
-    // Gather the members of the 3x3 cells without a branch: every block is copied whole (its
-    // member count lands past its members, where the next block overwrites it) and the count
-    // advances by the occupancy. Loops over linked lists of 0-3 members mispredicted their
-    // exit in nearly every cell (measured). i itself is among them and is excluded below.
+    // The members of the 3x3 cells; i itself is among them and is excluded below.
     std::int32_t* const candidates = m_candidates.data();
-    const int block = m_cellBlock;
-    int count = 0;
-    const auto gather = [&]<int kBlock>(const std::int32_t* cell) {
-        const int size = kBlock > 0 ? kBlock : block;
-        std::memcpy(candidates + count, cell, sizeof(std::int32_t) * size);
-        count += cell[size - 1];
-    };
-    for (int row : rows) {
-        const std::int32_t* rowCells = &m_cells[static_cast<std::size_t>(nx) * row * block];
-        for (int column : columns) {
-            const std::int32_t* cell = rowCells + static_cast<std::size_t>(column) * block;
-            // Fixed sizes copy in a few moves; blocks of 8 are common with the automatic cells
-            // of dilute systems (docs/performance.md).
-            if (block == kInitialCellBlock) gather.template operator()<kInitialCellBlock>(cell);
-            else if (block == 2 * kInitialCellBlock) gather.template operator()<2 * kInitialCellBlock>(cell);
-            else gather.template operator()<0>(cell);
-        }
-    }
+    const int count = m_grid.gatherAround(ax.wrappedX, ax.wrappedZ, candidates);
     // Start every cache miss before waiting on the first.
     for (int k = 0; k < count; ++k) __builtin_prefetch(&m_bodies[candidates[k]]);
 
@@ -404,9 +282,10 @@ void EngineT<Queue>::scanNeighbours(int i, double& best, std::int32_t& partner) 
     // The loop vectorises. The arithmetic is pairContactTime's, so the times agree to the bit.
     // A negative disc gives a NaN root, which the selection discards (the library is built
     // with -fno-math-errno, so sqrt is one instruction).
-    const double halfX = 0.5 * m_axisX.period, periodX = m_axisX.period;
-    const double halfZ = 0.5 * m_axisZ.period, periodZ = m_axisZ.period;
-    const bool wrapX = kPeriodic && m_axisX.periodic, wrapZ = kPeriodic && m_axisZ.periodic;
+    const CellGrid::Axis &axisX = m_grid.x(), &axisZ = m_grid.z();
+    const double halfX = 0.5 * axisX.period, periodX = axisX.period;
+    const double halfZ = 0.5 * axisZ.period, periodZ = axisZ.period;
+    const bool wrapX = kPeriodic && axisX.periodic, wrapZ = kPeriodic && axisZ.periodic;
     // Written as chains of selects, which GCC vectorises (with -fno-trapping-math).
     double touching = 0.0;
     for (int k = 0; k < count; ++k) {
@@ -484,8 +363,9 @@ void EngineT<Queue>::predict(int i, bool updateTree) {
 
     // Cell crossings: the centre reaching a cell boundary. The gap is clamped at zero because
     // the cell, not the rounded position, says which side of a boundary the particle is on.
-    const double xl = m_axisX.origin + ax.cellX * m_axisX.cell, xr = xl + m_axisX.cell;
-    const double zl = m_axisZ.origin + ax.cellZ * m_axisZ.cell, zr = zl + m_axisZ.cell;
+    const CellGrid::Axis &axisX = m_grid.x(), &axisZ = m_grid.z();
+    const double xl = axisX.origin + ax.cellX * axisX.cell, xr = xl + axisX.cell;
+    const double zl = axisZ.origin + ax.cellZ * axisZ.cell, zr = zl + axisZ.cell;
     const auto crossing = [&](double lo, double hi, double x, double v, double ga, std::int32_t down) {
         if (ga == 0.0) {
             // Straight flight: only the boundary ahead can be reached. Selected, not branched
@@ -506,10 +386,10 @@ void EngineT<Queue>::predict(int i, bool updateTree) {
     // within 2 cells, under half a period of 5 or more cells, so the minimum image is the
     // separation itself and skipping it changes nothing.
     std::int32_t partner = -1;
-    const auto nearSeam = [](const Axis& axis, int wrapped) {
+    const auto nearSeam = [](const CellGrid::Axis& axis, int wrapped) {
         return axis.periodic && (axis.count < 5 || wrapped == 0 || wrapped == axis.count - 1);
     };
-    const bool periodic = nearSeam(m_axisX, ax.wrappedX) || nearSeam(m_axisZ, ax.wrappedZ);
+    const bool periodic = nearSeam(axisX, ax.wrappedX) || nearSeam(axisZ, ax.wrappedZ);
     const bool gravity = g.x() != 0.0 || g.y() != 0.0;
     if (periodic) {
         if (gravity) scanNeighbours<true, true>(i, best, partner);
@@ -654,13 +534,14 @@ void EngineT<Queue>::crossCell(int i, int direction) {
     default: ++cz; break;
     }
     // Periodic axes: wrap the cell and the position together.
-    if (m_axisX.periodic) {
-        if (cx < 0) { cx += m_axisX.count; b.r.x() += m_axisX.period; }
-        else if (cx >= m_axisX.count) { cx -= m_axisX.count; b.r.x() -= m_axisX.period; }
+    const CellGrid::Axis &axisX = m_grid.x(), &axisZ = m_grid.z();
+    if (axisX.periodic) {
+        if (cx < 0) { cx += axisX.count; b.r.x() += axisX.period; }
+        else if (cx >= axisX.count) { cx -= axisX.count; b.r.x() -= axisX.period; }
     }
-    if (m_axisZ.periodic) {
-        if (cz < 0) { cz += m_axisZ.count; b.r.y() += m_axisZ.period; }
-        else if (cz >= m_axisZ.count) { cz -= m_axisZ.count; b.r.y() -= m_axisZ.period; }
+    if (axisZ.periodic) {
+        if (cz < 0) { cz += axisZ.count; b.r.y() += axisZ.period; }
+        else if (cz >= axisZ.count) { cz -= axisZ.count; b.r.y() -= axisZ.period; }
     }
     unlinkFromCell(i);
     placeInCell(i, cx, cz);
@@ -769,20 +650,10 @@ inline std::array<const std::int32_t*, 9> EngineT<Queue>::upcomingNeighbourCells
     int wx = x.wrappedX, wz = x.wrappedZ;
     if (const std::int32_t e = m_bodies[i].event; isCrossCode(e)) {
         const int direction = kCrossEvent - e;
-        if (direction < 2) wx = m_axisX.wrap(wx + (direction == 0 ? -1 : 1));
-        else wz = m_axisZ.wrap(wz + (direction == 2 ? -1 : 1));
+        if (direction < 2) wx = m_grid.x().wrap(wx + (direction == 0 ? -1 : 1));
+        else wz = m_grid.z().wrap(wz + (direction == 2 ? -1 : 1));
     }
-    return neighbourCellsOf(wx, wz);
-}
-
-template <class Queue>
-inline std::array<const std::int32_t*, 9> EngineT<Queue>::neighbourCellsOf(int wx, int wz) const {
-    const std::size_t nx = m_axisX.count;
-    const auto columns = m_axisX.around(wx), rows = m_axisZ.around(wz);
-    std::array<const std::int32_t*, 9> blocks;
-    for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) blocks[3 * r + c] = cellBlock(nx * rows[r] + columns[c]);
-    return blocks;
+    return m_grid.neighbourhood(wx, wz);
 }
 
 template <class Queue>
@@ -798,19 +669,15 @@ inline void EngineT<Queue>::prefetchNeighbours(int i) const {
 
 template <class Queue>
 inline void EngineT<Queue>::prefetchMembers(const std::int32_t* const* blocks, int count) const {
-    if (m_cellBlock != kInitialCellBlock) {
+    if (m_grid.blockSize() != CellGrid::kInitialBlock) {
         for (int b = 0; b < count; ++b)
-            for (int k = 0; k < blocks[b][m_cellBlock - 1]; ++k) __builtin_prefetch(&m_bodies[blocks[b][k]]);
+            for (int k = 0; k < m_grid.occupancyOf(blocks[b]); ++k) __builtin_prefetch(&m_bodies[blocks[b][k]]);
         return;
     }
     // Gathered first, as scanNeighbours does, then one loop: a loop per block of 0-3 members
-    // mispredicted its exit in most blocks.
-    std::array<std::int32_t, 9 * kInitialCellBlock> members;
-    int gathered = 0;
-    for (int b = 0; b < count; ++b) {
-        std::memcpy(members.data() + gathered, blocks[b], sizeof(std::int32_t) * kInitialCellBlock);
-        gathered += blocks[b][kInitialCellBlock - 1];
-    }
+    // mispredicts its exit in most blocks.
+    std::array<std::int32_t, 9 * CellGrid::kInitialBlock> members;
+    const int gathered = CellGrid::gatherInitialBlocks(blocks, count, members.data());
     for (int k = 0; k < gathered; ++k) __builtin_prefetch(&m_bodies[members[k]]);
 }
 
@@ -849,7 +716,7 @@ inline void EngineT<Queue>::prefetchUpcoming() {
             // scans (and the fourth stage fetches): its own next event, a crossing perhaps,
             // will not happen.
             if (const std::int32_t partner = m_bodies[i].event; partner >= 0)
-                prefetchBlocks(neighbourCellsOf(m_extra[partner].wrappedX, m_extra[partner].wrappedZ));
+                prefetchBlocks(m_grid.neighbourhood(m_extra[partner].wrappedX, m_extra[partner].wrappedZ));
         }
         if (const int i = entered(kD); i >= 0)
             if (const std::int32_t partner = m_bodies[i].event; partner >= 0) prefetchPartnerNeighbours(i, partner);
@@ -861,14 +728,14 @@ inline void EngineT<Queue>::prefetchPartnerNeighbours(int i, int partner) const 
     // Only the partner's cells that are not around i: those were fetched for i already.
     const Extra& xi = m_extra[i];
     const Extra& xj = m_extra[partner];
-    const auto offset = [](const Axis& axis, int from, int to) {
+    const auto offset = [](const CellGrid::Axis& axis, int from, int to) {
         int d = to - from;
         if (d > axis.count / 2) d -= axis.count;
         else if (d < -axis.count / 2) d += axis.count;
         return d;
     };
-    const int ox = offset(m_axisX, xi.wrappedX, xj.wrappedX), oz = offset(m_axisZ, xi.wrappedZ, xj.wrappedZ);
-    const auto blocks = neighbourCellsOf(xj.wrappedX, xj.wrappedZ);
+    const int ox = offset(m_grid.x(), xi.wrappedX, xj.wrappedX), oz = offset(m_grid.z(), xi.wrappedZ, xj.wrappedZ);
+    const auto blocks = m_grid.neighbourhood(xj.wrappedX, xj.wrappedZ);
     std::array<const std::int32_t*, 9> chosen;
     int count = 0;
     for (int r = 0; r < 3; ++r)
@@ -973,7 +840,7 @@ void EngineT<Queue>::resort() {
     // A counting sort by cell, stable as the order within a cell must be: linear, and it reads
     // the records in their (nearly sorted) memory order. A comparison sort took half of the
     // resort's 0.3 s at N = 10^6.
-    const std::size_t cells = m_cells.size() / m_cellBlock;
+    const std::size_t cells = m_grid.cellCount();
     std::vector<std::int32_t> firstOfCell(cells + 1, 0);
     for (int k = 0; k < m_count; ++k) ++firstOfCell[m_extra[k].cell + 1];
     std::partial_sum(firstOfCell.begin(), firstOfCell.end(), firstOfCell.begin());
@@ -995,7 +862,7 @@ void EngineT<Queue>::resort() {
     keepQueueStampsInExtras();
 
     // Rebuild the cells in the new order.
-    for (std::size_t c = m_cellBlock - 1; c < m_cells.size(); c += m_cellBlock) m_cells[c] = 0;
+    m_grid.clear();
     for (int k = 0; k < m_count; ++k) placeInCell(k, m_extra[k].cellX, m_extra[k].cellZ);
     m_queue.assignAll([this](int leaf) {
         if (leaf < m_count) return m_bodies[leaf].eventTime;
@@ -1066,7 +933,6 @@ typename EngineT<Queue>::Overlap EngineT<Queue>::worstOverlap() const {
         if (fraction > worst.fraction) worst = Overlap{fraction, first, second, wall};
     };
     const Boundaries& box = m_config.boundaries;
-    const int nx = m_axisX.count;
     for (int i = 0; i < m_count; ++i) {
         const Vec2 ri = positionAt(i, m_now);
         const double radius = m_bodies[i].radius;
@@ -1076,17 +942,13 @@ typename EngineT<Queue>::Overlap EngineT<Queue>::worstOverlap() const {
         if (box.walls[2].present) note((radius - ri.y()) / d, i, -1, Side::Bottom);
         if (box.walls[3].present) note((radius - (box.height - ri.y())) / d, i, -1, Side::Top);
         const Extra& x = m_extra[i];
-        for (int dz = -1; dz <= 1; ++dz)
-            for (int dx = -1; dx <= 1; ++dx) {
-                const int cell = m_axisX.wrap(x.cellX + dx) + nx * m_axisZ.wrap(x.cellZ + dz);
-                const std::int32_t* block = cellBlock(cell);
-                for (int member = 0; member < block[m_cellBlock - 1]; ++member) {
-                    const int j = block[member];
-                    if (j <= i) continue;
-                    const double sigma = radius + m_bodies[j].radius;
-                    const double dist = minimumImage(ri - positionAt(j, m_now)).norm();
-                    note((sigma - dist) / sigma, i, j, Side::Left);
-                }
+        for (const std::int32_t* block : m_grid.neighbourhood(x.wrappedX, x.wrappedZ))
+            for (int member = 0; member < m_grid.occupancyOf(block); ++member) {
+                const int j = block[member];
+                if (j <= i) continue;
+                const double sigma = radius + m_bodies[j].radius;
+                const double dist = minimumImage(ri - positionAt(j, m_now)).norm();
+                note((sigma - dist) / sigma, i, j, Side::Left);
             }
     }
     return worst;

@@ -20,6 +20,7 @@
 /// Particles are addressed from outside by their input index k = 0..N-1 (the paper's number is
 /// k + 1), whatever the internal order.
 
+#include "sim/CellGrid.hpp"
 #include "sim/CollisionRule.hpp"
 #include "sim/EventTree.hpp"
 #include "sim/LadderQueue.hpp"
@@ -167,7 +168,7 @@ public:
     const StallReport& stallReport() const { return m_stall; }
     /// The neighbour grid's cell sides along x and z (EngineConfig::cellSize, or the automatic
     /// choice).
-    Vec2 cellSides() const { return Vec2(m_axisX.cell, m_axisZ.cell); }
+    Vec2 cellSides() const { return Vec2(m_grid.x().cell, m_grid.z().cell); }
 
     /// State of particle k (input index) at now().
     ParticleState state(int k) const;
@@ -264,17 +265,6 @@ private:
         std::uint32_t queueStamp = 0;
     };
     static_assert(sizeof(Body) == 64 && sizeof(Extra) == 64);
-    struct Axis {
-        double origin = 0.0;
-        double cell = 1.0;
-        int count = 1;
-        bool periodic = false;
-        double period = 0.0;
-        int coordinate(double x) const;
-        int wrap(int c) const { int w = c % count; return w < 0 ? w + count : w; }
-        /// The wrapped cell lines around wrapped line w, without a division.
-        std::array<int, 3> around(int w) const { return {w == 0 ? count - 1 : w - 1, w, w == count - 1 ? 0 : w + 1}; }
-    };
     struct Overlap {
         double fraction = -kInfinity;
         int first = -1;
@@ -292,18 +282,13 @@ private:
         }
     };
 
+    /// Builds the grid with the configured or automatic cell side and files every particle.
     void buildGrid();
-    /// The cell side of EngineConfig::cellSize = 0, from the particles' extent lo..hi.
-    double automaticCellSide(const double lo[2], const double hi[2]) const;
     /// Back to cells of the largest diameter where the particles of a dilute start gathered.
     void shrinkCellsIfCrowded();
     void placeInCell(int i, int cx, int cz);
-    void unlinkFromCell(int i);
-    void growCells();
+    void unlinkFromCell(int i) { m_grid.remove(m_extra[i].cell, i); }
     void sizeScanScratch();
-    /// A cell's block: its members, then their count in the last place.
-    std::int32_t* cellBlock(std::size_t cell) { return &m_cells[cell * m_cellBlock]; }
-    const std::int32_t* cellBlock(std::size_t cell) const { return &m_cells[cell * m_cellBlock]; }
     /// The blocks of the 3x3 cells that particle i's next prediction will scan (wrapped): around
     /// its cell, or around the cell it is about to enter.
     [[gnu::always_inline]] std::array<const std::int32_t*, 9> upcomingNeighbourCells(int i) const;
@@ -312,13 +297,14 @@ private:
     Vec2 velocityAt(int i, double time) const;
     /// The periodic image of a separation closest to zero.
     Vec2 minimumImage(Vec2 dr) const {
-        if (m_axisX.periodic) {
-            if (dr.x() > 0.5 * m_axisX.period) dr.x() -= m_axisX.period;
-            else if (dr.x() < -0.5 * m_axisX.period) dr.x() += m_axisX.period;
+        const CellGrid::Axis &x = m_grid.x(), &z = m_grid.z();
+        if (x.periodic) {
+            if (dr.x() > 0.5 * x.period) dr.x() -= x.period;
+            else if (dr.x() < -0.5 * x.period) dr.x() += x.period;
         }
-        if (m_axisZ.periodic) {
-            if (dr.y() > 0.5 * m_axisZ.period) dr.y() -= m_axisZ.period;
-            else if (dr.y() < -0.5 * m_axisZ.period) dr.y() += m_axisZ.period;
+        if (z.periodic) {
+            if (dr.y() > 0.5 * z.period) dr.y() -= z.period;
+            else if (dr.y() < -0.5 * z.period) dr.y() += z.period;
         }
         return dr;
     }
@@ -351,8 +337,6 @@ private:
     [[gnu::always_inline]] void prefetchMembers(const std::int32_t* const* blocks, int count) const;
     /// The partner's neighbours in the cells that are not around i.
     [[gnu::always_inline]] void prefetchPartnerNeighbours(int i, int partner) const;
-    /// The blocks of the 3x3 cells around wrapped cell (wx, wz), row by row.
-    [[gnu::always_inline]] std::array<const std::int32_t*, 9> neighbourCellsOf(int wx, int wz) const;
     void updateRoughness();
     bool checkStall();
 
@@ -390,15 +374,7 @@ private:
     LargeVector<Extra> m_extra;
     LargeVector<std::int32_t> m_slot;  ///< input index -> internal index
 
-    Axis m_axisX, m_axisZ;
-    // Cells: fixed-size blocks of m_cellBlock ints, [member 1, ..., member C, count], so a
-    // neighbourhood is gathered without branching on the occupancy. Blocks double when a cell
-    // overflows (small particles, or distant particles hashed together on an open axis).
-    /// 3 members: at most 3 centres of equal discs fit in a half-open cell of side d (4 only at
-    /// its corners, which belong to other cells).
-    static constexpr int kInitialCellBlock = 4;
-    int m_cellBlock = kInitialCellBlock;
-    LargeVector<std::int32_t> m_cells;
+    CellGrid m_grid;
     mutable std::vector<std::int32_t> m_candidates;  ///< scratch: the gathered neighbourhood
     mutable std::vector<double> m_scanColumns;       ///< scratch: their flights, in columns
     int m_scanStride = 0;

@@ -76,17 +76,7 @@ void EngineT<Queue>::writeState(StateWriter& out) const {
     out.put(m_dilutionCells);
     out.put(m_keepDiameterCells);
 
-    // The grid, with every block whole: the order of a cell's members decides which of two
-    // candidates at the same time a scan takes.
-    for (const Axis* axis : {&m_axisX, &m_axisZ}) {
-        out.put(axis->origin);
-        out.put(axis->cell);
-        out.put(static_cast<std::int32_t>(axis->count));
-        out.put(axis->periodic);
-        out.put(axis->period);
-    }
-    out.put(static_cast<std::int32_t>(m_cellBlock));
-    out.putVector(m_cells);
+    m_grid.write(out);
 
     // The particles in internal order, a column per field.
     const auto column = [&]<class T>(T (*field)(const Body&, const Extra&)) {
@@ -173,19 +163,8 @@ EngineT<Queue> EngineT<Queue>::readState(StateReader& in) {
     e.m_dilutionCells = in.get<bool>("engine flags");
     e.m_keepDiameterCells = in.get<bool>("engine flags");
 
-    for (Axis* axis : {&e.m_axisX, &e.m_axisZ}) {
-        axis->origin = in.get<double>("engine grid axes");
-        axis->cell = in.get<double>("engine grid axes");
-        axis->count = in.get<std::int32_t>("engine grid axes");
-        axis->periodic = in.get<bool>("engine grid axes");
-        axis->period = in.get<double>("engine grid axes");
-        require(axis->count >= 1 && axis->cell > 0.0 && std::isfinite(axis->cell), "engine grid axes");
-    }
-    e.m_cellBlock = in.get<std::int32_t>("engine cell block size");
-    require(e.m_cellBlock >= kInitialCellBlock && e.m_cellBlock <= (1 << 24), "engine cell block size");
-    const std::uint64_t cellCount = static_cast<std::uint64_t>(e.m_axisX.count) * e.m_axisZ.count;
-    require(cellCount <= StateReader::kMaxBytes, "engine grid size");
-    e.m_cells = in.getVector<std::int32_t, HugePageAllocator<std::int32_t>>("engine cells", cellCount * e.m_cellBlock);
+    e.m_grid.read(in);
+    const CellGrid& grid = e.m_grid;
 
     const std::uint64_t n = static_cast<std::uint64_t>(count);
     const auto doubles = [&](std::string_view what) { return in.getVector<double>(what, n); };
@@ -210,8 +189,8 @@ EngineT<Queue> EngineT<Queue>::readState(StateReader& in) {
         require(radius[i] > 0.0 && std::isfinite(radius[i]) && mass[i] > 0.0, "engine particle sizes");
         require(event[i] < count && (event[i] >= 0 || isEventCode(event[i])), "engine events");
         require(input[i] >= 0 && input[i] < count && e.m_slot[input[i]] == i, "engine numbering");
-        require(wrappedX[i] == e.m_axisX.wrap(cellX[i]) && wrappedZ[i] == e.m_axisZ.wrap(cellZ[i]) &&
-                    cell[i] == wrappedX[i] + e.m_axisX.count * wrappedZ[i],
+        const CellGrid::Place place = grid.placeOf(cellX[i], cellZ[i]);
+        require(wrappedX[i] == place.wrappedX && wrappedZ[i] == place.wrappedZ && cell[i] == place.cell,
                 "engine cell indices");
         Body& b = e.m_bodies[i];
         b.r = Vec2(rx[i], rz[i]);
@@ -227,13 +206,11 @@ EngineT<Queue> EngineT<Queue>::readState(StateReader& in) {
     // Every particle once in the block of its own cell.
     std::vector<bool> seen(count, false);
     std::int64_t members = 0;
-    for (std::uint64_t c = 0; c < cellCount; ++c) {
-        const std::int32_t* block = e.cellBlock(c);
-        const std::int32_t held = block[e.m_cellBlock - 1];
-        require(held >= 0 && held < e.m_cellBlock, "engine cells");
-        for (int k = 0; k < held; ++k) {
-            const std::int32_t i = block[k];
-            require(i >= 0 && i < count && !seen[i] && static_cast<std::uint64_t>(e.m_extra[i].cell) == c,
+    for (std::size_t c = 0; c < grid.cellCount(); ++c) {
+        const int held = grid.occupancy(c);
+        require(held >= 0 && held < grid.blockSize(), "engine cells");
+        for (const std::int32_t i : grid.members(c)) {
+            require(i >= 0 && i < count && !seen[i] && static_cast<std::size_t>(e.m_extra[i].cell) == c,
                     "engine cells");
             seen[i] = true;
         }
