@@ -1,8 +1,8 @@
 #include "sim/Engine.hpp"
 
-#include "sim/EventCodes.hpp"
-#include "sim/Flight.hpp"
+#include "sim/EventKind.hpp"
 #include "sim/EventTree.hpp"
+#include "sim/Flight.hpp"
 #include "sim/LadderQueue.hpp"
 
 #include <algorithm>
@@ -378,8 +378,8 @@ void EngineT<Queue>::predict(int i, bool updateTree) {
         consider(gapClosingTime(std::max(x - lo, 0.0), v, 0.5 * ga), down);
         consider(gapClosingTime(std::max(hi - x, 0.0), -v, -0.5 * ga), down - 1);
     };
-    crossing(xl, xr, a.r.x(), a.v.x(), g.x(), kCrossEvent - 0);
-    crossing(zl, zr, a.r.y(), a.v.y(), g.y(), kCrossEvent - 2);
+    crossing(xl, xr, a.r.x(), a.v.x(), g.x(), crossingCode(0));
+    crossing(zl, zr, a.r.y(), a.v.y(), g.y(), crossingCode(2));
 
     // Pairs in the 3x3 neighbourhood, with the periodic and gravity work compiled in only
     // where needed: periodic images only next to the seam. Away from it every neighbour is
@@ -648,8 +648,8 @@ inline std::array<const std::int32_t*, 9> EngineT<Queue>::upcomingNeighbourCells
     // A cell crossing is followed by a prediction in the cell entered: its neighbourhood is the
     // one to fetch (docs/performance.md).
     int wx = x.wrappedX, wz = x.wrappedZ;
-    if (const std::int32_t e = m_bodies[i].event; isCrossCode(e)) {
-        const int direction = kCrossEvent - e;
+    if (const std::int32_t e = m_bodies[i].event; eventKind(e) == EventKind::Crossing) {
+        const int direction = crossingDirection(e);
         if (direction < 2) wx = m_grid.x().wrap(wx + (direction == 0 ? -1 : 1));
         else wz = m_grid.z().wrap(wz + (direction == 2 ? -1 : 1));
     }
@@ -762,7 +762,8 @@ int EngineT<Queue>::processEvent(int i) {
 template <class Queue>
 int EngineT<Queue>::carryOut(int i) {
     const std::int32_t e = m_bodies[i].event;
-    if (e >= 0) {
+    const EventKind kind = eventKind(e);
+    if (kind == EventKind::Pair) {
         // The collision needs the partner's mass and spin too: start that miss while the counts
         // are compared (the comparison reads i's Extra itself; docs/performance.md).
         __builtin_prefetch(&m_extra[e]);
@@ -774,14 +775,14 @@ int EngineT<Queue>::carryOut(int i) {
         }
         ++m_counters.staleEvents;
         predict(i);
-    } else if (isCrossCode(e)) {
-        crossCell(i, kCrossEvent - e);
+    } else if (kind == EventKind::Crossing) {
+        crossCell(i, crossingDirection(e));
         predict(i);
-    } else if (isWallCode(e)) {
-        collideWall(i, static_cast<Side>(kWallEvent - e));
+    } else if (kind == EventKind::Wall) {
+        collideWall(i, wallOf(e));
         predict(i);
     } else {
-        // kNoEvent at a finite time cannot happen; re-predict defensively.
+        // No event at a finite time cannot happen; predicted anew defensively.
         predict(i);
     }
     return -1;

@@ -243,7 +243,7 @@ private:
         double t;           ///< the particle's own time (lazy update)
         double eventTime;   ///< its predicted event
         double radius;
-        std::int32_t event; ///< >= 0: pair partner (internal index); < 0: an EventCode
+        std::int32_t event; ///< >= 0: pair partner (internal index); < 0: a code (sim/EventKind.hpp)
         /// Counts the changes of the particle's velocity: a pair event predicted by a partner
         /// holds the count it saw (Extra::partnerChanges), and is void once it moved on.
         std::uint32_t changes;

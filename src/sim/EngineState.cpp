@@ -3,7 +3,7 @@
 // loop is compiled; here Engine.cpp's code stays as measured.
 #include "sim/BinaryState.hpp"
 #include "sim/Engine.hpp"
-#include "sim/EventCodes.hpp"
+#include "sim/EventKind.hpp"
 
 #include <cmath>
 #include <limits>
@@ -41,9 +41,6 @@ Material getMaterial(StateReader& in, std::string_view what) {
     m.maxTangentialRestitution = in.get<double>(what);
     return m;
 }
-
-/// Whether an event code (Body::event < 0) is one the engine makes.
-constexpr bool isEventCode(std::int32_t e) { return e == kNoEvent || isWallCode(e) || isCrossCode(e); }
 
 } // namespace
 
