@@ -3,6 +3,7 @@ add_library(grainreel_sim STATIC
   CellGrid.cpp
   CollisionRule.cpp
   Engine.cpp
+  EngineInvariants.cpp
   EngineState.cpp
   Preparation.cpp
 )

@@ -212,6 +212,14 @@ public:
     /// Largest overlap between any two particles or a particle and a wall at now(), as a
     /// fraction of the (mean) diameter. O(N); for tests and debug checks.
     double currentMaxOverlap() const;
+    /// Checks the engine's invariants at now(), between runUntil calls or from a scheduled
+    /// action: the numbering; every particle filed once in its cell, its centre inside it; no
+    /// overlap beyond overlapTolerance (a fraction of the diameter); Isobe's invariant (for every
+    /// pair, the earlier of the two particles' events is no later than their contact); and the
+    /// queue's next event the least of the particles' and the schedule's. Returns what fails, a
+    /// line each (the first 10), or "" if all hold. O(N); asks the queue for its next event,
+    /// which changes none of its answers.
+    std::string checkInvariants(double overlapTolerance = 1e-9);
 
     // Checkpoints (sim/BinaryState.hpp), between runUntil calls only: after a run completed,
     // stopped (requestStop) or stalled, not from inside a scheduled action or an observer.

@@ -1,7 +1,7 @@
 #pragma once
 /// What a particle's predicted event is. Body::event holds the pair partner (an internal index
 /// >= 0) or a negative code for the other kinds; the codes are the engine's own, shared by its
-/// source files (Engine.cpp, EngineState.cpp) and written to checkpoints.
+/// source files (Engine.cpp, EngineState.cpp, EngineInvariants.cpp) and written to checkpoints.
 
 #include "sim/Engine.hpp"
 

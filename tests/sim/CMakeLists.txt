@@ -6,7 +6,7 @@ grainreel_add_test(sim_unit_tests
   LIBS grainreel_sim
   LABEL unit)
 grainreel_add_test(sim_engine_tests
-  SOURCES EngineTest.cpp EngineStateTest.cpp
+  SOURCES EngineTest.cpp EngineInvariantsTest.cpp EngineStateTest.cpp
   LIBS grainreel_sim
   LABEL analytic)
 # Validation against hard-disk gas theory (Henderson's equation of state, Enskog's collision
