@@ -115,7 +115,7 @@ EngineT<Queue>::EngineT(const EngineConfig& config, const std::vector<ParticleSt
     updateRoughness();
     m_stallWindow = std::max<std::uint64_t>(100000, 20 * static_cast<std::uint64_t>(m_count));
     m_windowStart = m_now;
-    if (m_config.resortInterval > 0.0) resort();
+    if (m_config.resortInterval > 0.0) renumber();
     predictAll();
 }
 
@@ -217,10 +217,10 @@ Vec2 EngineT<Queue>::velocityAt(int i, double time) const {
 // Prediction
 
 template <class Queue>
-void EngineT<Queue>::setEvent(int i, double time, std::int32_t event, bool updateTree) {
+void EngineT<Queue>::setEvent(int i, double time, std::int32_t event, bool updateQueue) {
     m_bodies[i].eventTime = time;
     m_bodies[i].event = event;
-    if (!updateTree) return;
+    if (!updateQueue) return;
     if (m_deferUpdates) {
         m_queue.prefetchUpdate(i);
         m_deferred[m_deferredCount++] = {i, time};
@@ -233,7 +233,7 @@ namespace {
 
 /// condition ? yes : no without a branch. GCC may compile ?: on doubles to a branch, which is
 /// mispredicted half the time where the condition is a coin toss (which cell boundary a
-/// particle reaches first, whether that beats its best time so far; measured).
+/// particle reaches first, whether that beats its best time so far).
 inline double select(bool condition, double yes, double no) {
     const std::uint64_t mask = -static_cast<std::uint64_t>(condition);
     return std::bit_cast<double>((std::bit_cast<std::uint64_t>(yes) & mask) |
@@ -278,7 +278,7 @@ void EngineT<Queue>::scanNeighbours(int i, double& best, std::int32_t& partner) 
         when[k] = b.eventTime;
     }
     // pairContactTime for every candidate at once, without branches: whether a pair approaches
-    // is a coin toss in a dense gas, and its branch was mispredicted half the time (measured).
+    // is a coin toss in a dense gas, which a branch mispredicts half the time.
     // The loop vectorises. The arithmetic is pairContactTime's, so the times agree to the bit.
     // A negative disc gives a NaN root, which the selection discards (the library is built
     // with -fno-math-errno, so sqrt is one instruction).
@@ -337,7 +337,7 @@ void EngineT<Queue>::scanNeighbours(int i, double& best, std::int32_t& partner) 
 }
 
 template <class Queue>
-void EngineT<Queue>::predict(int i, bool updateTree) {
+void EngineT<Queue>::predict(int i, bool updateQueue) {
     advance(i);
     Body& a = m_bodies[i];
     const Extra& ax = m_extra[i];
@@ -402,7 +402,7 @@ void EngineT<Queue>::predict(int i, bool updateTree) {
         event = partner;
         m_extra[i].partnerChanges = m_bodies[partner].changes;
     }
-    setEvent(i, best, event, updateTree);
+    setEvent(i, best, event, updateQueue);
 }
 
 template <class Queue>
@@ -628,9 +628,9 @@ RunStatus EngineT<Queue>::runUntil(double endTime) {
             if (m_lookAhead) prefetchUpcoming();
             processEvent(i);
             if (m_config.resortInterval > 0.0 &&
-                m_counters.collisions - m_collisionsAtResort >
+                m_counters.collisions - m_collisionsAtRenumber >
                     static_cast<std::uint64_t>(m_config.resortInterval * m_count))
-                resort();
+                renumber();
         }
         if (++m_windowEvents >= m_stallWindow) {
             if (checkStall()) return RunStatus::Stalled;
@@ -694,7 +694,7 @@ inline void EngineT<Queue>::prefetchUpcoming() {
     // uses what the one before fetched. A particle's body and partner first; 3 particles
     // later, the cell rows; 3 more, the neighbours in them; 3 more, the partner's neighbours
     // that are not i's. Up to 2 per event, to refill it after the queue moved on to a new
-    // bucket. Distances and stages chosen by measurement at N = 10^6 (docs/performance.md).
+    // bucket. The distances and stages are the fastest measured (docs/performance.md).
     constexpr int kHorizon = Queue::kUpcomingHorizon, kPerEvent = 2, kB = 3, kC = 6, kD = 9;
     static_assert(kD < kUpcoming);
     for (int n = 0; n < kPerEvent; ++n) {
@@ -825,7 +825,7 @@ bool EngineT<Queue>::checkStall() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Memory order
+// Renumbering
 
 template <class Queue>
 void EngineT<Queue>::keepQueueStampsInExtras() {
@@ -834,13 +834,12 @@ void EngineT<Queue>::keepQueueStampsInExtras() {
 }
 
 template <class Queue>
-void EngineT<Queue>::resort() {
+void EngineT<Queue>::renumber() {
     // Renumber particles in cell order so a neighbourhood search walks nearby memory. Only the
     // numbering changes: states, local times and predicted events are carried over exactly, so
     // the trajectory is the same as without renumbering.
     // A counting sort by cell, stable as the order within a cell must be: linear, and it reads
-    // the records in their (nearly sorted) memory order. A comparison sort took half of the
-    // resort's 0.3 s at N = 10^6.
+    // the records in their (nearly sorted) order (docs/performance.md).
     const std::size_t cells = m_grid.cellCount();
     std::vector<std::int32_t> firstOfCell(cells + 1, 0);
     for (int k = 0; k < m_count; ++k) ++firstOfCell[m_extra[k].cell + 1];
@@ -869,7 +868,7 @@ void EngineT<Queue>::resort() {
         if (leaf < m_count) return m_bodies[leaf].eventTime;
         return m_scheduled.empty() ? kInfinity : m_scheduled.top().time;
     });
-    m_collisionsAtResort = m_counters.collisions;
+    m_collisionsAtRenumber = m_counters.collisions;
     ++m_counters.resorts;
 }
 

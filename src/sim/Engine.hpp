@@ -118,7 +118,7 @@ struct Counters {
     std::uint64_t tcCollisions = 0;    ///< collisions (pair or wall) made elastic by the TC model
     std::uint64_t staleEvents = 0;     ///< predictions invalidated by a partner's change
     std::uint64_t cellCrossings = 0;
-    std::uint64_t resorts = 0;
+    std::uint64_t resorts = 0;         ///< renumberings (EngineConfig::resortInterval)
     double maxOverlap = 0.0;           ///< largest overlap met at a contact, as a fraction of d
 };
 
@@ -316,10 +316,12 @@ private:
         }
         return dr;
     }
-    void predict(int i, bool updateTree = true);
+    /// Predicts particle i's next event; files it in the queue unless updateQueue is false
+    /// (predictAll files all at once).
+    void predict(int i, bool updateQueue = true);
     template <bool kPeriodic, bool kGravity> void scanNeighbours(int i, double& best, std::int32_t& partner) const;
     void predictAll();
-    void setEvent(int i, double time, std::int32_t event, bool updateTree);
+    void setEvent(int i, double time, std::int32_t event, bool updateQueue);
     void collidePair(int i, int j);
     void collideWall(int i, Side side);
     void crossCell(int i, int direction);
@@ -329,13 +331,15 @@ private:
     int processEvent(int i);
     /// processEvent's work, without applying deferred queue updates.
     int carryOut(int i);
-    void resort();
+    /// Renumbers the particles in cell order (every EngineConfig::resortInterval collisions
+    /// per particle), so that neighbours are neighbours in memory.
+    void renumber();
     /// Where the queue can, it keeps the particles' stamps in their Extra records (after each
     /// move of the records).
     void keepQueueStampsInExtras();
     /// Starts the cache misses of the events to come (LadderQueue::nextUpcoming).
     /// Always inlined, and no lambdas inside: GCC judges a function of prefetches alone pure
-    /// and drops its calls (checked in the disassembly).
+    /// and drops its calls (tests/sim/PrefetchesCompiled.cmake checks that they are compiled).
     [[gnu::always_inline]] void prefetchUpcoming();
     [[gnu::always_inline]] void prefetchParticle(int i) const;
     /// The lines of 3x3 cell blocks (their rows).
@@ -393,7 +397,7 @@ private:
 
     std::vector<CollisionObserver*> m_observers;
     Counters m_counters;
-    std::uint64_t m_collisionsAtResort = 0;
+    std::uint64_t m_collisionsAtRenumber = 0;
 
     // Stall detection: a window of events must advance simulated time by enough.
     std::uint64_t m_stallWindow = 0;

@@ -108,7 +108,7 @@ void EngineT<Queue>::writeState(StateWriter& out) const {
                             m_counters.resorts})
         out.put(n);
     out.put(m_counters.maxOverlap);
-    out.put(m_collisionsAtResort);
+    out.put(m_collisionsAtRenumber);
 
     out.put(m_stallWindow);
     out.put(m_windowEvents);
@@ -220,7 +220,7 @@ EngineT<Queue> EngineT<Queue>::readState(StateReader& in) {
                              &e.m_counters.resorts})
         *x = in.get<std::uint64_t>("engine counters");
     e.m_counters.maxOverlap = in.get<double>("engine counters");
-    e.m_collisionsAtResort = in.get<std::uint64_t>("engine counters");
+    e.m_collisionsAtRenumber = in.get<std::uint64_t>("engine counters");
 
     e.m_stallWindow = in.get<std::uint64_t>("engine stall window");
     e.m_windowEvents = in.get<std::uint64_t>("engine stall window");

@@ -244,7 +244,7 @@ TEST(Engine, RemovingTheBottomLetsThePileFall) {
     EXPECT_NEAR(engine.position(0).y(), z + vz - 0.5 * 9.81, 1e-12);
 }
 
-TEST(Engine, IsDeterministicAndIndependentOfQueueAndMemoryOrder) {
+TEST(Engine, IsDeterministicAndIndependentOfQueueAndNumbering) {
     double box;
     const auto ps = gas(900, 0.6, box, 21);
     EngineConfig c = periodicBox(box, Material{0.9, 0.5, 0.2});
@@ -270,7 +270,7 @@ TEST(Engine, IsDeterministicAndIndependentOfQueueAndMemoryOrder) {
 TEST(Engine, PrefetchingLargeSystemsChangesNoResult) {
     // Above kLookAheadFrom the ladder's queue updates are batched and the events to come
     // prefetched; the tree has neither. Renumbering every 2 collisions per particle mixes in
-    // resorts, which leave the look-ahead pointing at the wrong particles (a hint only).
+    // renumberings, which leave the look-ahead pointing at the wrong particles (a hint only).
     double box;
     const auto ps = gas(Engine::kLookAheadFrom + 1000, 0.5, box, 5);
     EngineConfig c = periodicBox(box, Material{0.9, 0.5, 0.2});

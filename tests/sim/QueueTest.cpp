@@ -248,7 +248,7 @@ TEST(LadderQueue, ListsTheNextEventsInOrder) {
 
 TEST(LadderQueue, KeepsStampsInTheCallersRecords) {
     // The engine's use: the stamps of all leaves but the last in its particle records, and the
-    // records renumbered between assignAlls (a resort). Against a linear scan; the records'
+    // records renumbered between assignAlls (a renumbering). Against a linear scan; the records'
     // stamp fields must be the ones in use.
     struct Record {
         double payload[3];
