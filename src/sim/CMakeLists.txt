@@ -1,7 +1,9 @@
 # The engine: particles, event queue, flights, the collision rule (Eq. 1-3), walls, preparation.
 add_library(grainreel_sim STATIC
+  CellGrid.cpp
   CollisionRule.cpp
   Engine.cpp
+  EngineInvariants.cpp
   EngineState.cpp
   Preparation.cpp
 )

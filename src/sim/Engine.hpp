@@ -20,6 +20,7 @@
 /// Particles are addressed from outside by their input index k = 0..N-1 (the paper's number is
 /// k + 1), whatever the internal order.
 
+#include "sim/CellGrid.hpp"
 #include "sim/CollisionRule.hpp"
 #include "sim/EventTree.hpp"
 #include "sim/LadderQueue.hpp"
@@ -117,7 +118,7 @@ struct Counters {
     std::uint64_t tcCollisions = 0;    ///< collisions (pair or wall) made elastic by the TC model
     std::uint64_t staleEvents = 0;     ///< predictions invalidated by a partner's change
     std::uint64_t cellCrossings = 0;
-    std::uint64_t resorts = 0;
+    std::uint64_t resorts = 0;         ///< renumberings (EngineConfig::resortInterval)
     double maxOverlap = 0.0;           ///< largest overlap met at a contact, as a fraction of d
 };
 
@@ -167,7 +168,7 @@ public:
     const StallReport& stallReport() const { return m_stall; }
     /// The neighbour grid's cell sides along x and z (EngineConfig::cellSize, or the automatic
     /// choice).
-    Vec2 cellSides() const { return Vec2(m_axisX.cell, m_axisZ.cell); }
+    Vec2 cellSides() const { return Vec2(m_grid.x().cell, m_grid.z().cell); }
 
     /// State of particle k (input index) at now().
     ParticleState state(int k) const;
@@ -211,6 +212,14 @@ public:
     /// Largest overlap between any two particles or a particle and a wall at now(), as a
     /// fraction of the (mean) diameter. O(N); for tests and debug checks.
     double currentMaxOverlap() const;
+    /// Checks the engine's invariants at now(), between runUntil calls or from a scheduled
+    /// action: the numbering; every particle filed once in its cell, its centre inside it; no
+    /// overlap beyond overlapTolerance (a fraction of the diameter); Isobe's invariant (for every
+    /// pair, the earlier of the two particles' events is no later than their contact); and the
+    /// queue's next event the least of the particles' and the schedule's. Returns what fails, a
+    /// line each (the first 10), or "" if all hold. O(N); asks the queue for its next event,
+    /// which changes none of its answers.
+    std::string checkInvariants(double overlapTolerance = 1e-9);
 
     // Checkpoints (sim/BinaryState.hpp), between runUntil calls only: after a run completed,
     // stopped (requestStop) or stalled, not from inside a scheduled action or an observer.
@@ -242,7 +251,7 @@ private:
         double t;           ///< the particle's own time (lazy update)
         double eventTime;   ///< its predicted event
         double radius;
-        std::int32_t event; ///< >= 0: pair partner (internal index); < 0: an EventCode
+        std::int32_t event; ///< >= 0: pair partner (internal index); < 0: a code (sim/EventKind.hpp)
         /// Counts the changes of the particle's velocity: a pair event predicted by a partner
         /// holds the count it saw (Extra::partnerChanges), and is void once it moved on.
         std::uint32_t changes;
@@ -264,17 +273,6 @@ private:
         std::uint32_t queueStamp = 0;
     };
     static_assert(sizeof(Body) == 64 && sizeof(Extra) == 64);
-    struct Axis {
-        double origin = 0.0;
-        double cell = 1.0;
-        int count = 1;
-        bool periodic = false;
-        double period = 0.0;
-        int coordinate(double x) const;
-        int wrap(int c) const { int w = c % count; return w < 0 ? w + count : w; }
-        /// The wrapped cell lines around wrapped line w, without a division.
-        std::array<int, 3> around(int w) const { return {w == 0 ? count - 1 : w - 1, w, w == count - 1 ? 0 : w + 1}; }
-    };
     struct Overlap {
         double fraction = -kInfinity;
         int first = -1;
@@ -292,18 +290,13 @@ private:
         }
     };
 
+    /// Builds the grid with the configured or automatic cell side and files every particle.
     void buildGrid();
-    /// The cell side of EngineConfig::cellSize = 0, from the particles' extent lo..hi.
-    double automaticCellSide(const double lo[2], const double hi[2]) const;
     /// Back to cells of the largest diameter where the particles of a dilute start gathered.
     void shrinkCellsIfCrowded();
     void placeInCell(int i, int cx, int cz);
-    void unlinkFromCell(int i);
-    void growCells();
+    void unlinkFromCell(int i) { m_grid.remove(m_extra[i].cell, i); }
     void sizeScanScratch();
-    /// A cell's block: its members, then their count in the last place.
-    std::int32_t* cellBlock(std::size_t cell) { return &m_cells[cell * m_cellBlock]; }
-    const std::int32_t* cellBlock(std::size_t cell) const { return &m_cells[cell * m_cellBlock]; }
     /// The blocks of the 3x3 cells that particle i's next prediction will scan (wrapped): around
     /// its cell, or around the cell it is about to enter.
     [[gnu::always_inline]] std::array<const std::int32_t*, 9> upcomingNeighbourCells(int i) const;
@@ -312,20 +305,23 @@ private:
     Vec2 velocityAt(int i, double time) const;
     /// The periodic image of a separation closest to zero.
     Vec2 minimumImage(Vec2 dr) const {
-        if (m_axisX.periodic) {
-            if (dr.x() > 0.5 * m_axisX.period) dr.x() -= m_axisX.period;
-            else if (dr.x() < -0.5 * m_axisX.period) dr.x() += m_axisX.period;
+        const CellGrid::Axis &x = m_grid.x(), &z = m_grid.z();
+        if (x.periodic) {
+            if (dr.x() > 0.5 * x.period) dr.x() -= x.period;
+            else if (dr.x() < -0.5 * x.period) dr.x() += x.period;
         }
-        if (m_axisZ.periodic) {
-            if (dr.y() > 0.5 * m_axisZ.period) dr.y() -= m_axisZ.period;
-            else if (dr.y() < -0.5 * m_axisZ.period) dr.y() += m_axisZ.period;
+        if (z.periodic) {
+            if (dr.y() > 0.5 * z.period) dr.y() -= z.period;
+            else if (dr.y() < -0.5 * z.period) dr.y() += z.period;
         }
         return dr;
     }
-    void predict(int i, bool updateTree = true);
+    /// Predicts particle i's next event; files it in the queue unless updateQueue is false
+    /// (predictAll files all at once).
+    void predict(int i, bool updateQueue = true);
     template <bool kPeriodic, bool kGravity> void scanNeighbours(int i, double& best, std::int32_t& partner) const;
     void predictAll();
-    void setEvent(int i, double time, std::int32_t event, bool updateTree);
+    void setEvent(int i, double time, std::int32_t event, bool updateQueue);
     void collidePair(int i, int j);
     void collideWall(int i, Side side);
     void crossCell(int i, int direction);
@@ -335,13 +331,15 @@ private:
     int processEvent(int i);
     /// processEvent's work, without applying deferred queue updates.
     int carryOut(int i);
-    void resort();
+    /// Renumbers the particles in cell order (every EngineConfig::resortInterval collisions
+    /// per particle), so that neighbours are neighbours in memory.
+    void renumber();
     /// Where the queue can, it keeps the particles' stamps in their Extra records (after each
     /// move of the records).
     void keepQueueStampsInExtras();
     /// Starts the cache misses of the events to come (LadderQueue::nextUpcoming).
     /// Always inlined, and no lambdas inside: GCC judges a function of prefetches alone pure
-    /// and drops its calls (checked in the disassembly).
+    /// and drops its calls (tests/sim/PrefetchesCompiled.cmake checks that they are compiled).
     [[gnu::always_inline]] void prefetchUpcoming();
     [[gnu::always_inline]] void prefetchParticle(int i) const;
     /// The lines of 3x3 cell blocks (their rows).
@@ -351,8 +349,6 @@ private:
     [[gnu::always_inline]] void prefetchMembers(const std::int32_t* const* blocks, int count) const;
     /// The partner's neighbours in the cells that are not around i.
     [[gnu::always_inline]] void prefetchPartnerNeighbours(int i, int partner) const;
-    /// The blocks of the 3x3 cells around wrapped cell (wx, wz), row by row.
-    [[gnu::always_inline]] std::array<const std::int32_t*, 9> neighbourCellsOf(int wx, int wz) const;
     void updateRoughness();
     bool checkStall();
 
@@ -390,15 +386,7 @@ private:
     LargeVector<Extra> m_extra;
     LargeVector<std::int32_t> m_slot;  ///< input index -> internal index
 
-    Axis m_axisX, m_axisZ;
-    // Cells: fixed-size blocks of m_cellBlock ints, [member 1, ..., member C, count], so a
-    // neighbourhood is gathered without branching on the occupancy. Blocks double when a cell
-    // overflows (small particles, or distant particles hashed together on an open axis).
-    /// 3 members: at most 3 centres of equal discs fit in a half-open cell of side d (4 only at
-    /// its corners, which belong to other cells).
-    static constexpr int kInitialCellBlock = 4;
-    int m_cellBlock = kInitialCellBlock;
-    LargeVector<std::int32_t> m_cells;
+    CellGrid m_grid;
     mutable std::vector<std::int32_t> m_candidates;  ///< scratch: the gathered neighbourhood
     mutable std::vector<double> m_scanColumns;       ///< scratch: their flights, in columns
     int m_scanStride = 0;
@@ -409,7 +397,7 @@ private:
 
     std::vector<CollisionObserver*> m_observers;
     Counters m_counters;
-    std::uint64_t m_collisionsAtResort = 0;
+    std::uint64_t m_collisionsAtRenumber = 0;
 
     // Stall detection: a window of events must advance simulated time by enough.
     std::uint64_t m_stallWindow = 0;
