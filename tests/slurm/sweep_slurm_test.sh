@@ -40,7 +40,7 @@ finish() {
 trap finish EXIT
 eval "$("$cluster_script" start)"
 
-# Each run is the pile's first 80 ms: about 1 s of relaxation, 1.5 s after.
+# Each run is the pile's first 80 ms, about 1.5 s after a relaxation of about 1 s (shared).
 sweep_args=("$scene" --grid material.wall.friction=0.5,2 --grid material.particle.restitution=0.9,0.96
             --seeds 1-2 --set run.duration=0.08 --quiet)
 
@@ -59,11 +59,13 @@ wait_jobs() {
 # Cancel the first task seen running once its run has taken its folder (its lock), in its
 # relaxation or after it: either way the run must take the SIGTERM, say "interrupted", and the
 # resumed sweep must end as the local one (from its checkpoint if it had one, else afresh).
+# The runs' names, by task id, read once: the loop must be quick to catch a run of about a second.
+mapfile -t names < <(python3 -c "import json; [print(r['name']) for r in json.load(open('$tmp/slurm/sweep.json'))['runs']]")
 cancelled=""
 for k in $(seq 1 1200); do
   for task in $(squeue -h -t R -n grainreel-sweep -o %K 2>/dev/null || true); do
     case "$task" in *[!0-9]*|"") continue ;; esac
-    name=$(python3 -c "import json; print(json.load(open('$tmp/slurm/sweep.json'))['runs'][$task]['name'])")
+    name=${names[$task]}
     if [ -e "$tmp/slurm/runs/$name/.grainreel.lock" ]; then
       job=$(squeue -h -t R -n grainreel-sweep -o '%i %K' | awk -v t="$task" '$2 == t {print $1; exit}')
       scancel "$job"
@@ -71,7 +73,7 @@ for k in $(seq 1 1200); do
       break 2
     fi
   done
-  sleep 0.05
+  sleep 0.02
 done
 [ -n "$cancelled" ] || fail "no task was seen running"
 wait_jobs
