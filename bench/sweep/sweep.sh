@@ -56,14 +56,16 @@ if [ "$EUID" -eq 0 ] && command -v sbatch >/dev/null; then
   export GRAINREEL_SLURM_DIR=$work/cluster GRAINREEL_SLURM_PORT=20817
   eval "$("$root/scripts/slurm-local.sh" start)"
   trap '"$root/scripts/slurm-local.sh" stop >/dev/null 2>&1; rm -rf "$work"' EXIT
-  start=$(seconds)
-  "$grainreel" sweep "${args[@]}" -o "$work/slurm" --slurm >/dev/null
-  while [ -n "$(squeue -h -o %i)" ]; do sleep 0.2; done
-  wall=$(python3 -c "print($(seconds) - $start)")
-  python3 -c "
-wall, local, cores = $wall, ${took[2]}, $cores
-print('through Slurm: %.1f s for 16 runs on %d cores (locally, --jobs %d: %.1f s); Slurm adds %.2f s a task' %
-      (wall, cores, cores, local, (wall - local) * cores / 16))"
+  for per in 1 4; do
+    start=$(seconds)
+    "$grainreel" sweep "${args[@]}" -o "$work/slurm-$per" --slurm --runs-per-task "$per" >/dev/null
+    while [ -n "$(squeue -h -o %i)" ]; do sleep 0.2; done
+    wall=$(python3 -c "print($(seconds) - $start)")
+    python3 -c "
+wall, local, cores, per = $wall, ${took[2]}, $cores, $per
+print('through Slurm, --runs-per-task %d: %.1f s for 16 runs on %d cores (locally, --jobs %d: %.1f s); Slurm adds %.2f s a run' %
+      (per, wall, cores, cores, local, (wall - local) * cores / 16))"
+  done
 else
   echo "through Slurm: skipped (needs root and sbatch: scripts/setup.sh)"
 fi
