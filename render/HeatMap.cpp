@@ -1,4 +1,5 @@
 #include "render/HeatMap.hpp"
+#include "render/Xml.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -24,20 +25,6 @@ std::string cellText(double v) {
 Rgba textOn(Rgba fill) {
     const double luma = 0.299 * fill.r + 0.587 * fill.g + 0.114 * fill.b;
     return luma > 140.0 ? Rgba{0, 0, 0, 255} : Rgba{255, 255, 255, 255};
-}
-
-std::string escapeXml(const std::string& s) {
-    std::string out;
-    for (char c : s) {
-        switch (c) {
-        case '&': out += "&amp;"; break;
-        case '<': out += "&lt;"; break;
-        case '>': out += "&gt;"; break;
-        case '"': out += "&quot;"; break;
-        default: out += c;
-        }
-    }
-    return out;
 }
 
 std::string paint(Rgba c) {

@@ -7,6 +7,7 @@
 // baselines.
 
 #include "render/Plot.hpp"
+#include "render/Xml.hpp"
 #include "render/Utf8.hpp"
 
 #include <algorithm>
@@ -1099,22 +1100,6 @@ Frame plotFrame(const PlotSpec& spec) { return plotFrame(layoutPlot(spec)); }
 // -------------------------------------------------------------------------------- SVG
 
 namespace {
-
-std::string escapeXml(const std::string& s) {
-    std::string out;
-    out.reserve(s.size());
-    for (char c : s) {
-        switch (c) {
-        case '&': out += "&amp;"; break;
-        case '<': out += "&lt;"; break;
-        case '>': out += "&gt;"; break;
-        case '"': out += "&quot;"; break;
-        case '\'': out += "&apos;"; break;
-        default: out += c;
-        }
-    }
-    return out;
-}
 
 /// A coordinate: two decimals at most, no trailing zeros, no "-0".
 std::string number(double v) {

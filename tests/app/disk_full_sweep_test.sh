@@ -66,20 +66,7 @@ cp "$tmp/disk/s/sweep.csv" "$tmp/resumed.csv"
 cp "$tmp/status.txt" "$tmp/status.kept"
 INSIDE
 
-python3 - "$tmp/resumed.csv" "$tmp/roomy/sweep.csv" <<'PY'
-import csv, sys
-bookkeeping = {"wall_seconds", "relax_wall_seconds", "events_per_second", "checkpoints", "checkpoint_bytes",
-               "checkpoint_seconds", "checkpoint_seconds_max", "resumed_from", "relaxed_from"}
-def table(path):
-    return [{k: v for k, v in row.items() if k not in bookkeeping} for row in csv.DictReader(open(path))]
-resumed, roomy = table(sys.argv[1]), table(sys.argv[2])
-if len(resumed) != 4 or resumed != roomy:
-    for a, b in zip(resumed, roomy):
-        for k in sorted(set(a) | set(b)):
-            if a.get(k) != b.get(k):
-                print(f"{a.get('run')}: {k}: resumed {a.get(k)!r}, roomy {b.get(k)!r}", file=sys.stderr)
-    sys.exit("FAIL: the resumed sweep's sweep.csv differs from the one on a roomy disk")
-PY
+python3 "$(dirname "$0")/../common/same_table.py" "$tmp/resumed.csv" "$tmp/roomy/sweep.csv" 4
 echo "the full disk's status:"
 cat "$tmp/status.kept"
 echo "PASS"

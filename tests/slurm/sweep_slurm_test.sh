@@ -12,6 +12,7 @@ set -euo pipefail
 grainreel=${1:?usage: $0 grainreel slurm-local.sh scene.toml}
 cluster_script=${2:?}
 scene=${3:?}
+same_table=$(dirname "$0")/../common/same_table.py
 
 fail() {
   echo "FAIL: $*" >&2
@@ -99,35 +100,12 @@ if [ "$had_checkpoint" = yes ]; then
 fi
 
 "$grainreel" sweep "${sweep_args[@]}" -o "$tmp/local" --jobs 2
-python3 - "$tmp/slurm/sweep.csv" "$tmp/local/sweep.csv" <<'PY'
-import csv, sys
-bookkeeping = {"wall_seconds", "relax_wall_seconds", "events_per_second", "checkpoints", "checkpoint_bytes",
-               "checkpoint_seconds", "checkpoint_seconds_max", "resumed_from", "relaxed_from"}
-def table(path):
-    return [{k: v for k, v in row.items() if k not in bookkeeping} for row in csv.DictReader(open(path))]
-slurm, local = table(sys.argv[1]), table(sys.argv[2])
-if len(slurm) != 8 or slurm != local:
-    for a, b in zip(slurm, local):
-        for k in sorted(set(a) | set(b)):
-            if a.get(k) != b.get(k):
-                print(f"{a.get('run')}: {k}: slurm {a.get(k)!r}, local {b.get(k)!r}", file=sys.stderr)
-    sys.exit(f"FAIL: sweep.csv through Slurm ({len(slurm)} rows) differs from the local one ({len(local)} rows)")
-print("sweep.csv through Slurm equals the local one: 8 runs")
-PY
+python3 "$same_table" "$tmp/slurm/sweep.csv" "$tmp/local/sweep.csv" 8
 # The same sweep with three runs an array task (3 + 3 + 2): the same table.
 "$grainreel" sweep "${sweep_args[@]}" -o "$tmp/bundled" --slurm --runs-per-task 3 >/dev/null
 wait_jobs
 grep -q 'runs=(0,1,2 3,4,5 6,7)' "$tmp/bundled/slurm/sweep.sbatch" || fail "the bundled array's script: $(cat "$tmp/bundled/slurm/sweep.sbatch")"
-python3 - "$tmp/bundled/sweep.csv" "$tmp/local/sweep.csv" <<'PY'
-import csv, sys
-bookkeeping = {"wall_seconds", "relax_wall_seconds", "events_per_second", "checkpoints", "checkpoint_bytes",
-               "checkpoint_seconds", "checkpoint_seconds_max", "resumed_from", "relaxed_from"}
-def table(path):
-    return [{k: v for k, v in row.items() if k not in bookkeeping} for row in csv.DictReader(open(path))]
-if table(sys.argv[1]) != table(sys.argv[2]):
-    sys.exit("FAIL: the bundled sweep's sweep.csv differs from the local one")
-print("sweep.csv with three runs a task equals the local one")
-PY
+python3 "$same_table" "$tmp/bundled/sweep.csv" "$tmp/local/sweep.csv" 8
 
 # grainreel tradeoff through the same cluster: its runs an array, its comparison the gather job;
 # the table's errors equal the same study's run locally.
@@ -136,14 +114,5 @@ trade_args=("$scene" --vary run.tc=1e-8,1e-7 --seeds 1,2 --set run.duration=0.02
 wait_jobs
 [ -f "$tmp/trade-slurm/tradeoff.md" ] || fail "the tradeoff's gather job wrote no tradeoff.md: $(cat "$tmp/trade-slurm/slurm/gather.out")"
 "$grainreel" tradeoff "${trade_args[@]}" -o "$tmp/trade-local" --jobs 2 >/dev/null 2>&1 || fail "the local tradeoff failed"
-python3 - "$tmp/trade-slurm/tradeoff.csv" "$tmp/trade-local/tradeoff.csv" <<'PY'
-import csv, sys
-costs = {"wall_seconds", "process_seconds", "cpu_seconds", "peak_mib", "output_mib"}
-def table(path):
-    return [{k: v for k, v in row.items() if k not in costs} for row in csv.DictReader(open(path))]
-slurm, local = table(sys.argv[1]), table(sys.argv[2])
-if len(slurm) != 2 or slurm != local:
-    sys.exit(f"FAIL: tradeoff.csv through Slurm differs from the local one:\n{slurm}\n{local}")
-print("tradeoff.csv through Slurm equals the local one: 2 settings x 2 seeds")
-PY
+python3 "$same_table" "$tmp/trade-slurm/tradeoff.csv" "$tmp/trade-local/tradeoff.csv" 2 --also-ignore process_seconds,cpu_seconds,peak_mib,output_mib
 echo "PASS"
