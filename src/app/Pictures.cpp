@@ -33,6 +33,9 @@ constexpr double kDashPixels = 8.0, kDashGapPixels = 6.0;  // periodic edges, at
 constexpr double kMarkLengthPixels = 14.0;       // the bar marking a particle's height (Fig. 1(b))
 constexpr double kMarkGapPixels = 3.0;           // between that bar and the panel's left edge
 constexpr double kKeyWidthPixels = 124.0;        // the key right of a picture, at the default height
+// Shaded crack bands by ShadedBand::kind (diffuse, open, ...): translucent Okabe-Ito sky blue,
+// orange and bluish green, so the particles stay visible through them.
+constexpr Rgba kBandTints[] = {{86, 180, 233, 90}, {230, 159, 0, 90}, {0, 158, 115, 90}};
 // Automatic dv_scale: this quantile of the non-zero |Delta v| is drawn this many diameters long.
 // The largest (one hard collision) would leave the momentum wave of Fig. 7(b) a field of dots.
 constexpr double kDvQuantile = 0.9, kDvQuantileDiameters = 1.5;
@@ -245,6 +248,17 @@ void drawKey(render::Frame& frame, const scene::PictureStyle& style, const Pictu
         const double y = end + 30.0 * ps;
         line(x0, y, x0 + kMarkLengthPixels * ps, y, kWallWidthPixels * ps, kBlack);
         label("height of\n" + numbers, x0 + (kMarkLengthPixels + 6.0) * ps, y, textSize, render::Anchor::CentreLeft);
+        end = y + textSize;
+    }
+    if (style.shadeCracks) {
+        // The tints of the shaded crack bands (ShadedBand::kind 0 and 1).
+        const char* names[] = {"diffuse\ncrack band", "open\ncrack band"};
+        double y = end + 30.0 * ps;
+        for (int kind = 0; kind < 2; ++kind) {
+            line(x0, y, x0 + kMarkLengthPixels * ps, y, 12.0 * ps, kBandTints[kind]);
+            label(names[kind], x0 + (kMarkLengthPixels + 6.0) * ps, y, textSize, render::Anchor::CentreLeft);
+            y += 34.0 * ps;
+        }
     }
 }
 
@@ -385,9 +399,7 @@ void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& 
     }
 
     if (in.bands) {
-        // Translucent tints over the particles, one colour per kind (Okabe-Ito sky blue, orange,
-        // bluish green), so the particles stay visible through them.
-        static constexpr Rgba kTints[] = {{86, 180, 233, 90}, {230, 159, 0, 90}, {0, 158, 115, 90}};
+        // Translucent tints over the particles, one colour per kind.
         for (const ShadedBand& band : *in.bands) {
             const double bottom = std::max(band.bottom, view.bottom), top = std::min(band.top, view.top);
             if (!(top > bottom)) continue;
@@ -396,7 +408,7 @@ void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& 
             const double left = std::max(view.left, 0.0), right = std::min(view.right, e.config().boundaries.width);
             frame.segments.push_back(render::Segment{{left + xOffset, middle}, {right + xOffset, middle},
                                                      (top - bottom) * px.scale,
-                                                     kTints[static_cast<std::size_t>(std::abs(band.kind)) % std::size(kTints)],
+                                                     kBandTints[static_cast<std::size_t>(std::abs(band.kind)) % std::size(kBandTints)],
                                                      false, render::LineCap::Butt});
         }
     }

@@ -232,6 +232,8 @@ public:
             }
     }
     const std::vector<std::string>& dropped() const { return m_dropped; }
+    /// The thresholds shade_cracks measures bands with (the scene's crack diagram's, or the defaults).
+    void shadeCracksWith(const observe::CrackMeasureCriteria& criteria) { m_crackCriteria = criteria; }
 
     /// The movie parts of a run that completed: joined into their movies, no longer needed.
     void removeParts() {
@@ -462,11 +464,13 @@ private:
         if (style.colour == scene::ColourMode::Collisions) in.collisionCounts = &collisionWindow(style.collisionWindow).countsAt(m_engine.now());
         if (style.colour == scene::ColourMode::Dv) in.velocityChanges = &velocityWindow(style.dvInterval).changesAt(m_engine.now());
         if (style.shadeCracks) {
-            // The crack diagram's detector, at this instant: a pure function of the positions.
+            // The crack measures at this instant (a pure function of the positions), with the
+            // crack diagram's thresholds: diffuse bands kind 0, open ones kind 1.
             m_bands.clear();
-            for (const observe::Crack& crack :
-                 observe::detectCracks(observe::discsOf(m_engine), m_engine.config().boundaries.width))
-                m_bands.push_back(ShadedBand{crack.zLow, crack.zHigh, 0});
+            const observe::CrackMeasures measures = observe::measureCracks(
+                observe::discsOf(m_engine), m_engine.config().boundaries.width, m_crackCriteria);
+            for (const observe::CrackBand& band : measures.bands)
+                m_bands.push_back(ShadedBand{band.zLow, band.zHigh, band.kind == observe::CrackClass::Open ? 1 : 0});
             in.bands = &m_bands;
         }
         if (!style.particles.empty()) {
@@ -508,6 +512,7 @@ private:
     std::vector<MovieRequest> m_movieRequests;
     std::vector<long> m_movieFrames;  ///< per movie: frames submitted
     std::vector<ShadedBand> m_bands;  ///< the last panel's cracks (shade_cracks)
+    observe::CrackMeasureCriteria m_crackCriteria;  ///< shade_cracks' thresholds: the crack diagram's
     std::vector<std::string> m_dropped;
     std::vector<std::unique_ptr<StripRequest>> m_strips;
     std::map<int, std::unique_ptr<PictureWriter>> m_writers;
@@ -794,6 +799,7 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
 
         pictures = std::make_unique<Pictures>(spec, engine, timetable, out, options);
         figures = std::make_unique<Figures>(spec, engine, timetable, out);
+        pictures->shadeCracksWith(figures->crackCriteria());
         if (!spec.trajectories.empty())
             trajectories = std::make_unique<Trajectories>(spec, engine, timetable, out,
                                                           [&pictures]() -> const std::vector<int>& {
