@@ -87,8 +87,9 @@ public:
     bool m_pause = false;    ///< Ctrl-C: stop at the current event
     bool m_waiting = false;  ///< the run thread is blocked in wait()
     bool m_pacing = false;
-    bool m_abandon = false;  ///< the Simulation is dropped before the run's end   ///< wait() was called: a stop is taken where the run can wait
-    bool m_finished = false; ///< runScene returned (or threw)
+    bool m_abandon =
+        false;  ///< the Simulation is dropped before the run's end   ///< wait() was called: a stop is taken where the run can wait
+    bool m_finished = false;       ///< runScene returned (or threw)
     std::uint64_t m_request = 0;   ///< Python's run_until calls so far
     std::uint64_t m_answered = 0;  ///< the request the run thread waits after
     bool reached() const { return m_finished || (m_waiting && m_answered == m_request); }
@@ -106,13 +107,15 @@ class Simulation {
 public:
     Simulation(const Scene& scene, std::string outputDir, bool pictures, double collisionWindow) : m_spec(scene.spec) {
         if (collisionWindow < 0.0 || !std::isfinite(collisionWindow))
-            throw py::value_error("collision_window: " + std::to_string(collisionWindow) + " s is not allowed (a "
+            throw py::value_error("collision_window: " + std::to_string(collisionWindow) +
+                                  " s is not allowed (a "
                                   "window in (0, inf) s, or None)");
         m_pacer.m_windowLength = collisionWindow;
         if (!pictures) {
             m_spec.movies.clear();
             m_spec.snapshots.clear();
-            for (scene::TrajectorySpec& t : m_spec.trajectories) std::erase(t.fields, scene::TrajectoryField::Collisions);
+            for (scene::TrajectorySpec& t : m_spec.trajectories)
+                std::erase(t.fields, scene::TrajectoryField::Collisions);
         }
         m_options.outputDir = outputDir;
         m_options.resolvedScene = scene::resolvedSceneToml(m_spec);
@@ -230,9 +233,15 @@ public:
             return a;
         };
         if (name == "positions")
-            return fill(2, [&](int k, double* o) { const sim::Vec2 r = e.position(k); o[0] = r.x(), o[1] = r.y(); });
+            return fill(2, [&](int k, double* o) {
+                const sim::Vec2 r = e.position(k);
+                o[0] = r.x(), o[1] = r.y();
+            });
         if (name == "velocities")
-            return fill(2, [&](int k, double* o) { const sim::Vec2 v = e.velocity(k); o[0] = v.x(), o[1] = v.y(); });
+            return fill(2, [&](int k, double* o) {
+                const sim::Vec2 v = e.velocity(k);
+                o[0] = v.x(), o[1] = v.y();
+            });
         if (name == "omega") return fill(1, [&](int k, double* o) { *o = e.omega(k); });
         if (name == "diameters") return fill(1, [&](int k, double* o) { *o = e.diameter(k); });
         if (name == "masses") return fill(1, [&](int k, double* o) { *o = e.mass(k); });
@@ -245,13 +254,15 @@ public:
     }
     std::string outputDir() const {
         if (m_pacer.m_finished) return m_pacer.m_report.outputDir.string();
-        return (m_options.outputDir.empty() ? std::filesystem::path("out") / m_spec.name : m_options.outputDir).string();
+        return (m_options.outputDir.empty() ? std::filesystem::path("out") / m_spec.name : m_options.outputDir)
+            .string();
     }
 
     /// Collisions per particle in the last collision_window (particles and walls), a copy.
     std::vector<int> collisions() const {
         if (m_pacer.m_finalCollisions) return *m_pacer.m_finalCollisions;
-        if (m_pacer.m_windowLength <= 0.0) throw std::runtime_error("no collision window: Simulation(..., collision_window=1e-3)");
+        if (m_pacer.m_windowLength <= 0.0)
+            throw std::runtime_error("no collision window: Simulation(..., collision_window=1e-3)");
         engine();
         if (!m_pacer.m_window) throw std::runtime_error("collisions are counted from t = 0: relax() first");
         return m_pacer.m_window->countsAt(engine().now());
@@ -264,17 +275,19 @@ public:
         movie.width = width;
         movie.height = height;
         const auto names = {"collisions", "spin", "speed", "omega", "plain"};
-        const scene::ColourMode modes[] = {scene::ColourMode::Collisions, scene::ColourMode::Spin, scene::ColourMode::Speed,
-                                           scene::ColourMode::Omega, scene::ColourMode::Plain};
+        const scene::ColourMode modes[] = {scene::ColourMode::Collisions, scene::ColourMode::Spin,
+                                           scene::ColourMode::Speed, scene::ColourMode::Omega,
+                                           scene::ColourMode::Plain};
         int mode = 0;
         for (const char* name : names) {
             if (colour == name) break;
             ++mode;
         }
         if (mode == 5 || width < 16 || height < 16 || width > 7680 || height > 7680 || !(maxCollisions > 0.0))
-            throw py::value_error("render: colour " + colour + ", " + std::to_string(width) + " x " + std::to_string(height) +
-                                  " px: allowed colours \"collisions\", \"spin\", \"speed\", \"omega\", \"plain\", sizes 16-7680 "
-                                  "px, max_collisions > 0");
+            throw py::value_error(
+                "render: colour " + colour + ", " + std::to_string(width) + " x " + std::to_string(height) +
+                " px: allowed colours \"collisions\", \"spin\", \"speed\", \"omega\", \"plain\", sizes 16-7680 "
+                "px, max_collisions > 0");
         movie.style.colour = modes[mode];
         movie.style.maxCollisions = maxCollisions;
         std::vector<int> counts;
@@ -316,7 +329,7 @@ private:
     std::string m_backend;
 };
 
-} // namespace
+}  // namespace
 
 PYBIND11_MODULE(_grainreel, m) {
     m.doc() = "grainreel's C++ core; use the grainreel package";
@@ -336,24 +349,28 @@ PYBIND11_MODULE(_grainreel, m) {
     // The grainreel command for sweeps and trade-offs: this build's, and where cmake --install puts it.
     m.attr("build_binary") = GRAINREEL_BUILD_BINARY;
     m.attr("installed_binary") = GRAINREEL_INSTALLED_BINARY;
-    m.def("write_png", [](py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast> pixels, const std::string& path) {
-        if (pixels.ndim() != 3 || pixels.shape(2) != 4) throw py::value_error("write_png: an H x W x 4 uint8 array");
-        render::Image image(int(pixels.shape(1)), int(pixels.shape(0)));
-        std::memcpy(image.pixels.data(), pixels.data(), image.pixels.size());
-        render::writePng(path, image);
-    });
+    m.def("write_png",
+          [](py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast> pixels, const std::string& path) {
+              if (pixels.ndim() != 3 || pixels.shape(2) != 4)
+                  throw py::value_error("write_png: an H x W x 4 uint8 array");
+              render::Image image(int(pixels.shape(1)), int(pixels.shape(0)));
+              std::memcpy(image.pixels.data(), pixels.data(), image.pixels.size());
+              render::writePng(path, image);
+          });
 
     py::class_<Scene>(m, "Scene")
-        .def_static("load",
-                    [](const std::string& path, const std::vector<std::string>& overrides) {
-                        return Scene{scene::parseSceneFile(path, scene::parseOverrides(overrides))};
-                    },
-                    py::arg("path"), py::arg("overrides") = std::vector<std::string>{})
-        .def_static("from_toml",
-                    [](const std::string& text, const std::string& source, const std::vector<std::string>& overrides) {
-                        return Scene{scene::parseSceneText(text, source, scene::parseOverrides(overrides))};
-                    },
-                    py::arg("text"), py::arg("source"), py::arg("overrides") = std::vector<std::string>{})
+        .def_static(
+            "load",
+            [](const std::string& path, const std::vector<std::string>& overrides) {
+                return Scene{scene::parseSceneFile(path, scene::parseOverrides(overrides))};
+            },
+            py::arg("path"), py::arg("overrides") = std::vector<std::string>{})
+        .def_static(
+            "from_toml",
+            [](const std::string& text, const std::string& source, const std::vector<std::string>& overrides) {
+                return Scene{scene::parseSceneText(text, source, scene::parseOverrides(overrides))};
+            },
+            py::arg("text"), py::arg("source"), py::arg("overrides") = std::vector<std::string>{})
         .def("check", [](const Scene& s) { app::initialState(s.spec); })
         .def_property_readonly("name", [](const Scene& s) { return s.spec.name; })
         .def_property_readonly("duration", [](const Scene& s) { return s.spec.run.duration; })
@@ -363,10 +380,11 @@ PYBIND11_MODULE(_grainreel, m) {
     py::class_<Simulation>(m, "Simulation")
         .def(py::init<const Scene&, std::string, bool, double>(), py::arg("scene"), py::arg("output_dir") = "",
              py::arg("pictures") = true, py::arg("collision_window") = 0.0)
-        .def("collisions", [](const Simulation& sim) {
-            const std::vector<int> c = sim.collisions();
-            return py::array_t<int>(py::ssize_t(c.size()), c.data());
-        })
+        .def("collisions",
+             [](const Simulation& sim) {
+                 const std::vector<int> c = sim.collisions();
+                 return py::array_t<int>(py::ssize_t(c.size()), c.data());
+             })
         .def("render", &Simulation::render, py::arg("colour"), py::arg("width"), py::arg("height"),
              py::arg("max_collisions"), py::arg("backend"))
         .def("run_until", &Simulation::runUntil, py::arg("t"))

@@ -34,7 +34,7 @@ constexpr Rgba hex(unsigned rgb) {
     return {std::uint8_t(rgb >> 16), std::uint8_t((rgb >> 8) & 0xFF), std::uint8_t(rgb & 0xFF), 255};
 }
 
-} // namespace
+}  // namespace
 
 const ColorMap& ColorMap::greyscale() {
     static const ColorMap map{"greyscale", {hex(0x000000), hex(0xFFFFFF)}};
@@ -50,17 +50,23 @@ const ColorMap& ColorMap::twoTone() {
 const ColorMap& ColorMap::viridis() {
     // matplotlib's viridis sampled at 10 evenly spaced points (van der Walt & Smith, 2015).
     static const ColorMap map{"viridis",
-                              {hex(0x440154), hex(0x482878), hex(0x3E4A89), hex(0x31688E), hex(0x26828E),
-                               hex(0x1F9E89), hex(0x35B779), hex(0x6DCD59), hex(0xB4DE2C), hex(0xFDE725)}};
+                              {hex(0x440154), hex(0x482878), hex(0x3E4A89), hex(0x31688E), hex(0x26828E), hex(0x1F9E89),
+                               hex(0x35B779), hex(0x6DCD59), hex(0xB4DE2C), hex(0xFDE725)}};
     return map;
 }
 
 const ColorMap& ColorMap::diverging() {
     // Moreland's cool-warm (2009), his 33-entry table sampled every 1/8.
     static const ColorMap map{"diverging",
-                              {{59, 76, 192, 255},   {98, 130, 234, 255}, {141, 176, 254, 255},
-                               {184, 208, 249, 255}, {221, 221, 221, 255}, {245, 196, 173, 255},
-                               {244, 154, 123, 255}, {222, 96, 77, 255},   {180, 4, 38, 255}}};
+                              {{59, 76, 192, 255},
+                               {98, 130, 234, 255},
+                               {141, 176, 254, 255},
+                               {184, 208, 249, 255},
+                               {221, 221, 221, 255},
+                               {245, 196, 173, 255},
+                               {244, 154, 123, 255},
+                               {222, 96, 77, 255},
+                               {180, 4, 38, 255}}};
     return map;
 }
 
@@ -71,4 +77,4 @@ const ColorMap& ColorMap::byName(const std::string& name) {
                                 "' (expected greyscale, two-tone, viridis or diverging)");
 }
 
-} // namespace grainreel::render
+}  // namespace grainreel::render

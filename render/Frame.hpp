@@ -16,36 +16,46 @@ struct Point {
 
 struct Disc {
     Point centre;
-    double radius = 0.0;          ///< world units; below half a pixel it fades by area
+    double radius = 0.0;  ///< world units; below half a pixel it fades by area
     Rgba fill;
-    Rgba outline{0, 0, 0, 0};     ///< alpha 0: no outline
-    double outlineWidth = 0.0;    ///< pixels, a ring inside the edge (the disc keeps its radius)
+    Rgba outline{0, 0, 0, 0};   ///< alpha 0: no outline
+    double outlineWidth = 0.0;  ///< pixels, a ring inside the edge (the disc keeps its radius)
 };
 
 enum class LineCap { Round, Butt };
 
 struct Segment {
     Point from, to;
-    double width = 1.0;           ///< pixels
+    double width = 1.0;  ///< pixels
     Rgba colour;
-    bool arrowHead = false;       ///< a filled head at `to`: length max(4 width, 6 px)
-    LineCap cap = LineCap::Round; ///< the ends (an arrow's tip is always pointed); round caps
-                                  ///< close the corners of walls drawn as segments
+    bool arrowHead = false;        ///< a filled head at `to`: length max(4 width, 6 px)
+    LineCap cap = LineCap::Round;  ///< the ends (an arrow's tip is always pointed); round caps
+                                   ///< close the corners of walls drawn as segments
 };
 
-struct Polyline {               ///< drawn as segments with round caps (round joins)
+struct Polyline {  ///< drawn as segments with round caps (round joins)
     std::vector<Point> points;
-    double width = 1.0;           ///< pixels
+    double width = 1.0;  ///< pixels
     Rgba colour;
 };
 
-enum class Anchor { TopLeft, TopCentre, TopRight, CentreLeft, Centre, CentreRight, BottomLeft, BottomCentre, BottomRight };
+enum class Anchor {
+    TopLeft,
+    TopCentre,
+    TopRight,
+    CentreLeft,
+    Centre,
+    CentreRight,
+    BottomLeft,
+    BottomCentre,
+    BottomRight
+};
 
 struct Label {
-    std::string text;             ///< UTF-8
-    Point position;               ///< pixels from the top-left corner of the image when inPixels, else world
+    std::string text;  ///< UTF-8
+    Point position;    ///< pixels from the top-left corner of the image when inPixels, else world
     bool inPixels = true;
-    double size = 14.0;           ///< pixel height of the font (em)
+    double size = 14.0;  ///< pixel height of the font (em)
     Rgba colour{0, 0, 0, 255};
     Anchor anchor = Anchor::TopLeft;
 };
@@ -55,15 +65,15 @@ struct Rect {
 };
 
 struct Frame {
-    int width = 640;              ///< pixels
+    int width = 640;  ///< pixels
     int height = 480;
     Rgba background{255, 255, 255, 255};
-    Rect view;                    ///< world rectangle shown
-    double margin = 0.0;          ///< pixels kept free around the view on every side (fractions allowed)
+    Rect view;            ///< world rectangle shown
+    double margin = 0.0;  ///< pixels kept free around the view on every side (fractions allowed)
     std::vector<Disc> discs;
     std::vector<Segment> segments;    ///< drawn over the discs
     std::vector<Polyline> polylines;  ///< drawn over the segments
     std::vector<Label> labels;        ///< drawn last
 };
 
-} // namespace grainreel::render
+}  // namespace grainreel::render

@@ -41,10 +41,9 @@ std::string GlContext::description() const {
 }
 
 void GlContext::loadFunctions(const char* backendName, ProcLoader loader, int major, int minor) {
-#define GRAINREEL_GL_LOAD(type, name)                                                        \
-    m_gl.name = reinterpret_cast<type>(loader("gl" #name));                                  \
-    if (!m_gl.name)                                                                          \
-        throw GlUnavailable(std::string(backendName) + ": the context lacks gl" #name);
+#define GRAINREEL_GL_LOAD(type, name)                                                                                  \
+    m_gl.name = reinterpret_cast<type>(loader("gl" #name));                                                            \
+    if (!m_gl.name) throw GlUnavailable(std::string(backendName) + ": the context lacks gl" #name);
     GRAINREEL_GL_FUNCTIONS(GRAINREEL_GL_LOAD)
 #undef GRAINREEL_GL_LOAD
     GLint gotMajor = 0, gotMinor = 0;
@@ -52,8 +51,8 @@ void GlContext::loadFunctions(const char* backendName, ProcLoader loader, int ma
     m_gl.GetIntegerv(GL_MINOR_VERSION, &gotMinor);
     if (gotMajor * 100 + gotMinor < major * 100 + minor) {
         std::ostringstream os;
-        os << backendName << ": got GL " << gotMajor << '.' << gotMinor << " (" << description()
-           << "), need " << major << '.' << minor << " core";
+        os << backendName << ": got GL " << gotMajor << '.' << gotMinor << " (" << description() << "), need " << major
+           << '.' << minor << " core";
         throw GlUnavailable(os.str());
     }
 }
@@ -65,26 +64,34 @@ namespace {
 class OsMesaGlContext final : public GlContext {
 public:
     explicit OsMesaGlContext(const GlContextOptions& o) {
-        const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA,
-                               OSMESA_DEPTH_BITS, 0,
-                               OSMESA_STENCIL_BITS, 0,
-                               OSMESA_ACCUM_BITS, 0,
-                               OSMESA_PROFILE, OSMESA_CORE_PROFILE,
-                               OSMESA_CONTEXT_MAJOR_VERSION, o.majorVersion,
-                               OSMESA_CONTEXT_MINOR_VERSION, o.minorVersion,
+        const int attribs[] = {OSMESA_FORMAT,
+                               OSMESA_RGBA,
+                               OSMESA_DEPTH_BITS,
+                               0,
+                               OSMESA_STENCIL_BITS,
+                               0,
+                               OSMESA_ACCUM_BITS,
+                               0,
+                               OSMESA_PROFILE,
+                               OSMESA_CORE_PROFILE,
+                               OSMESA_CONTEXT_MAJOR_VERSION,
+                               o.majorVersion,
+                               OSMESA_CONTEXT_MINOR_VERSION,
+                               o.minorVersion,
                                0};
         m_context = OSMesaCreateContextAttribs(attribs, nullptr);
         if (!m_context) {
             std::ostringstream os;
-            os << "OSMesa: OSMesaCreateContextAttribs gave no OpenGL " << o.majorVersion << '.'
-               << o.minorVersion << " core-profile context (libOSMesa too old or built without"
+            os << "OSMesa: OSMesaCreateContextAttribs gave no OpenGL " << o.majorVersion << '.' << o.minorVersion
+               << " core-profile context (libOSMesa too old or built without"
                << " a Gallium driver such as llvmpipe?)";
             throw GlUnavailable(os.str());
         }
         try {
             makeCurrent();
-            loadFunctions("OSMesa", [](const char* name) -> Proc { return OSMesaGetProcAddress(name); },
-                          o.majorVersion, o.minorVersion);
+            loadFunctions(
+                "OSMesa", [](const char* name) -> Proc { return OSMesaGetProcAddress(name); }, o.majorVersion,
+                o.minorVersion);
         } catch (...) {
             release();
             throw;
@@ -199,8 +206,8 @@ private:
         const char* clientExtensions = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
         if (!clientExtensions)
             throw GlUnavailable("EGL: no client extensions (libEGL without EGL_EXT_client_extensions)");
-        auto getPlatformDisplay = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
-            eglGetProcAddress("eglGetPlatformDisplayEXT"));
+        auto getPlatformDisplay =
+            reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
         if (!getPlatformDisplay || !hasExtension(clientExtensions, "EGL_EXT_platform_base"))
             throw GlUnavailable("EGL: EGL_EXT_platform_base is missing");
 
@@ -215,8 +222,7 @@ private:
             reasons += "no EGL_MESA_platform_surfaceless; ";
         }
         if (m_display == EGL_NO_DISPLAY && hasExtension(clientExtensions, "EGL_EXT_platform_device")) {
-            auto queryDevices = reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(
-                eglGetProcAddress("eglQueryDevicesEXT"));
+            auto queryDevices = reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
             EGLint count = 0;
             if (queryDevices && queryDevices(0, nullptr, &count) && count > 0) {
                 std::vector<EGLDeviceEXT> devices(static_cast<std::size_t>(count));
@@ -246,16 +252,19 @@ private:
         EGLConfig config = EGL_NO_CONFIG_KHR;
         if (!hasExtension(displayExtensions, "EGL_KHR_no_config_context") &&
             !hasExtension(displayExtensions, "EGL_MESA_configless_context")) {
-            const EGLint configAttribs[] = {EGL_SURFACE_TYPE, EGL_PBUFFER_BIT,
-                                            EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
+            const EGLint configAttribs[] = {EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT,
+                                            EGL_NONE};
             EGLint n = 0;
             if (!eglChooseConfig(m_display, configAttribs, &config, 1, &n) || n < 1)
                 throw GlUnavailable("EGL: no config for desktop OpenGL");
         }
-        const EGLint contextAttribs[] = {EGL_CONTEXT_MAJOR_VERSION, o.majorVersion,
-                                         EGL_CONTEXT_MINOR_VERSION, o.minorVersion,
+        const EGLint contextAttribs[] = {EGL_CONTEXT_MAJOR_VERSION,
+                                         o.majorVersion,
+                                         EGL_CONTEXT_MINOR_VERSION,
+                                         o.minorVersion,
                                          EGL_CONTEXT_OPENGL_PROFILE_MASK,
-                                         EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
+                                         EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                                         EGL_NONE};
         m_context = eglCreateContext(m_display, config, EGL_NO_CONTEXT, contextAttribs);
         if (m_context == EGL_NO_CONTEXT) {
             std::ostringstream os;
@@ -264,8 +273,8 @@ private:
             throw GlUnavailable(os.str());
         }
         makeCurrent();
-        loadFunctions("EGL", [](const char* name) -> Proc { return eglGetProcAddress(name); },
-                      o.majorVersion, o.minorVersion);
+        loadFunctions(
+            "EGL", [](const char* name) -> Proc { return eglGetProcAddress(name); }, o.majorVersion, o.minorVersion);
     }
 
     void release() {
@@ -284,7 +293,7 @@ private:
     EGLContext m_context = EGL_NO_CONTEXT;
 };
 
-} // namespace
+}  // namespace
 
 std::unique_ptr<GlContext> createGlContext(const GlContextOptions& options) {
     switch (options.backend) {
@@ -305,4 +314,4 @@ std::unique_ptr<GlContext> createGlContext(const GlContextOptions& options) {
     }
 }
 
-} // namespace grainreel::render
+}  // namespace grainreel::render

@@ -33,7 +33,7 @@ std::string paint(Rgba c) {
     return buf;
 }
 
-} // namespace
+}  // namespace
 
 HeatMapLayout layoutHeatMap(const HeatMapSpec& spec) {
     const std::size_t nx = spec.columns.size(), ny = spec.rows.size();
@@ -69,12 +69,16 @@ HeatMapLayout layoutHeatMap(const HeatMapSpec& spec) {
             const double v = spec.values[j * nx + i];
             HeatMapCell cell{left + i * cw, bottom - (j + 1) * ch, left + (i + 1) * cw, bottom - j * ch, colourOf(v)};
             layout.cells.push_back(cell);
-            layout.texts.push_back({cellText(v), {0.5 * (cell.left + cell.right), 0.5 * (cell.top + cell.bottom)},
-                                    std::min(font, 0.4 * ch), Anchor::Centre, textOn(cell.fill)});
+            layout.texts.push_back({cellText(v),
+                                    {0.5 * (cell.left + cell.right), 0.5 * (cell.top + cell.bottom)},
+                                    std::min(font, 0.4 * ch),
+                                    Anchor::Centre,
+                                    textOn(cell.fill)});
         }
     }
     for (std::size_t i = 0; i < nx; ++i)
-        layout.texts.push_back({spec.columns[i], {left + (i + 0.5) * cw, bottom + 0.4 * font}, font, Anchor::TopCentre});
+        layout.texts.push_back(
+            {spec.columns[i], {left + (i + 0.5) * cw, bottom + 0.4 * font}, font, Anchor::TopCentre});
     for (std::size_t j = 0; j < ny; ++j)
         layout.texts.push_back({spec.rows[j], {left - 0.5 * font, bottom - (j + 0.5) * ch}, font, Anchor::CentreRight});
     layout.texts.push_back({spec.title, {0.5 * spec.width, 0.6 * font}, 1.15 * font, Anchor::TopCentre});
@@ -94,8 +98,11 @@ HeatMapLayout layoutHeatMap(const HeatMapSpec& spec) {
     }
     for (double t : {0.0, 0.5, 1.0})
         layout.texts.push_back({cellText(layout.min + t * (layout.max - layout.min)),
-                                {barRight + 0.4 * font, bottom - t * (bottom - top)}, font, Anchor::CentreLeft});
-    layout.texts.push_back({spec.valueLabel, {0.5 * (barLeft + barRight), top - 0.3 * font}, font, Anchor::BottomCentre});
+                                {barRight + 0.4 * font, bottom - t * (bottom - top)},
+                                font,
+                                Anchor::CentreLeft});
+    layout.texts.push_back(
+        {spec.valueLabel, {0.5 * (barLeft + barRight), top - 0.3 * font}, font, Anchor::BottomCentre});
     return layout;
 }
 
@@ -110,7 +117,8 @@ Frame heatMapFrame(const HeatMapSpec& spec) {
     for (const HeatMapCell& c : layout.cells) {
         // A rectangle as a butt-capped segment as thick as the cell is high.
         const double y = 0.5 * (c.top + c.bottom);
-        frame.segments.push_back(Segment{world(c.left, y), world(c.right, y), c.bottom - c.top, c.fill, false, LineCap::Butt});
+        frame.segments.push_back(
+            Segment{world(c.left, y), world(c.right, y), c.bottom - c.top, c.fill, false, LineCap::Butt});
     }
     for (const HeatMapText& t : layout.texts)
         frame.labels.push_back(Label{t.text, t.at, true, t.size, t.colour, t.anchor});
@@ -149,4 +157,4 @@ std::string heatMapSvg(const HeatMapSpec& spec) {
     return os.str();
 }
 
-} // namespace grainreel::render
+}  // namespace grainreel::render

@@ -23,7 +23,7 @@ struct HeatMapSpec {
     std::vector<double> values;
     /// The colour scale; unset: the finite values' range (a single value v: [v - 1, v + 1]).
     std::optional<double> min, max;
-    int width = 720, height = 540;     ///< pixels, 160 .. 16384
+    int width = 720, height = 540;  ///< pixels, 160 .. 16384
     /// Unset: viridis.
     std::optional<ColorMap> colours;
 };
@@ -55,4 +55,4 @@ HeatMapLayout layoutHeatMap(const HeatMapSpec& spec);
 Frame heatMapFrame(const HeatMapSpec& spec);
 std::string heatMapSvg(const HeatMapSpec& spec);
 
-} // namespace grainreel::render
+}  // namespace grainreel::render

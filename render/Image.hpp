@@ -38,4 +38,4 @@ struct Image {
     }
 };
 
-} // namespace grainreel::render
+}  // namespace grainreel::render

@@ -47,7 +47,7 @@ std::vector<Footprint> footprints(int in, int out) {
 
 std::string sizeText(const Image& image) { return std::to_string(image.width) + "x" + std::to_string(image.height); }
 
-} // namespace
+}  // namespace
 
 PixelError& PixelError::operator+=(const PixelError& o) {
     sumSquared += o.sumSquared;
@@ -81,8 +81,8 @@ Image cropImage(const Image& image, int width, int height) { return cropImage(im
 Image cropImage(const Image& image, int left, int top, int width, int height) {
     if (left < 0 || top < 0 || width < 0 || height < 0 || left + width > image.width || top + height > image.height ||
         !consistent(image))
-        throw std::invalid_argument("cropImage: cannot crop " + sizeText(image) + " to " + std::to_string(width) +
-                                    "x" + std::to_string(height) + " at (" + std::to_string(left) + ", " +
+        throw std::invalid_argument("cropImage: cannot crop " + sizeText(image) + " to " + std::to_string(width) + "x" +
+                                    std::to_string(height) + " at (" + std::to_string(left) + ", " +
                                     std::to_string(top) + ")");
     Image out(width, height);
     for (int y = 0; y < height; ++y)
@@ -115,7 +115,8 @@ Image resampleArea(const Image& image, int width, int height) {
                 for (int c = 0; c < 4; ++c) sum[c] += fy[y].weights[i] * q[c];
             }
             for (int c = 0; c < 4; ++c)
-                out.pixels[4 * (std::size_t(y) * width + x) + c] = std::uint8_t(std::clamp(std::lround(sum[c]), 0L, 255L));
+                out.pixels[4 * (std::size_t(y) * width + x) + c] =
+                    std::uint8_t(std::clamp(std::lround(sum[c]), 0L, 255L));
         }
     return out;
 }
@@ -169,4 +170,4 @@ Image differenceImage(const Image& a, const Image& b) {
     return out;
 }
 
-} // namespace grainreel::render
+}  // namespace grainreel::render

@@ -24,9 +24,9 @@ Image differenceImage(const Image& a, const Image& b);
 /// Squared error of two images for PSNR, over R, G and B (alpha is left out: pictures are
 /// opaque, and a movie has no alpha to compare).
 struct PixelError {
-    double sumSquared = 0.0;   ///< sum over pixels and the three channels of (a - b)^2
-    long long samples = 0;     ///< pixels x 3
-    int maxDiff = 0;           ///< largest absolute difference of one channel, 0-255
+    double sumSquared = 0.0;  ///< sum over pixels and the three channels of (a - b)^2
+    long long samples = 0;    ///< pixels x 3
+    int maxDiff = 0;          ///< largest absolute difference of one channel, 0-255
     double meanSquared() const { return samples ? sumSquared / double(samples) : 0.0; }
     PixelError& operator+=(const PixelError& o);
 };
@@ -52,4 +52,4 @@ Image cropImage(const Image& image, int left, int top, int width, int height);
 /// with one rendered at another resolution, on the smaller of the two grids.
 Image resampleArea(const Image& image, int width, int height);
 
-} // namespace grainreel::render
+}  // namespace grainreel::render

@@ -29,4 +29,4 @@ inline std::string errorText(int code) {
     throw std::runtime_error("video '" + path + "': " + what + ": " + errorText(code));
 }
 
-} // namespace grainreel::render::libav
+}  // namespace grainreel::render::libav

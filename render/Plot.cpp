@@ -38,57 +38,57 @@ struct Advance {
 // DejaVu Sans advance widths (font units, 2048 per em) of ASCII, Latin-1, Greek, super- and
 // subscripts, punctuation and the mathematical operators U+2200-2265; sorted by code point.
 constexpr Advance kAdvances[] = {
-    {0x0020, 651}, {0x0021, 821}, {0x0022, 942}, {0x0023, 1716}, {0x0024, 1303}, {0x0025, 1946}, {0x0026, 1597},
-    {0x0027, 563}, {0x0028, 799}, {0x0029, 799}, {0x002A, 1024}, {0x002B, 1716}, {0x002C, 651}, {0x002D, 739},
-    {0x002E, 651}, {0x002F, 690}, {0x0030, 1303}, {0x0031, 1303}, {0x0032, 1303}, {0x0033, 1303}, {0x0034, 1303},
-    {0x0035, 1303}, {0x0036, 1303}, {0x0037, 1303}, {0x0038, 1303}, {0x0039, 1303}, {0x003A, 690}, {0x003B, 690},
+    {0x0020, 651},  {0x0021, 821},  {0x0022, 942},  {0x0023, 1716}, {0x0024, 1303}, {0x0025, 1946}, {0x0026, 1597},
+    {0x0027, 563},  {0x0028, 799},  {0x0029, 799},  {0x002A, 1024}, {0x002B, 1716}, {0x002C, 651},  {0x002D, 739},
+    {0x002E, 651},  {0x002F, 690},  {0x0030, 1303}, {0x0031, 1303}, {0x0032, 1303}, {0x0033, 1303}, {0x0034, 1303},
+    {0x0035, 1303}, {0x0036, 1303}, {0x0037, 1303}, {0x0038, 1303}, {0x0039, 1303}, {0x003A, 690},  {0x003B, 690},
     {0x003C, 1716}, {0x003D, 1716}, {0x003E, 1716}, {0x003F, 1087}, {0x0040, 2048}, {0x0041, 1401}, {0x0042, 1405},
     {0x0043, 1430}, {0x0044, 1577}, {0x0045, 1294}, {0x0046, 1178}, {0x0047, 1587}, {0x0048, 1540}, {0x0049, 604},
-    {0x004A, 604}, {0x004B, 1343}, {0x004C, 1141}, {0x004D, 1767}, {0x004E, 1532}, {0x004F, 1612}, {0x0050, 1235},
+    {0x004A, 604},  {0x004B, 1343}, {0x004C, 1141}, {0x004D, 1767}, {0x004E, 1532}, {0x004F, 1612}, {0x0050, 1235},
     {0x0051, 1612}, {0x0052, 1423}, {0x0053, 1300}, {0x0054, 1251}, {0x0055, 1499}, {0x0056, 1401}, {0x0057, 2025},
-    {0x0058, 1403}, {0x0059, 1251}, {0x005A, 1403}, {0x005B, 799}, {0x005C, 690}, {0x005D, 799}, {0x005E, 1716},
+    {0x0058, 1403}, {0x0059, 1251}, {0x005A, 1403}, {0x005B, 799},  {0x005C, 690},  {0x005D, 799},  {0x005E, 1716},
     {0x005F, 1024}, {0x0060, 1024}, {0x0061, 1255}, {0x0062, 1300}, {0x0063, 1126}, {0x0064, 1300}, {0x0065, 1260},
-    {0x0066, 721}, {0x0067, 1300}, {0x0068, 1298}, {0x0069, 569}, {0x006A, 569}, {0x006B, 1186}, {0x006C, 569},
-    {0x006D, 1995}, {0x006E, 1298}, {0x006F, 1253}, {0x0070, 1300}, {0x0071, 1300}, {0x0072, 842}, {0x0073, 1067},
-    {0x0074, 803}, {0x0075, 1298}, {0x0076, 1212}, {0x0077, 1675}, {0x0078, 1212}, {0x0079, 1212}, {0x007A, 1075},
-    {0x007B, 1303}, {0x007C, 690}, {0x007D, 1303}, {0x007E, 1716}, {0x00A0, 651}, {0x00A1, 821}, {0x00A2, 1303},
-    {0x00A3, 1303}, {0x00A4, 1303}, {0x00A5, 1303}, {0x00A6, 690}, {0x00A7, 1024}, {0x00A8, 1024}, {0x00A9, 2048},
-    {0x00AA, 965}, {0x00AB, 1253}, {0x00AC, 1716}, {0x00AD, 739}, {0x00AE, 2048}, {0x00AF, 1024}, {0x00B0, 1024},
-    {0x00B1, 1716}, {0x00B2, 821}, {0x00B3, 821}, {0x00B4, 1024}, {0x00B5, 1303}, {0x00B6, 1303}, {0x00B7, 651},
-    {0x00B8, 1024}, {0x00B9, 821}, {0x00BA, 965}, {0x00BB, 1253}, {0x00BC, 1985}, {0x00BD, 1985}, {0x00BE, 1985},
+    {0x0066, 721},  {0x0067, 1300}, {0x0068, 1298}, {0x0069, 569},  {0x006A, 569},  {0x006B, 1186}, {0x006C, 569},
+    {0x006D, 1995}, {0x006E, 1298}, {0x006F, 1253}, {0x0070, 1300}, {0x0071, 1300}, {0x0072, 842},  {0x0073, 1067},
+    {0x0074, 803},  {0x0075, 1298}, {0x0076, 1212}, {0x0077, 1675}, {0x0078, 1212}, {0x0079, 1212}, {0x007A, 1075},
+    {0x007B, 1303}, {0x007C, 690},  {0x007D, 1303}, {0x007E, 1716}, {0x00A0, 651},  {0x00A1, 821},  {0x00A2, 1303},
+    {0x00A3, 1303}, {0x00A4, 1303}, {0x00A5, 1303}, {0x00A6, 690},  {0x00A7, 1024}, {0x00A8, 1024}, {0x00A9, 2048},
+    {0x00AA, 965},  {0x00AB, 1253}, {0x00AC, 1716}, {0x00AD, 739},  {0x00AE, 2048}, {0x00AF, 1024}, {0x00B0, 1024},
+    {0x00B1, 1716}, {0x00B2, 821},  {0x00B3, 821},  {0x00B4, 1024}, {0x00B5, 1303}, {0x00B6, 1303}, {0x00B7, 651},
+    {0x00B8, 1024}, {0x00B9, 821},  {0x00BA, 965},  {0x00BB, 1253}, {0x00BC, 1985}, {0x00BD, 1985}, {0x00BE, 1985},
     {0x00BF, 1087}, {0x00C0, 1401}, {0x00C1, 1401}, {0x00C2, 1401}, {0x00C3, 1401}, {0x00C4, 1401}, {0x00C5, 1401},
     {0x00C6, 1995}, {0x00C7, 1430}, {0x00C8, 1294}, {0x00C9, 1294}, {0x00CA, 1294}, {0x00CB, 1294}, {0x00CC, 604},
-    {0x00CD, 604}, {0x00CE, 604}, {0x00CF, 604}, {0x00D0, 1587}, {0x00D1, 1532}, {0x00D2, 1612}, {0x00D3, 1612},
+    {0x00CD, 604},  {0x00CE, 604},  {0x00CF, 604},  {0x00D0, 1587}, {0x00D1, 1532}, {0x00D2, 1612}, {0x00D3, 1612},
     {0x00D4, 1612}, {0x00D5, 1612}, {0x00D6, 1612}, {0x00D7, 1716}, {0x00D8, 1612}, {0x00D9, 1499}, {0x00DA, 1499},
     {0x00DB, 1499}, {0x00DC, 1499}, {0x00DD, 1251}, {0x00DE, 1239}, {0x00DF, 1290}, {0x00E0, 1255}, {0x00E1, 1255},
     {0x00E2, 1255}, {0x00E3, 1255}, {0x00E4, 1255}, {0x00E5, 1255}, {0x00E6, 2011}, {0x00E7, 1126}, {0x00E8, 1260},
-    {0x00E9, 1260}, {0x00EA, 1260}, {0x00EB, 1260}, {0x00EC, 569}, {0x00ED, 569}, {0x00EE, 569}, {0x00EF, 569},
+    {0x00E9, 1260}, {0x00EA, 1260}, {0x00EB, 1260}, {0x00EC, 569},  {0x00ED, 569},  {0x00EE, 569},  {0x00EF, 569},
     {0x00F0, 1253}, {0x00F1, 1298}, {0x00F2, 1253}, {0x00F3, 1253}, {0x00F4, 1253}, {0x00F5, 1253}, {0x00F6, 1253},
     {0x00F7, 1716}, {0x00F8, 1253}, {0x00F9, 1298}, {0x00FA, 1298}, {0x00FB, 1298}, {0x00FC, 1298}, {0x00FD, 1212},
     {0x00FE, 1300}, {0x00FF, 1212}, {0x0391, 1401}, {0x0392, 1405}, {0x0393, 1141}, {0x0394, 1401}, {0x0395, 1294},
-    {0x0396, 1403}, {0x0397, 1540}, {0x0398, 1612}, {0x0399, 604}, {0x039A, 1343}, {0x039B, 1401}, {0x039C, 1767},
+    {0x0396, 1403}, {0x0397, 1540}, {0x0398, 1612}, {0x0399, 604},  {0x039A, 1343}, {0x039B, 1401}, {0x039C, 1767},
     {0x039D, 1532}, {0x039E, 1294}, {0x039F, 1612}, {0x03A0, 1540}, {0x03A1, 1235}, {0x03A3, 1294}, {0x03A4, 1251},
     {0x03A5, 1251}, {0x03A6, 1612}, {0x03A7, 1403}, {0x03A8, 1612}, {0x03A9, 1565}, {0x03B1, 1350}, {0x03B2, 1307},
     {0x03B3, 1212}, {0x03B4, 1253}, {0x03B5, 1107}, {0x03B6, 1114}, {0x03B7, 1298}, {0x03B8, 1253}, {0x03B9, 693},
     {0x03BA, 1207}, {0x03BB, 1212}, {0x03BC, 1303}, {0x03BD, 1144}, {0x03BE, 1142}, {0x03BF, 1253}, {0x03C0, 1233},
     {0x03C1, 1300}, {0x03C2, 1202}, {0x03C3, 1298}, {0x03C4, 1233}, {0x03C5, 1185}, {0x03C6, 1351}, {0x03C7, 1183},
-    {0x03C8, 1351}, {0x03C9, 1715}, {0x2010, 739}, {0x2011, 739}, {0x2012, 1303}, {0x2013, 1024}, {0x2014, 2048},
-    {0x2015, 2048}, {0x2016, 1024}, {0x2017, 1024}, {0x2018, 651}, {0x2019, 651}, {0x201A, 651}, {0x201B, 651},
+    {0x03C8, 1351}, {0x03C9, 1715}, {0x2010, 739},  {0x2011, 739},  {0x2012, 1303}, {0x2013, 1024}, {0x2014, 2048},
+    {0x2015, 2048}, {0x2016, 1024}, {0x2017, 1024}, {0x2018, 651},  {0x2019, 651},  {0x201A, 651},  {0x201B, 651},
     {0x201C, 1061}, {0x201D, 1061}, {0x201E, 1061}, {0x201F, 1061}, {0x2020, 1024}, {0x2021, 1024}, {0x2022, 1208},
-    {0x2023, 1208}, {0x2024, 685}, {0x2025, 1367}, {0x2026, 2048}, {0x2027, 651}, {0x2032, 465}, {0x2033, 765},
-    {0x2070, 821}, {0x2071, 366}, {0x2074, 821}, {0x2075, 821}, {0x2076, 821}, {0x2077, 821}, {0x2078, 821},
-    {0x2079, 821}, {0x207A, 1081}, {0x207B, 1081}, {0x207C, 1081}, {0x207D, 503}, {0x207E, 503}, {0x207F, 816},
-    {0x2080, 821}, {0x2081, 821}, {0x2082, 821}, {0x2083, 821}, {0x2084, 821}, {0x2085, 821}, {0x2086, 821},
-    {0x2087, 821}, {0x2088, 821}, {0x2089, 821}, {0x208A, 1081}, {0x208B, 1081}, {0x208C, 1081}, {0x208D, 503},
-    {0x208E, 503}, {0x2190, 1716}, {0x2191, 1716}, {0x2192, 1716}, {0x2193, 1716}, {0x2200, 1401}, {0x2201, 1303},
+    {0x2023, 1208}, {0x2024, 685},  {0x2025, 1367}, {0x2026, 2048}, {0x2027, 651},  {0x2032, 465},  {0x2033, 765},
+    {0x2070, 821},  {0x2071, 366},  {0x2074, 821},  {0x2075, 821},  {0x2076, 821},  {0x2077, 821},  {0x2078, 821},
+    {0x2079, 821},  {0x207A, 1081}, {0x207B, 1081}, {0x207C, 1081}, {0x207D, 503},  {0x207E, 503},  {0x207F, 816},
+    {0x2080, 821},  {0x2081, 821},  {0x2082, 821},  {0x2083, 821},  {0x2084, 821},  {0x2085, 821},  {0x2086, 821},
+    {0x2087, 821},  {0x2088, 821},  {0x2089, 821},  {0x208A, 1081}, {0x208B, 1081}, {0x208C, 1081}, {0x208D, 503},
+    {0x208E, 503},  {0x2190, 1716}, {0x2191, 1716}, {0x2192, 1716}, {0x2193, 1716}, {0x2200, 1401}, {0x2201, 1303},
     {0x2202, 1059}, {0x2203, 1294}, {0x2204, 1294}, {0x2205, 1784}, {0x2206, 1370}, {0x2207, 1370}, {0x2208, 1784},
     {0x2209, 1784}, {0x220A, 1470}, {0x220B, 1784}, {0x220C, 1784}, {0x220D, 1470}, {0x220E, 1303}, {0x220F, 1550},
-    {0x2210, 1550}, {0x2211, 1380}, {0x2212, 1716}, {0x2213, 1716}, {0x2214, 1716}, {0x2215, 690}, {0x2216, 1304},
+    {0x2210, 1550}, {0x2211, 1380}, {0x2212, 1716}, {0x2213, 1716}, {0x2214, 1716}, {0x2215, 690},  {0x2216, 1304},
     {0x2217, 1716}, {0x2218, 1282}, {0x2219, 1282}, {0x221A, 1305}, {0x221B, 1305}, {0x221C, 1305}, {0x221D, 1463},
     {0x221E, 1706}, {0x221F, 1716}, {0x2220, 1836}, {0x2221, 1836}, {0x2222, 1716}, {0x2223, 1024}, {0x2224, 1024},
     {0x2225, 1024}, {0x2226, 1024}, {0x2227, 1499}, {0x2228, 1499}, {0x2229, 1499}, {0x222A, 1499}, {0x222B, 1067},
     {0x222C, 1616}, {0x222D, 2165}, {0x222E, 1067}, {0x222F, 1616}, {0x2230, 2165}, {0x2231, 1067}, {0x2232, 1067},
-    {0x2233, 1067}, {0x2234, 1303}, {0x2235, 1303}, {0x2236, 533}, {0x2237, 1303}, {0x2238, 1716}, {0x2239, 1716},
+    {0x2233, 1067}, {0x2234, 1303}, {0x2235, 1303}, {0x2236, 533},  {0x2237, 1303}, {0x2238, 1716}, {0x2239, 1716},
     {0x223A, 1716}, {0x223B, 1716}, {0x223C, 1716}, {0x223D, 1716}, {0x223E, 1716}, {0x223F, 1716}, {0x2240, 768},
     {0x2241, 1716}, {0x2242, 1716}, {0x2243, 1716}, {0x2244, 1716}, {0x2245, 1716}, {0x2246, 1716}, {0x2247, 1716},
     {0x2248, 1716}, {0x2249, 1716}, {0x224A, 1716}, {0x224B, 1716}, {0x224C, 1716}, {0x224D, 1716}, {0x224E, 1716},
@@ -107,7 +107,7 @@ static_assert(sortedAdvances(), "kAdvances must be sorted by code point (binary 
 
 constexpr int kUnitsPerEm = 2048;
 constexpr int kAscenderUnits = 1901;
-constexpr int kDescenderUnits = 483;   // below the baseline
+constexpr int kDescenderUnits = 483;  // below the baseline
 constexpr int kMissingGlyphUnits = 1229;
 
 /// The renderer's pixel size for a label size (GlyphAtlas::pixelSize).
@@ -123,11 +123,10 @@ double textHeight(int px) { return ascenderPx(px) + descenderPx(px); }
 
 int advanceUnits(char32_t cp) {
     const auto* end = std::end(kAdvances);
-    const auto* it = std::lower_bound(std::begin(kAdvances), end, cp,
-                                      [](const Advance& a, char32_t c) { return a.cp < c; });
+    const auto* it =
+        std::lower_bound(std::begin(kAdvances), end, cp, [](const Advance& a, char32_t c) { return a.cp < c; });
     return it != end && it->cp == cp ? it->units : kMissingGlyphUnits;
 }
-
 
 void appendUtf8(std::string& out, char32_t cp) {
     if (cp < 0x80) {
@@ -153,8 +152,10 @@ std::string sanitizeText(const std::string& text) {
     std::string out;
     out.reserve(text.size());
     for (char32_t cp : decodeUtf8(text)) {
-        if (cp < 0x20 || cp == 0x7F) cp = U' ';
-        else if (cp == 0xFFFE || cp == 0xFFFF) cp = 0xFFFD;
+        if (cp < 0x20 || cp == 0x7F)
+            cp = U' ';
+        else if (cp == 0xFFFE || cp == 0xFFFF)
+            cp = 0xFFFD;
         appendUtf8(out, cp);
     }
     return out;
@@ -181,8 +182,9 @@ std::string fixed(double value, int decimals) {
 int decimalsFor(double step) { return std::max(0, -int(std::floor(std::log10(step) + 1e-9))); }
 
 std::string superscript(int n) {
-    static const char* const digits[] = {"\xE2\x81\xB0", "\xC2\xB9", "\xC2\xB2", "\xC2\xB3", "\xE2\x81\xB4",
-                                         "\xE2\x81\xB5", "\xE2\x81\xB6", "\xE2\x81\xB7", "\xE2\x81\xB8", "\xE2\x81\xB9"};
+    static const char* const digits[] = {"\xE2\x81\xB0", "\xC2\xB9",     "\xC2\xB2",     "\xC2\xB3",
+                                         "\xE2\x81\xB4", "\xE2\x81\xB5", "\xE2\x81\xB6", "\xE2\x81\xB7",
+                                         "\xE2\x81\xB8", "\xE2\x81\xB9"};
     std::string out = n < 0 ? "\xE2\x81\xBB" : "";  // U+207B superscript minus
     const std::string decimal = std::to_string(n < 0 ? -static_cast<long long>(n) : n);
     for (char c : decimal) out += digits[c - '0'];
@@ -203,7 +205,8 @@ std::vector<std::string> linearLabels(const std::vector<double>& ticks, double s
     const double scale = std::pow(10.0, n);
     const int mantissaDecimals = decimalsFor(step / scale);
     for (double v : ticks)
-        labels.push_back(v == 0.0 ? std::string("0") : fixed(v / scale, mantissaDecimals) + "\xC3\x97" + "10" + superscript(n));
+        labels.push_back(v == 0.0 ? std::string("0")
+                                  : fixed(v / scale, mantissaDecimals) + "\xC3\x97" + "10" + superscript(n));
     return labels;
 }
 
@@ -216,7 +219,7 @@ std::string plainNumber(double v) {
 
 bool validLimit(const std::optional<double>& v) { return !v || std::isfinite(*v); }
 
-} // namespace
+}  // namespace
 
 double niceStep(double rough) {
     if (!(rough > 0.0) || !std::isfinite(rough)) return 1.0;
@@ -280,8 +283,8 @@ AxisTicks linearTicks(double dataMin, double dataMax, std::optional<double> min,
     return t;
 }
 
-AxisTicks logTicks(double dataMin, double dataMax, std::optional<double> min, std::optional<double> max,
-                   int maxDecades, bool minorTicks) {
+AxisTicks logTicks(double dataMin, double dataMax, std::optional<double> min, std::optional<double> max, int maxDecades,
+                   bool minorTicks) {
     if (!validLimit(min) || !validLimit(max)) throw std::invalid_argument("plot: axis limits must be finite");
     if ((min && !(*min > 0.0)) || (max && !(*max > 0.0)))
         throw std::invalid_argument("plot: a log axis needs positive limits, not " +
@@ -297,8 +300,10 @@ AxisTicks logTicks(double dataMin, double dataMax, std::optional<double> min, st
     double lo = min ? *min : std::pow(10.0, eLo);
     double hi = max ? *max : std::pow(10.0, eHi);
     if (lo >= hi) {  // one limit set beyond the data
-        if (min) hi = std::pow(10.0, std::floor(std::log10(lo) + 1e-9) + 1.0);
-        else lo = std::pow(10.0, std::ceil(std::log10(hi) - 1e-9) - 1.0);
+        if (min)
+            hi = std::pow(10.0, std::floor(std::log10(lo) + 1e-9) + 1.0);
+        else
+            lo = std::pow(10.0, std::ceil(std::log10(hi) - 1e-9) - 1.0);
     }
     AxisTicks t;
     t.min = lo, t.max = hi, t.log = true;
@@ -363,19 +368,20 @@ namespace {
 /// Width of plain text (no markup) at a whole pixel size.
 double plainWidth(const std::string& text, int px) {
     long width = 0;
-    for (char32_t cp : decodeUtf8(text))
-        width += (long(advanceUnits(cp)) * px + kUnitsPerEm / 2) / kUnitsPerEm;
+    for (char32_t cp : decodeUtf8(text)) width += (long(advanceUnits(cp)) * px + kUnitsPerEm / 2) / kUnitsPerEm;
     return double(width);
 }
 
-} // namespace
+}  // namespace
 
 std::vector<TextRun> textRuns(const std::string& text) {
     std::vector<TextRun> runs;
     const auto add = [&runs](std::string piece, int script) {
         if (piece.empty()) return;
-        if (!runs.empty() && runs.back().script == script) runs.back().text += piece;
-        else runs.push_back({std::move(piece), script});
+        if (!runs.empty() && runs.back().script == script)
+            runs.back().text += piece;
+        else
+            runs.push_back({std::move(piece), script});
     };
     std::string plain;
     for (std::size_t i = 0; i < text.size(); ++i) {
@@ -555,13 +561,12 @@ struct DefaultStyle {
 /// that the plot also reads in black and white, solid, dashed, dotted and dash-dot.
 DefaultStyle defaultStyle(std::size_t index) {
     static const Dash dashes[] = {Dash::Solid, Dash::Dashed, Dash::Dotted, Dash::DashDot};
-    static const Rgba colours[] = {{0, 0, 0, 255},     {213, 94, 0, 255},   {0, 114, 178, 255},
-                                   {0, 158, 115, 255}, {230, 159, 0, 255},  {204, 121, 167, 255},
-                                   {86, 180, 233, 255}};
+    static const Rgba colours[] = {{0, 0, 0, 255},     {213, 94, 0, 255},    {0, 114, 178, 255}, {0, 158, 115, 255},
+                                   {230, 159, 0, 255}, {204, 121, 167, 255}, {86, 180, 233, 255}};
     return {colours[index % std::size(colours)], dashes[index % 4]};
 }
 
-} // namespace
+}  // namespace
 
 Rgba defaultSeriesColour(std::size_t index) { return defaultStyle(index).colour; }
 
@@ -578,7 +583,7 @@ struct LegendEntry {
 
 double markerRadius(double width) { return std::max(2.0, 1.3 * width); }
 
-} // namespace
+}  // namespace
 
 /// Pixel box of a one-line text anchored at `at` (as the renderer places it).
 PixelBox textBox(const std::string& text, Point at, int size, Anchor anchor) {
@@ -610,10 +615,9 @@ void validate(const PlotSpec& spec) {
     for (std::size_t i = 0; i < spec.series.size(); ++i) {
         const PlotSeries& s = spec.series[i];
         if (s.x.size() != s.y.size())
-            throw std::invalid_argument("plot: series " + std::to_string(i) +
-                                        (s.label.empty() ? std::string() : " '" + s.label + "'") + " has " +
-                                        std::to_string(s.x.size()) + " x values but " + std::to_string(s.y.size()) +
-                                        " y values");
+            throw std::invalid_argument(
+                "plot: series " + std::to_string(i) + (s.label.empty() ? std::string() : " '" + s.label + "'") +
+                " has " + std::to_string(s.x.size()) + " x values but " + std::to_string(s.y.size()) + " y values");
         if (!(s.width > 0.0) || !std::isfinite(s.width))
             throw std::invalid_argument("plot: series " + std::to_string(i) + " has line width " +
                                         plainNumber(s.width));
@@ -622,7 +626,7 @@ void validate(const PlotSpec& spec) {
         throw std::invalid_argument("plot: font size " + plainNumber(spec.fontSize));
 }
 
-} // namespace
+}  // namespace
 
 namespace {
 
@@ -635,8 +639,8 @@ PlotLayout layoutPlotWith(const PlotSpec& spec, bool outsideLegend) {
     out.background = spec.background;
     const int W = spec.width, H = spec.height;
 
-    const int fs = spec.fontSize > 0.0 ? pixelSize(spec.fontSize)
-                                       : int(std::lround(std::clamp(8.0 + W / 80.0, 10.0, 20.0)));
+    const int fs =
+        spec.fontSize > 0.0 ? pixelSize(spec.fontSize) : int(std::lround(std::clamp(8.0 + W / 80.0, 10.0, 20.0)));
     const int titleSize = int(std::lround(1.1 * fs));
     const int legendSize = std::max(6, int(std::lround(0.92 * fs)));
     const int lineLabelSize = std::max(6, int(std::lround(0.85 * fs)));
@@ -661,8 +665,10 @@ PlotLayout layoutPlotWith(const PlotSpec& spec, bool outsideLegend) {
     const double titleTop = top;
     if (!title.empty()) top += textHeight(titleSize) + 0.35 * fs;
     const double yLabelBottom = top + textHeight(fs);
-    if (!yLabel.empty()) top = yLabelBottom + 0.7 * fs;
-    else top += 0.6 * fs;  // half the top tick label
+    if (!yLabel.empty())
+        top = yLabelBottom + 0.7 * fs;
+    else
+        top += 0.6 * fs;  // half the top tick label
     double bottom = H - pad - textHeight(fs) - 0.3 * fs;
     if (!xLabel.empty()) bottom -= textHeight(fs) + 0.25 * fs;
     PixelBox& box = out.axes;
@@ -705,15 +711,16 @@ PlotLayout layoutPlotWith(const PlotSpec& spec, bool outsideLegend) {
         for (const std::string& s : out.x.labels) widest = std::max(widest, textWidth(s, fs));
         if (!out.x.labels.empty()) {
             const double lastHalf = 0.5 * textWidth(out.x.labels.back(), fs);
-            const double lastX = box.left + (out.x.major.back() - out.x.min) / (out.x.max - out.x.min) *
-                                                (box.right - box.left);
+            const double lastX =
+                box.left + (out.x.major.back() - out.x.min) / (out.x.max - out.x.min) * (box.right - box.left);
             if (lastX + lastHalf > W - 2.0) box.right = snap(box.right - (lastX + lastHalf - (W - 2.0)));
         }
         const double spacing = (box.right - box.left) / std::max<std::size_t>(1, out.x.major.size() - 1);
         if (out.x.major.size() <= 2 || spacing >= widest + 1.0 * fs || xIntervals <= 1) break;
         --xIntervals;
     }
-    if (box.right - box.left < 2.0 * fs) throw std::invalid_argument("plot: " + std::to_string(W) + " pixels are too narrow");
+    if (box.right - box.left < 2.0 * fs)
+        throw std::invalid_argument("plot: " + std::to_string(W) + " pixels are too narrow");
 
     const double xSpan = out.x.max - out.x.min;
     const double yBase = spec.logY ? std::log10(out.y.min) : out.y.min;
@@ -796,14 +803,22 @@ PlotLayout layoutPlotWith(const PlotSpec& spec, bool outsideLegend) {
         if (l.vertical) {
             if (l.value < out.x.min || l.value > out.x.max) continue;
             position = snap(X(l.value));
-            paths.push_back({PlotStroke::Role::Reference, int(i), {{position, box.top}, {position, box.bottom}},
-                             l.width, l.colour, l.dash});
+            paths.push_back({PlotStroke::Role::Reference,
+                             int(i),
+                             {{position, box.top}, {position, box.bottom}},
+                             l.width,
+                             l.colour,
+                             l.dash});
         } else {
             const double py = Y(l.value);
             if (!std::isfinite(py) || py < box.top - 1e-9 || py > box.bottom + 1e-9) continue;
             position = snap(py);
-            paths.push_back({PlotStroke::Role::Reference, int(i), {{box.left, position}, {box.right, position}},
-                             l.width, l.colour, l.dash});
+            paths.push_back({PlotStroke::Role::Reference,
+                             int(i),
+                             {{box.left, position}, {box.right, position}},
+                             l.width,
+                             l.colour,
+                             l.dash});
         }
         const std::string label = sanitizeText(l.label);
         if (!label.empty()) lineLabels.push_back({label, l.colour, l.vertical, position});
@@ -820,17 +835,17 @@ PlotLayout layoutPlotWith(const PlotSpec& spec, bool outsideLegend) {
             p.points.push_back(toPixel(s.x0 + t * (s.x1 - s.x0), s.y0 + t * (s.y1 - s.y0)));
         }
         paths.push_back(std::move(p));
-        if (!s.label.empty())
-            legendSegments.push_back({sanitizeText(s.label), s.colour, s.dash, s.width, false, 0.0});
+        if (!s.label.empty()) legendSegments.push_back({sanitizeText(s.label), s.colour, s.dash, s.width, false, 0.0});
     }
     for (std::size_t i = 0; i < spec.series.size(); ++i) {
         const PlotSeries& s = spec.series[i];
         const DefaultStyle style = defaultStyle(i);
-        Path p{PlotStroke::Role::Series, int(i), {}, s.width, s.colour.value_or(style.colour),
+        Path p{PlotStroke::Role::Series,    int(i),   {}, s.width, s.colour.value_or(style.colour),
                s.dash.value_or(style.dash), s.markers};
         for (std::size_t k = 0; k < s.x.size(); ++k) p.points.push_back(toPixel(s.x[k], s.y[k]));
         if (!s.label.empty())
-            legendSeries.push_back({sanitizeText(s.label), p.colour, p.dash, p.width, s.markers, markerRadius(p.width)});
+            legendSeries.push_back(
+                {sanitizeText(s.label), p.colour, p.dash, p.width, s.markers, markerRadius(p.width)});
         paths.push_back(std::move(p));
     }
 
@@ -878,7 +893,8 @@ PlotLayout layoutPlotWith(const PlotSpec& spec, bool outsideLegend) {
             const PixelBox r{snap(hole.left), snap(hole.top), snap(hole.right), snap(hole.bottom)};
             const Rgba grey{150, 150, 150, 255};
             const auto side = [&](Point a, Point b) {
-                out.strokes.push_back({PlotStroke::Role::LegendFrame, -1, {a, b}, 1.0, grey, Dash::Solid, LineCap::Butt});
+                out.strokes.push_back(
+                    {PlotStroke::Role::LegendFrame, -1, {a, b}, 1.0, grey, Dash::Solid, LineCap::Butt});
             };
             side({r.left - 0.5, r.top}, {r.right + 0.5, r.top});
             side({r.left - 0.5, r.bottom}, {r.right + 0.5, r.bottom});
@@ -915,7 +931,8 @@ PlotLayout layoutPlotWith(const PlotSpec& spec, bool outsideLegend) {
             if (!box.holds(b, 1.0)) continue;  // does not fit inside the axes
             // Never over the legend or another label: a candidate there counts as all data hidden.
             const PixelBox g = grown(b, clearance);
-            const bool blocked = std::any_of(holes.begin(), holes.end(), [&](const PixelBox& h) { return g.intersects(h); });
+            const bool blocked =
+                std::any_of(holes.begin(), holes.end(), [&](const PixelBox& h) { return g.intersects(h); });
             const std::size_t n = covered(samples, g) + (blocked ? samples.size() + 1 : 0);
             if (n < best) best = n, chosen = c;
         }
@@ -946,12 +963,14 @@ PlotLayout layoutPlotWith(const PlotSpec& spec, bool outsideLegend) {
                 const PixelBox b = textBox(label, at, lineLabelSize, anchor);
                 if (!box.holds(b, 1.0)) continue;
                 const PixelBox g = grown(b, clearance);
-                if (std::any_of(taken.begin(), taken.end(), [&](const PixelBox& h) { return g.intersects(h); })) continue;
+                if (std::any_of(taken.begin(), taken.end(), [&](const PixelBox& h) { return g.intersects(h); }))
+                    continue;
                 const std::size_t n = covered(samples, g);
                 if (n < best) best = n, chosen = std::pair{at, anchor};
             }
             if (!chosen) continue;
-            out.texts.push_back({PlotText::Role::PointLabel, label, chosen->first, lineLabelSize, chosen->second, colour});
+            out.texts.push_back(
+                {PlotText::Role::PointLabel, label, chosen->first, lineLabelSize, chosen->second, colour});
             taken.push_back(grown(textBox(label, chosen->first, lineLabelSize, chosen->second), clearance));
         }
     }
@@ -962,9 +981,9 @@ PlotLayout layoutPlotWith(const PlotSpec& spec, bool outsideLegend) {
             out.strokes.push_back({p.role, p.index, std::move(run), p.width, p.colour, p.dash, LineCap::Round});
         if (p.markers)
             for (Point q : p.points)
-                if (finitePoint(q) && box.contains(q) && std::none_of(holes.begin(), holes.end(), [&](const PixelBox& h) {
-                        return grown(h, markerRadius(p.width)).contains(q);
-                    }))
+                if (finitePoint(q) && box.contains(q) &&
+                    std::none_of(holes.begin(), holes.end(),
+                                 [&](const PixelBox& h) { return grown(h, markerRadius(p.width)).contains(q); }))
                     out.markers.push_back({q, markerRadius(p.width), p.colour});
     }
     if (out.legend) {
@@ -973,10 +992,15 @@ PlotLayout layoutPlotWith(const PlotSpec& spec, bool outsideLegend) {
             const LegendEntry& entry = entries[k];
             const double yc = legend.top + (double(k) + 0.5) * rowHeight;
             const double sy = snap(yc);
-            out.strokes.push_back({PlotStroke::Role::LegendSample, int(k),
-                                   {{legend.left, sy}, {legend.left + sampleLength, sy}}, entry.width, entry.colour,
-                                   entry.dash, LineCap::Round});
-            if (entry.marker) out.markers.push_back({{legend.left + 0.5 * sampleLength, sy}, entry.markerRadius, entry.colour});
+            out.strokes.push_back({PlotStroke::Role::LegendSample,
+                                   int(k),
+                                   {{legend.left, sy}, {legend.left + sampleLength, sy}},
+                                   entry.width,
+                                   entry.colour,
+                                   entry.dash,
+                                   LineCap::Round});
+            if (entry.marker)
+                out.markers.push_back({{legend.left + 0.5 * sampleLength, sy}, entry.markerRadius, entry.colour});
             text(PlotText::Role::Legend, entry.label, {legend.left + sampleLength + 0.5 * fs, yc}, legendSize,
                  Anchor::CentreLeft);
         }
@@ -988,7 +1012,7 @@ PlotLayout layoutPlotWith(const PlotSpec& spec, bool outsideLegend) {
     return out;
 }
 
-} // namespace
+}  // namespace
 
 PlotLayout layoutPlot(const PlotSpec& spec) {
     validate(spec);
@@ -1048,7 +1072,7 @@ std::vector<Run> dashes(const Run& points, const std::vector<double>& pattern) {
     return out;
 }
 
-} // namespace
+}  // namespace
 
 Frame plotFrame(const PlotLayout& layout) {
     Frame f;
@@ -1063,7 +1087,8 @@ Frame plotFrame(const PlotLayout& layout) {
     for (const PlotStroke& s : layout.strokes) {
         if (s.cap == LineCap::Butt && s.dash == Dash::Solid) {
             for (std::size_t k = 1; k < s.points.size(); ++k)
-                f.segments.push_back({world(s.points[k - 1]), world(s.points[k]), s.width, s.colour, false, LineCap::Butt});
+                f.segments.push_back(
+                    {world(s.points[k - 1]), world(s.points[k]), s.width, s.colour, false, LineCap::Butt});
             continue;
         }
         for (const Run& piece : dashes(s.points, dashPattern(s.dash, s.width))) {
@@ -1077,7 +1102,8 @@ Frame plotFrame(const PlotLayout& layout) {
     for (const PlotText& t : layout.texts) {
         const std::vector<TextRun> runs = textRuns(t.text);
         if (runs.size() <= 1 && (runs.empty() || runs[0].script == 0)) {
-            f.labels.push_back({runs.empty() ? std::string() : runs[0].text, t.at, true, double(t.size), t.colour, t.anchor});
+            f.labels.push_back(
+                {runs.empty() ? std::string() : runs[0].text, t.at, true, double(t.size), t.colour, t.anchor});
             continue;
         }
         // Sub- and superscripts: one label per run, at a smaller size, on a shifted baseline
@@ -1153,15 +1179,17 @@ const char* roleName(PlotText::Role role) {
     return "text";
 }
 
-} // namespace
+}  // namespace
 
 std::string plotSvg(const PlotLayout& layout) {
     std::ostringstream os;
     os << "<?xml version=\"1.0\" encoding=\"UTF-8\" standalone=\"no\"?>\n"
        << "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"";
     // With a resolution the SVG has the physical size; its coordinates stay the PNG's pixels.
-    if (layout.dpi > 0.0) os << number(layout.width / layout.dpi) << "in\" height=\"" << number(layout.height / layout.dpi) << "in";
-    else os << layout.width << "\" height=\"" << layout.height;
+    if (layout.dpi > 0.0)
+        os << number(layout.width / layout.dpi) << "in\" height=\"" << number(layout.height / layout.dpi) << "in";
+    else
+        os << layout.width << "\" height=\"" << layout.height;
     os << "\" viewBox=\"0 0 " << layout.width << ' ' << layout.height << "\">\n";
     for (const PlotText& t : layout.texts)
         if (t.role == PlotText::Role::Title) os << "<title>" << escapeXml(t.text) << "</title>\n";
@@ -1266,4 +1294,4 @@ void writePlotSvg(const std::string& path, const PlotSpec& spec) {
     }
 }
 
-} // namespace grainreel::render
+}  // namespace grainreel::render

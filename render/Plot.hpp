@@ -43,7 +43,7 @@ struct PlotSeries {
 /// A reference line across the whole axes box: a horizontal zero line, a vertical marker (the
 /// moment the pile's bottom is removed, ...). Its label is written beside it, inside the box.
 struct PlotLine {
-    double value = 0.0;            ///< y of a horizontal line, x of a vertical one
+    double value = 0.0;  ///< y of a horizontal line, x of a vertical one
     bool vertical = false;
     std::string label{};
     Dash dash = Dash::Solid;
@@ -77,14 +77,14 @@ struct PlotSpec {
     std::vector<PlotSeries> series;
     std::vector<PlotLine> lines;
     std::vector<PlotSegmentLine> segments;
-    int width = 640, height = 480;      ///< pixels, 64 .. 16384
-    double fontSize = 0.0;              ///< tick labels' pixel size; 0: from the width
-                                        ///< (13 px at 400 px wide, 16 px at 640)
+    int width = 640, height = 480;  ///< pixels, 64 .. 16384
+    double fontSize = 0.0;          ///< tick labels' pixel size; 0: from the width
+                                    ///< (13 px at 400 px wide, 16 px at 640)
     /// > 0: the picture's resolution, pixels per inch: the SVG and the PDF are width / dpi x
     /// height / dpi inches. 0: sized in pixels (the PDF at 96 per inch, CSS's).
     double dpi = 0.0;
-    double strokeScale = 1.0;           ///< every line width and marker radius times this (print)
-    bool legend = true;                 ///< shown when some series or segment has a label
+    double strokeScale = 1.0;  ///< every line width and marker radius times this (print)
+    bool legend = true;        ///< shown when some series or segment has a label
     /// Auto: top-right, unless another corner covers less of the data (then that one); where
     /// every corner covers some, Outside. Outside: right of the axes box, which narrows for it.
     LegendPosition legendPosition = LegendPosition::Auto;
@@ -97,9 +97,9 @@ struct PlotSpec {
 struct AxisTicks {
     double min = 0.0, max = 1.0;
     bool log = false;
-    std::vector<double> major;          ///< labelled
-    std::vector<std::string> labels;    ///< one per major tick
-    std::vector<double> minor;          ///< unlabelled (log axes: 2..9 times a decade)
+    std::vector<double> major;        ///< labelled
+    std::vector<std::string> labels;  ///< one per major tick
+    std::vector<double> minor;        ///< unlabelled (log axes: 2..9 times a decade)
 };
 
 /// The smallest of 1, 2, 5 times a power of ten that is >= rough (rough > 0).
@@ -111,16 +111,16 @@ double niceStep(double rough);
 /// [0, 1], a single value v is widened to a range around it.
 /// Labels have the step's decimals ("0.00", "0.02", ..., "0.10"), a minus sign U+2212, and
 /// "2×10⁵" style when the numbers are very large or small.
-AxisTicks linearTicks(double dataMin, double dataMax, std::optional<double> min = {},
-                      std::optional<double> max = {}, int maxIntervals = 5);
+AxisTicks linearTicks(double dataMin, double dataMax, std::optional<double> min = {}, std::optional<double> max = {},
+                      int maxIntervals = 5);
 
 /// A log axis: unset limits are the decades around the positive data range (no positive data:
 /// [1, 10]); majors are the decades inside, labelled "10⁻³" (every second or fifth decade when
 /// more than `maxDecades`); minors at 2..9 x 10^k when `minorTicks`. With fewer than two
 /// decades inside the limits the 1..9 x 10^k values become the labelled ticks ("2", "0.5").
 /// Throws std::invalid_argument for a limit <= 0.
-AxisTicks logTicks(double dataMin, double dataMax, std::optional<double> min = {},
-                   std::optional<double> max = {}, int maxDecades = 8, bool minorTicks = true);
+AxisTicks logTicks(double dataMin, double dataMax, std::optional<double> min = {}, std::optional<double> max = {},
+                   int maxDecades = 8, bool minorTicks = true);
 
 /// "10" followed by the exponent in Unicode superscripts: 10⁻³, 10⁰, 10¹².
 std::string powerOfTenLabel(int exponent);
@@ -148,16 +148,16 @@ double textWidth(const std::string& text, double size);
 struct PlotStroke {
     enum class Role { Axes, Tick, LegendFrame, Reference, Segment, Series, LegendSample };
     Role role = Role::Series;
-    int index = -1;                 ///< the series / line / segment it draws; -1 for axes, ticks
-    std::vector<Point> points;      ///< pixels; one point: a dot
+    int index = -1;             ///< the series / line / segment it draws; -1 for axes, ticks
+    std::vector<Point> points;  ///< pixels; one point: a dot
     double width = 1.0;
     Rgba colour;
     Dash dash = Dash::Solid;
-    LineCap cap = LineCap::Round;   ///< Butt only for the solid axes box, ticks, legend frame
+    LineCap cap = LineCap::Round;  ///< Butt only for the solid axes box, ticks, legend frame
 };
 
 struct PlotMarker {
-    Point centre;                   ///< pixels
+    Point centre;  ///< pixels
     double radius = 2.0;
     Rgba colour;
 };
@@ -165,9 +165,9 @@ struct PlotMarker {
 struct PlotText {
     enum class Role { Title, XLabel, YLabel, XTick, YTick, Legend, LineLabel, PointLabel };
     Role role = Role::XTick;
-    std::string text;               ///< UTF-8, one line
-    Point at;                       ///< pixels from the top-left corner
-    int size = 13;                  ///< pixels (em)
+    std::string text;  ///< UTF-8, one line
+    Point at;          ///< pixels from the top-left corner
+    int size = 13;     ///< pixels (em)
     Anchor anchor = Anchor::TopLeft;
     Rgba colour{0, 0, 0, 255};
 };
@@ -176,19 +176,22 @@ struct PlotText {
 struct PixelBox {
     double left = 0.0, top = 0.0, right = 0.0, bottom = 0.0;
     bool contains(Point p) const { return p.x >= left && p.x <= right && p.y >= top && p.y <= bottom; }
-    bool intersects(const PixelBox& o) const { return left < o.right && o.left < right && top < o.bottom && o.top < bottom; }
+    bool intersects(const PixelBox& o) const {
+        return left < o.right && o.left < right && top < o.bottom && o.top < bottom;
+    }
     /// Inside this box, at least `margin` px from each side.
     bool holds(const PixelBox& o, double margin) const {
-        return o.left >= left + margin && o.right <= right - margin && o.top >= top + margin && o.bottom <= bottom - margin;
+        return o.left >= left + margin && o.right <= right - margin && o.top >= top + margin &&
+               o.bottom <= bottom - margin;
     }
 };
 
 struct PlotLayout {
     int width = 640, height = 480;
-    double dpi = 0.0;               ///< PlotSpec::dpi
+    double dpi = 0.0;  ///< PlotSpec::dpi
     Rgba background{255, 255, 255, 255};
-    PixelBox axes;                  ///< the axes box (centre of its 1 px frame line)
-    std::optional<PixelBox> legend; ///< where the legend sits, when there is one
+    PixelBox axes;                   ///< the axes box (centre of its 1 px frame line)
+    std::optional<PixelBox> legend;  ///< where the legend sits, when there is one
     AxisTicks x, y;
     /// In drawing order: axes box, ticks and the legend's frame (butt caps; the frame only when
     /// data passes under the legend), then reference lines, segments, series, legend samples
@@ -234,4 +237,4 @@ void writePlotSvg(const std::string& path, const PlotSpec& spec);
 void writePlotPdf(const std::string& path, const PlotLayout& layout);
 void writePlotPdf(const std::string& path, const PlotSpec& spec);
 
-} // namespace grainreel::render
+}  // namespace grainreel::render

@@ -22,7 +22,7 @@ void setColour(cairo_t* cr, Rgba c) { cairo_set_source_rgba(cr, c.r / 255.0, c.g
 /// ascender, on a whole pixel. DejaVu Sans' ascender is 1901/2048 em, rounded up as FreeType does.
 double baselineOf(double top, int px) { return double(std::lround(top + std::ceil(1901.0 * px / 2048.0))); }
 
-} // namespace
+}  // namespace
 
 void writePlotPdf(const std::string& path, const PlotLayout& layout) {
     const double pointsPerPixel = 72.0 / (layout.dpi > 0.0 ? layout.dpi : 96.0);
@@ -62,8 +62,10 @@ void writePlotPdf(const std::string& path, const PlotLayout& layout) {
                 pen = false;
                 continue;
             }
-            if (pen) cairo_line_to(cr, p.x, p.y);
-            else cairo_move_to(cr, p.x, p.y), pen = true;
+            if (pen)
+                cairo_line_to(cr, p.x, p.y);
+            else
+                cairo_move_to(cr, p.x, p.y), pen = true;
         }
         if (s.points.size() == 1) cairo_line_to(cr, s.points[0].x, s.points[0].y);  // a dot
         cairo_stroke(cr);
@@ -101,4 +103,4 @@ void writePlotPdf(const std::string& path, const PlotLayout& layout) {
 
 void writePlotPdf(const std::string& path, const PlotSpec& spec) { writePlotPdf(path, layoutPlot(spec)); }
 
-} // namespace grainreel::render
+}  // namespace grainreel::render

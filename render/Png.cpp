@@ -33,7 +33,7 @@ namespace {
 /// What the libpng callbacks share with the caller: plain data only (see the top).
 struct PngIo {
     std::FILE* file = nullptr;
-    int savedErrno = 0;     // errno of the failed fwrite/fflush, 0 if libpng itself failed
+    int savedErrno = 0;  // errno of the failed fwrite/fflush, 0 if libpng itself failed
     char message[256] = {};
 };
 
@@ -70,8 +70,8 @@ void pngRead(png_structp png, png_bytep data, png_size_t length) {
 }
 
 /// Returns false after a libpng error (message in io).
-bool writeBody(png_structp png, png_infop info, int width, int height, bool opaque,
-               const PngOptions* options, png_bytep* rows) {
+bool writeBody(png_structp png, png_infop info, int width, int height, bool opaque, const PngOptions* options,
+               png_bytep* rows) {
     if (setjmp(png_jmpbuf(png))) return false;
     png_set_IHDR(png, info, png_uint_32(width), png_uint_32(height), 8,
                  opaque ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_RGB_ALPHA, PNG_INTERLACE_NONE,
@@ -122,7 +122,7 @@ bool readBody(png_structp png, png_infop info, png_bytep* rows) {
     return true;
 }
 
-} // namespace
+}  // namespace
 
 void writePng(const std::string& path, const Image& image, const PngOptions& options) {
     if (options.compressionLevel < 0 || options.compressionLevel > 9)
@@ -212,4 +212,4 @@ Image readPng(const std::string& path) {
     return image;
 }
 
-} // namespace grainreel::render
+}  // namespace grainreel::render

@@ -65,15 +65,15 @@ struct DiscInstance {
 static_assert(sizeof(DiscInstance) == 24);
 
 struct SegmentInstance {
-    float fromX, fromY, toX, toY;                    // pixels
-    float halfWidth, headLength, headHalf, flags;    // pixels; flags: 1 round caps, 2 arrow
+    float fromX, fromY, toX, toY;                  // pixels
+    float halfWidth, headLength, headHalf, flags;  // pixels; flags: 1 round caps, 2 arrow
     Rgba colour;
 };
 static_assert(sizeof(SegmentInstance) == 36);
 
 struct GlyphInstance {
-    float left, top, right, bottom;                  // pixels
-    float texLeft, texTop, texRight, texBottom;      // atlas texels
+    float left, top, right, bottom;              // pixels
+    float texLeft, texTop, texRight, texBottom;  // atlas texels
     Rgba colour;
 };
 static_assert(sizeof(GlyphInstance) == 36);
@@ -85,7 +85,6 @@ bool isFinite(Point p) { return std::isfinite(p.x) && std::isfinite(p.y); }
 
 // ------------------------------------------------------------------------------ UTF-8
 
-
 // ------------------------------------------------------------------------- glyph atlas
 
 /// FreeType glyphs rasterised on demand into one grey atlas (CPU copy, uploaded when changed),
@@ -94,8 +93,8 @@ class GlyphAtlas {
 public:
     struct Glyph {
         int x = 0, y = 0, width = 0, height = 0;  // in the atlas
-        int left = 0, top = 0;                     // bitmap offset from the pen, pixels (y up)
-        long advance = 0;                          // 26.6 pixels
+        int left = 0, top = 0;                    // bitmap offset from the pen, pixels (y up)
+        long advance = 0;                         // 26.6 pixels
         FT_UInt index = 0;
     };
     struct Metrics {
@@ -110,8 +109,9 @@ public:
             FT_Done_FreeType(m_library);
             std::ostringstream os;
             os << "font '" << fontPath << "': FreeType could not open it (error " << e
-               << (e == FT_Err_Cannot_Open_Resource ? ", cannot open the file" :
-                   e == FT_Err_Unknown_File_Format ? ", not a font" : "")
+               << (e == FT_Err_Cannot_Open_Resource  ? ", cannot open the file"
+                   : e == FT_Err_Unknown_File_Format ? ", not a font"
+                                                     : "")
                << "); install fonts-dejavu-core or set RendererOptions::fontPath";
             throw std::runtime_error(os.str());
         }
@@ -181,7 +181,10 @@ public:
     /// Rows [top, bottom) changed since the last markClean(); top >= bottom: none.
     int dirtyTop() const { return m_dirtyTop; }
     int dirtyBottom() const { return m_dirtyBottom; }
-    void markClean() { m_dirtyTop = m_height; m_dirtyBottom = 0; }
+    void markClean() {
+        m_dirtyTop = m_height;
+        m_dirtyBottom = 0;
+    }
 
 private:
     void select(int px) {
@@ -231,7 +234,8 @@ private:
 // --------------------------------------------------------------------------- GL helpers
 
 /// The info log of a shader or program (GetShaderiv/GetShaderInfoLog or the Program pair).
-template <class GetIv, class GetLog> std::string infoLog(GetIv getIv, GetLog getLog, GLuint object) {
+template <class GetIv, class GetLog>
+std::string infoLog(GetIv getIv, GetLog getLog, GLuint object) {
     GLint length = 0;
     getIv(object, GL_INFO_LOG_LENGTH, &length);
     std::string log(std::size_t(std::max(length, 1)), '\0');
@@ -292,8 +296,8 @@ struct InstancedPass {
     GLuint program = 0, vao = 0, buffer = 0;
     GLint viewport = -1;
 
-    void create(const GlFunctions& gl, const char* vertex, const char* fragment, const char* name,
-                GLsizei stride, std::initializer_list<Attribute> attributes) {
+    void create(const GlFunctions& gl, const char* vertex, const char* fragment, const char* name, GLsizei stride,
+                std::initializer_list<Attribute> attributes) {
         program = linkProgram(gl, vertex, fragment, name);
         viewport = gl.GetUniformLocation(program, "u_viewport");
         gl.GenVertexArrays(1, &vao);
@@ -302,8 +306,8 @@ struct InstancedPass {
         gl.BindBuffer(GL_ARRAY_BUFFER, buffer);
         for (const Attribute& a : attributes) {
             gl.EnableVertexAttribArray(a.index);
-            gl.VertexAttribPointer(a.index, a.components, a.type, a.normalised ? GL_TRUE : GL_FALSE,
-                                   stride, reinterpret_cast<const void*>(a.offset));
+            gl.VertexAttribPointer(a.index, a.components, a.type, a.normalised ? GL_TRUE : GL_FALSE, stride,
+                                   reinterpret_cast<const void*>(a.offset));
             gl.VertexAttribDivisor(a.index, 1);
         }
         gl.BindVertexArray(0);
@@ -324,8 +328,7 @@ struct InstancedPass {
         gl.Uniform2f(viewport, float(width), float(height));
         gl.BindVertexArray(vao);
         gl.BindBuffer(GL_ARRAY_BUFFER, buffer);
-        gl.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(instances.size() * sizeof(T)), instances.data(),
-                      GL_STREAM_DRAW);
+        gl.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(instances.size() * sizeof(T)), instances.data(), GL_STREAM_DRAW);
         // 4 vertices: a quad per instance (an octagon per disc was measured slower on llvmpipe).
         gl.DrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, GLsizei(instances.size()));
     }
@@ -350,8 +353,8 @@ struct Target {
         if (status != GL_FRAMEBUFFER_COMPLETE) {
             destroy(gl);
             std::ostringstream os;
-            os << "GL: framebuffer " << w << 'x' << h << " with " << samples
-               << " samples is incomplete (status 0x" << std::hex << status << ')';
+            os << "GL: framebuffer " << w << 'x' << h << " with " << samples << " samples is incomplete (status 0x"
+               << std::hex << status << ')';
             throw std::runtime_error(os.str());
         }
         width = w;
@@ -366,7 +369,7 @@ struct Target {
     }
 };
 
-} // namespace
+}  // namespace
 
 // ------------------------------------------------------------------------------ Impl
 
@@ -504,8 +507,8 @@ struct Renderer::Impl {
                 flags += kArrowFlag;
             }
         }
-        segments.push_back({float(from.x), float(from.y), float(to.x), float(to.y), float(0.5 * width),
-                            headLength, headHalf, flags, colour});
+        segments.push_back({float(from.x), float(from.y), float(to.x), float(to.y), float(0.5 * width), headLength,
+                            headHalf, flags, colour});
     }
 
     void buildSegments(const Frame& frame, const PixelFromWorld& t) {
@@ -515,7 +518,8 @@ struct Renderer::Impl {
             addSegment(t.apply(s.from), t.apply(s.to), s.width, s.colour, s.cap == LineCap::Round, s.arrowHead);
         // Polylines over the segments: same buffer, later instances, so drawn after.
         for (const Polyline& p : frame.polylines) {
-            if (p.points.size() == 1) addSegment(t.apply(p.points[0]), t.apply(p.points[0]), p.width, p.colour, true, false);
+            if (p.points.size() == 1)
+                addSegment(t.apply(p.points[0]), t.apply(p.points[0]), p.width, p.colour, true, false);
             for (std::size_t k = 1; k < p.points.size(); ++k)
                 addSegment(t.apply(p.points[k - 1]), t.apply(p.points[k]), p.width, p.colour, true, false);
         }
@@ -524,7 +528,8 @@ struct Renderer::Impl {
     void buildGlyphs(const Frame& frame, const PixelFromWorld& t) {
         glyphs.clear();
         if (frame.labels.empty()) return;
-        if (!atlas) atlas = std::make_unique<GlyphAtlas>(options.fontPath.empty() ? GRAINREEL_DEFAULT_FONT : options.fontPath);
+        if (!atlas)
+            atlas = std::make_unique<GlyphAtlas>(options.fontPath.empty() ? GRAINREEL_DEFAULT_FONT : options.fontPath);
         for (const Label& label : frame.labels) {
             if (label.colour.a == 0 || label.text.empty()) continue;
             const Point at = label.inPixels ? label.position : t.apply(label.position);
@@ -539,8 +544,10 @@ struct Renderer::Impl {
         // Lines, with their advance widths (26.6).
         std::vector<std::vector<char32_t>> lines(1);
         for (char32_t cp : decodeUtf8(label.text)) {
-            if (cp == U'\n') lines.emplace_back();
-            else if (cp != U'\r') lines.back().push_back(cp);
+            if (cp == U'\n')
+                lines.emplace_back();
+            else if (cp != U'\r')
+                lines.back().push_back(cp);
         }
         std::vector<long> widths;
         long boxWidth = 0;
@@ -564,11 +571,23 @@ struct Renderer::Impl {
         case Anchor::TopCentre: column = 1; break;
         case Anchor::TopRight: column = 2; break;
         case Anchor::CentreLeft: top -= 0.5 * boxH; break;
-        case Anchor::Centre: column = 1; top -= 0.5 * boxH; break;
-        case Anchor::CentreRight: column = 2; top -= 0.5 * boxH; break;
+        case Anchor::Centre:
+            column = 1;
+            top -= 0.5 * boxH;
+            break;
+        case Anchor::CentreRight:
+            column = 2;
+            top -= 0.5 * boxH;
+            break;
         case Anchor::BottomLeft: top -= boxH; break;
-        case Anchor::BottomCentre: column = 1; top -= boxH; break;
-        case Anchor::BottomRight: column = 2; top -= boxH; break;
+        case Anchor::BottomCentre:
+            column = 1;
+            top -= boxH;
+            break;
+        case Anchor::BottomRight:
+            column = 2;
+            top -= boxH;
+            break;
         }
         left -= 0.5 * column * boxW;
         for (std::size_t i = 0; i < lines.size(); ++i) {
@@ -606,8 +625,8 @@ struct Renderer::Impl {
         g.BindTexture(GL_TEXTURE_2D, atlasTexture);
         g.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
         if (atlasTextureHeight != atlas->height()) {
-            g.TexImage2D(GL_TEXTURE_2D, 0, GL_R8, GlyphAtlas::kWidth, atlas->height(), 0, GL_RED,
-                         GL_UNSIGNED_BYTE, atlas->pixels());
+            g.TexImage2D(GL_TEXTURE_2D, 0, GL_R8, GlyphAtlas::kWidth, atlas->height(), 0, GL_RED, GL_UNSIGNED_BYTE,
+                         atlas->pixels());
             atlasTextureHeight = atlas->height();
         } else if (atlas->dirtyTop() < atlas->dirtyBottom()) {
             const int top = atlas->dirtyTop();
@@ -712,4 +731,4 @@ void Renderer::render(const Frame& frame, Image& out) { m_impl->render(frame, ou
 
 Renderer::Timings Renderer::lastTimings() const { return m_impl->timings; }
 
-} // namespace grainreel::render
+}  // namespace grainreel::render

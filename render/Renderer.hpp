@@ -43,8 +43,8 @@ public:
     Renderer(const Renderer&) = delete;
     Renderer& operator=(const Renderer&) = delete;
 
-    GlBackend backend() const;          ///< the backend actually in use
-    std::string glVersion() const;      ///< GL_VERSION / GL_RENDERER of the context
+    GlBackend backend() const;      ///< the backend actually in use
+    std::string glVersion() const;  ///< GL_VERSION / GL_RENDERER of the context
 
     /// Draws the frame and reads it back (any size; the FBO is resized as needed). Throws
     /// std::invalid_argument for a size the driver cannot render, std::runtime_error for a
@@ -68,11 +68,11 @@ private:
 /// Pixel <- world transform used by Renderer for a frame (aspect kept, centred, margins):
 /// pixel x to the right, pixel y down from the top-left corner.
 struct PixelFromWorld {
-    double scale = 1.0;     ///< pixels per world unit
-    double offsetX = 0.0;   ///< pixel x of world x = 0
-    double offsetY = 0.0;   ///< pixel y of world y = 0
+    double scale = 1.0;    ///< pixels per world unit
+    double offsetX = 0.0;  ///< pixel x of world x = 0
+    double offsetY = 0.0;  ///< pixel y of world y = 0
     Point apply(Point w) const { return {offsetX + scale * w.x, offsetY - scale * w.y}; }
 };
 PixelFromWorld pixelFromWorld(const Frame& frame);
 
-} // namespace grainreel::render
+}  // namespace grainreel::render

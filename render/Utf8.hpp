@@ -10,4 +10,4 @@ namespace grainreel::render {
 /// surrogates give U+FFFD.
 std::u32string decodeUtf8(const std::string& text);
 
-} // namespace grainreel::render
+}  // namespace grainreel::render

@@ -61,8 +61,8 @@ void VideoDecoder::Impl::open() {
     info.codec = avcodec_get_name(st->codecpar->codec_id);
     info.width = st->codecpar->width;
     info.height = st->codecpar->height;
-    const AVRational rate = st->avg_frame_rate.num > 0 && st->avg_frame_rate.den > 0 ? st->avg_frame_rate
-                                                                                     : st->r_frame_rate;
+    const AVRational rate =
+        st->avg_frame_rate.num > 0 && st->avg_frame_rate.den > 0 ? st->avg_frame_rate : st->r_frame_rate;
     info.fps = rate.den > 0 ? av_q2d(rate) : 0.0;
     if (const char* s = av_get_pix_fmt_name(AVPixelFormat(st->codecpar->format))) info.pixelFormat = s;
     if (const char* s = av_color_space_name(st->codecpar->color_space)) info.colorSpace = s;
@@ -159,4 +159,4 @@ VideoInfo probeVideo(const std::string& path) {
     return info;
 }
 
-} // namespace grainreel::render
+}  // namespace grainreel::render

@@ -14,13 +14,13 @@ namespace grainreel::render {
 struct VideoInfo {
     std::string codec;
     int width = 0, height = 0;
-    long frames = 0;                   ///< decoded frame count (probeVideo; 0 from VideoDecoder::info)
+    long frames = 0;  ///< decoded frame count (probeVideo; 0 from VideoDecoder::info)
     double fps = 0.0;
-    std::string pixelFormat;           ///< e.g. "yuv420p"
-    std::string colorSpace;            ///< matrix, e.g. "bt709"
-    std::string colorPrimaries;        ///< e.g. "bt709"
-    std::string colorTransfer;         ///< e.g. "bt709"
-    std::string colorRange;            ///< "tv" (limited) or "pc" (full)
+    std::string pixelFormat;     ///< e.g. "yuv420p"
+    std::string colorSpace;      ///< matrix, e.g. "bt709"
+    std::string colorPrimaries;  ///< e.g. "bt709"
+    std::string colorTransfer;   ///< e.g. "bt709"
+    std::string colorRange;      ///< "tv" (limited) or "pc" (full)
 };
 
 /// Decodes every frame (without converting it) to count them. Throws std::runtime_error naming
@@ -53,4 +53,4 @@ private:
     std::unique_ptr<Impl> m_impl;
 };
 
-} // namespace grainreel::render
+}  // namespace grainreel::render

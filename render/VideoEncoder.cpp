@@ -71,8 +71,7 @@ bool supportsYuv420p(const AVCodec* codec) {
 std::vector<const AVCodec*> candidateEncoders() {
     std::vector<const AVCodec*> list;
     auto add = [&list](const AVCodec* c) {
-        if (c && av_codec_is_encoder(c) && supportsYuv420p(c) &&
-            std::find(list.begin(), list.end(), c) == list.end())
+        if (c && av_codec_is_encoder(c) && supportsYuv420p(c) && std::find(list.begin(), list.end(), c) == list.end())
             list.push_back(c);
     };
     if (const char* forced = std::getenv("GRAINREEL_VIDEO_ENCODER"); forced && *forced)
@@ -88,7 +87,7 @@ std::vector<const AVCodec*> candidateEncoders() {
 
 int evenUp(int n) { return n + (n & 1); }
 
-} // namespace
+}  // namespace
 
 struct VideoEncoder::Impl {
     std::string path, tmpPath;
@@ -139,7 +138,8 @@ struct VideoEncoder::Impl {
 void VideoEncoder::Impl::openEncoder() {
     const std::vector<const AVCodec*> candidates = candidateEncoders();
     if (candidates.empty())
-        throw std::runtime_error("video '" + path + "': this FFmpeg build has no H.264 (libx264, "
+        throw std::runtime_error("video '" + path +
+                                 "': this FFmpeg build has no H.264 (libx264, "
                                  "libopenh264, h264) nor mpeg4 encoder");
     std::string tried;
     for (const AVCodec* c : candidates) {
@@ -181,8 +181,9 @@ void VideoEncoder::Impl::openEncoder() {
         }
         avcodec_free_context(&ctx);
         if (x264)  // libx264 is there but refuses the options: say so instead of falling back
-            fail(path, "cannot open libx264 with preset '" + options.preset + "' and crf " +
-                           std::to_string(options.crf), err);
+            fail(path,
+                 "cannot open libx264 with preset '" + options.preset + "' and crf " + std::to_string(options.crf),
+                 err);
         tried += (tried.empty() ? "" : ", ") + name + " (" + libav::errorText(err) + ")";
     }
     throw std::runtime_error("video '" + path + "': no encoder could be opened; tried " + tried);
@@ -191,12 +192,10 @@ void VideoEncoder::Impl::openEncoder() {
 void VideoEncoder::Impl::open() {
     libav::quietOnce();
     if (width <= 0 || height <= 0)
-        throw std::invalid_argument("video '" + path + "': bad frame size " +
-                                    std::to_string(width) + "x" + std::to_string(height));
-    if (options.fps <= 0)
-        throw std::invalid_argument("video '" + path + "': fps must be positive");
-    if (options.crf < 0 || options.crf > 51)
-        throw std::invalid_argument("video '" + path + "': crf must lie in 0..51");
+        throw std::invalid_argument("video '" + path + "': bad frame size " + std::to_string(width) + "x" +
+                                    std::to_string(height));
+    if (options.fps <= 0) throw std::invalid_argument("video '" + path + "': fps must be positive");
+    if (options.crf < 0 || options.crf > 51) throw std::invalid_argument("video '" + path + "': crf must lie in 0..51");
     encWidth = evenUp(width);
     encHeight = evenUp(height);
     tmpPath = temporaryPathFor(path);
@@ -237,22 +236,20 @@ void VideoEncoder::Impl::open() {
     err = av_frame_get_buffer(frame, 0);
     if (err < 0) fail(path, "cannot allocate a frame", err);
 
-    sws = sws_getContext(encWidth, encHeight, AV_PIX_FMT_RGBA, encWidth, encHeight,
-                         AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr, nullptr, nullptr);
+    sws = sws_getContext(encWidth, encHeight, AV_PIX_FMT_RGBA, encWidth, encHeight, AV_PIX_FMT_YUV420P, SWS_BILINEAR,
+                         nullptr, nullptr, nullptr);
     if (!sws) fail(path, "cannot set up the RGBA -> yuv420p conversion", AVERROR(EINVAL));
     // Source: full-range RGB; destination: BT.709 matrix, limited range.
     const int* bt709 = sws_getCoefficients(SWS_CS_ITU709);
     if (sws_setColorspaceDetails(sws, bt709, 1, bt709, 0, 0, 1 << 16, 1 << 16) < 0)
         fail(path, "swscale refuses BT.709 limited-range output", AVERROR(ENOSYS));
 
-    if (width != encWidth || height != encHeight)
-        padded.resize(std::size_t(encWidth) * encHeight * 4);
+    if (width != encWidth || height != encHeight) padded.resize(std::size_t(encWidth) * encHeight * 4);
 }
 
 void VideoEncoder::Impl::checkUsable(const char* what) const {
     if (finished) throw std::logic_error("video '" + path + "': " + what + " after finish()");
-    if (failed)
-        throw std::runtime_error("video '" + path + "': " + what + " after an earlier error");
+    if (failed) throw std::runtime_error("video '" + path + "': " + what + " after an earlier error");
 }
 
 void VideoEncoder::Impl::drain(bool flushing) {
@@ -275,8 +272,7 @@ void VideoEncoder::Impl::encode(const AVFrame* f) {
     drain(f == nullptr);
 }
 
-VideoEncoder::VideoEncoder(const std::string& path, int width, int height,
-                           const VideoOptions& options)
+VideoEncoder::VideoEncoder(const std::string& path, int width, int height, const VideoOptions& options)
     : m_impl(std::make_unique<Impl>()) {
     m_impl->path = path;
     m_impl->width = width;
@@ -292,10 +288,9 @@ void VideoEncoder::addFrame(const Image& image) {
     d.checkUsable("addFrame");
     if (image.width != d.width || image.height != d.height ||
         image.pixels.size() != std::size_t(d.width) * d.height * 4)
-        throw std::invalid_argument("video '" + d.path + "': frame is " +
-                                    std::to_string(image.width) + "x" +
-                                    std::to_string(image.height) + ", expected " +
-                                    std::to_string(d.width) + "x" + std::to_string(d.height));
+        throw std::invalid_argument("video '" + d.path + "': frame is " + std::to_string(image.width) + "x" +
+                                    std::to_string(image.height) + ", expected " + std::to_string(d.width) + "x" +
+                                    std::to_string(d.height));
     try {
         const std::uint8_t* rgba = image.pixels.data();
         if (!d.padded.empty()) {
@@ -410,8 +405,8 @@ void concatenateMovies(const std::vector<std::string>& parts, const std::string&
     const double largestDelay = *std::max_element(delays.begin(), delays.end());
 
     AVStream* outStream = nullptr;
-    std::int64_t offset = 0;    // where the next part starts, in outStream's time base
-    std::int64_t decoded = 0;   // packets written so far
+    std::int64_t offset = 0;   // where the next part starts, in outStream's time base
+    std::int64_t decoded = 0;  // packets written so far
     std::int64_t frameDuration = 0, delay = 0;
     for (const std::string& part : parts) {
         const AVStream* inStream = openPart(part);
@@ -465,8 +460,9 @@ void concatenateMovies(const std::vector<std::string>& parts, const std::string&
     avio_closep(&out->pb);
     std::error_code ec;
     fs::rename(tmpPath, path, ec);
-    if (ec) throw std::runtime_error("video '" + path + "': cannot rename the finished movie into place: " + ec.message());
+    if (ec)
+        throw std::runtime_error("video '" + path + "': cannot rename the finished movie into place: " + ec.message());
     done = true;
 }
 
-} // namespace grainreel::render
+}  // namespace grainreel::render

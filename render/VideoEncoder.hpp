@@ -16,8 +16,8 @@ namespace grainreel::render {
 
 struct VideoOptions {
     int fps = 25;
-    int crf = 20;                      ///< x264 constant rate factor, 0-51 (lower = better)
-    std::string preset = "veryfast";   ///< x264 preset
+    int crf = 20;                     ///< x264 constant rate factor, 0-51 (lower = better)
+    std::string preset = "veryfast";  ///< x264 preset
 };
 
 class VideoEncoder {
@@ -35,7 +35,7 @@ public:
     /// Flushes the encoder, writes the trailer and renames the file into place.
     void finish();
 
-    std::string codecName() const;     ///< e.g. "libx264"
+    std::string codecName() const;  ///< e.g. "libx264"
     long framesWritten() const;
 
 private:
@@ -49,4 +49,4 @@ private:
 /// Throws std::runtime_error naming the part that cannot be read or does not match the first.
 void concatenateMovies(const std::vector<std::string>& parts, const std::string& path);
 
-} // namespace grainreel::render
+}  // namespace grainreel::render

@@ -22,4 +22,4 @@ inline std::string escapeXml(const std::string& s) {
     return out;
 }
 
-} // namespace grainreel::render
+}  // namespace grainreel::render

@@ -7,10 +7,10 @@
 #include <cstdlib>
 #include <vector>
 
-#define DECLARE_SIDE(T)                       \
-    void* makeGas_##T(int);                   \
-    double runGas_##T(void*, double);         \
-    double digestGas_##T(void*);              \
+#define DECLARE_SIDE(T)                                                                                                \
+    void* makeGas_##T(int);                                                                                            \
+    double runGas_##T(void*, double);                                                                                  \
+    double digestGas_##T(void*);                                                                                       \
     void freeGas_##T(void*);
 DECLARE_SIDE(A)
 DECLARE_SIDE(B)
@@ -32,8 +32,13 @@ int main(int argc, char** argv) {
     for (int k = 0; k < chunks; ++k) {
         // Alternate which goes first, so neither always follows the other's cache footprint.
         double ta, tb;
-        if (k % 2 == 0) { ta = runGas_A(a, chunk); tb = runGas_B(b, chunk); }
-        else { tb = runGas_B(b, chunk); ta = runGas_A(a, chunk); }
+        if (k % 2 == 0) {
+            ta = runGas_A(a, chunk);
+            tb = runGas_B(b, chunk);
+        } else {
+            tb = runGas_B(b, chunk);
+            ta = runGas_A(a, chunk);
+        }
         secondsA += ta;
         secondsB += tb;
         ratios.push_back(ta / tb);
@@ -41,8 +46,8 @@ int main(int argc, char** argv) {
     std::sort(ratios.begin(), ratios.end());
     const double total = chunk * chunks;
     std::printf("N = %d: A %.4g, B %.4g collisions/s; B/A %.4f overall, median %.4f of %d chunks [%.3f, %.3f]\n", n,
-                total / secondsA, total / secondsB, secondsA / secondsB, ratios[ratios.size() / 2], chunks, ratios.front(),
-                ratios.back());
+                total / secondsA, total / secondsB, secondsA / secondsB, ratios[ratios.size() / 2], chunks,
+                ratios.front(), ratios.back());
     if (digestGas_A(a) != digestGas_B(b)) std::printf("  (the two trajectories differ)\n");
     freeGas_A(a);
     freeGas_B(b);

@@ -24,7 +24,7 @@ struct Gas {
     double step = 0.01;  ///< simulated time per runUntil, adapted to the collision rate
 };
 
-} // namespace
+}  // namespace
 
 void* SIDE(makeGas_)(int n) { return new Gas{sim::makeBenchGas<sim::LadderQueue>(n)}; }
 

@@ -18,7 +18,7 @@ struct alignas(64) Record {  // the size of the engine's Extra, which holds its 
     std::uint32_t stamp = 0;
     std::uint32_t spare = 0;
 };
-} // namespace
+}  // namespace
 
 int main(int argc, char** argv) {
     if (argc < 2) {

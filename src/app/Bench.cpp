@@ -63,12 +63,14 @@ double median(std::vector<double> v) {
 }
 
 /// Runs until `collisions` more collisions have happened, starting with a short step.
-template <class Queue> void runCollisions(sim::EngineT<Queue>& engine, double collisions) {
+template <class Queue>
+void runCollisions(sim::EngineT<Queue>& engine, double collisions) {
     double step = 0.01;
     sim::runCollisions(engine, collisions, step);
 }
 
-template <class Queue> void benchGas(int n, const BenchOptions& o, const char* queueName) {
+template <class Queue>
+void benchGas(int n, const BenchOptions& o, const char* queueName) {
     auto engine = sim::makeBenchGas<Queue>(n);
     runCollisions(engine, 10.0 * n);  // warm-up: forget the lattice
     const sim::Counters before = engine.counters();
@@ -125,7 +127,8 @@ void benchDrop(int small, int large, int rounds, double minimumCollisions, const
     std::fflush(stdout);
 }
 
-template <class Queue> void longRun(double total) {
+template <class Queue>
+void longRun(double total) {
     auto engine = sim::makeBenchGas<Queue>(10000);
     runCollisions(engine, 1e5);
     const double e0 = engine.energies().total();
@@ -207,9 +210,10 @@ void benchCheckpoints(const std::string& path, int largest) {
         sim::StateReader reader(stateStream);
         const auto restored = sim::Engine::readState(reader);
         const double read = seconds(readBegan);
-        std::printf("checkpoints: engine of an N = %d gas: %.2f MB written and synced in %.3f s, read back in %.3f s%s\n",
-                    largest, size / 1e6, written, read,
-                    restored.stateDigest() == engine.stateDigest() ? "" : " (DIFFERENT STATE)");
+        std::printf(
+            "checkpoints: engine of an N = %d gas: %.2f MB written and synced in %.3f s, read back in %.3f s%s\n",
+            largest, size / 1e6, written, read,
+            restored.stateDigest() == engine.stateDigest() ? "" : " (DIFFERENT STATE)");
     }
     std::error_code ec;
     fs::remove_all(dir, ec);
@@ -228,8 +232,11 @@ render::Frame benchFrame(int n) {
     for (int k = 0; k < n; ++k) {
         const int r = k / columns, c = k % columns;
         const auto grey = static_cast<std::uint8_t>((k * 37) % 256);
-        f.discs.push_back(render::Disc{{c + 0.5 * (r % 2) + 0.25, (r + 0.5) * std::sqrt(3.0) / 2.0}, 0.48,
-                                       render::Rgba{grey, grey, grey, 255}, render::Rgba{90, 90, 90, 255}, 1.0});
+        f.discs.push_back(render::Disc{{c + 0.5 * (r % 2) + 0.25, (r + 0.5) * std::sqrt(3.0) / 2.0},
+                                       0.48,
+                                       render::Rgba{grey, grey, grey, 255},
+                                       render::Rgba{90, 90, 90, 255},
+                                       1.0});
     }
     f.labels.push_back(render::Label{"t = 0.056 s", {20.0, 20.0}, true, 24.0});
     return f;
@@ -300,12 +307,13 @@ void benchPictures(const BenchOptions& o) {
     std::filesystem::remove_all(temp, ec);
 }
 
-} // namespace
+}  // namespace
 
 int runBench(const BenchOptions& o) {
     std::printf("grainreel bench (one core; elastic hard-disk gas at area fraction 0.5, periodic)\n");
     if (!o.scenePath.empty()) benchScene(o.scenePath);
-    std::printf("gas  queue    size         collisions       events/s   collisions/s  (CPU time)     |dE/E|    max overlap\n");
+    std::printf(
+        "gas  queue    size         collisions       events/s   collisions/s  (CPU time)     |dE/E|    max overlap\n");
     for (int n : o.gasSizes) {
         if (n <= 0) continue;
         if (o.queue == "ladder" || o.queue == "both") benchGas<sim::LadderQueue>(n, o, "ladder");
@@ -313,8 +321,10 @@ int runBench(const BenchOptions& o) {
     }
     const auto [smallest, largest] = std::minmax_element(o.gasSizes.begin(), o.gasSizes.end());
     if (o.dropRounds > 0 && smallest != o.gasSizes.end() && *smallest > 0 && *smallest < *largest) {
-        if (o.queue != "tree") benchDrop<sim::LadderQueue>(*smallest, *largest, o.dropRounds, o.minimumCollisions, "ladder");
-        else benchDrop<sim::EventTree>(*smallest, *largest, o.dropRounds, o.minimumCollisions, "tree");
+        if (o.queue != "tree")
+            benchDrop<sim::LadderQueue>(*smallest, *largest, o.dropRounds, o.minimumCollisions, "ladder");
+        else
+            benchDrop<sim::EventTree>(*smallest, *largest, o.dropRounds, o.minimumCollisions, "tree");
     }
     if (o.longRunCollisions > 0.0) longRun<sim::LadderQueue>(o.longRunCollisions);
     if (o.render) benchPictures(o);
@@ -322,4 +332,4 @@ int runBench(const BenchOptions& o) {
     return 0;
 }
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

@@ -14,12 +14,12 @@ struct BenchOptions {
     std::string scenePath = "examples/paper/fig1b.toml";
     std::string queue = "ladder";
     double longRunCollisions = 0.0;
-    int dropRounds = 6;                   ///< rounds of the interleaved drop, smallest to largest size; 0: none
-    bool render = false;                  ///< also time the picture pipeline (render, readback, PNG, encode)
+    int dropRounds = 6;   ///< rounds of the interleaved drop, smallest to largest size; 0: none
+    bool render = false;  ///< also time the picture pipeline (render, readback, PNG, encode)
     std::vector<int> renderSizes{1562, 100000, 1000000};
-    bool checkpoints = false;             ///< also time checkpoints: the scene's, and the largest gas's engine
+    bool checkpoints = false;  ///< also time checkpoints: the scene's, and the largest gas's engine
 };
 
 int runBench(const BenchOptions& options);
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

@@ -18,7 +18,6 @@ namespace {
 constexpr char kMagic[] = "GRAINREEL CHECKPOINT\n";  // 21 bytes, the NUL left out
 constexpr std::size_t kMagicBytes = sizeof(kMagic) - 1;
 
-
 /// The checksum of a checkpoint: FNV-1a over 64-bit words (the tail bytewise), eight times
 /// faster than bytewise on a checkpoint of megabytes, and as sensitive to any changed bit.
 std::uint64_t checksum(std::string_view bytes) {
@@ -84,8 +83,8 @@ LoadedCheckpoint unpack(const fs::path& file) {
     loaded.header.format = h.get<std::uint32_t>("format");
     if (loaded.header.format != kCheckpointFormat)
         throw ForeignCheckpoint(file.string() + " is a checkpoint of format " + std::to_string(loaded.header.format) +
-                                "; this build (" + buildIdentity() + ") reads format " + std::to_string(kCheckpointFormat) +
-                                ": run without --resume to start again");
+                                "; this build (" + buildIdentity() + ") reads format " +
+                                std::to_string(kCheckpointFormat) + ": run without --resume to start again");
     loaded.header.build = h.getString("build");
     loaded.header.sceneName = h.getString("scene name");
     loaded.header.sceneHash = h.get<std::uint64_t>("scene hash");
@@ -99,7 +98,7 @@ LoadedCheckpoint unpack(const fs::path& file) {
     return loaded;
 }
 
-} // namespace
+}  // namespace
 
 std::uint64_t sceneHash(const std::string& resolvedScene, const std::string& startFile) {
     std::uint64_t hash = sim::fnv1a(resolvedScene);
@@ -129,7 +128,9 @@ std::string checkpointName(std::uint64_t sequence) {
 /// the whole file.
 class CheckpointStream::ChecksumBuf : public std::streambuf {
 public:
-    explicit ChecksumBuf(std::ostream& file) : m_file(file), m_block(kBlockBytes) { setp(m_block.data(), m_block.data() + m_block.size()); }
+    explicit ChecksumBuf(std::ostream& file) : m_file(file), m_block(kBlockBytes) {
+        setp(m_block.data(), m_block.data() + m_block.size());
+    }
     std::uint64_t written() const { return m_flushed + static_cast<std::uint64_t>(pptr() - pbase()); }
     /// Hashes and writes what is buffered, the tail bytewise; returns the hash.
     std::uint64_t close() {
@@ -252,4 +253,4 @@ std::optional<LoadedCheckpoint> newestCheckpoint(const fs::path& dir, std::uint6
     return std::nullopt;
 }
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

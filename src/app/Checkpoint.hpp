@@ -23,11 +23,11 @@ inline constexpr std::uint32_t kCheckpointFormat = 2;
 
 struct CheckpointHeader {
     std::uint32_t format = kCheckpointFormat;
-    std::string build;             ///< buildIdentity() of the program that wrote it
+    std::string build;  ///< buildIdentity() of the program that wrote it
     std::string sceneName;
-    std::uint64_t sceneHash = 0;   ///< sceneHash() of the run
-    std::uint64_t sequence = 0;    ///< 1, 2, ... within the run, resumed runs included
-    double simTime = 0.0;          ///< s
+    std::uint64_t sceneHash = 0;  ///< sceneHash() of the run
+    std::uint64_t sequence = 0;   ///< 1, 2, ... within the run, resumed runs included
+    double simTime = 0.0;         ///< s
     /// Files of the folder it needs (movie parts): one missing makes it unusable (a run killed
     /// before its render thread put them in place).
     std::vector<std::string> needs;
@@ -92,4 +92,4 @@ std::optional<LoadedCheckpoint> newestCheckpoint(const std::filesystem::path& di
 /// The checkpoints in dir, oldest first, by their sequence numbers.
 std::vector<std::pair<std::uint64_t, std::string>> checkpointFiles(const std::filesystem::path& dir);
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

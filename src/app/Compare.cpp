@@ -8,7 +8,8 @@
 
 namespace grainreel::app {
 
-int compareCommand(const std::string& a, const std::string& b, int maxDiff, double meanDiff, const std::string& diffPath) {
+int compareCommand(const std::string& a, const std::string& b, int maxDiff, double meanDiff,
+                   const std::string& diffPath) {
     constexpr int kWithin = 0, kOutside = 1, kError = 2;
     try {
         const render::Image first = render::readPng(a);
@@ -32,4 +33,4 @@ int compareCommand(const std::string& a, const std::string& b, int maxDiff, doub
     }
 }
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

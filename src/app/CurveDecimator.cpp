@@ -116,4 +116,4 @@ void CurveDecimator::readState(sim::StateReader& in) {
     m_open = open;
 }
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

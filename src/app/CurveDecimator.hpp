@@ -62,4 +62,4 @@ private:
     OpenBin m_open;
 };
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

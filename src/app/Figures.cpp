@@ -32,7 +32,6 @@ const char* quantityName(ParticleQuantity q) {
     return "?";
 }
 
-
 /// The axis a quantity belongs on.
 std::string quantityAxis(ParticleQuantity q) {
     switch (q) {
@@ -71,7 +70,7 @@ std::string timeLabel(double t) {
     return buf;
 }
 
-} // namespace
+}  // namespace
 
 Figures::Figures(const scene::SceneSpec& spec, sim::Engine& engine, Timetable& timetable, OutputFiles& out)
     : m_spec(spec), m_engine(engine), m_out(out) {
@@ -84,7 +83,8 @@ Figures::Figures(const scene::SceneSpec& spec, sim::Engine& engine, Timetable& t
             m_outputs.push_back(fig.name + "_arches.csv");
         }
         if (fig.kind == FigureKind::CrackDiagram && !m_timeline)
-            for (const char* file : {"_timeline.csv", "_bands.csv", "_band_tracks.csv", "_bottleneck.svg", "_bottleneck.png"})
+            for (const char* file :
+                 {"_timeline.csv", "_bands.csv", "_band_tracks.csv", "_bottleneck.svg", "_bottleneck.png"})
                 m_outputs.push_back(fig.name + file);
         switch (fig.kind) {
         case FigureKind::ParticleSeries: {
@@ -92,29 +92,34 @@ Figures::Figures(const scene::SceneSpec& spec, sim::Engine& engine, Timetable& t
             for (std::size_t s = 0; s < fig.particles.size() * fig.quantities.size(); ++s)
                 data.curves.push_back(newCurve(f));
             m_csv[f].out = &out.open(fig.name + ".csv");
-            if (std::find(fig.quantities.begin(), fig.quantities.end(), ParticleQuantity::Collisions) != fig.quantities.end())
+            if (std::find(fig.quantities.begin(), fig.quantities.end(), ParticleQuantity::Collisions) !=
+                fig.quantities.end())
                 collisionWindow(fig.collisionWindow);
-            timetable.add("figure:" + fig.name, {0, 0.0}, Timetable::everyInterval(fig.sampleInterval, spec.run.duration),
+            timetable.add("figure:" + fig.name, {0, 0.0},
+                          Timetable::everyInterval(fig.sampleInterval, spec.run.duration),
                           [this, f](const Timetable::Occurrence& at) { sampleSeries(f, at.time); });
             break;
         }
         case FigureKind::Profile: {
             ProfileData& data = m_profiles[f];
             const double dz = fig.binHeight > 0.0 ? fig.binHeight
-                              : fig.profile == ProfileQuantity::KineticEnergy ? 2.0e-3  // the paper's dz for K(z)
-                                                                              : std::sqrt(3.0) * m_diameter;  // two layers (Fig. 6)
+                              : fig.profile == ProfileQuantity::KineticEnergy
+                                  ? 2.0e-3                        // the paper's dz for K(z)
+                                  : std::sqrt(3.0) * m_diameter;  // two layers (Fig. 6)
             data.binHeight = dz;
             data.curves.resize(fig.times.size());
             data.right.resize(fig.times.size());
             data.bottoms.resize(fig.times.size());
             if (fig.profile != ProfileQuantity::KineticEnergy) {
-                data.impulses = std::make_unique<observe::NormalImpulseProfiles>(engine, fig.times, fig.integrationTime, dz);
+                data.impulses =
+                    std::make_unique<observe::NormalImpulseProfiles>(engine, fig.times, fig.integrationTime, dz);
                 engine.addObserver(data.impulses.get());
             }
             // Curve k belongs to fig.times[k], whatever their order.
             std::vector<std::size_t> order(fig.times.size());
             for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
-            std::stable_sort(order.begin(), order.end(), [&fig](std::size_t a, std::size_t b) { return fig.times[a] < fig.times[b]; });
+            std::stable_sort(order.begin(), order.end(),
+                             [&fig](std::size_t a, std::size_t b) { return fig.times[a] < fig.times[b]; });
             if (!order.empty())
                 timetable.add("figure:" + fig.name, {0, fig.times[order[0]]}, Timetable::listed(fig.times),
                               [this, f, order](const Timetable::Occurrence& at) { sampleProfile(f, order[at.index]); });
@@ -138,7 +143,8 @@ Figures::Figures(const scene::SceneSpec& spec, sim::Engine& engine, Timetable& t
                 m_measureCriteria.diffuseFraction = fig.diffusePhi;
                 const double perRow = engine.config().boundaries.width / meanDiameter;
                 m_measureCriteria.minPart = std::max(1, static_cast<int>(std::lround(fig.minPartRows * perRow)));
-                for (BandClass* c : {&m_openBands, &m_diffuseBands}) c->tracker = std::make_unique<observe::CrackTracker>(config);
+                for (BandClass* c : {&m_openBands, &m_diffuseBands})
+                    c->tracker = std::make_unique<observe::CrackTracker>(config);
                 m_bottleneck = {newCurve(f), newCurve(f)};
                 m_timeline = &out.open(fig.name + "_timeline.csv");
                 m_bandRows = &out.open(fig.name + "_bands.csv");
@@ -194,8 +200,10 @@ void Figures::sampleProfile(std::size_t f, std::size_t k) {
     const scene::FigureSpec& fig = m_spec.figures[f];
     ProfileData& d = m_profiles[f];
     d.bottoms[k] = lowestSurface();
-    if (fig.profile == ProfileQuantity::KineticEnergy) d.curves[k] = observe::kineticEnergyProfile(m_engine, d.binHeight);
-    else if (fig.profile == ProfileQuantity::Pressure) d.curves[k] = d.impulses->particlePressure(k);
+    if (fig.profile == ProfileQuantity::KineticEnergy)
+        d.curves[k] = observe::kineticEnergyProfile(m_engine, d.binHeight);
+    else if (fig.profile == ProfileQuantity::Pressure)
+        d.curves[k] = d.impulses->particlePressure(k);
     else {
         d.curves[k] = d.impulses->wallPressure(k, sim::Side::Left);
         d.right[k] = d.impulses->wallPressure(k, sim::Side::Right);
@@ -212,7 +220,8 @@ void Figures::sampleSeries(std::size_t f, double t) {
         ++data.samples;
         data.lastTime = t;
         const std::vector<int>* counts = nullptr;
-        if (std::find(fig.quantities.begin(), fig.quantities.end(), ParticleQuantity::Collisions) != fig.quantities.end())
+        if (std::find(fig.quantities.begin(), fig.quantities.end(), ParticleQuantity::Collisions) !=
+            fig.quantities.end())
             counts = &collisionWindow(fig.collisionWindow).countsAt(t);
         std::size_t s = 0;
         for (int number : fig.particles) {
@@ -318,7 +327,8 @@ void Figures::sampleCracks(double t) {
     const std::vector<observe::Crack> cracks = observe::detectCracks(discs, width);
     const std::vector<int> ids = m_cracks->update(t, cracks);
     for (std::size_t i = 0; i < cracks.size(); ++i) {
-        while (m_crackCurves.size() <= static_cast<std::size_t>(ids[i])) m_crackCurves.push_back(newCurve(m_crackFigure));
+        while (m_crackCurves.size() <= static_cast<std::size_t>(ids[i]))
+            m_crackCurves.push_back(newCurve(m_crackFigure));
         m_crackCurves[ids[i]].add(t, cracks[i].height);
     }
     for (auto& [f, csv] : m_csv) {
@@ -335,7 +345,8 @@ void Figures::sampleCracks(double t) {
 void Figures::sampleBands(double t, std::span<const observe::Disc> discs, double width) {
     const observe::CrackMeasures m = observe::measureCracks(discs, width, m_measureCriteria);
     if (m_timeline->tellp() == 0) {
-        *m_timeline << "t,bottleneck_d,bottleneck_z,bottleneck_below,lowest_phi,lowest_phi_z,class,open_bands,diffuse_bands\n";
+        *m_timeline
+            << "t,bottleneck_d,bottleneck_z,bottleneck_below,lowest_phi,lowest_phi_z,class,open_bands,diffuse_bands\n";
         *m_bandRows << "t,class,id,z_low,z_high,height,opening_d,min_phi,particles_below\n";
     }
     const auto number = [](std::ostream& out, double x) {
@@ -354,14 +365,16 @@ void Figures::sampleBands(double t, std::span<const observe::Disc> discs, double
     m_bottleneck[0].add(t, m.bottleneck);
     m_bottleneck[1].add(t, std::isfinite(m.lowestFraction) ? m.lowestFraction : std::nan(""));
 
-    for (auto [kind, data] : {std::pair{observe::CrackClass::Open, &m_openBands}, std::pair{observe::CrackClass::Diffuse, &m_diffuseBands}}) {
+    for (auto [kind, data] : {std::pair{observe::CrackClass::Open, &m_openBands},
+                              std::pair{observe::CrackClass::Diffuse, &m_diffuseBands}}) {
         std::vector<observe::CrackBand> bands;
         std::vector<observe::Crack> cracks;
         for (const observe::CrackBand& b : m.bands)
             if (b.kind == kind) bands.push_back(b), cracks.push_back(observe::crackOfBand(b, m_diameter));
         const std::vector<int> ids = data->tracker->update(t, cracks);
         for (std::size_t i = 0; i < bands.size(); ++i) {
-            while (data->curves.size() <= static_cast<std::size_t>(ids[i])) data->curves.push_back(newCurve(m_crackFigure));
+            while (data->curves.size() <= static_cast<std::size_t>(ids[i]))
+                data->curves.push_back(newCurve(m_crackFigure));
             data->curves[ids[i]].add(t, bands[i].height);
             writeNumber(*m_bandRows, t);
             *m_bandRows << ',' << observe::crackClassName(kind) << ',' << ids[i];
@@ -402,7 +415,8 @@ std::string Figures::bandTracks() const {
     // One row a tracked band, with the particle where the burst before it began (BurstTracker).
     std::ostringstream out;
     out << "class,id,birth,death,lifetime,max_opening_d,particles_below,origin_particle,origin_onset,arch_time\n";
-    for (auto [kind, data] : {std::pair{observe::CrackClass::Open, &m_openBands}, std::pair{observe::CrackClass::Diffuse, &m_diffuseBands}}) {
+    for (auto [kind, data] : {std::pair{observe::CrackClass::Open, &m_openBands},
+                              std::pair{observe::CrackClass::Diffuse, &m_diffuseBands}}) {
         for (const observe::TrackedCrack& band : data->tracker->cracks()) {
             out << observe::crackClassName(kind) << ',' << band.id << ',';
             writeNumber(out, band.birth);
@@ -477,7 +491,8 @@ render::PlotSpec Figures::crackPlot(std::size_t f) const {
         plot.series.push_back(std::move(arches));
         plot.legend = true;
     }
-    const bool noBands = !m_openBands.tracker || (m_openBands.tracker->cracks().empty() && m_diffuseBands.tracker->cracks().empty());
+    const bool noBands =
+        !m_openBands.tracker || (m_openBands.tracker->cracks().empty() && m_diffuseBands.tracker->cracks().empty());
     if (m_cracks->cracks().empty() && noBands) {
         // No crack: the diagram says so.
         plot.xMin = 0.0;
@@ -548,7 +563,7 @@ std::vector<std::vector<observe::ProfileBin>> getBins(sim::StateReader& in, std:
     return curves;
 }
 
-} // namespace
+}  // namespace
 
 void Figures::writeState(sim::StateWriter& out) const {
     out.putTag("FIGS");
@@ -623,7 +638,8 @@ void Figures::readState(sim::StateReader& in) {
         data.curves = getBins(in, data.curves.size());
         data.right = getBins(in, data.right.size());
         data.bottoms = in.getVector<double>("profile bottoms", data.bottoms.size());
-        if (in.get<bool>("profile impulses") != (data.impulses != nullptr)) throw sim::corruptCheckpoint("profile impulses");
+        if (in.get<bool>("profile impulses") != (data.impulses != nullptr))
+            throw sim::corruptCheckpoint("profile impulses");
         if (data.impulses) data.impulses->readState(in);
     }
     in.getLength("figure windows", 8, m_windows.size());
@@ -692,8 +708,9 @@ void Figures::finish(const std::string& glBackend) {
         render::writePlotPdf(m_out.reservePath(fig.name + ".pdf").string(), layout);
         render::PngOptions png;
         png.dpi = plot.dpi;
-        render::writePng(m_out.reservePath(fig.name + ".png").string(), renderer.render(render::plotFrame(layout)), png);
+        render::writePng(m_out.reservePath(fig.name + ".png").string(), renderer.render(render::plotFrame(layout)),
+                         png);
     }
 }
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

@@ -53,8 +53,8 @@ public:
 private:
     struct SeriesData {
         std::size_t samples = 0;
-        double lastTime = 0.0;                ///< of the last sample: the free-fall line ends there
-        std::vector<CurveDecimator> curves;   ///< per (particle, quantity) pair
+        double lastTime = 0.0;               ///< of the last sample: the free-fall line ends there
+        std::vector<CurveDecimator> curves;  ///< per (particle, quantity) pair
     };
     /// A CSV written row by row during the run.
     struct StreamedCsv {
@@ -88,7 +88,7 @@ private:
     double m_diameter = 0.0;
     std::vector<std::string> m_outputs;
     std::map<std::size_t, SeriesData> m_series;
-    std::map<std::size_t, StreamedCsv> m_csv;  ///< per particle series and crack diagram
+    std::map<std::size_t, StreamedCsv> m_csv;   ///< per particle series and crack diagram
     std::vector<CurveDecimator> m_crackCurves;  ///< per crack id: its height against time
     std::size_t m_crackFigure = 0;              ///< the first crack diagram
     std::map<std::size_t, ProfileData> m_profiles;
@@ -103,14 +103,14 @@ private:
     };
     observe::CrackMeasureCriteria m_measureCriteria;
     BandClass m_openBands, m_diffuseBands;
-    std::vector<CurveDecimator> m_bottleneck;  ///< [0]: bottleneck opening (d), [1]: lowest phi
-    std::ofstream* m_timeline = nullptr;       ///< <name>_timeline.csv, a row a sample
-    std::ofstream* m_bandRows = nullptr;       ///< <name>_bands.csv, a row a band a sample
+    std::vector<CurveDecimator> m_bottleneck;     ///< [0]: bottleneck opening (d), [1]: lowest phi
+    std::ofstream* m_timeline = nullptr;          ///< <name>_timeline.csv, a row a sample
+    std::ofstream* m_bandRows = nullptr;          ///< <name>_bands.csv, a row a band a sample
     std::vector<observe::CrackBand> m_lastBands;  ///< the bands of the last sample (bands())
     void sampleBands(double t, std::span<const observe::Disc> discs, double width);
     render::PlotSpec bottleneckPlot(std::size_t f) const;
     std::string bandTracks() const;
-    static constexpr double kArchWindow = 1.0e-3;       // s: N_c per ms, as in the paper
+    static constexpr double kArchWindow = 1.0e-3;  // s: N_c per ms, as in the paper
 };
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

@@ -43,8 +43,10 @@ public:
     }
     void add(int k, const std::string& text) { add(where(k) + ": particle #" + std::to_string(k + 1) + " " + text); }
     void add(std::string line) {
-        if (m_lines.size() < kMaxListed) m_lines.push_back(std::move(line));
-        else ++m_unlisted;
+        if (m_lines.size() < kMaxListed)
+            m_lines.push_back(std::move(line));
+        else
+            ++m_unlisted;
     }
     bool full() const { return m_lines.size() >= kMaxListed; }
     void throwIfAny() {
@@ -143,8 +145,8 @@ void checkOverlaps(const std::vector<sim::ParticleState>& particles, const scene
         return slot;
     };
     const auto cellOf = [&](std::size_t i, int level) {
-        return Key{axisX[level].coordinate(particles[i].position.x()), axisZ[level].coordinate(particles[i].position.y()),
-                   level};
+        return Key{axisX[level].coordinate(particles[i].position.x()),
+                   axisZ[level].coordinate(particles[i].position.y()), level};
     };
     // Inserted last to first, so each cell lists its particles in index order.
     for (std::size_t i = n; i-- > 0;) {
@@ -165,10 +167,10 @@ void checkOverlaps(const std::vector<sim::ParticleState>& particles, const scene
         if (!(sigma - distance > sim::kStartTolerance * smaller)) return;
         const std::size_t later = std::max(i, j), earlier = std::min(i, j);
         problems.add(static_cast<int>(later),
-                     "overlaps particle #" + std::to_string(earlier + 1) + " (" + problems.where(static_cast<int>(earlier)) +
-                         ") by " + number((sigma - distance) / smaller) + " of the smaller diameter: centres " +
-                         number(distance) + " m apart, contact at " + number(sigma) +
-                         " m (allowed: overlaps up to " + number(sim::kStartTolerance) + ")");
+                     "overlaps particle #" + std::to_string(earlier + 1) + " (" +
+                         problems.where(static_cast<int>(earlier)) + ") by " + number((sigma - distance) / smaller) +
+                         " of the smaller diameter: centres " + number(distance) + " m apart, contact at " +
+                         number(sigma) + " m (allowed: overlaps up to " + number(sim::kStartTolerance) + ")");
     };
     for (std::size_t i = 0; i < n && !problems.full(); ++i) {
         const double x = particles[i].position.x(), z = particles[i].position.y();
@@ -192,7 +194,7 @@ void checkOverlaps(const std::vector<sim::ParticleState>& particles, const scene
     }
 }
 
-} // namespace
+}  // namespace
 
 void checkInitialState(const scene::SceneSpec& spec, const InitialState& state) {
     Problems problems(spec, state);
@@ -284,9 +286,9 @@ void checkInitialState(const scene::SceneSpec& spec, const InitialState& state) 
     const double ez = boundedZ ? box.height : 2.0 * (hi[1] - lo[1]);
     if (const double cells = scene::gridCellsFor(ex, ez, side); cells > scene::kMaxGridCells)
         problems.add(spec.sourcePath + ": the neighbour grid needs " + number(cells) + " cells of " + number(side) +
-                     " m (the largest diameter, " + largestAt + ", or engine.cell_size) for " + number(ex) +
-                     " m x " + number(ez) + " m (" + (boundedX ? "container.width" : "twice the particles' span") +
-                     " x " + (boundedZ ? "container.height" : "twice the particles' span") + ") (allowed: at most " +
+                     " m (the largest diameter, " + largestAt + ", or engine.cell_size) for " + number(ex) + " m x " +
+                     number(ez) + " m (" + (boundedX ? "container.width" : "twice the particles' span") + " x " +
+                     (boundedZ ? "container.height" : "twice the particles' span") + ") (allowed: at most " +
                      number(scene::kMaxGridCells) + " (2^26) cells)");
     const auto periodicCells = [&](bool periodic, double period, const char* key) {
         if (periodic && std::floor(period / side) < 3.0)
@@ -301,7 +303,8 @@ void checkInitialState(const scene::SceneSpec& spec, const InitialState& state) 
     double vmax = 0.0;
     for (const auto& p : particles) vmax = std::max(vmax, p.velocity.norm());
     const double g = std::hypot(spec.gravity.gx, spec.gravity.gz);
-    const bool falls = (!box.periodicZ && (!bottom || spec.run.removeBottomAt)) || (spec.gravity.gx != 0.0 && !boundedX);
+    const bool falls =
+        (!box.periodicZ && (!bottom || spec.run.removeBottomAt)) || (spec.gravity.gx != 0.0 && !boundedX);
     const double fall = falls ? scene::fallDistance(g, std::max(vmax, spec.relax.meanSpeed), spec.run.duration) : 0.0;
     if (fall > reach)
         problems.add(spec.sourcePath + ": run.duration = " + number(spec.run.duration) +
@@ -320,16 +323,16 @@ void checkInitialState(const scene::SceneSpec& spec, const InitialState& state) 
         const double potential = p.mass * g * heightReached;
         const double largestEnergy = std::max({kinetic, rotational, potential});
         if (!(largestEnergy <= scene::kMaxParticleEnergy))
-            problems.add(k, "(m = " + number(p.mass) + " kg" +
-                                (state.massesGiven ? std::string()
-                                                   : " from particles.density = " + number(spec.particles.density) +
-                                                         " kg/m^3") +
-                                ", |v| = " + number(p.velocity.norm()) + " m/s, omega = " +
-                                number(p.omega) + " rad/s) has energies m v^2 = " + number(kinetic) +
-                                " J, q m (d/2)^2 omega^2 = " + number(rotational) + " J, m |g| h = " +
-                                number(potential) + " J (|g| = " + number(g) + " m/s^2, h = " + number(heightReached) +
-                                " m: the box or pile height and the fall) (allowed: at most " +
-                                number(scene::kMaxParticleEnergy) + " J each)");
+            problems.add(
+                k, "(m = " + number(p.mass) + " kg" +
+                       (state.massesGiven ? std::string()
+                                          : " from particles.density = " + number(spec.particles.density) + " kg/m^3") +
+                       ", |v| = " + number(p.velocity.norm()) + " m/s, omega = " + number(p.omega) +
+                       " rad/s) has energies m v^2 = " + number(kinetic) +
+                       " J, q m (d/2)^2 omega^2 = " + number(rotational) + " J, m |g| h = " + number(potential) +
+                       " J (|g| = " + number(g) + " m/s^2, h = " + number(heightReached) +
+                       " m: the box or pile height and the fall) (allowed: at most " +
+                       number(scene::kMaxParticleEnergy) + " J each)");
     }
 
     // Steady relaxation's profile bins over the box or the pile (sim/Preparation.cpp).
@@ -338,8 +341,8 @@ void checkInitialState(const scene::SceneSpec& spec, const InitialState& state) 
         if (const double bins = std::ceil(extent / spec.relax.binHeight); bins > scene::kMaxProfileBins)
             problems.add(spec.sourcePath + ": relax.bin_height = " + number(spec.relax.binHeight) + " m gives " +
                          number(bins) + " profile bins over " + number(extent) + " m (allowed: at most " +
-                         number(scene::kMaxProfileBins) + " bins: 0 (5 d) or >= " +
-                         number(extent / scene::kMaxProfileBins) + " m)");
+                         number(scene::kMaxProfileBins) +
+                         " bins: 0 (5 d) or >= " + number(extent / scene::kMaxProfileBins) + " m)");
     }
     problems.throwIfAny();  // the grid below needs the extents within bounds
 
@@ -347,4 +350,4 @@ void checkInitialState(const scene::SceneSpec& spec, const InitialState& state) 
     problems.throwIfAny();
 }
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

@@ -15,4 +15,4 @@ namespace grainreel::app {
 /// Throws scene::SceneError with one line per problem, "FILE:LINE: ..." for start-file rows.
 void checkInitialState(const scene::SceneSpec& spec, const InitialState& state);
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

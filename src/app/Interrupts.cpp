@@ -23,7 +23,7 @@ sigset_t stopSignals() {
     return set;
 }
 
-} // namespace
+}  // namespace
 
 void removeOwnTemporaries(const fs::path& dir) {
     const std::string mine = ".tmp-" + std::to_string(::getpid());
@@ -53,8 +53,7 @@ Interrupts::~Interrupts() {
     const sigset_t set = stopSignals();
     sigset_t pending;
     sigpending(&pending);
-    if (sigismember(&pending, SIGINT) || sigismember(&pending, SIGTERM))
-        pthread_sigmask(SIG_UNBLOCK, &set, nullptr);
+    if (sigismember(&pending, SIGINT) || sigismember(&pending, SIGTERM)) pthread_sigmask(SIG_UNBLOCK, &set, nullptr);
 }
 
 void Interrupts::setStopAction(std::function<void()> action) {
@@ -84,8 +83,10 @@ void Interrupts::watch() {
             // second signal: end now, as the default action would.
             if (m_signal.load() != 0 || !m_stop) abortNow(got);
             m_signal = got;
-            std::fprintf(stderr, "\ngrainreel: %s: stopping at the current event and writing the outputs so far "
-                                 "(again to abort)\n", got == SIGINT ? "SIGINT" : "SIGTERM");
+            std::fprintf(stderr,
+                         "\ngrainreel: %s: stopping at the current event and writing the outputs so far "
+                         "(again to abort)\n",
+                         got == SIGINT ? "SIGINT" : "SIGTERM");
             if (m_stop) m_stop();
             continue;
         }
@@ -106,4 +107,4 @@ void Interrupts::abortNow(int signal) {
     std::_Exit(exitStatus(signal));
 }
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

@@ -59,4 +59,4 @@ private:
 /// Removes this process's temporaries (".NAME.tmp-<pid>" and ".NAME.tmp-<pid>-<n>") in dir.
 void removeOwnTemporaries(const std::filesystem::path& dir);
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

@@ -68,7 +68,7 @@ fs::path createdFolder(fs::path dir) {
     return dir;
 }
 
-} // namespace
+}  // namespace
 
 std::string readFile(const fs::path& path) {
     std::ifstream in(path, std::ios::binary);
@@ -312,7 +312,8 @@ std::string OutputFiles::writtenSoFar(const std::string& name) {
                                  [&](const Entry& e) { return e.name == name && !e.committed && e.stream; });
     if (it == m_entries.end()) throw std::logic_error("OutputFiles::writtenSoFar: " + name + " is not open");
     it->stream->flush();
-    if (it->stream->fail()) throw failure(name, it->buffer->error() ? std::strerror(it->buffer->error()) : "write failed");
+    if (it->stream->fail())
+        throw failure(name, it->buffer->error() ? std::strerror(it->buffer->error()) : "write failed");
     std::ifstream in(it->temporary, std::ios::binary);
     std::ostringstream text;
     text << in.rdbuf();
@@ -342,8 +343,8 @@ void OutputFiles::expect(const std::string& name) {
 }
 
 void OutputFiles::removeCommitted(const std::string& name) {
-    const auto it = std::find_if(m_entries.begin(), m_entries.end(),
-                                 [&](const Entry& e) { return e.name == name && e.committed; });
+    const auto it =
+        std::find_if(m_entries.begin(), m_entries.end(), [&](const Entry& e) { return e.name == name && e.committed; });
     if (it == m_entries.end()) return;
     std::error_code ec;
     fs::remove_all(m_dir / name, ec);
@@ -410,8 +411,8 @@ void OutputFiles::removeEarlierOutputs(const std::vector<std::string>& kept) {
         std::error_code ec;
         fs::remove_all(m_dir / name, ec);
         if (ec)
-            m_warnings.push_back("cannot remove " + (m_dir / name).string() + ", an earlier run's output: " +
-                                 ec.message());
+            m_warnings.push_back("cannot remove " + (m_dir / name).string() +
+                                 ", an earlier run's output: " + ec.message());
     }
 }
 
@@ -429,8 +430,8 @@ void OutputFiles::noteForeignFiles(const std::vector<std::string>& ours) {
     std::string list;
     for (const std::string& name : foreign) list += (list.empty() ? "" : ", ") + name;
     m_warnings.push_back(m_dir.string() + ": " + std::to_string(foreign.size()) +
-                         (foreign.size() == 1 ? " file" : " files") + " not written by grainreel left in place: " +
-                         list);
+                         (foreign.size() == 1 ? " file" : " files") +
+                         " not written by grainreel left in place: " + list);
 }
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

@@ -121,7 +121,7 @@ private:
 
     struct Entry {
         std::string name;
-        std::filesystem::path temporary;        ///< empty once committed
+        std::filesystem::path temporary;         ///< empty once committed
         std::unique_ptr<CheckedFileBuf> buffer;  ///< null for a reserved path and once closed
         std::unique_ptr<std::ofstream> stream;   ///< writes to buffer; destroyed before it
         bool committed = false;
@@ -147,4 +147,4 @@ private:
     bool m_committed = false;
 };
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

@@ -23,16 +23,16 @@ constexpr Rgba kBlack{0, 0, 0, 255};
 constexpr Rgba kWallColour{40, 40, 40, 255};
 constexpr Rgba kOutline{90, 90, 90, 255};
 constexpr Rgba kPlainGrey{150, 150, 150, 255};
-constexpr Rgba kNoSpin{255, 255, 255, 255};  // omega == 0: never touched by a rough contact
-constexpr double kWallWidthPixels = 2.0;  // at the default picture height (PanelInputs::pixelScale)
-constexpr double kMarginPixels = 24.0;    // room for the time stamp, at the default height
-constexpr double kOutlineWidthPixels = 1.0;      // disc outlines, at the default height
-constexpr double kOutlineMinRadiusPixels = 3.0;  // outlines only on discs this big, at the default height
-constexpr double kArrowWidthPixels = 1.5;        // velocity-change arrows (Fig. 7(b)), at the default height
+constexpr Rgba kNoSpin{255, 255, 255, 255};                // omega == 0: never touched by a rough contact
+constexpr double kWallWidthPixels = 2.0;                   // at the default picture height (PanelInputs::pixelScale)
+constexpr double kMarginPixels = 24.0;                     // room for the time stamp, at the default height
+constexpr double kOutlineWidthPixels = 1.0;                // disc outlines, at the default height
+constexpr double kOutlineMinRadiusPixels = 3.0;            // outlines only on discs this big, at the default height
+constexpr double kArrowWidthPixels = 1.5;                  // velocity-change arrows (Fig. 7(b)), at the default height
 constexpr double kDashPixels = 8.0, kDashGapPixels = 6.0;  // periodic edges, at the default height
-constexpr double kMarkLengthPixels = 14.0;       // the bar marking a particle's height (Fig. 1(b))
-constexpr double kMarkGapPixels = 3.0;           // between that bar and the panel's left edge
-constexpr double kKeyWidthPixels = 124.0;        // the key right of a picture, at the default height
+constexpr double kMarkLengthPixels = 14.0;                 // the bar marking a particle's height (Fig. 1(b))
+constexpr double kMarkGapPixels = 3.0;                     // between that bar and the panel's left edge
+constexpr double kKeyWidthPixels = 124.0;                  // the key right of a picture, at the default height
 // Shaded crack bands by ShadedBand::kind (diffuse, open, ...): translucent Okabe-Ito sky blue,
 // orange and bluish green, so the particles stay visible through them.
 constexpr Rgba kBandTints[] = {{86, 180, 233, 90}, {230, 159, 0, 90}, {0, 158, 115, 90}};
@@ -117,12 +117,16 @@ void dashedLine(render::Frame& frame, render::Point a, render::Point b, double p
     const double ux = (b.x - a.x) / length, uy = (b.y - a.y) / length;
     for (double t = 0.0; t < length; t += dash + gap) {
         const double e = std::min(t + dash, length);
-        frame.segments.push_back(render::Segment{{a.x + ux * t, a.y + uy * t}, {a.x + ux * e, a.y + uy * e},
-                                                 kWallWidthPixels * 0.75 * pixelScale, colour, false, render::LineCap::Butt});
+        frame.segments.push_back(render::Segment{{a.x + ux * t, a.y + uy * t},
+                                                 {a.x + ux * e, a.y + uy * e},
+                                                 kWallWidthPixels * 0.75 * pixelScale,
+                                                 colour,
+                                                 false,
+                                                 render::LineCap::Butt});
     }
 }
 
-} // namespace
+}  // namespace
 
 PictureScale initialScale(const scene::PictureStyle& style, const sim::Engine& engine, double end) {
     PictureScale scale;
@@ -158,12 +162,16 @@ bool scaleOverPanels(const scene::PictureStyle& style) {
            (style.colour == ColourMode::Omega && style.maxOmega <= 0.0);
 }
 
-int keyWidthPixels(double pixelScale) { return std::max(2, 2 * static_cast<int>(std::lround(0.5 * kKeyWidthPixels * pixelScale))); }
+int keyWidthPixels(double pixelScale) {
+    return std::max(2, 2 * static_cast<int>(std::lround(0.5 * kKeyWidthPixels * pixelScale)));
+}
 
 void drawKey(render::Frame& frame, const scene::PictureStyle& style, const PictureScale& scale, double keyLeftWorld,
              double pixelScale) {
     const render::PixelFromWorld t = render::pixelFromWorld(frame);
-    const auto world = [&t](double x, double y) { return render::Point{(x - t.offsetX) / t.scale, (t.offsetY - y) / t.scale}; };
+    const auto world = [&t](double x, double y) {
+        return render::Point{(x - t.offsetX) / t.scale, (t.offsetY - y) / t.scale};
+    };
     const double ps = pixelScale;
     const double x0 = t.apply({keyLeftWorld, 0.0}).x + 10.0 * ps;
     const double viewTop = t.apply({0.0, frame.view.top}).y, viewBottom = t.apply({0.0, frame.view.bottom}).y;
@@ -173,7 +181,8 @@ void drawKey(render::Frame& frame, const scene::PictureStyle& style, const Pictu
         frame.labels.push_back(render::Label{text, world(x, y), false, size, kBlack, anchor});
     };
     const auto line = [&](double xa, double ya, double xb, double yb, double width, Rgba colour) {
-        frame.segments.push_back(render::Segment{world(xa, ya), world(xb, yb), width, colour, false, render::LineCap::Butt});
+        frame.segments.push_back(
+            render::Segment{world(xa, ya), world(xb, yb), width, colour, false, render::LineCap::Butt});
     };
     const double window = style.colour == ColourMode::Dv ? style.dvInterval : style.collisionWindow;
     const std::string per = "in " + shortNumber(window * 1e3) + " ms";
@@ -207,8 +216,8 @@ void drawKey(render::Frame& frame, const scene::PictureStyle& style, const Pictu
             label(text, x0 + barWidth + 6.0 * ps, y, textSize, render::Anchor::CentreLeft);
         }
         const std::string title = style.colour == ColourMode::Collisions ? "collisions\n" + per
-                                  : style.colour == ColourMode::Speed   ? std::string("|v| (m/s)")
-                                                                        : std::string("ω (rad/s)");
+                                  : style.colour == ColourMode::Speed    ? std::string("|v| (m/s)")
+                                                                         : std::string("ω (rad/s)");
         label(title, x0, top - 8.0 * ps, titleSize, render::Anchor::BottomLeft);
         end = top + barHeight + 0.5 * textSize;
     } else if (style.colour == ColourMode::Spin) {
@@ -232,8 +241,8 @@ void drawKey(render::Frame& frame, const scene::PictureStyle& style, const Pictu
         if (scale.dvScale > 0.0) {
             const double pixelsPerMps = scale.dvScale * t.scale;
             const double dv = roundDown125(60.0 * ps / pixelsPerMps);
-            frame.segments.push_back(render::Segment{world(x0, y), world(x0 + dv * pixelsPerMps, y),
-                                                     kArrowWidthPixels * ps, kBlack, true});
+            frame.segments.push_back(
+                render::Segment{world(x0, y), world(x0 + dv * pixelsPerMps, y), kArrowWidthPixels * ps, kBlack, true});
             label(shortNumber(dv) + " m/s", x0, y + 8.0 * ps, textSize, render::Anchor::TopLeft);
         } else {
             label("none", x0, y, textSize, render::Anchor::CentreLeft);
@@ -392,7 +401,8 @@ void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& 
                     ++b;
                 }
                 const sim::Vec2 leftmost = chosen[a].first - sim::Vec2(0.7 * dmax, 0.0);
-                frame.labels.push_back(render::Label{text, point(leftmost), false, 11.0 * in.pixelScale, kBlack, render::Anchor::CentreRight});
+                frame.labels.push_back(render::Label{text, point(leftmost), false, 11.0 * in.pixelScale, kBlack,
+                                                     render::Anchor::CentreRight});
                 a = b;
             }
         }
@@ -406,17 +416,21 @@ void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& 
             const double middle = 0.5 * (bottom + top);
             // Across the box (or the view, where that is narrower).
             const double left = std::max(view.left, 0.0), right = std::min(view.right, e.config().boundaries.width);
-            frame.segments.push_back(render::Segment{{left + xOffset, middle}, {right + xOffset, middle},
-                                                     (top - bottom) * px.scale,
-                                                     kBandTints[static_cast<std::size_t>(std::abs(band.kind)) % std::size(kBandTints)],
-                                                     false, render::LineCap::Butt});
+            frame.segments.push_back(
+                render::Segment{{left + xOffset, middle},
+                                {right + xOffset, middle},
+                                (top - bottom) * px.scale,
+                                kBandTints[static_cast<std::size_t>(std::abs(band.kind)) % std::size(kBandTints)],
+                                false,
+                                render::LineCap::Butt});
         }
     }
     if (style.walls) {
         const sim::Boundaries& box = e.config().boundaries;
         const auto wall = [&](double x0, double z0, double x1, double z1) {
             if (std::max(x0, x1) < view.left || std::min(x0, x1) > view.right) return;  // outside this panel
-            frame.segments.push_back(render::Segment{{x0 + xOffset, z0}, {x1 + xOffset, z1}, kWallWidthPixels * in.pixelScale, kWallColour, false});
+            frame.segments.push_back(render::Segment{
+                {x0 + xOffset, z0}, {x1 + xOffset, z1}, kWallWidthPixels * in.pixelScale, kWallColour, false});
         };
         if (box.walls[0].present) wall(0.0, view.bottom, 0.0, view.top);
         if (box.walls[1].present) wall(box.width, view.bottom, box.width, view.top);
@@ -426,11 +440,13 @@ void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& 
         if (box.periodicX)
             for (double x : {0.0, box.width})
                 if (x >= view.left && x <= view.right)
-                    dashedLine(frame, {x + xOffset, view.bottom}, {x + xOffset, view.top}, px.scale, in.pixelScale, kWallColour);
+                    dashedLine(frame, {x + xOffset, view.bottom}, {x + xOffset, view.top}, px.scale, in.pixelScale,
+                               kWallColour);
         if (box.periodicZ && box.height > 0.0)
             for (double z : {0.0, box.height})
                 if (z >= view.bottom && z <= view.top)
-                    dashedLine(frame, {view.left + xOffset, z}, {view.right + xOffset, z}, px.scale, in.pixelScale, kWallColour);
+                    dashedLine(frame, {view.left + xOffset, z}, {view.right + xOffset, z}, px.scale, in.pixelScale,
+                               kWallColour);
     }
     // The heights of marked particles, a short bar left of the panel (Luding et al. Fig. 1(b), #371).
     for (int number : style.markParticles) {
@@ -438,11 +454,19 @@ void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& 
         const double z = e.position(number - 1).y();
         if (z < view.bottom || z > view.top) continue;
         const double right = view.left + xOffset - kMarkGapPixels * in.pixelScale / px.scale;
-        frame.segments.push_back(render::Segment{{right - kMarkLengthPixels * in.pixelScale / px.scale, z}, {right, z},
-                                                 kWallWidthPixels * in.pixelScale, kBlack, false, render::LineCap::Butt});
+        frame.segments.push_back(render::Segment{{right - kMarkLengthPixels * in.pixelScale / px.scale, z},
+                                                 {right, z},
+                                                 kWallWidthPixels * in.pixelScale,
+                                                 kBlack,
+                                                 false,
+                                                 render::LineCap::Butt});
     }
     if (style.timeLabel) {
-        render::Label label{timeText(in.time), {0.5 * (view.left + view.right) + xOffset, view.top}, false, 14.0 * in.pixelScale, kBlack,
+        render::Label label{timeText(in.time),
+                            {0.5 * (view.left + view.right) + xOffset, view.top},
+                            false,
+                            14.0 * in.pixelScale,
+                            kBlack,
                             render::Anchor::BottomCentre};
         frame.labels.push_back(label);
     }
@@ -545,7 +569,8 @@ SnapshotStrip::SnapshotStrip(const scene::SnapshotsSpec& spec, const render::Rec
     m_frame.width = spec.panelWidth * panels;
     m_frame.height = spec.height;
     m_frame.margin = kMarginPixels * pixelScaleOf(spec.height, kStripHeightPixels);
-    m_frame.view = render::Rect{view.left - 0.5 * gap, view.bottom, view.left + panels * (width + gap) - 0.5 * gap, view.top};
+    m_frame.view =
+        render::Rect{view.left - 0.5 * gap, view.bottom, view.left + panels * (width + gap) - 0.5 * gap, view.top};
 }
 
 void SnapshotStrip::addPanel(PanelInputs in) {
@@ -583,7 +608,8 @@ void SnapshotStrip::finishPanels() {
             std::nth_element(lengths.begin(), at, lengths.end());
             const double stretch = *at > 0.0 ? m_scale.dvLength / *at : 1.0;
             for (render::Segment& s : m_frame.segments)
-                if (s.arrowHead) s.to = {s.from.x + stretch * (s.to.x - s.from.x), s.from.y + stretch * (s.to.y - s.from.y)};
+                if (s.arrowHead)
+                    s.to = {s.from.x + stretch * (s.to.x - s.from.x), s.from.y + stretch * (s.to.y - s.from.y)};
             m_scale.dvScale *= stretch;
         }
     }
@@ -622,12 +648,16 @@ void SnapshotStrip::markUnreached(const std::string& reason) {
     std::sort(times.begin(), times.end());  // panels are added in time order
     for (int j = m_added; j < static_cast<int>(times.size()); ++j) {
         const double centre = 0.5 * (m_view.left + m_view.right) + j * 1.25 * width;
-        m_frame.labels.push_back(render::Label{timeText(times[j]) + ":", {centre, middle}, false, size, kBlack,
-                                               render::Anchor::BottomCentre});
-        m_frame.labels.push_back(render::Label{"not reached", {centre, middle}, false, size, kBlack,
+        m_frame.labels.push_back(render::Label{
+            timeText(times[j]) + ":", {centre, middle}, false, size, kBlack, render::Anchor::BottomCentre});
+        m_frame.labels.push_back(
+            render::Label{"not reached", {centre, middle}, false, size, kBlack, render::Anchor::TopCentre});
+        m_frame.labels.push_back(render::Label{"(" + reason + ")",
+                                               {centre, middle - 0.04 * (m_view.top - m_view.bottom)},
+                                               false,
+                                               0.8 * size,
+                                               kBlack,
                                                render::Anchor::TopCentre});
-        m_frame.labels.push_back(render::Label{"(" + reason + ")", {centre, middle - 0.04 * (m_view.top - m_view.bottom)},
-                                               false, 0.8 * size, kBlack, render::Anchor::TopCentre});
     }
     finishPanels();
 }
@@ -704,7 +734,7 @@ void syncFile(const std::filesystem::path& path) {
     ::close(fd);
 }
 
-} // namespace
+}  // namespace
 
 void PictureWriter::cut(std::vector<std::pair<int, std::filesystem::path>> parts) {
     std::unique_lock lock(m_mutex);
@@ -787,4 +817,4 @@ void PictureWriter::work() {
     m_changed.notify_all();
 }
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

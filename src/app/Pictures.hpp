@@ -55,10 +55,10 @@ struct PanelInputs {
     const sim::Engine& engine;
     const scene::PictureStyle& style;
     double time;
-    const std::vector<int>* collisionCounts = nullptr;           ///< colour "collisions"
-    const std::vector<sim::Vec2>* velocityChanges = nullptr;     ///< colour "dv"
+    const std::vector<int>* collisionCounts = nullptr;                      ///< colour "collisions"
+    const std::vector<sim::Vec2>* velocityChanges = nullptr;                ///< colour "dv"
     const std::vector<std::vector<render::Point>>* trajectories = nullptr;  ///< per style.particles entry
-    bool numberLabels = true;                                    ///< label chosen particles with their numbers
+    bool numberLabels = true;  ///< label chosen particles with their numbers
     /// Pixel sizes (margin, time stamp, walls, trajectories, numbers) are for the default picture
     /// height and scale with it, so that a picture at another resolution is the same picture
     /// sampled finer or coarser (docs/scene.md; grainreel tradeoff compares resolutions so).
@@ -69,7 +69,7 @@ struct PanelInputs {
     /// When set, one value per disc drawn (the mode's quantity, NaN for none), for a strip that
     /// colours its discs once its range is known.
     std::vector<double>* values = nullptr;
-    const std::vector<ShadedBand>* bands = nullptr;              ///< style.shadeCracks
+    const std::vector<ShadedBand>* bands = nullptr;  ///< style.shadeCracks
 };
 
 /// The width in pixels a key takes right of a picture of this height (even, for the video encoder).
@@ -147,8 +147,8 @@ private:
 /// Where rendered frames go.
 struct PictureTarget {
     enum class Kind { Movie, Png } kind = Kind::Png;
-    std::filesystem::path path;                ///< the .mp4 or .png
-    std::filesystem::path framesDir;           ///< movie: PNG frames too, when not empty
+    std::filesystem::path path;       ///< the .mp4 or .png
+    std::filesystem::path framesDir;  ///< movie: PNG frames too, when not empty
     /// movie with PNG frames: where a checkpoint's cut moves the frames so far, so that they
     /// outlive a killed run (framesDir is a temporary)
     std::filesystem::path keptFramesDir;
@@ -203,4 +203,4 @@ private:
     std::thread m_thread;
 };
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

@@ -49,12 +49,13 @@ ChildResult resultOf(int status, const rusage& usage, Clock::time_point began) {
     ChildResult r;
     r.exitStatus = WIFEXITED(status) ? WEXITSTATUS(status) : WIFSIGNALED(status) ? 128 + WTERMSIG(status) : -1;
     r.seconds = std::chrono::duration<double>(Clock::now() - began).count();
-    r.cpuSeconds = usage.ru_utime.tv_sec + usage.ru_stime.tv_sec + 1e-6 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+    r.cpuSeconds =
+        usage.ru_utime.tv_sec + usage.ru_stime.tv_sec + 1e-6 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
     r.peakMiB = usage.ru_maxrss / 1024.0;
     return r;
 }
 
-} // namespace
+}  // namespace
 
 ChildResult runChild(const std::vector<std::string>& argv, const std::filesystem::path& log) {
     const auto began = Clock::now();
@@ -114,4 +115,4 @@ bool ProcessPool::reapOne() {
     return true;
 }
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

@@ -50,4 +50,4 @@ private:
     std::map<pid_t, std::unique_ptr<Child>> m_children;
 };
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

@@ -12,8 +12,8 @@ ProgressStyle defaultProgressStyle(bool quiet) {
 }
 
 Progress::Progress(ProgressStyle style, std::string label, double start, double end)
-    : m_style(style), m_label(std::move(label)), m_start(start), m_end(end),
-      m_began(std::chrono::steady_clock::now()), m_lastPrint(m_began) {}
+    : m_style(style), m_label(std::move(label)), m_start(start), m_end(end), m_began(std::chrono::steady_clock::now()),
+      m_lastPrint(m_began) {}
 
 void Progress::update(double t, std::uint64_t events) {
     if (m_style == ProgressStyle::Quiet) return;
@@ -57,4 +57,4 @@ void Progress::print(double t, std::uint64_t events, bool final) {
     std::fflush(stderr);
 }
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

@@ -31,4 +31,4 @@ private:
     bool m_haveEventsAtStart = false;
 };
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

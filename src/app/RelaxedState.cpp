@@ -22,10 +22,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-
 constexpr const char* kColumns = "id,x,z,vx,vz,omega,d,m";
 
-} // namespace
+}  // namespace
 
 std::string hashText(std::uint64_t hash) {
     char buf[24];
@@ -73,9 +72,14 @@ void writeRelaxedState(const fs::path& file, const RelaxedState& state) {
     j["mean_speed_after_relax"] = state.meanSpeedAfterRelax;
     j["relax_wall_seconds"] = state.seconds;
     const sim::Counters& c = state.counters;
-    j["counters"] = {{"events", c.events},           {"collisions", c.collisions},       {"wall_collisions", c.wallCollisions},
-                     {"tc_collisions", c.tcCollisions}, {"stale_events", c.staleEvents}, {"cell_crossings", c.cellCrossings},
-                     {"resorts", c.resorts},         {"max_overlap", c.maxOverlap}};
+    j["counters"] = {{"events", c.events},
+                     {"collisions", c.collisions},
+                     {"wall_collisions", c.wallCollisions},
+                     {"tc_collisions", c.tcCollisions},
+                     {"stale_events", c.staleEvents},
+                     {"cell_crossings", c.cellCrossings},
+                     {"resorts", c.resorts},
+                     {"max_overlap", c.maxOverlap}};
     writeFileAtomically(file, csv.str());
     writeFileAtomically(fs::path(file.string() + ".json"), j.dump(2) + "\n");
 }
@@ -123,7 +127,8 @@ RelaxedState readRelaxedState(const fs::path& file, std::uint64_t expectedHash) 
         for (int c = 0; c < 8; ++c) {
             const auto [next, ec] = std::from_chars(at, end, v[c]);
             if (ec != std::errc() || (c < 7 && (next == end || *next != ',')))
-                throw std::runtime_error(file.string() + ":" + std::to_string(lineNumber) + ": not a row of " + kColumns);
+                throw std::runtime_error(file.string() + ":" + std::to_string(lineNumber) + ": not a row of " +
+                                         kColumns);
             at = next + 1;
         }
         if (v[0] != static_cast<double>(state.particles.size() + 1))
@@ -138,9 +143,9 @@ RelaxedState readRelaxedState(const fs::path& file, std::uint64_t expectedHash) 
         state.particles.push_back(p);
     }
     if (state.particles.size() != j.value("particles", std::size_t(0)))
-        throw std::runtime_error(file.string() + ": " + std::to_string(state.particles.size()) + " rows, its record says " +
-                                 std::to_string(j.value("particles", std::size_t(0))));
+        throw std::runtime_error(file.string() + ": " + std::to_string(state.particles.size()) +
+                                 " rows, its record says " + std::to_string(j.value("particles", std::size_t(0))));
     return state;
 }
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

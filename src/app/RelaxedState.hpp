@@ -21,9 +21,9 @@ namespace grainreel::app {
 struct RelaxedState {
     std::vector<sim::ParticleState> particles;  ///< at t = 0, in the input order
     sim::RelaxOutcome relax;
-    sim::Counters counters;                      ///< the relaxation's
+    sim::Counters counters;  ///< the relaxation's
     double meanSpeedAfterRelax = 0.0;
-    double seconds = 0.0;                        ///< the relaxation's wall time
+    double seconds = 0.0;  ///< the relaxation's wall time
     std::uint64_t preparationHash = 0;
 };
 
@@ -38,4 +38,4 @@ void writeRelaxedState(const std::filesystem::path& file, const RelaxedState& st
 /// another preparation than `expectedHash`.
 RelaxedState readRelaxedState(const std::filesystem::path& file, std::uint64_t expectedHash);
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

@@ -30,7 +30,7 @@ std::string holderPid(int fd) {
     return "unknown";
 }
 
-} // namespace
+}  // namespace
 
 std::string utcTimestamp() {
     const std::time_t now = std::time(nullptr);
@@ -60,7 +60,8 @@ RunLock::RunLock(const std::filesystem::path& dir) : m_path(dir / kFileName) {
         // The previous holder removes the file before it unlocks it: if that happened between
         // our open and our flock, we hold a file nobody else can find. Lock the file that is at
         // the path, or try again.
-        struct stat opened {}, named {};
+        struct stat opened {
+        }, named{};
         if (::fstat(fd, &opened) == 0 && ::stat(m_path.c_str(), &named) == 0 && opened.st_dev == named.st_dev &&
             opened.st_ino == named.st_ino) {
             m_fd = fd;
@@ -73,8 +74,7 @@ RunLock::RunLock(const std::filesystem::path& dir) : m_path(dir / kFileName) {
     m_started = utcTimestamp();
     const std::string text = "pid " + std::to_string(::getpid()) + "\nstarted " + m_started + "\n";
     errno = 0;
-    if (::ftruncate(m_fd, 0) != 0 ||
-        ::pwrite(m_fd, text.data(), text.size(), 0) != static_cast<ssize_t>(text.size())) {
+    if (::ftruncate(m_fd, 0) != 0 || ::pwrite(m_fd, text.data(), text.size(), 0) != static_cast<ssize_t>(text.size())) {
         const int error = errno;
         ::unlink(m_path.c_str());
         ::close(m_fd);
@@ -89,4 +89,4 @@ RunLock::~RunLock() {
     ::close(m_fd);
 }
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

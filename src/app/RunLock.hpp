@@ -38,4 +38,4 @@ private:
     std::string m_started;
 };
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

@@ -49,7 +49,8 @@ std::string quoted(std::string_view text) {
         }
     }
     out += "'";
-    if (text.size() > kShown) out += " (" + std::to_string(text.size()) + " bytes, the first " + std::to_string(kShown) + " shown)";
+    if (text.size() > kShown)
+        out += " (" + std::to_string(text.size()) + " bytes, the first " + std::to_string(kShown) + " shown)";
     return out;
 }
 
@@ -153,7 +154,8 @@ InitialState readStartFile(const SceneSpec& spec) {
             const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
             if (ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(v)) {
                 if (rowOk)
-                    problems.push_back(at(lineNumber) + "column " + name + ": " + quoted(text) + " is not a finite number");
+                    problems.push_back(at(lineNumber) + "column " + name + ": " + quoted(text) +
+                                       " is not a finite number");
                 rowOk = false;
             }
             return v;
@@ -171,15 +173,16 @@ InitialState readStartFile(const SceneSpec& spec) {
             if (id >= 1) index = static_cast<std::size_t>(id - 1);
         }
         sim::ParticleState p;
-        const double listed = index < spec.particles.diameters.size() ? spec.particles.diameters[index]
-                                                                      : spec.particles.diameter;
+        const double listed =
+            index < spec.particles.diameters.size() ? spec.particles.diameters[index] : spec.particles.diameter;
         p.diameter = value("d", dCell, listed);
         p.position = sim::Vec2(value("x", xCell, 0.0), value("z", zCell, 0.0));
         p.velocity = sim::Vec2(value("vx", vxCell, 0.0), value("vz", vzCell, 0.0));
         p.omega = value("omega", omegaCell, 0.0);
         p.mass = value("m", mCell, sphereMass(spec.particles.density, p.diameter));
         if (!rowOk) continue;
-        if (!(p.diameter > 0.0)) problems.push_back(at(lineNumber) + "column d: diameter must be > 0");
+        if (!(p.diameter > 0.0))
+            problems.push_back(at(lineNumber) + "column d: diameter must be > 0");
         else if (!(p.mass > 0.0) || !std::isfinite(p.mass))
             problems.push_back(at(lineNumber) + "mass " + number(p.mass) + " kg " +
                                (column.count("m") ? std::string("in column m")
@@ -194,8 +197,8 @@ InitialState readStartFile(const SceneSpec& spec) {
     if (state.particles.empty()) throw scene::SceneError({path + ": no particles in the start file"});
     const std::size_t n = state.particles.size();
     if (spec.particles.count > 0 && static_cast<std::size_t>(spec.particles.count) != n)
-        throw scene::SceneError({path + ": has " + std::to_string(n) + " particles but particles.count = " +
-                                 std::to_string(spec.particles.count)});
+        throw scene::SceneError({path + ": has " + std::to_string(n) +
+                                 " particles but particles.count = " + std::to_string(spec.particles.count)});
 
     // ids: a permutation of 1..N; row id goes to input index id - 1.
     if (hasId) {
@@ -223,7 +226,7 @@ InitialState readStartFile(const SceneSpec& spec) {
     return state;
 }
 
-} // namespace
+}  // namespace
 
 double largestDiameter(const std::vector<sim::ParticleState>& particles) {
     double d = 0.0;
@@ -273,7 +276,8 @@ InitialState initialState(const SceneSpec& spec) {
             // platform, unlike std::uniform_real_distribution.
             std::mt19937_64 draw(spec.seed ^ 0x9e3779b97f4a7c15ULL);
             for (double& d : diameters)
-                d = spec.particles.diameter * (1.0 - spec.particles.diameterSpread * static_cast<double>(draw() >> 11) * 0x1.0p-53);
+                d = spec.particles.diameter *
+                    (1.0 - spec.particles.diameterSpread * static_cast<double>(draw() >> 11) * 0x1.0p-53);
         }
         sim::LatticeLayout layout;
         layout.count = n;
@@ -299,4 +303,4 @@ InitialState initialState(const SceneSpec& spec) {
     return state;
 }
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

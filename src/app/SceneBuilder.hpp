@@ -25,4 +25,4 @@ InitialState initialState(const scene::SceneSpec& spec);
 
 double largestDiameter(const std::vector<sim::ParticleState>& particles);
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

@@ -45,8 +45,8 @@ struct CheckpointPlan {
 /// Runs the engine to endTime in slices, reporting progress, until a stall or an interrupt
 /// (interruptedBy() != 0; the engine was asked to stop at its current event). Checkpoints fall
 /// on slice ends or where the engine stopped for the alarm: neither touches the trajectory.
-RunEnd runWithProgress(sim::Engine& engine, double endTime, Progress& progress, const std::function<int()>& interruptedBy,
-                       const CheckpointPlan* plan, RunPacer* pacer) {
+RunEnd runWithProgress(sim::Engine& engine, double endTime, Progress& progress,
+                       const std::function<int()>& interruptedBy, const CheckpointPlan* plan, RunPacer* pacer) {
     const double start = engine.now();
     // A pacer's limits are runUntil boundaries too, and pauses wait between events.
     double allowed = pacer ? pacer->wait(engine) : sim::kInfinity;
@@ -54,7 +54,9 @@ RunEnd runWithProgress(sim::Engine& engine, double endTime, Progress& progress, 
     // The checkpoint times k * interval, the first after now (a resumed run's start included).
     long next = interval > 0.0 ? static_cast<long>(std::floor(start / interval)) + 1 : 0;
     while (interval > 0.0 && next * interval <= start) ++next;
-    const auto nextTime = [&] { return interval > 0.0 && next * interval < endTime ? next * interval : sim::kInfinity; };
+    const auto nextTime = [&] {
+        return interval > 0.0 && next * interval < endTime ? next * interval : sim::kInfinity;
+    };
     for (int k = 1; k <= kProgressSlices; ++k) {
         const double t = (k == kProgressSlices) ? endTime : start + (endTime - start) * k / kProgressSlices;
         while (true) {
@@ -138,8 +140,16 @@ public:
             const int index = static_cast<int>(targets[msaa].size());
             targets[msaa].push_back(t);
             const double movieEnd = movie.end ? *movie.end : end;
-            m_movieRequests.push_back({&movie, msaa, index, pictureView(movie.style, engine, movieEnd), t.path,
-                                       t.framesDir, {}, 0, t.keptFramesDir, initialScale(movie.style, engine, movieEnd)});
+            m_movieRequests.push_back({&movie,
+                                       msaa,
+                                       index,
+                                       pictureView(movie.style, engine, movieEnd),
+                                       t.path,
+                                       t.framesDir,
+                                       {},
+                                       0,
+                                       t.keptFramesDir,
+                                       initialScale(movie.style, engine, movieEnd)});
         }
         for (const scene::SnapshotsSpec& strip : spec.snapshots) {
             PictureTarget t;
@@ -151,8 +161,8 @@ public:
             const int index = static_cast<int>(targets[msaa].size());
             targets[msaa].push_back(t);
             const double last = *std::max_element(strip.times.begin(), strip.times.end());
-            m_strips.push_back(std::make_unique<StripRequest>(strip, msaa, index, pictureView(strip.style, engine, last),
-                                                              initialScale(strip.style, engine, last)));
+            m_strips.push_back(std::make_unique<StripRequest>(
+                strip, msaa, index, pictureView(strip.style, engine, last), initialScale(strip.style, engine, last)));
         }
         for (auto& [msaa, list] : targets) {
             render::RendererOptions ro;
@@ -378,7 +388,8 @@ public:
     nlohmann::ordered_json movieLayouts() const {
         nlohmann::ordered_json all = nlohmann::ordered_json::object();
         for (const MovieRequest& m : m_movieRequests)
-            all[m.spec->name] = {{"width", m.spec->width}, {"height", m.spec->height},
+            all[m.spec->name] = {{"width", m.spec->width},
+                                 {"height", m.spec->height},
                                  {"view_top_px", movieViewTopPixels(*m.spec, m.view)}};
         return all;
     }
@@ -409,7 +420,9 @@ private:
             const std::filesystem::path to = m.framesDir / it->path().filename();
             std::error_code linkError;
             std::filesystem::create_hard_link(it->path(), to, linkError);
-            if (linkError) std::filesystem::copy_file(it->path(), to, std::filesystem::copy_options::overwrite_existing, linkError);
+            if (linkError)
+                std::filesystem::copy_file(it->path(), to, std::filesystem::copy_options::overwrite_existing,
+                                           linkError);
         }
     }
 
@@ -461,14 +474,16 @@ private:
     /// What a panel of this style needs, read at now().
     PanelInputs inputs(const scene::PictureStyle& style) {
         PanelInputs in{m_engine, style, m_engine.now()};
-        if (style.colour == scene::ColourMode::Collisions) in.collisionCounts = &collisionWindow(style.collisionWindow).countsAt(m_engine.now());
-        if (style.colour == scene::ColourMode::Dv) in.velocityChanges = &velocityWindow(style.dvInterval).changesAt(m_engine.now());
+        if (style.colour == scene::ColourMode::Collisions)
+            in.collisionCounts = &collisionWindow(style.collisionWindow).countsAt(m_engine.now());
+        if (style.colour == scene::ColourMode::Dv)
+            in.velocityChanges = &velocityWindow(style.dvInterval).changesAt(m_engine.now());
         if (style.shadeCracks) {
             // The crack measures at this instant (a pure function of the positions), with the
             // crack diagram's thresholds: diffuse bands kind 0, open ones kind 1.
             m_bands.clear();
-            const observe::CrackMeasures measures = observe::measureCracks(
-                observe::discsOf(m_engine), m_engine.config().boundaries.width, m_crackCriteria);
+            const observe::CrackMeasures measures =
+                observe::measureCracks(observe::discsOf(m_engine), m_engine.config().boundaries.width, m_crackCriteria);
             for (const observe::CrackBand& band : measures.bands)
                 m_bands.push_back(ShadedBand{band.zLow, band.zHigh, band.kind == observe::CrackClass::Open ? 1 : 0});
             in.bands = &m_bands;
@@ -476,7 +491,8 @@ private:
         if (!style.particles.empty()) {
             // The last kTrail of each path.
             m_trajectoryScratch.clear();
-            const auto first = std::lower_bound(m_trajectoryTimes.begin(), m_trajectoryTimes.end(), m_engine.now() - kTrail);
+            const auto first =
+                std::lower_bound(m_trajectoryTimes.begin(), m_trajectoryTimes.end(), m_engine.now() - kTrail);
             const auto skip = first - m_trajectoryTimes.begin();
             for (int number : style.particles) {
                 const auto& all = m_trajectories[number - 1];
@@ -510,8 +526,8 @@ private:
     OutputFiles& m_out;
     std::vector<std::string> m_outputs;
     std::vector<MovieRequest> m_movieRequests;
-    std::vector<long> m_movieFrames;  ///< per movie: frames submitted
-    std::vector<ShadedBand> m_bands;  ///< the last panel's cracks (shade_cracks)
+    std::vector<long> m_movieFrames;                ///< per movie: frames submitted
+    std::vector<ShadedBand> m_bands;                ///< the last panel's cracks (shade_cracks)
     observe::CrackMeasureCriteria m_crackCriteria;  ///< shade_cracks' thresholds: the crack diagram's
     std::vector<std::string> m_dropped;
     std::vector<std::unique_ptr<StripRequest>> m_strips;
@@ -524,7 +540,7 @@ private:
     std::vector<std::vector<render::Point>> m_trajectoryScratch;
 };
 
-} // namespace
+}  // namespace
 
 namespace {
 
@@ -613,13 +629,13 @@ RunEnd relaxAndRescale(sim::Engine& engine, const scene::SceneSpec& spec, bool v
 
 /// The checkpoint that `grainreel run --resume` continues from. Throws std::runtime_error
 /// saying why there is none.
-LoadedCheckpoint checkpointToResume(const std::filesystem::path& dir, std::uint64_t hash, const std::string& sceneName) {
+LoadedCheckpoint checkpointToResume(const std::filesystem::path& dir, std::uint64_t hash,
+                                    const std::string& sceneName) {
     std::string status;
     try {
         std::ifstream in(dir / "summary.json");
         if (in) status = nlohmann::json::parse(in).value("status", "");
-    } catch (const std::exception&) {
-    }
+    } catch (const std::exception&) {}
     if (status == "completed")
         throw std::runtime_error(dir.string() + ": the run there is complete (summary.json); nothing to resume");
     std::vector<std::string> warnings;
@@ -633,7 +649,7 @@ LoadedCheckpoint checkpointToResume(const std::filesystem::path& dir, std::uint6
     return std::move(*found);
 }
 
-} // namespace
+}  // namespace
 
 RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     using Clock = std::chrono::steady_clock;
@@ -738,9 +754,10 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     if (relaxed) {
         if (spec.run.removeBottomAt && config.boundaries.walls[static_cast<int>(sim::Side::Bottom)].present) {
             if (*spec.run.removeBottomAt > 0.0)
-                timetable.add("remove_bottom", {0, *spec.run.removeBottomAt},
-                              [](const Timetable::Occurrence&) { return std::nullopt; },
-                              [&engine](const Timetable::Occurrence&) { engine.setWallPresent(sim::Side::Bottom, false); });
+                timetable.add(
+                    "remove_bottom", {0, *spec.run.removeBottomAt},
+                    [](const Timetable::Occurrence&) { return std::nullopt; },
+                    [&engine](const Timetable::Occurrence&) { engine.setWallPresent(sim::Side::Bottom, false); });
             else if (!resuming)
                 engine.setWallPresent(sim::Side::Bottom, false);
         }
@@ -753,8 +770,10 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
             if (resuming) csv << saved.getString("time series rows");
             series = std::make_unique<observe::TimeSeriesRecorder>(engine, csv, area, !resuming);
             engine.addObserver(series.get());
-            if (resuming) series->readState(saved);
-            else series->sample();  // t = 0 (its pressure column is 0: no interval yet)
+            if (resuming)
+                series->readState(saved);
+            else
+                series->sample();  // t = 0 (its pressure column is 0: no interval yet)
             if (spec.run.sampleInterval <= spec.run.duration * (1.0 + 1e-12))
                 timetable.add("samples", {1, std::min(spec.run.sampleInterval, spec.run.duration)},
                               Timetable::everyInterval(spec.run.sampleInterval, spec.run.duration),
@@ -793,7 +812,7 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
                 name = saved.getString("dump");
                 if (!out.adopt(name))
                     warnings.push_back((out.dir() / name).string() + ": this state dump, taken before the checkpoint, "
-                                       "is missing");
+                                                                     "is missing");
             }
         }
 
@@ -801,15 +820,16 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
         figures = std::make_unique<Figures>(spec, engine, timetable, out);
         pictures->shadeCracksWith(figures->crackCriteria());
         if (!spec.trajectories.empty())
-            trajectories = std::make_unique<Trajectories>(spec, engine, timetable, out,
-                                                          [&pictures]() -> const std::vector<int>& {
-                                                              return pictures->collisionCounts();
-                                                          });
+            trajectories =
+                std::make_unique<Trajectories>(spec, engine, timetable, out, [&pictures]() -> const std::vector<int>& {
+                    return pictures->collisionCounts();
+                });
         if (resuming) {
             pictures->readState(saved, warnings);
             figures->readState(saved);
             saved.expectTag("TRJS");
-            if (saved.get<bool>("trajectories") != (trajectories != nullptr)) throw sim::corruptCheckpoint("trajectories");
+            if (saved.get<bool>("trajectories") != (trajectories != nullptr))
+                throw sim::corruptCheckpoint("trajectories");
             if (trajectories) trajectories->readState(saved, warnings);
             timetable.readState(saved);
             // The checkpoints this run goes on from stay until newer ones replace them.
@@ -924,7 +944,7 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     if (prep.checkpoints > 0) {
         s["checkpoints"] = prep.checkpoints;
         if (checkpointsHere > 0) {
-            s["checkpoint_bytes"] = checkpointBytes;  // the last one this process wrote
+            s["checkpoint_bytes"] = checkpointBytes;                        // the last one this process wrote
             s["checkpoint_seconds"] = checkpointSeconds / checkpointsHere;  // mean
             s["checkpoint_seconds_max"] = checkpointSecondsMax;
         }
@@ -1000,4 +1020,4 @@ double relaxScene(const scene::SceneSpec& spec, const std::filesystem::path& fil
     return state.seconds;
 }
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

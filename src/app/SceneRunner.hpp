@@ -34,10 +34,10 @@ public:
 };
 
 struct RunOptions {
-    std::filesystem::path outputDir;       ///< empty: out/<scene name>
+    std::filesystem::path outputDir;  ///< empty: out/<scene name>
     ProgressStyle progress = ProgressStyle::Quiet;
-    std::string resolvedScene;             ///< scene.resolved.toml's text
-    std::string glBackend;                 ///< --gl: overrides the scene's [render] backend when not empty
+    std::string resolvedScene;  ///< scene.resolved.toml's text
+    std::string glBackend;      ///< --gl: overrides the scene's [render] backend when not empty
     /// SIGINT/SIGTERM: the first stops the run at its current event and the outputs so far are
     /// written (RunReport::interruptedBy). Null: signals are not caught.
     Interrupts* interrupts = nullptr;
@@ -71,4 +71,4 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options);
 /// interrupted (nothing is written then).
 double relaxScene(const scene::SceneSpec& spec, const std::filesystem::path& file, const RunOptions& options);
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

@@ -33,7 +33,7 @@ std::string lastLineOf(const std::string& text) {
     return last;
 }
 
-} // namespace
+}  // namespace
 
 std::string shellQuoted(const std::string& text) {
     std::string quoted = "'";
@@ -88,8 +88,9 @@ std::string SlurmSubmitter::submit(const std::string& what, const std::string& n
     const ChildResult r = runChild(line, answer);
     const std::string text = readFile(answer);
     if (r.exitStatus != 0)
-        throw std::runtime_error("sbatch refused the " + what + " (exit " + std::to_string(r.exitStatus) + "): " + lastLineOf(text));
+        throw std::runtime_error("sbatch refused the " + what + " (exit " + std::to_string(r.exitStatus) +
+                                 "): " + lastLineOf(text));
     return text.substr(0, text.find_first_of(";\n"));
 }
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

@@ -11,9 +11,9 @@ namespace grainreel::app {
 struct SlurmOptions {
     bool enabled = false;
     std::string partition, time, mem;
-    int arrayMax = 0;                  ///< an array's % limit: tasks at once (0: none)
+    int arrayMax = 0;  ///< an array's % limit: tasks at once (0: none)
     std::vector<std::string> sbatchArgs;
-    bool dryRun = false;               ///< print the scripts and the sbatch lines, submit nothing
+    bool dryRun = false;  ///< print the scripts and the sbatch lines, submit nothing
 };
 
 /// The text as one shell word (single-quoted).
@@ -41,4 +41,4 @@ private:
     std::string m_sbatch;
 };
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

@@ -82,7 +82,7 @@ struct Plan {
     std::string pictures = "none";
     std::vector<std::vector<std::string>> points;  ///< per point, a value per axis
     std::vector<Run> runs;
-    std::uint64_t sceneHash = 0;                   ///< of the scene file and its start file
+    std::uint64_t sceneHash = 0;  ///< of the scene file and its start file
 
     std::string pointName(std::size_t p) const {
         char buf[32];
@@ -111,12 +111,13 @@ struct Plan {
             m["points"].push_back({{"name", pointName(p)}, {"values", values}});
         }
         m["runs"] = Json::array();
-        for (const Run& r : runs) m["runs"].push_back({{"name", r.name}, {"point", pointName(r.point)}, {"seed", r.seed}});
+        for (const Run& r : runs)
+            m["runs"].push_back({{"name", r.name}, {"point", pointName(r.point)}, {"seed", r.seed}});
         return m;
     }
 };
 
-} // namespace
+}  // namespace
 
 SweepAxis parseSweepAxis(const std::string& text) {
     const auto eq = text.find('=');
@@ -144,7 +145,8 @@ SweepAxis parseSweepAxis(const std::string& text) {
     axis.values.push_back(item);
     for (const std::string& v : axis.values)
         if (v.find_first_not_of(" \t") == std::string::npos)
-            throw std::invalid_argument("--grid " + axis.key + ": an empty value (allowed: TOML values separated by commas)");
+            throw std::invalid_argument("--grid " + axis.key +
+                                        ": an empty value (allowed: TOML values separated by commas)");
     return axis;
 }
 
@@ -153,7 +155,8 @@ namespace {
 /// A sweep file: scene, seeds, zip, pictures, set and [[axis]] (key, values), docs/sweep.md.
 void readSweepFile(const std::string& path, SweepOptions& o, std::string& scene) {
     const std::string text = readFile(path);
-    if (const std::string problem = scene::tomlTextProblem(text, path); !problem.empty()) throw std::runtime_error(problem);
+    if (const std::string problem = scene::tomlTextProblem(text, path); !problem.empty())
+        throw std::runtime_error(problem);
     toml::table doc;
     try {
         doc = toml::parse(text, std::string_view(path));
@@ -175,7 +178,8 @@ void readSweepFile(const std::string& path, SweepOptions& o, std::string& scene)
     scene = sceneNode->get();
     if (fs::path(scene).is_relative()) scene = (fs::path(path).parent_path() / scene).lexically_normal().string();
     if (const toml::node* seeds = doc.get("seeds")) {
-        if (const auto* text = seeds->as_string()) o.seeds = text->get();
+        if (const auto* text = seeds->as_string())
+            o.seeds = text->get();
         else if (const auto* list = seeds->as_array()) {
             std::string joinedSeeds;
             for (const auto& s : *list) {
@@ -183,7 +187,8 @@ void readSweepFile(const std::string& path, SweepOptions& o, std::string& scene)
                 joinedSeeds += (joinedSeeds.empty() ? "" : ",") + std::to_string(s.as_integer()->get());
             }
             o.seeds = joinedSeeds;
-        } else fail(seeds, "seeds: integers, or a string like \"1-8\"");
+        } else
+            fail(seeds, "seeds: integers, or a string like \"1-8\"");
     }
     if (const toml::node* zip = doc.get("zip")) {
         if (!zip->is_boolean()) fail(zip, "zip: true or false");
@@ -219,13 +224,20 @@ void readSweepFile(const std::string& path, SweepOptions& o, std::string& scene)
         SweepAxis axis{key->get(), {}};
         for (const auto& v : *values) {
             std::ostringstream text;
-            if (const auto* s = v.as_string()) text << toml::value<std::string>(s->get());
-            else if (const auto* arr = v.as_array()) text << *arr;
-            else if (const auto* t = v.as_table()) text << *t;
-            else if (const auto* d = v.as_floating_point()) text << d->get();
-            else if (const auto* i = v.as_integer()) text << i->get();
-            else if (const auto* b = v.as_boolean()) text << (b->get() ? "true" : "false");
-            else fail(&v, "[[axis]] values: TOML values");
+            if (const auto* s = v.as_string())
+                text << toml::value<std::string>(s->get());
+            else if (const auto* arr = v.as_array())
+                text << *arr;
+            else if (const auto* t = v.as_table())
+                text << *t;
+            else if (const auto* d = v.as_floating_point())
+                text << d->get();
+            else if (const auto* i = v.as_integer())
+                text << i->get();
+            else if (const auto* b = v.as_boolean())
+                text << (b->get() ? "true" : "false");
+            else
+                fail(&v, "[[axis]] values: TOML values");
             axis.values.push_back(text.str());
         }
         o.axes.push_back(std::move(axis));
@@ -251,7 +263,9 @@ Plan makePlan(SweepOptions o) {
     plan.scenePath = o.target;
     if (isSweepFile(o.target)) readSweepFile(o.target, o, plan.scenePath);
     // No axis is one point: the scene over the seeds alone (scripts/reproduce.sh).
-    if (o.axes.empty() && o.zip) throw std::invalid_argument("grainreel sweep: --zip needs an axis (--grid KEY=V1,V2,... or [[axis]] in a sweep file)");
+    if (o.axes.empty() && o.zip)
+        throw std::invalid_argument(
+            "grainreel sweep: --zip needs an axis (--grid KEY=V1,V2,... or [[axis]] in a sweep file)");
     plan.axes = o.axes;
     plan.zip = o.zip;
     plan.seeds = parseSeeds(o.seeds.empty() ? "1" : o.seeds);
@@ -267,7 +281,8 @@ Plan makePlan(SweepOptions o) {
             if (a.values.size() != plan.axes.front().values.size())
                 throw std::invalid_argument("--zip: " + a.key + " has " + std::to_string(a.values.size()) +
                                             " values, " + plan.axes.front().key + " " +
-                                            std::to_string(plan.axes.front().values.size()) + " (allowed: the same number)");
+                                            std::to_string(plan.axes.front().values.size()) +
+                                            " (allowed: the same number)");
     // Points: zipped, or the product with the last axis fastest.
     if (plan.zip) {
         for (std::size_t k = 0; k < plan.axes.front().values.size(); ++k) {
@@ -290,7 +305,8 @@ Plan makePlan(SweepOptions o) {
     std::vector<std::string> problems;
     for (std::size_t p = 0; p < plan.points.size(); ++p) {
         std::vector<std::string> described;
-        for (std::size_t a = 0; a < plan.axes.size(); ++a) described.push_back(plan.axes[a].key + "=" + plan.points[p][a]);
+        for (std::size_t a = 0; a < plan.axes.size(); ++a)
+            described.push_back(plan.axes[a].key + "=" + plan.points[p][a]);
         for (std::size_t s = 0; s < plan.seeds.size(); ++s) {
             Run run;
             run.point = static_cast<int>(p);
@@ -308,12 +324,14 @@ Plan makePlan(SweepOptions o) {
                 }
                 run.resolved = scene::resolvedSceneToml(spec);
                 run.preparation = preparationHash(spec);
-                if (p == 0 && s == 0) plan.sceneHash = sceneHash(readFile(plan.scenePath), spec.start ? spec.start->file : "");
+                if (p == 0 && s == 0)
+                    plan.sceneHash = sceneHash(readFile(plan.scenePath), spec.start ? spec.start->file : "");
             } catch (const scene::SceneError& e) {
                 // The seed changes no allowed range: one seed's problems are every seed's.
                 if (s == 0)
                     for (const std::string& problem : e.problems())
-                        problems.push_back("point " + plan.pointName(p) + " (" + joined(described, ", ") + "): " + problem);
+                        problems.push_back("point " + plan.pointName(p) + " (" + joined(described, ", ") +
+                                           "): " + problem);
             }
             plan.runs.push_back(std::move(run));
         }
@@ -335,7 +353,8 @@ Plan planOf(const fs::path& dir, const SweepOptions& given) {
     SweepOptions o = given;
     o.target = m.at("scene").get<std::string>();
     o.axes.clear();
-    for (const auto& a : m.at("axes")) o.axes.push_back({a.at("key").get<std::string>(), a.at("values").get<std::vector<std::string>>()});
+    for (const auto& a : m.at("axes"))
+        o.axes.push_back({a.at("key").get<std::string>(), a.at("values").get<std::vector<std::string>>()});
     o.zip = m.at("zip").get<bool>();
     std::string seeds;
     for (int s : m.at("seeds")) seeds += (seeds.empty() ? "" : ",") + std::to_string(s);
@@ -344,7 +363,8 @@ Plan planOf(const fs::path& dir, const SweepOptions& given) {
     o.pictures = m.at("pictures").get<std::string>();
     Plan plan = makePlan(o);
     if (plan.manifest()["scene_hash"] != m.at("scene_hash"))
-        throw std::runtime_error(dir.string() + ": the scene " + o.target + " (or its start file) changed since this sweep "
+        throw std::runtime_error(dir.string() + ": the scene " + o.target +
+                                 " (or its start file) changed since this sweep "
                                  "began; results of two scenes are never mixed: choose another -o");
     return plan;
 }
@@ -375,8 +395,7 @@ RunState stateOf(const fs::path& dir, const Run& run) {
         std::string status;
         try {
             status = Json::parse(readFile(out / "summary.json")).value("status", "");
-        } catch (const std::exception&) {
-        }
+        } catch (const std::exception&) {}
         const bool sameScene = readFile(out / "scene.resolved.toml") == run.resolved;
         if (status == "completed" && sameScene) return RunState::Complete;
         if (status == "stalled" && sameScene) return RunState::Stalled;
@@ -400,10 +419,13 @@ bool toRun(RunState s, bool retryFailed) {
            (s == RunState::Failed && retryFailed);
 }
 
-fs::path relaxedFile(const fs::path& dir, const Run& run) { return dir / "relaxed" / (hashText(run.preparation) + ".csv"); }
+fs::path relaxedFile(const fs::path& dir, const Run& run) {
+    return dir / "relaxed" / (hashText(run.preparation) + ".csv");
+}
 
 /// The `grainreel relax` that writes a run's shared relaxed state (its log beside it).
-std::vector<std::string> relaxArguments(const std::string& self, const Plan& plan, const Run& run, const fs::path& dir) {
+std::vector<std::string> relaxArguments(const std::string& self, const Plan& plan, const Run& run,
+                                        const fs::path& dir) {
     std::vector<std::string> args{self, "relax", plan.scenePath, "-o", relaxedFile(dir, run).string(), "--quiet"};
     for (const std::string& set : run.sets) {
         args.push_back("--set");
@@ -411,7 +433,9 @@ std::vector<std::string> relaxArguments(const std::string& self, const Plan& pla
     }
     return args;
 }
-fs::path relaxLogOf(const fs::path& dir, const Run& run) { return dir / "relaxed" / (hashText(run.preparation) + ".log"); }
+fs::path relaxLogOf(const fs::path& dir, const Run& run) {
+    return dir / "relaxed" / (hashText(run.preparation) + ".log");
+}
 
 /// The plan's distinct preparations in the order of their first runs: `--relax-task K` relaxes
 /// the K-th.
@@ -424,7 +448,8 @@ std::vector<std::uint64_t> preparationsOf(const Plan& plan) {
 
 /// The preparations worth relaxing once for `todo` (runs about to start fresh): those shared by
 /// two runs or more and not relaxed yet, each by its first run, in plan order.
-std::vector<const Run*> preparationsToRelax(const fs::path& dir, const Plan& plan, const std::vector<std::size_t>& todo) {
+std::vector<const Run*> preparationsToRelax(const fs::path& dir, const Plan& plan,
+                                            const std::vector<std::size_t>& todo) {
     std::map<std::uint64_t, int> uses;
     std::vector<const Run*> first;
     for (std::size_t i : todo) {
@@ -482,7 +507,8 @@ void writeFigures(const fs::path& dir, const Plan& plan, const std::vector<std::
                 if (it == rows[r].end() || !number(it->second, y) || !number(plan.points[run.point][a], x)) continue;
                 std::string others;
                 for (std::size_t b = 0; b < plan.axes.size(); ++b)
-                    if (b != a) others += (others.empty() ? "" : ", ") + plan.axes[b].key + " = " + plan.points[run.point][b];
+                    if (b != a)
+                        others += (others.empty() ? "" : ", ") + plan.axes[b].key + " = " + plan.points[run.point][b];
                 curves[others][x].push_back(y);
             }
             if (curves.empty()) continue;
@@ -552,7 +578,9 @@ void crackColumns(const fs::path& timeline, const std::string& figure, std::map<
     std::vector<std::string> names;
     std::string cell;
     for (std::istringstream h(line); std::getline(h, cell, ',');) names.push_back(cell);
-    const auto index = [&](const char* n) { return std::size_t(std::find(names.begin(), names.end(), n) - names.begin()); };
+    const auto index = [&](const char* n) {
+        return std::size_t(std::find(names.begin(), names.end(), n) - names.begin());
+    };
     const std::size_t t = index("t"), gap = index("bottleneck_d"), phi = index("lowest_phi"), kind = index("class");
     bool open = false, diffuse = false;
     double maxGap = 0.0, minPhi = INFINITY, first = NAN;
@@ -600,12 +628,17 @@ void writeHeatMaps(const fs::path& dir, const Plan& plan, const std::vector<std:
         Pool pool;
         bool probability;
     };
-    std::vector<Observable> observables{{"momentum_over_free_fall", "momentum", "momentum over free fall's at the end (mean)", Pool::Mean, false}};
+    std::vector<Observable> observables{
+        {"momentum_over_free_fall", "momentum", "momentum over free fall's at the end (mean)", Pool::Mean, false}};
     if (!crack.empty()) {
-        observables.push_back({crack + "_open", "p_open", "P(open crack): runs with a gap ≥ open_gap", Pool::Mean, true});
-        observables.push_back({crack + "_diffuse", "p_diffuse", "P(diffuse crack): runs with a bridged dilute band", Pool::Mean, true});
-        observables.push_back({crack + "_max_bottleneck_d", "bottleneck", "median largest bottleneck opening (d)", Pool::Median, false});
-        observables.push_back({crack + "_first_crack_t", "first_crack_t", "median first crack time (s), runs that cracked", Pool::Median, false});
+        observables.push_back(
+            {crack + "_open", "p_open", "P(open crack): runs with a gap ≥ open_gap", Pool::Mean, true});
+        observables.push_back(
+            {crack + "_diffuse", "p_diffuse", "P(diffuse crack): runs with a bridged dilute band", Pool::Mean, true});
+        observables.push_back(
+            {crack + "_max_bottleneck_d", "bottleneck", "median largest bottleneck opening (d)", Pool::Median, false});
+        observables.push_back({crack + "_first_crack_t", "first_crack_t",
+                               "median first crack time (s), runs that cracked", Pool::Median, false});
     }
     const auto number = [](const std::string& text, double& value) {
         const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
@@ -613,7 +646,8 @@ void writeHeatMaps(const fs::path& dir, const Plan& plan, const std::vector<std:
     };
     const auto numeric = [&](const SweepAxis& axis) {
         double v;
-        return axis.values.size() >= 2 && std::all_of(axis.values.begin(), axis.values.end(), [&](const std::string& x) { return number(x, v); });
+        return axis.values.size() >= 2 &&
+               std::all_of(axis.values.begin(), axis.values.end(), [&](const std::string& x) { return number(x, v); });
     };
     for (std::size_t a = 0; a < plan.axes.size(); ++a) {
         for (std::size_t b = a + 1; b < plan.axes.size(); ++b) {
@@ -663,7 +697,8 @@ void writeHeatMaps(const fs::path& dir, const Plan& plan, const std::vector<std:
                 writeFileAtomically(dir / "figures" / (name + ".csv"), csv.str());
                 writeFileAtomically(dir / "figures" / (name + ".svg"), render::heatMapSvg(map));
                 if (!renderer) renderer.emplace(render::RendererOptions{});
-                render::writePng((dir / "figures" / (name + ".png")).string(), renderer->render(render::heatMapFrame(map)));
+                render::writePng((dir / "figures" / (name + ".png")).string(),
+                                 renderer->render(render::heatMapFrame(map)));
             }
         }
     }
@@ -681,8 +716,8 @@ void writeTable(const fs::path& dir, const Plan& plan) {
         if (std::find(columns.begin(), columns.end(), c) == columns.end()) columns.push_back(c);
     };
     for (const Run& run : plan.runs) {
-        std::map<std::string, std::string> row{{"run", run.name}, {"point", plan.pointName(run.point)},
-                                               {"seed", std::to_string(run.seed)}};
+        std::map<std::string, std::string> row{
+            {"run", run.name}, {"point", plan.pointName(run.point)}, {"seed", std::to_string(run.seed)}};
         for (std::size_t a = 0; a < plan.axes.size(); ++a) row[plan.axes[a].key] = plan.points[run.point][a];
         const RunState state = stateOf(dir, run);
         row["status"] = stateName(state);
@@ -692,8 +727,7 @@ void writeTable(const fs::path& dir, const Plan& plan) {
             Json s;
             try {
                 s = Json::parse(readFile(out / "summary.json"));
-            } catch (const std::exception&) {
-            }
+            } catch (const std::exception&) {}
             for (auto it = s.begin(); it != s.end(); ++it) {
                 if (it.key() == "status" || it.key() == "scene" || it.value().is_structured()) continue;
                 addColumn(it.key());
@@ -741,7 +775,8 @@ void writeTable(const fs::path& dir, const Plan& plan) {
                     addColumn(figure + "_first_arch_t");
                     if (std::getline(arches, archLine) && !archLine.empty())
                         row[figure + "_first_arch_t"] = archLine.substr(0, archLine.find(','));
-                    if (fs::exists(out / (figure + "_timeline.csv"))) crackColumns(out / (figure + "_timeline.csv"), figure, row, addColumn);
+                    if (fs::exists(out / (figure + "_timeline.csv")))
+                        crackColumns(out / (figure + "_timeline.csv"), figure, row, addColumn);
                 }
             }
         }
@@ -790,12 +825,14 @@ Counts countStates(const fs::path& dir, const Plan& plan) {
 
 int printStatus(const fs::path& dir, const Plan& plan) {
     const Counts c = countStates(dir, plan);
-    std::printf("%s: %zu runs (%zu points x %zu seeds): %d completed, %d stalled, %d interrupted, %d failed, %d not run\n",
-                dir.string().c_str(), plan.runs.size(), plan.points.size(), plan.seeds.size(), c.complete, c.stalled,
-                c.interrupted, c.failed + c.noRoom, c.pending);
+    std::printf(
+        "%s: %zu runs (%zu points x %zu seeds): %d completed, %d stalled, %d interrupted, %d failed, %d not run\n",
+        dir.string().c_str(), plan.runs.size(), plan.points.size(), plan.seeds.size(), c.complete, c.stalled,
+        c.interrupted, c.failed + c.noRoom, c.pending);
     if (c.noRoom > 0)
-        std::printf("  %d of the failures for lack of room: `grainreel sweep --resume %s` runs them again once there is room\n",
-                    c.noRoom, dir.string().c_str());
+        std::printf(
+            "  %d of the failures for lack of room: `grainreel sweep --resume %s` runs them again once there is room\n",
+            c.noRoom, dir.string().c_str());
     for (const Run& run : plan.runs) {
         const RunState state = stateOf(dir, run);
         if (state == RunState::Failed || state == RunState::NoRoom)
@@ -825,7 +862,8 @@ int printStatus(const fs::path& dir, const Plan& plan) {
 /// --task I[,J,...]: the runs of one Slurm array task. One run: the task becomes it (exec), so
 /// Slurm's SIGTERM reaches the run alone. Several: one after another, each a child that a SIGTERM
 /// is passed on to; the runs not begun stay pending for a resumed sweep.
-int runTasks(const fs::path& dir, const Plan& plan, const SweepOptions& o, const std::string& self, Interrupts* interrupts) {
+int runTasks(const fs::path& dir, const Plan& plan, const SweepOptions& o, const std::string& self,
+             Interrupts* interrupts) {
     std::vector<std::size_t> runs;
     std::istringstream items(o.task);
     for (std::string item; std::getline(items, item, ',');) {
@@ -833,8 +871,7 @@ int runTasks(const fs::path& dir, const Plan& plan, const SweepOptions& o, const
         long k = -1;
         try {
             k = std::stol(item, &used);
-        } catch (const std::exception&) {
-        }
+        } catch (const std::exception&) {}
         if (used != item.size() || k < 0 || k >= static_cast<long>(plan.runs.size()))
             throw std::invalid_argument("--task " + o.task + ": '" + item + "' is not a run (allowed: 0.." +
                                         std::to_string(plan.runs.size() - 1) + ", as I or I,J,...)");
@@ -861,7 +898,8 @@ int runTasks(const fs::path& dir, const Plan& plan, const SweepOptions& o, const
         if (interrupts && interrupts->signal()) break;
         const Run& run = plan.runs[k];
         if (done(run)) continue;
-        pool.start(arguments(run), logOf(dir, run), [&failed](const ChildResult& r) { failed += r.exitStatus != 0 && r.exitStatus != 3; });
+        pool.start(arguments(run), logOf(dir, run),
+                   [&failed](const ChildResult& r) { failed += r.exitStatus != 0 && r.exitStatus != 3; });
         pool.wait();
     }
     if (interrupts) interrupts->setStopAction({});
@@ -922,17 +960,20 @@ int submitToSlurm(const fs::path& dir, const Plan& plan, const SweepOptions& o, 
     const std::string arrayJob =
         slurm.submit("job array", "sweep", "task-%a.out",
                      comment + "; at the time limit Slurm sends SIGTERM: the run writes its outputs\n"
-                     "# and a checkpoint, and `grainreel sweep --resume` goes on from it.",
+                               "# and a checkpoint, and `grainreel sweep --resume` goes on from it.",
                      command, array, after, setup);
-    const std::string gatherJob =
-        slurm.submit("gather job", "gather", "gather.out", "sweep.csv and the sweep's figures, once every run has ended.",
-                     sweep + "--gather" + folder, "", {arrayJob});
+    const std::string gatherJob = slurm.submit("gather job", "gather", "gather.out",
+                                               "sweep.csv and the sweep's figures, once every run has ended.",
+                                               sweep + "--gather" + folder, "", {arrayJob});
     if (o.slurm.dryRun) return 0;
-    std::printf("%s: submitted %sjob array %s (%zu runs) and gather job %s; `grainreel sweep --status %s` counts them\n",
-                dir.string().c_str(),
-                after.empty() ? "" : ("relaxation array " + after.front() + " (" + std::to_string(relaxations.size()) +
-                                      " preparations), ").c_str(),
-                arrayJob.c_str(), tasks.size(), gatherJob.c_str(), dir.string().c_str());
+    std::printf(
+        "%s: submitted %sjob array %s (%zu runs) and gather job %s; `grainreel sweep --status %s` counts them\n",
+        dir.string().c_str(),
+        after.empty()
+            ? ""
+            : ("relaxation array " + after.front() + " (" + std::to_string(relaxations.size()) + " preparations), ")
+                  .c_str(),
+        arrayJob.c_str(), tasks.size(), gatherJob.c_str(), dir.string().c_str());
     return 0;
 }
 
@@ -997,12 +1038,12 @@ int runLocally(const fs::path& dir, const Plan& plan, const SweepOptions& o, con
     }
     const Counts c = countStates(dir, plan);
     if (!o.quiet)
-        std::printf("%s: %d completed, %d stalled, %d failed of %zu runs; sweep.csv written\n", dir.string().c_str(), c.complete,
-                    c.stalled, c.failed + c.noRoom, plan.runs.size());
+        std::printf("%s: %d completed, %d stalled, %d failed of %zu runs; sweep.csv written\n", dir.string().c_str(),
+                    c.complete, c.stalled, c.failed + c.noRoom, plan.runs.size());
     return c.failed + c.noRoom > 0 || c.pending > 0 || c.interrupted > 0 ? 1 : 0;
 }
 
-} // namespace
+}  // namespace
 
 std::vector<int> parseSeeds(const std::string& text) {
     std::vector<int> seeds;
@@ -1012,10 +1053,10 @@ std::vector<int> parseSeeds(const std::string& text) {
         long v = -1;
         try {
             v = std::stol(s, &used);
-        } catch (const std::exception&) {
-        }
+        } catch (const std::exception&) {}
         if (used != s.size() || v < 0 || v > 2147483647)
-            throw std::invalid_argument("--seeds " + text + ": '" + s + "' is not a seed (allowed: 0..2147483647, as 1-8 or 1,3,5)");
+            throw std::invalid_argument("--seeds " + text + ": '" + s +
+                                        "' is not a seed (allowed: 0..2147483647, as 1-8 or 1,3,5)");
         return static_cast<int>(v);
     };
     for (std::string item; std::getline(items, item, ',');) {
@@ -1026,7 +1067,8 @@ std::vector<int> parseSeeds(const std::string& text) {
         }
         const int from = number(item.substr(0, dash)), to = number(item.substr(dash + 1));
         if (to < from || to - from > 100000)
-            throw std::invalid_argument("--seeds " + text + ": '" + item + "' is not a range (allowed: FROM-TO, FROM <= TO)");
+            throw std::invalid_argument("--seeds " + text + ": '" + item +
+                                        "' is not a range (allowed: FROM-TO, FROM <= TO)");
         for (int s = from; s <= to; ++s) seeds.push_back(s);
     }
     if (seeds.empty()) throw std::invalid_argument("--seeds " + text + ": no seed");
@@ -1049,9 +1091,10 @@ int runSweep(const SweepOptions& o, const std::string& self, Interrupts* interru
         if (fs::exists(dir / "sweep.json")) {
             const Plan earlier = planOf(dir, o);
             if (earlier.manifest() != plan.manifest())
-                throw std::runtime_error(dir.string() + " holds another sweep (its sweep.json differs: scene, axes, seeds, "
-                                         "--set or --pictures); `grainreel sweep --resume " + dir.string() +
-                                         "` goes on with it, or choose another -o");
+                throw std::runtime_error(dir.string() +
+                                         " holds another sweep (its sweep.json differs: scene, axes, seeds, "
+                                         "--set or --pictures); `grainreel sweep --resume " +
+                                         dir.string() + "` goes on with it, or choose another -o");
         } else if (!o.slurm.dryRun) {  // a dry run writes nothing
             fs::create_directories(dir);
             writeFileAtomically(dir / "sweep.json", plan.manifest().dump(2) + "\n");
@@ -1066,8 +1109,8 @@ int runSweep(const SweepOptions& o, const std::string& self, Interrupts* interru
     if (o.relaxTask >= 0) {
         const std::vector<std::uint64_t> preparations = preparationsOf(plan);
         if (o.relaxTask >= static_cast<int>(preparations.size()))
-            throw std::invalid_argument("--relax-task " + std::to_string(o.relaxTask) + ": the sweep has preparations 0.." +
-                                        std::to_string(preparations.size() - 1));
+            throw std::invalid_argument("--relax-task " + std::to_string(o.relaxTask) +
+                                        ": the sweep has preparations 0.." + std::to_string(preparations.size() - 1));
         const Run& run = *std::find_if(plan.runs.begin(), plan.runs.end(),
                                        [&](const Run& r) { return r.preparation == preparations[o.relaxTask]; });
         if (fs::exists(fs::path(relaxedFile(dir, run).string() + ".json"))) return 0;
@@ -1078,4 +1121,4 @@ int runSweep(const SweepOptions& o, const std::string& self, Interrupts* interru
     return runLocally(dir, plan, o, self, interrupts);
 }
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

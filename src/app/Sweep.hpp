@@ -18,25 +18,24 @@ struct SweepAxis {
     std::vector<std::string> values;
 };
 
-
 struct SweepOptions {
-    std::string target;                ///< the scene or sweep file; with resume/status/task/gather: DIR
-    std::string outputDir;             ///< -o
-    std::vector<SweepAxis> axes;       ///< --grid KEY=V1,V2,...
-    bool zip = false;                  ///< --zip: the axes vary together
-    std::string seeds;                 ///< --seeds, e.g. "1-8" or "1,2,5"; default "1"
-    std::vector<std::string> sets;     ///< --set, for every run
-    std::string pictures;              ///< none | first-seed | all; default none
-    int jobs = 0;                      ///< 0: every core
-    bool resume = false;               ///< --resume DIR
+    std::string target;             ///< the scene or sweep file; with resume/status/task/gather: DIR
+    std::string outputDir;          ///< -o
+    std::vector<SweepAxis> axes;    ///< --grid KEY=V1,V2,...
+    bool zip = false;               ///< --zip: the axes vary together
+    std::string seeds;              ///< --seeds, e.g. "1-8" or "1,2,5"; default "1"
+    std::vector<std::string> sets;  ///< --set, for every run
+    std::string pictures;           ///< none | first-seed | all; default none
+    int jobs = 0;                   ///< 0: every core
+    bool resume = false;            ///< --resume DIR
     bool retryFailed = false;
-    bool status = false;               ///< --status DIR
-    std::string task;                  ///< --task I[,J,...] DIR: these runs only, one after another (a Slurm array task)
-    int runsPerTask = 1;               ///< --runs-per-task K: on Slurm, K runs an array task
-    int relaxTask = -1;                ///< --relax-task K DIR: relax the K-th shared preparation only
-    bool gather = false;               ///< --gather DIR: write sweep.csv only
+    bool status = false;  ///< --status DIR
+    std::string task;     ///< --task I[,J,...] DIR: these runs only, one after another (a Slurm array task)
+    int runsPerTask = 1;  ///< --runs-per-task K: on Slurm, K runs an array task
+    int relaxTask = -1;   ///< --relax-task K DIR: relax the K-th shared preparation only
+    bool gather = false;  ///< --gather DIR: write sweep.csv only
     bool quiet = false;
-    bool sharedRelaxation = true;      ///< relax each distinct preparation once (--no-shared-relax: every run)
+    bool sharedRelaxation = true;  ///< relax each distinct preparation once (--no-shared-relax: every run)
     SlurmOptions slurm;
 };
 
@@ -53,4 +52,4 @@ SweepAxis parseSweepAxis(const std::string& text);
 /// "1-8", "1,3,5", "1-3,7": the seeds, in order, each once. Throws std::invalid_argument.
 std::vector<int> parseSeeds(const std::string& text);
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

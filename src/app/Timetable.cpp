@@ -85,4 +85,4 @@ void Timetable::readState(sim::StateReader& in) {
     m_restoring = false;
 }
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

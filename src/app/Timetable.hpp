@@ -60,4 +60,4 @@ private:
     std::uint64_t m_order = 0;
 };
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

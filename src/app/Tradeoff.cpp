@@ -15,7 +15,6 @@
 #include <nlohmann/json.hpp>
 #include <toml++/toml.h>
 
-
 #include <algorithm>
 #include <atomic>
 #include <mutex>
@@ -33,7 +32,6 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
-
 
 namespace grainreel::app {
 
@@ -67,8 +65,8 @@ const char* tableName(PictureKind kind) { return kind == PictureKind::Movie ? "m
 
 /// What one setting runs.
 struct Setting {
-    std::string label;                   ///< its values, joined by spaces
-    std::vector<std::string> overrides;  ///< physics knobs: key=value, given to the child as --set
+    std::string label;                     ///< its values, joined by spaces
+    std::vector<std::string> overrides;    ///< physics knobs: key=value, given to the child as --set
     std::optional<scene::SceneSpec> spec;  ///< picture knobs: the scene as run (written to a file)
 };
 
@@ -102,8 +100,8 @@ scene::SceneSpec pictureScene(const scene::SceneSpec& base, const std::vector<Va
         toml::array* tables = scene[name].as_array();
         const std::size_t n = tables ? tables->size() : 0;
         if (n == 0)
-            throw std::invalid_argument("--vary " + v.key + ": the scene has no [[" + name + "]] table (allowed: " +
-                                        name + ".* keys need a [[" + name + "]] in the scene)");
+            throw std::invalid_argument("--vary " + v.key + ": the scene has no [[" + name +
+                                        "]] table (allowed: " + name + ".* keys need a [[" + name + "]] in the scene)");
         if (k.index && *k.index >= n)
             throw std::invalid_argument("--vary " + v.key + ": the scene has " + std::to_string(n) + " [[" + name +
                                         "]] table" + (n == 1 ? "" : "s") + " (allowed: " + name + "[0] to " + name +
@@ -122,8 +120,10 @@ scene::SceneSpec pictureScene(const scene::SceneSpec& base, const std::vector<Va
     if (scene::resolvedSceneToml(rest) != scene::resolvedSceneToml(base))
         throw std::logic_error("tradeoff: setting " + label + " changed more than the pictures");
     const PictureKind kind = pictureKey(vary.front().key)->kind;
-    if (kind == PictureKind::Movie) spec.snapshots.clear();
-    else spec.movies.clear();
+    if (kind == PictureKind::Movie)
+        spec.snapshots.clear();
+    else
+        spec.movies.clear();
     spec.figures.clear();
     return spec;
 }
@@ -224,10 +224,11 @@ void readOutputs(const scene::SceneSpec& spec, const fs::path& dir, RunResult& r
 }
 
 /// `self run SCENE ...` for one run of the study.
-std::vector<std::string> runArguments(const std::string& self, const std::string& scenePath, const std::vector<std::string>& sets,
-                                      bool keepPictures, int seed, const fs::path& dir) {
-    std::vector<std::string> args{self, "run", scenePath, "-o", dir.string(), "--quiet", "--set",
-                                  "seed=" + std::to_string(seed)};
+std::vector<std::string> runArguments(const std::string& self, const std::string& scenePath,
+                                      const std::vector<std::string>& sets, bool keepPictures, int seed,
+                                      const fs::path& dir) {
+    std::vector<std::string> args{self,         "run",     scenePath, "-o",
+                                  dir.string(), "--quiet", "--set",   "seed=" + std::to_string(seed)};
     for (const std::string& s : sets) {
         args.push_back("--set");
         args.push_back(s);
@@ -397,7 +398,8 @@ render::PlotSeries sortedByX(const render::PlotSeries& s) {
     for (std::size_t k = 0; k < order.size(); ++k) {
         sorted.x[k] = s.x[order[k]];
         sorted.y[k] = s.y[order[k]];
-        if (order[k] < s.pointLabels.size() && k < sorted.pointLabels.size()) sorted.pointLabels[k] = s.pointLabels[order[k]];
+        if (order[k] < s.pointLabels.size() && k < sorted.pointLabels.size())
+            sorted.pointLabels[k] = s.pointLabels[order[k]];
     }
     return sorted;
 }
@@ -440,7 +442,7 @@ void writePlot(const fs::path& out, render::PlotSpec& plot) {
 
 /// The error of a picture over frames.
 struct FrameErrors {
-    render::PixelError error;              ///< over all frames
+    render::PixelError error;  ///< over all frames
     double worstFramePsnr = std::numeric_limits<double>::infinity();
     void add(const render::PixelError& e) {
         error += e;
@@ -456,7 +458,7 @@ struct FrameErrors {
 /// One picture output of one run, against the lossless reference of the same seed.
 struct PictureResult {
     double mib = 0.0;
-    FrameErrors whole;                     ///< the whole pictures
+    FrameErrors whole;  ///< the whole pictures
     long frames = 0;
     /// Movies: the same below the time stamp (the rows under the view's top), whose hinted
     /// glyphs on whole pixels cannot be one picture at every size (docs/tradeoffs.md).
@@ -465,7 +467,7 @@ struct PictureResult {
     /// reference's, below the time stamp: the resolution's loss without the encoder's.
     FrameErrors lossless;
     long losslessFrames = 0;
-    std::string problem;                   ///< why it could not be compared (empty: it was)
+    std::string problem;  ///< why it could not be compared (empty: it was)
 };
 
 /// The pixel row of the top of each movie's view in a run (summary.json "movies"), 0 where the
@@ -506,9 +508,11 @@ void compareFrame(const render::Image& image, const render::Image& reference, do
     const render::Image a = render::resampleArea(image, w, h), b = render::resampleArea(reference, w, h);
     if (all) all->add(render::pixelError(a, b));
     if (below && stampRows >= 0.0 && referenceStampRows >= 0.0) {
-        const double rows = std::max((stampRows + 1.0) * h / image.height, (referenceStampRows + 1.0) * h / reference.height);
+        const double rows =
+            std::max((stampRows + 1.0) * h / image.height, (referenceStampRows + 1.0) * h / reference.height);
         const int skip = std::clamp(int(std::ceil(rows - 1e-9)), 0, h);
-        below->add(render::pixelError(render::cropImage(a, 0, skip, w, h - skip), render::cropImage(b, 0, skip, w, h - skip)));
+        below->add(
+            render::pixelError(render::cropImage(a, 0, skip, w, h - skip), render::cropImage(b, 0, skip, w, h - skip)));
     }
 }
 
@@ -553,7 +557,8 @@ PictureResult compareMovie(const scene::MovieSpec& movie, const fs::path& dir, c
         ++k;
     }
     if (k != truth.size())
-        r.problem = movie.name + ".mp4 has " + std::to_string(k) + " frames, the reference " + std::to_string(truth.size());
+        r.problem =
+            movie.name + ".mp4 has " + std::to_string(k) + " frames, the reference " + std::to_string(truth.size());
     if (losslessDir && own.size() != truth.size() && r.problem.empty())
         r.problem = movie.name + "_frames (lossless) has " + std::to_string(own.size()) + " frames, the reference " +
                     std::to_string(truth.size());
@@ -564,8 +569,8 @@ PictureResult compareStrip(const scene::SnapshotsSpec& strip, const fs::path& di
     PictureResult r;
     const fs::path file = dir / (strip.name + ".png");
     r.mib = bytesOf(file) / 1048576.0;
-    compareFrame(render::readPng(file.string()), render::readPng((truthDir / (strip.name + ".png")).string()), -1.0, -1.0,
-                 &r.whole, nullptr);
+    compareFrame(render::readPng(file.string()), render::readPng((truthDir / (strip.name + ".png")).string()), -1.0,
+                 -1.0, &r.whole, nullptr);
     r.frames = 1;
     return r;
 }
@@ -582,7 +587,7 @@ void checkAspect(const std::string& label, const std::string& name, int w, int h
                                     "compared; vary width and height together)");
 }
 
-} // namespace
+}  // namespace
 
 bool isPictureKey(const std::string& key) { return pictureKey(key).has_value(); }
 
@@ -592,8 +597,8 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
     std::string keys;
     for (const VariedKey& v : o.vary) {
         if (v.values.size() != count)
-            throw std::invalid_argument("--vary " + v.key + ": " + std::to_string(v.values.size()) + " values, but --vary " +
-                                        o.vary.front().key + " has " + std::to_string(count) +
+            throw std::invalid_argument("--vary " + v.key + ": " + std::to_string(v.values.size()) +
+                                        " values, but --vary " + o.vary.front().key + " has " + std::to_string(count) +
                                         " (allowed: the same number for every --vary, zipped)");
         keys += (keys.empty() ? "" : ", ") + v.key;
     }
@@ -604,10 +609,12 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
     const bool pictures = isPictureKey(o.vary.front().key);
     for (const VariedKey& v : o.vary) {
         if (isPictureKey(v.key) != pictures)
-            throw std::invalid_argument("--vary " + v.key + ": picture keys (movie.*, snapshots.*) and other keys "
+            throw std::invalid_argument("--vary " + v.key +
+                                        ": picture keys (movie.*, snapshots.*) and other keys "
                                         "cannot be varied together (allowed: all of one kind)");
         if (pictures && pictureKey(v.key)->kind != pictureKey(o.vary.front().key)->kind)
-            throw std::invalid_argument("--vary " + v.key + ": vary the keys of one kind of picture at a time "
+            throw std::invalid_argument("--vary " + v.key +
+                                        ": vary the keys of one kind of picture at a time "
                                         "(allowed: all movie.* or all snapshots.*)");
     }
     const PictureKind kind = pictures ? pictureKey(o.vary.front().key)->kind : PictureKind::Movie;
@@ -645,11 +652,14 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
 
     // ---- the runs, planned first: every process of a Slurm study (each task, the gather job)
     // makes the same plan from the same options.
-    const fs::path out = o.outputDir.empty() ? fs::path("out") / ("tradeoff-" + o.vary.front().key) : fs::path(o.outputDir);
+    const fs::path out =
+        o.outputDir.empty() ? fs::path("out") / ("tradeoff-" + o.vary.front().key) : fs::path(o.outputDir);
     // Each run's folder: runs/setting<v>/seed<s> (with PNG frames: lossless-seed<s>); the
     // lossless reference's: runs/truth/seed<s>.
     const auto settingDir = [&out](std::size_t v) { return out / "runs" / ("setting" + std::to_string(v)); };
-    const auto runDir = [&settingDir](std::size_t v, int seed) { return settingDir(v) / ("seed" + std::to_string(seed)); };
+    const auto runDir = [&settingDir](std::size_t v, int seed) {
+        return settingDir(v) / ("seed" + std::to_string(seed));
+    };
     const fs::path truthRoot = out / "runs" / "truth";
     const auto truthDirOf = [&truthRoot](int seed) { return truthRoot / ("seed" + std::to_string(seed)); };
     const auto losslessDir = [&settingDir](std::size_t v, int seed) {
@@ -663,7 +673,8 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
     if (pictures && kind == PictureKind::Movie) {
         const scene::SceneSpec truth = withPngFrames(*settings[o.reference].spec);
         for (int seed : o.seeds)
-            plan.push_back({"lossless reference (PNG frames)", truthDirOf(seed), std::size_t(o.reference), seed, truth, false});
+            plan.push_back(
+                {"lossless reference (PNG frames)", truthDirOf(seed), std::size_t(o.reference), seed, truth, false});
     }
     // Across resolutions, each other setting once more with PNG frames: its lossless pictures,
     // so that the resolution's loss is told apart from the encoder's.
@@ -679,8 +690,8 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
         for (std::size_t v = 0; v < count; ++v) {
             if (v == static_cast<std::size_t>(o.reference)) continue;
             for (int seed : o.seeds)
-                plan.push_back({keys + " = " + settings[v].label + " with PNG frames (lossless)", losslessDir(v, seed), v,
-                                seed, withPngFrames(*settings[v].spec), false});
+                plan.push_back({keys + " = " + settings[v].label + " with PNG frames (lossless)", losslessDir(v, seed),
+                                v, seed, withPngFrames(*settings[v].spec), false});
         }
 
     // A run's command; a picture knob's child runs the setting's own scene file (--set cannot
@@ -714,8 +725,9 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
         const std::string runs = slurm.submit("job array", "tradeoff", "task-%a.out",
                                               "One run of the study a task, its cost measured by the task.",
                                               study + " --task \"$SLURM_ARRAY_TASK_ID\"", array);
-        const std::string gather = slurm.submit("gather job", "tradeoff-gather", "gather.out",
-                                                "The comparison, once every run has ended.", study + " --gather", "", {runs});
+        const std::string gather =
+            slurm.submit("gather job", "tradeoff-gather", "gather.out", "The comparison, once every run has ended.",
+                         study + " --gather", "", {runs});
         if (!o.slurm.dryRun)
             std::printf("%s: submitted job array %s (%zu runs) and gather job %s, which writes tradeoff.md\n",
                         out.string().c_str(), runs.c_str(), plan.size(), gather.c_str());
@@ -739,7 +751,8 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
     for (const PlannedRun& r : plan) {
         RunResult result = readRun(r.dir, r.spec ? *r.spec : base);
         if (!result.ok) {
-            std::fprintf(stderr, "tradeoff: the run %s, seed %d failed (see %s)\n", r.what.c_str(), r.seed, r.dir.string().c_str());
+            std::fprintf(stderr, "tradeoff: the run %s, seed %d failed (see %s)\n", r.what.c_str(), r.seed,
+                         r.dir.string().c_str());
             ++failures;
         } else if (r.compared) {
             results[r.setting].push_back(std::move(result));
@@ -771,7 +784,8 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
                          : "")
            << ".\n\n"
            << "| " << keys << " | picture | wall s | CPU s | MiB | PSNR dB (worst frame) | max diff | "
-           << "below time stamp: PSNR dB (worst) | max diff |" << (sizesVary ? " lossless below time stamp: PSNR dB (worst) | max diff |" : "")
+           << "below time stamp: PSNR dB (worst) | max diff |"
+           << (sizesVary ? " lossless below time stamp: PSNR dB (worst) | max diff |" : "")
            << "\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |" << (sizesVary ? " --- | --- |" : "") << "\n";
         csv << "value,picture,runs,process_seconds,cpu_seconds,picture_mib,psnr_db,worst_frame_psnr_db,max_diff,frames,"
                "err_z_cm,below_stamp_psnr_db,below_stamp_worst_frame_psnr_db,below_stamp_max_diff,"
@@ -828,22 +842,26 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
                 const bool isRef = v == static_cast<std::size_t>(o.reference);
                 const bool haveLossless = compared && (isRef || all.lossless.error.samples > 0);
                 const double inf = std::numeric_limits<double>::infinity();
-                const double losslessPsnr = !haveLossless ? kNaN : isRef ? inf : render::psnr(all.lossless.error.meanSquared());
+                const double losslessPsnr = !haveLossless ? kNaN
+                                            : isRef       ? inf
+                                                          : render::psnr(all.lossless.error.meanSquared());
                 const double losslessWorst = !haveLossless ? kNaN : isRef ? inf : all.lossless.worstFramePsnr;
                 const double losslessMax = !haveLossless ? kNaN : isRef ? 0.0 : all.lossless.error.maxDiff;
                 const double wall = meanOf(results[v], &RunResult::processSeconds);
                 const double cpu = meanOf(results[v], &RunResult::cpuSeconds);
                 csv << settings[v].label << ',' << names[p] << ',' << results[v].size();
-                for (double x : {wall, cpu, mean(mib), psnr, worst, maxDiff, double(all.frames) / results[v].size(), physics.error,
-                                 belowPsnr, belowWorst, belowMax, losslessPsnr, losslessWorst, losslessMax})
+                for (double x :
+                     {wall, cpu, mean(mib), psnr, worst, maxDiff, double(all.frames) / results[v].size(), physics.error,
+                      belowPsnr, belowWorst, belowMax, losslessPsnr, losslessWorst, losslessMax})
                     csv << ',' << format(x);
                 csv << '\n';
-                md << "| " << settings[v].label << (v == static_cast<std::size_t>(o.reference) ? " (ref.)" : "") << " | "
-                   << names[p] << " | " << cell(wall) << " | " << cell(cpu) << " | " << cell(mean(mib)) << " | "
-                   << cell(psnr) << " (" << cell(worst) << ") | " << cell(maxDiff) << " | " << cell(belowPsnr) << " ("
-                   << cell(belowWorst) << ") | " << cell(belowMax) << " |";
+                md << "| " << settings[v].label << (v == static_cast<std::size_t>(o.reference) ? " (ref.)" : "")
+                   << " | " << names[p] << " | " << cell(wall) << " | " << cell(cpu) << " | " << cell(mean(mib))
+                   << " | " << cell(psnr) << " (" << cell(worst) << ") | " << cell(maxDiff) << " | " << cell(belowPsnr)
+                   << " (" << cell(belowWorst) << ") | " << cell(belowMax) << " |";
                 if (sizesVary)
-                    md << ' ' << cell(losslessPsnr) << " (" << cell(losslessWorst) << ") | " << cell(losslessMax) << " |";
+                    md << ' ' << cell(losslessPsnr) << " (" << cell(losslessWorst) << ") | " << cell(losslessMax)
+                       << " |";
                 md << '\n';
                 anyFinite = anyFinite || std::isfinite(psnr);
                 points.emplace_back(v, names[p], mean(mib), psnr, cpu, wall);
@@ -861,8 +879,10 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
         }
         for (auto& [name, s] : series) pareto.series.push_back(sortedByX(s));
         pareto.xLabel = "output size (MiB)";
-        pareto.yLabel = anyFinite ? "PSNR against the lossless reference (dB)" : "CPU time per run (s); every setting exact";
-        const bool anyExact = std::any_of(points.begin(), points.end(), [](const auto& p) { return std::isinf(std::get<3>(p)); });
+        pareto.yLabel =
+            anyFinite ? "PSNR against the lossless reference (dB)" : "CPU time per run (s); every setting exact";
+        const bool anyExact =
+            std::any_of(points.begin(), points.end(), [](const auto& p) { return std::isinf(std::get<3>(p)); });
         if (anyFinite && anyExact) pareto.title += " (exact settings, ∞ dB, not drawn)";
     } else {
         // ---- physics knobs: coarse observables against the reference's seed-to-seed spread
@@ -877,16 +897,19 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
         if (!profiles.empty())
             md << " Profiles: RMS over the layers and times every run has, of the value, or of log10 of it (in "
                   "decades) for a figure drawn log-lin.";
-        md << "\n\n| " << keys << " | wall s | events | collisions | peak MiB | z_cm err (spread) m | v_cm err (spread) m/s | "
-                                   "z_bottom err (spread) m |";
+        md << "\n\n| " << keys
+           << " | wall s | events | collisions | peak MiB | z_cm err (spread) m | v_cm err (spread) m/s | "
+              "z_bottom err (spread) m |";
         for (const auto* fig : profiles) md << ' ' << fig->name << " err (spread)" << (fig->logY ? " dex" : "") << " |";
         md << " energy dissipated J | cracks |" << (crackDiagram ? " crack height err (spread) m |" : "") << "\n|";
         for (std::size_t c = 0; c < 10 + profiles.size() + (crackDiagram ? 1 : 0); ++c) md << " --- |";
         md << '\n';
         csv << "value,runs,wall_seconds,process_seconds,cpu_seconds,events,collisions,peak_mib,output_mib,"
                "err_z_cm,spread_z_cm,err_v_cm,spread_v_cm,err_z_bottom,spread_z_bottom";
-        for (const auto* fig : profiles) csv << ",err_" << fig->name << ",spread_" << fig->name << ",bins_" << fig->name;
-        csv << ",dissipated,err_dissipated,spread_dissipated,cracks,err_cracks,spread_cracks,crack_height,err_crack_height,"
+        for (const auto* fig : profiles)
+            csv << ",err_" << fig->name << ",spread_" << fig->name << ",bins_" << fig->name;
+        csv << ",dissipated,err_dissipated,spread_dissipated,cracks,err_cracks,spread_cracks,crack_height,err_crack_"
+               "height,"
                "spread_crack_height\n";
 
         // Cost as events, not seconds: events are exact and repeatable, while wall times on a
@@ -907,7 +930,8 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
         for (std::size_t v = 0; v < count; ++v) {
             const std::vector<RunResult>& runs = results[v];
             if (runs.empty()) continue;
-            std::vector<Error> errors{seriesError(runs, ref, &RunResult::zCentre), seriesError(runs, ref, &RunResult::vCentre),
+            std::vector<Error> errors{seriesError(runs, ref, &RunResult::zCentre),
+                                      seriesError(runs, ref, &RunResult::vCentre),
                                       seriesError(runs, ref, &RunResult::zBottom)};
             std::vector<std::size_t> bins(profiles.size());
             for (std::size_t f = 0; f < profiles.size(); ++f)
@@ -925,21 +949,23 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
                              meanOf(runs, &RunResult::collisions), meanOf(runs, &RunResult::peakMiB),
                              meanOf(runs, &RunResult::outputMiB)})
                 csv << ',' << format(x);
-            for (std::size_t e = 0; e < 3; ++e) csv << ',' << format(errors[e].error) << ',' << format(errors[e].spread);
+            for (std::size_t e = 0; e < 3; ++e)
+                csv << ',' << format(errors[e].error) << ',' << format(errors[e].spread);
             for (std::size_t f = 0; f < profiles.size(); ++f)
                 csv << ',' << format(errors[3 + f].error) << ',' << format(errors[3 + f].spread) << ',' << bins[f];
-            for (double x : {mean(diss), dissipated.error, dissipated.spread, meanOf(runs, &RunResult::cracks), cracks.error,
-                             cracks.spread, mean(finite(heights)), height.error, height.spread})
+            for (double x : {mean(diss), dissipated.error, dissipated.spread, meanOf(runs, &RunResult::cracks),
+                             cracks.error, cracks.spread, mean(finite(heights)), height.error, height.spread})
                 csv << ',' << format(x);
             csv << '\n';
 
             md << "| " << settings[v].label << (v == static_cast<std::size_t>(o.reference) ? " (ref.)" : "") << " | "
-               << cell(meanOf(runs, &RunResult::wallSeconds)) << " | " << cell(meanOf(runs, &RunResult::events)) << " | "
-               << cell(meanOf(runs, &RunResult::collisions)) << " | " << cell(meanOf(runs, &RunResult::peakMiB)) << " |";
+               << cell(meanOf(runs, &RunResult::wallSeconds)) << " | " << cell(meanOf(runs, &RunResult::events))
+               << " | " << cell(meanOf(runs, &RunResult::collisions)) << " | "
+               << cell(meanOf(runs, &RunResult::peakMiB)) << " |";
             for (std::size_t e = 0; e < 3 + profiles.size(); ++e)
                 md << ' ' << cell(errors[e].error) << " (" << cell(errors[e].spread) << ") |";
-            md << ' ' << cell(mean(diss)) << " ± " << cell(spread(diss)) << " | " << cell(meanOf(runs, &RunResult::cracks))
-               << " |";
+            md << ' ' << cell(mean(diss)) << " ± " << cell(spread(diss)) << " | "
+               << cell(meanOf(runs, &RunResult::cracks)) << " |";
             if (crackDiagram) md << ' ' << cell(height.error) << " (" << cell(height.spread) << ") |";
             md << '\n';
             for (std::size_t e = 0; e < series.size(); ++e)
@@ -962,4 +988,4 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
     return failures ? 1 : 0;
 }
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

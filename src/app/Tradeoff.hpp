@@ -29,14 +29,14 @@ struct TradeoffOptions {
     /// i-th value (e.g. movie.width and movie.height together for a resolution).
     std::vector<VariedKey> vary;
     std::vector<int> seeds{1, 2, 3};
-    int reference = 0;                      ///< index of the reference setting
-    std::string outputDir;                  ///< default out/tradeoff-<first key>
-    bool keepPictures = false;              ///< keep [[movie]]/[[snapshots]] (implied for picture keys)
-    std::vector<std::string> sets;          ///< further --set overrides for every run
-    int jobs = 1;                           ///< runs at once (--jobs); wall seconds then share the cores
-    int task = -1;                          ///< --task I: run I of the study only (a Slurm array task)
-    bool gather = false;                    ///< --gather: compare the runs in the output folder, run none
-    SlurmOptions slurm;                     ///< --slurm: the runs as a job array, the comparison after it
+    int reference = 0;              ///< index of the reference setting
+    std::string outputDir;          ///< default out/tradeoff-<first key>
+    bool keepPictures = false;      ///< keep [[movie]]/[[snapshots]] (implied for picture keys)
+    std::vector<std::string> sets;  ///< further --set overrides for every run
+    int jobs = 1;                   ///< runs at once (--jobs); wall seconds then share the cores
+    int task = -1;                  ///< --task I: run I of the study only (a Slurm array task)
+    bool gather = false;            ///< --gather: compare the runs in the output folder, run none
+    SlurmOptions slurm;             ///< --slurm: the runs as a job array, the comparison after it
 
     std::size_t settings() const { return vary.empty() ? 0 : vary.front().values.size(); }
 };
@@ -50,4 +50,4 @@ bool isPictureKey(const std::string& key);
 /// output folder; returns the exit status (0, or 1 if any run failed).
 int runTradeoff(const TradeoffOptions& options, const std::string& selfExecutable);
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

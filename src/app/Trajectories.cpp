@@ -36,7 +36,7 @@ std::string frameFileName(const std::string& name, long frame) {
     return name + number;
 }
 
-} // namespace
+}  // namespace
 
 std::string trajectoryFileName(const scene::TrajectorySpec& trajectory) {
     switch (trajectory.format) {
@@ -56,7 +56,8 @@ void checkTrajectoryPaths(const scene::SceneSpec& spec, const std::filesystem::p
         std::error_code ec;
         const auto status = std::filesystem::symlink_status(path, ec);
         if (!ec && std::filesystem::exists(status) && !std::filesystem::is_regular_file(status))
-            throw std::runtime_error(path.string() + ": trajectory[" + t.name + "] cannot be written: something that "
+            throw std::runtime_error(path.string() + ": trajectory[" + t.name +
+                                     "] cannot be written: something that "
                                      "is not a file is in the way");
     }
 }
@@ -316,11 +317,30 @@ public:
 
 private:
     // The chunk names' ids are their places in this list; the index is sorted by frame, then id.
-    static constexpr std::array<const char*, 11> kNames{
-        "configuration/step",  "configuration/dimensions", "configuration/box", "particles/N",
-        "particles/position",  "particles/velocity",       "particles/diameter", "log/particles/omega",
-        "log/particles/id",    "log/particles/collisions", "log/time"};
-    enum Name : std::uint16_t { kStep, kDimensions, kBox, kN, kPosition, kVelocity, kDiameter, kOmega, kId, kCollisions, kTime };
+    static constexpr std::array<const char*, 11> kNames{"configuration/step",
+                                                        "configuration/dimensions",
+                                                        "configuration/box",
+                                                        "particles/N",
+                                                        "particles/position",
+                                                        "particles/velocity",
+                                                        "particles/diameter",
+                                                        "log/particles/omega",
+                                                        "log/particles/id",
+                                                        "log/particles/collisions",
+                                                        "log/time"};
+    enum Name : std::uint16_t {
+        kStep,
+        kDimensions,
+        kBox,
+        kN,
+        kPosition,
+        kVelocity,
+        kDiameter,
+        kOmega,
+        kId,
+        kCollisions,
+        kTime
+    };
     // The specification's type codes.
     enum Type : std::uint8_t { kUint8 = 1, kUint32 = 3, kUint64 = 4, kFloat = 9, kDouble = 10 };
     static std::size_t typeSize(std::uint8_t type) {
@@ -339,7 +359,8 @@ private:
     static constexpr std::size_t kNameUnit = 64;  // the specification's GSD_NAME_SIZE
 
     // The file is little-endian; so is every machine grainreel builds for (x86-64, aarch64).
-    template <class T> void put(const T& value) {
+    template <class T>
+    void put(const T& value) {
         m_file.write(reinterpret_cast<const char*>(&value), sizeof value);
         m_written += sizeof value;
     }
@@ -395,8 +416,9 @@ public:
         appendInteger(m_text, static_cast<long long>(n));
         m_text += "\" NumberOfVerts=\"";
         appendInteger(m_text, static_cast<long long>(n));
-        m_text += "\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n"
-                  "<Points>\n<DataArray type=\"Float64\" Name=\"position\" NumberOfComponents=\"3\" format=\"ascii\">\n";
+        m_text +=
+            "\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n"
+            "<Points>\n<DataArray type=\"Float64\" Name=\"position\" NumberOfComponents=\"3\" format=\"ascii\">\n";
         for (int k : m_indices) {
             const sim::Vec2 r = m_engine.position(k);
             appendNumber(m_text, r.x());
@@ -428,7 +450,8 @@ public:
             }
             m_text += "</DataArray>\n";
         };
-        if (has(TrajectoryField::Omega)) column("Float64", "omega", [&](int k) { appendNumber(m_text, m_engine.omega(k)); });
+        if (has(TrajectoryField::Omega))
+            column("Float64", "omega", [&](int k) { appendNumber(m_text, m_engine.omega(k)); });
         if (has(TrajectoryField::Diameter))
             column("Float64", "diameter", [&](int k) { appendNumber(m_text, m_engine.diameter(k)); });
         if (has(TrajectoryField::Id)) column("Int64", "id", [&](int k) { appendInteger(m_text, k + 1); });
@@ -445,8 +468,8 @@ public:
         file.write(m_text.data(), static_cast<std::streamsize>(m_text.size()));
         file.close();
         if (!file)
-            throw std::runtime_error(path.string() + ": the trajectory frame could not be written: " +
-                                     std::strerror(errno));
+            throw std::runtime_error(path.string() +
+                                     ": the trajectory frame could not be written: " + std::strerror(errno));
         m_frames.push_back({m_engine.now(), name});
     }
 
@@ -478,7 +501,7 @@ public:
             file = in.getString("vtp file");
             if (!m_out.adopt(file))
                 warnings.push_back((m_out.dir() / file).string() + ": this trajectory frame, written before the "
-                                   "checkpoint, is missing");
+                                                                   "checkpoint, is missing");
         }
         m_committed = m_frames.size();
     }
@@ -490,11 +513,11 @@ public:
 
 private:
     std::vector<std::pair<double, std::string>> m_frames;  ///< time and file of each frame written
-    std::size_t m_committed = 0;                            ///< frames put in place (at checkpoints)
+    std::size_t m_committed = 0;                           ///< frames put in place (at checkpoints)
     std::string m_text;
 };
 
-} // namespace
+}  // namespace
 
 Trajectories::Trajectories(const scene::SceneSpec& spec, sim::Engine& engine, Timetable& timetable, OutputFiles& out,
                            CollisionCounts collisionCounts) {
@@ -538,4 +561,4 @@ void Trajectories::readState(sim::StateReader& in, std::vector<std::string>& war
     for (auto& w : m_writers) w->readState(in, warnings);
 }
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

@@ -67,4 +67,4 @@ private:
     std::vector<std::string> m_outputs;
 };
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

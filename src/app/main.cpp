@@ -21,9 +21,9 @@ using namespace grainreel;
 
 namespace {
 
-constexpr int kExitError = 1;     // bad input or a failed run
-constexpr int kExitUsage = 2;     // the command line itself: unknown subcommand or option, missing argument
-constexpr int kExitStalled = 3;   // the run stopped at a stall; outputs up to it were written
+constexpr int kExitError = 1;    // bad input or a failed run
+constexpr int kExitUsage = 2;    // the command line itself: unknown subcommand or option, missing argument
+constexpr int kExitStalled = 3;  // the run stopped at a stall; outputs up to it were written
 
 /// A command-line error: the message, the usage line of the (sub)command the arguments reached
 /// and where to read more, on stderr.
@@ -55,10 +55,11 @@ void addSlurmOptions(CLI::App* command, app::SlurmOptions& slurm) {
         ->check(CLI::PositiveNumber);
     command->add_option("--sbatch-arg", slurm.sbatchArgs, "An argument passed to sbatch as it is (repeatable)")
         ->allow_extra_args(false);
-    command->add_flag("--dry-run", slurm.dryRun, "With --slurm: print the batch scripts and sbatch lines, submit nothing");
+    command->add_flag("--dry-run", slurm.dryRun,
+                      "With --slurm: print the batch scripts and sbatch lines, submit nothing");
 }
 
-} // namespace
+}  // namespace
 
 int main(int argc, char** argv) {
     // Before any other thread: they all inherit its signal mask (app/Interrupts.hpp).
@@ -106,16 +107,19 @@ int main(int argc, char** argv) {
                     "interrupt)")
         ->check(CLI::PositiveNumber);
     bool noMovies = false;
-    run->add_flag("--no-movies", noMovies, "Skip the scene's [[movie]] and [[snapshots]] requests (figures stay), e.g. for timing");
+    run->add_flag("--no-movies", noMovies,
+                  "Skip the scene's [[movie]] and [[snapshots]] requests (figures stay), e.g. for timing");
     std::string glBackend;
-    run->add_option("--gl", glBackend, "OpenGL backend for pictures: osmesa, egl or auto (default: the scene's [render] backend)")
+    run->add_option("--gl", glBackend,
+                    "OpenGL backend for pictures: osmesa, egl or auto (default: the scene's [render] backend)")
         ->check(CLI::IsMember({"osmesa", "egl", "auto"}));
 
     std::string relaxOutput;
     CLI::App* relaxCmd = cli.add_subcommand(
         "relax", "Relax a scene's pile and write its state at t = 0 (a [start] file, and grainreel run --relaxed)");
     relaxCmd->add_option("SCENE", scenePath, "Scene file (TOML)")->required();
-    relaxCmd->add_option("-o,--output", relaxOutput, "The state's file (CSV; its record beside it as FILE.json)")->required();
+    relaxCmd->add_option("-o,--output", relaxOutput, "The state's file (CSV; its record beside it as FILE.json)")
+        ->required();
     relaxCmd->add_option("--set", sets, "Override a scene key (repeatable)")->allow_extra_args(false);
     relaxCmd->add_flag("-q,--quiet", quiet, "Print nothing but errors");
 
@@ -133,16 +137,19 @@ int main(int argc, char** argv) {
     benchCmd->add_option("--scene", bench.scenePath, "Scene to time (default examples/paper/fig1b.toml)");
     benchCmd->add_option("--queue", bench.queue, "Event queue: ladder, tree or both")
         ->check(CLI::IsMember({"ladder", "tree", "both"}));
-    benchCmd->add_flag("--render", bench.render,
-                       "Also time pictures: draw, readback, PNG, encode per 1080p frame, and the paper scene's movie end to end");
+    benchCmd->add_flag(
+        "--render", bench.render,
+        "Also time pictures: draw, readback, PNG, encode per 1080p frame, and the paper scene's movie end to end");
     benchCmd->add_option("--render-sizes", bench.renderSizes, "Disc counts for --render")->delimiter(',');
     benchCmd->add_flag("--checkpoints", bench.checkpoints,
                        "Also time checkpoints: the scene's (every 0.01 s, no pictures) and the largest gas's engine");
-    benchCmd->add_option("--drop-rounds", bench.dropRounds,
-                         "Rounds in which the smallest and largest gas run in turns, for their speed ratio (0: none)")
+    benchCmd
+        ->add_option("--drop-rounds", bench.dropRounds,
+                     "Rounds in which the smallest and largest gas run in turns, for their speed ratio (0: none)")
         ->check(CLI::NonNegativeNumber);
-    benchCmd->add_option("--long", bench.longRunCollisions,
-                         "Also run this many collisions on an N = 10^4 gas; report energy drift and speed at start and end");
+    benchCmd->add_option(
+        "--long", bench.longRunCollisions,
+        "Also run this many collisions on an N = 10^4 gas; report energy drift and speed at start and end");
 
     std::string compareA, compareB, compareDiff;
     int compareMaxDiff = 0;
@@ -162,24 +169,36 @@ int main(int argc, char** argv) {
     std::vector<std::string> grid;
     CLI::App* sweepCmd = cli.add_subcommand(
         "sweep", "Run a scene over a grid of parameters and seeds, on all cores or on Slurm (docs/sweep.md)");
-    sweepCmd->add_option("TARGET", sweep.target, "Scene or sweep file; with --resume, --status, --task, --gather: the sweep's DIR")
+    sweepCmd
+        ->add_option("TARGET", sweep.target,
+                     "Scene or sweep file; with --resume, --status, --task, --gather: the sweep's DIR")
         ->required();
-    sweepCmd->add_option("--grid", grid, "KEY=V1,V2,... an axis (repeatable; the product of the axes, or zipped with --zip)")
+    sweepCmd
+        ->add_option("--grid", grid,
+                     "KEY=V1,V2,... an axis (repeatable; the product of the axes, or zipped with --zip)")
         ->allow_extra_args(false);
     sweepCmd->add_flag("--zip", sweep.zip, "The axes vary together (each the same number of values)");
     sweepCmd->add_option("--seeds", sweep.seeds, "Seeds of every point, e.g. 1-8 or 1,3,5 (default 1)");
     sweepCmd->add_option("-o,--output", sweep.outputDir, "Sweep folder (default out/sweep)");
-    sweepCmd->add_option("--set", sweep.sets, "Override a scene key in every run (repeatable)")->allow_extra_args(false);
-    sweepCmd->add_option("--pictures", sweep.pictures, "Which runs render movies and strips: none (default), first-seed, all")
+    sweepCmd->add_option("--set", sweep.sets, "Override a scene key in every run (repeatable)")
+        ->allow_extra_args(false);
+    sweepCmd
+        ->add_option("--pictures", sweep.pictures,
+                     "Which runs render movies and strips: none (default), first-seed, all")
         ->check(CLI::IsMember({"none", "first-seed", "all"}));
     sweepCmd->add_option("--jobs", sweep.jobs, "Runs at once (default: every core)")->check(CLI::PositiveNumber);
-    sweepCmd->add_flag("--resume", sweep.resume, "Go on with the sweep in DIR: complete runs are skipped, interrupted ones resumed");
+    sweepCmd->add_flag("--resume", sweep.resume,
+                       "Go on with the sweep in DIR: complete runs are skipped, interrupted ones resumed");
     sweepCmd->add_flag("--retry-failed", sweep.retryFailed, "Run failed runs again");
     sweepCmd->add_flag("--status", sweep.status, "Print the counts of DIR's runs and each failure's reason");
-    sweepCmd->add_option("--task", sweep.task, "Run the sweep's runs I[,J,...] only, one after another (a Slurm array task)");
-    sweepCmd->add_option("--runs-per-task", sweep.runsPerTask, "With --slurm: runs an array task runs, one after another (default 1)")
+    sweepCmd->add_option("--task", sweep.task,
+                         "Run the sweep's runs I[,J,...] only, one after another (a Slurm array task)");
+    sweepCmd
+        ->add_option("--runs-per-task", sweep.runsPerTask,
+                     "With --slurm: runs an array task runs, one after another (default 1)")
         ->check(CLI::PositiveNumber);
-    sweepCmd->add_option("--relax-task", sweep.relaxTask, "Relax the sweep's K-th preparation only (a Slurm array task)")
+    sweepCmd
+        ->add_option("--relax-task", sweep.relaxTask, "Relax the sweep's K-th preparation only (a Slurm array task)")
         ->check(CLI::NonNegativeNumber);
     sweepCmd->add_flag("--gather", sweep.gather, "Write DIR/sweep.csv from the runs there");
     sweepCmd->add_flag("-q,--quiet", sweep.quiet, "Print nothing but errors");
@@ -193,17 +212,21 @@ int main(int argc, char** argv) {
     CLI::App* tradeoffCmd = cli.add_subcommand(
         "tradeoff", "Measure a speed/accuracy knob: run a scene at several settings over several seeds");
     tradeoffCmd->add_option("SCENE", tradeoff.scenePath, "Scene file (TOML)")->required();
-    tradeoffCmd->add_option("--vary", vary,
-                            "KEY=V1,V2,... the scene key and its settings (TOML values); repeat to vary several keys "
-                            "together (zipped), e.g. movie.width and movie.height")
+    tradeoffCmd
+        ->add_option("--vary", vary,
+                     "KEY=V1,V2,... the scene key and its settings (TOML values); repeat to vary several keys "
+                     "together (zipped), e.g. movie.width and movie.height")
         ->required()
         ->allow_extra_args(false);
-    tradeoffCmd->add_option("--seeds", tradeoff.seeds, "Seeds to repeat each setting with (default 1,2,3)")->delimiter(',');
+    tradeoffCmd->add_option("--seeds", tradeoff.seeds, "Seeds to repeat each setting with (default 1,2,3)")
+        ->delimiter(',');
     tradeoffCmd->add_option("--reference", tradeoff.reference, "Index of the reference setting in --vary (default 0)");
     tradeoffCmd->add_option("-o,--output", tradeoff.outputDir, "Output folder (default out/tradeoff-KEY)");
-    tradeoffCmd->add_option("--set", tradeoff.sets, "Further overrides for every run (repeatable)")->allow_extra_args(false);
-    tradeoffCmd->add_option("--jobs", tradeoff.jobs,
-                            "Runs at once, each a process of its own (default 1: wall seconds then measure one run alone)")
+    tradeoffCmd->add_option("--set", tradeoff.sets, "Further overrides for every run (repeatable)")
+        ->allow_extra_args(false);
+    tradeoffCmd
+        ->add_option("--jobs", tradeoff.jobs,
+                     "Runs at once, each a process of its own (default 1: wall seconds then measure one run alone)")
         ->check(CLI::PositiveNumber);
     tradeoffCmd->add_option("--task", tradeoff.task, "Run the study's run I only (a Slurm array task)")
         ->check(CLI::NonNegativeNumber);
@@ -211,14 +234,15 @@ int main(int argc, char** argv) {
     addSlurmOptions(tradeoffCmd, tradeoff.slurm);
     tradeoffCmd->add_flag("--keep-movies", tradeoff.keepPictures,
                           "Keep the scene's movies and snapshot strips (implied when a picture key is varied)");
-    tradeoffCmd->footer("Physics knobs (any --set key). Cost: wall seconds, events, collisions, peak memory (each run is its\n"
-                        "own process), output bytes. Error: centre-of-mass height and velocity and the pile's bottom over\n"
-                        "time, the K(z) and pp(z) profiles of the scene's figures, energy dissipated, crack count and\n"
-                        "heights against the reference setting, each beside the reference's seed-to-seed spread.\n"
-                        "Picture knobs (movie.KEY, movie[i].KEY, snapshots.KEY, snapshots[i].KEY): cost is wall and CPU\n"
-                        "seconds and bytes per picture; error is the PSNR and largest difference of every frame against\n"
-                        "the reference setting's lossless frames of the same seed (runs are bit-identical).\n"
-                        "Writes tradeoff.csv, tradeoff.md and pareto.png/.svg.");
+    tradeoffCmd->footer(
+        "Physics knobs (any --set key). Cost: wall seconds, events, collisions, peak memory (each run is its\n"
+        "own process), output bytes. Error: centre-of-mass height and velocity and the pile's bottom over\n"
+        "time, the K(z) and pp(z) profiles of the scene's figures, energy dissipated, crack count and\n"
+        "heights against the reference setting, each beside the reference's seed-to-seed spread.\n"
+        "Picture knobs (movie.KEY, movie[i].KEY, snapshots.KEY, snapshots[i].KEY): cost is wall and CPU\n"
+        "seconds and bytes per picture; error is the PSNR and largest difference of every frame against\n"
+        "the reference setting's lossless frames of the same seed (runs are bit-identical).\n"
+        "Writes tradeoff.csv, tradeoff.md and pareto.png/.svg.");
 
     try {
         cli.parse(argc, argv);
@@ -233,7 +257,7 @@ int main(int argc, char** argv) {
         if (*check) {
             const scene::SceneSpec spec = scene::parseSceneFile(scenePath, scene::parseOverrides(sets));
             if (!quiet) printWarnings(spec);  // --quiet: nothing but errors
-            app::initialState(spec);  // the start file and every particle, as a run reads them
+            app::initialState(spec);          // the start file and every particle, as a run reads them
             if (!quiet) std::printf("%s: valid scene '%s'\n", scenePath.c_str(), spec.name.c_str());
             return 0;
         }
@@ -258,8 +282,9 @@ int main(int argc, char** argv) {
             options.glBackend = glBackend;
             const app::RunReport report = app::runScene(spec, options);
             if (report.interruptedBy != 0) {
-                std::fprintf(stderr, "grainreel: %s: interrupted at t = %.6g s; outputs so far in %s\n", scenePath.c_str(),
-                             report.summary["sim_time"].get<double>(), report.outputDir.string().c_str());
+                std::fprintf(stderr, "grainreel: %s: interrupted at t = %.6g s; outputs so far in %s\n",
+                             scenePath.c_str(), report.summary["sim_time"].get<double>(),
+                             report.outputDir.string().c_str());
                 return app::Interrupts::exitStatus(report.interruptedBy);
             }
             if (report.stalled) {
@@ -275,11 +300,14 @@ int main(int argc, char** argv) {
                 for (const auto& name : report.summary["outputs"]) {
                     const std::string file = name.get<std::string>();
                     const std::string path = (report.outputDir / file).string();
-                    if (file.size() > 4 && file.ends_with(".mp4")) movies += "  " + path + "\n";
-                    else if (file.size() > 4 && file.ends_with(".png")) pictures += "  " + path + "\n";
+                    if (file.size() > 4 && file.ends_with(".mp4"))
+                        movies += "  " + path + "\n";
+                    else if (file.size() > 4 && file.ends_with(".png"))
+                        pictures += "  " + path + "\n";
                 }
                 if (!movies.empty()) std::printf("movies:\n%s", movies.c_str());
-                if (!pictures.empty()) std::printf("figures (PNG; SVG and CSV beside the plots):\n%s", pictures.c_str());
+                if (!pictures.empty())
+                    std::printf("figures (PNG; SVG and CSV beside the plots):\n%s", pictures.c_str());
             }
             return 0;
         }
@@ -290,7 +318,9 @@ int main(int argc, char** argv) {
             options.interrupts = &interrupts;
             options.progress = app::defaultProgressStyle(quiet);
             const double seconds = app::relaxScene(spec, relaxOutput, options);
-            if (!quiet) std::printf("%s: relaxed in %.3g s; the state at t = 0 is %s\n", spec.name.c_str(), seconds, relaxOutput.c_str());
+            if (!quiet)
+                std::printf("%s: relaxed in %.3g s; the state at t = 0 is %s\n", spec.name.c_str(), seconds,
+                            relaxOutput.c_str());
             return 0;
         }
         if (*benchCmd) return app::runBench(bench);

@@ -4,8 +4,7 @@
 
 namespace grainreel::observe {
 
-CollisionWindow::CollisionWindow(int particleCount, double window)
-    : m_window(window), m_counts(particleCount, 0) {
+CollisionWindow::CollisionWindow(int particleCount, double window) : m_window(window), m_counts(particleCount, 0) {
     if (!(window > 0.0)) throw std::invalid_argument("CollisionWindow: window must be > 0");
 }
 
@@ -54,8 +53,10 @@ const std::vector<sim::Vec2>& VelocityChangeWindow::changesAt(double t) {
         const Entry& e = m_log.front();
         // Exactly zero once a particle has no collision left in the window, so round-off from
         // adding and removing does not accumulate over a long run.
-        if (--m_entries[e.particle] == 0) m_sums[e.particle] = sim::Vec2::Zero();
-        else m_sums[e.particle] -= e.change;
+        if (--m_entries[e.particle] == 0)
+            m_sums[e.particle] = sim::Vec2::Zero();
+        else
+            m_sums[e.particle] -= e.change;
         m_log.pop_front();
     }
     return m_sums;
@@ -118,4 +119,4 @@ void VelocityChangeWindow::readState(sim::StateReader& in) {
     m_log = std::move(log);
 }
 
-} // namespace grainreel::observe
+}  // namespace grainreel::observe

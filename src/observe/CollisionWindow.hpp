@@ -66,4 +66,4 @@ private:
     std::vector<int> m_entries;  ///< per particle: entries in the window (resets the sum to 0 when none)
 };
 
-} // namespace grainreel::observe
+}  // namespace grainreel::observe

@@ -39,7 +39,7 @@ int columnCount(double width, double columnWidth, double diameter) {
 /// Ties between windows: equal up to round-off in sums of slice areas or counts.
 bool tied(double value, double best) { return std::abs(value - best) <= 1e-12 * std::max(1.0, std::abs(best)); }
 
-} // namespace
+}  // namespace
 
 std::vector<Disc> discsOf(const sim::Engine& engine) {
     std::vector<Disc> discs(static_cast<std::size_t>(engine.size()));
@@ -60,8 +60,7 @@ double sliceArea(const Disc& disc, double zLow, double zHigh) {
     return areaBelow(r, (zHigh - disc.z) / r) - areaBelow(r, (zLow - disc.z) / r);
 }
 
-AreaFractionProfile areaFractionProfile(std::span<const Disc> discs, double width, double bandHeight,
-                                        double zOrigin) {
+AreaFractionProfile areaFractionProfile(std::span<const Disc> discs, double width, double bandHeight, double zOrigin) {
     if (!(width > 0.0)) throw std::invalid_argument("areaFractionProfile: width must be > 0");
     if (!(bandHeight > 0.0)) throw std::invalid_argument("areaFractionProfile: band height must be > 0");
     AreaFractionProfile profile;
@@ -132,8 +131,10 @@ ColumnGaps columnGaps(std::span<const Disc> discs, double width, double split, i
             const double dx = d.x < xa ? xa - d.x : (d.x > xb ? d.x - xb : 0.0);
             if (dx >= r) continue;
             const double half = std::sqrt(r * r - dx * dx);
-            if (d.z < split) gaps.low[c] = std::max(gaps.low[c], d.z + half);
-            else gaps.high[c] = std::min(gaps.high[c], d.z - half);
+            if (d.z < split)
+                gaps.low[c] = std::max(gaps.low[c], d.z + half);
+            else
+                gaps.high[c] = std::min(gaps.high[c], d.z - half);
         }
     }
     return gaps;
@@ -255,7 +256,8 @@ struct Link {
 /// (largest diameter + range), so each pair lies in neighbouring cells.
 std::vector<Link> linksWithin(std::span<const Disc> discs, double range) {
     double dmax = 0.0, xmin = kInfinity, zmin = kInfinity;
-    for (const Disc& d : discs) dmax = std::max(dmax, d.diameter), xmin = std::min(xmin, d.x), zmin = std::min(zmin, d.z);
+    for (const Disc& d : discs)
+        dmax = std::max(dmax, d.diameter), xmin = std::min(xmin, d.x), zmin = std::min(zmin, d.z);
     const double cell = dmax + range;
     std::unordered_map<std::int64_t, std::vector<int>> cells;
     const auto key = [](std::int64_t cx, std::int64_t cz) { return (cz << 32) ^ (cx & 0xffffffff); };
@@ -312,7 +314,7 @@ struct Junction {
     double height;  ///< m
 };
 
-} // namespace
+}  // namespace
 
 CrackMeasures measureCracks(std::span<const Disc> discs, double width, const CrackMeasureCriteria& c) {
     if (!(width > 0.0)) throw std::invalid_argument("measureCracks: width must be > 0");
@@ -385,7 +387,8 @@ CrackMeasures measureCracks(std::span<const Disc> discs, double width, const Cra
     std::vector<CrackBand> bands;
     if (firstDense != w.phi.end()) {
         const int kd0 = static_cast<int>(firstDense - w.phi.begin());
-        const int kd1 = static_cast<int>(std::find_if(w.phi.rbegin(), w.phi.rend(), isDense).base() - w.phi.begin()) - 1;
+        const int kd1 =
+            static_cast<int>(std::find_if(w.phi.rbegin(), w.phi.rend(), isDense).base() - w.phi.begin()) - 1;
         const auto emptiest = [&](int a, int b) {  // centre index of the emptiest windows in [a, b]
             const int k = static_cast<int>(std::min_element(w.phi.begin() + a, w.phi.begin() + b + 1) - w.phi.begin());
             int ka = k, kb = k;
@@ -497,8 +500,10 @@ std::vector<int> CrackTracker::update(double time, std::span<const Crack> cracks
             continue;
         }
         if (m_missed[id] == 0) m_firstMiss[id] = time;
-        if (++m_missed[id] > m_config.maxMissedFrames) tracked.death = m_firstMiss[id];
-        else stillLive.push_back(id);
+        if (++m_missed[id] > m_config.maxMissedFrames)
+            tracked.death = m_firstMiss[id];
+        else
+            stillLive.push_back(id);
     }
     m_live = std::move(stillLive);
 
@@ -546,7 +551,7 @@ void writeCrackRow(std::ostream& out, int id, const CrackSample& s) {
     out << ',' << s.crack.particlesBelow << '\n';
 }
 
-} // namespace
+}  // namespace
 
 void CrackTracker::writeCsvHeader(std::ostream& out) { out << "time,id,z_low,z_high,opening,particles_below\n"; }
 
@@ -630,7 +635,8 @@ std::vector<DynamicArch> detectDynamicArches(std::span<const Disc> discs, std::s
             }
         }
         mean[k] = sum / static_cast<double>(end - begin);
-        passes[k] = mean[k] > criteria.factor * pileMean && mean[k] >= criteria.minCollisions && reachedCount == columns;
+        passes[k] =
+            mean[k] > criteria.factor * pileMean && mean[k] >= criteria.minCollisions && reachedCount == columns;
     }
 
     for (int a = 0; a < windows; ++a) {
@@ -651,8 +657,10 @@ std::vector<DynamicArch> detectDynamicArches(std::span<const Disc> discs, std::s
         arch.regionHigh = windowLow(b) + h;
         double sum = 0.0;
         for (int p = 0; p < static_cast<int>(discs.size()); ++p) {
-            if (discs[p].z < arch.zLow) ++arch.particlesBelow;
-            else if (discs[p].z < arch.zHigh) arch.members.push_back(p), sum += collisions[p];
+            if (discs[p].z < arch.zLow)
+                ++arch.particlesBelow;
+            else if (discs[p].z < arch.zHigh)
+                arch.members.push_back(p), sum += collisions[p];
         }
         arch.meanCollisions = sum / static_cast<double>(arch.members.size());
         arches.push_back(std::move(arch));
@@ -661,8 +669,8 @@ std::vector<DynamicArch> detectDynamicArches(std::span<const Disc> discs, std::s
     return arches;
 }
 
-std::vector<DynamicArch> detectDynamicArches(std::span<const Disc> discs, std::span<const int> collisions,
-                                             double width, const ArchCriteria& criteria) {
+std::vector<DynamicArch> detectDynamicArches(std::span<const Disc> discs, std::span<const int> collisions, double width,
+                                             const ArchCriteria& criteria) {
     const std::vector<double> counts(collisions.begin(), collisions.end());
     return detectDynamicArches(discs, counts, width, criteria);
 }
@@ -672,10 +680,8 @@ std::vector<DynamicArch> detectDynamicArches(std::span<const Disc> discs, std::s
 // ---------------------------------------------------------------------------------------------
 
 BurstTracker::BurstTracker(int particleCount, ArchCriteria criteria)
-    : m_criteria(criteria),
-      m_episodes(static_cast<std::size_t>(std::max(0, particleCount))),
-      m_firstOnset(m_episodes.size(), kInfinity),
-      m_pinned(m_episodes.size(), 0) {
+    : m_criteria(criteria), m_episodes(static_cast<std::size_t>(std::max(0, particleCount))),
+      m_firstOnset(m_episodes.size(), kInfinity), m_pinned(m_episodes.size(), 0) {
     if (particleCount < 0) throw std::invalid_argument("BurstTracker: particle count must be >= 0");
     if (!(criteria.factor > 0.0)) throw std::invalid_argument("BurstTracker: factor must be > 0");
 }
@@ -699,8 +705,10 @@ void BurstTracker::record(double time, std::span<const double> collisions) {
             m_firstOnset[i] = std::min(m_firstOnset[i], time);
         } else if (!above && inProgress) {
             // Only an episode that some recorded arch was seen in can be asked for again.
-            if (m_pinned[i]) episodes.back().end = time;
-            else episodes.pop_back();
+            if (m_pinned[i])
+                episodes.back().end = time;
+            else
+                episodes.pop_back();
         }
     }
     ++m_samples;
@@ -845,7 +853,7 @@ DynamicArch getArch(sim::StateReader& in) {
 constexpr std::size_t kCrackBytes = 8 * sizeof(double) + sizeof(int) + 2 * sizeof(std::uint64_t);
 constexpr std::size_t kArchBytes = 7 * sizeof(double) + sizeof(int) + sizeof(std::uint64_t);
 
-} // namespace
+}  // namespace
 
 void CrackTracker::writeState(sim::StateWriter& out) const {
     out.putTag("CRKT");
@@ -992,4 +1000,4 @@ void BurstTracker::readState(sim::StateReader& in) {
     m_lastTime = lastTime;
 }
 
-} // namespace grainreel::observe
+}  // namespace grainreel::observe

@@ -56,8 +56,7 @@ struct AreaFractionProfile {
 /// Bands from zOrigin up to the highest disc top (every disc must lie above zOrigin). For a
 /// triangular lattice of constant d (1 + Delta) with full rows, phi = pi / (2 sqrt 3 (1 + Delta)^2)
 /// (0.889 for the paper's Delta = 0.01) averaged over any whole number of row spacings.
-AreaFractionProfile areaFractionProfile(std::span<const Disc> discs, double width, double bandHeight,
-                                        double zOrigin);
+AreaFractionProfile areaFractionProfile(std::span<const Disc> discs, double width, double bandHeight, double zOrigin);
 /// The same with zOrigin = the lowest disc bottom, so the grid moves with the falling pile.
 AreaFractionProfile areaFractionProfile(std::span<const Disc> discs, double width, double bandHeight);
 
@@ -112,13 +111,13 @@ ColumnGaps columnGaps(std::span<const Disc> discs, double width, double split, i
 
 /// A horizontal gap across the whole width between dense material below and above.
 struct Crack {
-    double zLow = 0.0;     ///< lower edge: mean over columns of the top of the material below
-    double zHigh = 0.0;    ///< upper edge: mean over columns of the bottom of the material above
-    double opening = 0.0;  ///< min over columns of (upper - lower): the narrowest free path
-    double height = 0.0;   ///< (zLow + zHigh) / 2
-    double split = 0.0;    ///< the height dividing below from above (centre of the emptiest window)
-    int particlesBelow = 0;      ///< discs with centre below split: the crack's identity over time
-    double minFraction = 0.0;    ///< lowest windowed phi in the gap
+    double zLow = 0.0;         ///< lower edge: mean over columns of the top of the material below
+    double zHigh = 0.0;        ///< upper edge: mean over columns of the bottom of the material above
+    double opening = 0.0;      ///< min over columns of (upper - lower): the narrowest free path
+    double height = 0.0;       ///< (zLow + zHigh) / 2
+    double split = 0.0;        ///< the height dividing below from above (centre of the emptiest window)
+    int particlesBelow = 0;    ///< discs with centre below split: the crack's identity over time
+    double minFraction = 0.0;  ///< lowest windowed phi in the gap
     ColumnGaps columns;
 };
 
@@ -169,12 +168,13 @@ struct CrackMeasureCriteria {
 /// One band of one class at one instant.
 struct CrackBand {
     CrackClass kind = CrackClass::None;
-    double zLow = 0.0;        ///< m: the band's lower edge
-    double zHigh = 0.0;       ///< m: its upper edge
-    double height = 0.0;      ///< m: open: the bottleneck link's midpoint; diffuse: the emptiest window's centre
-    double opening = 0.0;     ///< d: the bottleneck across the band (0 when none is found in it)
-    double minFraction = 0.0; ///< the lowest windowed phi in the band (NaN for an open band outside any window stretch)
-    int particlesBelow = 0;   ///< discs with centre below `height`: the band's identity over time
+    double zLow = 0.0;     ///< m: the band's lower edge
+    double zHigh = 0.0;    ///< m: its upper edge
+    double height = 0.0;   ///< m: open: the bottleneck link's midpoint; diffuse: the emptiest window's centre
+    double opening = 0.0;  ///< d: the bottleneck across the band (0 when none is found in it)
+    double minFraction =
+        0.0;                 ///< the lowest windowed phi in the band (NaN for an open band outside any window stretch)
+    int particlesBelow = 0;  ///< discs with centre below `height`: the band's identity over time
 };
 
 /// Every measure of one instant.
@@ -231,7 +231,7 @@ struct TrackedCrack {
     double birth = 0.0;           ///< first frame it was detected in
     std::optional<double> death;  ///< first frame it was missing from for good (closed or lost)
     double lastSeen = 0.0;
-    int particlesBelow = 0;       ///< at birth
+    int particlesBelow = 0;  ///< at birth
     double maxOpening = 0.0;
     std::vector<CrackSample> history;  ///< every frame it was detected in (keepHistory), else the last
     bool open() const { return !death.has_value(); }
@@ -272,7 +272,7 @@ private:
     };
     CrackTrackerConfig m_config;
     std::vector<TrackedCrack> m_cracks;
-    std::vector<int> m_live;    ///< ids still open
+    std::vector<int> m_live;          ///< ids still open
     std::vector<int> m_missed;        ///< per id: frames missed in a row
     std::vector<double> m_firstMiss;  ///< per id: the first frame of the current miss
     std::vector<Row> m_rows;          ///< cracks.csv rows in output order (keepHistory only)
@@ -319,8 +319,8 @@ struct DynamicArch {
     /// Extent of the consecutive windows that pass both criteria around the band.
     double regionLow = 0.0;
     double regionHigh = 0.0;
-    int particlesBelow = 0;       ///< discs with centre below zLow (same identity as a crack's)
-    std::vector<int> members;     ///< input indices with centres in [zLow, zHigh), ascending
+    int particlesBelow = 0;    ///< discs with centre below zLow (same identity as a crack's)
+    std::vector<int> members;  ///< input indices with centres in [zLow, zHigh), ascending
 };
 
 /// Arches at one instant, bottom to top: maximal runs of windows (centres in [z, z + H)) whose
@@ -329,8 +329,8 @@ struct DynamicArch {
 /// collisions: N_c by input index, e.g. CollisionWindow::countsAt with a 1 ms window.
 std::vector<DynamicArch> detectDynamicArches(std::span<const Disc> discs, std::span<const double> collisions,
                                              double width, const ArchCriteria& criteria = {});
-std::vector<DynamicArch> detectDynamicArches(std::span<const Disc> discs, std::span<const int> collisions,
-                                             double width, const ArchCriteria& criteria = {});
+std::vector<DynamicArch> detectDynamicArches(std::span<const Disc> discs, std::span<const int> collisions, double width,
+                                             const ArchCriteria& criteria = {});
 
 // ---------------------------------------------------------------------------------------------
 // Origin of a burst
@@ -369,10 +369,10 @@ public:
     void sample(double time, std::span<const double> collisions);
     void sample(double time, std::span<const int> collisions);
     /// Crossings and arches; returns the arches found now.
-    const std::vector<DynamicArch>& sample(double time, std::span<const Disc> discs,
-                                           std::span<const double> collisions, double width);
-    const std::vector<DynamicArch>& sample(double time, std::span<const Disc> discs,
-                                           std::span<const int> collisions, double width);
+    const std::vector<DynamicArch>& sample(double time, std::span<const Disc> discs, std::span<const double> collisions,
+                                           double width);
+    const std::vector<DynamicArch>& sample(double time, std::span<const Disc> discs, std::span<const int> collisions,
+                                           double width);
 
     /// When the particle's N_c first exceeded the threshold, if ever.
     std::optional<double> firstExceeded(int particle) const;
@@ -418,4 +418,4 @@ private:
     double m_lastTime = -sim::kInfinity;
 };
 
-} // namespace grainreel::observe
+}  // namespace grainreel::observe

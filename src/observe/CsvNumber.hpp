@@ -14,4 +14,4 @@ inline void writeNumber(std::ostream& out, double x) {
     out.write(buf, result.ptr - buf);
 }
 
-} // namespace grainreel::observe
+}  // namespace grainreel::observe

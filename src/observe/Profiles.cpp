@@ -87,4 +87,4 @@ void NormalImpulseProfiles::readState(sim::StateReader& in) {
     m_right = std::move(right);
 }
 
-} // namespace grainreel::observe
+}  // namespace grainreel::observe

@@ -53,4 +53,4 @@ private:
     std::vector<Histogram> m_particle, m_left, m_right;
 };
 
-} // namespace grainreel::observe
+}  // namespace grainreel::observe

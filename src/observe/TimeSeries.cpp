@@ -14,7 +14,8 @@ using sim::Vec2;
 TimeSeriesRecorder::TimeSeriesRecorder(const sim::Engine& engine, std::ostream& out, double area, bool writeHeader)
     : m_engine(engine), m_out(out), m_area(area), m_baseCollisions(engine.counters().collisions),
       m_baseWallCollisions(engine.counters().wallCollisions) {
-    for (Side side : sim::kAllSides) m_walls[static_cast<int>(side)] = engine.config().boundaries.walls[static_cast<int>(side)].present;
+    for (Side side : sim::kAllSides)
+        m_walls[static_cast<int>(side)] = engine.config().boundaries.walls[static_cast<int>(side)].present;
     if (writeHeader) {
         m_out << "t,e_trans,e_rot,e_pot,collisions,wall_collisions,momentum_x,momentum_z,pressure,z_bottom";
         for (Side side : sim::kAllSides)
@@ -87,7 +88,8 @@ void TimeSeriesRecorder::onCollision(const sim::CollisionEvent& e) {
     const Vec2 after = before + e.impulse;
     m_momentum = after;
     m_momentumTime = e.time;
-    m_kineticNow += 2.0 * e.translationalEnergyChange - (after.squaredNorm() - before.squaredNorm()) / m_engine.totalMass();
+    m_kineticNow +=
+        2.0 * e.translationalEnergyChange - (after.squaredNorm() - before.squaredNorm()) / m_engine.totalMass();
 
     const int s = static_cast<int>(e.wall);
     m_wallNormal[s] += e.normalImpulse;
@@ -160,4 +162,4 @@ void writeStateCsv(const sim::Engine& engine, std::ostream& out) {
     }
 }
 
-} // namespace grainreel::observe
+}  // namespace grainreel::observe

@@ -38,7 +38,7 @@ private:
     const sim::Engine& m_engine;
     std::ostream& m_out;
     double m_area;
-    std::array<bool, 4> m_walls{};  ///< walls with columns (present at the start)
+    std::array<bool, 4> m_walls{};                                 ///< walls with columns (present at the start)
     std::uint64_t m_baseCollisions = 0, m_baseWallCollisions = 0;  ///< counts are since construction
 
     // The interval being accumulated.
@@ -56,4 +56,4 @@ private:
 /// between particles (id = the paper's number). Reads back as a [start] file as it is.
 void writeStateCsv(const sim::Engine& engine, std::ostream& out);
 
-} // namespace grainreel::observe
+}  // namespace grainreel::observe

@@ -29,7 +29,7 @@ inline constexpr int kMinFigureHeight = 200;
 inline constexpr int kMinFigureWidth = 160;
 /// Cells of the engine's neighbour grid (16 bytes each at the start: 1 GB) and bins of the
 /// steady relaxation's profiles.
-inline constexpr double kMaxGridCells = 67108864.0;  // 2^26
+inline constexpr double kMaxGridCells = 67108864.0;    // 2^26
 inline constexpr double kMaxProfileBins = 67108864.0;  // 2^26
 /// Positions, box sizes and the fall over the run, in largest diameters: the engine's cell
 /// coordinates are ints (2^31 = 2.1e9), with room for the spare cells around the box.
@@ -52,4 +52,4 @@ inline double fallDistance(double gravity, double speed, double duration) {
     return 0.5 * gravity * duration * duration + speed * duration;
 }
 
-} // namespace grainreel::scene
+}  // namespace grainreel::scene

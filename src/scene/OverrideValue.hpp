@@ -15,4 +15,4 @@ namespace grainreel::scene {
 std::optional<toml::table> parseOverrideValue(std::string_view text, std::string& problem,
                                               std::string_view source = "--set");
 
-} // namespace grainreel::scene
+}  // namespace grainreel::scene

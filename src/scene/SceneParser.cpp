@@ -38,7 +38,7 @@ constexpr std::int64_t kInt64Max = std::numeric_limits<std::int64_t>::max();
 /// Shortest text that reads back as the same double (std::to_chars guarantees the round trip);
 /// fixed notation for everyday magnitudes (0.0005 rather than 5e-04), scientific otherwise.
 std::string formatReal(double value) {
-    char buffer[400]; // fixed notation of 1e-5 .. 1e6 needs far less; scientific at most ~25
+    char buffer[400];  // fixed notation of 1e-5 .. 1e6 needs far less; scientific at most ~25
     double magnitude = std::fabs(value);
     bool fixed = value == 0.0 || (magnitude >= 1e-5 && magnitude < 1e6);
     auto result = fixed ? std::to_chars(buffer, buffer + sizeof(buffer), value, std::chars_format::fixed)
@@ -50,7 +50,7 @@ std::string formatReal(double value) {
 /// so that it reads back as a float, not an integer.
 std::string tomlReal(double value) {
     std::string text = formatReal(value);
-    if (text.find_first_of(".eEn") == std::string::npos) // 'n' covers inf and nan
+    if (text.find_first_of(".eEn") == std::string::npos)  // 'n' covers inf and nan
         text += ".0";
     return text;
 }
@@ -129,8 +129,7 @@ std::string joinLines(const std::vector<std::string>& lines) {
 bool isBareKey(std::string_view segment) {
     if (segment.empty()) return false;
     return std::all_of(segment.begin(), segment.end(), [](char c) {
-        return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') ||
-               c == '_' || c == '-';
+        return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
     });
 }
 
@@ -196,15 +195,23 @@ std::size_t utf8Length(std::string_view text, std::size_t at) {
     const unsigned char lead = byte(at);
     if (lead < 0x80) return 1;
     std::size_t length = 0;
-    unsigned char lo = 0x80, hi = 0xBF; // the allowed range of the second byte
-    if (lead >= 0xC2 && lead <= 0xDF) length = 2;
-    else if (lead == 0xE0) length = 3, lo = 0xA0;
-    else if (lead == 0xED) length = 3, hi = 0x9F;
-    else if (lead >= 0xE1 && lead <= 0xEF) length = 3;
-    else if (lead == 0xF0) length = 4, lo = 0x90;
-    else if (lead == 0xF4) length = 4, hi = 0x8F;
-    else if (lead >= 0xF1 && lead <= 0xF3) length = 4;
-    else return 0;
+    unsigned char lo = 0x80, hi = 0xBF;  // the allowed range of the second byte
+    if (lead >= 0xC2 && lead <= 0xDF)
+        length = 2;
+    else if (lead == 0xE0)
+        length = 3, lo = 0xA0;
+    else if (lead == 0xED)
+        length = 3, hi = 0x9F;
+    else if (lead >= 0xE1 && lead <= 0xEF)
+        length = 3;
+    else if (lead == 0xF0)
+        length = 4, lo = 0x90;
+    else if (lead == 0xF4)
+        length = 4, hi = 0x8F;
+    else if (lead >= 0xF1 && lead <= 0xF3)
+        length = 4;
+    else
+        return 0;
     if (at + length > text.size()) return 0;
     if (byte(at + 1) < lo || byte(at + 1) > hi) return 0;
     for (std::size_t i = 2; i < length; ++i)
@@ -216,17 +223,18 @@ std::size_t utf8Length(std::string_view text, std::size_t at) {
 std::optional<TextProblem> checkEncoding(std::string_view text) {
     std::uint32_t line = 1, column = 1;
     for (std::size_t at = 0; at < text.size();) {
-        if (text[at] == '\0')
-            return TextProblem{line, column, "not a text file: NUL byte (allowed: UTF-8 text)"};
+        if (text[at] == '\0') return TextProblem{line, column, "not a text file: NUL byte (allowed: UTF-8 text)"};
         const std::size_t length = utf8Length(text, at);
         if (length == 0) {
             char byte[8];
             std::snprintf(byte, sizeof(byte), "0x%02X", static_cast<unsigned char>(text[at]));
-            return TextProblem{line, column, std::string("not UTF-8 text: invalid byte ") + byte +
-                                                 " (allowed: UTF-8 text)"};
+            return TextProblem{line, column,
+                               std::string("not UTF-8 text: invalid byte ") + byte + " (allowed: UTF-8 text)"};
         }
-        if (text[at] == '\n') ++line, column = 1;
-        else ++column;
+        if (text[at] == '\n')
+            ++line, column = 1;
+        else
+            ++column;
         at += length;
     }
     return std::nullopt;
@@ -247,11 +255,11 @@ public:
     explicit StructureScan(std::string_view text) : m_text(text) {}
 
     std::optional<TextProblem> run() {
-        if (m_text.starts_with("\xEF\xBB\xBF")) m_at = 3; // a byte-order mark
+        if (m_text.starts_with("\xEF\xBB\xBF")) m_at = 3;  // a byte-order mark
         while (m_at < m_text.size() && !m_problem) {
             const char c = m_text[m_at];
             if (c == ' ' || c == '\t') {
-                ++m_at; // whitespace may stand around the dots of a key: the run goes on
+                ++m_at;  // whitespace may stand around the dots of a key: the run goes on
             } else if (c == '#') {
                 endRun();
                 while (m_at < m_text.size() && m_text[m_at] != '\n') ++m_at;
@@ -373,12 +381,12 @@ private:
     std::uint32_t m_line = 1;
     std::size_t m_lineStart = 0;
     Run m_run = Run::None;
-    std::size_t m_dots = 0;          ///< dots of the current run
-    std::size_t m_lastRunDots = 0;   ///< dots of the run that ended last
-    std::size_t m_keyDots = 0;       ///< dots of the key before the last '='
-    bool m_afterEquals = false;      ///< nothing but whitespace since that '='
-    std::vector<std::size_t> m_open; ///< the weight of each open bracket
-    std::size_t m_depth = 0;         ///< the sum of m_open
+    std::size_t m_dots = 0;           ///< dots of the current run
+    std::size_t m_lastRunDots = 0;    ///< dots of the run that ended last
+    std::size_t m_keyDots = 0;        ///< dots of the key before the last '='
+    bool m_afterEquals = false;       ///< nothing but whitespace since that '='
+    std::vector<std::size_t> m_open;  ///< the weight of each open bracket
+    std::size_t m_depth = 0;          ///< the sum of m_open
     std::optional<TextProblem> m_problem;
 };
 
@@ -386,9 +394,9 @@ private:
 /// many segments or values nested too deep. The first such problem, or nothing.
 std::optional<TextProblem> prescanText(std::string_view text) {
     if (text.size() > kMaxSceneBytes) {
-        return TextProblem{1, 1, "text of " + std::to_string(text.size()) + " bytes is too large (allowed: at most " +
-                                     std::to_string(kMaxSceneBytes) +
-                                     " bytes; per-particle data belongs in a [start] file)"};
+        return TextProblem{1, 1,
+                           "text of " + std::to_string(text.size()) + " bytes is too large (allowed: at most " +
+                               std::to_string(kMaxSceneBytes) + " bytes; per-particle data belongs in a [start] file)"};
     }
     if (auto problem = checkEncoding(text)) return problem;
     return StructureScan(text).run();
@@ -415,7 +423,7 @@ struct RealRange {
     double hi = kInf;
     bool loOpen = true;
     bool hiOpen = true;
-    const char* unit = ""; ///< SI unit for messages, "" for pure numbers
+    const char* unit = "";  ///< SI unit for messages, "" for pure numbers
 
     /// NaN fails every comparison, so it is never contained.
     bool contains(double v) const {
@@ -456,7 +464,7 @@ struct IntRange {
 struct Location {
     std::string text;
     bool fromOverride = false;
-    std::uint32_t line = 0;   ///< for sorting file problems into reading order
+    std::uint32_t line = 0;  ///< for sorting file problems into reading order
     std::uint32_t column = 0;
 };
 
@@ -487,8 +495,7 @@ public:
     void noteCreated(const toml::node* node, std::string label) { m_created[node] = std::move(label); }
 
     /// One problem: "WHERE: key.path: problem (allowed: ...)".
-    void report(const Location& where, std::string_view keyPath, std::string_view problem,
-                std::string_view allowed) {
+    void report(const Location& where, std::string_view keyPath, std::string_view problem, std::string_view allowed) {
         std::string text = where.text + ": " + std::string(keyPath) + ": " + std::string(problem);
         if (!allowed.empty()) text += " (allowed: " + std::string(allowed) + ")";
         m_problems.push_back({where, std::move(text)});
@@ -543,7 +550,7 @@ template <class T>
 struct Field {
     T value{};
     bool given = false;
-    bool ok = true; ///< false when a problem was reported for this key
+    bool ok = true;  ///< false when a problem was reported for this key
     Location where;
 };
 
@@ -600,8 +607,8 @@ public:
     /// or run.remove_bottom_at = "never". A wrong type or another word is reported against
     /// `allowed`; the number's range is the caller's to check.
     struct WordOrReal {
-        bool word = false;              ///< the word was given
-        std::optional<double> number;   ///< a number was given
+        bool word = false;             ///< the word was given
+        std::optional<double> number;  ///< a number was given
         Location where;
     };
     WordOrReal wordOrReal(std::string_view key, std::string_view word, const std::string& allowed) {
@@ -609,8 +616,10 @@ public:
         const toml::node* n = node(key);
         if (!n) return field;
         if (auto s = n->as_string()) {
-            if (s->get() == word) field.word = true;
-            else m_diag.report(field.where, pathOf(key), "unknown value " + tomlString(s->get()), allowed);
+            if (s->get() == word)
+                field.word = true;
+            else
+                m_diag.report(field.where, pathOf(key), "unknown value " + tomlString(s->get()), allowed);
         } else if (auto f = n->as_floating_point()) {
             field.number = f->get();
         } else if (auto i = n->as_integer()) {
@@ -679,7 +688,8 @@ public:
 
     /// The array under `key` for the array readers: nullptr when the key is absent, or when it
     /// holds no array (reported, field.ok = false); marks the field given when present.
-    template <class T> const toml::array* arrayOf(std::string_view key, Field<T>& field, const std::string& allowed) {
+    template <class T>
+    const toml::array* arrayOf(std::string_view key, Field<T>& field, const std::string& allowed) {
         const toml::node* n = node(key);
         if (!n) return nullptr;
         field.given = true;
@@ -696,11 +706,11 @@ public:
 
     /// An array of floats, each in `range`; with `length`, exactly that many. Problems in single
     /// elements are reported at the element, as key[i].
-    Field<std::vector<double>> realArray(std::string_view key, std::vector<double> fallback,
-                                         const RealRange& range, std::optional<std::size_t> length = {}) {
+    Field<std::vector<double>> realArray(std::string_view key, std::vector<double> fallback, const RealRange& range,
+                                         std::optional<std::size_t> length = {}) {
         Field<std::vector<double>> field{fallback, false, true, locationOf(key)};
-        const std::string allowed = "array of " + (length ? std::to_string(*length) + " " : std::string()) +
-                                    "floats, each " + range.describe();
+        const std::string allowed =
+            "array of " + (length ? std::to_string(*length) + " " : std::string()) + "floats, each " + range.describe();
         const toml::array* array = arrayOf(key, field, allowed);
         if (!array) return field;
         if (length && array->size() != *length) {
@@ -822,8 +832,10 @@ private:
 
     bool readReal(const toml::node& n, const std::string& keyPath, const RealRange& range, double& out) {
         std::optional<double> v;
-        if (auto f = n.as_floating_point()) v = f->get();
-        else if (auto i = n.as_integer()) v = static_cast<double>(i->get());
+        if (auto f = n.as_floating_point())
+            v = f->get();
+        else if (auto i = n.as_integer())
+            v = static_cast<double>(i->get());
         if (!v) {
             typeProblem(n, keyPath, "a float", range.describe());
             return false;
@@ -841,8 +853,8 @@ private:
     std::string m_path;
     Location m_where;
     Diagnostics& m_diag;
-    std::vector<std::string> m_known; ///< keys read so far, in schema order, for "unknown key" messages
-    std::vector<std::string> m_skipped; ///< keys the caller reported itself (e.g. of another figure kind)
+    std::vector<std::string> m_known;    ///< keys read so far, in schema order, for "unknown key" messages
+    std::vector<std::string> m_skipped;  ///< keys the caller reported itself (e.g. of another figure kind)
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -887,8 +899,7 @@ void applyOverrides(toml::table& doc, const std::vector<Override>& overrides, Di
             if (!child->is_table()) {
                 std::string prefix;
                 for (std::size_t j = 0; j <= i; ++j) prefix += (j ? "." : "") + segments[j];
-                diag.report(where, override.keyPath,
-                            prefix + " holds " + describeValue(*child) + ", not a table",
+                diag.report(where, override.keyPath, prefix + " holds " + describeValue(*child) + ", not a table",
                             "a key path through tables");
                 reachable = false;
                 break;
@@ -1053,13 +1064,15 @@ std::vector<std::string> dropTimesBeyondOverriddenDuration(toml::table& doc, con
 
 /// A schema enum's value by its name in `names`, which lists the enum's names in the order of its
 /// values; `unknown` for a name not in the list (callers report those themselves).
-template <class E> E enumFromName(std::span<const std::string_view> names, std::string_view name, E unknown) {
+template <class E>
+E enumFromName(std::span<const std::string_view> names, std::string_view name, E unknown) {
     const auto it = std::find(names.begin(), names.end(), name);
     return it == names.end() ? unknown : static_cast<E>(it - names.begin());
 }
 
 /// The schema name of an enum value (see enumFromName).
-template <class E> const char* enumName(std::span<const std::string_view> names, E value) {
+template <class E>
+const char* enumName(std::span<const std::string_view> names, E value) {
     return names[static_cast<std::size_t>(value)].data();  // string literals: terminated
 }
 
@@ -1101,7 +1114,7 @@ constexpr double kFitTolerance = 1e-12;
 // Outputs: [[movie]], [[snapshots]], [render]
 
 const std::vector<std::string_view> kColourNames = {"collisions", "spin", "dv", "speed", "omega", "plain"};
-const std::vector<std::string_view> kPresetNames = {"ultrafast", "superfast", "veryfast", "faster", "fast",
+const std::vector<std::string_view> kPresetNames = {"ultrafast", "superfast", "veryfast", "faster",  "fast",
                                                     "medium",    "slow",      "slower",   "veryslow"};
 const std::vector<std::string_view> kBackendNames = {"auto", "osmesa", "egl"};
 
@@ -1110,15 +1123,15 @@ const char* colourModeName(ColourMode mode) { return enumName(kColourNames, mode
 
 /// What the output tables need from the rest of the scene.
 struct OutputContext {
-    std::optional<std::int64_t> particleCount; ///< particles.count when given and valid
-    std::optional<double> duration;            ///< run.duration when valid
+    std::optional<std::int64_t> particleCount;  ///< particles.count when given and valid
+    std::optional<double> duration;             ///< run.duration when valid
 };
 
 /// [A-Za-z0-9_.-]+: the name becomes a file name in the output folder.
 bool isOutputName(std::string_view name) {
     return !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
-        return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
-               c == '.' || c == '-';
+        return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '.' ||
+               c == '-';
     });
 }
 
@@ -1135,8 +1148,7 @@ Field<std::string> readOutputName(TableReader& reader, const std::string& fallba
     const std::string& n = name.value;
     if (name.given && name.ok &&
         (n == "timeseries" || n == "summary" || n == "scene.resolved" || n.starts_with("state_t"))) {
-        diag.report(name.where, reader.pathOf("name"),
-                    "name " + tomlString(n) + " is taken by the run's own files",
+        diag.report(name.where, reader.pathOf("name"), "name " + tomlString(n) + " is taken by the run's own files",
                     "a name other than \"timeseries\", \"summary\", \"scene.resolved\" and \"state_t...\"");
         name.ok = false;
     }
@@ -1181,8 +1193,11 @@ PictureStyle readStyle(TableReader& reader, const OutputContext& context, Diagno
     const Location scaleWhere = reader.locationOf("scale");
     if (const toml::node* scale = reader.node("scale")) {
         if (auto text = scale->as_string()) {
-            if (text->get() == "run" && forStrip) style.scaleOverRun = true;
-            else diag.report(scaleWhere, reader.pathOf("scale"), "value " + tomlString(text->get()) + " is not allowed", scaleAllowed);
+            if (text->get() == "run" && forStrip)
+                style.scaleOverRun = true;
+            else
+                diag.report(scaleWhere, reader.pathOf("scale"), "value " + tomlString(text->get()) + " is not allowed",
+                            scaleAllowed);
         } else if (const toml::array* range = scale->as_array()) {
             std::vector<double> v;
             for (const toml::node& element : *range) {
@@ -1191,13 +1206,13 @@ PictureStyle readStyle(TableReader& reader, const OutputContext& context, Diagno
                 v.push_back(*x);
             }
             if (v.size() != range->size() || (!v.empty() && (v.size() != 2 || !(v[0] < v[1]))))
-                diag.report(scaleWhere, reader.pathOf("scale"), "expected [] or [min, max], got " + describeValue(*scale),
-                            scaleAllowed);
+                diag.report(scaleWhere, reader.pathOf("scale"),
+                            "expected [] or [min, max], got " + describeValue(*scale), scaleAllowed);
             else
                 style.scale = v;
         } else {
-            diag.report(scaleWhere, reader.pathOf("scale"), "expected an array or a string, got " + describeValue(*scale),
-                        scaleAllowed);
+            diag.report(scaleWhere, reader.pathOf("scale"),
+                        "expected an array or a string, got " + describeValue(*scale), scaleAllowed);
         }
     }
 
@@ -1205,8 +1220,7 @@ PictureStyle readStyle(TableReader& reader, const OutputContext& context, Diagno
     style.walls = reader.boolean("walls", true).value;
     style.timeLabel = reader.boolean("time_label", true).value;
 
-    const std::string viewAllowed =
-        "[] (automatic) or [xmin, zmin, xmax, zmax] in m with xmin < xmax and zmin < zmax";
+    const std::string viewAllowed = "[] (automatic) or [xmin, zmin, xmax, zmax] in m with xmin < xmax and zmin < zmax";
     auto view = reader.realArray("view", {}, finite("m"));
     if (view.given && view.ok && !view.value.empty()) {
         const auto& v = view.value;
@@ -1243,8 +1257,7 @@ RealRange withinDuration(const OutputContext& context) {
     return context.duration ? RealRange{0.0, *context.duration, false, false, "s"} : nonNegative("s");
 }
 
-MovieSpec readMovie(TableReader& reader, const OutputContext& context, Diagnostics& diag,
-                    Field<std::string>& name) {
+MovieSpec readMovie(TableReader& reader, const OutputContext& context, Diagnostics& diag, Field<std::string>& name) {
     MovieSpec movie;
     name = readOutputName(reader, "movie", diag);
     movie.name = name.value;
@@ -1253,7 +1266,7 @@ MovieSpec readMovie(TableReader& reader, const OutputContext& context, Diagnosti
     auto start = reader.real("start", 0.0, withinDuration(context));
     movie.start = start.value;
     RealRange endRange = withinDuration(context);
-    if (start.ok) endRange.lo = start.value; // the last frame comes no earlier than the first
+    if (start.ok) endRange.lo = start.value;  // the last frame comes no earlier than the first
     auto end = reader.real("end", 0.0, endRange);
     if (end.given && end.ok) movie.end = end.value;
     if (start.ok && (end.given ? end.ok : context.duration.has_value())) {
@@ -1318,10 +1331,10 @@ SnapshotsSpec readSnapshots(TableReader& reader, const OutputContext& context, D
 const std::vector<std::string_view> kFigureKindNames = {"particle_series", "profile", "crack_diagram"};
 const std::vector<std::string_view> kProfileQuantityNames = {"kinetic_energy", "pressure", "wall_pressure"};
 
-const std::vector<std::string_view> kFigureCommonKeys = {"name", "kind", "title", "width", "height", "log_y",
-                                                         "size_in", "dpi"};
-const std::vector<std::string_view> kSeriesKeys = {"particles", "quantities", "sample_interval",
-                                                   "collision_window", "free_fall_line"};
+const std::vector<std::string_view> kFigureCommonKeys = {"name",   "kind",  "title",   "width",
+                                                         "height", "log_y", "size_in", "dpi"};
+const std::vector<std::string_view> kSeriesKeys = {"particles", "quantities", "sample_interval", "collision_window",
+                                                   "free_fall_line"};
 const std::vector<std::string_view> kProfileKeys = {"quantity", "times", "bin_height", "integration_time",
                                                     "bottom_marker"};
 const std::vector<std::string_view> kCrackKeys = {"open_gap", "diffuse_phi", "min_part_rows"};
@@ -1356,8 +1369,7 @@ void readSeriesKeys(TableReader& reader, const OutputContext& context, Diagnosti
                                    (context.particleCount ? " (particles.count)" : "");
     auto particles = reader.intArray("particles", numbers, particlesAllowed);
     if (!particles.given) {
-        if (required)
-            diag.report(reader.where(), reader.pathOf("particles"), "missing required key", particlesAllowed);
+        if (required) diag.report(reader.where(), reader.pathOf("particles"), "missing required key", particlesAllowed);
     } else if (particles.ok && particles.value.empty()) {
         diag.report(particles.where, reader.pathOf("particles"), "no particles given", particlesAllowed);
     } else if (particles.ok) {
@@ -1393,9 +1405,9 @@ void readSeriesKeys(TableReader& reader, const OutputContext& context, Diagnosti
 
     figure.sampleInterval = reader.real("sample_interval", 1.0e-4, positive("s")).value;
     if (context.duration)
-        checkCount(diag, reader.locationOf("sample_interval"), reader.pathOf("sample_interval"),
-                   figure.sampleInterval, std::floor(*context.duration / figure.sampleInterval), kMaxSamples,
-                   "samples", "run.duration / sample_interval",
+        checkCount(diag, reader.locationOf("sample_interval"), reader.pathOf("sample_interval"), figure.sampleInterval,
+                   std::floor(*context.duration / figure.sampleInterval), kMaxSamples, "samples",
+                   "run.duration / sample_interval",
                    "sample_interval >= " + formatShort(*context.duration / kMaxSamples) + " s");
     figure.collisionWindow = reader.real("collision_window", 1.0e-3, positive("s")).value;
     figure.freeFallLine = reader.boolean("free_fall_line", false).value;
@@ -1419,8 +1431,7 @@ void readCrackKeys(TableReader& reader, FigureSpec& figure) {
     figure.minPartRows = reader.real("min_part_rows", 3.0, {0.0, kInf, true, true, ""}).value;
 }
 
-FigureSpec readFigure(TableReader& reader, const OutputContext& context, Diagnostics& diag,
-                      Field<std::string>& name) {
+FigureSpec readFigure(TableReader& reader, const OutputContext& context, Diagnostics& diag, Field<std::string>& name) {
     FigureSpec figure;
     name = readOutputName(reader, "figure", diag);
     figure.name = name.value;
@@ -1442,12 +1453,15 @@ FigureSpec readFigure(TableReader& reader, const OutputContext& context, Diagnos
                                     std::to_string(kMinFigureWidth) + "-7680 by " + std::to_string(kMinFigureHeight) +
                                     "-7680 pixels at dpi";
         const auto& v = sizeIn.value;
-        const long w = v.size() == 2 ? std::lround(v[0] * figure.dpi) : 0, h = v.size() == 2 ? std::lround(v[1] * figure.dpi) : 0;
+        const long w = v.size() == 2 ? std::lround(v[0] * figure.dpi) : 0,
+                   h = v.size() == 2 ? std::lround(v[1] * figure.dpi) : 0;
         if (v.size() != 2) {
-            diag.report(sizeIn.where, reader.pathOf("size_in"), "expected 2 elements or none, got " + std::to_string(v.size()), allowed);
+            diag.report(sizeIn.where, reader.pathOf("size_in"),
+                        "expected 2 elements or none, got " + std::to_string(v.size()), allowed);
         } else if (w < kMinFigureWidth || w > 7680 || h < kMinFigureHeight || h > 7680) {
             diag.report(sizeIn.where, reader.pathOf("size_in"),
-                        "gives " + std::to_string(w) + " x " + std::to_string(h) + " pixels at dpi = " + std::to_string(figure.dpi),
+                        "gives " + std::to_string(w) + " x " + std::to_string(h) +
+                            " pixels at dpi = " + std::to_string(figure.dpi),
                         allowed);
         } else {
             // The pixel size follows from the physical one.
@@ -1458,7 +1472,8 @@ FigureSpec readFigure(TableReader& reader, const OutputContext& context, Diagnos
     }
 
     // Without a valid kind every kind's keys are checked, none required, and none is "unknown".
-    if (!known || *known == FigureKind::ParticleSeries) readSeriesKeys(reader, context, diag, figure, known.has_value());
+    if (!known || *known == FigureKind::ParticleSeries)
+        readSeriesKeys(reader, context, diag, figure, known.has_value());
     if (!known || *known == FigureKind::Profile) readProfileKeys(reader, context, diag, figure, known.has_value());
     if (!known || *known == FigureKind::CrackDiagram) readCrackKeys(reader, figure);
     if (known) {
@@ -1468,8 +1483,8 @@ FigureSpec readFigure(TableReader& reader, const OutputContext& context, Diagnos
         for (const auto* keys : {&kSeriesKeys, &kProfileKeys, &kCrackKeys}) {
             for (auto key : *keys) {
                 if (!reader.has(key) || std::find(own.begin(), own.end(), key) != own.end()) continue;
-                diag.report(reader.locationOf(key), reader.pathOf(key),
-                            "not a key of kind " + tomlString(kind.value), allowed);
+                diag.report(reader.locationOf(key), reader.pathOf(key), "not a key of kind " + tomlString(kind.value),
+                            allowed);
                 reader.skip(key);
             }
         }
@@ -1484,10 +1499,10 @@ TrajectorySpec readTrajectory(TableReader& reader, const OutputContext& context,
     TrajectorySpec trajectory;
     name = readOutputName(reader, "trajectory", diag);
     trajectory.name = name.value;
-    trajectory.format = enumFromName(kTrajectoryFormatNames,
-                                     reader.string("format", "extxyz", {kTrajectoryFormatNames.begin(),
-                                                                        kTrajectoryFormatNames.end()}).value,
-                                     TrajectoryFormat::Extxyz);
+    trajectory.format = enumFromName(
+        kTrajectoryFormatNames,
+        reader.string("format", "extxyz", {kTrajectoryFormatNames.begin(), kTrajectoryFormatNames.end()}).value,
+        TrajectoryFormat::Extxyz);
     auto interval = reader.real("interval", 1.0e-3, positive("s"));
     trajectory.interval = interval.value;
     if (reader.has("times")) {
@@ -1640,10 +1655,9 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
             diag.report(root.locationOf("version"), "version", "expected an integer, got " + describeValue(*version),
                         "1");
         } else if (v->get() != kSupportedVersion) {
-            diag.report(root.locationOf("version"), "version",
-                        "unsupported scene version " + std::to_string(v->get()) +
-                            "; this grainreel reads version 1 only",
-                        "1");
+            diag.report(
+                root.locationOf("version"), "version",
+                "unsupported scene version " + std::to_string(v->get()) + "; this grainreel reads version 1 only", "1");
             return spec;
         }
     } else {
@@ -1671,8 +1685,8 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
     if (count.given && count.ok && diameters.given && diameters.ok &&
         diameters.value.size() != static_cast<std::size_t>(count.value)) {
         diag.report(diameters.where, particles.pathOf("diameters"),
-                    "has " + std::to_string(diameters.value.size()) + " entries for " +
-                        std::to_string(count.value) + " particles",
+                    "has " + std::to_string(diameters.value.size()) + " entries for " + std::to_string(count.value) +
+                        " particles",
                     "one diameter per particle, " + std::to_string(count.value) + " entries");
     }
     double maxDiameter = diameter.value;
@@ -1704,8 +1718,7 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
         spec.lattice = LatticeSpec{static_cast<int>(row.value), gap.value};
         if (!count.given) {
             diag.report(particles.present() ? particles.where() : lattice.where(), "particles.count",
-                        "missing; a [lattice] start needs the number of particles",
-                        IntRange{1, kIntMax}.describe());
+                        "missing; a [lattice] start needs the number of particles", IntRange{1, kIntMax}.describe());
         }
     }
     if (start.present()) {
@@ -1898,7 +1911,7 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
     // Cross-field checks (need the diameters, which only a lattice start knows for sure).
     if (spec.lattice && row.ok && gap.ok && width.ok && diameter.ok && diameters.ok) {
         double spacing = maxDiameter * (1.0 + gap.value);
-        const Location& rowWhere = row.where; // the [lattice] header when row is defaulted
+        const Location& rowWhere = row.where;  // the [lattice] header when row is defaulted
         if (hasWall(wallList, WallSide::Left) && hasWall(wallList, WallSide::Right)) {
             double rowWidth = static_cast<double>(row.value - 1) * spacing + maxDiameter;
             if (rowWidth > width.value * (1.0 + kFitTolerance)) {
@@ -1952,21 +1965,22 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
         const double latticeWidth = periodicX.value ? static_cast<double>(row.value) * spacing
                                                     : static_cast<double>(row.value - 1) * spacing + d;
         const bool topWall = hasWall(wallList, WallSide::Top);
-        const bool boundedX = periodicX.value || (hasWall(wallList, WallSide::Left) && hasWall(wallList, WallSide::Right));
+        const bool boundedX =
+            periodicX.value || (hasWall(wallList, WallSide::Left) && hasWall(wallList, WallSide::Right));
         const bool boundedZ = periodicZ.value || (hasWall(wallList, WallSide::Bottom) && topWall);
 
         // A top wall without a height is reported with container.walls.
         if (topWall && hasTopSpace && latticeTop > height.value * (1.0 + kFitTolerance)) {
-            const double fitRows = std::clamp(std::floor((height.value - z0 - 0.5 * d) / rowHeight) + 1.0, 0.0,
-                                              static_cast<double>(rows));
+            const double fitRows =
+                std::clamp(std::floor((height.value - z0 - 0.5 * d) / rowHeight) + 1.0, 0.0, static_cast<double>(rows));
             const auto full = static_cast<std::int64_t>(fitRows);
-            const std::int64_t fits = periodicX.value ? full * row.value
-                                                      : (full / 2) * (2 * row.value - 1) + (full % 2) * row.value;
+            const std::int64_t fits =
+                periodicX.value ? full * row.value : (full / 2) * (2 * row.value - 1) + (full % 2) * row.value;
             diag.report(count.where, "particles.count",
                         std::to_string(count.value) + " particles fill " + std::to_string(rows) +
-                            " lattice rows (lattice.row = " + std::to_string(row.value) + "), reaching z = " +
-                            formatShort(latticeTop) + " m, above the top wall at container.height = " +
-                            formatShort(height.value) + " m",
+                            " lattice rows (lattice.row = " + std::to_string(row.value) +
+                            "), reaching z = " + formatShort(latticeTop) +
+                            " m, above the top wall at container.height = " + formatShort(height.value) + " m",
                         fits > 0 ? "count <= " + std::to_string(fits) + " (" + std::to_string(full) +
                                        " rows) for this height, lattice.row, diameter and gap"
                                  : std::string("a taller container: no lattice row fits"));
@@ -1982,7 +1996,8 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
             const bool alongX = ex >= ez;
             const char* key = alongX ? (boundedX ? "container.width" : "lattice.row")
                                      : (boundedZ ? "container.height" : "particles.count");
-            const Location& where = alongX ? (boundedX ? width.where : row.where) : (boundedZ ? height.where : count.where);
+            const Location& where =
+                alongX ? (boundedX ? width.where : row.where) : (boundedZ ? height.where : count.where);
             diag.report(where, key,
                         "the neighbour grid needs " + formatShort(cells) + " cells of " + formatShort(side) +
                             " m (the largest diameter or engine.cell_size) for " + formatShort(ex) + " m x " +
@@ -2017,18 +2032,20 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
         const double kinetic = mass * meanSpeed.value * meanSpeed.value;
         const double heightReached = (boundedZ ? std::max(height.value, latticeTop) : latticeTop) + fall;
         const double potential = mass * gravityNorm * heightReached;
-        const std::string massText = "m = " + formatShort(mass) + " kg from particles.density = " +
-                                     formatShort(density.value) + " kg/m^3 and d = " + formatShort(d) + " m";
+        const std::string massText = "m = " + formatShort(mass) +
+                                     " kg from particles.density = " + formatShort(density.value) +
+                                     " kg/m^3 and d = " + formatShort(d) + " m";
         const std::string energyAllowed = "at most " + formatShort(kMaxParticleEnergy) + " J per particle";
         // Blame the density where the energy would be within the bound at the default density.
         const double defaultMass = 3900.0 * std::numbers::pi * d * d * d / 6.0;
         const auto blame = [&](double withDefaultDensity, const Location& where, const char* key) {
             const bool dense = density.given && withDefaultDensity <= kMaxParticleEnergy;
-            return std::pair<const Location&, const char*>(dense ? density.where : where, dense ? "particles.density" : key);
+            return std::pair<const Location&, const char*>(dense ? density.where : where,
+                                                           dense ? "particles.density" : key);
         };
         if (!(kinetic <= kMaxParticleEnergy)) {
-            const auto [where, key] = blame(defaultMass * meanSpeed.value * meanSpeed.value, meanSpeed.where,
-                                            "relax.mean_speed");
+            const auto [where, key] =
+                blame(defaultMass * meanSpeed.value * meanSpeed.value, meanSpeed.where, "relax.mean_speed");
             diag.report(where, key,
                         "the kinetic energy m v^2 = " + formatShort(kinetic) + " J (" + massText +
                             ", v = relax.mean_speed = " + formatShort(meanSpeed.value) + " m/s)",
@@ -2037,8 +2054,8 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
         if (!(potential <= kMaxParticleEnergy)) {
             const auto [where, key] = blame(defaultMass * gravityNorm * heightReached, g.where, "gravity.g");
             diag.report(where, key,
-                        "the potential energy m |g| h = " + formatShort(potential) + " J (" + massText + ", |g| = " +
-                            formatShort(gravityNorm) + " m/s^2, h = " + formatShort(heightReached) +
+                        "the potential energy m |g| h = " + formatShort(potential) + " J (" + massText +
+                            ", |g| = " + formatShort(gravityNorm) + " m/s^2, h = " + formatShort(heightReached) +
                             " m: the box or pile height and the fall)",
                         energyAllowed);
         }
@@ -2141,7 +2158,7 @@ void writeMaterial(std::ostringstream& out, std::string_view table, const Materi
     writeKey(out, "tangential_restitution", tomlReal(material.tangentialRestitution));
 }
 
-} // namespace
+}  // namespace
 
 // ---------------------------------------------------------------------------------------------
 // Public API
@@ -2184,8 +2201,9 @@ std::vector<Override> parseOverrides(const std::vector<std::string>& texts) {
 Override parseOverride(std::string_view text) {
     std::size_t equals = text.find('=');
     if (equals == std::string_view::npos) {
-        throw SceneError({"--set " + std::string(text) + ": expected key.path=value (allowed: e.g. "
-                                                         "--set material.particle.restitution=0.9)"});
+        throw SceneError({"--set " + std::string(text) +
+                          ": expected key.path=value (allowed: e.g. "
+                          "--set material.particle.restitution=0.9)"});
     }
     Override override{std::string(trim(text.substr(0, equals))), std::string(text.substr(equals + 1))};
     if (auto problem = keyPathProblem(override.keyPath))
@@ -2201,7 +2219,8 @@ Override parseOverride(std::string_view text) {
 std::string tomlTextProblem(std::string_view text, const std::string& sourceName) {
     const auto problem = prescanText(text);
     if (!problem) return "";
-    return sourceName + ":" + std::to_string(problem->line) + ":" + std::to_string(problem->column) + ": " + problem->text;
+    return sourceName + ":" + std::to_string(problem->line) + ":" + std::to_string(problem->column) + ": " +
+           problem->text;
 }
 
 SceneSpec parseSceneText(std::string_view text, const std::string& sourceName, const std::vector<Override>& overrides) {
@@ -2364,8 +2383,10 @@ std::string resolvedSceneToml(const SceneSpec& spec) {
         writeKey(out, "name", tomlString(trajectory.name));
         writeKey(out, "format", tomlString(trajectoryFormatName(trajectory.format)));
         // One of the two schedules, as given, so that the round trip reads the same one.
-        if (trajectory.times.empty()) writeKey(out, "interval", tomlReal(trajectory.interval));
-        else writeKey(out, "times", realList(trajectory.times));
+        if (trajectory.times.empty())
+            writeKey(out, "interval", tomlReal(trajectory.interval));
+        else
+            writeKey(out, "times", realList(trajectory.times));
         std::vector<std::string> fields;
         for (auto field : trajectory.fields) fields.emplace_back(trajectoryFieldName(field));
         writeKey(out, "fields", stringList(fields));
@@ -2374,4 +2395,4 @@ std::string resolvedSceneToml(const SceneSpec& spec) {
     return out.str();
 }
 
-} // namespace grainreel::scene
+}  // namespace grainreel::scene

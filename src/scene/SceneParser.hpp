@@ -45,4 +45,4 @@ std::string tomlTextProblem(std::string_view text, const std::string& sourceName
 /// The scene with every default filled in, as TOML that parseSceneText accepts unchanged.
 std::string resolvedSceneToml(const SceneSpec& spec);
 
-} // namespace grainreel::scene
+}  // namespace grainreel::scene

@@ -15,30 +15,30 @@ namespace grainreel::scene {
 
 /// Contact parameters of Luding et al., Eq. (1)-(3).
 struct MaterialSpec {
-    double restitution = 0.9;             ///< epsilon, normal restitution, [0, 1]
-    double friction = 0.5;                ///< mu, Coulomb friction, [0, inf]
-    double tangentialRestitution = 0.2;   ///< beta_0, maximum tangential restitution, [-1, 1]
+    double restitution = 0.9;            ///< epsilon, normal restitution, [0, 1]
+    double friction = 0.5;               ///< mu, Coulomb friction, [0, inf]
+    double tangentialRestitution = 0.2;  ///< beta_0, maximum tangential restitution, [-1, 1]
 
     friend bool operator==(const MaterialSpec&, const MaterialSpec&) = default;
 };
 
 struct ParticlesSpec {
-    int count = 0;                        ///< N (with a lattice start); with a start file: taken from the file
-    double diameter = 1.0e-3;             ///< d, used when no per-particle diameter is given
-    std::vector<double> diameters;        ///< optional per-particle diameters (polydisperse), length = count
+    int count = 0;                  ///< N (with a lattice start); with a start file: taken from the file
+    double diameter = 1.0e-3;       ///< d, used when no per-particle diameter is given
+    std::vector<double> diameters;  ///< optional per-particle diameters (polydisperse), length = count
     /// s: with a lattice start and no `diameters`, particle k's diameter is d (1 - s u_k), u_k
     /// uniform in [0, 1) from the seed, so d stays the largest and the lattice is unchanged; 0 = all d
     double diameterSpread = 0.0;
-    double density = 3900.0;              ///< mass = density * pi d^3 / 6 unless a start file gives "m"
-    double inertiaFactor = 0.4;           ///< q in I = q m (d/2)^2; 0.4 solid spheres, 0.5 disks
+    double density = 3900.0;     ///< mass = density * pi d^3 / 6 unless a start file gives "m"
+    double inertiaFactor = 0.4;  ///< q in I = q m (d/2)^2; 0.4 solid spheres, 0.5 disks
 
     friend bool operator==(const ParticlesSpec&, const ParticlesSpec&) = default;
 };
 
 /// Triangular lattice start (Luding et al., section "Results").
 struct LatticeSpec {
-    int row = 20;                         ///< particles in the bottom row; rows alternate row, row-1 (unless periodic_x)
-    double gap = 0.01;                    ///< Delta: lattice constant d (1 + Delta)
+    int row = 20;       ///< particles in the bottom row; rows alternate row, row-1 (unless periodic_x)
+    double gap = 0.01;  ///< Delta: lattice constant d (1 + Delta)
 
     friend bool operator==(const LatticeSpec&, const LatticeSpec&) = default;
 };
@@ -46,7 +46,7 @@ struct LatticeSpec {
 /// Start from a CSV file instead: header row, columns x,z and optionally id,vx,vz,omega,d,m
 /// (a state dump reads back as it is written).
 struct StartFileSpec {
-    std::string file;                     ///< absolute path (resolved against the scene file's folder)
+    std::string file;  ///< absolute path (resolved against the scene file's folder)
 
     friend bool operator==(const StartFileSpec&, const StartFileSpec&) = default;
 };
@@ -54,8 +54,8 @@ struct StartFileSpec {
 enum class WallSide { Left, Right, Bottom, Top };
 
 struct ContainerSpec {
-    double width = 20.2e-3;               ///< L, box width (the period when periodicX)
-    double height = 0.0;                  ///< 0 = no top wall (the period when periodicZ)
+    double width = 20.2e-3;  ///< L, box width (the period when periodicX)
+    double height = 0.0;     ///< 0 = no top wall (the period when periodicZ)
     bool periodicX = false;
     bool periodicZ = false;
     /// Walls present. Default: left and right unless periodicX; bottom unless periodicZ;
@@ -77,14 +77,15 @@ enum class RelaxMode { Fixed, Steady };
 /// Elastic, smooth relaxation with the container's walls in place, before t = 0.
 struct RelaxSpec {
     RelaxMode mode = RelaxMode::Fixed;
-    double duration = 0.05;               ///< t_r for mode Fixed; [0, inf)
-    double meanSpeed = 0.05;              ///< sqrt(<v^2>) after relaxation (velocities rescaled); (0, inf); also the initial amplitude
+    double duration = 0.05;  ///< t_r for mode Fixed; [0, inf)
+    double meanSpeed =
+        0.05;  ///< sqrt(<v^2>) after relaxation (velocities rescaled); (0, inf); also the initial amplitude
     // mode Steady: stop when the density and energy profiles change by less than `tolerance`
-    double checkInterval = 0.01;          ///< time between profile comparisons
-    double tolerance = 0.05;              ///< relative L1 change of the profiles between checks
-    int stableChecks = 3;                 ///< consecutive checks below tolerance
-    double maxDuration = 1.0;             ///< give up (error) after this long
-    double binHeight = 0.0;               ///< profile bin height, 0 = 5 d
+    double checkInterval = 0.01;  ///< time between profile comparisons
+    double tolerance = 0.05;      ///< relative L1 change of the profiles between checks
+    int stableChecks = 3;         ///< consecutive checks below tolerance
+    double maxDuration = 1.0;     ///< give up (error) after this long
+    double binHeight = 0.0;       ///< profile bin height, 0 = 5 d
 
     friend bool operator==(const RelaxSpec&, const RelaxSpec&) = default;
 };
@@ -96,25 +97,25 @@ struct RelaxSpec {
 inline constexpr double kAutoTcPerCharacteristicTime = 1.0e-7;
 
 struct RunSpec {
-    double duration = 0.1;                ///< simulated time after t = 0
-    std::optional<double> removeBottomAt = 0.0; ///< s; empty = the bottom stays
+    double duration = 0.1;                       ///< simulated time after t = 0
+    std::optional<double> removeBottomAt = 0.0;  ///< s; empty = the bottom stays
     /// TC-model cut-off (Luding & McNamara 1998), s; 0 disables; empty = "auto", which is
     /// kAutoTcPerCharacteristicTime times the characteristic time d / v (docs/tradeoffs.md).
     std::optional<double> tc;
-    double sampleInterval = 1.0e-4;       ///< timeseries.csv spacing; 0 = no timeseries
-    std::vector<double> dumpTimes;        ///< per-particle state dumps (sorted, within [0, duration])
+    double sampleInterval = 1.0e-4;  ///< timeseries.csv spacing; 0 = no timeseries
+    std::vector<double> dumpTimes;   ///< per-particle state dumps (sorted, within [0, duration])
     /// s; also dump at k * dumpInterval for k = 1, 2, ... up to duration; empty = none
     std::optional<double> dumpInterval;
     /// s of simulated time between checkpoints (docs/checkpoints.md); empty = none
     std::optional<double> checkpointInterval;
-    double stallRate = 1.0e6;             ///< stall when events per particle per characteristic time exceed this
+    double stallRate = 1.0e6;  ///< stall when events per particle per characteristic time exceed this
 
     friend bool operator==(const RunSpec&, const RunSpec&) = default;
 };
 
 struct EngineSpec {
-    double cellSize = 0.0;                ///< grid cell side, 0 = largest diameter; >= largest diameter
-    double resortInterval = 20.0;         ///< collisions per particle between memory reorderings, 0 = never
+    double cellSize = 0.0;         ///< grid cell side, 0 = largest diameter; >= largest diameter
+    double resortInterval = 20.0;  ///< collisions per particle between memory reorderings, 0 = never
 
     friend bool operator==(const EngineSpec&, const EngineSpec&) = default;
 };
@@ -132,55 +133,56 @@ enum class ColourMode {
 /// How particles are drawn; shared by movies and snapshot strips.
 struct PictureStyle {
     ColourMode colour = ColourMode::Collisions;
-    double collisionWindow = 1.0e-3;      ///< s; the window of the collision count (paper: 1 ms)
-    double maxCollisions = 10.0;          ///< collisions in the window shown white (paper: 10 or 20)
-    double dvInterval = 1.0e-3;           ///< s; delta t of colour "dv" (paper: 1 ms)
-    double dvScale = 0.0;                 ///< m of drawn segment per m/s of Delta v; 0 = automatic
-    double maxSpeed = 0.0;                ///< m/s at the top of the "speed" map; 0 = automatic (see scale)
-    double maxOmega = 0.0;                ///< rad/s at the ends of the "omega" map; 0 = automatic (see scale)
+    double collisionWindow = 1.0e-3;  ///< s; the window of the collision count (paper: 1 ms)
+    double maxCollisions = 10.0;      ///< collisions in the window shown white (paper: 10 or 20)
+    double dvInterval = 1.0e-3;       ///< s; delta t of colour "dv" (paper: 1 ms)
+    double dvScale = 0.0;             ///< m of drawn segment per m/s of Delta v; 0 = automatic
+    double maxSpeed = 0.0;            ///< m/s at the top of the "speed" map; 0 = automatic (see scale)
+    double maxOmega = 0.0;            ///< rad/s at the ends of the "omega" map; 0 = automatic (see scale)
     /// The colour scale of a whole picture, [min, max] in the mode's unit; empty = automatic
     /// (max_collisions, max_speed, max_omega where set, else as scaleOverRun); never per frame.
     std::vector<double> scale;
     /// scale = "run": the extremes over every panel of the strip, taken when it is complete
     /// ([[snapshots]] only; a movie is encoded while the run goes on).
     bool scaleOverRun = false;
-    std::vector<int> markParticles;       ///< particle numbers (1-based) whose height a bar beside the panel marks (Fig. 1b)
-    bool shadeCracks = false;             ///< shade the bands the crack detector finds (observe/Cracks.hpp)
-    std::vector<int> particles;           ///< draw only these particle numbers (1-based) and their trajectories; empty = all
-    bool walls = true;                    ///< draw the container's walls
-    bool timeLabel = true;                ///< print "t = ... s"
-    std::vector<double> view;             ///< [xmin, zmin, xmax, zmax] in m; empty = automatic (box width, the fall to run.duration)
-    int msaa = 0;                         ///< 0 (analytic anti-aliasing only) or 4
+    std::vector<int> markParticles;  ///< particle numbers (1-based) whose height a bar beside the panel marks (Fig. 1b)
+    bool shadeCracks = false;        ///< shade the bands the crack detector finds (observe/Cracks.hpp)
+    std::vector<int> particles;      ///< draw only these particle numbers (1-based) and their trajectories; empty = all
+    bool walls = true;               ///< draw the container's walls
+    bool timeLabel = true;           ///< print "t = ... s"
+    std::vector<double>
+        view;      ///< [xmin, zmin, xmax, zmax] in m; empty = automatic (box width, the fall to run.duration)
+    int msaa = 0;  ///< 0 (analytic anti-aliasing only) or 4
 
     friend bool operator==(const PictureStyle&, const PictureStyle&) = default;
 };
 
 struct MovieSpec {
-    std::string name = "movie";           ///< <name>.mp4 in the output folder
+    std::string name = "movie";  ///< <name>.mp4 in the output folder
     PictureStyle style;
-    double frameInterval = 1.0e-3;        ///< s of simulated time between frames
-    double start = 0.0;                   ///< s, time of the first frame
-    std::optional<double> end;            ///< s, time of the last frame; empty = run.duration
+    double frameInterval = 1.0e-3;  ///< s of simulated time between frames
+    double start = 0.0;             ///< s, time of the first frame
+    std::optional<double> end;      ///< s, time of the last frame; empty = run.duration
     int fps = 25;
-    int width = 360;                      ///< pixels
+    int width = 360;  ///< pixels
     int height = 1080;
-    int crf = 20;                         ///< x264 constant rate factor, 0-51
-    std::string preset = "veryfast";      ///< x264 preset (ultrafast ... veryslow)
-    bool pngFrames = false;               ///< also <name>_frames/NNNNNN.png
-    int pngCompression = 2;               ///< zlib level of the PNG frames, 0-9
-    bool key = false;                     ///< a key (colour bar, swatches or scale arrow) right of the frame, which widens it
+    int crf = 20;                     ///< x264 constant rate factor, 0-51
+    std::string preset = "veryfast";  ///< x264 preset (ultrafast ... veryslow)
+    bool pngFrames = false;           ///< also <name>_frames/NNNNNN.png
+    int pngCompression = 2;           ///< zlib level of the PNG frames, 0-9
+    bool key = false;  ///< a key (colour bar, swatches or scale arrow) right of the frame, which widens it
 
     friend bool operator==(const MovieSpec&, const MovieSpec&) = default;
 };
 
 struct SnapshotsSpec {
-    std::string name = "snapshots";       ///< <name>.png in the output folder
+    std::string name = "snapshots";  ///< <name>.png in the output folder
     PictureStyle style;
-    std::vector<double> times;            ///< s, one panel each, in [0, run.duration]; required
-    int panelWidth = 200;                 ///< pixels per panel
-    int height = 900;                     ///< pixels
-    int pngCompression = 6;               ///< zlib level, 0-9
-    bool key = true;                      ///< a key (colour bar, swatches or scale arrow) right of the last panel
+    std::vector<double> times;  ///< s, one panel each, in [0, run.duration]; required
+    int panelWidth = 200;       ///< pixels per panel
+    int height = 900;           ///< pixels
+    int pngCompression = 6;     ///< zlib level, 0-9
+    bool key = true;            ///< a key (colour bar, swatches or scale arrow) right of the last panel
 
     friend bool operator==(const SnapshotsSpec&, const SnapshotsSpec&) = default;
 };
@@ -196,38 +198,39 @@ enum class FigureKind {
 enum class ParticleQuantity { X, Z, Vx, Vz, Omega, OmegaR, Collisions };
 /// Quantities of FigureKind::Profile.
 enum class ProfileQuantity {
-    KineticEnergy,   ///< K(z) = (1/N) sum v_i^2 over particles in [z, z + dz] (Fig. 5; mass disregarded)
-    Pressure,        ///< pp(z, t) = sum |Delta P^(n)| per layer over [t - dt, t] (Fig. 6)
-    WallPressure,    ///< normal impulse per height on the side walls over [t - dt, t], per unit time
+    KineticEnergy,  ///< K(z) = (1/N) sum v_i^2 over particles in [z, z + dz] (Fig. 5; mass disregarded)
+    Pressure,       ///< pp(z, t) = sum |Delta P^(n)| per layer over [t - dt, t] (Fig. 6)
+    WallPressure,   ///< normal impulse per height on the side walls over [t - dt, t], per unit time
 };
 
 struct FigureSpec {
-    std::string name = "figure";          ///< <name>.png, <name>.svg, <name>.csv
+    std::string name = "figure";  ///< <name>.png, <name>.svg, <name>.csv
     FigureKind kind = FigureKind::ParticleSeries;
-    std::string title;                    ///< printed above the plot; empty = none
-    int width = 640;                      ///< pixels of the PNG (the SVG has the same size in px)
+    std::string title;  ///< printed above the plot; empty = none
+    int width = 640;    ///< pixels of the PNG (the SVG has the same size in px)
     int height = 480;
-    bool logY = false;                    ///< log-lin plot (Figs. 4, 6)
+    bool logY = false;  ///< log-lin plot (Figs. 4, 6)
     /// [width, height] in inches; empty = width x height pixels. Given, the PNG is size_in x dpi
     /// pixels, text 8 pt and lines as at 96 dpi, and the SVG and PDF are size_in large.
     std::vector<double> sizeIn;
-    int dpi = 300;                        ///< pixels per inch with size_in (one-column print: 3.4 x 2.6 in at 300)
+    int dpi = 300;  ///< pixels per inch with size_in (one-column print: 3.4 x 2.6 in at 300)
     // ParticleSeries
-    std::vector<int> particles;           ///< particle numbers (1-based)
+    std::vector<int> particles;                ///< particle numbers (1-based)
     std::vector<ParticleQuantity> quantities;  ///< one series per particle and quantity
-    double sampleInterval = 1.0e-4;       ///< s between points
-    double collisionWindow = 1.0e-3;      ///< s, window of the "collisions" quantity, reported per ms (N_c)
-    bool freeFallLine = false;            ///< draw -g t (Fig. 2)
+    double sampleInterval = 1.0e-4;            ///< s between points
+    double collisionWindow = 1.0e-3;           ///< s, window of the "collisions" quantity, reported per ms (N_c)
+    bool freeFallLine = false;                 ///< draw -g t (Fig. 2)
     // Profile
     ProfileQuantity profile = ProfileQuantity::KineticEnergy;
-    std::vector<double> times;            ///< s, one curve each
-    double binHeight = 0.0;               ///< dz in m; 0 = 2 mm for K(z), sqrt(3) d for the pressures (the paper's)
-    double integrationTime = 5.0e-3;      ///< dt of pp(z, t) and wall pressure, s (paper: 5 ms)
-    bool bottomMarker = true;             ///< vertical line at the pile's bottom at each time (Fig. 5)
+    std::vector<double> times;        ///< s, one curve each
+    double binHeight = 0.0;           ///< dz in m; 0 = 2 mm for K(z), sqrt(3) d for the pressures (the paper's)
+    double integrationTime = 5.0e-3;  ///< dt of pp(z, t) and wall pressure, s (paper: 5 ms)
+    bool bottomMarker = true;         ///< vertical line at the pile's bottom at each time (Fig. 5)
     // CrackDiagram (observe::CrackMeasureCriteria)
-    double openGap = 0.5;                 ///< d: a bottleneck at least this is an open crack
-    double diffusePhi = 0.4;              ///< a band with phi below this between dense parts is a diffuse crack
-    double minPartRows = 3.0;             ///< M in rows of the box (L / d particles each): the smallest part a bottleneck separates
+    double openGap = 0.5;     ///< d: a bottleneck at least this is an open crack
+    double diffusePhi = 0.4;  ///< a band with phi below this between dense parts is a diffuse crack
+    double minPartRows =
+        3.0;  ///< M in rows of the box (L / d particles each): the smallest part a bottleneck separates
 
     friend bool operator==(const FigureSpec&, const FigureSpec&) = default;
 };
@@ -243,41 +246,41 @@ enum class TrajectoryField { Position, Velocity, Omega, Diameter, Id, Collisions
 
 /// A trajectory ([[trajectory]]): frames of chosen particles at an interval or at listed times.
 struct TrajectorySpec {
-    std::string name = "trajectory";      ///< the file stem in the output folder
+    std::string name = "trajectory";  ///< the file stem in the output folder
     TrajectoryFormat format = TrajectoryFormat::Extxyz;
-    double interval = 1.0e-3;             ///< s between frames from t = 0; unused when `times` is given
-    std::vector<double> times;            ///< s, sorted, in [0, run.duration]; empty = every `interval`
+    double interval = 1.0e-3;   ///< s between frames from t = 0; unused when `times` is given
+    std::vector<double> times;  ///< s, sorted, in [0, run.duration]; empty = every `interval`
     /// Written columns, in schema order; "collisions" needs a picture coloured by collisions.
     std::vector<TrajectoryField> fields{TrajectoryField::Position, TrajectoryField::Velocity, TrajectoryField::Omega,
                                         TrajectoryField::Diameter, TrajectoryField::Id};
-    std::vector<int> particles;           ///< particle numbers (1-based), ascending; empty = all
+    std::vector<int> particles;  ///< particle numbers (1-based), ascending; empty = all
 
     friend bool operator==(const TrajectorySpec&, const TrajectorySpec&) = default;
 };
 
 struct SceneSpec {
     int version = 1;
-    std::string name;                     ///< default: the scene file's stem
+    std::string name;  ///< default: the scene file's stem
     std::uint64_t seed = 1;
-    std::string sourcePath;               ///< the file it came from (for messages)
+    std::string sourcePath;  ///< the file it came from (for messages)
 
     ParticlesSpec particles;
-    std::optional<LatticeSpec> lattice;   ///< exactly one of lattice / start
+    std::optional<LatticeSpec> lattice;  ///< exactly one of lattice / start
     std::optional<StartFileSpec> start;
     ContainerSpec container;
     GravitySpec gravity;
-    MaterialSpec particleMaterial;        ///< [material.particle]
-    MaterialSpec wallMaterial;            ///< [material.wall]: default for every wall
+    MaterialSpec particleMaterial;  ///< [material.particle]
+    MaterialSpec wallMaterial;      ///< [material.wall]: default for every wall
     /// Per-wall materials, [material.wall_left] etc.; unset keys fall back to [material.wall].
     MaterialSpec wallLeftMaterial, wallRightMaterial, wallBottomMaterial, wallTopMaterial;
     RelaxSpec relax;
     RunSpec run;
     EngineSpec engine;
-    std::vector<MovieSpec> movies;        ///< [[movie]]
-    std::vector<SnapshotsSpec> snapshots; ///< [[snapshots]]
-    std::vector<FigureSpec> figures;      ///< [[figure]]
-    std::vector<TrajectorySpec> trajectories; ///< [[trajectory]]
-    std::string glBackend = "auto";       ///< [render] backend: "auto", "osmesa" or "egl"
+    std::vector<MovieSpec> movies;             ///< [[movie]]
+    std::vector<SnapshotsSpec> snapshots;      ///< [[snapshots]]
+    std::vector<FigureSpec> figures;           ///< [[figure]]
+    std::vector<TrajectorySpec> trajectories;  ///< [[trajectory]]
+    std::string glBackend = "auto";            ///< [render] backend: "auto", "osmesa" or "egl"
     /// What the parser changed and the user should hear of, one line each without a prefix (e.g.
     /// the times a shortened run dropped, docs/scene.md). Not scene data: resolvedSceneToml leaves
     /// them out, so the resolved scene of a shortened run reads back without them.
@@ -307,4 +310,4 @@ inline const char* trajectoryFieldName(TrajectoryField field) {
 }
 inline const char* wallSideName(WallSide side) { return kWallSideNames[static_cast<std::size_t>(side)].data(); }
 
-} // namespace grainreel::scene
+}  // namespace grainreel::scene

@@ -40,7 +40,8 @@ public:
     explicit StateWriter(std::ostream& out) : m_out(out) {}
 
     /// A trivially copyable value (bool as one byte 0/1), or a Vec2 as its two doubles.
-    template <StateValue T> void put(const T& value) {
+    template <StateValue T>
+    void put(const T& value) {
         if constexpr (std::is_same_v<T, Vec2>) {
             put(value.x());
             put(value.y());
@@ -51,7 +52,8 @@ public:
         }
     }
     /// Its length, then its elements (any allocator: LargeVector too).
-    template <StateValue T, class A> void putVector(const std::vector<T, A>& values) {
+    template <StateValue T, class A>
+    void putVector(const std::vector<T, A>& values) {
         put(static_cast<std::uint64_t>(values.size()));
         if constexpr (std::is_trivially_copyable_v<T> && !std::is_same_v<T, bool>) {
             if (!values.empty()) writeBytes(values.data(), values.size() * sizeof(T));
@@ -87,7 +89,8 @@ public:
     static constexpr std::uint64_t kMaxBytes = std::uint64_t(1) << 40;
     static constexpr std::uint64_t kAnyCount = ~std::uint64_t(0);
 
-    template <StateValue T> T get(std::string_view what) {
+    template <StateValue T>
+    T get(std::string_view what) {
         if constexpr (std::is_same_v<T, Vec2>) {
             const double x = get<double>(what);
             const double y = get<double>(what);
@@ -201,4 +204,4 @@ private:
     std::uint64_t m_hash = kFnvOffsetBasis;
 };
 
-} // namespace grainreel::sim
+}  // namespace grainreel::sim

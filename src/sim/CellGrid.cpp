@@ -18,8 +18,8 @@ double CellGrid::automaticSide(const Boundaries& box, int count, double maxDiame
     const auto extent = [&](int a, bool periodic, double period, bool bounded) {
         return periodic || bounded ? period : hi[a] - lo[a] + maxDiameter;
     };
-    const double area = extent(0, box.periodicX, box.width, box.walledX()) *
-                        extent(1, box.periodicZ, box.height, box.walledZ());
+    const double area =
+        extent(0, box.periodicX, box.width, box.walledX()) * extent(1, box.periodicZ, box.height, box.walledZ());
     const double spacing = std::sqrt(area / count);  // of one particle per cell
     if (!(spacing >= 2.0 * maxDiameter)) return maxDiameter;
     double side = spacing;
@@ -106,4 +106,4 @@ void CellGrid::read(StateReader& in) {
     m_cells = in.getVector<std::int32_t, HugePageAllocator<std::int32_t>>("engine cells", cellCount * m_block);
 }
 
-} // namespace grainreel::sim
+}  // namespace grainreel::sim

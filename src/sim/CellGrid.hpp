@@ -34,7 +34,10 @@ public:
         bool periodic = false;
         double period = 0.0;
         int coordinate(double x) const;
-        int wrap(int c) const { int w = c % count; return w < 0 ? w + count : w; }
+        int wrap(int c) const {
+            int w = c % count;
+            return w < 0 ? w + count : w;
+        }
         /// The wrapped cell lines around wrapped line w, without a division.
         std::array<int, 3> around(int w) const { return {w == 0 ? count - 1 : w - 1, w, w == count - 1 ? 0 : w + 1}; }
     };
@@ -140,9 +143,12 @@ public:
                 const std::int32_t* cell = rowCells + static_cast<std::size_t>(column) * size;
                 // Fixed sizes copy in a few moves; blocks of 8 are common with the automatic
                 // cells of dilute systems (docs/performance.md).
-                if (size == kInitialBlock) gather.template operator()<kInitialBlock>(cell);
-                else if (size == 2 * kInitialBlock) gather.template operator()<2 * kInitialBlock>(cell);
-                else gather.template operator()<0>(cell);
+                if (size == kInitialBlock)
+                    gather.template operator()<kInitialBlock>(cell);
+                else if (size == 2 * kInitialBlock)
+                    gather.template operator()<2 * kInitialBlock>(cell);
+                else
+                    gather.template operator()<0>(cell);
             }
         }
         return count;
@@ -162,7 +168,8 @@ public:
     /// (2 for one particle per cell at random; docs/performance.md).
     bool crowded(int particles) const {
         double sum = 0.0;
-        for (std::size_t c = m_block - 1; c < m_cells.size(); c += m_block) sum += double(m_cells[c]) * double(m_cells[c]);
+        for (std::size_t c = m_block - 1; c < m_cells.size(); c += m_block)
+            sum += double(m_cells[c]) * double(m_cells[c]);
         return sum > 4.0 * particles;
     }
 
@@ -184,4 +191,4 @@ private:
 
 inline int CellGrid::Axis::coordinate(double x) const { return static_cast<int>(std::floor((x - origin) / cell)); }
 
-} // namespace grainreel::sim
+}  // namespace grainreel::sim

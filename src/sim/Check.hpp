@@ -15,10 +15,10 @@ namespace grainreel {
     std::abort();
 }
 
-} // namespace grainreel
+}  // namespace grainreel
 
 #if defined(GRAINREEL_CHECKS)
-#define GRAINREEL_CHECK(condition, message) \
+#define GRAINREEL_CHECK(condition, message)                                                                            \
     ((condition) ? static_cast<void>(0) : ::grainreel::checkFailed(#condition, message, __FILE__, __LINE__))
 #else
 #define GRAINREEL_CHECK(condition, message) static_cast<void>(sizeof(static_cast<bool>(condition)))

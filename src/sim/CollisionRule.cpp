@@ -5,8 +5,8 @@
 
 namespace grainreel::sim {
 
-ContactResult resolveContact(const ContactBody& b1, const ContactBody& b2, const Vec2& n,
-                             const Material& material, bool rough) {
+ContactResult resolveContact(const ContactBody& b1, const ContactBody& b2, const Vec2& n, const Material& material,
+                             bool rough) {
     ContactResult result{Vec2::Zero(), 0.0, 0.0, -1.0, 0.0, 0.0, false};
     const Vec2 vc = contactVelocity(b1, b2, n);
     const double vn = vc.dot(n);
@@ -46,4 +46,4 @@ ContactResult resolveContact(const ContactBody& b1, const ContactBody& b2, const
     return result;
 }
 
-} // namespace grainreel::sim
+}  // namespace grainreel::sim

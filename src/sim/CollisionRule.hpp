@@ -10,33 +10,33 @@ namespace grainreel::sim {
 
 /// The dynamic state of one contact partner at the instant of contact.
 struct ContactBody {
-    double mass;      ///< m_i; kInfinity for a wall
-    double inertia;   ///< I_i; kInfinity for a wall
-    double radius;    ///< d_i / 2 (0 for a wall)
-    Vec2 velocity;    ///< v_i
-    double omega;     ///< angular velocity (counter-clockwise positive)
+    double mass;     ///< m_i; kInfinity for a wall
+    double inertia;  ///< I_i; kInfinity for a wall
+    double radius;   ///< d_i / 2 (0 for a wall)
+    Vec2 velocity;   ///< v_i
+    double omega;    ///< angular velocity (counter-clockwise positive)
 };
 
 /// The result for body 1; body 2 receives -impulse.
 struct ContactResult {
-    Vec2 impulse;            ///< Delta P on body 1, Eq. (1)
-    double normalImpulse;    ///< n . Delta P >= 0
-    double tangentialImpulse;///< t . Delta P (t = n rotated by +90 degrees), signed
-    double beta;             ///< the tangential restitution used, Eq. (3)
-    double deltaOmega1;      ///< change of omega_1
-    double deltaOmega2;      ///< change of omega_2 (0 for a wall)
-    bool coulomb;            ///< true when beta_1 < beta_0 (sliding)
+    Vec2 impulse;              ///< Delta P on body 1, Eq. (1)
+    double normalImpulse;      ///< n . Delta P >= 0
+    double tangentialImpulse;  ///< t . Delta P (t = n rotated by +90 degrees), signed
+    double beta;               ///< the tangential restitution used, Eq. (3)
+    double deltaOmega1;        ///< change of omega_1
+    double deltaOmega2;        ///< change of omega_2 (0 for a wall)
+    bool coulomb;              ///< true when beta_1 < beta_0 (sliding)
 };
 
 /// Applies Eq. (1)-(3). n = (r_1 - r_2)/|r_1 - r_2| (for a wall: the wall normal pointing into
 /// the particle). Precondition: the contact points approach (n . v_c < 0); otherwise the result
 /// is a zero impulse. If `rough` is false only the normal part is computed (beta = -1).
-ContactResult resolveContact(const ContactBody& b1, const ContactBody& b2, const Vec2& n,
-                             const Material& material, bool rough);
+ContactResult resolveContact(const ContactBody& b1, const ContactBody& b2, const Vec2& n, const Material& material,
+                             bool rough);
 
 /// Relative velocity of the contact points, Eq. (2).
 inline Vec2 contactVelocity(const ContactBody& b1, const ContactBody& b2, const Vec2& n) {
     return b1.velocity - b2.velocity - (b1.radius * b1.omega + b2.radius * b2.omega) * perpendicular(n);
 }
 
-} // namespace grainreel::sim
+}  // namespace grainreel::sim

@@ -26,7 +26,8 @@ inline EngineConfig periodicElasticGas(double box) {
 
 /// The bench's gas: N unit discs (d = 1, m = 1) at area fraction 0.5 in a periodic square,
 /// starting on a square lattice with Gaussian velocities, sqrt(<v^2>) = 1 (seed 1).
-template <class Queue> EngineT<Queue> makeBenchGas(int n) {
+template <class Queue>
+EngineT<Queue> makeBenchGas(int n) {
     constexpr double kAreaFraction = 0.5;
     const int side = static_cast<int>(std::ceil(std::sqrt(double(n))));
     const double box = std::sqrt(n * std::numbers::pi / 4.0 / kAreaFraction);
@@ -43,16 +44,19 @@ template <class Queue> EngineT<Queue> makeBenchGas(int n) {
 
 /// Runs until `collisions` more collisions have happened, in steps of simulated time; `step`
 /// is the step to start with, and is left adapted to the collision rate for the next call.
-template <class Queue> void runCollisions(EngineT<Queue>& engine, double collisions, double& step) {
+template <class Queue>
+void runCollisions(EngineT<Queue>& engine, double collisions, double& step) {
     const double target = double(engine.counters().collisions) + collisions;
     while (double(engine.counters().collisions) < target) {
         const double before = double(engine.counters().collisions);
         engine.runUntil(engine.now() + step);
         const double done = double(engine.counters().collisions) - before;
         const double left = target - double(engine.counters().collisions);
-        if (done > 0.0) step = std::max(step * 0.1, std::min(step * 4.0, step * left / done));
-        else step *= 4.0;
+        if (done > 0.0)
+            step = std::max(step * 0.1, std::min(step * 4.0, step * left / done));
+        else
+            step *= 4.0;
     }
 }
 
-} // namespace grainreel::sim
+}  // namespace grainreel::sim

@@ -18,7 +18,6 @@
 
 namespace grainreel::sim {
 
-
 const char* sideName(Side side) {
     switch (side) {
     case Side::Left: return "left";
@@ -69,7 +68,8 @@ EngineT<Queue>::EngineT(const EngineConfig& config, const std::vector<ParticleSt
         b.radius = radius;
         b.event = kNoEvent;
         b.changes = 0;
-        m_extra[k] = Extra{p.omega, p.mass, m_config.inertiaFactor * p.mass * radius * radius, -kInfinity, 0, 0, 0, 0, k};
+        m_extra[k] =
+            Extra{p.omega, p.mass, m_config.inertiaFactor * p.mass * radius * radius, -kInfinity, 0, 0, 0, 0, k};
         m_slot[k] = k;
         m_totalMass += p.mass;
         m_maxDiameter = std::max(m_maxDiameter, p.diameter);
@@ -78,8 +78,8 @@ EngineT<Queue>::EngineT(const EngineConfig& config, const std::vector<ParticleSt
         const double tol = kStartTolerance * p.diameter;
         const auto outside = [&](const char* what) {
             char buf[160];
-            std::snprintf(buf, sizeof buf, "particle #%d at x = %.9g m, z = %.9g m lies %s", k + 1,
-                          p.position.x(), p.position.y(), what);
+            std::snprintf(buf, sizeof buf, "particle #%d at x = %.9g m, z = %.9g m lies %s", k + 1, p.position.x(),
+                          p.position.y(), what);
             throw std::invalid_argument(buf);
         };
         if (box.walls[0].present && p.position.x() - radius < -tol) outside("beyond the left wall (x = 0)");
@@ -212,7 +212,6 @@ Vec2 EngineT<Queue>::velocityAt(int i, double time) const {
     return flightVelocity(b.v, m_config.gravity, time - b.t);
 }
 
-
 // ---------------------------------------------------------------------------------------------
 // Prediction
 
@@ -240,7 +239,7 @@ inline double select(bool condition, double yes, double no) {
                                  (std::bit_cast<std::uint64_t>(no) & ~mask));
 }
 
-} // namespace
+}  // namespace
 
 template <class Queue>
 template <bool kPeriodic, bool kGravity>
@@ -357,7 +356,8 @@ void EngineT<Queue>::predict(int i, bool updateQueue) {
     if (box.walls[0].present) consider(gapClosingTime(a.r.x() - a.radius, a.v.x(), 0.5 * g.x()), wallCode(Side::Left));
     if (box.walls[1].present)
         consider(gapClosingTime(box.width - a.radius - a.r.x(), -a.v.x(), -0.5 * g.x()), wallCode(Side::Right));
-    if (box.walls[2].present) consider(gapClosingTime(a.r.y() - a.radius, a.v.y(), 0.5 * g.y()), wallCode(Side::Bottom));
+    if (box.walls[2].present)
+        consider(gapClosingTime(a.r.y() - a.radius, a.v.y(), 0.5 * g.y()), wallCode(Side::Bottom));
     if (box.walls[3].present)
         consider(gapClosingTime(box.height - a.radius - a.r.y(), -a.v.y(), -0.5 * g.y()), wallCode(Side::Top));
 
@@ -392,11 +392,15 @@ void EngineT<Queue>::predict(int i, bool updateQueue) {
     const bool periodic = nearSeam(axisX, ax.wrappedX) || nearSeam(axisZ, ax.wrappedZ);
     const bool gravity = g.x() != 0.0 || g.y() != 0.0;
     if (periodic) {
-        if (gravity) scanNeighbours<true, true>(i, best, partner);
-        else scanNeighbours<true, false>(i, best, partner);
+        if (gravity)
+            scanNeighbours<true, true>(i, best, partner);
+        else
+            scanNeighbours<true, false>(i, best, partner);
     } else {
-        if (gravity) scanNeighbours<false, true>(i, best, partner);
-        else scanNeighbours<false, false>(i, best, partner);
+        if (gravity)
+            scanNeighbours<false, true>(i, best, partner);
+        else
+            scanNeighbours<false, false>(i, best, partner);
     }
     if (partner >= 0) {
         event = partner;
@@ -469,10 +473,10 @@ void EngineT<Queue>::collidePair(int i, int j) {
     if (!m_observers.empty()) {
         const double dTrans = 0.5 * ax.mass * (a.v.squaredNorm() - va.squaredNorm()) +
                               0.5 * bx.mass * (b.v.squaredNorm() - vb.squaredNorm());
-        const double dRot = 0.5 * ax.inertia * (ax.omega * ax.omega - wa * wa) +
-                            0.5 * bx.inertia * (bx.omega * bx.omega - wb * wb);
-        const CollisionEvent ev{m_now, ax.input, bx.input, Side::Left, n, res.impulse, res.normalImpulse,
-                                distance, dTrans + dRot, dTrans, byTc};
+        const double dRot =
+            0.5 * ax.inertia * (ax.omega * ax.omega - wa * wa) + 0.5 * bx.inertia * (bx.omega * bx.omega - wb * wb);
+        const CollisionEvent ev{m_now,    ax.input,      bx.input, Side::Left, n, res.impulse, res.normalImpulse,
+                                distance, dTrans + dRot, dTrans,   byTc};
         for (CollisionObserver* o : m_observers) o->onCollision(ev);
     }
 }
@@ -486,10 +490,22 @@ void EngineT<Queue>::collideWall(int i, Side side) {
     Vec2 n;
     double gap;
     switch (side) {
-    case Side::Left: n = Vec2(1.0, 0.0); gap = a.r.x(); break;
-    case Side::Right: n = Vec2(-1.0, 0.0); gap = box.width - a.r.x(); break;
-    case Side::Bottom: n = Vec2(0.0, 1.0); gap = a.r.y(); break;
-    default: n = Vec2(0.0, -1.0); gap = box.height - a.r.y(); break;
+    case Side::Left:
+        n = Vec2(1.0, 0.0);
+        gap = a.r.x();
+        break;
+    case Side::Right:
+        n = Vec2(-1.0, 0.0);
+        gap = box.width - a.r.x();
+        break;
+    case Side::Bottom:
+        n = Vec2(0.0, 1.0);
+        gap = a.r.y();
+        break;
+    default:
+        n = Vec2(0.0, -1.0);
+        gap = box.height - a.r.y();
+        break;
     }
     m_counters.maxOverlap = std::max(m_counters.maxOverlap, (a.radius - gap) / (2.0 * a.radius));
 
@@ -515,8 +531,8 @@ void EngineT<Queue>::collideWall(int i, Side side) {
     if (!m_observers.empty()) {
         const double dTrans = 0.5 * ax.mass * (a.v.squaredNorm() - va.squaredNorm());
         const double dRot = 0.5 * ax.inertia * (ax.omega * ax.omega - wa * wa);
-        const CollisionEvent ev{m_now, ax.input, -1, side, n, res.impulse, res.normalImpulse, gap,
-                                dTrans + dRot, dTrans, byTc};
+        const CollisionEvent ev{m_now, ax.input,      -1,     side, n, res.impulse, res.normalImpulse,
+                                gap,   dTrans + dRot, dTrans, byTc};
         for (CollisionObserver* o : m_observers) o->onCollision(ev);
     }
 }
@@ -536,12 +552,22 @@ void EngineT<Queue>::crossCell(int i, int direction) {
     // Periodic axes: wrap the cell and the position together.
     const CellGrid::Axis &axisX = m_grid.x(), &axisZ = m_grid.z();
     if (axisX.periodic) {
-        if (cx < 0) { cx += axisX.count; b.r.x() += axisX.period; }
-        else if (cx >= axisX.count) { cx -= axisX.count; b.r.x() -= axisX.period; }
+        if (cx < 0) {
+            cx += axisX.count;
+            b.r.x() += axisX.period;
+        } else if (cx >= axisX.count) {
+            cx -= axisX.count;
+            b.r.x() -= axisX.period;
+        }
     }
     if (axisZ.periodic) {
-        if (cz < 0) { cz += axisZ.count; b.r.y() += axisZ.period; }
-        else if (cz >= axisZ.count) { cz -= axisZ.count; b.r.y() -= axisZ.period; }
+        if (cz < 0) {
+            cz += axisZ.count;
+            b.r.y() += axisZ.period;
+        } else if (cz >= axisZ.count) {
+            cz -= axisZ.count;
+            b.r.y() -= axisZ.period;
+        }
     }
     unlinkFromCell(i);
     placeInCell(i, cx, cz);
@@ -573,8 +599,8 @@ template <class Queue>
 void EngineT<Queue>::setWallPresent(Side side, bool present) {
     Wall& wall = m_config.boundaries.walls[static_cast<int>(side)];
     if (wall.present == present) return;
-    if (present && ((side == Side::Left || side == Side::Right) ? m_config.boundaries.periodicX
-                                                                : m_config.boundaries.periodicZ))
+    if (present &&
+        ((side == Side::Left || side == Side::Right) ? m_config.boundaries.periodicX : m_config.boundaries.periodicZ))
         throw std::invalid_argument("cannot add a wall on a periodic axis");
     wall.present = present;
     predictAll();
@@ -627,9 +653,8 @@ RunStatus EngineT<Queue>::runUntil(double endTime) {
         } else {
             if (m_lookAhead) prefetchUpcoming();
             processEvent(i);
-            if (m_config.resortInterval > 0.0 &&
-                m_counters.collisions - m_collisionsAtRenumber >
-                    static_cast<std::uint64_t>(m_config.resortInterval * m_count))
+            if (m_config.resortInterval > 0.0 && m_counters.collisions - m_collisionsAtRenumber >
+                                                     static_cast<std::uint64_t>(m_config.resortInterval * m_count))
                 renumber();
         }
         if (++m_windowEvents >= m_stallWindow) {
@@ -650,8 +675,10 @@ inline std::array<const std::int32_t*, 9> EngineT<Queue>::upcomingNeighbourCells
     int wx = x.wrappedX, wz = x.wrappedZ;
     if (const std::int32_t e = m_bodies[i].event; eventKind(e) == EventKind::Crossing) {
         const int direction = crossingDirection(e);
-        if (direction < 2) wx = m_grid.x().wrap(wx + (direction == 0 ? -1 : 1));
-        else wz = m_grid.z().wrap(wz + (direction == 2 ? -1 : 1));
+        if (direction < 2)
+            wx = m_grid.x().wrap(wx + (direction == 0 ? -1 : 1));
+        else
+            wz = m_grid.z().wrap(wz + (direction == 2 ? -1 : 1));
     }
     return m_grid.neighbourhood(wx, wz);
 }
@@ -704,7 +731,9 @@ inline void EngineT<Queue>::prefetchUpcoming() {
         m_upcoming[at % kUpcoming] = leaf < m_count ? leaf : -1;  // not the schedule of actions
         if (leaf < m_count) prefetchParticle(leaf);
         // The particle that entered the pipeline `stage` places before this one, or -1.
-        const auto entered = [&](std::uint32_t stage) { return at >= stage ? m_upcoming[(at - stage) % kUpcoming] : -1; };
+        const auto entered = [&](std::uint32_t stage) {
+            return at >= stage ? m_upcoming[(at - stage) % kUpcoming] : -1;
+        };
         if (const int i = entered(kB); i >= 0) {
             prefetchBlocks(upcomingNeighbourCells(i));
             const std::int32_t event = m_bodies[i].event;
@@ -730,8 +759,10 @@ inline void EngineT<Queue>::prefetchPartnerNeighbours(int i, int partner) const 
     const Extra& xj = m_extra[partner];
     const auto offset = [](const CellGrid::Axis& axis, int from, int to) {
         int d = to - from;
-        if (d > axis.count / 2) d -= axis.count;
-        else if (d < -axis.count / 2) d += axis.count;
+        if (d > axis.count / 2)
+            d -= axis.count;
+        else if (d < -axis.count / 2)
+            d += axis.count;
         return d;
     };
     const int ox = offset(m_grid.x(), xi.wrappedX, xj.wrappedX), oz = offset(m_grid.z(), xi.wrappedZ, xj.wrappedZ);
@@ -795,9 +826,8 @@ bool EngineT<Queue>::checkStall() {
     m_windowEvents = 0;
     m_windowStart = m_now;
     if (m_config.characteristicTime <= 0.0 || m_count == 0) return false;
-    const double rate = elapsed > 0.0
-                            ? static_cast<double>(events) * m_config.characteristicTime / (m_count * elapsed)
-                            : kInfinity;
+    const double rate =
+        elapsed > 0.0 ? static_cast<double>(events) * m_config.characteristicTime / (m_count * elapsed) : kInfinity;
     if (rate <= m_config.stallRate) return false;
 
     // Diagnose: who takes part in the next events?
@@ -878,23 +908,37 @@ void EngineT<Queue>::renumber() {
 template <class Queue>
 ParticleState EngineT<Queue>::state(int k) const {
     const int i = m_slot[k];
-    return ParticleState{positionAt(i, m_now), velocityAt(i, m_now), m_extra[i].omega,
-                         2.0 * m_bodies[i].radius, m_extra[i].mass};
+    return ParticleState{positionAt(i, m_now), velocityAt(i, m_now), m_extra[i].omega, 2.0 * m_bodies[i].radius,
+                         m_extra[i].mass};
 }
 template <class Queue>
-Vec2 EngineT<Queue>::position(int k) const { return positionAt(m_slot[k], m_now); }
+Vec2 EngineT<Queue>::position(int k) const {
+    return positionAt(m_slot[k], m_now);
+}
 template <class Queue>
-Vec2 EngineT<Queue>::velocity(int k) const { return velocityAt(m_slot[k], m_now); }
+Vec2 EngineT<Queue>::velocity(int k) const {
+    return velocityAt(m_slot[k], m_now);
+}
 template <class Queue>
-double EngineT<Queue>::omega(int k) const { return m_extra[m_slot[k]].omega; }
+double EngineT<Queue>::omega(int k) const {
+    return m_extra[m_slot[k]].omega;
+}
 template <class Queue>
-double EngineT<Queue>::mass(int k) const { return m_extra[m_slot[k]].mass; }
+double EngineT<Queue>::mass(int k) const {
+    return m_extra[m_slot[k]].mass;
+}
 template <class Queue>
-double EngineT<Queue>::diameter(int k) const { return 2.0 * m_bodies[m_slot[k]].radius; }
+double EngineT<Queue>::diameter(int k) const {
+    return 2.0 * m_bodies[m_slot[k]].radius;
+}
 template <class Queue>
-double EngineT<Queue>::inertia(int k) const { return m_extra[m_slot[k]].inertia; }
+double EngineT<Queue>::inertia(int k) const {
+    return m_extra[m_slot[k]].inertia;
+}
 template <class Queue>
-double EngineT<Queue>::lastCollisionTime(int k) const { return m_extra[m_slot[k]].lastCollision; }
+double EngineT<Queue>::lastCollisionTime(int k) const {
+    return m_extra[m_slot[k]].lastCollision;
+}
 
 template <class Queue>
 std::vector<ParticleState> EngineT<Queue>::states() const {
@@ -924,7 +968,9 @@ Vec2 EngineT<Queue>::momentum() const {
 }
 
 template <class Queue>
-double EngineT<Queue>::currentMaxOverlap() const { return std::max(0.0, worstOverlap().fraction); }
+double EngineT<Queue>::currentMaxOverlap() const {
+    return std::max(0.0, worstOverlap().fraction);
+}
 
 template <class Queue>
 typename EngineT<Queue>::Overlap EngineT<Queue>::worstOverlap() const {
@@ -957,4 +1003,4 @@ typename EngineT<Queue>::Overlap EngineT<Queue>::worstOverlap() const {
 template class EngineT<EventTree>;
 template class EngineT<LadderQueue>;
 
-} // namespace grainreel::sim
+}  // namespace grainreel::sim

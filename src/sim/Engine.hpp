@@ -36,7 +36,6 @@
 #include <string>
 #include <vector>
 
-
 namespace grainreel::sim {
 
 class StateWriter;  // sim/BinaryState.hpp
@@ -92,16 +91,16 @@ struct ParticleState {
 /// What observers see of each collision, after it was resolved.
 struct CollisionEvent {
     double time;
-    int particle;          ///< input index of particle 1
-    int partner;           ///< input index of particle 2, or -1 for a wall
-    Side wall;             ///< the wall, when partner == -1
-    Vec2 normal;           ///< n = (r_1 - r_2)/|r_1 - r_2|, or the wall normal into the particle
-    Vec2 impulse;          ///< Delta P on particle 1 (Eq. 1); particle 2 or the wall gets -impulse
-    double normalImpulse;  ///< n . Delta P >= 0
-    double contactDistance;///< |r_1 - r_2| (pairs) -- the virial's lever arm
-    double energyChange;   ///< kinetic (translational + rotational) energy change, <= 0
-    double translationalEnergyChange; ///< the translational part of energyChange
-    bool elasticByTc;      ///< made elastic and smooth by the TC model
+    int particle;                      ///< input index of particle 1
+    int partner;                       ///< input index of particle 2, or -1 for a wall
+    Side wall;                         ///< the wall, when partner == -1
+    Vec2 normal;                       ///< n = (r_1 - r_2)/|r_1 - r_2|, or the wall normal into the particle
+    Vec2 impulse;                      ///< Delta P on particle 1 (Eq. 1); particle 2 or the wall gets -impulse
+    double normalImpulse;              ///< n . Delta P >= 0
+    double contactDistance;            ///< |r_1 - r_2| (pairs) -- the virial's lever arm
+    double energyChange;               ///< kinetic (translational + rotational) energy change, <= 0
+    double translationalEnergyChange;  ///< the translational part of energyChange
+    bool elasticByTc;                  ///< made elastic and smooth by the TC model
 };
 
 /// Per-collision callback (DynamO's output plugins): sees the event, cannot change the engine.
@@ -112,39 +111,40 @@ public:
 };
 
 struct Counters {
-    std::uint64_t events = 0;          ///< every event taken from the queue
-    std::uint64_t collisions = 0;      ///< particle-particle collisions
+    std::uint64_t events = 0;      ///< every event taken from the queue
+    std::uint64_t collisions = 0;  ///< particle-particle collisions
     std::uint64_t wallCollisions = 0;
-    std::uint64_t tcCollisions = 0;    ///< collisions (pair or wall) made elastic by the TC model
-    std::uint64_t staleEvents = 0;     ///< predictions invalidated by a partner's change
+    std::uint64_t tcCollisions = 0;  ///< collisions (pair or wall) made elastic by the TC model
+    std::uint64_t staleEvents = 0;   ///< predictions invalidated by a partner's change
     std::uint64_t cellCrossings = 0;
-    std::uint64_t resorts = 0;         ///< renumberings (EngineConfig::resortInterval)
-    double maxOverlap = 0.0;           ///< largest overlap met at a contact, as a fraction of d
+    std::uint64_t resorts = 0;  ///< renumberings (EngineConfig::resortInterval)
+    double maxOverlap = 0.0;    ///< largest overlap met at a contact, as a fraction of d
 };
 
 enum class RunStatus { Completed, Stopped, Stalled };
 
 struct StallReport {
     double time = 0.0;
-    double rate = 0.0;                 ///< events per particle per characteristic time
+    double rate = 0.0;  ///< events per particle per characteristic time
     struct Culprit {
-        int particle;                  ///< input index
+        int particle;  ///< input index
         std::uint64_t events;
         Vec2 position;
     };
-    std::vector<Culprit> culprits;     ///< most active particles, most active first
+    std::vector<Culprit> culprits;  ///< most active particles, most active first
     std::string describe() const;
 };
 
 struct Energies {
-    double translational = 0.0;        ///< sum m v^2 / 2
-    double rotational = 0.0;           ///< sum I omega^2 / 2
-    double potential = 0.0;            ///< -sum m g . r
+    double translational = 0.0;  ///< sum m v^2 / 2
+    double rotational = 0.0;     ///< sum I omega^2 / 2
+    double potential = 0.0;      ///< -sum m g . r
     double total() const { return translational + rotational + potential; }
 };
 
 /// Queue: LadderQueue or EventTree (tournament tree); Engine is the one chosen by measurement.
-template <class Queue> class EngineT {
+template <class Queue>
+class EngineT {
 public:
     /// Throws std::invalid_argument for an impossible set-up (overlapping start, particle outside
     /// the box, periodic box smaller than three cells); the message names the particle.
@@ -186,8 +186,14 @@ public:
 
     // Control, between events: from a scheduled action or between runUntil calls.
     /// Relaxation mode: every contact elastic and smooth whatever the materials.
-    void setElasticSmooth(bool on) { m_elasticSmooth = on; updateRoughness(); }
-    void setParticleMaterial(const Material& m) { m_config.particleMaterial = m; updateRoughness(); }
+    void setElasticSmooth(bool on) {
+        m_elasticSmooth = on;
+        updateRoughness();
+    }
+    void setParticleMaterial(const Material& m) {
+        m_config.particleMaterial = m;
+        updateRoughness();
+    }
     void setWallMaterial(Side side, const Material& m);
     void setTc(double tc) { m_config.tc = tc; }
     /// Adds or removes a wall (e.g. the bottom at t = 0); every event is predicted anew.
@@ -246,12 +252,12 @@ private:
     EngineT() = default;  ///< for readState
 
     struct alignas(64) Body {
-        Vec2 r;             ///< position at time t
-        Vec2 v;             ///< velocity at time t
-        double t;           ///< the particle's own time (lazy update)
-        double eventTime;   ///< its predicted event
+        Vec2 r;            ///< position at time t
+        Vec2 v;            ///< velocity at time t
+        double t;          ///< the particle's own time (lazy update)
+        double eventTime;  ///< its predicted event
         double radius;
-        std::int32_t event; ///< >= 0: pair partner (internal index); < 0: a code (sim/EventKind.hpp)
+        std::int32_t event;  ///< >= 0: pair partner (internal index); < 0: a code (sim/EventKind.hpp)
         /// Counts the changes of the particle's velocity: a pair event predicted by a partner
         /// holds the count it saw (Extra::partnerChanges), and is void once it moved on.
         std::uint32_t changes;
@@ -261,12 +267,12 @@ private:
         double mass;
         double inertia;
         double lastCollision;
-        std::int32_t cellX;     ///< cell coordinates (unbounded along open axes)
+        std::int32_t cellX;  ///< cell coordinates (unbounded along open axes)
         std::int32_t cellZ;
         std::int32_t wrappedX;  ///< the same, wrapped into the grid
         std::int32_t wrappedZ;
-        std::int32_t input;  ///< input index
-        std::int32_t cell = -1;  ///< index of its cell's block
+        std::int32_t input;                ///< input index
+        std::int32_t cell = -1;            ///< index of its cell's block
         std::uint32_t partnerChanges = 0;  ///< the pair partner's Body::changes when predicted
         /// The event queue's stamp of this particle, where the queue keeps it here
         /// (LadderQueue::keepStampsAt): every event reads this line anyway.
@@ -285,9 +291,7 @@ private:
         double time;
         std::uint64_t order;
         std::function<void()> action;
-        bool operator>(const Scheduled& o) const {
-            return time > o.time || (time == o.time && order > o.order);
-        }
+        bool operator>(const Scheduled& o) const { return time > o.time || (time == o.time && order > o.order); }
     };
 
     /// Builds the grid with the configured or automatic cell side and files every particle.
@@ -307,19 +311,24 @@ private:
     Vec2 minimumImage(Vec2 dr) const {
         const CellGrid::Axis &x = m_grid.x(), &z = m_grid.z();
         if (x.periodic) {
-            if (dr.x() > 0.5 * x.period) dr.x() -= x.period;
-            else if (dr.x() < -0.5 * x.period) dr.x() += x.period;
+            if (dr.x() > 0.5 * x.period)
+                dr.x() -= x.period;
+            else if (dr.x() < -0.5 * x.period)
+                dr.x() += x.period;
         }
         if (z.periodic) {
-            if (dr.y() > 0.5 * z.period) dr.y() -= z.period;
-            else if (dr.y() < -0.5 * z.period) dr.y() += z.period;
+            if (dr.y() > 0.5 * z.period)
+                dr.y() -= z.period;
+            else if (dr.y() < -0.5 * z.period)
+                dr.y() += z.period;
         }
         return dr;
     }
     /// Predicts particle i's next event; files it in the queue unless updateQueue is false
     /// (predictAll files all at once).
     void predict(int i, bool updateQueue = true);
-    template <bool kPeriodic, bool kGravity> void scanNeighbours(int i, double& best, std::int32_t& partner) const;
+    template <bool kPeriodic, bool kGravity>
+    void scanNeighbours(int i, double& best, std::int32_t& partner) const;
     void predictAll();
     void setEvent(int i, double time, std::int32_t event, bool updateQueue);
     void collidePair(int i, int j);
@@ -365,7 +374,10 @@ private:
         std::atomic<bool> value{false};
         StopFlag() = default;
         StopFlag(StopFlag&& o) noexcept : value(o.value.load()) {}
-        StopFlag& operator=(StopFlag&& o) noexcept { value = o.value.load(); return *this; }
+        StopFlag& operator=(StopFlag&& o) noexcept {
+            value = o.value.load();
+            return *this;
+        }
         void set() { value.store(true, std::memory_order_relaxed); }
         /// True once after set(): clears it.
         bool take() { return value.load(std::memory_order_relaxed) && value.exchange(false); }
@@ -409,4 +421,4 @@ private:
 /// The engine with the queue chosen by measurement (docs/performance.md).
 using Engine = EngineT<LadderQueue>;
 
-} // namespace grainreel::sim
+}  // namespace grainreel::sim

@@ -27,7 +27,8 @@ std::string EngineT<Queue>::checkInvariants(double overlapTolerance) {
     for (int i = 0; i < m_count; ++i) {
         const Body& b = m_bodies[i];
         const Extra& x = m_extra[i];
-        if (x.input < 0 || x.input >= m_count || m_slot[x.input] != i) fail(i, "numbering: slot ", i, " of input ", x.input);
+        if (x.input < 0 || x.input >= m_count || m_slot[x.input] != i)
+            fail(i, "numbering: slot ", i, " of input ", x.input);
         if (!(b.t <= m_now)) fail(i, "its own time ", b.t, " is after now ", m_now);
         if (!(b.eventTime >= m_now)) fail(i, "its event at ", b.eventTime, " is before now ", m_now);
         switch (eventKind(b.event)) {
@@ -57,9 +58,13 @@ std::string EngineT<Queue>::checkInvariants(double overlapTolerance) {
             continue;
         }
         for (const std::int32_t i : m_grid.members(c)) {
-            if (i < 0 || i >= m_count) { fail(-1, "cell ", c, " holds internal index ", i); continue; }
+            if (i < 0 || i >= m_count) {
+                fail(-1, "cell ", c, " holds internal index ", i);
+                continue;
+            }
             ++filed[i];
-            if (static_cast<std::size_t>(m_extra[i].cell) != c) fail(i, "filed in cell ", c, ", its cell is ", m_extra[i].cell);
+            if (static_cast<std::size_t>(m_extra[i].cell) != c)
+                fail(i, "filed in cell ", c, ", its cell is ", m_extra[i].cell);
         }
         members += held;
     }
@@ -84,8 +89,10 @@ std::string EngineT<Queue>::checkInvariants(double overlapTolerance) {
 
     // No overlap beyond round-off.
     if (const Overlap o = worstOverlap(); o.fraction > overlapTolerance) {
-        if (o.second >= 0) fail(o.first, "overlaps #", m_extra[o.second].input + 1, " by ", o.fraction, " of a diameter");
-        else fail(o.first, "overlaps the ", sideName(o.wall), " wall by ", o.fraction, " of a diameter");
+        if (o.second >= 0)
+            fail(o.first, "overlaps #", m_extra[o.second].input + 1, " by ", o.fraction, " of a diameter");
+        else
+            fail(o.first, "overlaps the ", sideName(o.wall), " wall by ", o.fraction, " of a diameter");
     }
 
     // Isobe's invariant: for every pair, the earlier of the two particles' events is no later
@@ -100,7 +107,8 @@ std::string EngineT<Queue>::checkInvariants(double overlapTolerance) {
                 if (j <= i || j >= m_count) continue;
                 const Vec2 vj = velocityAt(j, m_now);
                 const double sigma = m_bodies[i].radius + m_bodies[j].radius;
-                const double spin = m_bodies[i].radius * std::abs(x.omega) + m_bodies[j].radius * std::abs(m_extra[j].omega);
+                const double spin =
+                    m_bodies[i].radius * std::abs(x.omega) + m_bodies[j].radius * std::abs(m_extra[j].omega);
                 const double dt = pairContactTime(minimumImage(ri - positionAt(j, m_now)), vi - vj, sigma,
                                                   pairApproachRoundOff(vi, vj, spin, sigma));
                 if (!std::isfinite(dt)) continue;
@@ -109,8 +117,8 @@ std::string EngineT<Queue>::checkInvariants(double overlapTolerance) {
                 const double slack = 1e-6 * dt + 1e-12 * std::abs(contact);
                 const double earlier = std::min(m_bodies[i].eventTime, m_bodies[j].eventTime);
                 if (earlier > contact + slack)
-                    fail(i, "meets #", m_extra[j].input + 1, " at ", contact, ", but the earlier of their events is at ",
-                         earlier, " (Isobe's invariant)");
+                    fail(i, "meets #", m_extra[j].input + 1, " at ", contact,
+                         ", but the earlier of their events is at ", earlier, " (Isobe's invariant)");
             }
         }
     }
@@ -125,8 +133,8 @@ std::string EngineT<Queue>::checkInvariants(double overlapTolerance) {
         }
     const double queued = m_queue.minTime();
     if (queued != least || (least < kInfinity && m_queue.minLeaf() != leastLeaf))
-        fail(-1, "the queue's next event is leaf ", m_queue.minLeaf(), " at ", queued, ", not leaf ", leastLeaf,
-             " at ", least);
+        fail(-1, "the queue's next event is leaf ", m_queue.minLeaf(), " at ", queued, ", not leaf ", leastLeaf, " at ",
+             least);
 
     if (problems > kListed) report << "and " << problems - kListed << " more\n";
     return report.str();
@@ -135,4 +143,4 @@ std::string EngineT<Queue>::checkInvariants(double overlapTolerance) {
 template std::string EngineT<EventTree>::checkInvariants(double);
 template std::string EngineT<LadderQueue>::checkInvariants(double);
 
-} // namespace grainreel::sim
+}  // namespace grainreel::sim

@@ -42,7 +42,7 @@ Material getMaterial(StateReader& in, std::string_view what) {
     return m;
 }
 
-} // namespace
+}  // namespace
 
 template <class Queue>
 void EngineT<Queue>::writeState(StateWriter& out) const {
@@ -103,9 +103,9 @@ void EngineT<Queue>::writeState(StateWriter& out) const {
     column(+[](const Body&, const Extra& x) { return x.partnerChanges; });
     out.putVector(m_slot);
 
-    for (std::uint64_t n : {m_counters.events, m_counters.collisions, m_counters.wallCollisions,
-                            m_counters.tcCollisions, m_counters.staleEvents, m_counters.cellCrossings,
-                            m_counters.resorts})
+    for (std::uint64_t n :
+         {m_counters.events, m_counters.collisions, m_counters.wallCollisions, m_counters.tcCollisions,
+          m_counters.staleEvents, m_counters.cellCrossings, m_counters.resorts})
         out.put(n);
     out.put(m_counters.maxOverlap);
     out.put(m_collisionsAtRenumber);
@@ -197,8 +197,8 @@ EngineT<Queue> EngineT<Queue>::readState(StateReader& in) {
         b.radius = radius[i];
         b.event = event[i];
         b.changes = changes[i];
-        e.m_extra[i] = Extra{omega[i], mass[i], inertia[i], lastCollision[i], cellX[i], cellZ[i], wrappedX[i],
-                             wrappedZ[i], input[i], cell[i], partnerChanges[i], 0};
+        e.m_extra[i] = Extra{omega[i],    mass[i],     inertia[i], lastCollision[i], cellX[i],          cellZ[i],
+                             wrappedX[i], wrappedZ[i], input[i],   cell[i],          partnerChanges[i], 0};
     }
     // Every particle once in the block of its own cell.
     std::vector<bool> seen(count, false);
@@ -215,9 +215,9 @@ EngineT<Queue> EngineT<Queue>::readState(StateReader& in) {
     }
     require(members == count, "engine cells");
 
-    for (std::uint64_t* x : {&e.m_counters.events, &e.m_counters.collisions, &e.m_counters.wallCollisions,
-                             &e.m_counters.tcCollisions, &e.m_counters.staleEvents, &e.m_counters.cellCrossings,
-                             &e.m_counters.resorts})
+    for (std::uint64_t* x :
+         {&e.m_counters.events, &e.m_counters.collisions, &e.m_counters.wallCollisions, &e.m_counters.tcCollisions,
+          &e.m_counters.staleEvents, &e.m_counters.cellCrossings, &e.m_counters.resorts})
         *x = in.get<std::uint64_t>("engine counters");
     e.m_counters.maxOverlap = in.get<double>("engine counters");
     e.m_collisionsAtRenumber = in.get<std::uint64_t>("engine counters");
@@ -263,4 +263,4 @@ template EngineT<LadderQueue> EngineT<LadderQueue>::readState(StateReader&);
 template std::uint64_t EngineT<EventTree>::stateDigest() const;
 template std::uint64_t EngineT<LadderQueue>::stateDigest() const;
 
-} // namespace grainreel::sim
+}  // namespace grainreel::sim

@@ -21,8 +21,10 @@ constexpr bool isWallCode(std::int32_t e) { return e <= kWallEvent && e > kWallE
 constexpr bool isCrossingCode(std::int32_t e) { return e <= kCrossEvent && e > kCrossEvent - 4; }
 
 constexpr EventKind eventKind(std::int32_t e) {
-    return e >= 0 ? EventKind::Pair
-                  : isCrossingCode(e) ? EventKind::Crossing : isWallCode(e) ? EventKind::Wall : EventKind::None;
+    return e >= 0              ? EventKind::Pair
+           : isCrossingCode(e) ? EventKind::Crossing
+           : isWallCode(e)     ? EventKind::Wall
+                               : EventKind::None;
 }
 /// Whether e is an event the engine makes, a partner aside (checkpoints are checked with it).
 constexpr bool isEventCode(std::int32_t e) { return e == kNoEvent || isWallCode(e) || isCrossingCode(e); }
@@ -30,4 +32,4 @@ constexpr bool isEventCode(std::int32_t e) { return e == kNoEvent || isWallCode(
 constexpr Side wallOf(std::int32_t e) { return static_cast<Side>(kWallEvent - e); }
 constexpr int crossingDirection(std::int32_t e) { return kCrossEvent - e; }
 
-} // namespace grainreel::sim
+}  // namespace grainreel::sim

@@ -47,7 +47,8 @@ public:
     }
 
     /// Sets every leaf's time at once (O(n)), e.g. after all events were predicted anew.
-    template <class TimeOf> void assignAll(TimeOf timeOf) {
+    template <class TimeOf>
+    void assignAll(TimeOf timeOf) {
         for (int i = 0; i < m_leafCount; ++i) m_nodes[m_base + i].time = timeOf(i);
         rebuild();
     }
@@ -84,4 +85,4 @@ private:
     std::vector<Node> m_nodes;
 };
 
-} // namespace grainreel::sim
+}  // namespace grainreel::sim

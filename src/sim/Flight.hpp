@@ -77,4 +77,4 @@ inline double pairApproachRoundOff(const Vec2& v1, const Vec2& v2, double spin, 
            (std::abs(v1.x()) + std::abs(v1.y()) + std::abs(v2.x()) + std::abs(v2.y()) + spin);
 }
 
-} // namespace grainreel::sim
+}  // namespace grainreel::sim

@@ -18,13 +18,15 @@
 
 namespace grainreel::sim {
 
-template <class T> struct HugePageAllocator {
+template <class T>
+struct HugePageAllocator {
     using value_type = T;
     static constexpr std::size_t kHugePage = std::size_t(2) << 20;
     static constexpr std::size_t kThreshold = std::size_t(4) << 20;
 
     HugePageAllocator() = default;
-    template <class U> HugePageAllocator(const HugePageAllocator<U>&) noexcept {}
+    template <class U>
+    HugePageAllocator(const HugePageAllocator<U>&) noexcept {}
 
     T* allocate(std::size_t n) {
         const std::size_t bytes = n * sizeof(T);
@@ -38,13 +40,19 @@ template <class T> struct HugePageAllocator {
         return static_cast<T*>(p);
     }
     void deallocate(T* p, std::size_t n) noexcept {
-        if (n * sizeof(T) < kThreshold) ::operator delete(p, std::align_val_t(alignof(T)));
-        else std::free(p);
+        if (n * sizeof(T) < kThreshold)
+            ::operator delete(p, std::align_val_t(alignof(T)));
+        else
+            std::free(p);
     }
-    template <class U> bool operator==(const HugePageAllocator<U>&) const noexcept { return true; }
+    template <class U>
+    bool operator==(const HugePageAllocator<U>&) const noexcept {
+        return true;
+    }
 };
 
 /// A std::vector whose storage may live on huge pages.
-template <class T> using LargeVector = std::vector<T, HugePageAllocator<T>>;
+template <class T>
+using LargeVector = std::vector<T, HugePageAllocator<T>>;
 
-} // namespace grainreel::sim
+}  // namespace grainreel::sim

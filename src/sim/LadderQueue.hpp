@@ -97,7 +97,8 @@ public:
         const std::uint32_t stamp = restamp(leaf, finite);
         if (finite) file(Entry{time, leaf, stamp});
         if (!m_minValid) return;
-        if (leaf == m_minLeaf) m_minValid = false;
+        if (leaf == m_minLeaf)
+            m_minValid = false;
         else if (finite && (time < m_minTime || (time == m_minTime && leaf < m_minLeaf))) {
             m_minLeaf = leaf;
             m_minTime = time;
@@ -105,7 +106,8 @@ public:
     }
 
     /// Sets every leaf's time at once, e.g. after all events were predicted anew.
-    template <class TimeOf> void assignAll(TimeOf timeOf) {
+    template <class TimeOf>
+    void assignAll(TimeOf timeOf) {
         std::vector<Entry> entries;
         entries.reserve(m_leafCount);
         double earliest = kInfinity, sum = 0.0;
@@ -385,9 +387,9 @@ private:
             }
             const bool inBottom = m_head < m_bottom.size();
             if (inBottom || !m_late.empty()) {
-                const Entry& e = !inBottom ? m_late.front()
+                const Entry& e = !inBottom                                                       ? m_late.front()
                                  : (m_late.empty() || earlier(m_bottom[m_head], m_late.front())) ? m_bottom[m_head]
-                                                                                                   : m_late.front();
+                                                                                                 : m_late.front();
                 m_minLeaf = e.leaf;
                 m_minTime = e.time;
                 m_minValid = true;
@@ -409,15 +411,15 @@ private:
     }
 
     int m_leafCount = 0;
-    std::int64_t m_target = 16;     ///< live events wanted per bucket
-    std::size_t m_crowded = 256;    ///< a bucket this full is split at once
+    std::int64_t m_target = 16;   ///< live events wanted per bucket
+    std::size_t m_crowded = 256;  ///< a bucket this full is split at once
     /// Per leaf: the stamp of its one live entry. Wraps after 2^31 updates of one leaf, far
     /// more than one leaf sees while an entry of it waits in the rung or the top.
     LargeVector<std::uint32_t> m_stamps;
     unsigned char* m_outside = nullptr;  ///< keepStampsAt: where leaves below m_outsideCount keep theirs
     std::size_t m_outsideStride = 0;
     int m_outsideCount = 0;
-    std::int64_t m_live = 0;              ///< leaves with a live entry
+    std::int64_t m_live = 0;  ///< leaves with a live entry
 
     std::vector<Entry> m_bottom;  ///< the current bucket, sorted
     // sortBottom's scratch, kept so its buffers are allocated once.
@@ -426,9 +428,9 @@ private:
     std::vector<Entry> m_sorted;
     std::vector<std::uint32_t> m_sliceOf;
     std::vector<std::uint32_t> m_sliceStart;
-    std::size_t m_head = 0;       ///< the bottom's front
-    std::size_t m_cursor = 0;     ///< nextUpcoming's place in the bottom
-    std::vector<Entry> m_late;    ///< min-heap: filed into the current bucket after its sort
+    std::size_t m_head = 0;            ///< the bottom's front
+    std::size_t m_cursor = 0;          ///< nextUpcoming's place in the bottom
+    std::vector<Entry> m_late;         ///< min-heap: filed into the current bucket after its sort
     double m_lateLatest = -kInfinity;  ///< the latest time the late heap took since the restart
     std::vector<std::vector<Entry>> m_rung;
     struct Staged {
@@ -436,20 +438,20 @@ private:
         std::uint32_t bucket;
     };
     static constexpr std::size_t kStagedBatch = 32;  ///< 16 and 64 are no faster (docs/performance.md)
-    std::vector<Staged> m_staged;  ///< rung entries not yet in their buckets (fileStaged)
-    std::int64_t m_inRung = 0;    ///< entries in the rung, stale ones included
+    std::vector<Staged> m_staged;                    ///< rung entries not yet in their buckets (fileStaged)
+    std::int64_t m_inRung = 0;                       ///< entries in the rung, stale ones included
     std::vector<Entry> m_top;
 
     double m_width = 1.0;
     double m_inverseWidth = 1.0;
     double m_origin = 0.0;
-    std::int64_t m_current = -1;  ///< the bucket in the bottom
+    std::int64_t m_current = -1;                          ///< the bucket in the bottom
     std::uint64_t m_loadedLive = 0, m_bucketsLoaded = 0;  ///< since the width was last checked
-    std::uint64_t m_filedLate = 0;                       ///< into the late heap, since the last sort
+    std::uint64_t m_filedLate = 0;                        ///< into the late heap, since the last sort
 
     bool m_minValid = false;
     int m_minLeaf = -1;
     double m_minTime = kInfinity;
 };
 
-} // namespace grainreel::sim
+}  // namespace grainreel::sim

@@ -16,4 +16,4 @@ struct Material {
     static Material elasticSmooth() { return {1.0, 0.0, -1.0}; }
 };
 
-} // namespace grainreel::sim
+}  // namespace grainreel::sim

@@ -10,7 +10,7 @@ namespace grainreel::sim {
 std::vector<Vec2> triangularLattice(const LatticeLayout& layout) {
     std::vector<Vec2> centres;
     centres.reserve(layout.count);
-    const double a = layout.diameter * (1.0 + layout.gap);      // lattice constant d (1 + Delta)
+    const double a = layout.diameter * (1.0 + layout.gap);  // lattice constant d (1 + Delta)
     const double rowHeight = a * std::sqrt(3.0) / 2.0;
     const double z0 = 0.5 * layout.diameter + 0.5 * layout.gap * layout.diameter;
     for (int r = 0; static_cast<int>(centres.size()) < layout.count; ++r) {
@@ -63,7 +63,7 @@ private:
     bool m_hasSpare = false;
 };
 
-} // namespace
+}  // namespace
 
 void assignRandomVelocities(std::vector<ParticleState>& particles, double meanSpeed, std::uint64_t seed,
                             bool zeroMomentum) {
@@ -123,7 +123,7 @@ double relativeChange(const std::vector<double>& now, const std::vector<double>&
     return total > 0.0 ? diff / total : 0.0;
 }
 
-} // namespace
+}  // namespace
 
 RelaxOutcome relaxUntilSteady(Engine& engine, const SteadyCriterion& criterion) {
     const double start = engine.now();
@@ -165,4 +165,4 @@ RelaxOutcome relaxUntilSteady(Engine& engine, const SteadyCriterion& criterion) 
     return outcome;
 }
 
-} // namespace grainreel::sim
+}  // namespace grainreel::sim

@@ -12,12 +12,12 @@
 namespace grainreel::sim {
 
 struct LatticeLayout {
-    int count = 0;            ///< N
-    int row = 20;             ///< particles in the bottom row
-    double gap = 0.01;        ///< Delta
-    double diameter = 1e-3;   ///< d (the largest diameter when polydisperse)
-    double width = 20.2e-3;   ///< box width L (the period when periodicX)
-    bool periodicX = false;   ///< rows of equal length, alternately offset by half a constant
+    int count = 0;           ///< N
+    int row = 20;            ///< particles in the bottom row
+    double gap = 0.01;       ///< Delta
+    double diameter = 1e-3;  ///< d (the largest diameter when polydisperse)
+    double width = 20.2e-3;  ///< box width L (the period when periodicX)
+    bool periodicX = false;  ///< rows of equal length, alternately offset by half a constant
 };
 
 /// Centres on the lattice, numbered left to right, bottom to top: rows alternate row and row-1
@@ -60,4 +60,4 @@ struct RelaxOutcome {
 /// The engine must be in elastic-smooth mode; its clock is left where relaxation ended.
 RelaxOutcome relaxUntilSteady(Engine& engine, const SteadyCriterion& criterion);
 
-} // namespace grainreel::sim
+}  // namespace grainreel::sim

@@ -18,4 +18,4 @@ inline double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y()
 /// omega x n for an out-of-plane omega: n rotated by +90 degrees, scaled by omega.
 inline Vec2 perpendicular(const Vec2& n) { return Vec2(-n.y(), n.x()); }
 
-} // namespace grainreel::sim
+}  // namespace grainreel::sim

@@ -30,13 +30,29 @@ using Clock = std::chrono::steady_clock;
 const std::string kPaperScene = std::string(GRAINREEL_SOURCE_DIR) + "/examples/paper/fig1b.toml";
 
 /// Every file a run writes whose bytes do not depend on the wall clock or the encoder's parts.
-const std::vector<std::string> kDataFiles{
-    "timeseries.csv",  "state_t0.04.csv", "state_t0.048.csv", "state_t0.056.csv", "state_t0.06.csv",
-    "state_t0.068.csv", "fig2b.csv",      "fig3b.csv",        "fig4b.csv",        "fig5b.csv",
-    "fig6b.csv",       "fig1b_cracks.csv", "fig1b_cracks_summary.csv", "fig1b_cracks_arches.csv",
-    "fig1b_cracks_timeline.csv", "fig1b_cracks_bands.csv", "fig1b_cracks_band_tracks.csv",
-    "fig1b_wall_pressure.csv", "fig1b_snapshots.png", "fig1c_particles.png", "fig7b_dv.png",
-    "fig2b.png",       "fig1b_cracks.png"};
+const std::vector<std::string> kDataFiles{"timeseries.csv",
+                                          "state_t0.04.csv",
+                                          "state_t0.048.csv",
+                                          "state_t0.056.csv",
+                                          "state_t0.06.csv",
+                                          "state_t0.068.csv",
+                                          "fig2b.csv",
+                                          "fig3b.csv",
+                                          "fig4b.csv",
+                                          "fig5b.csv",
+                                          "fig6b.csv",
+                                          "fig1b_cracks.csv",
+                                          "fig1b_cracks_summary.csv",
+                                          "fig1b_cracks_arches.csv",
+                                          "fig1b_cracks_timeline.csv",
+                                          "fig1b_cracks_bands.csv",
+                                          "fig1b_cracks_band_tracks.csv",
+                                          "fig1b_wall_pressure.csv",
+                                          "fig1b_snapshots.png",
+                                          "fig1c_particles.png",
+                                          "fig7b_dv.png",
+                                          "fig2b.png",
+                                          "fig1b_cracks.png"};
 
 std::string readText(const fs::path& path) {
     std::ifstream in(path, std::ios::binary);
@@ -106,7 +122,8 @@ private:
 };
 
 /// Waits until `ready` holds (checked every 5 ms), at most a minute.
-template <class F> bool waitFor(F ready) {
+template <class F>
+bool waitFor(F ready) {
     const auto deadline = Clock::now() + std::chrono::minutes(1);
     while (Clock::now() < deadline) {
         if (ready()) return true;
@@ -147,9 +164,9 @@ protected:
     void expectSameRun(const std::string& a, const std::string& b) {
         for (const std::string& file : kDataFiles)
             EXPECT_TRUE(readText(dir(a) / file) == readText(dir(b) / file)) << file << " differs";
-        for (const char* key : {"events", "collisions", "wall_collisions", "tc_collisions", "stale_events",
-                                "cell_crossings", "sim_time", "e_trans", "e_rot", "e_pot", "max_overlap",
-                                "relax_events", "frames_rendered"})
+        for (const char* key :
+             {"events", "collisions", "wall_collisions", "tc_collisions", "stale_events", "cell_crossings", "sim_time",
+              "e_trans", "e_rot", "e_pot", "max_overlap", "relax_events", "frames_rendered"})
             EXPECT_EQ(summaryValue(dir(a), key), summaryValue(dir(b), key)) << key;
         EXPECT_EQ(summaryValue(dir(b), "status"), "completed");
         EXPECT_EQ(render::probeVideo((dir(a) / "fig1b_collisions.mp4").string()).frames,
@@ -161,7 +178,8 @@ protected:
     static const std::string& reference() {
         static const std::string name = [] {
             static test::TempDir keep{"grainreel-checkpoint-reference"};
-            Child child(keep.path(), {"run", smallMovieScene(keep.path()), "-o", (keep.path() / "ref").string(), "--quiet"});
+            Child child(keep.path(),
+                        {"run", smallMovieScene(keep.path()), "-o", (keep.path() / "ref").string(), "--quiet"});
             EXPECT_EQ(child.wait(), 0) << child.errors();
             return (keep.path() / "ref").string();
         }();
@@ -289,8 +307,8 @@ TEST_F(Checkpoints, WallClockCheckpointsLeaveTheRunAsItWas) {
 
 TEST_F(Checkpoints, StalledRunWritesEveryPictureWithThePanelsItReached) {
     // A resting pile without t_c collapses at once (docs/checkpoints.md: exit 3).
-    Child child(m_temp.path(), arguments("stalled", {"--set", "run.remove_bottom_at=never", "--set", "run.tc=0", "--set",
-                                                     "material.particle.restitution=0.5"}));
+    Child child(m_temp.path(), arguments("stalled", {"--set", "run.remove_bottom_at=never", "--set", "run.tc=0",
+                                                     "--set", "material.particle.restitution=0.5"}));
     EXPECT_EQ(child.wait(), 3);
     EXPECT_NE(child.errors().find("stall at t = "), std::string::npos) << child.errors();
     EXPECT_EQ(summaryValue(dir("stalled"), "status"), "stalled");
@@ -310,7 +328,8 @@ TEST_F(Checkpoints, PngFramesBeforeTheCheckpointOutliveASigkill) {
     const std::string scene = (m_temp.path() / "frames.toml").string();
     std::ofstream(scene) << text;
     const auto args = [&](const std::string& out, std::vector<std::string> extra) {
-        std::vector<std::string> a{"run", scene, "-o", dir(out).string(), "--quiet", "--set", "run.checkpoint_interval=0.02"};
+        std::vector<std::string> a{
+            "run", scene, "-o", dir(out).string(), "--quiet", "--set", "run.checkpoint_interval=0.02"};
         a.insert(a.end(), extra.begin(), extra.end());
         return a;
     };
@@ -328,7 +347,8 @@ TEST_F(Checkpoints, PngFramesBeforeTheCheckpointOutliveASigkill) {
     ASSERT_EQ(resumed.wait(), 0) << resumed.errors();
     // (Killed as the checkpoint appeared, its movie part may not be in place yet: the run then
     // resumes from the one before, saying so; no frame is lost either way.)
-    EXPECT_EQ(resumed.errors().find("PNG frames before the checkpoint are missing"), std::string::npos) << resumed.errors();
+    EXPECT_EQ(resumed.errors().find("PNG frames before the checkpoint are missing"), std::string::npos)
+        << resumed.errors();
     int frames = 0;
     for (const auto& e : fs::directory_iterator(dir("whole") / "fig1b_collisions_frames")) {
         ++frames;
@@ -351,5 +371,5 @@ TEST_F(Checkpoints, NothingToResumeSaysWhy) {
     EXPECT_NE(done.errors().find("the run there is complete"), std::string::npos) << done.errors();
 }
 
-} // namespace
-} // namespace grainreel
+}  // namespace
+}  // namespace grainreel

@@ -35,8 +35,8 @@ class Command : public ::testing::Test {
 protected:
     /// Runs `grainreel ARGS` in the test's folder, capturing stdout and stderr.
     Outcome grainreel(const std::string& args) {
-        const std::string command = "cd '" + m_dir.path().string() + "' && '" + GRAINREEL_BINARY + "' " + args +
-                                    " >stdout.txt 2>stderr.txt";
+        const std::string command =
+            "cd '" + m_dir.path().string() + "' && '" + GRAINREEL_BINARY + "' " + args + " >stdout.txt 2>stderr.txt";
         const int raw = std::system(command.c_str());
         Outcome o;
         o.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
@@ -128,5 +128,5 @@ TEST_F(Command, ShortenedRunPrintsOneWarningAndRuns) {
     EXPECT_TRUE(fs::exists(m_dir / "out" / "state_t0.csv"));
 }
 
-} // namespace
-} // namespace grainreel
+}  // namespace
+}  // namespace grainreel

@@ -14,7 +14,7 @@ namespace {
 
 double wave(int i) { return std::sin(0.37 * i) + 1e-3 * (i % 7); }
 
-} // namespace
+}  // namespace
 
 TEST(CurveDecimator, KeepsEveryPointWhileThereAreFewerThanItWouldKeep) {
     app::CurveDecimator curve(0.0, 1.0, 10);

@@ -118,8 +118,7 @@ TEST_F(ExpensiveInput, PaperSceneOverridesAreRefusedAtTheirKeys) {
     expectRefused("bin-height-5e-324", paper, {O{"relax.bin_height", "5e-324"}}, "relax.bin_height");
     expectRefused("sample-interval-1e-12", paper, {O{"run.sample_interval", "1e-12"}}, "run.sample_interval");
     expectRefused("density-1e308", paper, {O{"particles.density", "1e308"}}, "particles.density");
-    expectRefused("density-max-double", paper, {O{"particles.density", "1.7976931348623157e308"}},
-                  "particles.density");
+    expectRefused("density-max-double", paper, {O{"particles.density", "1.7976931348623157e308"}}, "particles.density");
     expectRefused("mean-speed-1e308", paper, {O{"relax.mean_speed", "1e308"}}, "relax.mean_speed");
     expectRefused("mean-speed-max-double", paper, {O{"relax.mean_speed", "1.7976931348623157e308"}},
                   "relax.mean_speed");
@@ -195,5 +194,5 @@ TEST_F(ExpensiveInput, AWideSpreadOfSizesIsCheckedFast) {
     EXPECT_LT(elapsed, kSlowdown * std::chrono::milliseconds(500));
 }
 
-} // namespace
-} // namespace grainreel::app
+}  // namespace
+}  // namespace grainreel::app

@@ -46,5 +46,5 @@ TEST(Interrupts, WallClockAlarmCallsTheStopActionUntilTaken) {
     EXPECT_EQ(interrupts.signal(), 0);  // an alarm is not a signal
 }
 
-} // namespace
-} // namespace grainreel::app
+}  // namespace
+}  // namespace grainreel::app

@@ -41,7 +41,9 @@ std::set<std::string> filesIn(const fs::path& dir) {
     return names;
 }
 
-nlohmann::json manifestOf(const fs::path& dir) { return nlohmann::json::parse(readText(dir / OutputFiles::kManifestName)); }
+nlohmann::json manifestOf(const fs::path& dir) {
+    return nlohmann::json::parse(readText(dir / OutputFiles::kManifestName));
+}
 
 std::set<std::string> listedIn(const fs::path& dir) {
     const nlohmann::json manifest = manifestOf(dir);
@@ -51,7 +53,8 @@ std::set<std::string> listedIn(const fs::path& dir) {
 }
 
 /// The message of the std::runtime_error body throws; fails the test if it throws nothing.
-template <class F> std::string messageOf(F body) {
+template <class F>
+std::string messageOf(F body) {
     try {
         body();
     } catch (const std::runtime_error& e) {
@@ -82,7 +85,7 @@ protected:
     fs::path m_dir = m_temp.path() / "out";
 };
 
-} // namespace
+}  // namespace
 
 TEST_F(OutputFolder, SecondRunInTheSameProcessIsRefusedNamingThePid) {
     const OutputFiles first(m_dir);
@@ -140,8 +143,7 @@ TEST_F(OutputFolder, LockFileOfAKilledRunDoesNotBlock) {
     ASSERT_TRUE(fs::exists(m_dir / RunLock::kFileName));  // left behind, as SIGKILL does
 
     OutputFiles out(m_dir);
-    EXPECT_NE(readText(m_dir / RunLock::kFileName).find("pid " + std::to_string(::getpid()) + "\n"),
-              std::string::npos);
+    EXPECT_NE(readText(m_dir / RunLock::kFileName).find("pid " + std::to_string(::getpid()) + "\n"), std::string::npos);
     // The killed run's temporary went with the new run's start.
     EXPECT_EQ(filesIn(m_dir), std::set<std::string>{RunLock::kFileName});
     for (int fd : locked) ::close(fd);
@@ -161,8 +163,8 @@ TEST_F(OutputFolder, CommitWritesAManifestOfEveryOutput) {
         writeText(out.reservePath("crack_frames", true) / "00000.png", "png");
         out.commit();
     }
-    EXPECT_EQ(filesIn(m_dir), (std::set<std::string>{"summary.json", "strip.png", "crack_frames",
-                                                      OutputFiles::kManifestName}));
+    EXPECT_EQ(filesIn(m_dir),
+              (std::set<std::string>{"summary.json", "strip.png", "crack_frames", OutputFiles::kManifestName}));
     const nlohmann::json m = manifestOf(m_dir);
     EXPECT_EQ(m["outputs"], nlohmann::json::array({"summary.json", "strip.png", "crack_frames"}));
     EXPECT_EQ(m["pid"], ::getpid());
@@ -173,8 +175,8 @@ TEST_F(OutputFolder, CommitWritesAManifestOfEveryOutput) {
 TEST_F(OutputFolder, OutputsOfAnEarlierRunThatThisRunDoesNotWriteAreRemoved) {
     committedRun(m_dir, {"summary.json", "state_t0.csv", "state_t0.01.csv"});
     committedRun(m_dir, {"summary.json", "state_t0.csv", "state_t0.02.csv"});
-    EXPECT_EQ(filesIn(m_dir), (std::set<std::string>{"summary.json", "state_t0.csv", "state_t0.02.csv",
-                                                      OutputFiles::kManifestName}));
+    EXPECT_EQ(filesIn(m_dir),
+              (std::set<std::string>{"summary.json", "state_t0.csv", "state_t0.02.csv", OutputFiles::kManifestName}));
     EXPECT_EQ(listedIn(m_dir), (std::set<std::string>{"summary.json", "state_t0.csv", "state_t0.02.csv"}));
 }
 
@@ -290,7 +292,7 @@ TEST_F(OutputFolder, CommittedFileCanBeReplacedLater) {
     out.commit();
     EXPECT_EQ(manifestOf(m_dir)["outputs"], nlohmann::json::array({"checkpoint.bin", "summary.json"}));
     EXPECT_EQ(filesIn(m_dir), (std::set<std::string>{"checkpoint.bin", "summary.json", OutputFiles::kManifestName,
-                                                      RunLock::kFileName}));
+                                                     RunLock::kFileName}));
 }
 
 TEST_F(OutputFolder, MisuseIsAProgrammerError) {
@@ -378,4 +380,4 @@ TEST(OutputFilesNames, TemporariesAreDotNameDotTmpDashDigits) {
     EXPECT_FALSE(OutputFiles::isTemporaryName(".grainreel.lock"));
 }
 
-} // namespace grainreel::app
+}  // namespace grainreel::app

@@ -88,5 +88,5 @@ TEST(PictureWriter, RenderThreadErrorSurfacesInTheFeedingThreadNamingTheFile) {
     }
 }
 
-} // namespace
-} // namespace grainreel::app
+}  // namespace
+}  // namespace grainreel::app

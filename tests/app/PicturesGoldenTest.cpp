@@ -139,5 +139,5 @@ TEST(PictureScale, SpeedRangeIsFixedForThePicture) {
     EXPECT_FALSE(scaleOverPanels(style));
 }
 
-} // namespace
-} // namespace grainreel::app
+}  // namespace
+}  // namespace grainreel::app

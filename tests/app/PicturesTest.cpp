@@ -41,7 +41,7 @@ TEST(SnapshotStrip, ParticleNumbersStayInsideTheStrip) {
         const double right = toPixels.apply(label.position).x;
         EXPECT_GE(right - render::textWidth(label.text, label.size), 0.0) << label.text;
     }
-    EXPECT_EQ(numbers, 1);  // one row, labelled once, in the first panel
+    EXPECT_EQ(numbers, 1);                        // one row, labelled once, in the first panel
     EXPECT_GT(frame.width, spec.panelWidth * 2);  // it grew
 }
 
@@ -93,5 +93,5 @@ TEST(SnapshotStrip, ScaleOverThePanelsOutlivesACheckpoint) {
     EXPECT_EQ(a.labels.size(), b.labels.size());
 }
 
-} // namespace
-} // namespace grainreel::app
+}  // namespace
+}  // namespace grainreel::app

@@ -86,7 +86,8 @@ duration = 0.02
 remove_bottom_at = 0.0
 tc = 1.0e-5
 sample_interval = 1.0e-3
-dump_times = )" + dumpTimes + "\n";
+dump_times = )" +
+           dumpTimes + "\n";
 }
 
 /// A start-file scene: the particles come from start.csv beside the scene.
@@ -188,7 +189,8 @@ protected:
 };
 
 /// The message of the exception `body` throws as E; fails the test if it throws nothing or else.
-template <class E, class F> std::string messageOf(F body) {
+template <class E, class F>
+std::string messageOf(F body) {
     try {
         body();
     } catch (const E& e) {
@@ -201,13 +203,13 @@ template <class E, class F> std::string messageOf(F body) {
     return {};
 }
 
-} // namespace
+}  // namespace
 
 TEST_F(RunScene, WritesEveryRequestedOutputAndNoTemporaryFiles) {
     const app::RunReport report = run(parse(pileScene()));
     EXPECT_FALSE(report.stalled);
     EXPECT_EQ(report.outputDir, m_dir / "out");
-    const std::set<std::string> expected{"scene.resolved.toml", "summary.json", "timeseries.csv",
+    const std::set<std::string> expected{"scene.resolved.toml", "summary.json",    "timeseries.csv",
                                          "state_t0.csv",        "state_t0.01.csv", "state_t0.02.csv"};
     // Exactly these and the manifest: in particular no ".name.tmp-PID" left over from the
     // atomic write, and no lock file.
@@ -231,9 +233,9 @@ TEST_F(RunScene, RerunLeavesOnlyItsOwnOutputsAndNamesForeignFiles) {
     run(parse(pileScene("[0.0]")));
     const std::string err = ::testing::internal::GetCapturedStderr();
     // The dumps at 0.01 and 0.02 s were the first run's only: they go.
-    EXPECT_EQ(filesIn(m_dir / "out"), (std::set<std::string>{"scene.resolved.toml", "summary.json", "timeseries.csv",
-                                                             "state_t0.csv", "notes.txt",
-                                                             app::OutputFiles::kManifestName}));
+    EXPECT_EQ(filesIn(m_dir / "out"),
+              (std::set<std::string>{"scene.resolved.toml", "summary.json", "timeseries.csv", "state_t0.csv",
+                                     "notes.txt", app::OutputFiles::kManifestName}));
     EXPECT_EQ(err, "grainreel: " + (m_dir / "out").string() +
                        ": 1 file not written by grainreel left in place: notes.txt\n");
 }
@@ -294,7 +296,8 @@ TEST_F(RunScene, AutoTcIsAFixedFractionOfTheCharacteristicTime) {
     const scene::SceneSpec spec = parse(pileScene(), {{"run.tc", "auto"}});
     run(spec, "auto");
     const auto summary = nlohmann::json::parse(readText(m_dir / "auto" / "summary.json"));
-    const double expected = scene::kAutoTcPerCharacteristicTime * kDiameter / std::max(kMeanSpeed, std::sqrt(kG * kDiameter));
+    const double expected =
+        scene::kAutoTcPerCharacteristicTime * kDiameter / std::max(kMeanSpeed, std::sqrt(kG * kDiameter));
     EXPECT_DOUBLE_EQ(summary["tc"].get<double>(), expected);
     EXPECT_NE(readText(m_dir / "auto" / "scene.resolved.toml").find("tc = \"auto\""), std::string::npos);
     run(parse(pileScene(), {{"run.tc", "3e-6"}}), "fixed");
@@ -328,7 +331,9 @@ TEST_F(RunScene, FallingPileNeverGainsEnergy) {
     double scale = 0.0;
     for (std::size_t k = 0; k < series.rows.size(); ++k)
         scale = std::max(scale, series.at(k, "e_trans") + series.at(k, "e_rot") + std::abs(series.at(k, "e_pot")));
-    const auto total = [&](std::size_t k) { return series.at(k, "e_trans") + series.at(k, "e_rot") + series.at(k, "e_pot"); };
+    const auto total = [&](std::size_t k) {
+        return series.at(k, "e_trans") + series.at(k, "e_rot") + series.at(k, "e_pot");
+    };
     for (std::size_t k = 1; k < series.rows.size(); ++k)
         EXPECT_LE(total(k), total(k - 1) + 1e-12 * scale) << "at t = " << series.at(k, "t");
     EXPECT_LT(total(series.rows.size() - 1), total(0));  // and it does dissipate
@@ -393,7 +398,8 @@ TEST_F(RunScene, OverlappingStartFileIsRejectedNamingBothParticlesAndWritesNothi
     const scene::SceneSpec spec = scene::parseSceneText(kStartScene, (m_dir / "scene.toml").string());
     const std::string message = messageOf<scene::SceneError>([&] { run(spec); });
     EXPECT_NE(message.find(spec.start->file + ":4: particle #3 overlaps particle #2 (" + spec.start->file + ":3)"),
-              std::string::npos) << message;
+              std::string::npos)
+        << message;
     EXPECT_EQ(message.find("#1"), std::string::npos) << message;
     EXPECT_TRUE(filesIn(m_dir / "out").empty());
 }
@@ -418,9 +424,8 @@ TEST_F(RunScene, UnwritableOutputFolderIsReportedWithItsPath) {
 
 TEST_F(RunScene, RelaxationThatNeverSettlesLeavesNoFiles) {
     // The error comes after the output folder was opened: the temporary files must go.
-    const scene::SceneSpec spec = parse(pileScene(), {{"relax.mode", "\"steady\""},
-                                                      {"relax.tolerance", "1e-12"},
-                                                      {"relax.max_duration", "0.02"}});
+    const scene::SceneSpec spec = parse(
+        pileScene(), {{"relax.mode", "\"steady\""}, {"relax.tolerance", "1e-12"}, {"relax.max_duration", "0.02"}});
     const std::string message = messageOf<std::runtime_error>([&] { run(spec); });
     EXPECT_NE(message.find("relax.max_duration"), std::string::npos) << message;
     EXPECT_TRUE(filesIn(m_dir / "out").empty());
@@ -466,8 +471,8 @@ class Cli : public RunScene {
 protected:
     /// Runs `grainreel ARGS` in the test's folder, capturing stdout and stderr.
     Outcome grainreel(const std::string& args) {
-        const std::string command = "cd '" + m_dir.string() + "' && '" + GRAINREEL_BINARY + "' " + args +
-                                    " >stdout.txt 2>stderr.txt";
+        const std::string command =
+            "cd '" + m_dir.string() + "' && '" + GRAINREEL_BINARY + "' " + args + " >stdout.txt 2>stderr.txt";
         const int raw = std::system(command.c_str());
         Outcome o;
         o.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
@@ -477,7 +482,7 @@ protected:
     }
 };
 
-} // namespace
+}  // namespace
 
 TEST_F(Cli, CheckAcceptsThePaperScene) {
     const Outcome o = grainreel("check '" GRAINREEL_SOURCE_DIR "/examples/paper/fig1b.toml'");
@@ -598,7 +603,7 @@ name = "cracks"
 kind = "crack_diagram"
 )";
 
-} // namespace
+}  // namespace
 
 TEST_F(RunScene, MovieAndSnapshotStripAreWrittenWithTheRequestedFrames) {
     const scene::SceneSpec spec = parse(pileScene("[]") + kPictures);
@@ -610,7 +615,8 @@ TEST_F(RunScene, MovieAndSnapshotStripAreWrittenWithTheRequestedFrames) {
     EXPECT_EQ(info.width, 122);
     EXPECT_EQ(info.height, 242);
     long pngFrames = 0;
-    for (const auto& entry : std::filesystem::directory_iterator(out / "crack_frames")) pngFrames += entry.is_regular_file();
+    for (const auto& entry : std::filesystem::directory_iterator(out / "crack_frames"))
+        pngFrames += entry.is_regular_file();
     EXPECT_EQ(pngFrames, 11);
     const render::Image strip = render::readPng((out / "strip.png").string());
     EXPECT_EQ(strip.width, 128);  // two panels of 64
@@ -644,7 +650,8 @@ free_fall_line = true
     const app::RunReport report = run(parse(pileScene("[0.01, 0.02]") + figures));
     const std::filesystem::path out = m_dir / "out";
     for (const char* name : {"series", "energy", "pressure", "cracks"})
-        for (const char* ext : {".csv", ".svg", ".png"}) EXPECT_TRUE(std::filesystem::exists(out / (std::string(name) + ext))) << name << ext;
+        for (const char* ext : {".csv", ".svg", ".png"})
+            EXPECT_TRUE(std::filesystem::exists(out / (std::string(name) + ext))) << name << ext;
 
     // The series CSV: t = 0, 0.002, ..., 0.02 and one column per particle and quantity.
     const Table series = readTable(out / "series.csv");
@@ -677,7 +684,7 @@ TEST_F(Cli, TradeoffTablesCostAndErrorOfEachSetting) {
     const Table table = readTable(m_dir / "trade" / "tradeoff.csv");
     ASSERT_EQ(table.rows.size(), 2u);
     EXPECT_EQ(table.at(0, "runs"), 2.0);
-    EXPECT_EQ(table.at(0, "err_z_cm"), 0.0);  // the reference against itself
+    EXPECT_EQ(table.at(0, "err_z_cm"), 0.0);     // the reference against itself
     EXPECT_GT(table.at(0, "spread_z_cm"), 0.0);  // two seeds differ
     EXPECT_GT(table.at(1, "wall_seconds"), 0.0);
     EXPECT_GT(table.at(1, "peak_mib"), 1.0);
@@ -697,7 +704,8 @@ TEST_F(Cli, TradeoffTablesCostAndErrorOfEachSetting) {
     // The same study as a Slurm array runs it, one task at a time, then gathered: the same errors
     // (the costs are the processes' own).
     for (int task = 0; task < 4; ++task) {
-        const Outcome one = grainreel("tradeoff pile.toml --vary run.tc=0,1e-5 --seeds 1,2 -o tasks --task " + std::to_string(task));
+        const Outcome one =
+            grainreel("tradeoff pile.toml --vary run.tc=0,1e-5 --seeds 1,2 -o tasks --task " + std::to_string(task));
         ASSERT_EQ(one.status, 0) << one.err;
     }
     EXPECT_FALSE(std::filesystem::exists(m_dir / "tasks" / "tradeoff.csv"));
@@ -815,4 +823,4 @@ TEST_F(Cli, CompareTellsAShiftedDiscFromItself) {
     EXPECT_EQ(grainreel("compare a.png").status, 2);
 }
 
-} // namespace grainreel
+}  // namespace grainreel

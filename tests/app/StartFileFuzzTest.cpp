@@ -290,7 +290,8 @@ protected:
             const auto u = static_cast<unsigned char>(c);
             return u >= 0x20 && u < 0x7F;
         });
-        EXPECT_TRUE(printable) << name << ": a problem with bytes other than printable ASCII: " << problem.substr(0, 300);
+        EXPECT_TRUE(printable) << name
+                               << ": a problem with bytes other than printable ASCII: " << problem.substr(0, 300);
     }
 
     /// Prints how many cases ran; each test must run at least `minimum`.
@@ -378,9 +379,11 @@ TEST_F(StartFileFuzz, TheValidFileAndItsValidMutationsGiveTheSameParticles) {
 TEST_F(StartFileFuzz, BadColumns) {
     const std::vector<Row> rows = validRows();
     const std::string body = fileOf(rows).substr(std::string(kHeader).size() + 1);
-    for (const char* header : {"x", "z", "id,x", "id,z,vx,vz", "x,z,vx", "x,z,vz", "x,x,z", "x,z,z", "id,id,x,z",
-                               "x,z,m,m", "x,z,y", "X,Z", "x,z,vy", "x,z,,", ",x,z", "x;z", "x z", "x,z,omega,spin",
-                               "\"x\",\"z\"", "x,z,d,m,extra", "x,z\xFF", "x,z,\x01"}) {
+    for (const char* header :
+         {"x",       "z",         "id,x",    "id,z,vx,vz",     "x,z,vx",      "x,z,vz",        "x,x,z",
+          "x,z,z",   "id,id,x,z", "x,z,m,m", "x,z,y",          "X,Z",         "x,z,vy",        "x,z,,",
+          ",x,z",    "x;z",       "x z",     "x,z,omega,spin", "\"x\",\"z\"", "x,z,d,m,extra", "x,z\xFF",
+          "x,z,\x01"}) {
         expectHandled(std::string("header-") + header, std::string(header) + "\n" + body);
     }
     expectHandled("header-with-nul", "x,z\0,d\n0.002,0.001,0.001\n"s);
@@ -410,12 +413,46 @@ TEST_F(StartFileFuzz, BadColumns) {
 
 TEST_F(StartFileFuzz, BadNumbersInEveryColumn) {
     const std::vector<Row> rows = validRows();
-    const std::vector<std::string> bad = {
-        "nan", "NaN", "-nan", "inf", "-inf", "infinity", "1e999", "-1e999", "1e308", "-1e308",
-        "1.7976931348623157e308", "1e-320", "4.9e-324", "-4.9e-324", "1e-400", "0", "-0.0", "-1", "", " ", "abc",
-        "1.0.0", "1e", "e5", "0x10", "+1", "--1", "1 2", "1e-5x", "\xFF\xFE", std::string("1\0", 2), "\xD9\xA1",
-        "0." + std::string(10000, '1'), std::string(10000, '9'), "9223372036854775808", "-9223372036854775809",
-        "1/2", "\"1\"", "true", "\x1B[31m1"};
+    const std::vector<std::string> bad = {"nan",
+                                          "NaN",
+                                          "-nan",
+                                          "inf",
+                                          "-inf",
+                                          "infinity",
+                                          "1e999",
+                                          "-1e999",
+                                          "1e308",
+                                          "-1e308",
+                                          "1.7976931348623157e308",
+                                          "1e-320",
+                                          "4.9e-324",
+                                          "-4.9e-324",
+                                          "1e-400",
+                                          "0",
+                                          "-0.0",
+                                          "-1",
+                                          "",
+                                          " ",
+                                          "abc",
+                                          "1.0.0",
+                                          "1e",
+                                          "e5",
+                                          "0x10",
+                                          "+1",
+                                          "--1",
+                                          "1 2",
+                                          "1e-5x",
+                                          "\xFF\xFE",
+                                          std::string("1\0", 2),
+                                          "\xD9\xA1",
+                                          "0." + std::string(10000, '1'),
+                                          std::string(10000, '9'),
+                                          "9223372036854775808",
+                                          "-9223372036854775809",
+                                          "1/2",
+                                          "\"1\"",
+                                          "true",
+                                          "\x1B[31m1"};
     for (std::size_t column = 0; column < 8; ++column)
         for (std::size_t v = 0; v < bad.size(); ++v) {
             std::vector<Row> changed = rows;
@@ -449,12 +486,13 @@ TEST_F(StartFileFuzz, BadIdsDiametersAndMasses) {
         return fileOf(changed);
     };
     const std::string n = std::to_string(rows.size());
-    for (const std::string& id : {std::string("0"), std::string("-1"), std::string("-9223372036854775808"), n + "1",
-                                  std::string("25"), std::string("1000000000000000000"),
-                                  std::string("9223372036854775807"), std::string("9223372036854775808"),
-                                  std::string("1.5"), std::string("1e0"), std::string("2.0"), std::string("abc"),
-                                  std::string(""), std::string("+1"), std::string("0x1"), std::string("１")})
-        for (std::size_t row : {0u, 13u, 23u}) expectHandled("id-" + id + "-row-" + std::to_string(row), with(0, row, id));
+    for (const std::string& id :
+         {std::string("0"), std::string("-1"), std::string("-9223372036854775808"), n + "1", std::string("25"),
+          std::string("1000000000000000000"), std::string("9223372036854775807"), std::string("9223372036854775808"),
+          std::string("1.5"), std::string("1e0"), std::string("2.0"), std::string("abc"), std::string(""),
+          std::string("+1"), std::string("0x1"), std::string("１")})
+        for (std::size_t row : {0u, 13u, 23u})
+            expectHandled("id-" + id + "-row-" + std::to_string(row), with(0, row, id));
     // Duplicated ids: twice, every row the same id, and the duplicate of each row's neighbour.
     for (std::size_t row = 0; row + 1 < rows.size(); row += 3)
         expectHandled("id-duplicate-" + std::to_string(row), with(0, row, rows[row + 1].cells[0]));
@@ -467,17 +505,20 @@ TEST_F(StartFileFuzz, BadIdsDiametersAndMasses) {
     {
         // Without the row of id 1, the 23 rows' id 24 is out of range.
         std::vector<Row> missing, extra = rows;
-        std::copy_if(rows.begin(), rows.end(), std::back_inserter(missing), [](const Row& r) { return r.cells[0] != "1"; });
+        std::copy_if(rows.begin(), rows.end(), std::back_inserter(missing),
+                     [](const Row& r) { return r.cells[0] != "1"; });
         expectHandled("id-row-missing", fileOf(missing));
         extra.push_back(Row{{"26", "0.0085", "0.007", "0", "0", "0", "1e-3", "2e-6"}});
         expectHandled("id-row-extra-out-of-range", fileOf(extra));
     }
     for (const char* d : {"0", "-0", "-1e-3", "1e300", "1e10", "1", "1.7976931348623157e308"})
-        for (std::size_t row : {0u, 11u}) expectHandled(std::string("d-") + d + "-row-" + std::to_string(row), with(6, row, d));
+        for (std::size_t row : {0u, 11u})
+            expectHandled(std::string("d-") + d + "-row-" + std::to_string(row), with(6, row, d));
     // A denormal diameter with its mass given fits anywhere: nothing bounds the ratio of sizes.
     for (const char* d : {"1e-320", "4.9e-324"}) expectHandled(std::string("d-") + d, with(6, 3, d), Expect::Either);
     for (const char* m : {"0", "-0", "-2e-6", "-1e300"})
-        for (std::size_t row : {0u, 11u}) expectHandled(std::string("m-") + m + "-row-" + std::to_string(row), with(7, row, m));
+        for (std::size_t row : {0u, 11u})
+            expectHandled(std::string("m-") + m + "-row-" + std::to_string(row), with(7, row, m));
     // Tiny masses and diameters pass the numbers but not the box or the masses they imply.
     expectHandled("d-denormal-without-m", "x,z,d\n0.002,0.001,1e-320\n");
     expectHandled("d-zero-without-m", "x,z,d\n0.002,0.001,0\n");
@@ -516,16 +557,28 @@ TEST_F(StartFileFuzz, OverlapsAndParticlesOutsideTheBox) {
     // Beyond each wall, by a little and by a lot.
     for (const char* scene : {kOpenBox, kClosedBox}) {
         const std::string box = scene == kOpenBox ? "open-" : "closed-";
-        for (const auto& [x, z] : std::vector<std::pair<const char*, const char*>>{
-                 {"0.0004", "0.003"}, {"-0.01", "0.003"}, {"0.0096", "0.003"}, {"0.02", "0.003"}, {"0.005", "0.0004"},
-                 {"0.005", "-1"}, {"-1e12", "0.003"}, {"0.005", "1e12"}, {"1e300", "1e300"}, {"-1e300", "-1e300"}})
+        for (const auto& [x, z] : std::vector<std::pair<const char*, const char*>>{{"0.0004", "0.003"},
+                                                                                   {"-0.01", "0.003"},
+                                                                                   {"0.0096", "0.003"},
+                                                                                   {"0.02", "0.003"},
+                                                                                   {"0.005", "0.0004"},
+                                                                                   {"0.005", "-1"},
+                                                                                   {"-1e12", "0.003"},
+                                                                                   {"0.005", "1e12"},
+                                                                                   {"1e300", "1e300"},
+                                                                                   {"-1e300", "-1e300"}})
             expectHandled(box + "outside-" + x + "-" + z, moved(23, x, z));
     }
-    for (const char* z : {"0.0076", "0.01", "1"}) expectHandled(std::string("closed-above-") + z, moved(23, "0.005", z), Expect::Refused, kClosedBox);
+    for (const char* z : {"0.0076", "0.01", "1"})
+        expectHandled(std::string("closed-above-") + z, moved(23, "0.005", z), Expect::Refused, kClosedBox);
     // A periodic box takes [0, L) along each axis.
-    for (const auto& [x, z] : std::vector<std::pair<const char*, const char*>>{
-             {"0.009", "0.003"}, {"-1e-12", "0.003"}, {"0.018", "0.003"}, {"0.004", "0.006"}, {"0.004", "-0.0001"},
-             {"0.004", "1e20"}, {"-1e20", "0.003"}})
+    for (const auto& [x, z] : std::vector<std::pair<const char*, const char*>>{{"0.009", "0.003"},
+                                                                               {"-1e-12", "0.003"},
+                                                                               {"0.018", "0.003"},
+                                                                               {"0.004", "0.006"},
+                                                                               {"0.004", "-0.0001"},
+                                                                               {"0.004", "1e20"},
+                                                                               {"-1e20", "0.003"}})
         expectHandled(std::string("periodic-outside-") + x + "-" + z, moved(23, x, z), Expect::Refused, kPeriodicBox);
     // Far from the origin where nothing holds the particle (open top): 10^9 diameters at most.
     expectHandled("open-top-far-above", moved(23, "0.005", "1e7"));
@@ -547,7 +600,8 @@ TEST_F(StartFileFuzz, MixedSizesAreRefusedExactlyWhenTwoOverlap) {
         std::vector<sim::ParticleState> particles(n);
         for (std::size_t k = 0; k < n; ++k) {
             sim::ParticleState& p = particles[k];
-            p.diameter = k == 0 ? 1.9e-3 : 1.0e-3 * std::ldexp(1.0 + 0.9 * uniform(), -static_cast<int>(random.below(26)));
+            p.diameter =
+                k == 0 ? 1.9e-3 : 1.0e-3 * std::ldexp(1.0 + 0.9 * uniform(), -static_cast<int>(random.below(26)));
             const double r = periodic ? 0.0 : 0.5 * p.diameter;
             const double x0 = crowded ? 3.0e-3 : r, x1 = crowded ? 6.0e-3 : width - r;
             const double z0 = crowded ? 1.5e-3 : r, z1 = crowded ? 4.5e-3 : height - r;
@@ -558,15 +612,20 @@ TEST_F(StartFileFuzz, MixedSizesAreRefusedExactlyWhenTwoOverlap) {
                 const double angle = 6.283185307179586 * uniform();
                 const double gap = 0.5 * (p.diameter + q.diameter) * (1.0 + (uniform() - 0.5) * 4e-9);
                 p.position = q.position + gap * sim::Vec2(std::cos(angle), std::sin(angle));
-                if (periodic) p.position = sim::Vec2(std::fmod(p.position.x() + width, width), std::fmod(p.position.y() + height, height));
-                else if (p.position.x() < r || p.position.x() > width - r || p.position.y() < r) p.position = q.position + sim::Vec2(0.0, 0.5 * (p.diameter + q.diameter) * 1.01);
+                if (periodic)
+                    p.position =
+                        sim::Vec2(std::fmod(p.position.x() + width, width), std::fmod(p.position.y() + height, height));
+                else if (p.position.x() < r || p.position.x() > width - r || p.position.y() < r)
+                    p.position = q.position + sim::Vec2(0.0, 0.5 * (p.diameter + q.diameter) * 1.01);
             }
         }
         bool overlap = false;
         for (std::size_t a = 0; a < n; ++a)
             for (std::size_t b = 0; b < a; ++b) {
                 sim::Vec2 d = particles[a].position - particles[b].position;
-                if (periodic) d = sim::Vec2(d.x() - width * std::round(d.x() / width), d.y() - height * std::round(d.y() / height));
+                if (periodic)
+                    d = sim::Vec2(d.x() - width * std::round(d.x() / width),
+                                  d.y() - height * std::round(d.y() / height));
                 const double sigma = 0.5 * (particles[a].diameter + particles[b].diameter);
                 const double smaller = std::min(particles[a].diameter, particles[b].diameter);
                 overlap = overlap || sigma - std::hypot(d.x(), d.y()) > 1e-9 * smaller;
@@ -627,5 +686,5 @@ TEST_F(StartFileFuzz, TruncatedGarbledAndBinaryFiles) {
     expectAtLeast(470);
 }
 
-} // namespace
-} // namespace grainreel::app
+}  // namespace
+}  // namespace grainreel::app

@@ -55,14 +55,16 @@ struct Outcome {
 class Sweep : public ::testing::Test {
 protected:
     Outcome grainreel(const std::string& args) {
-        const std::string command = "'" + std::string(GRAINREEL_BINARY) + "' " + args + " >'" + (m_dir / "out.txt").string() +
-                                    "' 2>'" + (m_dir / "err.txt").string() + "'";
+        const std::string command = "'" + std::string(GRAINREEL_BINARY) + "' " + args + " >'" +
+                                    (m_dir / "out.txt").string() + "' 2>'" + (m_dir / "err.txt").string() + "'";
         const int raw = std::system(command.c_str());
         return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, readText(m_dir / "err.txt")};
     }
     std::string sweepArgs(const std::string& out, const std::string& more = "") const {
-        return "sweep '" + kScene + "' --grid material.wall.friction=0.5,2 --grid material.particle.restitution=0.9,0.96 "
-               "--seeds 1-2 --set run.duration=0.02 -q --jobs 2 -o '" + (m_dir / out).string() + "' " + more;
+        return "sweep '" + kScene +
+               "' --grid material.wall.friction=0.5,2 --grid material.particle.restitution=0.9,0.96 "
+               "--seeds 1-2 --set run.duration=0.02 -q --jobs 2 -o '" +
+               (m_dir / out).string() + "' " + more;
     }
     test::TempDir m_temp{"grainreel-sweep"};
     fs::path m_dir = m_temp.path();
@@ -71,7 +73,8 @@ protected:
 TEST(SweepSeeds, RangesListsAndBadSeeds) {
     EXPECT_EQ(app::parseSeeds("1-4"), (std::vector<int>{1, 2, 3, 4}));
     EXPECT_EQ(app::parseSeeds("3,1,2-3"), (std::vector<int>{3, 1, 2}));
-    for (const char* bad : {"", "x", "4-2", "-3", "1,,2", "1-2-3"}) EXPECT_THROW(app::parseSeeds(bad), std::invalid_argument) << bad;
+    for (const char* bad : {"", "x", "4-2", "-3", "1,,2", "1-2-3"})
+        EXPECT_THROW(app::parseSeeds(bad), std::invalid_argument) << bad;
 }
 
 TEST(SweepAxes, ValuesSplitAtTopLevelCommasOnly) {
@@ -91,8 +94,8 @@ TEST_F(Sweep, RunsEveryPointAndSeedAndGathersOneRowEach) {
     const auto column = [&header](const std::string& name) {
         return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
     };
-    for (const char* name : {"run", "point", "seed", "material.wall.friction", "material.particle.restitution", "status",
-                             "events", "collisions", "momentum_over_free_fall", "fig1b_cracks_cracks"})
+    for (const char* name : {"run", "point", "seed", "material.wall.friction", "material.particle.restitution",
+                             "status", "events", "collisions", "momentum_over_free_fall", "fig1b_cracks_cracks"})
         EXPECT_LT(column(name), header.size()) << name;
     for (std::size_t r = 1; r < rows.size(); ++r) {
         EXPECT_EQ(rows[r][column("status")], "completed");
@@ -106,7 +109,8 @@ TEST_F(Sweep, RunsEveryPointAndSeedAndGathersOneRowEach) {
     EXPECT_GT(ratio, 0.0);
     EXPECT_LT(ratio, 1.0);
     // The sweep's figures: an observable against each numeric axis, seed means.
-    for (const char* figure : {"momentum_over_free_fall_vs_material.wall.friction", "collisions_vs_material.particle.restitution"})
+    for (const char* figure :
+         {"momentum_over_free_fall_vs_material.wall.friction", "collisions_vs_material.particle.restitution"})
         for (const char* ext : {".png", ".svg", ".pdf", ".csv"})
             EXPECT_TRUE(fs::exists(m_dir / "s" / "figures" / (std::string(figure) + ext))) << figure << ext;
     // The crack columns from each run's timeline, and the crack phase diagram over the two axes:
@@ -143,7 +147,8 @@ TEST_F(Sweep, RunsEveryPointAndSeedAndGathersOneRowEach) {
     EXPECT_NE(readText(m_dir / "out.txt").find("8 completed"), std::string::npos) << readText(m_dir / "out.txt");
 
     // Another sweep in the same folder is refused, never mixed.
-    const Outcome other = grainreel("sweep '" + kScene + "' --grid material.wall.friction=1 -q -o '" + (m_dir / "s").string() + "'");
+    const Outcome other =
+        grainreel("sweep '" + kScene + "' --grid material.wall.friction=1 -q -o '" + (m_dir / "s").string() + "'");
     EXPECT_EQ(other.status, 1);
     EXPECT_NE(other.err.find("holds another sweep"), std::string::npos) << other.err;
 }
@@ -155,10 +160,13 @@ TEST_F(Sweep, RunsOfOnePreparationShareItsRelaxationAndEqualRunsThatRelaxOnTheir
     int states = 0;
     for (const auto& e : fs::directory_iterator(m_dir / "shared" / "relaxed")) states += e.path().extension() == ".csv";
     EXPECT_EQ(states, 2);
-    EXPECT_NE(readText(m_dir / "shared" / "runs" / "p003-s2" / "summary.json").find("\"relaxed_from\""), std::string::npos);
+    EXPECT_NE(readText(m_dir / "shared" / "runs" / "p003-s2" / "summary.json").find("\"relaxed_from\""),
+              std::string::npos);
     // p003 is friction 2, restitution 0.96; seed 2: the same run alone, relaxing itself.
-    const Outcome alone = grainreel("run '" + kScene + "' --set run.duration=0.02 --set seed=2 --set material.wall.friction=2 "
-                                    "--set material.particle.restitution=0.96 --no-movies -q -o '" + (m_dir / "alone").string() + "'");
+    const Outcome alone = grainreel("run '" + kScene +
+                                    "' --set run.duration=0.02 --set seed=2 --set material.wall.friction=2 "
+                                    "--set material.particle.restitution=0.96 --no-movies -q -o '" +
+                                    (m_dir / "alone").string() + "'");
     ASSERT_EQ(alone.status, 0) << alone.err;
     for (const char* file : {"timeseries.csv", "fig2b.csv", "fig4b.csv", "fig1b_cracks.csv"})
         EXPECT_TRUE(readText(m_dir / "alone" / file) == readText(m_dir / "shared" / "runs" / "p003-s2" / file)) << file;
@@ -166,27 +174,37 @@ TEST_F(Sweep, RunsOfOnePreparationShareItsRelaxationAndEqualRunsThatRelaxOnTheir
     fs::path csv;
     for (const auto& e : fs::directory_iterator(m_dir / "shared" / "relaxed"))
         if (e.path().extension() == ".csv") csv = e.path();
-    const Outcome other = grainreel("run '" + kScene + "' --set seed=9 --no-movies -q --relaxed '" + csv.string() + "' -o '" +
-                                    (m_dir / "other").string() + "'");
+    const Outcome other = grainreel("run '" + kScene + "' --set seed=9 --no-movies -q --relaxed '" + csv.string() +
+                                    "' -o '" + (m_dir / "other").string() + "'");
     EXPECT_EQ(other.status, 1);
     EXPECT_NE(other.err.find("is the relaxed state of another preparation"), std::string::npos) << other.err;
 }
 
 TEST_F(Sweep, BadValueAtAnyPointFailsTheWholeSweepNamingPointAndKeyAndWritesNothing) {
-    const Outcome bad = grainreel("sweep '" + kScene + "' --grid material.wall.friction=0.5,-1 --grid material.particle.restitution=0.9,1.5 "
-                                  "-q -o '" + (m_dir / "bad").string() + "'");
+    const Outcome bad = grainreel("sweep '" + kScene +
+                                  "' --grid material.wall.friction=0.5,-1 --grid material.particle.restitution=0.9,1.5 "
+                                  "-q -o '" +
+                                  (m_dir / "bad").string() + "'");
     EXPECT_EQ(bad.status, 1);
-    EXPECT_NE(bad.err.find("point p001 (material.wall.friction=0.5, material.particle.restitution=1.5)"), std::string::npos) << bad.err;
-    EXPECT_NE(bad.err.find("point p002 (material.wall.friction=-1, material.particle.restitution=0.9)"), std::string::npos) << bad.err;
+    EXPECT_NE(bad.err.find("point p001 (material.wall.friction=0.5, material.particle.restitution=1.5)"),
+              std::string::npos)
+        << bad.err;
+    EXPECT_NE(bad.err.find("point p002 (material.wall.friction=-1, material.particle.restitution=0.9)"),
+              std::string::npos)
+        << bad.err;
     EXPECT_NE(bad.err.find("allowed"), std::string::npos) << bad.err;
     EXPECT_FALSE(fs::exists(m_dir / "bad"));
-    const Outcome unknown = grainreel("sweep '" + kScene + "' --grid material.wall.frition=1 -q -o '" + (m_dir / "bad").string() + "'");
+    const Outcome unknown =
+        grainreel("sweep '" + kScene + "' --grid material.wall.frition=1 -q -o '" + (m_dir / "bad").string() + "'");
     EXPECT_EQ(unknown.status, 1);
     EXPECT_NE(unknown.err.find("frition"), std::string::npos) << unknown.err;
-    const Outcome empty = grainreel("sweep '" + kScene + "' --grid material.wall.friction= -q -o '" + (m_dir / "bad").string() + "'");
+    const Outcome empty =
+        grainreel("sweep '" + kScene + "' --grid material.wall.friction= -q -o '" + (m_dir / "bad").string() + "'");
     EXPECT_EQ(empty.status, 1);
-    const Outcome zip = grainreel("sweep '" + kScene + "' --grid material.wall.friction=1,2 --grid material.particle.restitution=0.9 "
-                                  "--zip -q -o '" + (m_dir / "bad").string() + "'");
+    const Outcome zip = grainreel("sweep '" + kScene +
+                                  "' --grid material.wall.friction=1,2 --grid material.particle.restitution=0.9 "
+                                  "--zip -q -o '" +
+                                  (m_dir / "bad").string() + "'");
     EXPECT_EQ(zip.status, 1);
     EXPECT_NE(zip.err.find("--zip"), std::string::npos) << zip.err;
     EXPECT_FALSE(fs::exists(m_dir / "bad"));
@@ -198,21 +216,26 @@ TEST_F(Sweep, SweepFileIsTheSameSweepAsTheCommandLine) {
                                         << "seeds = \"1-2\"\nzip = true\nset = [\"run.duration=0.02\"]\n"
                                         << "[[axis]]\nkey = \"material.wall.friction\"\nvalues = [0.5, 2]\n"
                                         << "[[axis]]\nkey = \"material.particle.restitution\"\nvalues = [0.9, 0.96]\n";
-    const Outcome fromFile = grainreel("sweep '" + (m_dir / "study.toml").string() + "' -q --jobs 2 -o '" + (m_dir / "file").string() + "'");
+    const Outcome fromFile =
+        grainreel("sweep '" + (m_dir / "study.toml").string() + "' -q --jobs 2 -o '" + (m_dir / "file").string() + "'");
     ASSERT_EQ(fromFile.status, 0) << fromFile.err;
     const auto rows = table(m_dir / "file" / "sweep.csv");
     EXPECT_EQ(rows.size(), 5u);  // zipped: 2 points x 2 seeds
-    std::ofstream(m_dir / "typo.toml") << "scene = \"" << kScene << "\"\nseed = 3\n[[axis]]\nkey = \"seed\"\nvalues = [1]\n";
-    const Outcome typo = grainreel("sweep '" + (m_dir / "typo.toml").string() + "' -q -o '" + (m_dir / "typo").string() + "'");
+    std::ofstream(m_dir / "typo.toml") << "scene = \"" << kScene
+                                       << "\"\nseed = 3\n[[axis]]\nkey = \"seed\"\nvalues = [1]\n";
+    const Outcome typo =
+        grainreel("sweep '" + (m_dir / "typo.toml").string() + "' -q -o '" + (m_dir / "typo").string() + "'");
     EXPECT_EQ(typo.status, 1);
     EXPECT_NE(typo.err.find("typo.toml:2: unknown key 'seed'"), std::string::npos) << typo.err;
 }
 
 TEST_F(Sweep, InterruptedSweepResumesItsRunsFromTheirCheckpoints) {
-    const std::string args = "sweep '" + kScene + "' --grid material.wall.friction=0.5,2 -q --jobs 2 -o '" + (m_dir / "i").string() + "'";
+    const std::string args =
+        "sweep '" + kScene + "' --grid material.wall.friction=0.5,2 -q --jobs 2 -o '" + (m_dir / "i").string() + "'";
     const pid_t pid = ::fork();
     if (pid == 0) {
-        ::execl("/bin/sh", "sh", "-c", ("exec '" + std::string(GRAINREEL_BINARY) + "' " + args + " 2>/dev/null").c_str(), nullptr);
+        ::execl("/bin/sh", "sh", "-c",
+                ("exec '" + std::string(GRAINREEL_BINARY) + "' " + args + " 2>/dev/null").c_str(), nullptr);
         ::_exit(127);
     }
     // Both runs past their relaxation: their time series have begun.
@@ -258,12 +281,13 @@ TEST_F(Sweep, SlurmDryRunPrintsTheRelaxationRunAndGatherJobsAndWritesNothing) {
 
 TEST_F(Sweep, SlurmWithoutSbatchSaysSoNamingIt) {
     const std::string command = "PATH=/nonexistent '" + std::string(GRAINREEL_BINARY) + "' sweep '" + kScene +
-                                "' --grid material.wall.friction=0.5,2 -q --slurm -o '" + (m_dir / "n").string() + "' 2>'" +
-                                (m_dir / "err.txt").string() + "'";
+                                "' --grid material.wall.friction=0.5,2 -q --slurm -o '" + (m_dir / "n").string() +
+                                "' 2>'" + (m_dir / "err.txt").string() + "'";
     const int raw = std::system(command.c_str());
     EXPECT_EQ(WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, 1);
-    EXPECT_NE(readText(m_dir / "err.txt").find("sbatch not found on PATH"), std::string::npos) << readText(m_dir / "err.txt");
+    EXPECT_NE(readText(m_dir / "err.txt").find("sbatch not found on PATH"), std::string::npos)
+        << readText(m_dir / "err.txt");
 }
 
-} // namespace
-} // namespace grainreel
+}  // namespace
+}  // namespace grainreel

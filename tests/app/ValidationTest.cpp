@@ -78,8 +78,8 @@ protected:
         return {};
     }
     int grainreel(const std::string& args, std::string& err) {
-        const std::string command = "cd '" + m_dir.string() + "' && '" + GRAINREEL_BINARY + "' " + args +
-                                    " >/dev/null 2>stderr.txt";
+        const std::string command =
+            "cd '" + m_dir.string() + "' && '" + GRAINREEL_BINARY + "' " + args + " >/dev/null 2>stderr.txt";
         const int raw = std::system(command.c_str());
         err = readText(m_dir / "stderr.txt");
         return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
@@ -90,7 +90,7 @@ protected:
     fs::path m_dir = m_temp.path();
 };
 
-} // namespace
+}  // namespace
 
 TEST_F(Validation, ADumpReadBackAsAStartFileGivesTheSameParticlesWhateverTheRowOrder) {
     app::RunOptions options;
@@ -164,7 +164,8 @@ TEST_F(Validation, AMillionCoincidentParticlesAreRefusedAtTheFirstPair) {
     write("start.csv", text);
     const auto problems = problemsOf(kRestart);
     ASSERT_FALSE(problems.empty());
-    EXPECT_EQ(problems[0].rfind(startFile() + ":3: particle #2 overlaps particle #1 (" + startFile() + ":2) by 1 ", 0), 0u)
+    EXPECT_EQ(problems[0].rfind(startFile() + ":3: particle #2 overlaps particle #1 (" + startFile() + ":2) by 1 ", 0),
+              0u)
         << problems[0];
     EXPECT_LE(problems.size(), 21u);  // listed up to 20, then a count
 }
@@ -194,19 +195,19 @@ TEST(FigureHeight, TheDocumentedMinimumIsDrawnAtEveryWidth) {
     for (int width = scene::kMinFigureWidth; width <= 7680; ++width)
         for (bool logY : {false, true})
             for (double low : {1e-3, 1e-12, -1234.5678}) {
-            render::PlotSpec plot;
-            plot.width = width;
-            plot.height = scene::kMinFigureHeight;
-            plot.title = "Cracks (b): height against time (no crack detected)";
-            plot.xLabel = "t (s)";
-            plot.yLabel = "crack height z (m)";
-            plot.logY = logY;
-            render::PlotSeries series;
-            series.x = {0.0, 0.1};
-            series.y = {low, 20.0 * low + 1.23456e-3};
-            plot.series.push_back(series);
-            ASSERT_NO_THROW(render::layoutPlot(plot)) << "width " << width << ", y from " << low;
+                render::PlotSpec plot;
+                plot.width = width;
+                plot.height = scene::kMinFigureHeight;
+                plot.title = "Cracks (b): height against time (no crack detected)";
+                plot.xLabel = "t (s)";
+                plot.yLabel = "crack height z (m)";
+                plot.logY = logY;
+                render::PlotSeries series;
+                series.x = {0.0, 0.1};
+                series.y = {low, 20.0 * low + 1.23456e-3};
+                plot.series.push_back(series);
+                ASSERT_NO_THROW(render::layoutPlot(plot)) << "width " << width << ", y from " << low;
             }
 }
 
-} // namespace grainreel
+}  // namespace grainreel

@@ -21,9 +21,9 @@ public:
     explicit TempDir(const std::string& prefix = "grainreel") {
         static std::atomic<int> counter{0};
         const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        m_path = std::filesystem::temp_directory_path() /
-                 (prefix + "-" + std::string(info ? info->name() : "test") + "-" + std::to_string(::getpid()) + "-" +
-                  std::to_string(counter++));
+        m_path =
+            std::filesystem::temp_directory_path() / (prefix + "-" + std::string(info ? info->name() : "test") + "-" +
+                                                      std::to_string(::getpid()) + "-" + std::to_string(counter++));
         std::filesystem::remove_all(m_path);
         std::filesystem::create_directories(m_path);
     }
@@ -49,4 +49,4 @@ private:
     std::filesystem::path m_path;
 };
 
-} // namespace grainreel::test
+}  // namespace grainreel::test

@@ -40,7 +40,8 @@ struct Lattice {
         return n;
     }
     /// Moves every disc for which pick(row, x) holds up by dz.
-    template <class Pick> void shift(Pick pick, double dz) {
+    template <class Pick>
+    void shift(Pick pick, double dz) {
         for (std::size_t i = 0; i < discs.size(); ++i)
             if (pick(row[i], discs[i].x)) discs[i].z += dz;
     }
@@ -83,7 +84,7 @@ std::vector<std::string> fields(const std::string& line) {
     return out;
 }
 
-} // namespace
+}  // namespace
 
 // ---------------------------------------------------------------------------------------------
 // Area fraction
@@ -289,7 +290,7 @@ struct FallingPile {
     }
 };
 
-} // namespace
+}  // namespace
 
 TEST(CrackTracker, FollowsACrackThatFallsAndOpensUntilItCloses) {
     const FallingPile pile;
@@ -302,9 +303,12 @@ TEST(CrackTracker, FollowsACrackThatFallsAndOpensUntilItCloses) {
         ASSERT_EQ(ids.size(), cracks.size());
         for (std::size_t i = 0; i < cracks.size(); ++i) {
             // Identity by the particles below, whatever the height.
-            if (cracks[i].particlesBelow == 390) EXPECT_EQ(ids[i], ms < 60 ? 0 : 2) << ms;
-            else if (cracks[i].particlesBelow == 585) EXPECT_EQ(ids[i], 1) << ms;
-            else ADD_FAILURE() << "unexpected crack at " << ms << " ms";
+            if (cracks[i].particlesBelow == 390)
+                EXPECT_EQ(ids[i], ms < 60 ? 0 : 2) << ms;
+            else if (cracks[i].particlesBelow == 585)
+                EXPECT_EQ(ids[i], 1) << ms;
+            else
+                ADD_FAILURE() << "unexpected crack at " << ms << " ms";
         }
     }
     const auto& tracked = tracker.cracks();
@@ -480,8 +484,10 @@ TEST(DynamicArch, QuietPileIsNone) {
     const Lattice l = lattice(40, 20);
     std::vector<double> nc(l.discs.size(), 0.0);
     for (std::size_t i = 0; i < nc.size(); ++i) {
-        if (l.row[i] == 25 || l.row[i] == 26) nc[i] = 2.0;
-        else if (i % 5 == 0) nc[i] = 1.0;
+        if (l.row[i] == 25 || l.row[i] == 26)
+            nc[i] = 2.0;
+        else if (i % 5 == 0)
+            nc[i] = 1.0;
     }
     EXPECT_TRUE(observe::detectDynamicArches(l.discs, nc, l.width).empty());
     observe::ArchCriteria noFloor;
@@ -579,8 +585,8 @@ TEST(BurstTracker, KeepsOnlyTheEpisodesAnArchCanAskFor) {
     };
     EXPECT_EQ(bytes(few), bytes(many));
     EXPECT_EQ(many.firstExceeded(flicker), 0.0);
-    EXPECT_EQ(many.onsetAt(flicker, 2002.0), 2002.0);           // in progress
-    EXPECT_FALSE(many.onsetAt(flicker, 1000.0).has_value());     // dropped: no arch asked for it
+    EXPECT_EQ(many.onsetAt(flicker, 2002.0), 2002.0);         // in progress
+    EXPECT_FALSE(many.onsetAt(flicker, 1000.0).has_value());  // dropped: no arch asked for it
     ASSERT_EQ(many.arches().size(), 1u);
     const observe::ArchRecord& arch = many.arches()[0];
     for (int p : arch.arch.members) EXPECT_EQ(many.onsetAt(p, arch.time), 2000.0) << p;
@@ -597,7 +603,7 @@ namespace {
 /// from row r + 1 up is lifted by dz: the narrowest link across the cut.
 double liftedGap(const Lattice& l, double dz) { return std::hypot(0.5 * l.a, l.spacing + dz) - l.d; }
 
-} // namespace
+}  // namespace
 
 TEST(CrackMeasures, DenseLatticeHasBottleneckDeltaAndNoClass) {
     const Lattice l = lattice(30, 20);
@@ -689,7 +695,7 @@ Lattice thinned(int rows, int from, int to, int kept) {
     return l;
 }
 
-} // namespace
+}  // namespace
 
 TEST(CrackMeasures, DiluteBridgedBandIsDiffuse) {
     // Rows 10-12 keep 4 discs each: phi about 0.889 x 4 / 20 = 0.18 there; the first disc of

@@ -19,7 +19,8 @@ using sim::Vec2;
 namespace {
 
 /// Writes `from` and reads the bytes into `into`.
-template <class Observer> void carryOver(const Observer& from, Observer& into) {
+template <class Observer>
+void carryOver(const Observer& from, Observer& into) {
     std::stringstream bytes;
     sim::StateWriter out(bytes);
     from.writeState(out);
@@ -74,7 +75,8 @@ sim::Engine smallBox(int n) {
     c.gravity = Vec2(0.0, -1.0);
     c.particleMaterial = sim::Material{0.9, 0.0, -1.0};
     std::vector<sim::ParticleState> ps;
-    for (int k = 0; k < n; ++k) ps.push_back(disc(1.0 + 2.0 * (k % 9), 1.0 + 2.0 * (k / 9), 0.3 * (k % 5) - 0.6, 0.1 * k));
+    for (int k = 0; k < n; ++k)
+        ps.push_back(disc(1.0 + 2.0 * (k % 9), 1.0 + 2.0 * (k / 9), 0.3 * (k % 5) - 0.6, 0.1 * k));
     return sim::Engine(c, ps, 0.0);
 }
 
@@ -171,7 +173,7 @@ TEST(ObserverState, NormalImpulseProfilesContinueExactly) {
     observe::NormalImpulseProfiles* split = &first;
     for (std::size_t k = 0; k < events.size(); ++k) {
         engine.runUntil(events[k].time);  // positions at the collision's instant
-        if (k == 190) {  // inside the windows of 1.0 and 1.05
+        if (k == 190) {                   // inside the windows of 1.0 and 1.05
             carryOver(first, second);
             split = &second;
         }
@@ -319,4 +321,4 @@ TEST(ObserverState, AnotherObserversStreamOrSizeIsRefused) {
     }
 }
 
-} // namespace
+}  // namespace

@@ -29,7 +29,7 @@ sim::Engine twoDiscs() {
     return sim::Engine(c, {disc(3.5, 5.0, 1.0, 0.0), disc(6.5, 5.0, -1.0, 0.0)}, 0.0);
 }
 
-} // namespace
+}  // namespace
 
 TEST(CollisionWindow, CountsPairAndWallCollisionsInTheWindow) {
     sim::Engine engine = twoDiscs();

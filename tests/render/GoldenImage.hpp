@@ -82,4 +82,4 @@ inline void expectMatchesGolden(const Image& actual, const std::string& name, To
                   << "\n  diff:      " << diffPath;
 }
 
-} // namespace grainreel::render::golden
+}  // namespace grainreel::render::golden

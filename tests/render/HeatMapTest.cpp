@@ -26,7 +26,7 @@ std::size_t count(const std::string& text, const std::string& what) {
     return n;
 }
 
-} // namespace
+}  // namespace
 
 TEST(HeatMap, CellsTakeTheMapsColourAndNaNIsGrey) {
     const HeatMapLayout layout = layoutHeatMap(twoByThree());

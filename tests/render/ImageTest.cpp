@@ -122,8 +122,9 @@ Image testPattern(int w, int h, bool opaque) {
     Image image(w, h);
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x)
-            image.set(x, y, {std::uint8_t(x * 37 + y), std::uint8_t(y * 91 + 3 * x), std::uint8_t((x ^ y) * 13),
-                             opaque ? std::uint8_t(255) : std::uint8_t(x * 7 + y * 11)});
+            image.set(x, y,
+                      {std::uint8_t(x * 37 + y), std::uint8_t(y * 91 + 3 * x), std::uint8_t((x ^ y) * 13),
+                       opaque ? std::uint8_t(255) : std::uint8_t(x * 7 + y * 11)});
     return image;
 }
 
@@ -377,5 +378,5 @@ TEST(PixelFromWorldTest, YUpBecomesYDown) {
     EXPECT_DOUBLE_EQ(t.offsetY, 10.0);
 }
 
-} // namespace
-} // namespace grainreel::render
+}  // namespace
+}  // namespace grainreel::render

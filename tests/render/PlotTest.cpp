@@ -40,7 +40,7 @@ struct XmlElement {
 };
 
 struct XmlDocument {
-    std::string error;  ///< empty: well-formed
+    std::string error;                 ///< empty: well-formed
     std::vector<XmlElement> elements;  ///< in document order
 };
 
@@ -67,8 +67,8 @@ bool decodeCharacterData(const std::string& raw, std::string& out) {
         } else if (entity.size() > 1 && entity[0] == '#') {
             const bool hexadecimal = entity[1] == 'x';
             const std::string digits = entity.substr(hexadecimal ? 2 : 1);
-            if (digits.empty() || digits.find_first_not_of(hexadecimal ? "0123456789abcdefABCDEF" : "0123456789") !=
-                                      std::string::npos)
+            if (digits.empty() ||
+                digits.find_first_not_of(hexadecimal ? "0123456789abcdefABCDEF" : "0123456789") != std::string::npos)
                 return false;
             out += "?";  // the code point does not matter here
         } else {
@@ -306,8 +306,13 @@ TEST(PlotTicksTest, LinearLimitsAndLabels) {
     EXPECT_EQ(u.labels, (std::vector<std::string>{"0.2", "0.4", "0.6", "0.8"}));
     // Large numbers: a power of ten.
     const AxisTicks big = linearTicks(0.0, 6e5, {}, {}, 3);
-    EXPECT_EQ(big.labels, (std::vector<std::string>{"0", "2\xC3\x97" "10\xE2\x81\xB5", "4\xC3\x97" "10\xE2\x81\xB5",
-                                                    "6\xC3\x97" "10\xE2\x81\xB5"}));
+    EXPECT_EQ(big.labels, (std::vector<std::string>{"0",
+                                                    "2\xC3\x97"
+                                                    "10\xE2\x81\xB5",
+                                                    "4\xC3\x97"
+                                                    "10\xE2\x81\xB5",
+                                                    "6\xC3\x97"
+                                                    "10\xE2\x81\xB5"}));
     // Degenerate data ranges.
     const AxisTicks none = linearTicks(INFINITY, -INFINITY);
     EXPECT_DOUBLE_EQ(none.min, 0.0);
@@ -593,7 +598,8 @@ TEST(PlotSvgTest, IsWellFormedWithOneSvgRoot) {
         EXPECT_EQ(root.attributes.at("xmlns"), "http://www.w3.org/2000/svg");
         EXPECT_EQ(root.attributes.at("version"), "1.1");
         EXPECT_EQ(root.attributes.at("width"), std::to_string(spec.width));
-        EXPECT_EQ(root.attributes.at("viewBox"), "0 0 " + std::to_string(spec.width) + " " + std::to_string(spec.height));
+        EXPECT_EQ(root.attributes.at("viewBox"),
+                  "0 0 " + std::to_string(spec.width) + " " + std::to_string(spec.height));
         for (const XmlElement* t : elementsNamed(doc, "text"))
             EXPECT_EQ(t->attributes.at("font-family"), "DejaVu Sans, sans-serif");
     }
@@ -650,9 +656,9 @@ TEST(PlotSvgTest, TextsMatchTheFrameLabels) {
     ASSERT_EQ(doc.error, "");
     EXPECT_EQ(svgTexts(doc), frameTexts(f));
     const std::multiset<std::string> texts = frameTexts(f);
-    for (const std::string& s : {std::string("0.00"), std::string("0.02"), std::string("0.10"), kMinus + "0.4",
-                                 std::string("t (s)"), std::string("v (m/s)"), std::string("centre of mass"),
-                                 "free fall " + kMinus + "g t"})
+    for (const std::string& s :
+         {std::string("0.00"), std::string("0.02"), std::string("0.10"), kMinus + "0.4", std::string("t (s)"),
+          std::string("v (m/s)"), std::string("centre of mass"), "free fall " + kMinus + "g t"})
         EXPECT_EQ(texts.count(s), 1u) << s;
     // Tick labels are exactly the axes' labels, in both.
     std::multiset<std::string> ticks;
@@ -668,7 +674,8 @@ TEST(PlotSvgTest, TextsMatchTheFrameLabels) {
     const XmlDocument logDoc = parseXml(plotSvg(decay));
     ASSERT_EQ(logDoc.error, "");
     EXPECT_EQ(svgTexts(logDoc), frameTexts(g));
-    for (const std::string& s : {powerOfTenLabel(-4), powerOfTenLabel(-2), powerOfTenLabel(0), std::string("bottom removed")})
+    for (const std::string& s :
+         {powerOfTenLabel(-4), powerOfTenLabel(-2), powerOfTenLabel(0), std::string("bottom removed")})
         EXPECT_EQ(frameTexts(g).count(s), 1u) << s;
 }
 
@@ -827,7 +834,8 @@ TEST(PlotLayoutTest, LegendGoesOutsideWhereEveryCornerHasData) {
 }
 
 TEST(PlotPdfTest, WritesAPdfOfThePhysicalSizeAndNamesTheFileOnError) {
-    const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("grainreel-pdf-" + std::to_string(::getpid()));
+    const std::filesystem::path dir =
+        std::filesystem::temp_directory_path() / ("grainreel-pdf-" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir);
     PlotSpec spec = crossSpec();
     spec.width = 1020, spec.height = 780, spec.dpi = 300.0;  // 3.4 x 2.6 in
@@ -883,5 +891,5 @@ TEST_F(GoldenPlotTest, SubscriptsAndLegendBesideTheAxes) {
     expectMatchesGolden(renderer.render(plotFrame(crossSpec())), "plot-subscripts-legend-outside", kShapes);
 }
 
-} // namespace
-} // namespace grainreel::render
+}  // namespace
+}  // namespace grainreel::render

@@ -161,8 +161,12 @@ TEST_F(GoldenTest, Labels) {
     f.labels.push_back({"\xCE\x94v", {110, 52}, true, 28.0, {20, 20, 160, 255}, Anchor::Centre});  // Δv
     addMarker(f, 110, 52, t);
     // μ ε β ω Δ and the degree sign, anchored bottom-left at a marker.
-    f.labels.push_back({"\xCE\xBC \xCE\xB5 \xCE\xB2 \xCF\x89 \xCE\x94 30\xC2\xB0", {8, 112}, true, 15.0,
-                        {0, 0, 0, 255}, Anchor::BottomLeft});
+    f.labels.push_back({"\xCE\xBC \xCE\xB5 \xCE\xB2 \xCF\x89 \xCE\x94 30\xC2\xB0",
+                        {8, 112},
+                        true,
+                        15.0,
+                        {0, 0, 0, 255},
+                        Anchor::BottomLeft});
     addMarker(f, 8, 112, t);
     // In world units (here equal to pixels but y up), anchored bottom-right.
     f.labels.push_back({"e = 0.9", {212, 30}, false, 12.0, {0, 110, 0, 255}, Anchor::BottomRight});
@@ -191,7 +195,8 @@ TEST_F(GoldenTest, SnapshotStrip) {
             for (int col = 0; col < 10; ++col) {
                 const double x = x0 + 0.05 + 0.1 * col + spread * (random.next() - 0.5);
                 const double y = 0.05 + (0.1 + 0.025 * panel) * row + spread * (random.next() - 0.5);
-                f.discs.push_back({{std::clamp(x, x0 + r, x0 + 1.0 - r), std::clamp(y, r, 0.85)}, r,
+                f.discs.push_back({{std::clamp(x, x0 + r, x0 + 1.0 - r), std::clamp(y, r, 0.85)},
+                                   r,
                                    ColorMap::twoTone().at(row < 3 ? 1.0 : 0.0)});
             }
         }
@@ -242,8 +247,8 @@ TEST(RendererTest, WorldYUpIsImageUp) {
     f.width = 100;
     f.height = 100;
     f.view = {0.0, 0.0, 1.0, 1.0};
-    f.discs.push_back({{0.5, 0.8}, 0.1, {255, 0, 0, 255}});   // high in the world
-    f.discs.push_back({{0.2, 0.2}, 0.1, {0, 0, 255, 255}});   // low left
+    f.discs.push_back({{0.5, 0.8}, 0.1, {255, 0, 0, 255}});  // high in the world
+    f.discs.push_back({{0.2, 0.2}, 0.1, {0, 0, 255, 255}});  // low left
     const Image image = renderer.render(f);
     ASSERT_EQ(image.width, 100);
     ASSERT_EQ(image.height, 100);
@@ -290,7 +295,10 @@ TEST(RendererTest, SamePictureAtTwoSizesAgreesAfterAreaAveraging) {
         Lcg random{7};
         for (int k = 0; k < 40; ++k) {
             const Point c{0.8 + 8.4 * random.next() + shift, 0.8 + 8.4 * random.next()};
-            f.discs.push_back({c, 0.4 + 0.3 * random.next(), grey(random.next()), {90, 90, 90, 255},
+            f.discs.push_back({c,
+                               0.4 + 0.3 * random.next(),
+                               grey(random.next()),
+                               {90, 90, 90, 255},
                                scaleOutline ? 1.0 * scale : 1.0});
         }
         f.segments.push_back({{0.0, 0.0}, {0.0, 10.0}, 2.0 * scale, {40, 40, 40, 255}, false, LineCap::Butt});
@@ -304,8 +312,8 @@ TEST(RendererTest, SamePictureAtTwoSizesAgreesAfterAreaAveraging) {
     const double same = psnrAgainstSmall(picture(384, 0.0, true));
     const double shifted = psnrAgainstSmall(picture(384, 0.5 / 8.8, true));
     const double unscaled = psnrAgainstSmall(picture(384, 0.0, false));
-    EXPECT_GT(same, 38.0);  // 43.8 dB here
-    EXPECT_LT(shifted, 30.0);  // 23.2
+    EXPECT_GT(same, 38.0);      // 43.8 dB here
+    EXPECT_LT(shifted, 30.0);   // 23.2
     EXPECT_LT(unscaled, 30.0);  // 22.9
     std::cout << "same picture " << same << " dB, half a pixel off " << shifted << " dB, outline unscaled " << unscaled
               << " dB\n";
@@ -360,8 +368,8 @@ TEST(RendererTest, LabelAnchorsPlaceTheText) {
         Anchor anchor;
         int sx, sy;  // which side of the anchor point the ink is on: -1 before, +1 after, 0 around
     };
-    for (const Case& c : {Case{Anchor::TopLeft, 1, 1}, Case{Anchor::BottomRight, -1, -1},
-                          Case{Anchor::Centre, 0, 0}, Case{Anchor::TopCentre, 0, 1}}) {
+    for (const Case& c : {Case{Anchor::TopLeft, 1, 1}, Case{Anchor::BottomRight, -1, -1}, Case{Anchor::Centre, 0, 0},
+                          Case{Anchor::TopCentre, 0, 1}}) {
         Frame f = pixelFrame(120, 80);
         f.labels.push_back({"Hx", {60, 40}, true, 20.0, {0, 0, 0, 255}, c.anchor});
         const Image image = renderer.render(f);
@@ -389,7 +397,7 @@ TEST(RendererTest, Utf8GreekRendersItsOwnGlyphs) {
         f.labels.push_back({text, {20, 15}, true, 18.0, {0, 0, 0, 255}, Anchor::Centre});
         return renderer.render(f);
     };
-    const Image delta = render("\xCE\x94");       // Δ
+    const Image delta = render("\xCE\x94");  // Δ
     const Image latinD = render("D");
     const Image missing = render("\xEE\x80\x80");  // U+E000: not in DejaVu Sans
     EXPECT_GT(inkOnWhite(delta), 10.0);
@@ -538,5 +546,5 @@ TEST(RendererTest, MissingFontIsNamed) {
     }
 }
 
-} // namespace
-} // namespace grainreel::render
+}  // namespace
+}  // namespace grainreel::render

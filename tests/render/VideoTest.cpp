@@ -81,7 +81,7 @@ long vmRssKiB() {
     return -1;
 }
 
-} // namespace
+}  // namespace
 
 TEST(VideoEncoder, SyntheticMovieProbesBackWithFramesSizeCodecAndFps) {
     TempDir dir;
@@ -279,8 +279,7 @@ TEST(VideoEncoder, HigherCrfGivesSmallerFile) {
         return fs::file_size(file);
     };
     const auto high = encode(15), low = encode(35);
-    std::printf("[ crf      ] crf 15: %ju bytes, crf 35: %ju bytes\n", std::uintmax_t(high),
-                std::uintmax_t(low));
+    std::printf("[ crf      ] crf 15: %ju bytes, crf 35: %ju bytes\n", std::uintmax_t(high), std::uintmax_t(low));
     // Noise at crf 15 costs several times what it costs at crf 35; ask for a 25% margin only.
     EXPECT_LT(double(low), 0.75 * double(high)) << "crf35 " << low << " bytes, crf15 " << high;
 }
@@ -341,7 +340,8 @@ TEST(VideoDecoder, DecodesEveryFrameInOrderAtTheCodedSize) {
         // Each frame is nearer to its own source than to the next one's (order kept).
         const Image own = movingSquare(33, 21, n), other = movingSquare(33, 21, n + 1);
         EXPECT_LT(pixelError(cropImage(frame, 33, 21), own).sumSquared,
-                  pixelError(cropImage(frame, 33, 21), other).sumSquared) << "frame " << n;
+                  pixelError(cropImage(frame, 33, 21), other).sumSquared)
+            << "frame " << n;
         ++n;
     }
     EXPECT_EQ(n, 7);
@@ -478,8 +478,7 @@ TEST(VideoEncoder, MemoryStaysBoundedOver600Frames) {
         EXPECT_EQ(enc.framesWritten(), n);
     }
     const long growthMiB = (peak - before) / 1024;
-    std::printf("[ memory   ] VmRSS %ld KiB before, peak %ld KiB while encoding %d frames\n", before,
-                peak, n);
+    std::printf("[ memory   ] VmRSS %ld KiB before, peak %ld KiB while encoding %d frames\n", before, peak, n);
     EXPECT_LT(growthMiB, 50);
     EXPECT_EQ(probeVideo(file).frames, n);
 }
@@ -590,7 +589,7 @@ std::array<int, 3> firstFrameYuvAtCentre(const std::string& file) {
     return yuv;
 }
 
-} // namespace
+}  // namespace
 
 TEST(VideoEncoder, SolidColoursUseBt709LimitedRange) {
     TempDir dir;
@@ -632,8 +631,8 @@ TEST(VideoEncoder, PrintsEncodeTimePer1080pFrame) {
 
 #ifdef GRAINREEL_TEST_HAS_LIBAV
     {
-        SwsContext* sws = sws_getContext(w, h, AV_PIX_FMT_RGBA, w, h, AV_PIX_FMT_YUV420P,
-                                         SWS_BILINEAR, nullptr, nullptr, nullptr);
+        SwsContext* sws =
+            sws_getContext(w, h, AV_PIX_FMT_RGBA, w, h, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr, nullptr, nullptr);
         ASSERT_NE(sws, nullptr);
         const int* bt709 = sws_getCoefficients(SWS_CS_ITU709);
         sws_setColorspaceDetails(sws, bt709, 1, bt709, 0, 0, 1 << 16, 1 << 16);
@@ -648,8 +647,7 @@ TEST(VideoEncoder, PrintsEncodeTimePer1080pFrame) {
             const int stride[4] = {w * 4, 0, 0, 0};
             sws_scale(sws, src, stride, 0, h, f->data, f->linesize);
         }
-        std::printf("[ timing   ] swscale RGBA->yuv420p 1920x1080: %.2f ms/frame\n",
-                    ms(Clock::now() - start) / n);
+        std::printf("[ timing   ] swscale RGBA->yuv420p 1920x1080: %.2f ms/frame\n", ms(Clock::now() - start) / n);
         av_frame_free(&f);
         sws_freeContext(sws);
     }

@@ -134,11 +134,45 @@ times = [0.05]
 /// Values that no key takes, or only some: wrong types, NaN, infinities, the ends of double and
 /// int64, denormals, dates, nesting.
 const std::vector<std::string> kBadValues = {
-    "nan", "+nan", "-nan", "inf", "-inf", "1e308", "-1e308", "1.7976931348623157e308", "1e-320", "-1e-320",
-    "4.9e-324", "0.0", "-0.0", "0", "-1", "9223372036854775807", "-9223372036854775808", "2147483648",
-    "9223372036854775808", "0x7FFFFFFFFFFFFFFF", "1e999", "\"text\"", "\"\"", "''", "true", "false", "[]",
-    "[[]]", "[1, \"a\"]", "[nan, inf]", "[1e308, -1e308]", "{}", "{ a = 1 }", "1979-05-27", "07:32:00",
-    "1979-05-27T07:32:00Z", "[[[[[[[[1]]]]]]]]", "{ a = { b = { c = [1] } } }", "\"\\u0000\"",
+    "nan",
+    "+nan",
+    "-nan",
+    "inf",
+    "-inf",
+    "1e308",
+    "-1e308",
+    "1.7976931348623157e308",
+    "1e-320",
+    "-1e-320",
+    "4.9e-324",
+    "0.0",
+    "-0.0",
+    "0",
+    "-1",
+    "9223372036854775807",
+    "-9223372036854775808",
+    "2147483648",
+    "9223372036854775808",
+    "0x7FFFFFFFFFFFFFFF",
+    "1e999",
+    "\"text\"",
+    "\"\"",
+    "''",
+    "true",
+    "false",
+    "[]",
+    "[[]]",
+    "[1, \"a\"]",
+    "[nan, inf]",
+    "[1e308, -1e308]",
+    "{}",
+    "{ a = 1 }",
+    "1979-05-27",
+    "07:32:00",
+    "1979-05-27T07:32:00Z",
+    "[[[[[[[[1]]]]]]]]",
+    "{ a = { b = { c = [1] } } }",
+    "\"\\u0000\"",
 };
 
 /// The lines "key = value" of a scene, by index.
@@ -269,8 +303,8 @@ TEST_F(SceneFuzz, ByteFlipsOfPaperScenes) {
             const std::size_t flips = 1 + random.below(8);
             for (std::size_t f = 0; f < flips; ++f) {
                 const std::size_t at = random.below(text.size());
-                text[at] = random.below(2) ? special[random.below(special.size())]
-                                           : static_cast<char>(random.below(256));
+                text[at] =
+                    random.below(2) ? special[random.below(special.size())] : static_cast<char>(random.below(256));
             }
             expectHandled("flipped-" + std::to_string(s) + "-" + std::to_string(i), text);
         }
@@ -308,9 +342,11 @@ TEST_F(SceneFuzz, DeepNestingAndLongKeys) {
         expectHandled("quoted-dotted-key-" + d, head + repeated("'a'", depth, ".") + " = 1\n");
         expectHandled("arrays-" + d, head + "x = " + repeated("[", depth) + repeated("]", depth) + "\n");
         expectHandled("open-arrays-" + d, head + "x = " + repeated("[", depth) + "\n");
-        expectHandled("inline-tables-" + d, head + "x = " + repeated("{ a = ", depth) + "1" + repeated("}", depth) + "\n");
+        expectHandled("inline-tables-" + d,
+                      head + "x = " + repeated("{ a = ", depth) + "1" + repeated("}", depth) + "\n");
         expectHandled("open-inline-tables-" + d, head + "x = " + repeated("{a=", depth));
-        expectHandled("mixed-" + d, head + "x = " + repeated("[{ a.b.c = ", depth) + "1" + repeated("}]", depth) + "\n");
+        expectHandled("mixed-" + d,
+                      head + "x = " + repeated("[{ a.b.c = ", depth) + "1" + repeated("}]", depth) + "\n");
         // Header depth, then a dotted key, then values: the three add up in the tree.
         if (depth <= 64) {
             expectHandled("stacked-" + d, head + "[" + repeated("a", depth, ".") + "]\n" + repeated("b", depth, ".") +
@@ -352,10 +388,22 @@ TEST_F(SceneFuzz, UnknownAndDuplicatedKeysAndTables) {
 
 TEST_F(SceneFuzz, BadOverrides) {
     const std::string scene = paperScenes()[1];
-    const std::vector<std::string> keys = {"run.duration", "run.dump_times", "particles.count", "gravity.g",
-                                           "material.particle.restitution", "relax.mode", "run", "container",
-                                           "movie", "snapshots", "render.backend", "run.duration.x", "a.b.c.d",
-                                           "version", "seed", "lattice.row"};
+    const std::vector<std::string> keys = {"run.duration",
+                                           "run.dump_times",
+                                           "particles.count",
+                                           "gravity.g",
+                                           "material.particle.restitution",
+                                           "relax.mode",
+                                           "run",
+                                           "container",
+                                           "movie",
+                                           "snapshots",
+                                           "render.backend",
+                                           "run.duration.x",
+                                           "a.b.c.d",
+                                           "version",
+                                           "seed",
+                                           "lattice.row"};
     std::size_t i = 0;
     for (const std::string& key : keys) {
         for (const std::string& value : kBadValues) {
@@ -375,5 +423,5 @@ TEST_F(SceneFuzz, BadOverrides) {
     expectAtLeast(600);
 }
 
-} // namespace
-} // namespace grainreel::scene
+}  // namespace
+}  // namespace grainreel::scene

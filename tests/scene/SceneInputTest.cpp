@@ -115,18 +115,20 @@ TEST_F(SceneInput, ArraysAndInlineTablesNestedTooDeepAreRefused) {
 // Each inline table under a dotted key of k segments sits k tables deeper: 40 x 2 levels of
 // "a.b... = {" are 80 > 64, though no key and no bracket run alone exceeds its limit.
 TEST_F(SceneInput, DottedKeysInsideInlineTablesCountTowardsTheNesting) {
-    auto problems = problemsOf(std::string(kMinimal) + "x = " + repeated("{ a.b = ", 40) + "1" + repeated("}", 40) + "\n");
+    auto problems =
+        problemsOf(std::string(kMinimal) + "x = " + repeated("{ a.b = ", 40) + "1" + repeated("}", 40) + "\n");
     EXPECT_TRUE(oneProblem(problems, scenePath() + ":5:", kTooDeep));
 }
 
 TEST_F(SceneInput, DotsAndBracketsInStringsAndCommentsDoNotCount) {
     const std::string dots = repeated("a", 200, ".");
     const std::string brackets = repeated("[{", 200);
-    SceneSpec spec = parse(std::string(kMinimal) + "# " + dots + brackets + "\n[run]\n" + "dump_times = [0.0, # " +
-                           brackets + "\n 0.01]\n[[figure]]\nkind = \"crack_diagram\"\ntitle = \"" + dots + brackets +
-                           "\\\"" + brackets + "\"\n[[figure]]\nname = 'b'\nkind = \"crack_diagram\"\ntitle = '" + dots +
-                           "'\n[[figure]]\nname = \"c\"\nkind = \"crack_diagram\"\ntitle = \"\"\"\n" + brackets +
-                           "\n\"\"\"\n[[figure]]\nname = \"d\"\nkind = \"crack_diagram\"\ntitle = '''" + dots + "'''\n");
+    SceneSpec spec =
+        parse(std::string(kMinimal) + "# " + dots + brackets + "\n[run]\n" + "dump_times = [0.0, # " + brackets +
+              "\n 0.01]\n[[figure]]\nkind = \"crack_diagram\"\ntitle = \"" + dots + brackets + "\\\"" + brackets +
+              "\"\n[[figure]]\nname = 'b'\nkind = \"crack_diagram\"\ntitle = '" + dots +
+              "'\n[[figure]]\nname = \"c\"\nkind = \"crack_diagram\"\ntitle = \"\"\"\n" + brackets +
+              "\n\"\"\"\n[[figure]]\nname = \"d\"\nkind = \"crack_diagram\"\ntitle = '''" + dots + "'''\n");
     ASSERT_EQ(spec.figures.size(), 4u);
     EXPECT_EQ(spec.figures[0].title, dots + brackets + "\"" + brackets);
     EXPECT_EQ(spec.figures[2].title, brackets + "\n");
@@ -137,7 +139,8 @@ TEST_F(SceneInput, NulBytesAndInvalidUtf8AreRefusedAtTheirPlace) {
     auto problems = problemsOf(std::string(kMinimal) + "[run]\nname = \"a" + std::string(1, '\0') + "b\"\n");
     EXPECT_TRUE(oneProblem(problems, scenePath() + ":6:10: ", "not a text file: NUL byte (allowed: UTF-8 text)"));
     problems = problemsOf(std::string(kMinimal) + "name = \"\xC3\xA9\xFF\"\n");
-    EXPECT_TRUE(oneProblem(problems, scenePath() + ":5:10: ", "not UTF-8 text: invalid byte 0xFF (allowed: UTF-8 text)"));
+    EXPECT_TRUE(
+        oneProblem(problems, scenePath() + ":5:10: ", "not UTF-8 text: invalid byte 0xFF (allowed: UTF-8 text)"));
     // Overlong forms, surrogates and a sequence cut off by the end of the file.
     for (const char* bad : {"\xC0\xAF", "\xED\xA0\x80", "\xF4\x90\x80\x80", "\xE2\x82"}) {
         problems = problemsOf(std::string(kMinimal) + "# " + bad);
@@ -276,16 +279,15 @@ TEST_F(SceneInput, TimesBeyondTheDurationOfTheFileItselfStayErrors) {
     const std::string scene = std::string(kMinimal) + "[run]\nduration = 0.03\ndump_times = [0.04]\n";
     EXPECT_TRUE(oneProblem(problemsOf(scene), scenePath() + ":7: run.dump_times[0]: ", "value 0.04 is out of range"));
     // An override of another key shortens nothing.
-    EXPECT_TRUE(oneProblem(problemsOf(scene, {parseOverride("seed=2")}), scenePath() + ":7: run.dump_times[0]: ",
-                           "value 0.04 is out of range"));
+    EXPECT_TRUE(oneProblem(problemsOf(scene, {parseOverride("seed=2")}),
+                           scenePath() + ":7: run.dump_times[0]: ", "value 0.04 is out of range"));
     // A shorter run drops what lay within the file's duration only; the rest stays an error.
     auto problems = problemsOf(std::string(kMinimal) + "[run]\ndump_times = [0.05, 0.2]\n[[movie]]\nstart = 0.3\n",
                                {parseOverride("run.duration=0.02")});
     ASSERT_EQ(problems.size(), 2u);
     EXPECT_TRUE(problems[0].starts_with(scenePath() + ":6: run.dump_times[0]: value 0.2 is out of range"))
         << problems[0];
-    EXPECT_TRUE(problems[1].starts_with(scenePath() + ":8: movie[0].start: value 0.3 is out of range"))
-        << problems[1];
+    EXPECT_TRUE(problems[1].starts_with(scenePath() + ":8: movie[0].start: value 0.3 is out of range")) << problems[1];
 }
 
 TEST_F(SceneInput, ShortenedRunWithAnInvalidDurationReportsTheDuration) {
@@ -302,5 +304,5 @@ TEST_F(SceneInput, ShortenedRunStillChecksTheTimesItKeeps) {
     EXPECT_TRUE(oneProblem(problems, scenePath() + ":6: snapshots[0].times[0]: ", "expected a float, got string"));
 }
 
-} // namespace
-} // namespace grainreel::scene
+}  // namespace
+}  // namespace grainreel::scene

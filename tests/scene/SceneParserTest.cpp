@@ -75,7 +75,8 @@ protected:
 }
 
 /// True when there is exactly one problem and it contains every one of `parts`.
-::testing::AssertionResult oneProblem(const std::vector<std::string>& problems, std::initializer_list<std::string> parts) {
+::testing::AssertionResult oneProblem(const std::vector<std::string>& problems,
+                                      std::initializer_list<std::string> parts) {
     if (problems.size() != 1) {
         auto failure = ::testing::AssertionFailure() << problems.size() << " problems, not 1:";
         for (const auto& problem : problems) failure << "\n  " << problem;
@@ -138,8 +139,8 @@ TEST_F(SceneParser, IntegerIsAcceptedWhereAFloatIsExpected) {
 
 TEST_F(SceneParser, FloatWhereAnIntegerIsExpectedIsAnError) {
     auto problems = problemsOf("version = 1\n[particles]\ncount = 10.0\n[lattice]\n");
-    EXPECT_TRUE(oneProblem(problems, {"scene.toml:3: particles.count: expected an integer, got float 10",
-                                       "allowed: integer in [1, "}));
+    EXPECT_TRUE(oneProblem(
+        problems, {"scene.toml:3: particles.count: expected an integer, got float 10", "allowed: integer in [1, "}));
 }
 
 TEST_F(SceneParser, WrongTypeNamesExpectedAndGivenType) {
@@ -171,7 +172,7 @@ TEST_F(SceneParser, NanIsOutOfEveryRange) {
 TEST_F(SceneParser, UnknownKeyNamesLineAndFullPath) {
     auto problems = problemsOf(std::string(kMinimal) + "[material.particle]\nrestitution = 0.5\nfricton = 0.3\n");
     EXPECT_TRUE(oneProblem(problems, {scenePath() + ":7: material.particle.fricton: unknown key",
-                                       "allowed: restitution, friction, tangential_restitution"}));
+                                      "allowed: restitution, friction, tangential_restitution"}));
 }
 
 TEST_F(SceneParser, UnknownTopLevelTableIsAnError) {
@@ -210,8 +211,8 @@ colour = "red"
 
 TEST_F(SceneParser, ArrayElementProblemsNameTheElement) {
     auto problems = problemsOf(std::string(kMinimal) + "[run]\ndump_times = [0.01,\n  0.5]\n");
-    EXPECT_TRUE(oneProblem(problems, {":7: run.dump_times[1]: value 0.5 is out of range",
-                                       "(allowed: float in [0, 0.1], unit s)"}));
+    EXPECT_TRUE(oneProblem(
+        problems, {":7: run.dump_times[1]: value 0.5 is out of range", "(allowed: float in [0, 0.1], unit s)"}));
 }
 
 TEST_F(SceneParser, SyntaxErrorReportsLineAndColumn) {
@@ -237,9 +238,9 @@ TEST_F(SceneParser, MissingVersionIsAnError) {
 
 TEST_F(SceneParser, SetReplacesAValueAndCreatesTables) {
     SceneSpec spec = parse(std::string(kMinimal) + "[material.particle]\nrestitution = 0.5\n",
-                           {parseOverride("material.particle.restitution=0.9"),
-                            parseOverride("gravity.g=[0.0, -1.62]"), parseOverride("name=\"moon\""),
-                            parseOverride("container.periodic_x=true"), parseOverride("lattice.row = 19")});
+                           {parseOverride("material.particle.restitution=0.9"), parseOverride("gravity.g=[0.0, -1.62]"),
+                            parseOverride("name=\"moon\""), parseOverride("container.periodic_x=true"),
+                            parseOverride("lattice.row = 19")});
     EXPECT_EQ(spec.particleMaterial.restitution, 0.9);
     EXPECT_EQ(spec.gravity.gz, -1.62);
     EXPECT_EQ(spec.name, "moon");
@@ -260,8 +261,8 @@ TEST_F(SceneParser, SetRejectsAValueThatIsNeitherTomlNorABareWord) {
 }
 
 TEST_F(SceneParser, SetProblemsNameTheOverrideInsteadOfALine) {
-    auto problems = problemsOf(kMinimal, {parseOverride("material.wall_top.restitution=2"),
-                                          parseOverride("relax.speed=3")});
+    auto problems =
+        problemsOf(kMinimal, {parseOverride("material.wall_top.restitution=2"), parseOverride("relax.speed=3")});
     ASSERT_EQ(problems.size(), 2u);
     EXPECT_EQ(problems[0], "--set material.wall_top.restitution: material.wall_top.restitution: value 2 is out "
                            "of range (allowed: float in [0, 1])");
@@ -308,7 +309,7 @@ TEST_F(SceneParser, StartFileIsResolvedAgainstTheSceneFolder) {
     EXPECT_FALSE(spec.lattice.has_value());
     EXPECT_EQ(fs::path(spec.start->file), fs::absolute(csv).lexically_normal());
     EXPECT_TRUE(fs::path(spec.start->file).is_absolute());
-    EXPECT_EQ(spec.particles.count, 0); // from the file
+    EXPECT_EQ(spec.particles.count, 0);  // from the file
 }
 
 TEST_F(SceneParser, MissingStartFileIsAnError) {
@@ -328,8 +329,8 @@ TEST_F(SceneParser, LatticeThatDoesNotFitTheWidthIsAnError) {
     // 21 particles: 20 * 1.01 mm + 1 mm = 21.2 mm > 20.2 mm; 20 fit exactly (20.19 mm).
     auto problems = problemsOf(std::string(kMinimal) + "row = 21\n");
     EXPECT_TRUE(oneProblem(problems, {":5: lattice.row: lattice row of 21 particles (0.0212 m) does not fit width "
-                                       "0.0202 m",
-                                       "allowed: row <= 20"}));
+                                      "0.0202 m",
+                                      "allowed: row <= 20"}));
     parse(std::string(kMinimal) + "row = 20\n");
 }
 
@@ -343,11 +344,12 @@ TEST_F(SceneParser, PeriodicLatticeMustFitThePeriod) {
 TEST_F(SceneParser, PeriodicZLatticeMustFitTheHeight) {
     // 18 particles in rows of 4, 3, 4, 3, 4 -> 5 rows of 1.01 mm * sqrt(3)/2 = 4.373 mm (and
     // the period at least three diameters, as the engine's grid needs).
-    const std::string base = "version = 1\n[particles]\ncount = 18\n[lattice]\nrow = 4\n[container]\nperiodic_z = true\n";
+    const std::string base =
+        "version = 1\n[particles]\ncount = 18\n[lattice]\nrow = 4\n[container]\nperiodic_z = true\n";
     parse(base + "height = 4.4e-3\n");
     auto problems = problemsOf(base + "height = 4.3e-3\n");
     EXPECT_TRUE(oneProblem(problems, {":8: container.height: lattice of 5 rows (0.00437343 m) does not fit height "
-                                       "0.0043 m"}));
+                                      "0.0043 m"}));
 }
 
 TEST_F(SceneParser, PeriodicZNeedsAHeight) {
@@ -358,15 +360,17 @@ TEST_F(SceneParser, PeriodicZNeedsAHeight) {
 TEST_F(SceneParser, DefaultWallsFollowPeriodicityAndHeight) {
     auto walls = [&](const std::string& container) { return parse(std::string(kMinimal) + container).container.walls; };
     using W = std::vector<WallSide>;
-    EXPECT_EQ(walls("[container]\nheight = 0.1\n"), (W{WallSide::Left, WallSide::Right, WallSide::Bottom, WallSide::Top}));
+    EXPECT_EQ(walls("[container]\nheight = 0.1\n"),
+              (W{WallSide::Left, WallSide::Right, WallSide::Bottom, WallSide::Top}));
     EXPECT_EQ(walls("[container]\nperiodic_x = true\n"), (W{WallSide::Bottom}));
     EXPECT_EQ(walls("[container]\nheight = 0.1\nperiodic_z = true\n"), (W{WallSide::Left, WallSide::Right}));
     EXPECT_EQ(walls("[container]\nwalls = [\"bottom\", \"left\"]\n"), (W{WallSide::Left, WallSide::Bottom}));
 }
 
 TEST_F(SceneParser, WallListErrorsNameTheElement) {
-    auto problems = problemsOf(std::string(kMinimal) +
-                               "[container]\nperiodic_x = true\nwalls = [\"bottom\", \"left\", \"top\", \"bottom\", \"roof\"]\n");
+    auto problems =
+        problemsOf(std::string(kMinimal) +
+                   "[container]\nperiodic_x = true\nwalls = [\"bottom\", \"left\", \"top\", \"bottom\", \"roof\"]\n");
     ASSERT_EQ(problems.size(), 4u);
     EXPECT_TRUE(contains(problems[0], {"container.walls: wall \"left\" on the periodic x axis"}));
     EXPECT_TRUE(contains(problems[1], {"container.walls: a top wall needs container.height > 0"}));
@@ -383,9 +387,8 @@ TEST_F(SceneParser, GravityNeedsTwoFiniteComponents) {
 }
 
 TEST_F(SceneParser, PerWallMaterialInheritsFromWallAfterOverrides) {
-    SceneSpec spec = parse(std::string(kMinimal) +
-                               "[material.wall]\nrestitution = 0.7\nfriction = 0.1\n"
-                               "[material.wall_left]\nfriction = 0.0\n",
+    SceneSpec spec = parse(std::string(kMinimal) + "[material.wall]\nrestitution = 0.7\nfriction = 0.1\n"
+                                                   "[material.wall_left]\nfriction = 0.0\n",
                            {parseOverride("material.wall.tangential_restitution=-0.5")});
     EXPECT_EQ(spec.wallMaterial, (MaterialSpec{0.7, 0.1, -0.5}));
     EXPECT_EQ(spec.wallLeftMaterial, (MaterialSpec{0.7, 0.0, -0.5}));
@@ -422,7 +425,8 @@ TEST_F(SceneParser, TcIsAutoByDefaultOrNonNegativeSeconds) {
     EXPECT_EQ(parse(std::string(kMinimal) + "[run]\ntc = 0\n").run.tc, 0.0);
     EXPECT_EQ(parse(std::string(kMinimal), {{"run.tc", "auto"}}).run.tc, std::nullopt);
     auto problems = problemsOf(std::string(kMinimal) + "[run]\ntc = -1e-9\n");
-    EXPECT_TRUE(oneProblem(problems, {"scene.toml:", "run.tc: value -1e-09 is out of range", "\"auto\" or float in [0, inf)"}));
+    EXPECT_TRUE(
+        oneProblem(problems, {"scene.toml:", "run.tc: value -1e-09 is out of range", "\"auto\" or float in [0, inf)"}));
     problems = problemsOf(std::string(kMinimal) + "[run]\ntc = \"small\"\n");
     EXPECT_TRUE(oneProblem(problems, {"run.tc: unknown value \"small\""}));
     problems = problemsOf(std::string(kMinimal) + "[run]\ntc = [1]\n");
@@ -474,7 +478,7 @@ TEST_F(SceneParser, MinimalMovieTakesEveryDefault) {
     EXPECT_EQ(movie.style.msaa, 0);
     EXPECT_EQ(movie.frameInterval, 1.0e-3);
     EXPECT_EQ(movie.start, 0.0);
-    EXPECT_FALSE(movie.end.has_value()); // run.duration
+    EXPECT_FALSE(movie.end.has_value());  // run.duration
     EXPECT_EQ(movie.fps, 25);
     EXPECT_EQ(movie.width, 360);
     EXPECT_EQ(movie.height, 1080);
@@ -513,7 +517,7 @@ TEST_F(SceneParser, EveryColourModeAndBackendIsAccepted) {
 TEST_F(SceneParser, UnknownKeyInAMovieNamesTheElementAndLine) {
     auto problems = problemsOf(std::string(kMinimal) + "[[movie]]\nname = \"a\"\n[[movie]]\nname = \"b\"\nfsp = 30\n");
     EXPECT_TRUE(oneProblem(problems, {scenePath() + ":9: movie[1].fsp: unknown key",
-                                       "allowed: name, colour, collision_window,", "fps", "png_compression, key)"}));
+                                      "allowed: name, colour, collision_window,", "fps", "png_compression, key)"}));
 }
 
 TEST_F(SceneParser, BadColourListsTheModes) {
@@ -526,14 +530,16 @@ TEST_F(SceneParser, BadColourListsTheModes) {
 TEST_F(SceneParser, SnapshotsNeedTimes) {
     auto problems = problemsOf(std::string(kMinimal) + "[[snapshots]]\nname = \"strip\"\n");
     EXPECT_TRUE(oneProblem(problems, {":5: snapshots[0].times: missing required key",
-                                       "allowed: non-empty array of distinct floats, each float in [0, 0.1]"}));
+                                      "allowed: non-empty array of distinct floats, each float in [0, 0.1]"}));
     problems = problemsOf(std::string(kMinimal) + "[[snapshots]]\ntimes = []\n");
     EXPECT_TRUE(oneProblem(problems, {":6: snapshots[0].times: no times given"}));
 }
 
 TEST_F(SceneParser, SnapshotTimesMustLieInTheRunAndBeDistinct) {
-    auto problems = problemsOf(std::string(kMinimal) + "[run]\nduration = 0.2\n"
-                               "[[snapshots]]\ntimes = [0.0]\n[[snapshots]]\nname = \"late\"\ntimes = [0.1, 0.2, 0.3, -0.1]\n");
+    auto problems =
+        problemsOf(std::string(kMinimal) +
+                   "[run]\nduration = 0.2\n"
+                   "[[snapshots]]\ntimes = [0.0]\n[[snapshots]]\nname = \"late\"\ntimes = [0.1, 0.2, 0.3, -0.1]\n");
     ASSERT_EQ(problems.size(), 2u);
     EXPECT_EQ(problems[0], scenePath() + ":11: snapshots[1].times[2]: value 0.3 is out of range "
                                          "(allowed: float in [0, 0.2], unit s)");
@@ -545,11 +551,12 @@ TEST_F(SceneParser, SnapshotTimesMustLieInTheRunAndBeDistinct) {
 TEST_F(SceneParser, OutputNamesMustBeDistinctFileNames) {
     // Two unnamed movies both default to "movie"; a movie and a strip may not share a name either.
     auto problems = problemsOf(std::string(kMinimal) + "[[movie]]\n[[movie]]\nfps = 30\n"
-                               "[[snapshots]]\nname = \"movie\"\ntimes = [0.0]\n");
+                                                       "[[snapshots]]\nname = \"movie\"\ntimes = [0.0]\n");
     ASSERT_EQ(problems.size(), 2u);
     EXPECT_EQ(problems[0], scenePath() + ":6: movie[1].name: name \"movie\" is already used by movie[0] (" +
-                               scenePath() + ":5) (allowed: a name that no other [[movie]], [[snapshots]], "
-                                             "[[figure]] or [[trajectory]] has)");
+                               scenePath() +
+                               ":5) (allowed: a name that no other [[movie]], [[snapshots]], "
+                               "[[figure]] or [[trajectory]] has)");
     EXPECT_TRUE(contains(problems[1], {":9: snapshots[0].name: name \"movie\" is already used by movie[0]"}));
 
     problems = problemsOf(std::string(kMinimal) + "[[movie]]\nname = \"../up\"\n[[movie]]\nname = \"\"\n");
@@ -614,8 +621,9 @@ TEST_F(SceneParser, MovieStartAndEndLieInTheRun) {
 }
 
 TEST_F(SceneParser, MovieEncoderSettingsAreChecked) {
-    auto problems = problemsOf(std::string(kMinimal) + "[[movie]]\nfps = 0\nwidth = 15\nheight = 7681\ncrf = 52\n"
-                               "preset = \"placebo\"\npng_compression = 10\nframe_interval = 0\n");
+    auto problems =
+        problemsOf(std::string(kMinimal) + "[[movie]]\nfps = 0\nwidth = 15\nheight = 7681\ncrf = 52\n"
+                                           "preset = \"placebo\"\npng_compression = 10\nframe_interval = 0\n");
     ASSERT_EQ(problems.size(), 7u);
     EXPECT_TRUE(contains(problems[0], {"movie[0].fps: value 0 is out of range (allowed: integer in [1, 240])"}));
     EXPECT_TRUE(contains(problems[1], {"movie[0].width: value 15 is out of range (allowed: integer in [16, 7680])"}));
@@ -623,19 +631,23 @@ TEST_F(SceneParser, MovieEncoderSettingsAreChecked) {
     EXPECT_TRUE(contains(problems[3], {"movie[0].crf: value 52 is out of range (allowed: integer in [0, 51])"}));
     EXPECT_TRUE(contains(problems[4], {"movie[0].preset: unknown value \"placebo\"", "\"ultrafast\"", "\"veryslow\""}));
     EXPECT_TRUE(contains(problems[5], {"movie[0].png_compression: value 10 is out of range"}));
-    EXPECT_TRUE(contains(problems[6], {"movie[0].frame_interval: value 0 is out of range (allowed: float in (0, inf)"}));
+    EXPECT_TRUE(
+        contains(problems[6], {"movie[0].frame_interval: value 0 is out of range (allowed: float in (0, inf)"}));
 }
 
 TEST_F(SceneParser, MovieMustBeAnArrayOfTables) {
     auto problems = problemsOf(std::string("version = 1\nmovie = 3\n") + "[particles]\ncount = 10\n[lattice]\n");
-    EXPECT_TRUE(oneProblem(problems, {":2: movie: expected an array of tables, got integer 3 (allowed: [[movie]] tables)"}));
+    EXPECT_TRUE(
+        oneProblem(problems, {":2: movie: expected an array of tables, got integer 3 (allowed: [[movie]] tables)"}));
     problems = problemsOf(std::string(kMinimal) + "[movie]\nfps = 30\n");
     EXPECT_TRUE(oneProblem(problems, {":5: movie: expected an array of tables, got table"}));
-    problems = problemsOf(std::string("version = 1\nsnapshots = [{ times = [0.0] }, 1]\n") + "[particles]\ncount = 10\n[lattice]\n");
+    problems = problemsOf(std::string("version = 1\nsnapshots = [{ times = [0.0] }, 1]\n") +
+                          "[particles]\ncount = 10\n[lattice]\n");
     EXPECT_TRUE(oneProblem(problems, {":2: snapshots[1]: expected a table, got integer 1"}));
     // Inline tables are tables too.
     EXPECT_EQ(parse(std::string("version = 1\nmovie = [{ fps = 30 }]\n") + "[particles]\ncount = 10\n[lattice]\n")
-                  .movies[0].fps,
+                  .movies[0]
+                  .fps,
               30);
 }
 
@@ -652,11 +664,11 @@ TEST_F(SceneParser, RenderBackendIsOneOfTheKnownOnes) {
 // [[figure]]
 
 TEST_F(SceneParser, MinimalFigureOfEachKindTakesTheDefaults) {
-    SceneSpec spec = parse(std::string(kMinimal) +
-                           "[[figure]]\nname = \"series\"\nkind = \"particle_series\"\nparticles = [7]\n"
-                           "quantities = [\"vz\"]\n"
-                           "[[figure]]\nname = \"profile\"\nkind = \"profile\"\ntimes = [0.05]\n"
-                           "[[figure]]\nkind = \"crack_diagram\"\n");
+    SceneSpec spec =
+        parse(std::string(kMinimal) + "[[figure]]\nname = \"series\"\nkind = \"particle_series\"\nparticles = [7]\n"
+                                      "quantities = [\"vz\"]\n"
+                                      "[[figure]]\nname = \"profile\"\nkind = \"profile\"\ntimes = [0.05]\n"
+                                      "[[figure]]\nkind = \"crack_diagram\"\n");
     ASSERT_EQ(spec.figures.size(), 3u);
     FigureSpec series;
     series.name = "series";
@@ -743,7 +755,7 @@ log_y = true
     EXPECT_TRUE(series.logY);
     EXPECT_EQ(series.sampleInterval, 2.5e-5);
     EXPECT_TRUE(series.freeFallLine);
-    EXPECT_EQ(series.times, std::vector<double>{}); // not a key of this kind: the default
+    EXPECT_EQ(series.times, std::vector<double>{});  // not a key of this kind: the default
     const FigureSpec& profile = spec.figures[1];
     EXPECT_EQ(profile.kind, FigureKind::Profile);
     EXPECT_EQ(profile.profile, ProfileQuantity::Pressure);
@@ -756,15 +768,16 @@ log_y = true
     EXPECT_EQ(spec.figures[3].width, 1000);
 
     std::string resolved = resolvedSceneToml(spec);
-    EXPECT_TRUE(contains(resolved, {"[[figure]]\nname = \"fig2\"\nkind = \"particle_series\"\n",
-                                    "quantities = [\"omega_r\", \"vz\", \"x\", \"z\", \"vx\", \"omega\", \"collisions\"]",
-                                    "particles = [7, 1, 10]", "collision_window = 0.30000000000000004",
-                                    "[[figure]]\nname = \"fig6\"\nkind = \"profile\"\n", "quantity = \"pressure\"",
-                                    "times = [0.0, 0.1, 0.2]", "bin_height = 0.0017320508075688772",
-                                    "quantity = \"wall_pressure\"\ntimes = [0.01]\nbin_height = 0.0\n"
-                                    "integration_time = 0.005\nbottom_marker = true\n",
-                                    "[[figure]]\nname = \"cracks\"\nkind = \"crack_diagram\"\ntitle = \"cracks\"\n"
-                                    "width = 1000\nheight = 300\nlog_y = true\nsize_in = []\ndpi = 300\nopen_gap = 0.5\n"}));
+    EXPECT_TRUE(
+        contains(resolved, {"[[figure]]\nname = \"fig2\"\nkind = \"particle_series\"\n",
+                            "quantities = [\"omega_r\", \"vz\", \"x\", \"z\", \"vx\", \"omega\", \"collisions\"]",
+                            "particles = [7, 1, 10]", "collision_window = 0.30000000000000004",
+                            "[[figure]]\nname = \"fig6\"\nkind = \"profile\"\n", "quantity = \"pressure\"",
+                            "times = [0.0, 0.1, 0.2]", "bin_height = 0.0017320508075688772",
+                            "quantity = \"wall_pressure\"\ntimes = [0.01]\nbin_height = 0.0\n"
+                            "integration_time = 0.005\nbottom_marker = true\n",
+                            "[[figure]]\nname = \"cracks\"\nkind = \"crack_diagram\"\ntitle = \"cracks\"\n"
+                            "width = 1000\nheight = 300\nlog_y = true\nsize_in = []\ndpi = 300\nopen_gap = 0.5\n"}));
     // Only the keys of each kind: the crack diagram is the last table and ends with its own.
     const std::string crackKeys = "open_gap = 0.5\ndiffuse_phi = 0.4\nmin_part_rows = 3.0\n";
     EXPECT_EQ(resolved.substr(resolved.size() - crackKeys.size()), crackKeys);
@@ -780,7 +793,7 @@ TEST_F(SceneParser, FigureKindIsRequiredAndKnown) {
                                          "\"profile\", \"crack_diagram\")");
     // An unknown kind: every kind's keys are still checked, none is required or "unknown".
     problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"histogram\"\ntimes = [0.0]\n"
-                          "particles = [11]\nbins = 3\n");
+                                                  "particles = [11]\nbins = 3\n");
     ASSERT_EQ(problems.size(), 3u);
     EXPECT_EQ(problems[0], scenePath() + ":6: figure[0].kind: unknown value \"histogram\" (allowed: "
                                          "\"particle_series\", \"profile\", \"crack_diagram\")");
@@ -806,14 +819,14 @@ TEST_F(SceneParser, FigureKeyOfAnotherKindIsRejectedNamingIt) {
                                          "collision_window, free_fall_line)");
 
     problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"profile\"\ntimes = [0.0]\n"
-                          "sample_interval = 1e-3\n");
+                                                  "sample_interval = 1e-3\n");
     ASSERT_EQ(problems.size(), 1u);
     EXPECT_EQ(problems[0], scenePath() + ":8: figure[0].sample_interval: not a key of kind \"profile\" (allowed: "
                                          "name, kind, title, width, height, log_y, size_in, dpi, quantity, times, "
                                          "bin_height, integration_time, bottom_marker)");
 
     problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"crack_diagram\"\nparticles = [1]\n"
-                          "bin_height = 0.002\n");
+                                                  "bin_height = 0.002\n");
     ASSERT_EQ(problems.size(), 2u);
     EXPECT_EQ(problems[0], scenePath() + ":7: figure[0].particles: not a key of kind \"crack_diagram\" (allowed: "
                                          "name, kind, title, width, height, log_y, size_in, dpi, open_gap, "
@@ -823,17 +836,18 @@ TEST_F(SceneParser, FigureKeyOfAnotherKindIsRejectedNamingIt) {
 
 TEST_F(SceneParser, CrackDiagramThresholdsAreReadAndRangeChecked) {
     SceneSpec spec = parse(std::string(kMinimal) + "[[figure]]\nkind = \"crack_diagram\"\nopen_gap = 0.3\n"
-                           "diffuse_phi = 0.35\nmin_part_rows = 2\n");
+                                                   "diffuse_phi = 0.35\nmin_part_rows = 2\n");
     ASSERT_EQ(spec.figures.size(), 1u);
     EXPECT_EQ(spec.figures[0].openGap, 0.3);
     EXPECT_EQ(spec.figures[0].diffusePhi, 0.35);
     EXPECT_EQ(spec.figures[0].minPartRows, 2.0);
     EXPECT_EQ(parse(resolvedSceneToml(spec)), spec);
     auto problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"crack_diagram\"\nopen_gap = 3\n"
-                               "diffuse_phi = 0.7\nmin_part_rows = 0\n");
+                                                       "diffuse_phi = 0.7\nmin_part_rows = 0\n");
     ASSERT_EQ(problems.size(), 3u);
     EXPECT_TRUE(contains(problems[0], {":7: figure[0].open_gap: value 3 is out of range (allowed: float in (0, 3))"}));
-    EXPECT_TRUE(contains(problems[1], {":8: figure[0].diffuse_phi: value 0.7 is out of range (allowed: float in (0, 0.7))"}));
+    EXPECT_TRUE(
+        contains(problems[1], {":8: figure[0].diffuse_phi: value 0.7 is out of range (allowed: float in (0, 0.7))"}));
     EXPECT_TRUE(contains(problems[2], {":9: figure[0].min_part_rows: value 0 is out of range"}));
 }
 
@@ -846,7 +860,8 @@ TEST_F(SceneParser, DiameterSpreadNeedsALatticeWithoutListedDiameters) {
     ASSERT_EQ(problems.size(), 1u);
     EXPECT_TRUE(contains(problems[0], {":5: particles.diameter_spread: given together with particles.diameters"}));
     problems = problemsOf("version = 1\n[particles]\ncount = 4\ndiameter_spread = 0.6\n[lattice]\n");
-    EXPECT_TRUE(contains(problems.back(), {"particles.diameter_spread: value 0.6 is out of range (allowed: float in [0, 0.5])"}));
+    EXPECT_TRUE(contains(problems.back(),
+                         {"particles.diameter_spread: value 0.6 is out of range (allowed: float in [0, 0.5])"}));
 }
 
 TEST_F(SceneParser, FigureRequiredKeysMustBeGiven) {
@@ -858,7 +873,7 @@ TEST_F(SceneParser, FigureRequiredKeysMustBeGiven) {
                                          "of distinct strings from \"x\", \"z\", \"vx\", \"vz\", \"omega\", "
                                          "\"omega_r\", \"collisions\")");
     problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"particle_series\"\nparticles = []\n"
-                          "quantities = []\n");
+                                                  "quantities = []\n");
     ASSERT_EQ(problems.size(), 2u);
     EXPECT_TRUE(contains(problems[0], {":7: figure[0].particles: no particles given"}));
     EXPECT_TRUE(contains(problems[1], {":8: figure[0].quantities: no quantities given"}));
@@ -873,14 +888,14 @@ TEST_F(SceneParser, FigureRequiredKeysMustBeGiven) {
 
 TEST_F(SceneParser, FigureParticlesMustExistAndBeDistinct) {
     auto problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"particle_series\"\n"
-                               "quantities = [\"omega\"]\nparticles = [1, 11, 0]\n");
+                                                       "quantities = [\"omega\"]\nparticles = [1, 11, 0]\n");
     ASSERT_EQ(problems.size(), 2u);
     EXPECT_EQ(problems[0], scenePath() + ":8: figure[0].particles[1]: value 11 is out of range (allowed: non-empty "
                                          "array of distinct particle numbers, each integer in [1, 10] "
                                          "(particles.count))");
     EXPECT_TRUE(contains(problems[1], {"figure[0].particles[2]: value 0 is out of range"}));
     problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"particle_series\"\n"
-                          "quantities = [\"omega\"]\nparticles = [4, 2, 4]\n");
+                                                  "quantities = [\"omega\"]\nparticles = [4, 2, 4]\n");
     EXPECT_TRUE(oneProblem(problems, {":8: figure[0].particles: particle 4 is listed twice"}));
     // With a start file and no count, only >= 1 is checked here.
     write("start.csv", "x,z\n0.001,0.001\n");
@@ -891,34 +906,39 @@ TEST_F(SceneParser, FigureParticlesMustExistAndBeDistinct) {
 
 TEST_F(SceneParser, BadFigureQuantityListsTheAllowed) {
     auto problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"particle_series\"\nparticles = [1]\n"
-                               "quantities = [\"vz\", \"vy\"]\n");
+                                                       "quantities = [\"vz\", \"vy\"]\n");
     ASSERT_EQ(problems.size(), 1u);
     EXPECT_EQ(problems[0], scenePath() + ":8: figure[0].quantities[1]: unknown value \"vy\" (allowed: array of "
                                          "strings from \"x\", \"z\", \"vx\", \"vz\", \"omega\", \"omega_r\", "
                                          "\"collisions\")");
     problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"particle_series\"\nparticles = [1]\n"
-                          "quantities = [\"vz\", \"omega_r\", \"vz\"]\n");
+                                                  "quantities = [\"vz\", \"omega_r\", \"vz\"]\n");
     EXPECT_TRUE(oneProblem(problems, {":8: figure[0].quantities: quantity \"vz\" is listed twice"}));
     problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"profile\"\ntimes = [0.0]\n"
-                          "quantity = \"density\"\n");
+                                                  "quantity = \"density\"\n");
     ASSERT_EQ(problems.size(), 1u);
     EXPECT_EQ(problems[0], scenePath() + ":8: figure[0].quantity: unknown value \"density\" (allowed: "
                                          "\"kinetic_energy\", \"pressure\", \"wall_pressure\")");
 }
 
 TEST_F(SceneParser, FigureValuesAreRangeChecked) {
-    auto problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"profile\"\n"
-                               "times = [0.05, 0.2, 0.05]\nwidth = 159\nheight = 7681\nbin_height = -1e-3\n"
-                               "integration_time = 0\nlog_y = 1\n"
-                               "[[figure]]\nname = \"s\"\nkind = \"particle_series\"\nparticles = [1]\n"
-                               "quantities = \"vz\"\nsample_interval = 0\ncollision_window = -1\n"
-                               "free_fall_line = \"yes\"\ntitle = 3\n");
+    auto problems =
+        problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"profile\"\n"
+                                           "times = [0.05, 0.2, 0.05]\nwidth = 159\nheight = 7681\nbin_height = -1e-3\n"
+                                           "integration_time = 0\nlog_y = 1\n"
+                                           "[[figure]]\nname = \"s\"\nkind = \"particle_series\"\nparticles = [1]\n"
+                                           "quantities = \"vz\"\nsample_interval = 0\ncollision_window = -1\n"
+                                           "free_fall_line = \"yes\"\ntitle = 3\n");
     ASSERT_EQ(problems.size(), 11u);
-    EXPECT_TRUE(contains(problems[0], {":7: figure[0].times[1]: value 0.2 is out of range (allowed: float in [0, 0.1]"}));
-    EXPECT_TRUE(contains(problems[1], {":8: figure[0].width: value 159 is out of range (allowed: integer in [160, 7680])"}));
+    EXPECT_TRUE(
+        contains(problems[0], {":7: figure[0].times[1]: value 0.2 is out of range (allowed: float in [0, 0.1]"}));
+    EXPECT_TRUE(
+        contains(problems[1], {":8: figure[0].width: value 159 is out of range (allowed: integer in [160, 7680])"}));
     EXPECT_TRUE(contains(problems[2], {":9: figure[0].height: value 7681 is out of range"}));
-    EXPECT_TRUE(contains(problems[3], {":10: figure[0].bin_height: value -0.001 is out of range (allowed: float in [0, inf)"}));
-    EXPECT_TRUE(contains(problems[4], {":11: figure[0].integration_time: value 0 is out of range (allowed: float in (0, inf)"}));
+    EXPECT_TRUE(
+        contains(problems[3], {":10: figure[0].bin_height: value -0.001 is out of range (allowed: float in [0, inf)"}));
+    EXPECT_TRUE(contains(problems[4],
+                         {":11: figure[0].integration_time: value 0 is out of range (allowed: float in (0, inf)"}));
     EXPECT_TRUE(contains(problems[5], {":12: figure[0].log_y: expected a boolean, got integer 1"}));
     EXPECT_TRUE(contains(problems[6], {":17: figure[1].quantities: expected an array, got string \"vz\""}));
     EXPECT_TRUE(contains(problems[7], {":18: figure[1].sample_interval: value 0 is out of range"}));
@@ -930,15 +950,17 @@ TEST_F(SceneParser, FigureValuesAreRangeChecked) {
 }
 
 TEST_F(SceneParser, FigureNamesShareOneNameSpaceWithMoviesAndStrips) {
-    auto problems = problemsOf(std::string(kMinimal) + "[[movie]]\nname = \"fig2\"\n"
+    auto problems = problemsOf(std::string(kMinimal) +
+                               "[[movie]]\nname = \"fig2\"\n"
                                "[[figure]]\nname = \"fig2\"\nkind = \"crack_diagram\"\n"
                                "[[figure]]\nkind = \"crack_diagram\"\n[[figure]]\nkind = \"crack_diagram\"\n"
                                "[[snapshots]]\nname = \"figure\"\ntimes = [0.0]\n"
                                "[[figure]]\nname = \"a/b\"\nkind = \"crack_diagram\"\n");
     ASSERT_EQ(problems.size(), 4u);
     EXPECT_EQ(problems[0], scenePath() + ":8: figure[0].name: name \"fig2\" is already used by movie[0] (" +
-                               scenePath() + ":6) (allowed: a name that no other [[movie]], [[snapshots]], "
-                                             "[[figure]] or [[trajectory]] has)");
+                               scenePath() +
+                               ":6) (allowed: a name that no other [[movie]], [[snapshots]], "
+                               "[[figure]] or [[trajectory]] has)");
     // Snapshots are read before figures: the unnamed figures collide with the strip and each other.
     EXPECT_TRUE(contains(problems[1], {":10: figure[1].name: name \"figure\" is already used by snapshots[0]"}));
     EXPECT_TRUE(contains(problems[2], {":12: figure[2].name: name \"figure\" is already used by snapshots[0]"}));
@@ -947,7 +969,8 @@ TEST_F(SceneParser, FigureNamesShareOneNameSpaceWithMoviesAndStrips) {
 
 TEST_F(SceneParser, FigureMustBeAnArrayOfTables) {
     auto problems = problemsOf(std::string(kMinimal) + "[figure]\nkind = \"profile\"\n");
-    EXPECT_TRUE(oneProblem(problems, {":5: figure: expected an array of tables, got table (allowed: [[figure]] tables)"}));
+    EXPECT_TRUE(
+        oneProblem(problems, {":5: figure: expected an array of tables, got table (allowed: [[figure]] tables)"}));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1069,20 +1092,21 @@ times = [0.1]
     EXPECT_FALSE(spec.movies[1].end.has_value());
     EXPECT_EQ(spec.snapshots[0].times, (std::vector<double>{0.0, 0.35, 0.7}));
     std::string resolved = resolvedSceneToml(spec);
-    EXPECT_TRUE(contains(resolved, {"remove_bottom_at = \"never\"", "walls = []", "friction = inf",
-                                    "[[movie]]\nname = \"fig1a\"\ncolour = \"dv\"", "particles = [3, 1]",
-                                    "view = [-0.001, -0.25, 2.001, 5.5]", "end = 0.6", "max_collisions = 20.0",
-                                    "[[snapshots]]\nname = \"fig7\"", "times = [0.0, 0.35, 0.7]",
-                                    "backend = \"egl\""}));
+    EXPECT_TRUE(
+        contains(resolved, {"remove_bottom_at = \"never\"", "walls = []", "friction = inf",
+                            "[[movie]]\nname = \"fig1a\"\ncolour = \"dv\"", "particles = [3, 1]",
+                            "view = [-0.001, -0.25, 2.001, 5.5]", "end = 0.6", "max_collisions = 20.0",
+                            "[[snapshots]]\nname = \"fig7\"", "times = [0.0, 0.35, 0.7]", "backend = \"egl\""}));
     SceneSpec again = parse(resolved);
     EXPECT_EQ(again, spec) << resolved;
     EXPECT_EQ(resolvedSceneToml(again), resolved);
 }
 
 TEST_F(SceneParser, PictureKeysScaleMarksKeyAndShadingAreReadAndRoundTrip) {
-    const SceneSpec spec = parse(std::string(kMinimal) +
-                                 "[[movie]]\ncolour = \"speed\"\nscale = [0, 0.5]\nmark_particles = [10, 2]\nkey = true\n"
-                                 "[[snapshots]]\ncolour = \"omega\"\nscale = \"run\"\nshade_cracks = true\ntimes = [0.0]\n");
+    const SceneSpec spec =
+        parse(std::string(kMinimal) +
+              "[[movie]]\ncolour = \"speed\"\nscale = [0, 0.5]\nmark_particles = [10, 2]\nkey = true\n"
+              "[[snapshots]]\ncolour = \"omega\"\nscale = \"run\"\nshade_cracks = true\ntimes = [0.0]\n");
     EXPECT_EQ(spec.movies[0].style.scale, (std::vector<double>{0.0, 0.5}));
     EXPECT_EQ(spec.movies[0].style.markParticles, (std::vector<int>{10, 2}));
     EXPECT_TRUE(spec.movies[0].key);
@@ -1095,9 +1119,9 @@ TEST_F(SceneParser, PictureKeysScaleMarksKeyAndShadingAreReadAndRoundTrip) {
 
 TEST_F(SceneParser, BadPictureScalesAndMarksNameTheKeyAndWhatIsAllowed) {
     const std::string movie = std::string(kMinimal) + "[[movie]]\n";
-    EXPECT_TRUE(oneProblem(problemsOf(movie + "scale = \"run\"\n"),
-                           {"scene.toml:6: movie[0].scale: value \"run\" is not allowed",
-                            "\"run\" is for [[snapshots]] only"}));
+    EXPECT_TRUE(oneProblem(
+        problemsOf(movie + "scale = \"run\"\n"),
+        {"scene.toml:6: movie[0].scale: value \"run\" is not allowed", "\"run\" is for [[snapshots]] only"}));
     EXPECT_TRUE(oneProblem(problemsOf(movie + "scale = [2, 1]\n"),
                            {"scene.toml:6: movie[0].scale: expected [] or [min, max]", "min < max"}));
     EXPECT_TRUE(oneProblem(problemsOf(movie + "scale = [0, 1, 2]\n"), {"movie[0].scale: expected [] or [min, max]"}));
@@ -1118,7 +1142,8 @@ TEST_F(SceneParser, FigureSizeInInchesSetsThePixelsAtTheResolution) {
     EXPECT_EQ(parse(figure).figures[0].width, 640) << "without size_in, pixels";
     EXPECT_TRUE(oneProblem(problemsOf(figure + "size_in = [1, 0.5]\ndpi = 100\n"),
                            {"scene.toml:7: figure[0].size_in: gives 100 x 50 pixels at dpi = 100"}));
-    EXPECT_TRUE(oneProblem(problemsOf(figure + "dpi = 50\n"), {"figure[0].dpi: value 50 is out of range", "[72, 1200]"}));
+    EXPECT_TRUE(
+        oneProblem(problemsOf(figure + "dpi = 50\n"), {"figure[0].dpi: value 50 is out of range", "[72, 1200]"}));
 }
 
 TEST_F(SceneParser, ResolvedStartFileSceneRoundTrips) {
@@ -1163,7 +1188,8 @@ TEST_F(SceneParser, DocumentedExampleParses) {
     EXPECT_EQ(spec.snapshots[0].times, (std::vector<double>{0.0, 0.05, 0.1}));
     ASSERT_EQ(spec.figures.size(), 6u);
     EXPECT_EQ(spec.figures[0].name, "fig2");
-    EXPECT_EQ(spec.figures[0].quantities, (std::vector<ParticleQuantity>{ParticleQuantity::Vz, ParticleQuantity::OmegaR}));
+    EXPECT_EQ(spec.figures[0].quantities,
+              (std::vector<ParticleQuantity>{ParticleQuantity::Vz, ParticleQuantity::OmegaR}));
     EXPECT_TRUE(spec.figures[0].freeFallLine);
     EXPECT_EQ(spec.figures[1].quantities, std::vector<ParticleQuantity>{ParticleQuantity::Omega});
     EXPECT_EQ(spec.figures[2].quantities, std::vector<ParticleQuantity>{ParticleQuantity::Collisions});
@@ -1182,14 +1208,15 @@ TEST_F(SceneParser, DocumentsEveryResolvedKey) {
     write("start.csv", "x,z\n0.001,0.001\n");
     // Between them the two scenes write every key: diameters, lattice, start, a movie's end and
     // the [[movie]] / [[snapshots]] tables and a [[figure]] of each kind included.
-    std::string resolved = resolvedSceneToml(parse("version = 1\n[particles]\ncount = 2\ndiameters = [1e-3, 1e-3]\n[lattice]\n"
-                                                   "[[movie]]\nend = 0.1\n[[snapshots]]\ntimes = [0.0]\n"
-                                                   "[[figure]]\nname = \"a\"\nkind = \"particle_series\"\n"
-                                                   "particles = [1]\nquantities = [\"vz\"]\n"
-                                                   "[[figure]]\nname = \"b\"\nkind = \"profile\"\ntimes = [0.0]\n"
-                                                   "[[figure]]\nname = \"c\"\nkind = \"crack_diagram\"\n"
-                                                   "[[trajectory]]\n")) +
-                           resolvedSceneToml(parse("version = 1\n[start]\nfile = \"start.csv\"\n"));
+    std::string resolved =
+        resolvedSceneToml(parse("version = 1\n[particles]\ncount = 2\ndiameters = [1e-3, 1e-3]\n[lattice]\n"
+                                "[[movie]]\nend = 0.1\n[[snapshots]]\ntimes = [0.0]\n"
+                                "[[figure]]\nname = \"a\"\nkind = \"particle_series\"\n"
+                                "particles = [1]\nquantities = [\"vz\"]\n"
+                                "[[figure]]\nname = \"b\"\nkind = \"profile\"\ntimes = [0.0]\n"
+                                "[[figure]]\nname = \"c\"\nkind = \"crack_diagram\"\n"
+                                "[[trajectory]]\n")) +
+        resolvedSceneToml(parse("version = 1\n[start]\nfile = \"start.csv\"\n"));
     std::istringstream lines(resolved);
     std::string line;
     int keys = 0;
@@ -1218,7 +1245,7 @@ TEST_F(SceneParser, TrajectoriesAreReadRoundTripAndRefuseWhatTheyCannotWrite) {
     EXPECT_EQ(spec.trajectories[0].format, TrajectoryFormat::Gsd);
     EXPECT_EQ(spec.trajectories[0].interval, 0.002);
     EXPECT_EQ(spec.trajectories[0].fields, (std::vector<TrajectoryField>{TrajectoryField::Position, TrajectoryField::Id,
-                                                                          TrajectoryField::Collisions}));
+                                                                         TrajectoryField::Collisions}));
     EXPECT_EQ(spec.trajectories[0].particles, (std::vector<int>{2, 5}));
     EXPECT_EQ(spec.trajectories[1].times, (std::vector<double>{0.0, 0.05}));
     EXPECT_EQ(spec.trajectories[1].fields.size(), 5u);  // the default: all but collisions
@@ -1236,18 +1263,21 @@ TEST_F(SceneParser, TrajectoriesAreReadRoundTripAndRefuseWhatTheyCannotWrite) {
     EXPECT_TRUE(oneProblem(problemsOf(trajectory + "times = [0.2]\n"), {"trajectory[0].times[0]"}));
     EXPECT_TRUE(oneProblem(problemsOf(trajectory + "interval = 1e-8\n"),
                            {":8: trajectory[0].interval: value 1e-08 gives 1e+07 frames", "at most 1e+06 frames"}));
-    EXPECT_TRUE(oneProblem(problemsOf(trajectory + "name = \"x\"\n[[figure]]\nname = \"x\"\nkind = \"crack_diagram\"\n"),
-                           {"trajectory[0].name: name \"x\" is already used by figure[0]"}));
+    EXPECT_TRUE(
+        oneProblem(problemsOf(trajectory + "name = \"x\"\n[[figure]]\nname = \"x\"\nkind = \"crack_diagram\"\n"),
+                   {"trajectory[0].name: name \"x\" is already used by figure[0]"}));
     // A shortened run drops the times beyond it, and a trajectory left without times.
-    const SceneSpec shortened = parse(std::string(kMinimal) + "[run]\nduration = 0.1\n[[trajectory]]\nname = \"c\"\n"
+    const SceneSpec shortened =
+        parse(std::string(kMinimal) + "[run]\nduration = 0.1\n[[trajectory]]\nname = \"c\"\n"
                                       "times = [0.0, 0.08]\n[[trajectory]]\nname = \"d\"\ntimes = [0.09]\n",
-                                      {{"run.duration", "0.05"}});
+              {{"run.duration", "0.05"}});
     ASSERT_EQ(shortened.trajectories.size(), 1u);
     EXPECT_EQ(shortened.trajectories[0].times, std::vector<double>{0.0});
 }
 
 TEST_F(SceneParser, DumpIntervalIsReadRoundTripsAndCountsWithTheDumpTimes) {
-    const std::string text = std::string(kMinimal) + "[run]\nduration = 0.1\ndump_interval = 0.01\ndump_times = [0.005]\n";
+    const std::string text =
+        std::string(kMinimal) + "[run]\nduration = 0.1\ndump_interval = 0.01\ndump_times = [0.005]\n";
     const SceneSpec spec = parse(text);
     ASSERT_TRUE(spec.run.dumpInterval.has_value());
     EXPECT_EQ(*spec.run.dumpInterval, 0.01);
@@ -1262,7 +1292,7 @@ TEST_F(SceneParser, DumpIntervalIsReadRoundTripsAndCountsWithTheDumpTimes) {
 
 TEST_F(SceneParser, CountsOfFramesAndSamplesAreBoundedNamingTheLimitAndTheKey) {
     auto problems = problemsOf(std::string(kMinimal) + "[run]\nduration = 0.1\nsample_interval = 1e-12\n"
-                               "[[movie]]\nframe_interval = 1e-308\n");
+                                                       "[[movie]]\nframe_interval = 1e-308\n");
     ASSERT_EQ(problems.size(), 2u);
     EXPECT_TRUE(contains(problems[0], {":7: run.sample_interval: value 1e-12 gives 1e+11 samples",
                                        "allowed: at most 1e+07 samples: 0 (none) or >= 1e-08 s"}));
@@ -1274,8 +1304,8 @@ TEST_F(SceneParser, CountsOfFramesAndSamplesAreBoundedNamingTheLimitAndTheKey) {
 TEST_F(SceneParser, OutputNamesOfTheRunsOwnFilesAreRefused) {
     for (const char* name : {"timeseries", "summary", "scene.resolved", "state_t0.01"}) {
         auto problems = problemsOf(std::string(kMinimal) + "[[snapshots]]\nname = \"" + name + "\"\ntimes = [0.0]\n");
-        EXPECT_TRUE(oneProblem(problems, {":6: snapshots[0].name: name \"" + std::string(name) +
-                                          "\" is taken by the run's own files"}));
+        EXPECT_TRUE(oneProblem(
+            problems, {":6: snapshots[0].name: name \"" + std::string(name) + "\" is taken by the run's own files"}));
     }
 }
 
@@ -1299,18 +1329,22 @@ TEST_F(SceneParser, LatticeAboveTheTopWallNamesTheCountAndHowManyFit) {
 }
 
 TEST_F(SceneParser, HugeBoxesPeriodsAndFallsAreRefusedBeforeTheGridOverflows) {
-    EXPECT_TRUE(oneProblem(problemsOf(std::string(kMinimal) + "[container]\nwidth = 2147483647\n"),
-                           {":6: container.width: the neighbour grid needs", "allowed: at most 6.71089e+07 (2^26) cells"}));
-    EXPECT_TRUE(oneProblem(problemsOf(std::string(kMinimal) + "row = 2\n[container]\nperiodic_x = true\nwidth = 2.5e-3\n"),
-                           {"container.width: the periodic axis is 2.5 cells", "allowed: >= 3 cells: 0.003 m"}));
+    EXPECT_TRUE(
+        oneProblem(problemsOf(std::string(kMinimal) + "[container]\nwidth = 2147483647\n"),
+                   {":6: container.width: the neighbour grid needs", "allowed: at most 6.71089e+07 (2^26) cells"}));
+    EXPECT_TRUE(
+        oneProblem(problemsOf(std::string(kMinimal) + "row = 2\n[container]\nperiodic_x = true\nwidth = 2.5e-3\n"),
+                   {"container.width: the periodic axis is 2.5 cells", "allowed: >= 3 cells: 0.003 m"}));
     // 9.81 * 1e5^2 / 2 = 4.9e10 m: 4.9e13 diameters of fall.
     EXPECT_TRUE(oneProblem(problemsOf(std::string(kMinimal) + "[run]\nduration = 1e5\nsample_interval = 0\n"),
                            {":6: run.duration: value 100000 s: the pile falls", "allowed: a fall of at most 1e+09"}));
 }
 
 TEST_F(SceneParser, EnergiesBeyondTheBoundAreRefusedNamingTheKeyAndTheLimit) {
-    EXPECT_TRUE(oneProblem(problemsOf(std::string(kMinimal) + "[gravity]\ng = [0.0, -1e300]\n[run]\nremove_bottom_at = \"never\"\n"),
-                           {":6: gravity.g: the potential energy m |g| h = ", "|g| = 1e+300 m/s^2", "allowed: at most 1e+30 J per particle"}));
+    EXPECT_TRUE(oneProblem(
+        problemsOf(std::string(kMinimal) + "[gravity]\ng = [0.0, -1e300]\n[run]\nremove_bottom_at = \"never\"\n"),
+        {":6: gravity.g: the potential energy m |g| h = ", "|g| = 1e+300 m/s^2",
+         "allowed: at most 1e+30 J per particle"}));
     // m = 1e308 * pi d^3 / 6 overflows: both energies are infinite.
     auto problems = problemsOf("version = 1\n[particles]\ncount = 10\ndensity = 1e308\n[lattice]\n");
     ASSERT_EQ(problems.size(), 2u);
@@ -1324,5 +1358,5 @@ TEST_F(SceneParser, ProfileBinsAreBoundedLikeTheGrid) {
                             "allowed: at most 6.71089e+07 profile bins"}));
 }
 
-} // namespace
-} // namespace grainreel::scene
+}  // namespace
+}  // namespace grainreel::scene

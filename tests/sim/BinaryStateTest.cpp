@@ -14,7 +14,8 @@ using namespace std::string_literals;
 namespace {
 
 /// The message of the runtime_error that f throws, or "" if it throws none.
-template <class F> std::string errorOf(F f) {
+template <class F>
+std::string errorOf(F f) {
     try {
         f();
     } catch (const std::runtime_error& e) {
@@ -48,7 +49,8 @@ TEST(BinaryState, ValuesComeBackAsWritten) {
     EXPECT_TRUE(in.get<bool>("flag"));
     EXPECT_EQ(in.get<Vec2>("vector"), Vec2(1.5, -2.25));
     EXPECT_EQ(in.getVector<double>("doubles"), (std::vector<double>{1.0, 2.0, 3.0}));
-    EXPECT_EQ((in.getVector<std::int32_t, HugePageAllocator<std::int32_t>>("ints", 2)), (LargeVector<std::int32_t>{4, 5}));
+    EXPECT_EQ((in.getVector<std::int32_t, HugePageAllocator<std::int32_t>>("ints", 2)),
+              (LargeVector<std::int32_t>{4, 5}));
     EXPECT_EQ(in.getVector<Vec2>("vectors"), (std::vector<Vec2>{Vec2(1.0, 2.0)}));
     EXPECT_TRUE(in.getVector<double>("empty").empty());
     EXPECT_EQ(in.getString("text"), "n\0ul"s);
@@ -120,4 +122,4 @@ TEST(BinaryState, TheDigestIsTheFnv1aOfTheBytes) {
     EXPECT_EQ(buffer.digest(), 0xaf63dc4c8601ec8cull);  // FNV-1a 64 of "a", from its specification
 }
 
-} // namespace
+}  // namespace

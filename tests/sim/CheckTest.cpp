@@ -22,5 +22,5 @@ TEST(CheckDeathTest, FailedInvariantAbortsNamingConditionMessageAndPlace) {
                  "CheckTest.cpp:[0-9]+: internal check failed: cells == 4 \\(a block per cell\\)");
 }
 
-} // namespace
-} // namespace grainreel
+}  // namespace
+}  // namespace grainreel

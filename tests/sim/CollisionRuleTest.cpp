@@ -21,7 +21,7 @@ double kinetic(const ContactBody& b) {
 }
 
 struct Outcome {
-    ContactBody a, b;    ///< after
+    ContactBody a, b;  ///< after
     ContactResult r;
     ContactBody a0, b0;  ///< before
 };
@@ -42,9 +42,7 @@ Outcome collide(ContactBody a, ContactBody b, const Vec2& n, const Material& m) 
 struct RandomContacts {
     std::mt19937_64 rng{12345};
     std::uniform_real_distribution<double> u{-1.0, 1.0};
-    Material material() {
-        return Material{0.5 * (u(rng) + 1.0), 2.0 * (u(rng) + 1.0), u(rng)};
-    }
+    Material material() { return Material{0.5 * (u(rng) + 1.0), 2.0 * (u(rng) + 1.0), u(rng)}; }
     Outcome next(Material m) {
         const double angle = 3.14159 * u(rng);
         const Vec2 n(std::cos(angle), std::sin(angle));
@@ -55,7 +53,7 @@ struct RandomContacts {
     }
 };
 
-} // namespace
+}  // namespace
 
 TEST(CollisionRule, ConservesLinearMomentum) {
     RandomContacts gen;
@@ -139,7 +137,7 @@ TEST(CollisionRule, CoulombBranchCapsTangentialImpulse) {
             ++sticking;
         }
     }
-    EXPECT_GT(coulomb, 100);   // both branches were exercised
+    EXPECT_GT(coulomb, 100);  // both branches were exercised
     EXPECT_GT(sticking, 100);
 }
 

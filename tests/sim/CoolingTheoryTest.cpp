@@ -94,9 +94,9 @@ constexpr int kReplicas = 16;  // independent equilibrations; the errors come fr
 constexpr int kSnapshotsPerReplica = 8;
 constexpr double kSnapshotSpacing = 1.5;
 constexpr double kQuenchWindow = 0.5;
-constexpr int kSamples = 20;     // samples of each cooling run, equally spaced in time
-constexpr int kLateFrom = 14;    // the last third of them
-constexpr int kFlowCells = 8;    // coarse-graining grid of the homogeneity check
+constexpr int kSamples = 20;   // samples of each cooling run, equally spaced in time
+constexpr int kLateFrom = 14;  // the last third of them
+constexpr int kFlowCells = 8;  // coarse-graining grid of the homogeneity check
 
 // Tolerances (header).
 constexpr double kQuenchTolerance = 0.01;
@@ -135,8 +135,7 @@ struct Theory {
     double eps, beta, q, etaT, a, b, c;
     Theory(double eps_, double beta_, double q_)
         : eps(eps_), beta(beta_), q(q_), etaT(q_ * (1.0 + beta_) / (2.0 * (1.0 + q_))),
-          a((1.0 - eps_ * eps_) / 2.0 + etaT * (1.0 - etaT)), b(etaT * etaT / q_),
-          c(etaT / q_ * (1.0 - etaT / q_)) {}
+          a((1.0 - eps_ * eps_) / 2.0 + etaT * (1.0 - etaT)), b(etaT * etaT / q_), c(etaT / q_ * (1.0 - etaT / q_)) {}
     bool rough() const { return beta > -1.0; }
     /// R* = T_rot / T_tr at the fixed point (0 for smooth discs).
     double fixedRatio() const {
@@ -384,10 +383,10 @@ struct CoolingRun {
     double startRatio = 0.0;
     std::vector<Sample> samples;
     double maxFlowExcess = 0.0;
-    Estimate lateTr;           ///< Delta E_tr per collision over theory, second half of the run
-    Estimate lateNormalSquare; ///< <(g . n)^2> / (4 T_tr) over the second half; 1 = molecular chaos
-    Estimate energyChange;     ///< E(t_end) / E(0) - 1
-    Estimate lateRatio;        ///< T_rot / T_tr averaged over the samples from kLateFrom on
+    Estimate lateTr;            ///< Delta E_tr per collision over theory, second half of the run
+    Estimate lateNormalSquare;  ///< <(g . n)^2> / (4 T_tr) over the second half; 1 = molecular chaos
+    Estimate energyChange;      ///< E(t_end) / E(0) - 1
+    Estimate lateRatio;         ///< T_rot / T_tr averaged over the samples from kLateFrom on
 };
 
 /// kReplicas cooling runs from the first equilibrium state of each replica, until the theory's
@@ -452,8 +451,8 @@ CoolingRun runCooling(const Theory& th, double startRatio, double endFraction, d
     printHeading(th, startRatio);
     std::printf("  %d runs, %.2f s of CPU with the equilibrations\n", kReplicas,
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count());
-    std::printf("  %8s %6s %6s %8s %16s %16s %16s %7s\n", "t", "s", "s_th", "T_tr,th", "T_tr / theory", "T_rot / theory",
-                "R / R_theory", "flow");
+    std::printf("  %8s %6s %6s %8s %16s %16s %16s %7s\n", "t", "s", "s_th", "T_tr,th", "T_tr / theory",
+                "T_rot / theory", "R / R_theory", "flow");
     double worstTr = 1.0, worstRot = 1.0, worstRatio = 1.0;
     const auto worse = [](double& worst, const Estimate& e) {
         if (std::abs(e.mean - 1.0) > std::abs(worst - 1.0)) worst = e.mean;
@@ -475,8 +474,9 @@ CoolingRun runCooling(const Theory& th, double startRatio, double endFraction, d
                 worstRot, worstRatio, 100.0 * run.maxFlowExcess);
     if (th.eps < 1.0)  // (elastic: the theory's Delta E_tr vanishes at equipartition)
         std::printf("  second half: Delta E_tr / theory = %.4f +- %.4f\n", run.lateTr.mean, run.lateTr.error);
-    std::printf("  second half: <(g.n)^2> / (4 T_tr) = %.4f +- %.4f (1 = molecular chaos); E(t_end) / E(0) - 1 = %.3g\n",
-                run.lateNormalSquare.mean, run.lateNormalSquare.error, run.energyChange.mean);
+    std::printf(
+        "  second half: <(g.n)^2> / (4 T_tr) = %.4f +- %.4f (1 = molecular chaos); E(t_end) / E(0) - 1 = %.3g\n",
+        run.lateNormalSquare.mean, run.lateNormalSquare.error, run.energyChange.mean);
     if (th.rough())
         std::printf("  last third: T_rot / T_tr = %.4f +- %.4f (R* = %.4f)\n", run.lateRatio.mean, run.lateRatio.error,
                     th.fixedRatio());
@@ -485,7 +485,7 @@ CoolingRun runCooling(const Theory& th, double startRatio, double endFraction, d
 
 /// One cooling study per (material, start), shared by the tests within a process.
 const CoolingRun& cooling(double eps, double beta, double q, double startRatio, double endFraction,
-                         double duration = 0.0) {
+                          double duration = 0.0) {
     static std::map<std::tuple<double, double, double, double>, CoolingRun> runs;
     const auto key = std::make_tuple(eps, beta, q, startRatio);
     auto it = runs.find(key);
@@ -510,7 +510,7 @@ void expectHomogeneous(const CoolingRun& run) {
     ASSERT_LT(run.maxFlowExcess, kMaxFlowExcess) << "the gas did not stay homogeneous: the theory does not apply";
 }
 
-} // namespace
+}  // namespace
 
 TEST(CoolingTheory, SmoothDiscsFollowHaffLaw) {
     const CoolingRun& run = smoothCooling();
@@ -562,8 +562,9 @@ TEST_P(RoughCooling, TemperaturesFollowTwoTemperatureTheoryFromNonRotatingStart)
             << "t = " << s.t << ": R / R_theory = " << s.ratio.mean << " +- " << s.ratio.error;
     }
     const Sample& last = run.samples.back();
-    std::printf("  at the end R = %.4f, the theory's %.4f, R* = %.4f\n", last.ratio.mean * last.theoryRot / last.theoryTr,
-                last.theoryRot / last.theoryTr, run.theory.fixedRatio());
+    std::printf("  at the end R = %.4f, the theory's %.4f, R* = %.4f\n",
+                last.ratio.mean * last.theoryRot / last.theoryTr, last.theoryRot / last.theoryTr,
+                run.theory.fixedRatio());
 }
 
 TEST_P(RoughCooling, SpinToTranslationRatioStaysAtFixedPoint) {
@@ -603,7 +604,8 @@ TEST_P(PerfectlyRoughElastic, ConservesEnergyAndReachesEquipartitionFromNonRotat
             << "t = " << s.t << ": T_rot / theory = " << s.rot.mean << " +- " << s.rot.error;
     // The last third starts after 16 collisions per particle, where the theory's R is within 1e-4 of 1.
     ASSERT_GE(run.samples[kLateFrom].theoryCollisions, 16.0);
-    EXPECT_NEAR(run.lateRatio.mean, 1.0, kEquipartitionTolerance) << run.lateRatio.mean << " +- " << run.lateRatio.error;
+    EXPECT_NEAR(run.lateRatio.mean, 1.0, kEquipartitionTolerance)
+        << run.lateRatio.mean << " +- " << run.lateRatio.error;
 }
 
 INSTANTIATE_TEST_SUITE_P(InertiaFactors, PerfectlyRoughElastic, ::testing::Values(0.5, 0.4),

@@ -38,7 +38,8 @@ std::vector<ParticleState> gas(int n, double areaFraction, double& box, std::uin
 
 /// Runs the engine to endTime, checking its invariants `checks` times on the way (from
 /// scheduled actions) and at the end; returns the first failure, or "".
-template <class Queue> std::string runChecked(EngineT<Queue>& engine, double endTime, int checks) {
+template <class Queue>
+std::string runChecked(EngineT<Queue>& engine, double endTime, int checks) {
     std::string failure = engine.checkInvariants();
     const double start = engine.now();
     for (int k = 1; k <= checks; ++k)
@@ -51,7 +52,7 @@ template <class Queue> std::string runChecked(EngineT<Queue>& engine, double end
     return failure;
 }
 
-} // namespace
+}  // namespace
 
 TEST(EngineInvariants, HoldInADenseGas) {
     double box;
@@ -127,7 +128,7 @@ Engine withValueReplaced(const Engine& engine, double from, double to) {
     return Engine::readState(reader);
 }
 
-} // namespace
+}  // namespace
 
 TEST(EngineInvariants, CatchAStateBrokenByHand) {
     // Three discs on a line in a periodic box of 3 x 3 cells, the first drifting slowly

@@ -34,8 +34,8 @@ struct Scenario {
     EngineConfig config;
     std::vector<ParticleState> particles;
     bool startElasticSmooth = false;
-    Material dissipative;           ///< for Act::Dissipate
-    double checkpoint = 0.0;        ///< runUntil's end for the run to be checkpointed
+    Material dissipative;     ///< for Act::Dissipate
+    double checkpoint = 0.0;  ///< runUntil's end for the run to be checkpointed
     double end = 0.0;
     std::vector<std::pair<double, Act>> actions;  ///< scheduled at the start, in this order
 };
@@ -44,7 +44,8 @@ struct Scenario {
 struct CollisionLog : CollisionObserver {
     std::uint64_t hash = 0xcbf29ce484222325ull;
     std::uint64_t count = 0;
-    template <class T> void add(const T& value) {
+    template <class T>
+    void add(const T& value) {
         unsigned char bytes[sizeof(T)];
         std::memcpy(bytes, &value, sizeof(T));
         for (unsigned char b : bytes) hash = (hash ^ b) * 0x100000001b3ull;
@@ -64,7 +65,8 @@ struct CollisionLog : CollisionObserver {
 
 /// A run as an application holds it: the engine, its observer, and which scheduled actions
 /// have run. save() writes all of it; restore() builds it anew in a fresh object.
-template <class Queue> class Run {
+template <class Queue>
+class Run {
 public:
     Run(const Scenario& s, bool stops) : m_scenario(s), m_stops(stops), m_done(s.actions.size(), false) {
         m_engine.emplace(s.config, s.particles, 0.0);
@@ -161,7 +163,8 @@ struct Outcome {
 
 /// Runs the scenario uninterrupted (queue Q) and checkpointed (written by Q, read by R), and
 /// requires the same collisions, samples, particles, counters and digest at the end.
-template <class Q, class R = Q> Outcome expectCheckpointChangesNothing(const Scenario& s) {
+template <class Q, class R = Q>
+Outcome expectCheckpointChangesNothing(const Scenario& s) {
     Run<Q> whole(s, false);
     EXPECT_EQ(whole.runTo(s.end, false), RunStatus::Completed);
 
@@ -239,7 +242,8 @@ Scenario elasticGas(int count, double areaFraction, std::uint64_t seed) {
     return s;
 }
 
-template <class Queue> class EngineStateTest : public ::testing::Test {};
+template <class Queue>
+class EngineStateTest : public ::testing::Test {};
 using Queues = ::testing::Types<LadderQueue, EventTree>;
 TYPED_TEST_SUITE(EngineStateTest, Queues);
 
@@ -400,4 +404,4 @@ TEST(EngineState, CorruptBytesThrowOrReadButNeverCrash) {
     }
 }
 
-} // namespace
+}  // namespace

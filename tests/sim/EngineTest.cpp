@@ -60,7 +60,7 @@ EngineConfig floorOnly(double restitution, double tc) {
     return c;
 }
 
-} // namespace
+}  // namespace
 
 TEST(Engine, BouncingBallHeightsFallByEpsilonSquared) {
     const double eps = 0.8;
@@ -91,14 +91,16 @@ TEST(Engine, FreeFlightCrossesCellsOnTheParabola) {
     EXPECT_GT(engine.counters().cellCrossings, 40u);
 }
 
-template <class Queue> void checkPairGoesStaleWhenItsPartnerChanges() {
+template <class Queue>
+void checkPairGoesStaleWhenItsPartnerChanges() {
     // A flies at B, due at t = 2; C hits B obliquely from above at t = 0.6 (normal (0.6, 0.8))
     // and sends it down and back, clear of A. A's pair event is held by A alone: it must come up stale (B's count of changes moved
     // on) and must not collide A with B, now far away. Cells of 10 so that A has no crossing
     // before t = 2 to make it predict anew earlier.
     EngineConfig c = periodicBox(40.0);
     c.cellSize = 10.0;
-    EngineT<Queue> engine(c, {disc(12.0, 20.5, 1.0, 0.0), disc(15.0, 20.5, 0.0, 0.0), disc(15.6, 22.5, 0.0, -2.0)}, 0.0);
+    EngineT<Queue> engine(c, {disc(12.0, 20.5, 1.0, 0.0), disc(15.0, 20.5, 0.0, 0.0), disc(15.6, 22.5, 0.0, -2.0)},
+                          0.0);
     engine.runUntil(4.0);
     EXPECT_EQ(engine.counters().collisions, 1u);
     EXPECT_GE(engine.counters().staleEvents, 1u);
@@ -377,8 +379,7 @@ TEST(Engine, CellsOverfullWithSmallDiscsStayExact) {
         for (int col = 0; col < 60; ++col) {
             const double x = 0.1 + 0.2 * col, z = 0.1 + 0.2 * row;
             bool clear = true;
-            for (int k = 0; k < 16; ++k)
-                clear = clear && (Vec2(x, z) - ps[k].position).norm() > 0.56;
+            for (int k = 0; k < 16; ++k) clear = clear && (Vec2(x, z) - ps[k].position).norm() > 0.56;
             if (clear) ps.push_back(disc(x, z, 0, 0, 0.1, 0.01));
         }
     ASSERT_GT(ps.size(), 2000u);
@@ -397,5 +398,6 @@ TEST(Engine, CellsOverfullWithSmallDiscsStayExact) {
     const auto [wideCollisions, wideStates] = run(3.0);
     EXPECT_GT(collisions, 5000u);
     EXPECT_EQ(collisions, wideCollisions);
-    for (std::size_t k = 0; k < ps.size(); ++k) EXPECT_NEAR((states[k].position - wideStates[k].position).norm(), 0.0, 1e-9);
+    for (std::size_t k = 0; k < ps.size(); ++k)
+        EXPECT_NEAR((states[k].position - wideStates[k].position).norm(), 0.0, 1e-9);
 }

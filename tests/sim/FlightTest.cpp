@@ -38,9 +38,9 @@ TEST(Flight, GapClosingUnderGravity) {
 }
 
 TEST(Flight, TouchingOrOverlappingGap) {
-    EXPECT_EQ(gapClosingTime(0.0, -1.0, 0.0), 0.0);            // closing: at once
+    EXPECT_EQ(gapClosingTime(0.0, -1.0, 0.0), 0.0);  // closing: at once
     EXPECT_EQ(gapClosingTime(-1e-12, -1.0, 0.0), 0.0);
-    EXPECT_EQ(gapClosingTime(-1e-12, 1.0, 0.0), kInfinity);    // opening for good: never
+    EXPECT_EQ(gapClosingTime(-1e-12, 1.0, 0.0), kInfinity);  // opening for good: never
     // Bounced off the floor at 2 m/s under gravity: back when the parabola closes again.
     EXPECT_NEAR(gapClosingTime(0.0, 2.0, -0.5 * 9.81), 2.0 * 2.0 / 9.81, 1e-14);
     // Overlapping slightly and opening too slowly to clear it: contact at the turning point.
@@ -50,8 +50,8 @@ TEST(Flight, TouchingOrOverlappingGap) {
 TEST(Flight, PairContactTimeHeadOn) {
     // Unit discs 3 apart approaching at 2: contact when the gap of 2 is closed, after 1.
     EXPECT_DOUBLE_EQ(pairContactTime(Vec2(3.0, 0.0), Vec2(-2.0, 0.0), 1.0), 1.0);
-    EXPECT_EQ(pairContactTime(Vec2(3.0, 0.0), Vec2(2.0, 0.0), 1.0), kInfinity);   // receding
-    EXPECT_EQ(pairContactTime(Vec2(3.0, 0.0), Vec2(0.0, 2.0), 1.0), kInfinity);   // passing by
+    EXPECT_EQ(pairContactTime(Vec2(3.0, 0.0), Vec2(2.0, 0.0), 1.0), kInfinity);  // receding
+    EXPECT_EQ(pairContactTime(Vec2(3.0, 0.0), Vec2(0.0, 2.0), 1.0), kInfinity);  // passing by
 }
 
 TEST(Flight, PairContactTimeOblique) {

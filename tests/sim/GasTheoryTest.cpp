@@ -167,16 +167,16 @@ GasRun runGas(double eta) {
     run.omega = estimate(omegas, kRowsPerErrorBlock);
     run.kurt = estimate(kurt);
     run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
-    std::printf("eta = %.2f: N = %d, %.1f collisions per particle measured in %.2f s of CPU\n"
-                "  Z = %.4f +- %.4f (Henderson %.4f, ratio %.4f)\n"
-                "  omega = %.4f +- %.4f (Enskog-Henderson %.4f, ratio %.4f)\n"
-                "  kurtosis = %.4f +- %.4f (Maxwell 2; %.4f at the start)\n"
-                "  Z / (1 + 2 eta g(sigma) from omega) = %.4f\n",
-                eta, kParticles, run.measuredCollisionsPerParticle, run.seconds, run.z.mean, run.z.error,
-                hendersonZ(eta), run.z.mean / hendersonZ(eta), run.omega.mean, run.omega.error,
-                enskogFrequency(run.density, eta, run.kT), run.omega.mean / enskogFrequency(run.density, eta, run.kT),
-                run.kurt.mean, run.kurt.error, run.kurtosisAtStart,
-                run.z.mean / (1.0 + 2.0 * eta * run.omega.mean / (2.0 * run.density * std::sqrt(std::numbers::pi * run.kT))));
+    std::printf(
+        "eta = %.2f: N = %d, %.1f collisions per particle measured in %.2f s of CPU\n"
+        "  Z = %.4f +- %.4f (Henderson %.4f, ratio %.4f)\n"
+        "  omega = %.4f +- %.4f (Enskog-Henderson %.4f, ratio %.4f)\n"
+        "  kurtosis = %.4f +- %.4f (Maxwell 2; %.4f at the start)\n"
+        "  Z / (1 + 2 eta g(sigma) from omega) = %.4f\n",
+        eta, kParticles, run.measuredCollisionsPerParticle, run.seconds, run.z.mean, run.z.error, hendersonZ(eta),
+        run.z.mean / hendersonZ(eta), run.omega.mean, run.omega.error, enskogFrequency(run.density, eta, run.kT),
+        run.omega.mean / enskogFrequency(run.density, eta, run.kT), run.kurt.mean, run.kurt.error, run.kurtosisAtStart,
+        run.z.mean / (1.0 + 2.0 * eta * run.omega.mean / (2.0 * run.density * std::sqrt(std::numbers::pi * run.kT))));
     return run;
 }
 
@@ -190,21 +190,21 @@ const GasRun& gasAt(double eta) {
 
 class GasTheory : public ::testing::TestWithParam<double> {};
 
-} // namespace
+}  // namespace
 
 TEST_P(GasTheory, PressureFollowsHendersonEquationOfState) {
     const GasRun& run = gasAt(GetParam());
     ASSERT_GE(run.measuredCollisionsPerParticle, 250.0);
     const double theory = hendersonZ(run.eta);
-    EXPECT_NEAR(run.z.mean / theory, 1.0, 0.015) << "Z = " << run.z.mean << " +- " << run.z.error
-                                                << ", Henderson " << theory;
+    EXPECT_NEAR(run.z.mean / theory, 1.0, 0.015)
+        << "Z = " << run.z.mean << " +- " << run.z.error << ", Henderson " << theory;
 }
 
 TEST_P(GasTheory, CollisionFrequencyFollowsEnskogWithHendersonContactValue) {
     const GasRun& run = gasAt(GetParam());
     const double theory = enskogFrequency(run.density, run.eta, run.kT);
-    EXPECT_NEAR(run.omega.mean / theory, 1.0, 0.03) << "omega = " << run.omega.mean << " +- " << run.omega.error
-                                                    << ", Enskog " << theory;
+    EXPECT_NEAR(run.omega.mean / theory, 1.0, 0.03)
+        << "omega = " << run.omega.mean << " +- " << run.omega.error << ", Enskog " << theory;
 }
 
 TEST_P(GasTheory, VelocitiesRelaxToTwoDimensionalMaxwellDistribution) {
@@ -227,6 +227,7 @@ TEST_P(GasTheory, PressureAndCollisionFrequencyAgreeThroughContactValue) {
 INSTANTIATE_TEST_SUITE_P(AreaFractions, GasTheory, ::testing::Values(0.1, 0.3, 0.5),
                          [](const ::testing::TestParamInfo<double>& info) {
                              char name[32];
-                             std::snprintf(name, sizeof name, "Eta0p%d", static_cast<int>(std::lround(info.param * 10)));
+                             std::snprintf(name, sizeof name, "Eta0p%d",
+                                           static_cast<int>(std::lround(info.param * 10)));
                              return std::string(name);
                          });

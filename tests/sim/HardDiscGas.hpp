@@ -12,4 +12,4 @@ using sim::periodicElasticGas;
 /// (D. Henderson, Mol. Phys. 30, 971 (1975)).
 inline double hendersonContact(double eta) { return (1.0 - 7.0 * eta / 16.0) / ((1.0 - eta) * (1.0 - eta)); }
 
-} // namespace grainreel::sim::testing
+}  // namespace grainreel::sim::testing

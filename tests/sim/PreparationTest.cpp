@@ -19,7 +19,7 @@ LatticeLayout paperLayout() {
     return l;
 }
 
-} // namespace
+}  // namespace
 
 TEST(Lattice, PaperNumberingPutsParticle371AtTheRightOfRow19) {
     const auto r = triangularLattice(paperLayout());
@@ -29,7 +29,7 @@ TEST(Lattice, PaperNumberingPutsParticle371AtTheRightOfRow19) {
     // Rows alternate 20 and 19: #352..#371 is the 19th row (20 particles), #371 its rightmost.
     EXPECT_NEAR(at(352).y(), at(371).y(), 1e-15);
     EXPECT_NEAR(at(371).y() - at(1).y(), 18 * rowHeight, 1e-12);
-    EXPECT_NEAR(at(372).y() - at(371).y(), rowHeight, 1e-12);  // #372 starts row 20
+    EXPECT_NEAR(at(372).y() - at(371).y(), rowHeight, 1e-12);      // #372 starts row 20
     EXPECT_NEAR(20.2e-3 - at(371).x(), 0.5e-3 + 0.005e-3, 1e-12);  // next to the right wall
     // #390, #409, #428 follow up and to the left, on a line tilted 60 degrees (Fig. 1(c)).
     const int chain[] = {371, 390, 409, 428};

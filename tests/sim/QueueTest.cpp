@@ -28,7 +28,8 @@ struct RandomTimes {
     std::uniform_int_distribution<int> pick;
 };
 
-template <class Queue> class EventQueueTest : public ::testing::Test {};
+template <class Queue>
+class EventQueueTest : public ::testing::Test {};
 using Queues = ::testing::Types<EventTree, LadderQueue>;
 TYPED_TEST_SUITE(EventQueueTest, Queues);
 

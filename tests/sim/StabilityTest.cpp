@@ -99,7 +99,7 @@ void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
 struct Scene {
     EngineConfig config;
     std::vector<ParticleState> particles;
-    double tau = 1.0;  ///< s
+    double tau = 1.0;    ///< s
     double speed = 1.0;  ///< U, m/s
 };
 
@@ -107,8 +107,7 @@ struct Scene {
 /// with friction so strong, mu >= 1e6, that Coulomb sliding -- beta_1 < 1 -- needs a contact
 /// more grazing than |v_t| / |v_n| = 3.5e6). beta_0 = 1 with a finite mu still slides.
 bool conservative(const Material& m) {
-    return m.normalRestitution == 1.0 &&
-           (!m.isRough() || (m.maxTangentialRestitution == 1.0 && m.friction >= 1e6));
+    return m.normalRestitution == 1.0 && (!m.isRough() || (m.maxTangentialRestitution == 1.0 && m.friction >= 1e6));
 }
 
 /// The dimensionless scene of a case, scaled to its diameter.
@@ -225,16 +224,15 @@ public:
         m_maxOverlap = std::max(m_maxOverlap, overlap);
         if ((overlap > m_overlapBound || engine.counters().maxOverlap > m_overlapBound) && !m_reportedOverlap) {
             ADD_FAILURE() << m_name << ": overlap " << overlap << " (largest at a contact "
-                          << engine.counters().maxOverlap << ") beyond " << m_overlapBound << " at t = "
-                          << engine.now() << " s";
+                          << engine.counters().maxOverlap << ") beyond " << m_overlapBound << " at t = " << engine.now()
+                          << " s";
             m_reportedOverlap = true;
         }
         const double total = e.total();
         const double parts = std::abs(e.translational) + std::abs(e.rotational) + std::abs(e.potential);
         if (!(total <= m_previous + kEnergyRoundOff * parts + m_tiny) && !m_reportedEnergy) {
-            ADD_FAILURE() << m_name << ": energy gained between samples at t = " << engine.now() << " s: "
-                          << m_previous << " -> " << total << " J (" << (total - m_previous) / parts
-                          << " of its parts)";
+            ADD_FAILURE() << m_name << ": energy gained between samples at t = " << engine.now() << " s: " << m_previous
+                          << " -> " << total << " J (" << (total - m_previous) / parts << " of its parts)";
             m_reportedEnergy = true;
         }
         if (m_elastic && !(std::abs(total - m_e0) <= 1e-10 * parts + m_tiny) && !m_reportedEnergy) {
@@ -274,7 +272,7 @@ void expectDiagnosed(const Engine& engine, const std::string& name) {
 struct Outcome {
     RunStatus status = RunStatus::Completed;
     Counters counters;
-    double maxOverlap = 0.0;     ///< largest currentMaxOverlap() seen at the samples
+    double maxOverlap = 0.0;  ///< largest currentMaxOverlap() seen at the samples
     double wallSeconds = 0.0;
     std::vector<double> energy;  ///< total energy at the samples, in N m U^2 (sample 0 = start)
     StallReport stall;           ///< when stalled
@@ -324,8 +322,8 @@ Outcome runChecked(const Case& c, const Scene& scene, bool print = true) {
                     engine.now() / scene.tau, static_cast<unsigned long long>(out.counters.events),
                     static_cast<unsigned long long>(out.counters.collisions),
                     static_cast<unsigned long long>(out.counters.wallCollisions),
-                    static_cast<unsigned long long>(out.counters.tcCollisions), out.maxOverlap,
-                    out.counters.maxOverlap, out.energy.front(), out.energy.back(), out.wallSeconds, stall);
+                    static_cast<unsigned long long>(out.counters.tcCollisions), out.maxOverlap, out.counters.maxOverlap,
+                    out.energy.front(), out.energy.back(), out.wallSeconds, stall);
     }
     return out;
 }
@@ -354,7 +352,8 @@ const Case kMatrix[] = {
     {"SlidingWithBeta0One", 400, Box::Periodic, 0, 1, 0.5, 1, 1, 0, -1, 0, 0, 1, 5},
     {"HalfRestitutionRoughNoTc", 400, Box::Periodic, 0, 0.5, 10, 1, 1, 0, -1, 1e-12, 0, 1, 5, kOr},
     {"HugeFrictionButSmoothBeta", 400, Box::Periodic, 0, 0.8, 1e6, -1, 1, 0, -1, 0.01, kTc, 1e-6, 5},
-    {"DenseCoolingGasWithTc", 10000, Box::Periodic, 0, 0.8, 0.5, 0, 1, 0, -1, 0.01, kTc, 1e-3, 0.5, Expect::Complete, 10},
+    {"DenseCoolingGasWithTc", 10000, Box::Periodic, 0, 0.8, 0.5, 0, 1, 0, -1, 0.01, kTc, 1e-3, 0.5, Expect::Complete,
+     10},
     {"HundredThousandElastic", 100000, Box::Periodic, 0, 1, 0, -1, 1, 0, -1, 0.01, 0, 1e-3, 0.2, Expect::Complete, 5},
     {"OneDiscPeriodic", 1, Box::Periodic, 0, 0.5, 0.5, 0, 1, 0, -1, 0.01, kTc, 1e-3, 20},
     {"TwoDiscsStickyPeriodic", 2, Box::Periodic, 0, 0, 10, 0, 1, 0, -1, 0, 0, 1e-6, 20},
@@ -399,7 +398,8 @@ INSTANTIATE_TEST_SUITE_P(Matrix, Stability, ::testing::ValuesIn(kMatrix),
 TEST(StabilityMatrix, CoversEveryValue) {
     const auto covered = [](auto field, std::initializer_list<double> values, const char* axis) {
         for (double v : values)
-            EXPECT_TRUE(std::any_of(std::begin(kMatrix), std::end(kMatrix), [&](const Case& c) { return field(c) == v; }))
+            EXPECT_TRUE(
+                std::any_of(std::begin(kMatrix), std::end(kMatrix), [&](const Case& c) { return field(c) == v; }))
                 << axis << " = " << v << " is not in the matrix";
     };
     const auto walls = [](const Case& c) { return c.box != Box::Periodic; };
@@ -414,8 +414,8 @@ TEST(StabilityMatrix, CoversEveryValue) {
     covered([](const Case& c) { return c.gravity; }, {0, 100}, "gravity");
     covered([](const Case& c) { return c.d; }, {1e-6, 1e-3, 1}, "d");
     covered([](const Case& c) { return double(c.n); }, {1, 2, 100, 1e4, 1e5}, "N");
-    covered([](const Case& c) { return double(c.box); }, {double(Box::Periodic), double(Box::Channel), double(Box::Walled)},
-            "box");
+    covered([](const Case& c) { return double(c.box); },
+            {double(Box::Periodic), double(Box::Channel), double(Box::Walled)}, "box");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -478,8 +478,9 @@ TEST(Stability, StickySpinningPairsDoNotFreeze) {
                 c.stallRate = 1e4;
                 const double angle = 0.1 + 0.37 * trial;
                 std::vector<ParticleState> ps{disc(5.0, 5.0, 0, 0, 1.0, 0.3 * std::sin(3.0 * trial)),
-                                              disc(5.0 + (1.0 + gap) * std::cos(angle), 5.0 + (1.0 + gap) * std::sin(angle),
-                                                   0, 0, 1.0, -0.7 * std::cos(1.7 * trial))};
+                                              disc(5.0 + (1.0 + gap) * std::cos(angle),
+                                                   5.0 + (1.0 + gap) * std::sin(angle), 0, 0, 1.0,
+                                                   -0.7 * std::cos(1.7 * trial))};
                 assignRandomVelocities(ps, 1.0, trial, true);
                 Engine engine(c, ps, 0.0);
                 if (engine.runUntil(3.0) == RunStatus::Stalled) ++stalls;
@@ -546,8 +547,8 @@ TEST(Collapse, DissipativePileSettlesWithTcAtBoundedCost) {
         std::printf("t_c = %.3g tau: %.4g events per particle per tau settled (%.3g per t_c); kinetic energy "
                     "%.3g + %.3g rotational, in N m g d (t_c / tau)^2\n",
                     tc, rate, rate * tc, e.translational / unit / (tc * tc), e.rotational / unit / (tc * tc));
-        EXPECT_LT(rate * tc, 20.0);                        // measured: 4 to 6 per t_c
-        EXPECT_LT(e.translational / unit, 3.0 * tc * tc);  // measured: 0.4 to 0.8 (t_c / tau)^2
+        EXPECT_LT(rate * tc, 20.0);                                    // measured: 4 to 6 per t_c
+        EXPECT_LT(e.translational / unit, 3.0 * tc * tc);              // measured: 0.4 to 0.8 (t_c / tau)^2
         EXPECT_LT(e.translational + e.rotational, 1e-4 * 0.5 * unit);  // from 0.5 N m g d at the start
         EXPECT_GT(engine.counters().tcCollisions, engine.counters().collisions / 2);
         residue.push_back(e.translational);
@@ -632,9 +633,8 @@ TEST_P(BouncingBall, ComesToRestWhereTheGeometricSeriesSaysWithinTheTcBound) {
     EXPECT_NEAR(log.times[n - 1] - log.times[n - 2], restInterval, 1e-6 * restInterval);
     EXPECT_EQ(engine.counters().wallCollisions - engine.counters().tcCollisions, static_cast<std::uint64_t>(kStar));
     EXPECT_LE(engine.counters().wallCollisions, kStar + (end - tRest) / (eps * tc) + 2);
-    std::printf("epsilon = %g: k* = %d, t_rest = %.9g s, t_inf = %.9g s, TC bound %.3g s, %llu events\n", eps,
-                kStar, tRestSim, tInf, eps * tc / (1.0 - eps),
-                static_cast<unsigned long long>(engine.counters().events));
+    std::printf("epsilon = %g: k* = %d, t_rest = %.9g s, t_inf = %.9g s, TC bound %.3g s, %llu events\n", eps, kStar,
+                tRestSim, tInf, eps * tc / (1.0 - eps), static_cast<unsigned long long>(engine.counters().events));
 }
 
 INSTANTIATE_TEST_SUITE_P(Restitution, BouncingBall, ::testing::Values(0.1, 0.5, 0.8, 0.98),
@@ -691,7 +691,8 @@ const Case& matrixCase(const char* name) {
     throw std::logic_error(name);
 }
 
-template <class E> std::pair<std::vector<ParticleState>, Counters> finalState(const Case& c) {
+template <class E>
+std::pair<std::vector<ParticleState>, Counters> finalState(const Case& c) {
     const Scene s = makeScene(c);
     E engine(s.config, s.particles, 0.0);
     engine.runUntil(c.duration * s.tau);
@@ -725,7 +726,8 @@ TEST(Stability, NoParticlesIsAnEmptyRun) {
     // "smaller than three largest diameters" (the walled box relied on converting infinity to
     // int).
     for (int kind = 0; kind < 4; ++kind) {
-        Case c{"empty", 0, kind == 3 ? Box::Walled : static_cast<Box>(kind), 100, 0.5, 0.5, 0, 0.5, 0.5, 0, 0, kTc, 1e-3, 5};
+        Case c{"empty", 0, kind == 3 ? Box::Walled : static_cast<Box>(kind), 100, 0.5, 0.5, 0, 0.5, 0.5, 0, 0, kTc,
+               1e-3,    5};
         Scene s = makeScene(c);
         if (kind == 3) s.config.boundaries.walls[static_cast<int>(Side::Top)].present = false;  // open upwards
         Engine engine(s.config, {}, 0.0);
@@ -799,10 +801,18 @@ TEST(Stability, DimensionlessResultsDoNotDependOnScale) {
         double energyTolerance, countTolerance;
     };
     const Scaled scenes[] = {
-        {{"DilutePeriodicGas", 400, Box::Periodic, 0, 0.8, 0.5, 0.2, 1, 0, -1, 0.01, kTc, 1, 5, Expect::Complete, 25}, 1e-12, 0.0},
-        {{"GasInRoughBox", 100, Box::Walled, 0, 0.8, 0.5, 0.2, 0.8, 0.5, 0.2, 0.01, kTc, 1, 5, Expect::Complete, 25}, 1e-12, 0.0},
-        {{"PileEarly", 100, Box::Walled, 100, 0.8, 0.5, 0.2, 0.8, 0.5, 0.2, 0.01, kTc, 1, 0.2, Expect::Complete, 10}, 1e-9, 0.0},
-        {{"PileLate", 100, Box::Walled, 100, 0.8, 0.5, 0.2, 0.8, 0.5, 0.2, 0.01, kTc, 1, 1, Expect::Complete, 20}, 1e-3, 0.15},
+        {{"DilutePeriodicGas", 400, Box::Periodic, 0, 0.8, 0.5, 0.2, 1, 0, -1, 0.01, kTc, 1, 5, Expect::Complete, 25},
+         1e-12,
+         0.0},
+        {{"GasInRoughBox", 100, Box::Walled, 0, 0.8, 0.5, 0.2, 0.8, 0.5, 0.2, 0.01, kTc, 1, 5, Expect::Complete, 25},
+         1e-12,
+         0.0},
+        {{"PileEarly", 100, Box::Walled, 100, 0.8, 0.5, 0.2, 0.8, 0.5, 0.2, 0.01, kTc, 1, 0.2, Expect::Complete, 10},
+         1e-9,
+         0.0},
+        {{"PileLate", 100, Box::Walled, 100, 0.8, 0.5, 0.2, 0.8, 0.5, 0.2, 0.01, kTc, 1, 1, Expect::Complete, 20},
+         1e-3,
+         0.15},
     };
     for (const Scaled& s : scenes) {
         std::vector<Outcome> runs;
@@ -827,4 +837,4 @@ TEST(Stability, DimensionlessResultsDoNotDependOnScale) {
     }
 }
 
-} // namespace
+}  // namespace
