@@ -392,7 +392,9 @@ render::PlotSpec Figures::bottleneckPlot(std::size_t f) const {
     const scene::FigureSpec& fig = m_spec.figures[f];
     render::PlotSpec plot = basePlot(fig);
     plot.logY = false;
-    plot.title = fig.title.empty() ? "crack measures" : fig.title + ": crack measures";
+    // The diagram's title up to its first colon ("Cracks (b)"), then what this plot shows.
+    const std::string what = "bottleneck opening and lowest φ";
+    plot.title = fig.title.empty() ? what : fig.title.substr(0, fig.title.find(':')) + ": " + what;
     plot.xLabel = "t (s)";
     plot.yLabel = "bottleneck opening (d), lowest φ";
     plot.xMin = 0.0;
@@ -406,8 +408,15 @@ render::PlotSpec Figures::bottleneckPlot(std::size_t f) const {
         series.y = m_bottleneck[k].y();
         plot.series.push_back(std::move(series));
     }
-    plot.lines.push_back(render::PlotLine{fig.openGap, false, "open_gap", render::Dash::Dashed});
-    plot.lines.push_back(render::PlotLine{fig.diffusePhi, false, "diffuse_phi", render::Dash::Dotted});
+    // The classes' thresholds (open_gap, diffuse_phi), said as what they mean.
+    const auto text = [](double x) {
+        char buffer[32];
+        std::snprintf(buffer, sizeof buffer, "%.3g", x);
+        return std::string(buffer);
+    };
+    plot.lines.push_back(render::PlotLine{fig.openGap, false, "open crack: g ≥ " + text(fig.openGap) + " d", render::Dash::Dashed});
+    plot.lines.push_back(
+        render::PlotLine{fig.diffusePhi, false, "diffuse band: φ < " + text(fig.diffusePhi), render::Dash::Dotted});
     return plot;
 }
 
