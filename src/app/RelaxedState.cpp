@@ -33,14 +33,15 @@ std::string hashText(std::uint64_t hash) {
 }
 
 std::uint64_t preparationHash(const scene::SceneSpec& spec) {
-    // The scene less what the relaxation never sees: materials (it is elastic and smooth), the
-    // run after t = 0 (but its stall rate), pictures, figures, names.
+    // The scene less what the relaxation never sees: materials and plate friction (it is elastic
+    // and smooth), the run after t = 0 (but its stall rate), pictures, figures, names.
     scene::SceneSpec prep;
     prep.seed = spec.seed;
     prep.particles = spec.particles;
     prep.lattice = spec.lattice;
     prep.start = spec.start;
     prep.container = spec.container;
+    prep.container.plateFriction = 0.0;  // acts in inelastic collisions only
     prep.gravity = spec.gravity;
     prep.relax = spec.relax;
     prep.engine = spec.engine;

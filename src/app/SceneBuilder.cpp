@@ -250,6 +250,7 @@ sim::EngineConfig engineConfig(const SceneSpec& spec, double dmax) {
     c.gravity = sim::Vec2(spec.gravity.gx, spec.gravity.gz);
     c.particleMaterial = material(spec.particleMaterial);
     c.inertiaFactor = spec.particles.inertiaFactor;
+    c.plateFriction = spec.container.plateFriction;
     c.cellSize = spec.engine.cellSize;
     c.resortInterval = spec.engine.resortInterval;
     c.stallRate = spec.run.stallRate;

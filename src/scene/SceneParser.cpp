@@ -1752,11 +1752,13 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
     auto periodicX = container.boolean("periodic_x", false);
     auto periodicZ = container.boolean("periodic_z", false);
     auto walls = container.choiceArray("walls", kWallSideNames);
+    auto plateFriction = container.real("plate_friction", 0.0, nonNegative(""));
     container.finish();
     spec.container.width = width.value;
     spec.container.height = height.value;
     spec.container.periodicX = periodicX.value;
     spec.container.periodicZ = periodicZ.value;
+    spec.container.plateFriction = plateFriction.value;
     bool hasTopSpace = height.value > 0.0;
     if (periodicZ.value && height.ok && !hasTopSpace) {
         diag.report(periodicZ.where, "container.periodic_z", "needs container.height > 0 as the period",
@@ -2312,6 +2314,7 @@ std::string resolvedSceneToml(const SceneSpec& spec) {
     for (std::size_t i = 0; i < spec.container.walls.size(); ++i)
         walls += (i ? ", \"" : "\"") + std::string(wallSideName(spec.container.walls[i])) + "\"";
     writeKey(out, "walls", walls + "]");
+    writeKey(out, "plate_friction", tomlReal(spec.container.plateFriction));
 
     out << "\n[gravity]\n";
     writeKey(out, "g", realList({spec.gravity.gx, spec.gravity.gz}));

@@ -61,6 +61,9 @@ struct ContainerSpec {
     /// Walls present. Default: left and right unless periodicX; bottom unless periodicZ;
     /// top when height > 0 and not periodicZ.
     std::vector<WallSide> walls;
+    /// kappa: friction impulse with the front/back plates per unit normal impulse of a pair
+    /// collision (sim/CollisionRule.hpp, afterPlateFriction); 0 = no plates, [0, inf)
+    double plateFriction = 0.0;
 
     friend bool operator==(const ContainerSpec&, const ContainerSpec&) = default;
 };

@@ -3,6 +3,8 @@
 /// factor q (I = q m (d/2)^2): the paper's 2/7 is q/(1+q) for solid spheres (q = 2/5).
 /// Knows nothing of motion: it maps velocities just before contact to velocities just after.
 
+#include <algorithm>
+
 #include "sim/Material.hpp"
 #include "sim/Vec.hpp"
 
@@ -33,6 +35,21 @@ struct ContactResult {
 /// is a zero impulse. If `rough` is false only the normal part is computed (beta = -1).
 ContactResult resolveContact(const ContactBody& b1, const ContactBody& b2, const Vec2& n, const Material& material,
                              bool rough);
+
+/// Friction with the front and back plates of a quasi-2D cell, which the paper names as lacking
+/// in its simulation. A pair collision's impulse has an out-of-plane part, about a fraction xi
+/// of its normal impulse, that presses each bead on a plate; Coulomb friction mu_p there gives at
+/// most kappa |Delta P_n| (kappa = mu_p xi) against the bead's in-plane velocity, which is its plate
+/// contact point's (that point lies on the spin axis, so omega does not enter). It stops the
+/// bead at most (sticking on the plate):
+///   v -> v - min(|v|, kappa |Delta P_n| / m) v / |v|.
+/// Instantaneous, so flights stay exact parabolas; always dissipative.
+inline Vec2 afterPlateFriction(const Vec2& velocity, double mass, double normalImpulse, double kappa) {
+    const double speed = velocity.norm();
+    if (speed == 0.0) return velocity;
+    const double loss = std::min(speed, kappa * normalImpulse / mass);
+    return velocity * (1.0 - loss / speed);
+}
 
 /// Relative velocity of the contact points, Eq. (2).
 inline Vec2 contactVelocity(const ContactBody& b1, const ContactBody& b2, const Vec2& n) {

@@ -464,6 +464,10 @@ void EngineT<Queue>::collidePair(int i, int j) {
     b.v -= res.impulse / bx.mass;
     ax.omega += res.deltaOmega1;
     bx.omega += res.deltaOmega2;
+    if (m_config.plateFriction > 0.0 && !elastic) {
+        a.v = afterPlateFriction(a.v, ax.mass, res.normalImpulse, m_config.plateFriction);
+        b.v = afterPlateFriction(b.v, bx.mass, res.normalImpulse, m_config.plateFriction);
+    }
     ax.lastCollision = bx.lastCollision = m_now;
     ++a.changes;
     ++b.changes;

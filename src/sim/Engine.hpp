@@ -74,6 +74,7 @@ struct EngineConfig {
     Material particleMaterial;
     double inertiaFactor = 0.4;       ///< q in I = q m (d/2)^2
     double tc = 0.0;                  ///< TC-model cut-off (Luding & McNamara 1998), 0 = off
+    double plateFriction = 0.0;       ///< kappa of afterPlateFriction (CollisionRule.hpp), 0 = off
     double cellSize = 0.0;            ///< 0 = automatic: the largest diameter, larger when dilute
     double resortInterval = 20.0;     ///< collisions per particle between renumberings, 0 = never
     double stallRate = 1.0e6;         ///< events per particle per characteristicTime that mean a stall

@@ -357,6 +357,13 @@ TEST_F(SceneParser, PeriodicZNeedsAHeight) {
     EXPECT_TRUE(oneProblem(problems, {"container.periodic_z: needs container.height > 0"}));
 }
 
+TEST_F(SceneParser, PlateFrictionIsOffByDefaultAndNeverNegative) {
+    EXPECT_EQ(parse(std::string(kMinimal)).container.plateFriction, 0.0);
+    EXPECT_EQ(parse(std::string(kMinimal) + "[container]\nplate_friction = 0.3\n").container.plateFriction, 0.3);
+    auto problems = problemsOf(std::string(kMinimal) + "[container]\nplate_friction = -0.1\n");
+    EXPECT_TRUE(oneProblem(problems, {"container.plate_friction: value -0.1 is out of range", "[0, inf)"}));
+}
+
 TEST_F(SceneParser, DefaultWallsFollowPeriodicityAndHeight) {
     auto walls = [&](const std::string& container) { return parse(std::string(kMinimal) + container).container.walls; };
     using W = std::vector<WallSide>;

@@ -205,3 +205,16 @@ TEST(CollisionRule, WallFrictionSpinsASlidingSphereTowardsRolling) {
     EXPECT_NEAR(o.a.velocity.x() + o.a.omega * ball.radius, 0.0, 1e-14);  // beta = 0: contact point at rest
     EXPECT_NEAR(o.a.velocity.x(), 1.0 / (1.0 + kQ), 1e-14);
 }
+
+TEST(PlateFriction, TakesKappaTimesTheNormalImpulseAgainstTheVelocity) {
+    const Vec2 v(3.0, -4.0);  // |v| = 5
+    const Vec2 after = afterPlateFriction(v, 2.0, 4.0, 0.5);  // loss 0.5 * 4 / 2 = 1
+    EXPECT_NEAR(after.norm(), 4.0, 1e-15);
+    EXPECT_NEAR(after.normalized().dot(v.normalized()), 1.0, 1e-15);  // the direction stays
+}
+
+TEST(PlateFriction, StopsTheBeadAtMostAndLeavesARestingOneAtRest) {
+    EXPECT_EQ(afterPlateFriction(Vec2(0.1, 0.0), 1.0, 10.0, 1.0), Vec2(0.0, 0.0));  // sticks on the plate
+    EXPECT_EQ(afterPlateFriction(Vec2(0.0, 0.0), 1.0, 10.0, 1.0), Vec2(0.0, 0.0));
+    EXPECT_EQ(afterPlateFriction(Vec2(0.3, 0.4), 1.0, 0.0, 1.0), Vec2(0.3, 0.4));  // no impulse, no friction
+}

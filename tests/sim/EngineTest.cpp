@@ -401,3 +401,47 @@ TEST(Engine, CellsOverfullWithSmallDiscsStayExact) {
     for (std::size_t k = 0; k < ps.size(); ++k)
         EXPECT_NEAR((states[k].position - wideStates[k].position).norm(), 0.0, 1e-9);
 }
+
+// Plate friction (sim/CollisionRule.hpp, afterPlateFriction) after Eq. (1)-(3): a head-on pair
+// with v = +-1, m = 1, epsilon = 0.5 gets Delta P_n = m_12 (1 + epsilon) 2 = 1.5 and leaves at
+// epsilon = 0.5 less kappa Delta P_n / m.
+TEST(Engine, PlateFrictionSlowsAHeadOnPairByKappaTimesTheImpulse) {
+    for (const auto& [kappa, speedAfter] : {std::pair{0.0, 0.5}, {0.2, 0.2}, {1.0, 0.0}}) {
+        EngineConfig c = periodicBox(10.0, Material{0.5, 0.0, -1.0});
+        c.plateFriction = kappa;
+        Engine run(c, {disc(2.0, 5.0, 1.0, 0.0), disc(4.0, 5.0, -1.0, 0.0)}, 0.0);
+        run.runUntil(3.0);
+        EXPECT_EQ(run.counters().collisions, 1u) << "kappa " << kappa;
+        EXPECT_NEAR(run.velocity(0).x(), -speedAfter, 1e-14) << "kappa " << kappa;
+        EXPECT_NEAR(run.velocity(1).x(), speedAfter, 1e-14) << "kappa " << kappa;
+    }
+}
+
+/// Sums the energy changes the collisions report.
+struct EnergyLog : CollisionObserver {
+    double sum = 0.0;
+    bool anyGain = false;
+    void onCollision(const CollisionEvent& e) override {
+        sum += e.energyChange;
+        anyGain = anyGain || e.energyChange > 0.0;
+    }
+};
+
+TEST(Engine, PlateFrictionOnlyDissipatesAndCollisionsReportItsLoss) {
+    double box;
+    const auto ps = gas(300, 0.3, box, 5);
+    // Smooth and all but elastic (the plates act in inelastic collisions only): the plates are
+    // nearly the only loss.
+    EngineConfig c = periodicBox(box, Material{1.0 - 1e-12, 0.0, -1.0});
+    c.plateFriction = 0.05;
+    Engine run(c, ps, 0.0);
+    EnergyLog log;
+    run.addObserver(&log);
+    const double e0 = run.energies().total();
+    run.runUntil(20.0);
+    const double e1 = run.energies().total();
+    EXPECT_GT(run.counters().collisions, 1000u);
+    EXPECT_FALSE(log.anyGain);
+    EXPECT_LT(e1, 0.9 * e0);
+    EXPECT_NEAR(e1 - e0, log.sum, 1e-9 * e0);
+}
