@@ -9,7 +9,6 @@
 #include <numbers>
 #include <numeric>
 #include <stdexcept>
-#include <unordered_map>
 
 namespace grainreel::observe {
 
@@ -252,36 +251,73 @@ struct Link {
     int i, j;
 };
 
-/// Pairs of discs closer than `range` surface to surface, found in a grid of cells of side
-/// (largest diameter + range), so each pair lies in neighbouring cells.
-std::vector<Link> linksWithin(std::span<const Disc> discs, double range) {
-    double dmax = 0.0, xmin = kInfinity, zmin = kInfinity;
-    for (const Disc& d : discs)
-        dmax = std::max(dmax, d.diameter), xmin = std::min(xmin, d.x), zmin = std::min(zmin, d.z);
-    const double cell = dmax + range;
-    std::unordered_map<std::int64_t, std::vector<int>> cells;
-    const auto key = [](std::int64_t cx, std::int64_t cz) { return (cz << 32) ^ (cx & 0xffffffff); };
-    std::vector<std::pair<std::int64_t, std::int64_t>> at(discs.size());
-    for (std::size_t k = 0; k < discs.size(); ++k) {
-        at[k] = {static_cast<std::int64_t>(std::floor((discs[k].x - xmin) / cell)),
-                 static_cast<std::int64_t>(std::floor((discs[k].z - zmin) / cell))};
-        cells[key(at[k].first, at[k].second)].push_back(static_cast<int>(k));
+/// The discs sorted by square cells of side `cell`: pairs closer than `cell` (centre to centre)
+/// lie in neighbouring cells, found by a binary search per row, so sparse piles cost no more
+/// than dense ones.
+class CellIndex {
+public:
+    CellIndex(std::span<const Disc> discs, double cell) : m_cell(cell), m_keyOf(discs.size()) {
+        double xmin = kInfinity, xmax = -kInfinity, zmin = kInfinity;
+        for (const Disc& d : discs) xmin = std::min(xmin, d.x), xmax = std::max(xmax, d.x), zmin = std::min(zmin, d.z);
+        m_xmin = xmin;
+        m_zmin = zmin;
+        // Columns 1 .. nx, so that the neighbours' columns (cx - 1, cx + 1) never wrap a row.
+        m_stride = static_cast<std::int64_t>(std::floor((xmax - xmin) / cell)) + 3;
+        std::vector<std::pair<std::int64_t, int>> sorted(discs.size());
+        for (std::size_t k = 0; k < discs.size(); ++k) {
+            m_keyOf[k] = key(column(discs[k].x), row(discs[k].z));
+            sorted[k] = {m_keyOf[k], static_cast<int>(k)};
+        }
+        std::sort(sorted.begin(), sorted.end());
+        m_keys.reserve(sorted.size());
+        m_order.reserve(sorted.size());
+        for (const auto& [key, k] : sorted) m_keys.push_back(key), m_order.push_back(k);
     }
+
+    /// Calls f(j) for every disc j in disc k's cell and the eight around it.
+    template <class F> void forNeighbours(int k, F&& f) const {
+        for (std::int64_t dz = -1; dz <= 1; ++dz) {
+            const std::int64_t first = m_keyOf[k] + dz * m_stride - 1, last = first + 2;
+            for (auto p = std::lower_bound(m_keys.begin(), m_keys.end(), first);
+                 p != m_keys.end() && *p <= last; ++p)
+                f(m_order[p - m_keys.begin()]);
+        }
+    }
+
+private:
+    std::int64_t column(double x) const { return static_cast<std::int64_t>(std::floor((x - m_xmin) / m_cell)) + 1; }
+    std::int64_t row(double z) const { return static_cast<std::int64_t>(std::floor((z - m_zmin) / m_cell)); }
+    std::int64_t key(std::int64_t cx, std::int64_t cz) const { return cz * m_stride + cx; }
+
+    double m_cell, m_xmin = 0.0, m_zmin = 0.0;
+    std::int64_t m_stride = 1;
+    std::vector<std::int64_t> m_keyOf;  ///< per disc
+    std::vector<std::int64_t> m_keys;   ///< sorted
+    std::vector<int> m_order;           ///< the disc of each sorted key
+};
+
+/// Pairs of discs closer than `range` surface to surface, but those `skip(i, j)` leaves out;
+/// sorted by gap (then by i, j, so ties keep one order).
+template <class Skip> std::vector<Link> linksWithin(std::span<const Disc> discs, double range, Skip&& skip) {
+    double dmax = 0.0;
+    for (const Disc& d : discs) dmax = std::max(dmax, d.diameter);
+    const CellIndex cells(discs, dmax + range);
     std::vector<Link> links;
-    for (std::size_t k = 0; k < discs.size(); ++k) {
-        for (std::int64_t dz = -1; dz <= 1; ++dz)
-            for (std::int64_t dx = -1; dx <= 1; ++dx) {
-                const auto it = cells.find(key(at[k].first + dx, at[k].second + dz));
-                if (it == cells.end()) continue;
-                for (int j : it->second) {
-                    if (j <= static_cast<int>(k)) continue;
-                    const Disc& a = discs[k];
-                    const Disc& b = discs[j];
-                    const double gap = std::hypot(a.x - b.x, a.z - b.z) - 0.5 * (a.diameter + b.diameter);
-                    if (gap < range) links.push_back({std::max(0.0, gap), static_cast<int>(k), j});
-                }
-            }
+    for (int k = 0; k < static_cast<int>(discs.size()); ++k) {
+        const Disc& a = discs[k];
+        cells.forNeighbours(k, [&](int j) {
+            if (j <= k || skip(k, j)) return;
+            const Disc& b = discs[j];
+            const double reach = range + 0.5 * (a.diameter + b.diameter);
+            const double dx = a.x - b.x, dz = a.z - b.z;
+            if (dx * dx + dz * dz > reach * reach * (1.0 + 1e-9)) return;  // clearly out: no hypot
+            const double gap = std::hypot(dx, dz) - 0.5 * (a.diameter + b.diameter);
+            if (gap < range) links.push_back({std::max(0.0, gap), k, j});
+        });
     }
+    std::sort(links.begin(), links.end(), [](const Link& p, const Link& q) {
+        return p.gap != q.gap ? p.gap < q.gap : (p.i != q.i ? p.i < q.i : p.j < q.j);
+    });
     return links;
 }
 
@@ -334,19 +370,25 @@ CrackMeasures measureCracks(std::span<const Disc> discs, double width, const Cra
     // Bottlenecks: join the discs along links in order of increasing gap (Kruskal); a link that
     // joins two parts of at least M each is the narrowest way between them, so below its gap
     // they are apart. The largest such gap is the bottleneck opening.
-    std::vector<Link> links = linksWithin(discs, c.linkRange * d);
-    std::sort(links.begin(), links.end(), [](const Link& p, const Link& q) {
-        return p.gap != q.gap ? p.gap < q.gap : (p.i != q.i ? p.i < q.i : p.j < q.j);
-    });
+    // In two passes, the same joins in the same order: the contacts (gaps below openGap) first;
+    // then, of the longer links, only those between parts the contacts left apart, which in a
+    // compact pile are few.
     Parts parts(discs);
     std::vector<Junction> junctions;
-    for (const Link& l : links) {
-        const int a = parts.find(l.i), b = parts.find(l.j);
-        if (a == b) continue;
-        if (parts.size[a] >= c.minPart && parts.size[b] >= c.minPart)
-            junctions.push_back({l.gap, 0.5 * (discs[l.i].z + discs[l.j].z)});
-        parts.join(a, b);
-    }
+    const auto joinAlong = [&](const std::vector<Link>& links) {
+        for (const Link& l : links) {
+            const int a = parts.find(l.i), b = parts.find(l.j);
+            if (a == b) continue;
+            if (parts.size[a] >= c.minPart && parts.size[b] >= c.minPart)
+                junctions.push_back({l.gap, 0.5 * (discs[l.i].z + discs[l.j].z)});
+            parts.join(a, b);
+        }
+    };
+    const double contactRange = c.openGap * d;
+    joinAlong(linksWithin(discs, contactRange, [](int, int) { return false; }));
+    std::vector<int> part(discs.size());
+    for (int k = 0; k < static_cast<int>(discs.size()); ++k) part[k] = parts.find(k);
+    joinAlong(linksWithin(discs, c.linkRange * d, [&](int i, int j) { return part[i] == part[j]; }));
     // Large parts no link joins are further apart than linkRange: one bottleneck of linkRange
     // between each two that are neighbours in height.
     std::vector<int> apart;
