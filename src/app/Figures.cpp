@@ -1,6 +1,6 @@
 #include "app/Figures.hpp"
 
-#include "observe/CsvNumber.hpp"
+#include "observe/Csv.hpp"
 #include "render/Png.hpp"
 #include "render/Renderer.hpp"
 

@@ -2,7 +2,7 @@
 
 #include "app/Checkpoint.hpp"
 #include "app/OutputFiles.hpp"
-#include "observe/CsvNumber.hpp"
+#include "observe/Csv.hpp"
 #include "scene/SceneParser.hpp"
 
 #include "sim/BinaryState.hpp"

@@ -1,6 +1,7 @@
 #include "app/SceneBuilder.hpp"
 
 #include "app/InitialStateCheck.hpp"
+#include "observe/Csv.hpp"
 #include "scene/SceneParser.hpp"
 #include "sim/Preparation.hpp"
 
@@ -35,7 +36,7 @@ double sphereMass(double density, double diameter) {
 /// A cell or column name as a message shows it: printable ASCII as it is, any other byte as \xHH
 /// (a binary file's NULs and escape codes would garble a terminal), and at most 40 bytes of it
 /// (a megabyte-long cell would fill the screen).
-std::string quoted(std::string_view text) {
+std::string quotedText(std::string_view text) {
     constexpr std::size_t kShown = 40;
     std::string out = "'";
     for (std::size_t i = 0; i < std::min(text.size(), kShown); ++i) {
@@ -60,28 +61,6 @@ std::string number(double x) {
     return buffer;
 }
 
-/// The cells of a CSV line, trimmed; as std::getline splits, no cell follows a final comma. One
-/// pass with find: a line of a million commas takes milliseconds.
-std::vector<std::string> splitCsv(std::string_view line) {
-    std::vector<std::string> cells;
-    std::size_t begin = 0;
-    while (begin < line.size()) {
-        std::size_t end = line.find(',', begin);
-        if (end == std::string_view::npos) end = line.size();
-        const std::string_view cell = line.substr(begin, end - begin);
-        const auto b = cell.find_first_not_of(" \t\r"), e = cell.find_last_not_of(" \t\r");
-        cells.emplace_back(b == std::string_view::npos ? std::string_view() : cell.substr(b, e - b + 1));
-        begin = end + 1;
-    }
-    return cells;
-}
-
-/// splitCsv(line).size() without making the cells: a row of the wrong width is reported as such.
-std::size_t countCells(std::string_view line) {
-    if (line.empty()) return 0;
-    return static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) + (line.back() == ',' ? 0 : 1);
-}
-
 /// Reads a start file: a header naming x,z and optionally id,vx,vz,omega,d,m (a state dump reads
 /// back as it is written). With id, row "id" becomes particle id (input index id - 1), so the
 /// paper's numbering carries over whatever the order of the rows. Every bad row is reported.
@@ -104,13 +83,13 @@ InitialState readStartFile(const SceneSpec& spec) {
         if (lineNumber == 1 && line.starts_with("\xEF\xBB\xBF")) line.erase(0, 3);
         if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
         headerFound = true;
-        const auto names = splitCsv(line);
+        const auto names = observe::splitCsvRow(line);
         for (int c = 0; c < static_cast<int>(names.size()); ++c) {
             static const char* known[] = {"id", "x", "z", "vx", "vz", "omega", "d", "m"};
             if (std::find_if(std::begin(known), std::end(known), [&](const char* k) { return names[c] == k; }) ==
                 std::end(known))
-                fail(lineNumber, "unknown column " + quoted(names[c]) + " (allowed: id, x, z, vx, vz, omega, d, m)");
-            if (!column.emplace(names[c], c).second) fail(lineNumber, "column " + quoted(names[c]) + " given twice");
+                fail(lineNumber, "unknown column " + quotedText(names[c]) + " (allowed: id, x, z, vx, vz, omega, d, m)");
+            if (!column.emplace(names[c], c).second) fail(lineNumber, "column " + quotedText(names[c]) + " given twice");
         }
         break;
     }
@@ -140,12 +119,12 @@ InitialState readStartFile(const SceneSpec& spec) {
                                  std::to_string(lineNumber) + ")");
         ++lineNumber;
         if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
-        if (const std::size_t found = countCells(line); found != column.size()) {
+        if (const std::size_t found = observe::countCsvCells(line); found != column.size()) {
             problems.push_back(at(lineNumber) + "expected " + std::to_string(column.size()) + " values, found " +
                                std::to_string(found));
             continue;
         }
-        const auto cells = splitCsv(line);
+        const auto cells = observe::splitCsvRow(line);
         bool rowOk = true;
         const auto value = [&](const char* name, int cell, double fallback) {
             if (cell < 0) return fallback;
@@ -154,7 +133,7 @@ InitialState readStartFile(const SceneSpec& spec) {
             const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
             if (ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(v)) {
                 if (rowOk)
-                    problems.push_back(at(lineNumber) + "column " + name + ": " + quoted(text) +
+                    problems.push_back(at(lineNumber) + "column " + name + ": " + quotedText(text) +
                                        " is not a finite number");
                 rowOk = false;
             }
@@ -166,7 +145,7 @@ InitialState readStartFile(const SceneSpec& spec) {
             long long id = 0;
             const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), id);
             if (ec != std::errc() || ptr != text.data() + text.size()) {
-                problems.push_back(at(lineNumber) + "column id: " + quoted(text) + " is not an integer");
+                problems.push_back(at(lineNumber) + "column id: " + quotedText(text) + " is not an integer");
                 continue;
             }
             ids.push_back(id);

@@ -6,7 +6,7 @@
 #include "app/Processes.hpp"
 #include "app/RelaxedState.hpp"
 #include "app/Slurm.hpp"
-#include "observe/CsvNumber.hpp"
+#include "observe/Csv.hpp"
 #include "render/HeatMap.hpp"
 #include "render/Plot.hpp"
 #include "render/Png.hpp"

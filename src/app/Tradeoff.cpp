@@ -3,6 +3,7 @@
 #include "app/OutputFiles.hpp"
 #include "app/Processes.hpp"
 #include "app/Slurm.hpp"
+#include "observe/Csv.hpp"
 
 #include "render/ImageCompare.hpp"
 #include "render/Plot.hpp"
@@ -147,29 +148,6 @@ struct RunResult {
     std::vector<ProfileValues> profiles;               ///< per profile figure of the scene
 };
 
-std::vector<std::string> splitCsv(const std::string& line) {
-    std::vector<std::string> cells;
-    std::istringstream row(line);
-    for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
-    if (!line.empty() && line.back() == ',') cells.emplace_back();
-    return cells;
-}
-
-/// A CSV with a header: each row as name -> text.
-std::vector<std::map<std::string, std::string>> readCsv(const fs::path& path) {
-    std::vector<std::map<std::string, std::string>> rows;
-    std::ifstream in(path);
-    std::string line;
-    if (!std::getline(in, line)) return rows;
-    const std::vector<std::string> header = splitCsv(line);
-    while (std::getline(in, line)) {
-        const std::vector<std::string> cells = splitCsv(line);
-        std::map<std::string, std::string>& row = rows.emplace_back();
-        for (std::size_t k = 0; k < header.size() && k < cells.size(); ++k) row[header[k]] = cells[k];
-    }
-    return rows;
-}
-
 std::uintmax_t bytesOf(const fs::path& path) {
     if (fs::is_regular_file(path)) return fs::file_size(path);
     std::uintmax_t bytes = 0;
@@ -193,7 +171,7 @@ void readOutputs(const scene::SceneSpec& spec, const fs::path& dir, RunResult& r
     // timeseries.csv: centre of mass from e_pot = -M g z_cm (g along z) and p_z = M v_cm.
     double first = 0.0, last = 0.0;
     bool haveFirst = false;
-    for (const auto& row : readCsv(dir / "timeseries.csv")) {
+    for (const auto& row : observe::readCsvRows(dir / "timeseries.csv")) {
         const auto num = [&row](const char* name) { return std::stod(row.at(name)); };
         const double energy = num("e_trans") + num("e_rot") + num("e_pot");
         if (!haveFirst) first = energy, haveFirst = true;
@@ -208,14 +186,14 @@ void readOutputs(const scene::SceneSpec& spec, const fs::path& dir, RunResult& r
     for (const scene::FigureSpec& fig : spec.figures) {
         if (fig.kind == scene::FigureKind::Profile) {
             ProfileValues& values = r.profiles.emplace_back();
-            for (const auto& row : readCsv(dir / (fig.name + ".csv")))
+            for (const auto& row : observe::readCsvRows(dir / (fig.name + ".csv")))
                 values[row.at("t") + "," + row.at("side") + "," + row.at("z_low")] = std::stod(row.at("value"));
         } else if (fig.kind == scene::FigureKind::CrackDiagram) {
             // A crack's height: the middle of its gap when it is first seen.
             std::map<std::string, double> birthHeight;
-            for (const auto& row : readCsv(dir / (fig.name + ".csv")))
+            for (const auto& row : observe::readCsvRows(dir / (fig.name + ".csv")))
                 birthHeight.try_emplace(row.at("id"), 0.5 * (std::stod(row.at("z_low")) + std::stod(row.at("z_high"))));
-            r.cracks = static_cast<double>(readCsv(dir / (fig.name + "_summary.csv")).size());
+            r.cracks = static_cast<double>(observe::readCsvRows(dir / (fig.name + "_summary.csv")).size());
             double sum = 0.0;
             for (const auto& [id, z] : birthHeight) sum += z;
             r.crackHeight = birthHeight.empty() ? kNaN : sum / birthHeight.size();

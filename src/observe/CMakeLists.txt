@@ -1,6 +1,7 @@
 # Observers: read-only views of the engine, built only when an output needs them.
 add_library(grainreel_observe STATIC
   CollisionWindow.cpp
+  Csv.cpp
   Cracks.cpp
   Profiles.cpp
   TimeSeries.cpp

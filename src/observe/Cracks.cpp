@@ -1,6 +1,6 @@
 #include "observe/Cracks.hpp"
 
-#include "observe/CsvNumber.hpp"
+#include "observe/Csv.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,6 @@
 #include "observe/TimeSeries.hpp"
 
-#include "observe/CsvNumber.hpp"
+#include "observe/Csv.hpp"
 
 #include <algorithm>
 #include <cstdio>
