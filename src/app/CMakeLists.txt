@@ -6,6 +6,7 @@ add_library(grainreel_app STATIC
   CurveDecimator.cpp
   Figures.cpp
   InitialStateCheck.cpp
+  MovieScales.cpp
   Interrupts.cpp
   OutputFiles.cpp
   Pictures.cpp

@@ -59,10 +59,6 @@ double quantityOf(const PanelInputs& in, int k) {
     }
 }
 
-bool hasColourScale(ColourMode mode) {
-    return mode == ColourMode::Collisions || mode == ColourMode::Speed || mode == ColourMode::Omega;
-}
-
 const render::ColorMap& mapOf(ColourMode mode) {
     switch (mode) {
     case ColourMode::Speed: return render::ColorMap::viridis();
@@ -160,6 +156,24 @@ bool scaleOverPanels(const scene::PictureStyle& style) {
     if (!style.scale.empty()) return false;
     return (style.colour == ColourMode::Speed && style.maxSpeed <= 0.0) ||
            (style.colour == ColourMode::Omega && style.maxOmega <= 0.0);
+}
+
+bool hasColourScale(ColourMode mode) {
+    return mode == ColourMode::Collisions || mode == ColourMode::Speed || mode == ColourMode::Omega;
+}
+
+bool movieScaleOverRun(const scene::PictureStyle& style) { return style.scaleOverRun && hasColourScale(style.colour); }
+
+double extremeOf(ColourMode mode, const std::vector<double>& values) {
+    double high = 0.0;
+    for (double v : values)
+        if (std::isfinite(v)) high = std::max(high, mode == ColourMode::Omega ? std::abs(v) : v);
+    return high;
+}
+
+void setRangeTo(ColourMode mode, double extreme, PictureScale& scale) {
+    scale.low = mode == ColourMode::Omega ? -extreme : 0.0;
+    scale.high = extreme > 0.0 ? extreme : scale.low + 1.0;
 }
 
 int keyWidthPixels(double pixelScale) {
@@ -588,12 +602,8 @@ void SnapshotStrip::addPanel(PanelInputs in) {
 void SnapshotStrip::finishPanels() {
     const ColourMode mode = m_spec.style.colour;
     if (scaleOverPanels(m_spec.style) && hasColourScale(mode)) {
-        // The range over every panel: from 0 (or -max |omega|, so white stays omega = 0) to the largest.
-        double high = 0.0;
-        for (double v : m_values)
-            if (std::isfinite(v)) high = std::max(high, mode == ColourMode::Omega ? std::abs(v) : v);
-        m_scale.low = mode == ColourMode::Omega ? -high : 0.0;
-        m_scale.high = high > 0.0 ? high : m_scale.low + 1.0;
+        // The range over every panel.
+        setRangeTo(mode, extremeOf(mode, m_values), m_scale);
         for (std::size_t i = 0; i < m_values.size() && i < m_frame.discs.size(); ++i)
             if (std::isfinite(m_values[i])) m_frame.discs[i].fill = colourOfValue(mode, m_scale, m_values[i]);
     }

@@ -43,6 +43,22 @@ PictureScale initialScale(const scene::PictureStyle& style, const sim::Engine& e
 /// automatic speed or omega).
 bool scaleOverPanels(const scene::PictureStyle& style);
 
+/// Whether the mode colours by a quantity on a scale (collisions, speed, omega).
+bool hasColourScale(scene::ColourMode mode);
+
+/// Whether a movie of `style` takes its colour range from a first pass over the run (scale =
+/// "run" and a mode with a colour scale: collisions, speed, omega; MovieScales.hpp).
+bool movieScaleOverRun(const scene::PictureStyle& style);
+
+/// The largest of a picture's values of the mode's quantity (|omega| for omega), NaNs skipped;
+/// 0 where there is none.
+double extremeOf(scene::ColourMode mode, const std::vector<double>& values);
+
+/// Sets the colour range of a picture measured over its panels or frames to what `extreme`
+/// (extremeOf) spans: [0, extreme], for omega [-extreme, extreme] so that white stays omega = 0;
+/// [low, low + 1] where extreme is 0.
+void setRangeTo(scene::ColourMode mode, double extreme, PictureScale& scale);
+
 /// A horizontal band to shade across a panel (a crack), heights in m; kind picks the tint, so
 /// that any detector's classes (0, 1, ...) can be told apart.
 struct ShadedBand {

@@ -2,6 +2,7 @@
 
 #include "app/Checkpoint.hpp"
 #include "app/Figures.hpp"
+#include "app/MovieScales.hpp"
 #include "app/OutputFiles.hpp"
 #include "app/Pictures.hpp"
 #include "app/RelaxedState.hpp"
@@ -106,8 +107,10 @@ std::string dumpName(double t) {
 /// asked for, frames and panels captured by scheduled actions, rendering on PictureWriter's thread.
 class Pictures {
 public:
+    /// movieExtremes: by movie, the first pass's extreme of a movie with scale = "run"
+    /// (MovieScales.hpp); empty when resuming (the checkpoint has the scales).
     Pictures(const scene::SceneSpec& spec, sim::Engine& engine, Timetable& timetable, OutputFiles& out,
-             const RunOptions& options)
+             const RunOptions& options, const std::vector<std::optional<double>>& movieExtremes)
         : m_engine(engine), m_out(out) {
         if (spec.movies.empty() && spec.snapshots.empty()) return;
         const double end = spec.run.duration;
@@ -150,6 +153,9 @@ public:
                                        0,
                                        t.keptFramesDir,
                                        initialScale(movie.style, engine, movieEnd)});
+            const std::size_t m = m_movieRequests.size() - 1;
+            if (m < movieExtremes.size() && movieExtremes[m])
+                setRangeTo(movie.style.colour, *movieExtremes[m], m_movieRequests.back().scale);
         }
         for (const scene::SnapshotsSpec& strip : spec.snapshots) {
             PictureTarget t;
@@ -387,10 +393,13 @@ public:
     /// comparisons that leave the text out (grainreel tradeoff across resolutions).
     nlohmann::ordered_json movieLayouts() const {
         nlohmann::ordered_json all = nlohmann::ordered_json::object();
-        for (const MovieRequest& m : m_movieRequests)
-            all[m.spec->name] = {{"width", m.spec->width},
-                                 {"height", m.spec->height},
-                                 {"view_top_px", movieViewTopPixels(*m.spec, m.view)}};
+        for (const MovieRequest& m : m_movieRequests) {
+            auto& movie = all[m.spec->name] = {{"width", m.spec->width},
+                                               {"height", m.spec->height},
+                                               {"view_top_px", movieViewTopPixels(*m.spec, m.view)}};
+            // The colour range every frame shows, in the mode's unit.
+            if (hasColourScale(m.spec->style.colour)) movie["colour_scale"] = {m.scale.low, m.scale.high};
+        }
         return all;
     }
 
@@ -737,6 +746,19 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
             prep.initial = engine.energies();
         }
     }
+    // scale = "run" for movies: a first pass over the run measures their colour ranges (a
+    // resumed run has them from its checkpoint).
+    std::vector<std::optional<double>> movieExtremes;
+    bool interruptedInScalePass = false;
+    if (end == RunEnd::Completed && !resuming && needsMovieScalePass(spec)) {
+        auto measured = measureMovieExtremes(spec, config, engine, options.progress, interruptedBy);
+        if (measured) {
+            movieExtremes = std::move(*measured);
+        } else {
+            end = RunEnd::Interrupted;
+            interruptedInScalePass = true;
+        }
+    }
     const bool relaxed = end == RunEnd::Completed;
 
     // Outputs the scene asks for, and only those; on resuming, each takes its state from the
@@ -752,15 +774,7 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     double checkpointSeconds = 0.0, checkpointSecondsMax = 0.0;  // this process's, summed and largest
     long checkpointsHere = 0;
     if (relaxed) {
-        if (spec.run.removeBottomAt && config.boundaries.walls[static_cast<int>(sim::Side::Bottom)].present) {
-            if (*spec.run.removeBottomAt > 0.0)
-                timetable.add(
-                    "remove_bottom", {0, *spec.run.removeBottomAt},
-                    [](const Timetable::Occurrence&) { return std::nullopt; },
-                    [&engine](const Timetable::Occurrence&) { engine.setWallPresent(sim::Side::Bottom, false); });
-            else if (!resuming)
-                engine.setWallPresent(sim::Side::Bottom, false);
-        }
+        scheduleBottomRemoval(spec, engine, timetable, resuming);
         if (resuming) saved.expectTag("SERI");
         if (resuming && saved.get<bool>("time series") != (spec.run.sampleInterval > 0.0))
             throw sim::corruptCheckpoint("time series");
@@ -816,7 +830,7 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
             }
         }
 
-        pictures = std::make_unique<Pictures>(spec, engine, timetable, out, options);
+        pictures = std::make_unique<Pictures>(spec, engine, timetable, out, options, movieExtremes);
         figures = std::make_unique<Figures>(spec, engine, timetable, out);
         pictures->shadeCracksWith(figures->crackCriteria());
         if (!spec.trajectories.empty())
@@ -965,7 +979,7 @@ RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
     } else if (end == RunEnd::Interrupted) {
         report.interruptedBy = interruptedBy();
         s["signal"] = report.interruptedBy == SIGINT ? "SIGINT" : "SIGTERM";
-        s["phase"] = relaxed ? "run" : "relaxation";
+        s["phase"] = relaxed ? "run" : interruptedInScalePass ? "movie scale" : "relaxation";
         unreached = "interrupted at " + timeStamp(engine.now());
     }
     if (pictures) {

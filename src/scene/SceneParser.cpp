@@ -1156,7 +1156,7 @@ Field<std::string> readOutputName(TableReader& reader, const std::string& fallba
 }
 
 /// The picture-style keys shared by [[movie]] and [[snapshots]].
-PictureStyle readStyle(TableReader& reader, const OutputContext& context, Diagnostics& diag, bool forStrip) {
+PictureStyle readStyle(TableReader& reader, const OutputContext& context, Diagnostics& diag) {
     PictureStyle style;
     style.colour = colourFromName(reader.string("colour", "collisions", kColourNames).value);
     style.collisionWindow = reader.real("collision_window", 1.0e-3, positive("s")).value;
@@ -1187,13 +1187,12 @@ PictureStyle readStyle(TableReader& reader, const OutputContext& context, Diagno
     if (marks.ok)
         for (auto number : marks.value) style.markParticles.push_back(static_cast<int>(number));
 
-    // scale: [] (automatic), [min, max] with min < max, or "run" (snapshot strips only).
-    const std::string scaleAllowed = std::string("[] (automatic), [min, max] of finite floats with min < max") +
-                                     (forStrip ? ", or \"run\"" : "; \"run\" is for [[snapshots]] only");
+    // scale: [] (automatic), [min, max] with min < max, or "run".
+    const std::string scaleAllowed = "[] (automatic), [min, max] of finite floats with min < max, or \"run\"";
     const Location scaleWhere = reader.locationOf("scale");
     if (const toml::node* scale = reader.node("scale")) {
         if (auto text = scale->as_string()) {
-            if (text->get() == "run" && forStrip)
+            if (text->get() == "run")
                 style.scaleOverRun = true;
             else
                 diag.report(scaleWhere, reader.pathOf("scale"), "value " + tomlString(text->get()) + " is not allowed",
@@ -1261,7 +1260,7 @@ MovieSpec readMovie(TableReader& reader, const OutputContext& context, Diagnosti
     MovieSpec movie;
     name = readOutputName(reader, "movie", diag);
     movie.name = name.value;
-    movie.style = readStyle(reader, context, diag, false);
+    movie.style = readStyle(reader, context, diag);
     movie.frameInterval = reader.real("frame_interval", 1.0e-3, positive("s")).value;
     auto start = reader.real("start", 0.0, withinDuration(context));
     movie.start = start.value;
@@ -1315,7 +1314,7 @@ SnapshotsSpec readSnapshots(TableReader& reader, const OutputContext& context, D
     SnapshotsSpec snapshots;
     name = readOutputName(reader, "snapshots", diag);
     snapshots.name = name.value;
-    snapshots.style = readStyle(reader, context, diag, true);
+    snapshots.style = readStyle(reader, context, diag);
     snapshots.times = readTimes(reader, context, diag, true);
     snapshots.panelWidth = static_cast<int>(reader.integer("panel_width", 200, {16, 4096}).value);
     snapshots.height = static_cast<int>(reader.integer("height", 900, {16, 7680}).value);

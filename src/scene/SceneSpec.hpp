@@ -145,8 +145,8 @@ struct PictureStyle {
     /// The colour scale of a whole picture, [min, max] in the mode's unit; empty = automatic
     /// (max_collisions, max_speed, max_omega where set, else as scaleOverRun); never per frame.
     std::vector<double> scale;
-    /// scale = "run": the extremes over every panel of the strip, taken when it is complete
-    /// ([[snapshots]] only; a movie is encoded while the run goes on).
+    /// scale = "run": the extremes over every panel of a strip, taken when it is complete; over
+    /// every frame of a movie, measured by a first pass of the physics (app/MovieScales.hpp).
     bool scaleOverRun = false;
     std::vector<int> markParticles;  ///< particle numbers (1-based) whose height a bar beside the panel marks (Fig. 1b)
     bool shadeCracks = false;        ///< shade the bands the crack detector finds (observe/Cracks.hpp)

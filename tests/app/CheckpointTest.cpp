@@ -359,6 +359,51 @@ TEST_F(Checkpoints, PngFramesBeforeTheCheckpointOutliveASigkill) {
     EXPECT_FALSE(fs::exists(dir("killed") / ".fig1b_collisions_frames.kept"));
 }
 
+TEST_F(Checkpoints, MovieScaleOverTheRunIsKeptAcrossAResume) {
+    // scale = "run": a first pass measures the movie's range; the checkpoint keeps it, so the
+    // resumed run draws its frames on the range the uninterrupted run drew them on.
+    std::string text = readText(m_scene);
+    const std::string movie = "name = \"fig1b_collisions\"\n";
+    const std::string size = "width = 120\nheight = 360";
+    text.replace(text.find(movie), movie.size(), movie + "scale = \"run\"\n");
+    text.replace(text.find(size), size.size(), "width = 90\nheight = 270\npng_frames = true");
+    const std::string scene = (m_temp.path() / "run_scale.toml").string();
+    std::ofstream(scene) << text;
+    const auto args = [&](const std::string& out, std::vector<std::string> extra) {
+        std::vector<std::string> a{
+            "run", scene, "-o", dir(out).string(), "--quiet", "--set", "run.checkpoint_interval=0.02"};
+        a.insert(a.end(), extra.begin(), extra.end());
+        return a;
+    };
+    {
+        Child whole(m_temp.path(), args("whole", {}));
+        ASSERT_EQ(whole.wait(), 0) << whole.errors();
+    }
+    {
+        Child killed(m_temp.path(), args("killed", {}));
+        ASSERT_TRUE(waitFor([&] { return fs::exists(dir("killed") / "checkpoint-000002.ckpt"); })) << killed.errors();
+        killed.signal(SIGKILL);
+        killed.wait();
+    }
+    Child resumed(m_temp.path(), args("killed", {"--resume"}));
+    ASSERT_EQ(resumed.wait(), 0) << resumed.errors();
+    EXPECT_NE(summaryValue(dir("killed"), "resumed_from"), "");
+    const auto rangeOf = [&](const std::string& out) {
+        const std::string json = readText(dir(out) / "summary.json");
+        const auto at = json.find("\"colour_scale\"");
+        return at == std::string::npos ? std::string() : json.substr(at, json.find(']', at) - at);
+    };
+    EXPECT_NE(rangeOf("whole"), "");
+    EXPECT_EQ(rangeOf("whole"), rangeOf("killed"));
+    int frames = 0;
+    for (const auto& e : fs::directory_iterator(dir("whole") / "fig1b_collisions_frames")) {
+        ++frames;
+        EXPECT_TRUE(readText(e.path()) == readText(dir("killed") / "fig1b_collisions_frames" / e.path().filename()))
+            << e.path().filename();
+    }
+    EXPECT_EQ(frames, 201);
+}
+
 TEST_F(Checkpoints, NothingToResumeSaysWhy) {
     fs::create_directories(dir("empty"));
     Child none(m_temp.path(), arguments("empty", {"--resume"}));

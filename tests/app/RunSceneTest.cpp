@@ -3,7 +3,9 @@
 
 #include "common/TempDir.hpp"
 #include "app/OutputFiles.hpp"
+#include "app/Pictures.hpp"
 #include "app/SceneRunner.hpp"
+#include "render/ColorMap.hpp"
 #include "render/Png.hpp"
 #include "render/VideoEncoder.hpp"
 #include "scene/SceneParser.hpp"
@@ -635,6 +637,71 @@ TEST_F(RunScene, PicturesDoNotChangeThePhysics) {
     std::filesystem::remove_all(m_dir / "out");
     run(parse(pileScene("[0.02]") + kPictures));
     EXPECT_EQ(readText(m_dir / "out" / "state_t0.02.csv"), withoutPictures);
+}
+
+TEST_F(RunScene, MovieScaleOverTheRunIsTheLargestSpeedOfItsFramesAndTheSameInEveryFrame) {
+    // A dump at every frame time (the same k x 0.002 s), a view that holds every particle.
+    const scene::SceneSpec spec = parse(pileScene("[0.0]") + "dump_interval = 0.002\n" + R"(
+[[movie]]
+name = "fall"
+colour = "speed"
+scale = "run"
+key = true
+frame_interval = 0.002
+view = [-0.002, -0.01, 0.0222, 0.02]
+width = 241
+height = 481
+png_frames = true
+)");
+    const app::RunReport report = run(spec);
+    const fs::path out = m_dir / "out";
+
+    // The largest |v| over the frames' instants, and where it is.
+    double fastest = 0.0, fastestX = 0.0, fastestZ = 0.0;
+    long fastestFrame = -1;
+    for (const auto& entry : fs::directory_iterator(out)) {
+        const std::string name = entry.path().filename().string();
+        if (!name.starts_with("state_t")) continue;
+        const double t = std::strtod(name.c_str() + 7, nullptr);
+        const Table dump = readTable(entry.path());
+        for (std::size_t k = 0; k < dump.rows.size(); ++k) {
+            const double speed = std::hypot(dump.at(k, "vx"), dump.at(k, "vz"));
+            if (speed > fastest) {
+                fastest = speed;
+                fastestX = dump.at(k, "x");
+                fastestZ = dump.at(k, "z");
+                fastestFrame = std::lround(t / 0.002);
+            }
+        }
+    }
+    ASSERT_GE(fastestFrame, 0);
+    const auto& range = report.summary["movies"]["fall"]["colour_scale"];
+    EXPECT_EQ(range[0].get<double>(), 0.0);
+    EXPECT_NEAR(range[1].get<double>(), fastest, 1e-12 * fastest);
+    EXPECT_GT(std::abs(range[1].get<double>() - kG * 0.02), 0.01) << "not the automatic free-fall bound";
+
+    // Every frame shows the same key; the fastest particle is drawn in the map's top colour.
+    const auto frame = [&](long k) {
+        char name[32];
+        std::snprintf(name, sizeof name, "%06ld.png", k);
+        return render::readPng((out / "fall_frames" / name).string());
+    };
+    const render::Image first = frame(0);
+    const int keyWidth = app::keyWidthPixels(481.0 / 1080.0);
+    for (long k = 1; k <= 10; ++k) {
+        const render::Image image = frame(k);
+        ASSERT_EQ(image.width, first.width);
+        bool same = true;
+        for (int y = 0; y < image.height; ++y)
+            for (int x = image.width - keyWidth; x < image.width; ++x) same = same && image.at(x, y) == first.at(x, y);
+        EXPECT_TRUE(same) << "the key of frame " << k << " differs from frame 0's";
+    }
+    const render::Frame layout = app::movieLayout(spec.movies[0], render::Rect{-0.002, -0.01, 0.0222, 0.02});
+    const render::Point centre = render::pixelFromWorld(layout).apply({fastestX, fastestZ});
+    const render::Rgba drawn = frame(fastestFrame).at(int(centre.x), int(centre.y));
+    const render::Rgba top = render::ColorMap::viridis().at(1.0);
+    EXPECT_LE(std::abs(drawn.r - top.r) + std::abs(drawn.g - top.g) + std::abs(drawn.b - top.b), 6)
+        << "the fastest particle's centre is (" << int(drawn.r) << ", " << int(drawn.g) << ", " << int(drawn.b) << ")";
 }
 
 TEST_F(RunScene, FiguresWriteTheirPlottedNumbersSvgAndPng) {

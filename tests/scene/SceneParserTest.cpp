@@ -1113,11 +1113,13 @@ TEST_F(SceneParser, PictureKeysScaleMarksKeyAndShadingAreReadAndRoundTrip) {
     const SceneSpec spec =
         parse(std::string(kMinimal) +
               "[[movie]]\ncolour = \"speed\"\nscale = [0, 0.5]\nmark_particles = [10, 2]\nkey = true\n"
-              "[[snapshots]]\ncolour = \"omega\"\nscale = \"run\"\nshade_cracks = true\ntimes = [0.0]\n");
+              "[[snapshots]]\ncolour = \"omega\"\nscale = \"run\"\nshade_cracks = true\ntimes = [0.0]\n"
+              "[[movie]]\nname = \"whole\"\ncolour = \"omega\"\nscale = \"run\"\n");
     EXPECT_EQ(spec.movies[0].style.scale, (std::vector<double>{0.0, 0.5}));
     EXPECT_EQ(spec.movies[0].style.markParticles, (std::vector<int>{10, 2}));
     EXPECT_TRUE(spec.movies[0].key);
     EXPECT_TRUE(spec.snapshots[0].style.scaleOverRun);
+    EXPECT_TRUE(spec.movies[1].style.scaleOverRun) << "a movie measures its range in a first pass";
     EXPECT_TRUE(spec.snapshots[0].style.shadeCracks);
     EXPECT_TRUE(spec.snapshots[0].key) << "a strip has its key by default";
     EXPECT_FALSE(parse(std::string(kMinimal) + "[[movie]]\n").movies[0].key) << "a movie keeps its width by default";
@@ -1126,9 +1128,8 @@ TEST_F(SceneParser, PictureKeysScaleMarksKeyAndShadingAreReadAndRoundTrip) {
 
 TEST_F(SceneParser, BadPictureScalesAndMarksNameTheKeyAndWhatIsAllowed) {
     const std::string movie = std::string(kMinimal) + "[[movie]]\n";
-    EXPECT_TRUE(oneProblem(
-        problemsOf(movie + "scale = \"run\"\n"),
-        {"scene.toml:6: movie[0].scale: value \"run\" is not allowed", "\"run\" is for [[snapshots]] only"}));
+    EXPECT_TRUE(oneProblem(problemsOf(movie + "scale = \"all\"\n"),
+                           {"scene.toml:6: movie[0].scale: value \"all\" is not allowed", "or \"run\""}));
     EXPECT_TRUE(oneProblem(problemsOf(movie + "scale = [2, 1]\n"),
                            {"scene.toml:6: movie[0].scale: expected [] or [min, max]", "min < max"}));
     EXPECT_TRUE(oneProblem(problemsOf(movie + "scale = [0, 1, 2]\n"), {"movie[0].scale: expected [] or [min, max]"}));
