@@ -1127,10 +1127,10 @@ Frame plotFrame(const PlotSpec& spec) { return plotFrame(layoutPlot(spec)); }
 
 namespace {
 
-/// A coordinate: two decimals at most, no trailing zeros, no "-0".
-std::string number(double v) {
+/// A coordinate: two decimals at most (`decimals`), no trailing zeros, no "-0".
+std::string number(double v, int decimals = 2) {
     char buffer[64];
-    std::snprintf(buffer, sizeof buffer, "%.2f", v);
+    std::snprintf(buffer, sizeof buffer, "%.*f", decimals, v);
     std::string s = buffer;
     if (s.find('.') != std::string::npos) {
         while (s.back() == '0') s.pop_back();
@@ -1187,7 +1187,8 @@ std::string plotSvg(const PlotLayout& layout) {
        << "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"";
     // With a resolution the SVG has the physical size; its coordinates stay the PNG's pixels.
     if (layout.dpi > 0.0)
-        os << number(layout.width / layout.dpi) << "in\" height=\"" << number(layout.height / layout.dpi) << "in";
+        // (four decimals: 640 px at 96 dpi is 6.6667 in, within 0.005 px)
+        os << number(layout.width / layout.dpi, 4) << "in\" height=\"" << number(layout.height / layout.dpi, 4) << "in";
     else
         os << layout.width << "\" height=\"" << layout.height;
     os << "\" viewBox=\"0 0 " << layout.width << ' ' << layout.height << "\">\n";

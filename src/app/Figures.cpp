@@ -55,9 +55,9 @@ render::PlotSpec basePlot(const scene::FigureSpec& fig) {
     plot.width = fig.width;
     plot.height = fig.height;
     plot.logY = fig.logY;
+    plot.dpi = fig.dpi;  // the PNG's pHYs, the SVG's and PDF's size in inches
     if (!fig.sizeIn.empty()) {
         // Print: 8 pt text, and lines as wide as on a 96 dpi screen.
-        plot.dpi = fig.dpi;
         plot.fontSize = 8.0 * fig.dpi / 72.0;
         plot.strokeScale = fig.dpi / 96.0;
     }
@@ -414,7 +414,8 @@ render::PlotSpec Figures::bottleneckPlot(std::size_t f) const {
         std::snprintf(buffer, sizeof buffer, "%.3g", x);
         return std::string(buffer);
     };
-    plot.lines.push_back(render::PlotLine{fig.openGap, false, "open crack: g ≥ " + text(fig.openGap) + " d", render::Dash::Dashed});
+    plot.lines.push_back(
+        render::PlotLine{fig.openGap, false, "open crack: g ≥ " + text(fig.openGap) + " d", render::Dash::Dashed});
     plot.lines.push_back(
         render::PlotLine{fig.diffusePhi, false, "diffuse band: φ < " + text(fig.diffusePhi), render::Dash::Dotted});
     return plot;
@@ -710,8 +711,10 @@ void Figures::finish(const std::string& glBackend) {
                 m_out.open(fig.name + "_band_tracks.csv") << bandTracks();
                 const render::PlotSpec measures = bottleneckPlot(f);
                 m_out.open(fig.name + "_bottleneck.svg") << render::plotSvg(measures);
+                render::PngOptions png;
+                png.dpi = measures.dpi;
                 render::writePng(m_out.reservePath(fig.name + "_bottleneck.png").string(),
-                                 renderer.render(render::plotFrame(measures)));
+                                 renderer.render(render::plotFrame(measures)), png);
             }
         }
         render::writePlotPdf(m_out.reservePath(fig.name + ".pdf").string(), layout);

@@ -1442,12 +1442,19 @@ FigureSpec readFigure(TableReader& reader, const OutputContext& context, Diagnos
     if (kind.given && kind.ok) known = figureKindFromName(kind.value);
     if (known) figure.kind = *known;
     figure.title = reader.string("title", "").value;
-    figure.width = static_cast<int>(reader.integer("width", 640, {kMinFigureWidth, 7680}).value);
-    figure.height = static_cast<int>(reader.integer("height", 480, {kMinFigureHeight, 7680}).value);
+    const auto width = reader.integer("width", 640, {kMinFigureWidth, 7680});
+    const auto height = reader.integer("height", 480, {kMinFigureHeight, 7680});
+    figure.width = static_cast<int>(width.value);
+    figure.height = static_cast<int>(height.value);
     figure.logY = reader.boolean("log_y", false).value;
+    // A print figure (size_in, by default one column at 300 dpi), unless sized in pixels: width
+    // or height given without size_in, or size_in = []; pixels are then CSS's, 96 per inch.
     auto sizeIn = reader.realArray("size_in", {}, RealRange{0.5, 40.0, false, false, "in"});
-    figure.dpi = static_cast<int>(reader.integer("dpi", 300, {72, 1200}).value);
-    if (sizeIn.given && sizeIn.ok && !sizeIn.value.empty()) {
+    if (!sizeIn.given && !width.given && !height.given) sizeIn.value = FigureSpec{}.sizeIn;
+    const bool inPixels = sizeIn.value.empty();
+    figure.dpi = static_cast<int>(reader.integer("dpi", inPixels ? 96 : 300, {72, 1200}).value);
+    if (inPixels) figure.sizeIn.clear();
+    if (sizeIn.ok && !inPixels) {
         const std::string allowed = "[] or [width, height] in inches, each in [0.5, 40], giving " +
                                     std::to_string(kMinFigureWidth) + "-7680 by " + std::to_string(kMinFigureHeight) +
                                     "-7680 pixels at dpi";

@@ -210,13 +210,16 @@ struct FigureSpec {
     std::string name = "figure";  ///< <name>.png, <name>.svg, <name>.csv
     FigureKind kind = FigureKind::ParticleSeries;
     std::string title;  ///< printed above the plot; empty = none
-    int width = 640;    ///< pixels of the PNG (the SVG has the same size in px)
-    int height = 480;
+    int width = 1020;   ///< pixels of the PNG: size_in x dpi, or as given when sized in pixels
+    int height = 780;
     bool logY = false;  ///< log-lin plot (Figs. 4, 6)
-    /// [width, height] in inches; empty = width x height pixels. Given, the PNG is size_in x dpi
-    /// pixels, text 8 pt and lines as at 96 dpi, and the SVG and PDF are size_in large.
-    std::vector<double> sizeIn;
-    int dpi = 300;  ///< pixels per inch with size_in (one-column print: 3.4 x 2.6 in at 300)
+    /// [width, height] in inches (default: one column, 3.4 x 2.6 in); the PNG is size_in x dpi
+    /// pixels, text 8 pt and lines as at 96 dpi. Empty = sized in pixels, width x height, with
+    /// text and lines in pixels as on a screen.
+    std::vector<double> sizeIn{3.4, 2.6};
+    /// Pixels per inch, in every output: the PNG's pHYs, the SVG's and PDF's physical size
+    /// (default 300 with size_in, 96, CSS's pixel, when sized in pixels).
+    int dpi = 300;
     // ParticleSeries
     std::vector<int> particles;                ///< particle numbers (1-based)
     std::vector<ParticleQuantity> quantities;  ///< one series per particle and quantity

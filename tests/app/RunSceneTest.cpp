@@ -140,6 +140,16 @@ Table readTable(const fs::path& path) {
     return table;
 }
 
+/// The horizontal resolution of a PNG's pHYs chunk in pixels per metre; 0 without one.
+long pngPixelsPerMetre(const fs::path& path) {
+    const std::string bytes = readText(path);
+    const auto at = bytes.find("pHYs");
+    if (at == std::string::npos || at + 13 > bytes.size() || bytes[at + 12] != 1) return 0;  // unit 1: metre
+    long value = 0;
+    for (int i = 4; i < 8; ++i) value = value * 256 + static_cast<unsigned char>(bytes[at + i]);
+    return value;
+}
+
 double particleMass(double d) { return kDensity * std::numbers::pi * d * d * d / 6.0; }
 
 /// Energies of a state dump (id,x,z,vx,vz,omega,d) with the scene's density and inertia factor.
@@ -739,9 +749,29 @@ free_fall_line = true
     const std::string svg = readText(out / "series.svg");
     EXPECT_EQ(svg.rfind("<?xml", 0) == 0 || svg.find("<svg") != std::string::npos, true);
     EXPECT_NE(svg.find("</svg>"), std::string::npos);
+    // By default a one-column print figure: 3.4 x 2.6 in at 300 dpi, in every output.
     const render::Image png = render::readPng((out / "series.png").string());
+    EXPECT_EQ(png.width, 1020);
+    EXPECT_EQ(png.height, 780);
+    EXPECT_EQ(pngPixelsPerMetre(out / "series.png"), 11811);  // 300 / 0.0254
+    EXPECT_NE(svg.find("width=\"3.4in\" height=\"2.6in\""), std::string::npos);
+}
+
+TEST_F(RunScene, FigureSizedInPixelsIsAtCssResolution) {
+    const app::RunReport report = run(parse(pileScene("[]") + R"(
+[[figure]]
+name = "cracks"
+kind = "crack_diagram"
+width = 640
+height = 480
+)"));
+    const fs::path out = m_dir / "out";
+    const render::Image png = render::readPng((out / "cracks.png").string());
     EXPECT_EQ(png.width, 640);
     EXPECT_EQ(png.height, 480);
+    EXPECT_EQ(pngPixelsPerMetre(out / "cracks.png"), 3780);  // 96 / 0.0254
+    EXPECT_NE(readText(out / "cracks.svg").find("width=\"6.6667in\" height=\"5in\""), std::string::npos);
+    EXPECT_EQ(pngPixelsPerMetre(out / "cracks_bottleneck.png"), 3780);
 }
 
 TEST_F(Cli, TradeoffTablesCostAndErrorOfEachSetting) {

@@ -685,8 +685,10 @@ TEST_F(SceneParser, MinimalFigureOfEachKindTakesTheDefaults) {
     const FigureSpec& f = spec.figures[0];
     EXPECT_EQ(f.kind, FigureKind::ParticleSeries);
     EXPECT_EQ(f.title, "");
-    EXPECT_EQ(f.width, 640);
-    EXPECT_EQ(f.height, 480);
+    EXPECT_EQ(f.width, 1020) << "one column, 3.4 x 2.6 in at 300 dpi";
+    EXPECT_EQ(f.height, 780);
+    EXPECT_EQ(f.sizeIn, (std::vector<double>{3.4, 2.6}));
+    EXPECT_EQ(f.dpi, 300);
     EXPECT_FALSE(f.logY);
     EXPECT_EQ(f.sampleInterval, 1.0e-4);
     EXPECT_EQ(f.collisionWindow, 1.0e-3);
@@ -784,7 +786,7 @@ log_y = true
                             "quantity = \"wall_pressure\"\ntimes = [0.01]\nbin_height = 0.0\n"
                             "integration_time = 0.005\nbottom_marker = true\n",
                             "[[figure]]\nname = \"cracks\"\nkind = \"crack_diagram\"\ntitle = \"cracks\"\n"
-                            "width = 1000\nheight = 300\nlog_y = true\nsize_in = []\ndpi = 300\nopen_gap = 0.5\n"}));
+                            "width = 1000\nheight = 300\nlog_y = true\nsize_in = []\ndpi = 96\nopen_gap = 0.5\n"}));
     // Only the keys of each kind: the crack diagram is the last table and ends with its own.
     const std::string crackKeys = "open_gap = 0.5\ndiffuse_phi = 0.4\nmin_part_rows = 3.0\n";
     EXPECT_EQ(resolved.substr(resolved.size() - crackKeys.size()), crackKeys);
@@ -1147,7 +1149,15 @@ TEST_F(SceneParser, FigureSizeInInchesSetsThePixelsAtTheResolution) {
     EXPECT_EQ(spec.figures[0].dpi, 300);
     EXPECT_EQ(parse(resolvedSceneToml(spec)), spec);
     EXPECT_EQ(parse(figure + "size_in = [3.4, 2.6]\ndpi = 600\n").figures[0].width, 2040);
-    EXPECT_EQ(parse(figure).figures[0].width, 640) << "without size_in, pixels";
+    EXPECT_EQ(parse(figure).figures[0], spec.figures[0]) << "one column at 300 dpi by default";
+    const FigureSpec pixels = parse(figure + "width = 800\n").figures[0];
+    EXPECT_EQ(pixels.width, 800) << "width or height without size_in: sized in pixels";
+    EXPECT_EQ(pixels.height, 480);
+    EXPECT_TRUE(pixels.sizeIn.empty());
+    EXPECT_EQ(pixels.dpi, 96) << "CSS's pixel";
+    EXPECT_EQ(parse(resolvedSceneToml(parse(figure + "width = 800\n"))).figures[0], pixels);
+    EXPECT_EQ(parse(figure + "size_in = []\n").figures[0].width, 640) << "size_in = []: the pixel defaults";
+    EXPECT_EQ(parse(figure + "height = 400\ndpi = 150\n").figures[0].dpi, 150);
     EXPECT_TRUE(oneProblem(problemsOf(figure + "size_in = [1, 0.5]\ndpi = 100\n"),
                            {"scene.toml:7: figure[0].size_in: gives 100 x 50 pixels at dpi = 100"}));
     EXPECT_TRUE(
