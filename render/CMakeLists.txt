@@ -38,7 +38,11 @@ add_library(grainreel_render STATIC
   GlContext.cpp
   HeatMap.cpp
   ImageCompare.cpp
-  Plot.cpp
+  PlotFrame.cpp
+  PlotLayout.cpp
+  PlotSvg.cpp
+  PlotText.cpp
+  PlotTicks.cpp
   PlotPdf.cpp
   Png.cpp
   Renderer.cpp

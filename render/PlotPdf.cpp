@@ -2,6 +2,7 @@
 // pixel coordinates on a page of the plot's physical size (Plot.hpp, writePlotPdf).
 
 #include "render/Plot.hpp"
+#include "render/PlotDetail.hpp"
 
 #include <cairo-pdf.h>
 #include <cairo.h>
@@ -18,9 +19,9 @@ namespace {
 
 void setColour(cairo_t* cr, Rgba c) { cairo_set_source_rgba(cr, c.r / 255.0, c.g / 255.0, c.b / 255.0, c.a / 255.0); }
 
-/// The renderer's baseline of a text box's top (Plot.cpp places texts so): the top plus the
-/// ascender, on a whole pixel. DejaVu Sans' ascender is 1901/2048 em, rounded up as FreeType does.
-double baselineOf(double top, int px) { return double(std::lround(top + std::ceil(1901.0 * px / 2048.0))); }
+/// The renderer's baseline of a text box's top (PlotLayout.cpp places texts so): the top plus
+/// the ascender, on a whole pixel.
+double baselineOf(double top, int px) { return double(std::lround(top + plotdetail::ascenderPx(px))); }
 
 }  // namespace
 

@@ -19,11 +19,11 @@ inline constexpr double kMaxTrajectoryFrames = 1.0e6;
 /// State dumps (run.dump_times with run.dump_interval): one file each, written when taken, so 10^4
 /// dumps of the paper's 2000 particles are ~3 GB of files.
 inline constexpr double kMaxDumps = 1.0e4;
-/// Smallest [[figure]] height, pixels: render/Plot.cpp refuses an axes box under two tick-label
+/// Smallest [[figure]] height, pixels: render/PlotLayout.cpp refuses an axes box under two tick-label
 /// heights, and with a title and both axis labels at the largest automatic font (20 px, widths
 /// >= 920) that takes 191 px (tests/app/ValidationTest.cpp checks every width).
 inline constexpr int kMinFigureHeight = 200;
-/// Smallest [[figure]] width, pixels: render/Plot.cpp refuses an axes box under two tick-label
+/// Smallest [[figure]] width, pixels: render/PlotLayout.cpp refuses an axes box under two tick-label
 /// heights wide, and the y tick labels' width depends on the data (80 px suffice for
 /// "-1200"-like labels); 160 px leave room for labels twice that long.
 inline constexpr int kMinFigureWidth = 160;

@@ -1,0 +1,616 @@
+// Plot layout: a PlotSpec laid out once in pixels, the one geometry of the PNG, SVG and PDF
+// (Plot.hpp, layoutPlot).
+
+#include "render/Plot.hpp"
+#include "render/PlotDetail.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace grainreel::render {
+
+using namespace plotdetail;
+
+std::vector<double> dashPattern(Dash dash, double width) {
+    const double w = std::max(width, 1.0);
+    const double dashOn = std::max(3.5 * w, 5.0);
+    switch (dash) {
+    case Dash::Solid: return {};
+    case Dash::Dashed: return {dashOn, std::max(2.0 * w, 3.0) + w};
+    case Dash::Dotted: return {0.0, std::max(1.4 * w, 2.2) + w};
+    case Dash::DashDot: {
+        const double gap = std::max(1.6 * w, 2.5) + w;
+        return {dashOn, gap, 0.0, gap};
+    }
+    }
+    return {};
+}
+
+namespace {
+
+// ----------------------------------------------------------------------------- layout
+
+bool finitePoint(Point p) { return std::isfinite(p.x) && std::isfinite(p.y); }
+
+/// The parameter interval [t0, t1] of a -> b inside the box (Liang-Barsky); false when none.
+bool clipInterval(Point a, Point b, const PixelBox& box, double& t0, double& t1) {
+    t0 = 0.0, t1 = 1.0;
+    const double dx = b.x - a.x, dy = b.y - a.y;
+    const double p[4] = {-dx, dx, -dy, dy};
+    const double q[4] = {a.x - box.left, box.right - a.x, a.y - box.top, box.bottom - a.y};
+    for (int i = 0; i < 4; ++i) {
+        if (p[i] == 0.0) {
+            if (q[i] < 0.0) return false;
+            continue;
+        }
+        const double r = q[i] / p[i];
+        if (p[i] < 0.0) {
+            if (r > t1) return false;
+            t0 = std::max(t0, r);
+        } else {
+            if (r < t0) return false;
+            t1 = std::min(t1, r);
+        }
+    }
+    return t0 <= t1;
+}
+
+/// Cuts a polyline (non-finite points break it) to the parts inside `box` and outside every
+/// hole: one run per unbroken visible part. An isolated point stays a one-point run.
+std::vector<Run> clipPolyline(const std::vector<Point>& points, const PixelBox& box,
+                              const std::vector<PixelBox>& holes) {
+    std::vector<Run> runs;
+    bool open = false;  // the last run ends at the previous vertex and may go on
+    const auto piece = [&](Point a, Point b, bool fromVertex, bool toVertex) {
+        if (!(open && fromVertex)) runs.push_back({a});
+        runs.back().push_back(b);
+        open = toVertex;
+    };
+    const auto inHole = [&](Point p) {
+        return std::any_of(holes.begin(), holes.end(), [&](const PixelBox& h) { return h.contains(p); });
+    };
+    const std::size_t n = points.size();
+    for (std::size_t i = 0; i < n; ++i) {
+        const Point a = points[i];
+        if (!finitePoint(a)) {
+            open = false;
+            continue;
+        }
+        const bool previous = i > 0 && finitePoint(points[i - 1]);
+        const bool next = i + 1 < n && finitePoint(points[i + 1]);
+        if (!previous && !next) {
+            if (box.contains(a) && !inHole(a)) runs.push_back({a});
+            open = false;
+            continue;
+        }
+        if (!next) continue;
+        const Point b = points[i + 1];
+        double t0, t1;
+        if (!clipInterval(a, b, box, t0, t1)) {
+            open = false;
+            continue;
+        }
+        // The parameter intervals outside the holes; zero-length parts of a real segment (a
+        // corner touched) are dropped.
+        const bool degenerate = a.x == b.x && a.y == b.y;
+        std::vector<std::pair<double, double>> kept;
+        if (degenerate) {
+            if (!inHole(a)) kept.push_back({0.0, 1.0});
+        } else {
+            kept.push_back({t0, t1});
+            for (const PixelBox& hole : holes) {
+                double h0, h1;
+                if (!clipInterval(a, b, hole, h0, h1) || !(h1 > h0)) continue;
+                std::vector<std::pair<double, double>> rest;
+                for (const auto& [u0, u1] : kept) {
+                    if (h1 <= u0 || h0 >= u1) {
+                        rest.push_back({u0, u1});
+                        continue;
+                    }
+                    if (h0 > u0) rest.push_back({u0, h0});
+                    if (h1 < u1) rest.push_back({h1, u1});
+                }
+                kept = std::move(rest);
+            }
+        }
+        bool any = false;
+        for (const auto& [u0, u1] : kept) {
+            if (!degenerate && !(u1 > u0)) continue;
+            piece(lerp(a, b, u0), lerp(a, b, u1), u0 == 0.0, u1 == 1.0);
+            any = true;
+        }
+        if (!any) open = false;
+    }
+    return runs;
+}
+
+/// Points every 2 px along the visible runs: what a legend or a label would hide.
+void sampleRuns(const std::vector<Run>& runs, std::vector<Point>& samples) {
+    for (const Run& run : runs) {
+        samples.push_back(run.front());
+        for (std::size_t k = 1; k < run.size(); ++k) {
+            const double length = std::hypot(run[k].x - run[k - 1].x, run[k].y - run[k - 1].y);
+            const int n = int(std::ceil(length / 2.0));
+            for (int j = 1; j <= n; ++j) samples.push_back(lerp(run[k - 1], run[k], double(j) / n));
+        }
+    }
+}
+
+std::size_t covered(const std::vector<Point>& samples, const PixelBox& b) {
+    return std::size_t(std::count_if(samples.begin(), samples.end(), [&](Point p) { return b.contains(p); }));
+}
+
+PixelBox grown(const PixelBox& b, double by) { return {b.left - by, b.top - by, b.right + by, b.bottom + by}; }
+
+struct DefaultStyle {
+    Rgba colour;
+    Dash dash;
+};
+
+/// Series without a colour or dash: the Okabe-Ito colours (Okabe & Ito 2008, told apart with
+/// every common colour-vision deficiency; their yellow left out, too faint on white) and, so
+/// that the plot also reads in black and white, solid, dashed, dotted and dash-dot.
+DefaultStyle defaultStyle(std::size_t index) {
+    static const Dash dashes[] = {Dash::Solid, Dash::Dashed, Dash::Dotted, Dash::DashDot};
+    static const Rgba colours[] = {{0, 0, 0, 255},     {213, 94, 0, 255},    {0, 114, 178, 255}, {0, 158, 115, 255},
+                                   {230, 159, 0, 255}, {204, 121, 167, 255}, {86, 180, 233, 255}};
+    return {colours[index % std::size(colours)], dashes[index % 4]};
+}
+
+}  // namespace
+
+Rgba defaultSeriesColour(std::size_t index) { return defaultStyle(index).colour; }
+
+namespace {
+
+struct LegendEntry {
+    std::string label;
+    Rgba colour;
+    Dash dash;
+    double width;
+    bool marker;
+    double markerRadius;
+};
+
+double markerRadius(double width) { return std::max(2.0, 1.3 * width); }
+
+}  // namespace
+
+namespace {
+
+/// Pixel centre of the pixel holding v: crisp 1 px lines.
+double snap(double v) { return std::floor(v) + 0.5; }
+
+void validate(const PlotSpec& spec) {
+    if (spec.width < 64 || spec.width > 16384 || spec.height < 64 || spec.height > 16384)
+        throw std::invalid_argument("plot: size " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
+                                    " outside 64..16384 pixels");
+    for (std::size_t i = 0; i < spec.series.size(); ++i) {
+        const PlotSeries& s = spec.series[i];
+        if (s.x.size() != s.y.size())
+            throw std::invalid_argument(
+                "plot: series " + std::to_string(i) + (s.label.empty() ? std::string() : " '" + s.label + "'") +
+                " has " + std::to_string(s.x.size()) + " x values but " + std::to_string(s.y.size()) + " y values");
+        if (!(s.width > 0.0) || !std::isfinite(s.width))
+            throw std::invalid_argument("plot: series " + std::to_string(i) + " has line width " +
+                                        plainNumber(s.width));
+    }
+    if (!(spec.fontSize >= 0.0) || !std::isfinite(spec.fontSize))
+        throw std::invalid_argument("plot: font size " + plainNumber(spec.fontSize));
+}
+
+}  // namespace
+
+namespace {
+
+/// The layout; with outsideLegend, the legend goes right of the axes box, which narrows for it.
+PlotLayout layoutPlotWith(const PlotSpec& spec, bool outsideLegend) {
+    PlotLayout out;
+    out.width = spec.width;
+    out.height = spec.height;
+    out.dpi = spec.dpi;
+    out.background = spec.background;
+    const int W = spec.width, H = spec.height;
+
+    const int fs =
+        spec.fontSize > 0.0 ? pixelSize(spec.fontSize) : int(std::lround(std::clamp(8.0 + W / 80.0, 10.0, 20.0)));
+    const int titleSize = int(std::lround(1.1 * fs));
+    const int legendSize = std::max(6, int(std::lround(0.92 * fs)));
+    const int lineLabelSize = std::max(6, int(std::lround(0.85 * fs)));
+    const double pad = std::round(0.5 * fs);
+    const double majorLength = std::round(0.45 * fs), minorLength = std::round(0.25 * fs);
+    const Rgba black{0, 0, 0, 255};
+    const std::string title = sanitizeText(spec.title), xLabel = sanitizeText(spec.xLabel),
+                      yLabel = sanitizeText(spec.yLabel);
+
+    // Data ranges of the points that can be drawn.
+    double xLo = std::numeric_limits<double>::infinity(), xHi = -xLo, yLo = xLo, yHi = -xLo;
+    for (const PlotSeries& s : spec.series)
+        for (std::size_t k = 0; k < s.x.size(); ++k) {
+            const double x = s.x[k], y = s.y[k];
+            if (!std::isfinite(x) || !std::isfinite(y) || (spec.logY && !(y > 0.0))) continue;
+            xLo = std::min(xLo, x), xHi = std::max(xHi, x);
+            yLo = std::min(yLo, y), yHi = std::max(yHi, y);
+        }
+
+    // Vertical layout: title, the y label above the axes, the axes box, x tick labels, x label.
+    double top = pad;
+    const double titleTop = top;
+    if (!title.empty()) top += textHeight(titleSize) + 0.35 * fs;
+    const double yLabelBottom = top + textHeight(fs);
+    if (!yLabel.empty())
+        top = yLabelBottom + 0.7 * fs;
+    else
+        top += 0.6 * fs;  // half the top tick label
+    double bottom = H - pad - textHeight(fs) - 0.3 * fs;
+    if (!xLabel.empty()) bottom -= textHeight(fs) + 0.25 * fs;
+    PixelBox& box = out.axes;
+    box.top = snap(top);
+    box.bottom = snap(bottom);
+    const double boxHeight = box.bottom - box.top;
+    if (boxHeight < 2.0 * fs) throw std::invalid_argument("plot: " + std::to_string(H) + " pixels are too short");
+
+    // y axis (its labels fix the left margin).
+    if (spec.logY) {
+        out.y = logTicks(yLo, yHi, spec.yMin, spec.yMax, std::max(2, int(boxHeight / (1.8 * fs))));
+        const double perDecade = boxHeight / (std::log10(out.y.max) - std::log10(out.y.min));
+        if (perDecade < 1.5 * fs)  // minor ticks too dense
+            out.y = logTicks(yLo, yHi, spec.yMin, spec.yMax, std::max(2, int(boxHeight / (1.8 * fs))), false);
+    } else {
+        out.y = linearTicks(yLo, yHi, spec.yMin, spec.yMax, std::clamp(int(boxHeight / (2.4 * fs)), 2, 10));
+    }
+    double yLabelsWidth = 0.0;
+    for (const std::string& s : out.y.labels) yLabelsWidth = std::max(yLabelsWidth, textWidth(s, fs));
+    box.left = snap(pad + yLabelsWidth + 0.4 * fs);
+
+    // x axis: fewer intervals while the labels crowd; the right margin holds the last label
+    // (and the legend, when it goes outside).
+    box.right = snap(W - std::max(pad, 1.2 * fs));
+    const double sampleLength = std::round(2.4 * fs);
+    double outsideWidth = 0.0;
+    if (outsideLegend) {
+        double widest = 0.0;
+        for (const PlotSeries& s : spec.series)
+            if (!s.label.empty()) widest = std::max(widest, textWidth(sanitizeText(s.label), legendSize));
+        for (const PlotSegmentLine& s : spec.segments)
+            if (!s.label.empty()) widest = std::max(widest, textWidth(sanitizeText(s.label), legendSize));
+        outsideWidth = sampleLength + 0.5 * fs + widest;
+        box.right = snap(W - pad - outsideWidth - 0.8 * fs);
+    }
+    int xIntervals = std::clamp(int((box.right - box.left) / (3.5 * fs)), 2, 10);
+    for (int attempt = 0; attempt < 8; ++attempt) {
+        out.x = linearTicks(xLo, xHi, spec.xMin, spec.xMax, xIntervals);
+        double widest = 0.0;
+        for (const std::string& s : out.x.labels) widest = std::max(widest, textWidth(s, fs));
+        if (!out.x.labels.empty()) {
+            const double lastHalf = 0.5 * textWidth(out.x.labels.back(), fs);
+            const double lastX =
+                box.left + (out.x.major.back() - out.x.min) / (out.x.max - out.x.min) * (box.right - box.left);
+            if (lastX + lastHalf > W - 2.0) box.right = snap(box.right - (lastX + lastHalf - (W - 2.0)));
+        }
+        const double spacing = (box.right - box.left) / std::max<std::size_t>(1, out.x.major.size() - 1);
+        if (out.x.major.size() <= 2 || spacing >= widest + 1.0 * fs || xIntervals <= 1) break;
+        --xIntervals;
+    }
+    if (box.right - box.left < 2.0 * fs)
+        throw std::invalid_argument("plot: " + std::to_string(W) + " pixels are too narrow");
+
+    const double xSpan = out.x.max - out.x.min;
+    const double yBase = spec.logY ? std::log10(out.y.min) : out.y.min;
+    const double ySpan = (spec.logY ? std::log10(out.y.max) : out.y.max) - yBase;
+    const auto X = [&](double x) { return box.left + (x - out.x.min) / xSpan * (box.right - box.left); };
+    const auto Y = [&](double y) {
+        if (spec.logY) y = y > 0.0 ? std::log10(y) : std::numeric_limits<double>::quiet_NaN();
+        return box.bottom - (y - yBase) / ySpan * (box.bottom - box.top);
+    };
+    const auto toPixel = [&](double x, double y) -> Point {
+        if (!std::isfinite(x) || !std::isfinite(y)) return {std::numeric_limits<double>::quiet_NaN(), 0.0};
+        return {X(x), Y(y)};
+    };
+
+    // Axes box (butt caps, ends extended by half the width to close the corners) and ticks.
+    const double frameWidth = 1.0;
+    const auto axesLine = [&](PlotStroke::Role role, Point a, Point b) {
+        out.strokes.push_back({role, -1, {a, b}, frameWidth, black, Dash::Solid, LineCap::Butt});
+    };
+    const double e = 0.5 * frameWidth;
+    axesLine(PlotStroke::Role::Axes, {box.left - e, box.bottom}, {box.right + e, box.bottom});
+    axesLine(PlotStroke::Role::Axes, {box.left - e, box.top}, {box.right + e, box.top});
+    axesLine(PlotStroke::Role::Axes, {box.left, box.top}, {box.left, box.bottom});
+    axesLine(PlotStroke::Role::Axes, {box.right, box.top}, {box.right, box.bottom});
+    const auto xTick = [&](double px, double length) {
+        if (px < box.left + 1.0 || px > box.right - 1.0) return;  // on the frame itself
+        axesLine(PlotStroke::Role::Tick, {px, box.bottom - e}, {px, box.bottom - e - length});
+        axesLine(PlotStroke::Role::Tick, {px, box.top + e}, {px, box.top + e + length});
+    };
+    const auto yTick = [&](double py, double length) {
+        if (py < box.top + 1.0 || py > box.bottom - 1.0) return;
+        axesLine(PlotStroke::Role::Tick, {box.left + e, py}, {box.left + e + length, py});
+        axesLine(PlotStroke::Role::Tick, {box.right - e, py}, {box.right - e - length, py});
+    };
+    const auto tickX = [&](double v) { return std::clamp(snap(X(v)), box.left, box.right); };
+    const auto tickY = [&](double v) { return std::clamp(snap(Y(v)), box.top, box.bottom); };
+    for (double v : out.x.major) xTick(tickX(v), majorLength);
+    for (double v : out.x.minor) xTick(tickX(v), minorLength);
+    for (double v : out.y.major) yTick(tickY(v), majorLength);
+    for (double v : out.y.minor) yTick(tickY(v), minorLength);
+
+    // Texts around the axes.
+    const auto text = [&](PlotText::Role role, const std::string& s, Point at, int size, Anchor anchor) {
+        if (!s.empty()) out.texts.push_back({role, s, at, size, anchor, black});
+    };
+    for (std::size_t k = 0; k < out.x.major.size(); ++k)
+        text(PlotText::Role::XTick, out.x.labels[k], {tickX(out.x.major[k]), box.bottom + 0.3 * fs}, fs,
+             Anchor::TopCentre);
+    for (std::size_t k = 0; k < out.y.major.size(); ++k)
+        text(PlotText::Role::YTick, out.y.labels[k], {box.left - 0.4 * fs, tickY(out.y.major[k])}, fs,
+             Anchor::CentreRight);
+    const double centreX = 0.5 * (box.left + box.right);
+    text(PlotText::Role::Title, title, {centreX, titleTop}, titleSize, Anchor::TopCentre);
+    text(PlotText::Role::YLabel, yLabel, {pad, yLabelBottom}, fs, Anchor::BottomLeft);
+    text(PlotText::Role::XLabel, xLabel, {centreX, box.bottom + 0.3 * fs + textHeight(fs) + 0.25 * fs}, fs,
+         Anchor::TopCentre);
+
+    // Data geometry in pixels, before clipping: reference lines, segments, series.
+    struct Path {
+        PlotStroke::Role role;
+        int index;
+        std::vector<Point> points;
+        double width;
+        Rgba colour;
+        Dash dash;
+        bool markers = false;
+    };
+    std::vector<Path> paths;
+    struct LineLabel {
+        std::string text;
+        Rgba colour;
+        bool vertical;
+        double at;  // the line's pixel x (vertical) or y
+    };
+    std::vector<LineLabel> lineLabels;
+    for (std::size_t i = 0; i < spec.lines.size(); ++i) {
+        const PlotLine& l = spec.lines[i];
+        if (!std::isfinite(l.value) || !(l.width > 0.0)) continue;
+        double position;
+        if (l.vertical) {
+            if (l.value < out.x.min || l.value > out.x.max) continue;
+            position = snap(X(l.value));
+            paths.push_back({PlotStroke::Role::Reference,
+                             int(i),
+                             {{position, box.top}, {position, box.bottom}},
+                             l.width,
+                             l.colour,
+                             l.dash});
+        } else {
+            const double py = Y(l.value);
+            if (!std::isfinite(py) || py < box.top - 1e-9 || py > box.bottom + 1e-9) continue;
+            position = snap(py);
+            paths.push_back({PlotStroke::Role::Reference,
+                             int(i),
+                             {{box.left, position}, {box.right, position}},
+                             l.width,
+                             l.colour,
+                             l.dash});
+        }
+        const std::string label = sanitizeText(l.label);
+        if (!label.empty()) lineLabels.push_back({label, l.colour, l.vertical, position});
+    }
+    std::vector<LegendEntry> legendSeries, legendSegments;
+    for (std::size_t i = 0; i < spec.segments.size(); ++i) {
+        const PlotSegmentLine& s = spec.segments[i];
+        if (!(s.width > 0.0)) continue;
+        Path p{PlotStroke::Role::Segment, int(i), {}, s.width, s.colour, s.dash};
+        // Straight in data space: on a log axis, a curve of 64 pieces.
+        const int pieces = spec.logY ? 64 : 1;
+        for (int k = 0; k <= pieces; ++k) {
+            const double t = double(k) / pieces;
+            p.points.push_back(toPixel(s.x0 + t * (s.x1 - s.x0), s.y0 + t * (s.y1 - s.y0)));
+        }
+        paths.push_back(std::move(p));
+        if (!s.label.empty()) legendSegments.push_back({sanitizeText(s.label), s.colour, s.dash, s.width, false, 0.0});
+    }
+    for (std::size_t i = 0; i < spec.series.size(); ++i) {
+        const PlotSeries& s = spec.series[i];
+        const DefaultStyle style = defaultStyle(i);
+        Path p{PlotStroke::Role::Series,    int(i),   {}, s.width, s.colour.value_or(style.colour),
+               s.dash.value_or(style.dash), s.markers};
+        for (std::size_t k = 0; k < s.x.size(); ++k) p.points.push_back(toPixel(s.x[k], s.y[k]));
+        if (!s.label.empty())
+            legendSeries.push_back(
+                {sanitizeText(s.label), p.colour, p.dash, p.width, s.markers, markerRadius(p.width)});
+        paths.push_back(std::move(p));
+    }
+
+    // What labels and the legend would hide: samples along the visible data.
+    std::vector<Point> samples;
+    for (const Path& p : paths) sampleRuns(clipPolyline(p.points, box, {}), samples);
+    // Labels and the legend are opaque: the data is cut away around them.
+    std::vector<PixelBox> holes;
+    const double clearance = std::round(0.2 * fs);
+
+    // Legend: series, then segments; its corner is the one that hides least of the data.
+    std::vector<LegendEntry> entries = legendSeries;
+    entries.insert(entries.end(), legendSegments.begin(), legendSegments.end());
+    const double rowHeight = std::round(1.3 * legendSize);
+    const double legendPad = std::round(0.4 * fs);
+    if (spec.legend && !entries.empty()) {
+        double widest = 0.0;
+        for (const LegendEntry& entry : entries) widest = std::max(widest, textWidth(entry.label, legendSize));
+        const double w = sampleLength + 0.5 * fs + widest, h = rowHeight * double(entries.size());
+        const double inset = majorLength + legendPad + 0.2 * fs;
+        const auto at = [&](LegendPosition p) {
+            const bool left = p == LegendPosition::TopLeft || p == LegendPosition::BottomLeft;
+            const bool topSide = p == LegendPosition::TopLeft || p == LegendPosition::TopRight;
+            const double x0 = std::round(left ? box.left + inset : box.right - inset - w);
+            const double y0 = std::round(topSide ? box.top + inset : box.bottom - inset - h);
+            return PixelBox{x0, y0, x0 + w, y0 + h};
+        };
+        LegendPosition where = spec.legendPosition;
+        if (outsideLegend) {
+            const double x0 = std::round(box.right + 0.8 * fs);
+            out.legend = PixelBox{x0, box.top, x0 + w, box.top + h};
+        } else if (where == LegendPosition::Auto) {
+            std::size_t best = std::numeric_limits<std::size_t>::max();
+            for (LegendPosition p : {LegendPosition::TopRight, LegendPosition::TopLeft, LegendPosition::BottomRight,
+                                     LegendPosition::BottomLeft}) {
+                const std::size_t n = covered(samples, grown(at(p), legendPad));
+                if (n < best) best = n, where = p;
+            }
+        }
+        if (!outsideLegend) out.legend = at(where);
+        const PixelBox hole = grown(*out.legend, legendPad);
+        holes.push_back(hole);
+        // Data cut away behind the legend: a thin grey frame says it is covered, not missing.
+        if (covered(samples, hole) > 0) {
+            const PixelBox r{snap(hole.left), snap(hole.top), snap(hole.right), snap(hole.bottom)};
+            const Rgba grey{150, 150, 150, 255};
+            const auto side = [&](Point a, Point b) {
+                out.strokes.push_back(
+                    {PlotStroke::Role::LegendFrame, -1, {a, b}, 1.0, grey, Dash::Solid, LineCap::Butt});
+            };
+            side({r.left - 0.5, r.top}, {r.right + 0.5, r.top});
+            side({r.left - 0.5, r.bottom}, {r.right + 0.5, r.bottom});
+            side({r.left, r.top}, {r.left, r.bottom});
+            side({r.right, r.top}, {r.right, r.bottom});
+        }
+    }
+
+    // Reference line labels beside their line: the end and side that hide least of the data,
+    // off the legend.
+    for (const LineLabel& l : lineLabels) {
+        const int size = lineLabelSize;
+        const double gap = 0.3 * fs, inset = majorLength + 0.2 * fs;
+        struct Candidate {
+            Point at;
+            Anchor anchor;
+        };
+        std::vector<Candidate> candidates;
+        if (l.vertical) {
+            candidates = {{{l.at + gap, box.top + inset}, Anchor::TopLeft},
+                          {{l.at - gap, box.top + inset}, Anchor::TopRight},
+                          {{l.at + gap, box.bottom - inset}, Anchor::BottomLeft},
+                          {{l.at - gap, box.bottom - inset}, Anchor::BottomRight}};
+        } else {
+            candidates = {{{box.left + inset, l.at - 0.15 * fs}, Anchor::BottomLeft},
+                          {{box.right - inset, l.at - 0.15 * fs}, Anchor::BottomRight},
+                          {{box.left + inset, l.at + 0.15 * fs}, Anchor::TopLeft},
+                          {{box.right - inset, l.at + 0.15 * fs}, Anchor::TopRight}};
+        }
+        std::size_t best = std::numeric_limits<std::size_t>::max();
+        Candidate chosen = candidates.front();
+        for (const Candidate& c : candidates) {
+            const PixelBox b = textBox(l.text, c.at, size, c.anchor);
+            if (!box.holds(b, 1.0)) continue;  // does not fit inside the axes
+            // Never over the legend or another label: a candidate there counts as all data hidden.
+            const PixelBox g = grown(b, clearance);
+            const bool blocked =
+                std::any_of(holes.begin(), holes.end(), [&](const PixelBox& h) { return g.intersects(h); });
+            const std::size_t n = covered(samples, g) + (blocked ? samples.size() + 1 : 0);
+            if (n < best) best = n, chosen = c;
+        }
+        out.texts.push_back({PlotText::Role::LineLabel, l.text, chosen.at, size, chosen.anchor, l.colour});
+        const PixelBox b = textBox(l.text, chosen.at, size, chosen.anchor);
+        holes.push_back(grown(b, clearance));
+    }
+
+    // Point labels beside their points: right, left, above or below, whichever fits inside the
+    // axes, clears the legend and the labels placed so far, and hides least of the data. They
+    // do not cut the data away (unlike the legend): they are small and sit beside it.
+    std::vector<PixelBox> taken = holes;
+    for (std::size_t i = 0; i < spec.series.size(); ++i) {
+        const PlotSeries& s = spec.series[i];
+        const Rgba colour = s.colour.value_or(defaultStyle(i).colour);
+        const double reach = markerRadius(s.width) + 0.25 * fs;
+        for (std::size_t k = 0; k < std::min(s.pointLabels.size(), s.x.size()); ++k) {
+            const std::string label = sanitizeText(s.pointLabels[k]);
+            const Point q = toPixel(s.x[k], s.y[k]);
+            if (label.empty() || !finitePoint(q) || !box.contains(q)) continue;
+            const std::pair<Point, Anchor> candidates[] = {{{q.x + reach, q.y}, Anchor::CentreLeft},
+                                                           {{q.x - reach, q.y}, Anchor::CentreRight},
+                                                           {{q.x, q.y - reach}, Anchor::BottomCentre},
+                                                           {{q.x, q.y + reach}, Anchor::TopCentre}};
+            std::size_t best = std::numeric_limits<std::size_t>::max();
+            std::optional<std::pair<Point, Anchor>> chosen;
+            for (const auto& [at, anchor] : candidates) {
+                const PixelBox b = textBox(label, at, lineLabelSize, anchor);
+                if (!box.holds(b, 1.0)) continue;
+                const PixelBox g = grown(b, clearance);
+                if (std::any_of(taken.begin(), taken.end(), [&](const PixelBox& h) { return g.intersects(h); }))
+                    continue;
+                const std::size_t n = covered(samples, g);
+                if (n < best) best = n, chosen = std::pair{at, anchor};
+            }
+            if (!chosen) continue;
+            out.texts.push_back(
+                {PlotText::Role::PointLabel, label, chosen->first, lineLabelSize, chosen->second, colour});
+            taken.push_back(grown(textBox(label, chosen->first, lineLabelSize, chosen->second), clearance));
+        }
+    }
+
+    // Clipped strokes (reference lines, segments, series) and markers.
+    for (const Path& p : paths) {
+        for (Run& run : clipPolyline(p.points, box, holes))
+            out.strokes.push_back({p.role, p.index, std::move(run), p.width, p.colour, p.dash, LineCap::Round});
+        if (p.markers)
+            for (Point q : p.points)
+                if (finitePoint(q) && box.contains(q) &&
+                    std::none_of(holes.begin(), holes.end(),
+                                 [&](const PixelBox& h) { return grown(h, markerRadius(p.width)).contains(q); }))
+                    out.markers.push_back({q, markerRadius(p.width), p.colour});
+    }
+    if (out.legend) {
+        const PixelBox& legend = *out.legend;
+        for (std::size_t k = 0; k < entries.size(); ++k) {
+            const LegendEntry& entry = entries[k];
+            const double yc = legend.top + (double(k) + 0.5) * rowHeight;
+            const double sy = snap(yc);
+            out.strokes.push_back({PlotStroke::Role::LegendSample,
+                                   int(k),
+                                   {{legend.left, sy}, {legend.left + sampleLength, sy}},
+                                   entry.width,
+                                   entry.colour,
+                                   entry.dash,
+                                   LineCap::Round});
+            if (entry.marker)
+                out.markers.push_back({{legend.left + 0.5 * sampleLength, sy}, entry.markerRadius, entry.colour});
+            text(PlotText::Role::Legend, entry.label, {legend.left + sampleLength + 0.5 * fs, yc}, legendSize,
+                 Anchor::CentreLeft);
+        }
+    }
+    if (spec.strokeScale != 1.0) {
+        for (PlotStroke& stroke : out.strokes) stroke.width *= spec.strokeScale;
+        for (PlotMarker& marker : out.markers) marker.radius *= spec.strokeScale;
+    }
+    return out;
+}
+
+}  // namespace
+
+PlotLayout layoutPlot(const PlotSpec& spec) {
+    validate(spec);
+    const bool outside = spec.legendPosition == LegendPosition::Outside;
+    PlotLayout out = layoutPlotWith(spec, outside);
+    // Auto: a corner that covers data (the legend then has its frame) gives way to the outside,
+    // when the axes keep at least half the width.
+    const auto covers = [](const PlotLayout& l) {
+        return std::any_of(l.strokes.begin(), l.strokes.end(),
+                           [](const PlotStroke& s) { return s.role == PlotStroke::Role::LegendFrame; });
+    };
+    if (spec.legendPosition == LegendPosition::Auto && out.legend && covers(out)) {
+        try {
+            PlotLayout beside = layoutPlotWith(spec, true);
+            if (beside.axes.right - beside.axes.left >= 0.5 * (out.axes.right - out.axes.left)) return beside;
+        } catch (const std::invalid_argument&) {
+            // Too narrow for the legend beside the axes: it stays in its corner.
+        }
+    }
+    return out;
+}
+
+}  // namespace grainreel::render
