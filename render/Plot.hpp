@@ -137,8 +137,8 @@ int scriptPixelSize(int px);
 int scriptShiftPixels(int px, int script);
 
 /// Pixel width of a single-line UTF-8 text in DejaVu Sans at `size` pixels, as the renderer
-/// sets it (whole-pixel advances, kerning ignored: within a pixel or two); sub- and superscripts
-/// at their size.
+/// sets it: the font's advances and kerning through FreeType; sub- and superscripts at their
+/// size. Throws std::runtime_error when the font cannot be read.
 double textWidth(const std::string& text, double size);
 
 // ----------------------------------------------------------------------------- layout

@@ -1,6 +1,6 @@
 #pragma once
 /// What the plot's source files share inside render/ (Plot.hpp is the interface): the text
-/// metrics of DejaVu Sans as the renderer sets it (PlotText.cpp), a number for messages
+/// metrics of DejaVu Sans as the renderer sets it, through FreeType (PlotText.cpp), a number for messages
 /// (PlotTicks.cpp), and a polyline's unbroken runs.
 
 #include "render/Frame.hpp"
@@ -12,12 +12,14 @@ namespace grainreel::render::plotdetail {
 
 /// The renderer's pixel size for a label size (GlyphAtlas::pixelSize).
 int pixelSize(double size);
-/// FreeType's scaled, hinted size metrics: the ascender rounded up, the descender down.
+/// The font's size metrics in whole pixels (FreeType's, rounded outwards): the ascender and the
+/// descender below the baseline. Throws std::runtime_error when the font cannot be read.
 int ascenderPx(int px);
 int descenderPx(int px);
 /// Height of a one-line label's box (what the anchors refer to).
 double textHeight(int px);
-/// Width of plain text (no markup) at a whole pixel size.
+/// Width of plain text (no markup) at a whole pixel size: advances and kerning as the renderer
+/// adds them.
 double plainWidth(const std::string& text, int px);
 /// One line of text both pictures can hold: valid UTF-8, control characters (newlines too)
 /// and the XML-forbidden U+FFFE, U+FFFF as spaces / U+FFFD.

@@ -741,9 +741,31 @@ Ink inkBounds(const Image& image) {
     return ink;
 }
 
+TEST(PlotTextTest, WidthsAreTheRenderersOwn) {
+    // A label anchored at its right end at x is drawn where one anchored at its left end at
+    // x - textWidth is: the layout's width is the renderer's, kerning ("AV", "To") included.
+    Renderer renderer;
+    for (const std::string& text : {std::string("AVATAR To Ty"), std::string("ω r (m/s)"), powerOfTenLabel(-12),
+                                    std::string("collisions per ms"), kMinus + "0.25"}) {
+        for (int size : {11, 16, 33}) {
+            const auto drawn = [&](Point at, Anchor anchor) {
+                Frame f;
+                f.width = 400;
+                f.height = 60;
+                f.view = {0, 0, 400, 60};
+                f.labels.push_back({text, at, true, double(size), Rgba{0, 0, 0, 255}, anchor});
+                return renderer.render(f);
+            };
+            const Image right = drawn({390, 5}, Anchor::TopRight);
+            const Image left = drawn({390 - textWidth(text, size), 5}, Anchor::TopLeft);
+            EXPECT_TRUE(right.pixels == left.pixels) << text << " at " << size << " px";
+        }
+    }
+}
+
 TEST(PlotTextTest, WidthsMatchTheRenderer) {
-    // textWidth (a table of DejaVu Sans advances) against the ink of the rendered label: the
-    // ink lies within the advance box, short of it by at most the side bearings.
+    // textWidth against the ink of the rendered label: the ink lies within the advance box,
+    // short of it by at most the side bearings.
     Renderer renderer;
     for (const std::string& text : {std::string("0.02"), std::string("centre of mass"), powerOfTenLabel(-3),
                                     kMinus + "0.4", std::string("E / E\xE2\x82\x80"), std::string("t (s)")}) {
