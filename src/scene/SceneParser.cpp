@@ -1,14 +1,18 @@
-/// Scene files (TOML) -> validated SceneSpec. The schema is documented in docs/scene.md; keep the
-/// two in step. Pattern (pbrt): read everything into a plain spec, collect every problem with its
-/// source location, then fail once with the whole list.
+/// Scene files (TOML) -> validated SceneSpec. Each key's name, default and range come from its row
+/// of the schema table (scene/Schema.hpp), which also writes docs/scene.md's key tables; the rules
+/// across keys are the code here. Pattern (pbrt): read everything into a plain spec, collect every
+/// problem with its source location, then fail once with the whole list.
 
 #include "scene/SceneParser.hpp"
 #include "scene/Limits.hpp"
 #include "scene/OverrideValue.hpp"
+#include "scene/Schema.hpp"
+#include "scene/TomlText.hpp"
 
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <cassert>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -21,6 +25,7 @@
 #include <optional>
 #include <span>
 #include <sstream>
+#include <typeindex>
 #include <utility>
 
 namespace grainreel::scene {
@@ -34,51 +39,6 @@ constexpr std::int64_t kInt64Max = std::numeric_limits<std::int64_t>::max();
 
 // ---------------------------------------------------------------------------------------------
 // Formatting helpers
-
-/// Shortest text that reads back as the same double (std::to_chars guarantees the round trip);
-/// fixed notation for everyday magnitudes (0.0005 rather than 5e-04), scientific otherwise.
-std::string formatReal(double value) {
-    char buffer[400];  // fixed notation of 1e-5 .. 1e6 needs far less; scientific at most ~25
-    double magnitude = std::fabs(value);
-    bool fixed = value == 0.0 || (magnitude >= 1e-5 && magnitude < 1e6);
-    auto result = fixed ? std::to_chars(buffer, buffer + sizeof(buffer), value, std::chars_format::fixed)
-                        : std::to_chars(buffer, buffer + sizeof(buffer), value);
-    return std::string(buffer, result.ptr);
-}
-
-/// A double as a TOML float literal: shortest round-trip digits, always with '.' or an exponent
-/// so that it reads back as a float, not an integer.
-std::string tomlReal(double value) {
-    std::string text = formatReal(value);
-    if (text.find_first_of(".eEn") == std::string::npos)  // 'n' covers inf and nan
-        text += ".0";
-    return text;
-}
-
-/// Computed quantities in messages: 6 significant digits are plenty to see what went wrong.
-std::string formatShort(double value) {
-    char buffer[64];
-    std::snprintf(buffer, sizeof(buffer), "%.6g", value);
-    return buffer;
-}
-
-/// A string as a TOML basic string: "...", with backslash escapes.
-std::string tomlString(const std::string& text) {
-    std::string quoted = "\"";
-    for (unsigned char c : text) {
-        if (c == '"' || c == '\\') {
-            quoted += '\\';
-            quoted += static_cast<char>(c);
-        } else if (c < 0x20 || c == 0x7f) {
-            char escape[8];
-            std::snprintf(escape, sizeof(escape), "\\u%04X", c);
-            quoted += escape;
-        } else {
-            quoted += static_cast<char>(c);
-        }
-    }
-    return quoted + "\"";
-}
 
 const char* typeName(toml::node_type type) {
     switch (type) {
@@ -665,9 +625,31 @@ public:
         return field;
     }
 
+    /// A simple key of the schema (scene/Schema.hpp): its name, default and range from its row.
+    Field<double> real(const SchemaKey& row) { return real(row, row.realDefault); }
+    /// Same, with the default of another key (per-wall materials inherit from [material.wall]).
+    Field<double> real(const SchemaKey& row, double fallback) {
+        assert(row.type == KeyType::Float && "TableReader::real: not a float row");
+        return real(row.key, fallback, RealRange{row.lo, row.hi, row.loOpen, row.hiOpen, row.unit.c_str()});
+    }
+    Field<std::int64_t> integer(const SchemaKey& row) { return integer(row, row.intDefault); }
+    /// Same, with a default that depends on other keys (a figure sized in pixels).
+    Field<std::int64_t> integer(const SchemaKey& row, std::int64_t fallback) {
+        assert(row.type == KeyType::Integer && "TableReader::integer: not an integer row");
+        return integer(row.key, fallback, IntRange{row.intLo, row.intHi});
+    }
+    Field<bool> boolean(const SchemaKey& row) {
+        assert(row.type == KeyType::Boolean && "TableReader::boolean: not a boolean row");
+        return boolean(row.key, row.boolDefault);
+    }
+    Field<std::string> string(const SchemaKey& row) {
+        assert(row.type == KeyType::String && "TableReader::string: not a string row");
+        return string(row.key, row.stringDefault, row.choices);
+    }
+
     /// A string; with `choices`, one of them.
     Field<std::string> string(std::string_view key, std::string fallback,
-                              const std::vector<std::string_view>& choices = {}) {
+                              std::span<const std::string_view> choices = {}) {
         Field<std::string> field{std::move(fallback), false, true, locationOf(key)};
         const toml::node* n = node(key);
         if (!n) return field;
@@ -1087,10 +1069,10 @@ bool hasWall(const std::vector<WallSide>& walls, WallSide side) {
 /// Contact parameters (Luding et al., Eq. (1)-(3)); unset keys take `defaults`.
 MaterialSpec readMaterial(TableReader reader, const MaterialSpec& defaults) {
     MaterialSpec material;
-    material.restitution = reader.real("restitution", defaults.restitution, {0.0, 1.0, false, false, ""}).value;
-    material.friction = reader.real("friction", defaults.friction, {0.0, kInf, false, false, ""}).value;
+    material.restitution = reader.real(schemaKey("material.restitution"), defaults.restitution).value;
+    material.friction = reader.real(schemaKey("material.friction"), defaults.friction).value;
     material.tangentialRestitution =
-        reader.real("tangential_restitution", defaults.tangentialRestitution, {-1.0, 1.0, false, false, ""}).value;
+        reader.real(schemaKey("material.tangential_restitution"), defaults.tangentialRestitution).value;
     reader.finish();
     return material;
 }
@@ -1112,11 +1094,6 @@ constexpr double kFitTolerance = 1e-12;
 
 // ---------------------------------------------------------------------------------------------
 // Outputs: [[movie]], [[snapshots]], [render]
-
-const std::vector<std::string_view> kColourNames = {"collisions", "spin", "dv", "speed", "omega", "plain"};
-const std::vector<std::string_view> kPresetNames = {"ultrafast", "superfast", "veryfast", "faster",  "fast",
-                                                    "medium",    "slow",      "slower",   "veryslow"};
-const std::vector<std::string_view> kBackendNames = {"auto", "osmesa", "egl"};
 
 ColourMode colourFromName(std::string_view name) { return enumFromName(kColourNames, name, ColourMode::Collisions); }
 const char* colourModeName(ColourMode mode) { return enumName(kColourNames, mode); }
@@ -1158,13 +1135,13 @@ Field<std::string> readOutputName(TableReader& reader, const std::string& fallba
 /// The picture-style keys shared by [[movie]] and [[snapshots]].
 PictureStyle readStyle(TableReader& reader, const OutputContext& context, Diagnostics& diag) {
     PictureStyle style;
-    style.colour = colourFromName(reader.string("colour", "collisions", kColourNames).value);
-    style.collisionWindow = reader.real("collision_window", 1.0e-3, positive("s")).value;
-    style.maxCollisions = reader.real("max_collisions", 10.0, positive("")).value;
-    style.dvInterval = reader.real("dv_interval", 1.0e-3, positive("s")).value;
-    style.dvScale = reader.real("dv_scale", 0.0, nonNegative("m per m/s")).value;
-    style.maxSpeed = reader.real("max_speed", 0.0, nonNegative("m/s")).value;
-    style.maxOmega = reader.real("max_omega", 0.0, nonNegative("rad/s")).value;
+    style.colour = colourFromName(reader.string(schemaKey("picture.colour")).value);
+    style.collisionWindow = reader.real(schemaKey("picture.collision_window")).value;
+    style.maxCollisions = reader.real(schemaKey("picture.max_collisions")).value;
+    style.dvInterval = reader.real(schemaKey("picture.dv_interval")).value;
+    style.dvScale = reader.real(schemaKey("picture.dv_scale")).value;
+    style.maxSpeed = reader.real(schemaKey("picture.max_speed")).value;
+    style.maxOmega = reader.real(schemaKey("picture.max_omega")).value;
 
     IntRange numbers{1, context.particleCount.value_or(kIntMax)};
     auto particles = reader.intArray("particles", numbers,
@@ -1215,9 +1192,9 @@ PictureStyle readStyle(TableReader& reader, const OutputContext& context, Diagno
         }
     }
 
-    style.shadeCracks = reader.boolean("shade_cracks", false).value;
-    style.walls = reader.boolean("walls", true).value;
-    style.timeLabel = reader.boolean("time_label", true).value;
+    style.shadeCracks = reader.boolean(schemaKey("picture.shade_cracks")).value;
+    style.walls = reader.boolean(schemaKey("picture.walls")).value;
+    style.timeLabel = reader.boolean(schemaKey("picture.time_label")).value;
 
     const std::string viewAllowed = "[] (automatic) or [xmin, zmin, xmax, zmax] in m with xmin < xmax and zmin < zmax";
     auto view = reader.realArray("view", {}, finite("m"));
@@ -1261,7 +1238,7 @@ MovieSpec readMovie(TableReader& reader, const OutputContext& context, Diagnosti
     name = readOutputName(reader, "movie", diag);
     movie.name = name.value;
     movie.style = readStyle(reader, context, diag);
-    movie.frameInterval = reader.real("frame_interval", 1.0e-3, positive("s")).value;
+    movie.frameInterval = reader.real(schemaKey("movie.frame_interval")).value;
     auto start = reader.real("start", 0.0, withinDuration(context));
     movie.start = start.value;
     RealRange endRange = withinDuration(context);
@@ -1275,14 +1252,14 @@ MovieSpec readMovie(TableReader& reader, const OutputContext& context, Diagnosti
                    "(end - start) / frame_interval + 1",
                    "frame_interval >= " + formatShort(span / (kMaxFramesPerMovie - 1.0)) + " s");
     }
-    movie.fps = static_cast<int>(reader.integer("fps", 25, {1, 240}).value);
-    movie.width = static_cast<int>(reader.integer("width", 360, {16, 7680}).value);
-    movie.height = static_cast<int>(reader.integer("height", 1080, {16, 7680}).value);
-    movie.crf = static_cast<int>(reader.integer("crf", 20, {0, 51}).value);
-    movie.preset = reader.string("preset", "veryfast", kPresetNames).value;
-    movie.pngFrames = reader.boolean("png_frames", false).value;
-    movie.pngCompression = static_cast<int>(reader.integer("png_compression", 2, {0, 9}).value);
-    movie.key = reader.boolean("key", false).value;
+    movie.fps = static_cast<int>(reader.integer(schemaKey("movie.fps")).value);
+    movie.width = static_cast<int>(reader.integer(schemaKey("movie.width")).value);
+    movie.height = static_cast<int>(reader.integer(schemaKey("movie.height")).value);
+    movie.crf = static_cast<int>(reader.integer(schemaKey("movie.crf")).value);
+    movie.preset = reader.string(schemaKey("movie.preset")).value;
+    movie.pngFrames = reader.boolean(schemaKey("movie.png_frames")).value;
+    movie.pngCompression = static_cast<int>(reader.integer(schemaKey("movie.png_compression")).value);
+    movie.key = reader.boolean(schemaKey("movie.key")).value;
     reader.finish();
     return movie;
 }
@@ -1316,19 +1293,16 @@ SnapshotsSpec readSnapshots(TableReader& reader, const OutputContext& context, D
     snapshots.name = name.value;
     snapshots.style = readStyle(reader, context, diag);
     snapshots.times = readTimes(reader, context, diag, true);
-    snapshots.panelWidth = static_cast<int>(reader.integer("panel_width", 200, {16, 4096}).value);
-    snapshots.height = static_cast<int>(reader.integer("height", 900, {16, 7680}).value);
-    snapshots.pngCompression = static_cast<int>(reader.integer("png_compression", 6, {0, 9}).value);
-    snapshots.key = reader.boolean("key", true).value;
+    snapshots.panelWidth = static_cast<int>(reader.integer(schemaKey("snapshots.panel_width")).value);
+    snapshots.height = static_cast<int>(reader.integer(schemaKey("snapshots.height")).value);
+    snapshots.pngCompression = static_cast<int>(reader.integer(schemaKey("snapshots.png_compression")).value);
+    snapshots.key = reader.boolean(schemaKey("snapshots.key")).value;
     reader.finish();
     return snapshots;
 }
 
 // [[figure]]: line plots of the paper's kinds. Each kind has the common keys and its own; a key
 // of another kind is an error that names the kind.
-
-const std::vector<std::string_view> kFigureKindNames = {"particle_series", "profile", "crack_diagram"};
-const std::vector<std::string_view> kProfileQuantityNames = {"kinetic_energy", "pressure", "wall_pressure"};
 
 const std::vector<std::string_view> kFigureCommonKeys = {"name",   "kind",  "title",   "width",
                                                          "height", "log_y", "size_in", "dpi"};
@@ -1402,32 +1376,32 @@ void readSeriesKeys(TableReader& reader, const OutputContext& context, Diagnosti
         }
     }
 
-    figure.sampleInterval = reader.real("sample_interval", 1.0e-4, positive("s")).value;
+    figure.sampleInterval = reader.real(schemaKey("figure.particle_series.sample_interval")).value;
     if (context.duration)
         checkCount(diag, reader.locationOf("sample_interval"), reader.pathOf("sample_interval"), figure.sampleInterval,
                    std::floor(*context.duration / figure.sampleInterval), kMaxSamples, "samples",
                    "run.duration / sample_interval",
                    "sample_interval >= " + formatShort(*context.duration / kMaxSamples) + " s");
-    figure.collisionWindow = reader.real("collision_window", 1.0e-3, positive("s")).value;
-    figure.freeFallLine = reader.boolean("free_fall_line", false).value;
+    figure.collisionWindow = reader.real(schemaKey("figure.particle_series.collision_window")).value;
+    figure.freeFallLine = reader.boolean(schemaKey("figure.particle_series.free_fall_line")).value;
 }
 
 /// Keys of kind profile; `required` as for readSeriesKeys (times).
 void readProfileKeys(TableReader& reader, const OutputContext& context, Diagnostics& diag, FigureSpec& figure,
                      bool required) {
-    figure.profile = profileQuantityFromName(reader.string("quantity", "kinetic_energy", kProfileQuantityNames).value);
+    figure.profile = profileQuantityFromName(reader.string(schemaKey("figure.profile.quantity")).value);
     figure.times = readTimes(reader, context, diag, required);
-    figure.binHeight = reader.real("bin_height", 0.0, nonNegative("m")).value;
-    figure.integrationTime = reader.real("integration_time", 5.0e-3, positive("s")).value;
-    figure.bottomMarker = reader.boolean("bottom_marker", true).value;
+    figure.binHeight = reader.real(schemaKey("figure.profile.bin_height")).value;
+    figure.integrationTime = reader.real(schemaKey("figure.profile.integration_time")).value;
+    figure.bottomMarker = reader.boolean(schemaKey("figure.profile.bottom_marker")).value;
 }
 
 /// Keys of kind crack_diagram: the thresholds of the crack classes (observe::CrackMeasureCriteria).
 /// open_gap stays below the graph's link range (3 d) and diffuse_phi below the dense 0.7.
 void readCrackKeys(TableReader& reader, FigureSpec& figure) {
-    figure.openGap = reader.real("open_gap", 0.5, {0.0, 3.0, true, true, ""}).value;
-    figure.diffusePhi = reader.real("diffuse_phi", 0.4, {0.0, 0.7, true, true, ""}).value;
-    figure.minPartRows = reader.real("min_part_rows", 3.0, {0.0, kInf, true, true, ""}).value;
+    figure.openGap = reader.real(schemaKey("figure.crack_diagram.open_gap")).value;
+    figure.diffusePhi = reader.real(schemaKey("figure.crack_diagram.diffuse_phi")).value;
+    figure.minPartRows = reader.real(schemaKey("figure.crack_diagram.min_part_rows")).value;
 }
 
 FigureSpec readFigure(TableReader& reader, const OutputContext& context, Diagnostics& diag, Field<std::string>& name) {
@@ -1441,18 +1415,20 @@ FigureSpec readFigure(TableReader& reader, const OutputContext& context, Diagnos
     std::optional<FigureKind> known;
     if (kind.given && kind.ok) known = figureKindFromName(kind.value);
     if (known) figure.kind = *known;
-    figure.title = reader.string("title", "").value;
-    const auto width = reader.integer("width", 640, {kMinFigureWidth, 7680});
-    const auto height = reader.integer("height", 480, {kMinFigureHeight, 7680});
+    figure.title = reader.string(schemaKey("figure.title")).value;
+    // Sized in pixels, a figure is 640 x 480 unless given (and 96 dpi, below).
+    const auto width = reader.integer(schemaKey("figure.width"), 640);
+    const auto height = reader.integer(schemaKey("figure.height"), 480);
     figure.width = static_cast<int>(width.value);
     figure.height = static_cast<int>(height.value);
-    figure.logY = reader.boolean("log_y", false).value;
+    figure.logY = reader.boolean(schemaKey("figure.log_y")).value;
     // A print figure (size_in, by default one column at 300 dpi), unless sized in pixels: width
     // or height given without size_in, or size_in = []; pixels are then CSS's, 96 per inch.
     auto sizeIn = reader.realArray("size_in", {}, RealRange{0.5, 40.0, false, false, "in"});
     if (!sizeIn.given && !width.given && !height.given) sizeIn.value = FigureSpec{}.sizeIn;
     const bool inPixels = sizeIn.value.empty();
-    figure.dpi = static_cast<int>(reader.integer("dpi", inPixels ? 96 : 300, {72, 1200}).value);
+    const SchemaKey& dpi = schemaKey("figure.dpi");
+    figure.dpi = static_cast<int>(reader.integer(dpi, inPixels ? 96 : dpi.intDefault).value);
     if (inPixels) figure.sizeIn.clear();
     if (sizeIn.ok && !inPixels) {
         const std::string allowed = "[] or [width, height] in inches, each in [0.5, 40], giving " +
@@ -1505,11 +1481,9 @@ TrajectorySpec readTrajectory(TableReader& reader, const OutputContext& context,
     TrajectorySpec trajectory;
     name = readOutputName(reader, "trajectory", diag);
     trajectory.name = name.value;
-    trajectory.format = enumFromName(
-        kTrajectoryFormatNames,
-        reader.string("format", "extxyz", {kTrajectoryFormatNames.begin(), kTrajectoryFormatNames.end()}).value,
-        TrajectoryFormat::Extxyz);
-    auto interval = reader.real("interval", 1.0e-3, positive("s"));
+    trajectory.format = enumFromName(kTrajectoryFormatNames, reader.string(schemaKey("trajectory.format")).value,
+                                     TrajectoryFormat::Extxyz);
+    auto interval = reader.real(schemaKey("trajectory.interval"));
     trajectory.interval = interval.value;
     if (reader.has("times")) {
         if (interval.given)
@@ -1604,7 +1578,7 @@ void readTableArray(TableReader& root, const std::string& key, Diagnostics& diag
 /// of them (one name space: they share the output folder).
 void readOutputs(TableReader& root, const OutputContext& context, SceneSpec& spec, Diagnostics& diag) {
     TableReader render = root.table("render");
-    spec.glBackend = render.string("backend", "auto", kBackendNames).value;
+    spec.glBackend = render.string(schemaKey("render.backend")).value;
     render.finish();
 
     struct Taken {
@@ -1672,21 +1646,21 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
     spec.version = static_cast<int>(kSupportedVersion);
 
     spec.name = root.string("name", std::filesystem::path(sourceName).stem().string()).value;
-    spec.seed = static_cast<std::uint64_t>(root.integer("seed", 1, {0, kInt64Max}).value);
+    spec.seed = static_cast<std::uint64_t>(root.integer(schemaKey("seed")).value);
 
     // [particles]
     TableReader particles = root.table("particles");
-    auto count = particles.integer("count", 0, {1, kIntMax});
-    auto diameter = particles.real("diameter", 1.0e-3, positive("m"));
+    auto count = particles.integer(schemaKey("particles.count"));
+    auto diameter = particles.real(schemaKey("particles.diameter"));
     auto diameters = particles.realArray("diameters", {}, positive("m"));
     spec.particles.count = static_cast<int>(count.value);
     spec.particles.diameter = diameter.value;
     spec.particles.diameters = diameters.value;
-    auto spread = particles.real("diameter_spread", 0.0, {0.0, 0.5, false, false, ""});
+    auto spread = particles.real(schemaKey("particles.diameter_spread"));
     spec.particles.diameterSpread = spread.value;
-    auto density = particles.real("density", 3900.0, positive("kg/m^3"));
+    auto density = particles.real(schemaKey("particles.density"));
     spec.particles.density = density.value;
-    spec.particles.inertiaFactor = particles.real("inertia_factor", 0.4, {0.0, 1.0, true, false, ""}).value;
+    spec.particles.inertiaFactor = particles.real(schemaKey("particles.inertia_factor")).value;
     particles.finish();
     if (count.given && count.ok && diameters.given && diameters.ok &&
         diameters.value.size() != static_cast<std::size_t>(count.value)) {
@@ -1701,11 +1675,11 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
 
     // [lattice] / [start]: exactly one
     TableReader lattice = root.table("lattice");
-    auto row = lattice.integer("row", 20, {2, kIntMax});
-    auto gap = lattice.real("gap", 0.01, {0.0, 1.0, false, true, ""});
+    auto row = lattice.integer(schemaKey("lattice.row"));
+    auto gap = lattice.real(schemaKey("lattice.gap"));
     lattice.finish();
     TableReader start = root.table("start");
-    auto file = start.string("file", "");
+    auto file = start.string(schemaKey("start.file"));
     start.finish();
 
     if (lattice.present() && start.present()) {
@@ -1753,12 +1727,12 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
 
     // [container]
     TableReader container = root.table("container");
-    auto width = container.real("width", 20.2e-3, positive("m"));
-    auto height = container.real("height", 0.0, nonNegative("m"));
-    auto periodicX = container.boolean("periodic_x", false);
-    auto periodicZ = container.boolean("periodic_z", false);
+    auto width = container.real(schemaKey("container.width"));
+    auto height = container.real(schemaKey("container.height"));
+    auto periodicX = container.boolean(schemaKey("container.periodic_x"));
+    auto periodicZ = container.boolean(schemaKey("container.periodic_z"));
     auto walls = container.choiceArray("walls", kWallSideNames);
-    auto plateFriction = container.real("plate_friction", 0.0, nonNegative(""));
+    auto plateFriction = container.real(schemaKey("container.plate_friction"));
     container.finish();
     spec.container.width = width.value;
     spec.container.height = height.value;
@@ -1816,29 +1790,29 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
 
     // [relax]
     TableReader relax = root.table("relax");
-    auto mode = relax.string("mode", "fixed", {"fixed", "steady"});
+    auto mode = relax.string(schemaKey("relax.mode"));
     spec.relax.mode = mode.value == "steady" ? RelaxMode::Steady : RelaxMode::Fixed;
-    spec.relax.duration = relax.real("duration", 0.05, nonNegative("s")).value;
-    auto meanSpeed = relax.real("mean_speed", 0.05, positive("m/s"));
+    spec.relax.duration = relax.real(schemaKey("relax.duration")).value;
+    auto meanSpeed = relax.real(schemaKey("relax.mean_speed"));
     spec.relax.meanSpeed = meanSpeed.value;
-    auto checkInterval = relax.real("check_interval", 0.01, positive("s"));
+    auto checkInterval = relax.real(schemaKey("relax.check_interval"));
     spec.relax.checkInterval = checkInterval.value;
-    spec.relax.tolerance = relax.real("tolerance", 0.05, positive("")).value;
-    spec.relax.stableChecks = static_cast<int>(relax.integer("stable_checks", 3, {1, kIntMax}).value);
-    spec.relax.maxDuration = relax.real("max_duration", 1.0, positive("s")).value;
+    spec.relax.tolerance = relax.real(schemaKey("relax.tolerance")).value;
+    spec.relax.stableChecks = static_cast<int>(relax.integer(schemaKey("relax.stable_checks")).value);
+    spec.relax.maxDuration = relax.real(schemaKey("relax.max_duration")).value;
     // Mode steady samples the profiles ten times per check (sim/Preparation.cpp).
     if (spec.relax.mode == RelaxMode::Steady)
         checkCount(diag, checkInterval.where, "relax.check_interval", checkInterval.value,
                    10.0 * std::ceil(spec.relax.maxDuration / checkInterval.value), kMaxSamples, "samples",
                    "10 per check, relax.max_duration / relax.check_interval checks",
                    "relax.check_interval >= " + formatShort(10.0 * spec.relax.maxDuration / kMaxSamples) + " s");
-    auto binHeight = relax.real("bin_height", 0.0, nonNegative("m"));
+    auto binHeight = relax.real(schemaKey("relax.bin_height"));
     spec.relax.binHeight = binHeight.value;
     relax.finish();
 
     // [run]
     TableReader run = root.table("run");
-    auto duration = run.real("duration", 0.1, positive("s"));
+    auto duration = run.real(schemaKey("run.duration"));
     spec.run.duration = duration.value;
     RealRange withinRun{0.0, duration.value, false, false, "s"};
     bool hasBottom = hasWall(wallList, WallSide::Bottom);
@@ -1867,7 +1841,7 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
         else
             spec.run.tc = seconds;
     }
-    auto sampleInterval = run.real("sample_interval", 1.0e-4, nonNegative("s"));
+    auto sampleInterval = run.real(schemaKey("run.sample_interval"));
     spec.run.sampleInterval = sampleInterval.value;
     if (duration.ok && sampleInterval.value > 0.0)
         checkCount(diag, sampleInterval.where, "run.sample_interval", sampleInterval.value,
@@ -1898,14 +1872,14 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
         checkCount(diag, dumpTimes.where, "run.dump_times", listedDumps, listedDumps, kMaxDumps, "dumps",
                    "times listed", "fewer times");
     }
-    spec.run.stallRate = run.real("stall_rate", 1.0e6, positive("")).value;
+    spec.run.stallRate = run.real(schemaKey("run.stall_rate")).value;
     run.finish();
 
     // [engine]
     TableReader engine = root.table("engine");
-    auto cellSize = engine.real("cell_size", 0.0, nonNegative("m"));
+    auto cellSize = engine.real(schemaKey("engine.cell_size"));
     spec.engine.cellSize = cellSize.value;
-    spec.engine.resortInterval = engine.real("resort_interval", 20.0, nonNegative("")).value;
+    spec.engine.resortInterval = engine.real(schemaKey("engine.resort_interval")).value;
     engine.finish();
 
     // [render], [[movie]], [[snapshots]], [[figure]]
@@ -2084,86 +2058,81 @@ void writeKey(std::ostringstream& out, std::string_view key, const std::string& 
     out << key << " = " << value << '\n';
 }
 
-std::string realList(const std::vector<double>& values) {
-    std::string text = "[";
-    for (std::size_t i = 0; i < values.size(); ++i) text += (i ? ", " : "") + tomlReal(values[i]);
-    return text + "]";
+/// Writes the keys of the schema's `table` in its order: a key bound to a member of Spec from
+/// `spec` (scene/Schema.hpp), any other through `written(row)`, which returns its text, or nothing
+/// for a key left out (it may also write rows of its own, as a note row does).
+template <class Spec, class Written>
+void writeTable(std::ostringstream& out, std::string_view table, const Spec& spec, Written written) {
+    for (const SchemaKey* row : schemaTable(table)) {
+        const bool bound = row->valueOf && row->owner == std::type_index(typeid(Spec));
+        if (const std::optional<std::string> value = bound ? row->valueIn(spec) : written(*row))
+            writeKey(out, row->key, *value);
+    }
 }
 
-std::string intList(const std::vector<int>& values) {
-    std::string text = "[";
-    for (std::size_t i = 0; i < values.size(); ++i) text += (i ? ", " : "") + std::to_string(values[i]);
-    return text + "]";
+/// For tables whose every key is bound.
+template <class Spec>
+void writeTable(std::ostringstream& out, std::string_view table, const Spec& spec) {
+    writeTable(out, table, spec, [](const SchemaKey& row) -> std::optional<std::string> {
+        assert(false && "writeTable: a key of the table is not bound to its spec");
+        return "\"" + row.key + "\"";
+    });
 }
 
-const char* tomlBool(bool value) { return value ? "true" : "false"; }
+void writeStyle(std::ostringstream& out, const PictureStyle& style) {
+    writeTable(out, "picture", style, [&](const SchemaKey& row) -> std::optional<std::string> {
+        if (row.key == "colour") return tomlString(colourModeName(style.colour));
+        if (row.key == "scale") return style.scaleOverRun ? tomlString("run") : realList(style.scale);
+        assert(false && "writeStyle: a picture key without a writer");
+        return std::nullopt;
+    });
+}
 
-std::string stringList(const std::vector<std::string>& values) {
-    std::string text = "[";
-    for (std::size_t i = 0; i < values.size(); ++i) text += (i ? ", " : "") + tomlString(values[i]);
-    return text + "]";
+/// A [[movie]] or [[snapshots]] table: its note row *picture style* stands for the style's keys.
+template <class Spec>
+void writePicture(std::ostringstream& out, std::string_view table, const Spec& picture) {
+    out << "\n[[" << table << "]]\n";
+    writeTable(out, table, picture, [&](const SchemaKey& row) -> std::optional<std::string> {
+        if (row.isNote()) writeStyle(out, picture.style);
+        return std::nullopt;
+    });
 }
 
 /// One [[figure]] with the keys of its kind; the other kinds' fields stay at their defaults.
 void writeFigure(std::ostringstream& out, const FigureSpec& figure) {
     out << "\n[[figure]]\n";
-    writeKey(out, "name", tomlString(figure.name));
-    writeKey(out, "kind", tomlString(figureKindName(figure.kind)));
-    writeKey(out, "title", tomlString(figure.title));
-    writeKey(out, "width", std::to_string(figure.width));
-    writeKey(out, "height", std::to_string(figure.height));
-    writeKey(out, "log_y", tomlBool(figure.logY));
-    writeKey(out, "size_in", realList(figure.sizeIn));
-    writeKey(out, "dpi", std::to_string(figure.dpi));
-    switch (figure.kind) {
-    case FigureKind::ParticleSeries: {
-        writeKey(out, "particles", intList(figure.particles));
-        std::vector<std::string> quantities;
-        for (auto quantity : figure.quantities) quantities.emplace_back(particleQuantityName(quantity));
-        writeKey(out, "quantities", stringList(quantities));
-        writeKey(out, "sample_interval", tomlReal(figure.sampleInterval));
-        writeKey(out, "collision_window", tomlReal(figure.collisionWindow));
-        writeKey(out, "free_fall_line", tomlBool(figure.freeFallLine));
-        break;
-    }
-    case FigureKind::Profile:
-        writeKey(out, "quantity", tomlString(profileQuantityName(figure.profile)));
-        writeKey(out, "times", realList(figure.times));
-        writeKey(out, "bin_height", tomlReal(figure.binHeight));
-        writeKey(out, "integration_time", tomlReal(figure.integrationTime));
-        writeKey(out, "bottom_marker", tomlBool(figure.bottomMarker));
-        break;
-    case FigureKind::CrackDiagram:
-        writeKey(out, "open_gap", tomlReal(figure.openGap));
-        writeKey(out, "diffuse_phi", tomlReal(figure.diffusePhi));
-        writeKey(out, "min_part_rows", tomlReal(figure.minPartRows));
-        break;
-    }
+    const auto written = [&](const SchemaKey& row) -> std::optional<std::string> {
+        if (row.key == "kind") return tomlString(figureKindName(figure.kind));
+        if (row.key == "quantities") {
+            std::vector<std::string> quantities;
+            for (auto quantity : figure.quantities) quantities.emplace_back(particleQuantityName(quantity));
+            return stringList(quantities);
+        }
+        if (row.key == "quantity") return tomlString(profileQuantityName(figure.profile));
+        assert(false && "writeFigure: a figure key without a writer");
+        return std::nullopt;
+    };
+    writeTable(out, "figure", figure, written);
+    writeTable(out, "figure." + std::string(figureKindName(figure.kind)), figure, written);
 }
 
-void writeStyle(std::ostringstream& out, const PictureStyle& style) {
-    writeKey(out, "colour", tomlString(colourModeName(style.colour)));
-    writeKey(out, "collision_window", tomlReal(style.collisionWindow));
-    writeKey(out, "max_collisions", tomlReal(style.maxCollisions));
-    writeKey(out, "dv_interval", tomlReal(style.dvInterval));
-    writeKey(out, "dv_scale", tomlReal(style.dvScale));
-    writeKey(out, "max_speed", tomlReal(style.maxSpeed));
-    writeKey(out, "max_omega", tomlReal(style.maxOmega));
-    writeKey(out, "scale", style.scaleOverRun ? tomlString("run") : realList(style.scale));
-    writeKey(out, "particles", intList(style.particles));
-    writeKey(out, "mark_particles", intList(style.markParticles));
-    writeKey(out, "shade_cracks", tomlBool(style.shadeCracks));
-    writeKey(out, "walls", tomlBool(style.walls));
-    writeKey(out, "time_label", tomlBool(style.timeLabel));
-    writeKey(out, "view", realList(style.view));
-    writeKey(out, "msaa", std::to_string(style.msaa));
-}
-
-void writeMaterial(std::ostringstream& out, std::string_view table, const MaterialSpec& material) {
-    out << "\n[" << table << "]\n";
-    writeKey(out, "restitution", tomlReal(material.restitution));
-    writeKey(out, "friction", tomlReal(material.friction));
-    writeKey(out, "tangential_restitution", tomlReal(material.tangentialRestitution));
+void writeTrajectory(std::ostringstream& out, const TrajectorySpec& trajectory) {
+    out << "\n[[trajectory]]\n";
+    writeTable(out, "trajectory", trajectory, [&](const SchemaKey& row) -> std::optional<std::string> {
+        if (row.key == "format") return tomlString(trajectoryFormatName(trajectory.format));
+        // One of the two schedules, as given, so that the round trip reads the same one.
+        if (row.key == "interval")
+            return trajectory.times.empty() ? std::optional(tomlReal(trajectory.interval)) : std::nullopt;
+        if (row.key == "times")
+            return trajectory.times.empty() ? std::nullopt : std::optional(realList(trajectory.times));
+        if (row.key == "fields") {
+            std::vector<std::string> fields;
+            for (auto field : trajectory.fields) fields.emplace_back(trajectoryFieldName(field));
+            return stringList(fields);
+        }
+        assert(false && "writeTrajectory: a trajectory key without a writer");
+        return std::nullopt;
+    });
 }
 
 }  // namespace
@@ -2288,119 +2257,76 @@ SceneSpec parseSceneFile(const std::string& path, const std::vector<Override>& o
 std::string resolvedSceneToml(const SceneSpec& spec) {
     std::ostringstream out;
     out << "# Resolved scene: every key with its value in use (schema: docs/scene.md).\n";
-    writeKey(out, "version", std::to_string(spec.version));
-    writeKey(out, "name", tomlString(spec.name));
-    writeKey(out, "seed", std::to_string(spec.seed));
+    writeTable(out, "", spec, [&]([[maybe_unused]] const SchemaKey& row) -> std::optional<std::string> {
+        assert(row.key == "version");
+        return std::to_string(spec.version);
+    });
 
     out << "\n[particles]\n";
-    // count 0 means "from the start file"; an absent key says so, 0 would not validate.
-    if (spec.particles.count > 0) writeKey(out, "count", std::to_string(spec.particles.count));
-    writeKey(out, "diameter", tomlReal(spec.particles.diameter));
-    if (!spec.particles.diameters.empty()) writeKey(out, "diameters", realList(spec.particles.diameters));
-    writeKey(out, "diameter_spread", tomlReal(spec.particles.diameterSpread));
-    writeKey(out, "density", tomlReal(spec.particles.density));
-    writeKey(out, "inertia_factor", tomlReal(spec.particles.inertiaFactor));
-
+    writeTable(out, "particles", spec.particles, [&](const SchemaKey& row) -> std::optional<std::string> {
+        // count 0 means "from the start file"; an absent key says so, 0 would not validate.
+        if (row.key == "count")
+            return spec.particles.count > 0 ? std::optional(std::to_string(spec.particles.count)) : std::nullopt;
+        assert(row.key == "diameters");
+        return spec.particles.diameters.empty() ? std::nullopt : std::optional(realList(spec.particles.diameters));
+    });
     if (spec.lattice) {
         out << "\n[lattice]\n";
-        writeKey(out, "row", std::to_string(spec.lattice->row));
-        writeKey(out, "gap", tomlReal(spec.lattice->gap));
+        writeTable(out, "lattice", *spec.lattice);
     }
     if (spec.start) {
         out << "\n[start]\n";
-        writeKey(out, "file", tomlString(spec.start->file));
+        writeTable(out, "start", *spec.start);
     }
 
     out << "\n[container]\n";
-    writeKey(out, "width", tomlReal(spec.container.width));
-    writeKey(out, "height", tomlReal(spec.container.height));
-    writeKey(out, "periodic_x", spec.container.periodicX ? "true" : "false");
-    writeKey(out, "periodic_z", spec.container.periodicZ ? "true" : "false");
-    std::string walls = "[";
-    for (std::size_t i = 0; i < spec.container.walls.size(); ++i)
-        walls += (i ? ", \"" : "\"") + std::string(wallSideName(spec.container.walls[i])) + "\"";
-    writeKey(out, "walls", walls + "]");
-    writeKey(out, "plate_friction", tomlReal(spec.container.plateFriction));
+    writeTable(out, "container", spec.container,
+               [&]([[maybe_unused]] const SchemaKey& row) -> std::optional<std::string> {
+                   assert(row.key == "walls");
+                   std::vector<std::string> walls;
+                   for (WallSide side : spec.container.walls) walls.emplace_back(wallSideName(side));
+                   return stringList(walls);
+               });
 
     out << "\n[gravity]\n";
-    writeKey(out, "g", realList({spec.gravity.gx, spec.gravity.gz}));
+    writeTable(out, "gravity", spec.gravity, [&]([[maybe_unused]] const SchemaKey& row) -> std::optional<std::string> {
+        assert(row.key == "g");
+        return realList({spec.gravity.gx, spec.gravity.gz});
+    });
 
-    writeMaterial(out, "material.particle", spec.particleMaterial);
-    writeMaterial(out, "material.wall", spec.wallMaterial);
-    writeMaterial(out, "material.wall_left", spec.wallLeftMaterial);
-    writeMaterial(out, "material.wall_right", spec.wallRightMaterial);
-    writeMaterial(out, "material.wall_bottom", spec.wallBottomMaterial);
-    writeMaterial(out, "material.wall_top", spec.wallTopMaterial);
+    const std::pair<const char*, const MaterialSpec*> materials[] = {
+        {"particle", &spec.particleMaterial},      {"wall", &spec.wallMaterial},
+        {"wall_left", &spec.wallLeftMaterial},     {"wall_right", &spec.wallRightMaterial},
+        {"wall_bottom", &spec.wallBottomMaterial}, {"wall_top", &spec.wallTopMaterial}};
+    for (const auto& [name, material] : materials) {
+        out << "\n[material." << name << "]\n";
+        writeTable(out, "material", *material);
+    }
 
     out << "\n[relax]\n";
-    writeKey(out, "mode", spec.relax.mode == RelaxMode::Steady ? "\"steady\"" : "\"fixed\"");
-    writeKey(out, "duration", tomlReal(spec.relax.duration));
-    writeKey(out, "mean_speed", tomlReal(spec.relax.meanSpeed));
-    writeKey(out, "check_interval", tomlReal(spec.relax.checkInterval));
-    writeKey(out, "tolerance", tomlReal(spec.relax.tolerance));
-    writeKey(out, "stable_checks", std::to_string(spec.relax.stableChecks));
-    writeKey(out, "max_duration", tomlReal(spec.relax.maxDuration));
-    writeKey(out, "bin_height", tomlReal(spec.relax.binHeight));
+    writeTable(out, "relax", spec.relax, [&]([[maybe_unused]] const SchemaKey& row) -> std::optional<std::string> {
+        assert(row.key == "mode");
+        return tomlString(enumName(kRelaxModeNames, spec.relax.mode));
+    });
 
     out << "\n[run]\n";
-    writeKey(out, "duration", tomlReal(spec.run.duration));
-    writeKey(out, "remove_bottom_at", spec.run.removeBottomAt ? tomlReal(*spec.run.removeBottomAt) : "\"never\"");
-    writeKey(out, "tc", spec.run.tc ? tomlReal(*spec.run.tc) : "\"auto\"");
-    writeKey(out, "sample_interval", tomlReal(spec.run.sampleInterval));
-    writeKey(out, "dump_times", realList(spec.run.dumpTimes));
-    if (spec.run.dumpInterval) writeKey(out, "dump_interval", tomlReal(*spec.run.dumpInterval));
-    if (spec.run.checkpointInterval) writeKey(out, "checkpoint_interval", tomlReal(*spec.run.checkpointInterval));
-    writeKey(out, "stall_rate", tomlReal(spec.run.stallRate));
+    writeTable(out, "run", spec.run, [&](const SchemaKey& row) -> std::optional<std::string> {
+        if (row.key == "remove_bottom_at")
+            return spec.run.removeBottomAt ? tomlReal(*spec.run.removeBottomAt) : "\"never\"";
+        assert(row.key == "tc");
+        return spec.run.tc ? tomlReal(*spec.run.tc) : "\"auto\"";
+    });
 
     out << "\n[engine]\n";
-    writeKey(out, "cell_size", tomlReal(spec.engine.cellSize));
-    writeKey(out, "resort_interval", tomlReal(spec.engine.resortInterval));
+    writeTable(out, "engine", spec.engine);
 
     out << "\n[render]\n";
-    writeKey(out, "backend", tomlString(spec.glBackend));
+    writeTable(out, "render", spec);
 
-    for (const auto& movie : spec.movies) {
-        out << "\n[[movie]]\n";
-        writeKey(out, "name", tomlString(movie.name));
-        writeStyle(out, movie.style);
-        writeKey(out, "frame_interval", tomlReal(movie.frameInterval));
-        writeKey(out, "start", tomlReal(movie.start));
-        // Absent end means run.duration; written only when given, so the round trip keeps it absent.
-        if (movie.end) writeKey(out, "end", tomlReal(*movie.end));
-        writeKey(out, "fps", std::to_string(movie.fps));
-        writeKey(out, "width", std::to_string(movie.width));
-        writeKey(out, "height", std::to_string(movie.height));
-        writeKey(out, "crf", std::to_string(movie.crf));
-        writeKey(out, "preset", tomlString(movie.preset));
-        writeKey(out, "png_frames", tomlBool(movie.pngFrames));
-        writeKey(out, "png_compression", std::to_string(movie.pngCompression));
-        writeKey(out, "key", tomlBool(movie.key));
-    }
-    for (const auto& snapshots : spec.snapshots) {
-        out << "\n[[snapshots]]\n";
-        writeKey(out, "name", tomlString(snapshots.name));
-        writeStyle(out, snapshots.style);
-        writeKey(out, "times", realList(snapshots.times));
-        writeKey(out, "panel_width", std::to_string(snapshots.panelWidth));
-        writeKey(out, "height", std::to_string(snapshots.height));
-        writeKey(out, "png_compression", std::to_string(snapshots.pngCompression));
-        writeKey(out, "key", tomlBool(snapshots.key));
-    }
+    for (const auto& movie : spec.movies) writePicture(out, "movie", movie);
+    for (const auto& snapshots : spec.snapshots) writePicture(out, "snapshots", snapshots);
     for (const auto& figure : spec.figures) writeFigure(out, figure);
-    for (const auto& trajectory : spec.trajectories) {
-        out << "\n[[trajectory]]\n";
-        writeKey(out, "name", tomlString(trajectory.name));
-        writeKey(out, "format", tomlString(trajectoryFormatName(trajectory.format)));
-        // One of the two schedules, as given, so that the round trip reads the same one.
-        if (trajectory.times.empty())
-            writeKey(out, "interval", tomlReal(trajectory.interval));
-        else
-            writeKey(out, "times", realList(trajectory.times));
-        std::vector<std::string> fields;
-        for (auto field : trajectory.fields) fields.emplace_back(trajectoryFieldName(field));
-        writeKey(out, "fields", stringList(fields));
-        writeKey(out, "particles", intList(trajectory.particles));
-    }
+    for (const auto& trajectory : spec.trajectories) writeTrajectory(out, trajectory);
     return out.str();
 }
 

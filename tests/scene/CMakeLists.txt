@@ -1,7 +1,7 @@
 # Scene parser: schema, messages, --set overrides, resolved round trip, the limits on what reaches
 # toml++ and shortened runs (writes only to temp dirs).
 grainreel_add_test(scene_tests
-  SOURCES SceneParserTest.cpp SceneInputTest.cpp
+  SOURCES SceneParserTest.cpp SceneInputTest.cpp SchemaTest.cpp
   LIBS grainreel_scene
   LABEL unit)
 # Thousands of generated bad scenes through the parser in-process: each must end in a SceneError

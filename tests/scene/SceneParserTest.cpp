@@ -854,7 +854,8 @@ TEST_F(SceneParser, CrackDiagramThresholdsAreReadAndRangeChecked) {
     auto problems = problemsOf(std::string(kMinimal) + "[[figure]]\nkind = \"crack_diagram\"\nopen_gap = 3\n"
                                                        "diffuse_phi = 0.7\nmin_part_rows = 0\n");
     ASSERT_EQ(problems.size(), 3u);
-    EXPECT_TRUE(contains(problems[0], {":7: figure[0].open_gap: value 3 is out of range (allowed: float in (0, 3))"}));
+    EXPECT_TRUE(
+        contains(problems[0], {":7: figure[0].open_gap: value 3 is out of range (allowed: float in (0, 3), unit d)"}));
     EXPECT_TRUE(
         contains(problems[1], {":8: figure[0].diffuse_phi: value 0.7 is out of range (allowed: float in (0, 0.7))"}));
     EXPECT_TRUE(contains(problems[2], {":9: figure[0].min_part_rows: value 0 is out of range"}));
