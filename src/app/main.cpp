@@ -6,12 +6,15 @@
 #include "app/SceneBuilder.hpp"
 #include "app/SceneRunner.hpp"
 #include "scene/SceneParser.hpp"
+#include "scene/Schema.hpp"
 
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <sstream>
 #include <iostream>
@@ -45,6 +48,46 @@ void printWarnings(const scene::SceneSpec& spec) {
     for (const std::string& warning : spec.warnings) std::fprintf(stderr, "grainreel: warning: %s\n", warning.c_str());
 }
 
+/// `grainreel schema`: the scene keys as text or Markdown (scene/Schema.hpp), or docs/scene.md's
+/// key tables rewritten (`updateDocs`) or compared (`checkDocs`) between their markers.
+int schemaCommand(bool markdown, const std::string& updateDocs, const std::string& checkDocs) {
+    if (updateDocs.empty() && checkDocs.empty()) {
+        std::fputs((markdown ? scene::schemaMarkdown() : scene::schemaText()).c_str(), stdout);
+        return 0;
+    }
+    const std::string& path = updateDocs.empty() ? checkDocs : updateDocs;
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw std::runtime_error(path + ": cannot read");
+    const std::string doc((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::string generated;
+    try {
+        generated = scene::withSchemaTables(doc);
+    } catch (const std::runtime_error& error) {
+        throw std::runtime_error(path + ": " + error.what());
+    }
+    if (!checkDocs.empty()) {
+        if (generated == doc) return 0;
+        std::size_t at = 0;
+        while (at < doc.size() && at < generated.size() && doc[at] == generated[at]) ++at;
+        const auto line = 1 + std::count(doc.begin(), doc.begin() + static_cast<std::ptrdiff_t>(at), '\n');
+        std::fprintf(stderr,
+                     "grainreel: %s:%td: the key tables differ from the schema (src/scene/Schema.cpp); run "
+                     "grainreel schema --update-docs %s\n",
+                     path.c_str(), line, path.c_str());
+        return kExitError;
+    }
+    if (generated == doc) return 0;
+    // Under a temporary name, then renamed: never a half-written page.
+    const std::string temporary = path + ".tmp";
+    {
+        std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+        out << generated;
+        if (!out.flush()) throw std::runtime_error(temporary + ": cannot write");
+    }
+    std::filesystem::rename(temporary, path);
+    return 0;
+}
+
 /// The Slurm options of sweep and tradeoff (docs/sweep.md, "Slurm").
 void addSlurmOptions(CLI::App* command, app::SlurmOptions& slurm) {
     command->add_flag("--slurm", slurm.enabled, "Submit the runs as a Slurm job array, and a gather job after it");
@@ -72,6 +115,7 @@ int main(int argc, char** argv) {
                "  grainreel run SCENE [-o DIR] [--set key.path=value]... [--quiet]\n"
                "  grainreel check SCENE --set material.particle.restitution=0.8\n"
                "  grainreel bench --sizes 1000,10000\n"
+               "  grainreel schema --markdown\n"
                "'grainreel run --help' lists the outputs; docs/scene.md every scene key.");
     cli.set_version_flag("--version", "grainreel " GRAINREEL_VERSION);
 
@@ -127,6 +171,18 @@ int main(int argc, char** argv) {
     check->add_option("SCENE", scenePath, "Scene file (TOML)")->required();
     check->add_option("--set", sets, "Override a scene key (repeatable)")->allow_extra_args(false);
     check->add_flag("-q,--quiet", quiet, "Print nothing but errors");
+
+    bool schemaMarkdown = false;
+    std::string updateDocs, checkDocs;
+    CLI::App* schemaCmd = cli.add_subcommand(
+        "schema", "Print every scene key: path, type, unit, default, allowed values and meaning (tab-separated)");
+    schemaCmd->add_flag("--markdown", schemaMarkdown, "Print docs/scene.md's key tables, each between its markers");
+    CLI::Option* updateOption = schemaCmd->add_option(
+        "--update-docs", updateDocs, "Rewrite the key tables between the schema markers of FILE (docs/scene.md)");
+    schemaCmd
+        ->add_option("--check-docs", checkDocs,
+                     "Exit 1 when the key tables of FILE differ from the schema's (a test runs it on docs/scene.md)")
+        ->excludes(updateOption);
 
     app::BenchOptions bench;
     CLI::App* benchCmd = cli.add_subcommand("bench", "Print engine speed: events/s and collisions/s");
@@ -323,6 +379,7 @@ int main(int argc, char** argv) {
                             relaxOutput.c_str());
             return 0;
         }
+        if (*schemaCmd) return schemaCommand(schemaMarkdown, updateDocs, checkDocs);
         if (*benchCmd) return app::runBench(bench);
         if (*sweepCmd) {
             for (const std::string& text : grid) sweep.axes.push_back(app::parseSweepAxis(text));

@@ -10,3 +10,7 @@ grainreel_add_test(scene_fuzz_tests
   SOURCES SceneFuzzTest.cpp
   LIBS grainreel_scene
   LABEL fuzz)
+# docs/scene.md's key tables are what `grainreel schema` writes from the schema table
+# (CONTRIBUTING.md: regenerate them with --update-docs).
+add_test(NAME SchemaDocs COMMAND grainreel schema --check-docs ${PROJECT_SOURCE_DIR}/docs/scene.md)
+set_tests_properties(SchemaDocs PROPERTIES LABELS unit)
