@@ -179,9 +179,11 @@ int main(int argc, char** argv) {
     schemaCmd->add_flag("--markdown", schemaMarkdown, "Print docs/scene.md's key tables, each between its markers");
     CLI::Option* updateOption = schemaCmd->add_option(
         "--update-docs", updateDocs, "Rewrite the key tables between the schema markers of FILE (docs/scene.md)");
+    updateOption->option_text("FILE");
     schemaCmd
         ->add_option("--check-docs", checkDocs,
                      "Exit 1 when the key tables of FILE differ from the schema's (a test runs it on docs/scene.md)")
+        ->option_text("FILE")
         ->excludes(updateOption);
 
     app::BenchOptions bench;

@@ -83,6 +83,32 @@ TEST_F(Command, HelpAndVersionExitZero) {
     EXPECT_TRUE(o.out.starts_with("grainreel ")) << o.out;
 }
 
+TEST_F(Command, SchemaRewritesOnlyTheTablesBetweenItsMarkersAndChecksThem) {
+    // A page of every table's markers around stale rows: --update-docs writes --markdown's tables.
+    const Outcome markdown = grainreel("schema --markdown");
+    ASSERT_EQ(markdown.status, 0) << markdown.err;
+    std::string page = "# Prose\n";
+    std::string stale = markdown.out;
+    for (std::size_t at = stale.find("\n| key |"); at != std::string::npos; at = stale.find("\n| key |", at + 1)) {
+        const std::size_t end = stale.find("<!-- schema:end -->", at);
+        stale.replace(at + 1, end - at - 1, "| stale |\n");
+    }
+    write("page.md", page + stale + "Prose after.\n");
+    const Outcome check = grainreel("schema --check-docs page.md");
+    EXPECT_EQ(check.status, 1);
+    EXPECT_NE(check.err.find("page.md:3: the key tables differ from the schema"), std::string::npos) << check.err;
+
+    const Outcome update = grainreel("schema --update-docs page.md");
+    EXPECT_EQ(update.status, 0) << update.err;
+    EXPECT_EQ(readText(m_dir / "page.md"), page + markdown.out + "Prose after.\n");
+    EXPECT_EQ(grainreel("schema --check-docs page.md").status, 0);
+
+    // One line per key: path, type, unit, default, allowed, meaning.
+    const Outcome text = grainreel("schema");
+    EXPECT_EQ(text.status, 0);
+    EXPECT_NE(text.out.find("\nrelax.duration\tfloat\ts\t`0.05`\t[0, inf)\t"), std::string::npos) << text.out;
+}
+
 TEST_F(Command, BadSceneExitsOneNotTwo) {
     write("bad.toml", "version = 1\n[particles]\ncount = 10\ncolour = \"red\"\n[lattice]\n");
     const Outcome o = grainreel("check bad.toml");
