@@ -118,7 +118,7 @@ struct RunSpec {
 
 struct EngineSpec {
     double cellSize = 0.0;         ///< grid cell side, 0 = largest diameter; >= largest diameter
-    double resortInterval = 20.0;  ///< collisions per particle between memory reorderings, 0 = never
+    double resortInterval = 20.0;  ///< collisions per particle between renumberings, 0 = never
 
     friend bool operator==(const EngineSpec&, const EngineSpec&) = default;
 };

@@ -313,7 +313,8 @@ std::vector<SchemaKey> makeRows() {
              "the cells go back to the largest diameter for the rest of the run.")
             .allowing("0, or ≥ the largest diameter"),
         real("engine", "resort_interval", &EngineSpec::resortInterval, nonNegative, "",
-             "Collisions per particle between memory reorderings of the particles; `0` = never."),
+             "Collisions per particle between renumberings of the particles (in cell order, so that "
+             "neighbours are neighbours in memory); `0` = never."),
         text("render", "backend", &SceneSpec::glBackend,
              "OpenGL backend of the pictures, all off-screen: `osmesa` is Mesa's software renderer, `egl` a "
              "surfaceless EGL context (llvmpipe or a GPU), `auto` tries OSMesa, then EGL.")
