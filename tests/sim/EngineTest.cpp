@@ -3,6 +3,7 @@
 #include "sim/Engine.hpp"
 #include "sim/Flight.hpp"
 #include "sim/Preparation.hpp"
+#include "EngineScenes.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,33 +11,14 @@
 #include <numbers>
 
 using namespace grainreel::sim;
+using namespace grainreel::sim::testing;
 
 namespace {
-
-ParticleState disc(double x, double z, double vx, double vz, double d = 1.0, double m = 1.0) {
-    ParticleState p;
-    p.position = Vec2(x, z);
-    p.velocity = Vec2(vx, vz);
-    p.diameter = d;
-    p.mass = m;
-    return p;
-}
 
 EngineConfig periodicBox(double side, Material m = Material::elasticSmooth()) {
     EngineConfig c = periodicElasticGas(side);
     c.particleMaterial = m;
     return c;
-}
-
-/// n unit discs at the given area fraction on a square lattice in a periodic box.
-std::vector<ParticleState> gas(int n, double areaFraction, double& box, std::uint64_t seed = 3) {
-    const int side = static_cast<int>(std::ceil(std::sqrt(double(n))));
-    box = std::sqrt(n * std::numbers::pi / 4.0 / areaFraction);
-    const double spacing = box / side;
-    std::vector<ParticleState> ps;
-    for (int k = 0; k < n; ++k) ps.push_back(disc((k % side + 0.5) * spacing, (k / side + 0.5) * spacing, 0, 0));
-    assignRandomVelocities(ps, 1.0, seed, true);
-    return ps;
 }
 
 /// Records the wall collisions' times and post-collision velocities of particle 0.
