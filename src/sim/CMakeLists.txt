@@ -6,6 +6,7 @@ add_library(grainreel_sim STATIC
   EngineInvariants.cpp
   EngineState.cpp
   Preparation.cpp
+  StallDetector.cpp
 )
 target_include_directories(grainreel_sim PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(grainreel_sim PUBLIC Eigen3::Eigen)

@@ -11,9 +11,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <map>
 #include <numeric>
-#include <sstream>
 #include <stdexcept>
 
 namespace grainreel::sim {
@@ -26,20 +24,6 @@ const char* sideName(Side side) {
     case Side::Top: return "top";
     }
     return "?";
-}
-
-std::string StallReport::describe() const {
-    std::ostringstream out;
-    out << "stall at t = " << time << " s: " << rate
-        << " events per particle per characteristic time (inelastic collapse?)";
-    if (!culprits.empty()) {
-        out << "; most active particles:";
-        for (const Culprit& c : culprits)
-            out << " #" << (c.particle + 1) << " (" << c.events << " events at x = " << c.position.x()
-                << ", z = " << c.position.y() << ")";
-    }
-    out << ". Raise run.tc (TC model) or lower the dissipation.";
-    return out.str();
 }
 
 template <class Queue>
@@ -109,12 +93,11 @@ EngineT<Queue>::EngineT(const EngineConfig& config, const std::vector<ParticleSt
         throw std::invalid_argument(buf);
     }
 
-    m_lookAhead = m_count >= kLookAheadFrom;
+    m_lookAhead = LookAhead(m_count);
     m_queue.reset(m_count + 1);  // the last leaf is the schedule of actions
     keepQueueStampsInExtras();
     updateRoughness();
-    m_stallWindow = std::max<std::uint64_t>(100000, 20 * static_cast<std::uint64_t>(m_count));
-    m_windowStart = m_now;
+    m_stall = StallDetector(m_count, m_now);
     if (m_config.resortInterval > 0.0) renumber();
     predictAll();
 }
@@ -128,9 +111,9 @@ void EngineT<Queue>::buildGrid() {
     double side = std::max(m_config.cellSize, m_maxDiameter);
     if (!(side > 0.0)) {
         // An empty engine (N = 0) without a configured cell size has no diameter to size the
-        // cells by. A side of 0 made the cell counts infinite: an undefined conversion to int,
-        // and a false "periodic box must be at least three largest diameters wide". Any side
-        // works for no particles; a third of the box keeps every axis at three cells or more.
+        // cells by, and a side of 0 would make the cell counts infinite (an undefined conversion
+        // to int). Any side works for no particles; a third of the box keeps every axis at three
+        // cells or more.
         const bool boundedX = box.periodicX || box.walledX();
         const bool boundedZ = box.periodicZ || box.walledZ();
         side = std::min(boundedX ? box.width / 3.0 : kInfinity, boundedZ ? box.height / 3.0 : kInfinity);
@@ -220,12 +203,10 @@ void EngineT<Queue>::setEvent(int i, double time, std::int32_t event, bool updat
     m_bodies[i].eventTime = time;
     m_bodies[i].event = event;
     if (!updateQueue) return;
-    if (m_deferUpdates) {
-        m_queue.prefetchUpdate(i);
-        m_deferred[m_deferredCount++] = {i, time};
-    } else {
+    if (m_lookAhead.deferring())
+        m_lookAhead.defer(m_queue, i, time);
+    else
         m_queue.update(i, time);
-    }
 }
 
 namespace {
@@ -639,7 +620,7 @@ void EngineT<Queue>::resetClock(double time) {
         m_scheduled.push(std::move(item));
     }
     m_now = time;
-    m_windowStart = time;
+    m_stall.restartWindowAt(time);
     predictAll();
 }
 
@@ -655,13 +636,13 @@ RunStatus EngineT<Queue>::runUntil(double endTime) {
         if (i == scheduleLeaf) {
             runScheduled();
         } else {
-            if (m_lookAhead) prefetchUpcoming();
+            if (m_lookAhead.on()) m_lookAhead.prefetchUpcoming(m_queue, m_bodies, m_extra, m_grid, m_count);
             processEvent(i);
             if (m_config.resortInterval > 0.0 && m_counters.collisions - m_collisionsAtRenumber >
                                                      static_cast<std::uint64_t>(m_config.resortInterval * m_count))
                 renumber();
         }
-        if (++m_windowEvents >= m_stallWindow) {
+        if (m_stall.countEvent()) {
             if (checkStall()) return RunStatus::Stalled;
             if (m_dilutionCells) shrinkCellsIfCrowded();
         }
@@ -672,125 +653,11 @@ RunStatus EngineT<Queue>::runUntil(double endTime) {
 }
 
 template <class Queue>
-inline std::array<const std::int32_t*, 9> EngineT<Queue>::upcomingNeighbourCells(int i) const {
-    const Extra& x = m_extra[i];
-    // A cell crossing is followed by a prediction in the cell entered: its neighbourhood is the
-    // one to fetch (docs/performance.md).
-    int wx = x.wrappedX, wz = x.wrappedZ;
-    if (const std::int32_t e = m_bodies[i].event; eventKind(e) == EventKind::Crossing) {
-        const int direction = crossingDirection(e);
-        if (direction < 2)
-            wx = m_grid.x().wrap(wx + (direction == 0 ? -1 : 1));
-        else
-            wz = m_grid.z().wrap(wz + (direction == 2 ? -1 : 1));
-    }
-    return m_grid.neighbourhood(wx, wz);
-}
-
-template <class Queue>
-inline void EngineT<Queue>::prefetchBlocks(const std::array<const std::int32_t*, 9>& blocks) const {
-    for (const std::int32_t* block : blocks) __builtin_prefetch(block);
-}
-
-template <class Queue>
-inline void EngineT<Queue>::prefetchNeighbours(int i) const {
-    const auto blocks = upcomingNeighbourCells(i);
-    prefetchMembers(blocks.data(), 9);
-}
-
-template <class Queue>
-inline void EngineT<Queue>::prefetchMembers(const std::int32_t* const* blocks, int count) const {
-    if (m_grid.blockSize() != CellGrid::kInitialBlock) {
-        for (int b = 0; b < count; ++b)
-            for (int k = 0; k < m_grid.occupancyOf(blocks[b]); ++k) __builtin_prefetch(&m_bodies[blocks[b][k]]);
-        return;
-    }
-    // Gathered first, as scanNeighbours does, then one loop: a loop per block of 0-3 members
-    // mispredicts its exit in most blocks.
-    std::array<std::int32_t, 9 * CellGrid::kInitialBlock> members;
-    const int gathered = CellGrid::gatherInitialBlocks(blocks, count, members.data());
-    for (int k = 0; k < gathered; ++k) __builtin_prefetch(&m_bodies[members[k]]);
-}
-
-template <class Queue>
-inline void EngineT<Queue>::prefetchParticle(int i) const {
-    __builtin_prefetch(&m_bodies[i]);
-    __builtin_prefetch(&m_extra[i]);
-    m_queue.prefetch(i);
-}
-
-template <class Queue>
-inline void EngineT<Queue>::prefetchUpcoming() {
-    // A pipeline over the events to come, as far ahead as the queue lists them: each stage
-    // uses what the one before fetched. A particle's body and partner first; 3 particles
-    // later, the cell rows; 3 more, the neighbours in them; 3 more, the partner's neighbours
-    // that are not i's. Up to 2 per event, to refill it after the queue moved on to a new
-    // bucket. The distances and stages are the fastest measured (docs/performance.md).
-    constexpr int kHorizon = Queue::kUpcomingHorizon, kPerEvent = 2, kB = 3, kC = 6, kD = 9;
-    static_assert(kD < kUpcoming);
-    for (int n = 0; n < kPerEvent; ++n) {
-        const int leaf = m_queue.nextUpcoming(kHorizon);
-        if (leaf < 0) return;
-        const std::uint32_t at = m_upcomingCount++;
-        m_upcoming[at % kUpcoming] = leaf < m_count ? leaf : -1;  // not the schedule of actions
-        if (leaf < m_count) prefetchParticle(leaf);
-        // The particle that entered the pipeline `stage` places before this one, or -1.
-        const auto entered = [&](std::uint32_t stage) {
-            return at >= stage ? m_upcoming[(at - stage) % kUpcoming] : -1;
-        };
-        if (const int i = entered(kB); i >= 0) {
-            prefetchBlocks(upcomingNeighbourCells(i));
-            const std::int32_t event = m_bodies[i].event;
-            if (event >= 0) prefetchParticle(event);
-        }
-        if (const int i = entered(kC); i >= 0) {
-            prefetchNeighbours(i);
-            // Around the partner's present cell, where its prediction after the collision
-            // scans (and the fourth stage fetches): its own next event, a crossing perhaps,
-            // will not happen.
-            if (const std::int32_t partner = m_bodies[i].event; partner >= 0)
-                prefetchBlocks(m_grid.neighbourhood(m_extra[partner].wrappedX, m_extra[partner].wrappedZ));
-        }
-        if (const int i = entered(kD); i >= 0)
-            if (const std::int32_t partner = m_bodies[i].event; partner >= 0) prefetchPartnerNeighbours(i, partner);
-    }
-}
-
-template <class Queue>
-inline void EngineT<Queue>::prefetchPartnerNeighbours(int i, int partner) const {
-    // Only the partner's cells that are not around i: those were fetched for i already.
-    const Extra& xi = m_extra[i];
-    const Extra& xj = m_extra[partner];
-    const auto offset = [](const CellGrid::Axis& axis, int from, int to) {
-        int d = to - from;
-        if (d > axis.count / 2)
-            d -= axis.count;
-        else if (d < -axis.count / 2)
-            d += axis.count;
-        return d;
-    };
-    const int ox = offset(m_grid.x(), xi.wrappedX, xj.wrappedX), oz = offset(m_grid.z(), xi.wrappedZ, xj.wrappedZ);
-    const auto blocks = m_grid.neighbourhood(xj.wrappedX, xj.wrappedZ);
-    std::array<const std::int32_t*, 9> chosen;
-    int count = 0;
-    for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) {
-            chosen[count] = blocks[3 * r + c];
-            count += std::abs(ox + c - 1) > 1 || std::abs(oz + r - 1) > 1;
-        }
-    prefetchMembers(chosen.data(), count);
-}
-
-template <class Queue>
 int EngineT<Queue>::processEvent(int i) {
-    // The queue updates wait until the event is done: their cache misses (the stamps, the
-    // bucket tails) then overlap with each other and with the predictions instead of each
-    // stalling (docs/performance.md).
-    m_deferUpdates = m_lookAhead;
+    // The queue updates wait until the event is done (LookAhead::beginEvent).
+    m_lookAhead.beginEvent();
     const int partner = carryOut(i);
-    m_deferUpdates = false;
-    for (int k = 0; k < m_deferredCount; ++k) m_queue.update(m_deferred[k].first, m_deferred[k].second);
-    m_deferredCount = 0;
+    m_lookAhead.endEvent(m_queue);
     return partner;
 }
 
@@ -825,19 +692,12 @@ int EngineT<Queue>::carryOut(int i) {
 
 template <class Queue>
 bool EngineT<Queue>::checkStall() {
-    const double elapsed = m_now - m_windowStart;
-    const std::uint64_t events = m_windowEvents;
-    m_windowEvents = 0;
-    m_windowStart = m_now;
-    if (m_config.characteristicTime <= 0.0 || m_count == 0) return false;
-    const double rate =
-        elapsed > 0.0 ? static_cast<double>(events) * m_config.characteristicTime / (m_count * elapsed) : kInfinity;
-    if (rate <= m_config.stallRate) return false;
-
+    const std::optional<double> rate =
+        m_stall.closeWindow(m_now, m_count, m_config.stallRate, m_config.characteristicTime);
+    if (!rate) return false;
     // Diagnose: who takes part in the next events?
-    std::map<int, std::uint64_t> participation;
-    const std::uint64_t sample = 10000;
-    for (std::uint64_t k = 0; k < sample; ++k) {
+    StallDetector::Participation participation;
+    for (std::uint64_t k = 0; k < StallDetector::kTracedEvents; ++k) {
         const int i = m_queue.minLeaf();
         if (i < 0 || i == m_count || !std::isfinite(m_queue.minTime())) break;
         m_now = m_queue.minTime();
@@ -845,16 +705,7 @@ bool EngineT<Queue>::checkStall() {
         ++participation[m_extra[i].input];
         if (const int partner = processEvent(i); partner >= 0) ++participation[m_extra[partner].input];
     }
-    std::vector<std::pair<std::uint64_t, int>> ranked;
-    for (const auto& [particle, count] : participation) ranked.emplace_back(count, particle);
-    std::sort(ranked.begin(), ranked.end(), [](const auto& x, const auto& y) {
-        return x.first != y.first ? x.first > y.first : x.second < y.second;
-    });
-    m_stall = StallReport{};
-    m_stall.time = m_now;
-    m_stall.rate = rate;
-    for (std::size_t k = 0; k < std::min<std::size_t>(5, ranked.size()); ++k)
-        m_stall.culprits.push_back({ranked[k].second, ranked[k].first, position(ranked[k].second)});
+    m_stall.report(m_now, *rate, participation, [this](int k) { return position(k); });
     return true;
 }
 

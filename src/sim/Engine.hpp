@@ -16,7 +16,8 @@
 ///    along open (non-periodic) axes the grid wraps like a hash, so falling piles need no bounds;
 ///  - particles are periodically renumbered in cell order so neighbours are neighbours in memory;
 ///  - scheduled actions (samples, dumps, parameter switches) are a leaf of the same queue;
-///  - for large N, the events the queue lists next are prefetched (ARCHITECTURE.md).
+///  - for large N, the events the queue lists next are prefetched (sim/LookAhead.hpp);
+///  - a run whose events stop advancing time stops as stalled (sim/StallDetector.hpp).
 /// Particles are addressed from outside by their input index k = 0..N-1 (the paper's number is
 /// k + 1), whatever the internal order.
 
@@ -25,7 +26,9 @@
 #include "sim/EventTree.hpp"
 #include "sim/LadderQueue.hpp"
 #include "sim/HugePages.hpp"
+#include "sim/LookAhead.hpp"
 #include "sim/Material.hpp"
+#include "sim/StallDetector.hpp"
 #include "sim/Vec.hpp"
 
 #include <array>
@@ -124,18 +127,6 @@ struct Counters {
 
 enum class RunStatus { Completed, Stopped, Stalled };
 
-struct StallReport {
-    double time = 0.0;
-    double rate = 0.0;  ///< events per particle per characteristic time
-    struct Culprit {
-        int particle;  ///< input index
-        std::uint64_t events;
-        Vec2 position;
-    };
-    std::vector<Culprit> culprits;  ///< most active particles, most active first
-    std::string describe() const;
-};
-
 struct Energies {
     double translational = 0.0;  ///< sum m v^2 / 2
     double rotational = 0.0;     ///< sum I omega^2 / 2
@@ -157,16 +148,11 @@ public:
     EngineT(EngineT&&) = default;
     EngineT& operator=(EngineT&&) = default;
 
-    /// From this many particles on, the events to come are prefetched and the queue updates of
-    /// an event batched: below, everything is in cache and that costs a few per cent
-    /// (docs/performance.md). Results are the same.
-    static constexpr int kLookAheadFrom = 30000;
-
     int size() const { return m_count; }
     double now() const { return m_now; }
     const EngineConfig& config() const { return m_config; }
     const Counters& counters() const { return m_counters; }
-    const StallReport& stallReport() const { return m_stall; }
+    const StallReport& stallReport() const { return m_stall.report(); }
     /// The neighbour grid's cell sides along x and z (EngineConfig::cellSize, or the automatic
     /// choice).
     Vec2 cellSides() const { return Vec2(m_grid.x().cell, m_grid.z().cell); }
@@ -302,9 +288,6 @@ private:
     void placeInCell(int i, int cx, int cz);
     void unlinkFromCell(int i) { m_grid.remove(m_extra[i].cell, i); }
     void sizeScanScratch();
-    /// The blocks of the 3x3 cells that particle i's next prediction will scan (wrapped): around
-    /// its cell, or around the cell it is about to enter.
-    [[gnu::always_inline]] std::array<const std::int32_t*, 9> upcomingNeighbourCells(int i) const;
     void advance(int i);
     Vec2 positionAt(int i, double time) const;
     Vec2 velocityAt(int i, double time) const;
@@ -347,19 +330,9 @@ private:
     /// Where the queue can, it keeps the particles' stamps in their Extra records (after each
     /// move of the records).
     void keepQueueStampsInExtras();
-    /// Starts the cache misses of the events to come (LadderQueue::nextUpcoming).
-    /// Always inlined, and no lambdas inside: GCC judges a function of prefetches alone pure
-    /// and drops its calls (tests/sim/PrefetchesCompiled.cmake checks that they are compiled).
-    [[gnu::always_inline]] void prefetchUpcoming();
-    [[gnu::always_inline]] void prefetchParticle(int i) const;
-    /// The lines of 3x3 cell blocks (their rows).
-    [[gnu::always_inline]] void prefetchBlocks(const std::array<const std::int32_t*, 9>& blocks) const;
-    [[gnu::always_inline]] void prefetchNeighbours(int i) const;
-    /// The bodies of the members of `count` cell blocks.
-    [[gnu::always_inline]] void prefetchMembers(const std::int32_t* const* blocks, int count) const;
-    /// The partner's neighbours in the cells that are not around i.
-    [[gnu::always_inline]] void prefetchPartnerNeighbours(int i, int partner) const;
     void updateRoughness();
+    /// Closes a full stall window; after a stall, traces the next events to name the culprits
+    /// (StallDetector) and returns true.
     bool checkStall();
 
     EngineConfig m_config;
@@ -384,16 +357,9 @@ private:
         bool take() { return value.load(std::memory_order_relaxed) && value.exchange(false); }
     };
     StopFlag m_stopRequested;
-    bool m_deferUpdates = false;
     bool m_dilutionCells = false;      ///< the automatic cells are larger than the diameter
     bool m_keepDiameterCells = false;  ///< they were, until the particles gathered
-    /// Queue updates of the event being carried out: at most two predictions of two events.
-    std::array<std::pair<int, double>, 4> m_deferred{};
-    int m_deferredCount = 0;
-    bool m_lookAhead = false;  ///< prefetch the events to come: pays where memory is not cache
-    static constexpr int kUpcoming = 16;
-    std::array<std::int32_t, kUpcoming> m_upcoming{};  ///< the prefetch pipeline's particles
-    std::uint32_t m_upcomingCount = 0;                 ///< particles that entered it so far
+    LookAhead m_lookAhead;
 
     LargeVector<Body> m_bodies;
     LargeVector<Extra> m_extra;
@@ -411,12 +377,7 @@ private:
     std::vector<CollisionObserver*> m_observers;
     Counters m_counters;
     std::uint64_t m_collisionsAtRenumber = 0;
-
-    // Stall detection: a window of events must advance simulated time by enough.
-    std::uint64_t m_stallWindow = 0;
-    std::uint64_t m_windowEvents = 0;
-    double m_windowStart = 0.0;
-    StallReport m_stall;
+    StallDetector m_stall;
 };
 
 /// The engine with the queue chosen by measurement (docs/performance.md).

@@ -110,17 +110,7 @@ void EngineT<Queue>::writeState(StateWriter& out) const {
     out.put(m_counters.maxOverlap);
     out.put(m_collisionsAtRenumber);
 
-    out.put(m_stallWindow);
-    out.put(m_windowEvents);
-    out.put(m_windowStart);
-    out.put(m_stall.time);
-    out.put(m_stall.rate);
-    out.put(static_cast<std::uint64_t>(m_stall.culprits.size()));
-    for (const StallReport::Culprit& c : m_stall.culprits) {
-        out.put(static_cast<std::int32_t>(c.particle));
-        out.put(c.events);
-        out.put(c.position);
-    }
+    m_stall.writeState(out);
     out.putTag("ENGE");
 }
 
@@ -222,23 +212,11 @@ EngineT<Queue> EngineT<Queue>::readState(StateReader& in) {
     e.m_counters.maxOverlap = in.get<double>("engine counters");
     e.m_collisionsAtRenumber = in.get<std::uint64_t>("engine counters");
 
-    e.m_stallWindow = in.get<std::uint64_t>("engine stall window");
-    e.m_windowEvents = in.get<std::uint64_t>("engine stall window");
-    e.m_windowStart = in.get<double>("engine stall window");
-    e.m_stall.time = in.get<double>("engine stall report");
-    e.m_stall.rate = in.get<double>("engine stall report");
-    const std::uint64_t culprits = in.getLength("engine stall report", 28);
-    for (std::uint64_t k = 0; k < culprits; ++k) {
-        StallReport::Culprit c;
-        c.particle = in.get<std::int32_t>("engine stall report");
-        c.events = in.get<std::uint64_t>("engine stall report");
-        c.position = in.get<Vec2>("engine stall report");
-        e.m_stall.culprits.push_back(c);
-    }
+    e.m_stall.readState(in);
     in.expectTag("ENGE");
 
     // What follows from the above, and the queue from the predicted events.
-    e.m_lookAhead = e.m_count >= kLookAheadFrom;
+    e.m_lookAhead = LookAhead(e.m_count);
     e.updateRoughness();
     e.sizeScanScratch();
     e.m_queue.reset(e.m_count + 1);

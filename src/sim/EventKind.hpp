@@ -3,11 +3,13 @@
 /// >= 0) or a negative code for the other kinds; the codes are the engine's own, shared by its
 /// source files (Engine.cpp, EngineState.cpp, EngineInvariants.cpp) and written to checkpoints.
 
-#include "sim/Engine.hpp"
-
 #include <cstdint>
 
 namespace grainreel::sim {
+
+/// Defined in sim/Engine.hpp; declared here so that the look-ahead (sim/LookAhead.hpp), which
+/// Engine.hpp includes, can read the codes.
+enum class Side : int;
 
 enum class EventKind { Pair, Wall, Crossing, None };
 

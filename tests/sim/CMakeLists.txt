@@ -24,7 +24,7 @@ grainreel_add_test(sim_stability_tests
   SOURCES StabilityTest.cpp
   LIBS grainreel_sim
   LABEL stability)
-# The look-ahead prefetch pipeline is still compiled in (GCC can silently drop it).
+# The look-ahead prefetch pipeline (sim/LookAhead.hpp) is still compiled in (GCC can silently drop it).
 if(CMAKE_OBJDUMP AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   add_test(NAME sim_prefetch_pipeline_compiled
            COMMAND ${CMAKE_COMMAND} -DOBJDUMP=${CMAKE_OBJDUMP} -DLIBRARY=$<TARGET_FILE:grainreel_sim>

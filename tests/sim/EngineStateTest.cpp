@@ -303,14 +303,14 @@ TYPED_TEST(EngineStateTest, FallingPileContinuesExactlyWithTheBottomsRemovalPend
 TYPED_TEST(EngineStateTest, LargeGasContinuesExactlyWithTheLookAhead) {
     // Above kLookAheadFrom: the prefetch pipeline and batched queue updates, a renumbering on
     // either side of the checkpoint. A couple of collisions per particle.
-    Scenario s = elasticGas(EngineT<TypeParam>::kLookAheadFrom + 500, 0.5, 5);
+    Scenario s = elasticGas(kLookAheadFrom + 500, 0.5, 5);
     s.config.resortInterval = 0.3;
     s.actions = {{0.5, Act::Stop}};
     s.checkpoint = 1.2;
     s.end = 1.2;
     const Outcome o = expectCheckpointChangesNothing<TypeParam>(s);
     EXPECT_EQ(o.checkpointTime, 0.5);
-    EXPECT_GT(o.atEnd.collisions, 2u * EngineT<TypeParam>::kLookAheadFrom);
+    EXPECT_GT(o.atEnd.collisions, 2u * kLookAheadFrom);
     EXPECT_GT(o.atCheckpoint.resorts, 1u);
     EXPECT_GT(o.atEnd.resorts, o.atCheckpoint.resorts);
 }

@@ -256,7 +256,7 @@ TEST(Engine, PrefetchingLargeSystemsChangesNoResult) {
     // prefetched; the tree has neither. Renumbering every 2 collisions per particle mixes in
     // renumberings, which leave the look-ahead pointing at the wrong particles (a hint only).
     double box;
-    const auto ps = gas(Engine::kLookAheadFrom + 1000, 0.5, box, 5);
+    const auto ps = gas(kLookAheadFrom + 1000, 0.5, box, 5);
     EngineConfig c = periodicBox(box, Material{0.9, 0.5, 0.2});
     c.tc = 1e-3;
     c.resortInterval = 2.0;

@@ -1,9 +1,9 @@
 # Checks that the engine's look-ahead prefetch pipeline survived compilation. GCC judges a
-# function made only of prefetches pure and deletes its calls (Engine.hpp, prefetchUpcoming):
+# function made only of prefetches pure and deletes its calls (sim/LookAhead.hpp):
 # a refactor can drop the whole pipeline without changing any result, so no other test sees
-# it, and only the bench at N >= 3 x 10^4 would show it. The pipeline's helpers are inlined
-# into runUntil, which therefore holds its prefetch instructions (29 with GCC 12; none remain
-# without the pipeline).
+# it, and only the bench at N >= 3 x 10^4 would show it. LookAhead's members are always
+# inlined into the engine's runUntil, which therefore holds their prefetch instructions (29 with
+# GCC 12; none remain without the pipeline).
 #   cmake -DOBJDUMP=... -DLIBRARY=... -P PrefetchesCompiled.cmake
 set(symbol _ZN9grainreel3sim7EngineTINS0_11LadderQueueEE8runUntilEd)  # EngineT<LadderQueue>::runUntil
 set(minimum 20)
@@ -16,6 +16,6 @@ string(REGEX MATCHALL "\tprefetch[a-z0-9]*" prefetches "${listing}")
 list(LENGTH prefetches count)
 if(count LESS minimum)
   message(FATAL_ERROR "runUntil holds ${count} prefetch instructions, fewer than ${minimum}: "
-                      "the look-ahead pipeline was compiled away (see Engine.hpp, prefetchUpcoming)")
+                      "the look-ahead pipeline was compiled away (see sim/LookAhead.hpp)")
 endif()
 message(STATUS "runUntil holds ${count} prefetch instructions")
