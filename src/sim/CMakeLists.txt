@@ -4,7 +4,9 @@ add_library(grainreel_sim STATIC
   CollisionRule.cpp
   Engine.cpp
   EngineInvariants.cpp
+  EngineSetup.cpp
   EngineState.cpp
+  EngineViews.cpp
   Preparation.cpp
   StallDetector.cpp
 )
