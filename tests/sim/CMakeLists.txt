@@ -1,8 +1,9 @@
 # Engine: collision-rule invariants, flights and predictions, queues, checkpoint streams, the
-# internal-check macro (unit); analytic cases, conservation and robustness runs of the engine,
-# checkpoints that change nothing (analytic).
+# internal-check macro, stall detection (unit); analytic cases, conservation and robustness runs
+# of the engine, checkpoints that change nothing (analytic).
 grainreel_add_test(sim_unit_tests
   SOURCES CollisionRuleTest.cpp FlightTest.cpp QueueTest.cpp PreparationTest.cpp BinaryStateTest.cpp CheckTest.cpp
+          StallDetectorTest.cpp
   LIBS grainreel_sim
   LABEL unit)
 grainreel_add_test(sim_engine_tests
