@@ -2,8 +2,8 @@
 # function made only of prefetches pure and deletes its calls (sim/LookAhead.hpp):
 # a refactor can drop the whole pipeline without changing any result, so no other test sees
 # it, and only the bench at N >= 3 x 10^4 would show it. LookAhead's members are always
-# inlined into the engine's runUntil, which therefore holds their prefetch instructions (29 with
-# GCC 12; none remain without the pipeline).
+# inlined into the engine's runUntil, which therefore holds their prefetch instructions (27 with
+# GCC 12; 1 remains without the pipeline).
 #   cmake -DOBJDUMP=... -DLIBRARY=... -P PrefetchesCompiled.cmake
 set(symbol _ZN9grainreel3sim7EngineTINS0_11LadderQueueEE8runUntilEd)  # EngineT<LadderQueue>::runUntil
 set(minimum 20)
