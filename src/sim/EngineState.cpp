@@ -26,7 +26,7 @@ namespace grainreel::sim {
 namespace {
 
 /// Version of the engine section: bump it when the layout below changes.
-constexpr std::uint32_t kEngineStateVersion = 1;
+constexpr std::uint32_t kEngineStateVersion = 2;  // 2: plate friction
 
 void putMaterial(StateWriter& out, const Material& m) {
     out.put(m.normalRestitution);
@@ -61,8 +61,8 @@ void EngineT<Queue>::writeState(StateWriter& out) const {
     }
     out.put(m_config.gravity);
     putMaterial(out, m_config.particleMaterial);
-    for (double x : {m_config.inertiaFactor, m_config.tc, m_config.cellSize, m_config.resortInterval,
-                     m_config.stallRate, m_config.characteristicTime})
+    for (double x : {m_config.inertiaFactor, m_config.tc, m_config.plateFriction, m_config.cellSize,
+                     m_config.resortInterval, m_config.stallRate, m_config.characteristicTime})
         out.put(x);
 
     out.put(static_cast<std::int32_t>(m_count));
@@ -136,8 +136,8 @@ EngineT<Queue> EngineT<Queue>::readState(StateReader& in) {
     }
     e.m_config.gravity = in.get<Vec2>("engine configuration");
     e.m_config.particleMaterial = getMaterial(in, "engine configuration");
-    for (double* x : {&e.m_config.inertiaFactor, &e.m_config.tc, &e.m_config.cellSize, &e.m_config.resortInterval,
-                      &e.m_config.stallRate, &e.m_config.characteristicTime})
+    for (double* x : {&e.m_config.inertiaFactor, &e.m_config.tc, &e.m_config.plateFriction, &e.m_config.cellSize,
+                      &e.m_config.resortInterval, &e.m_config.stallRate, &e.m_config.characteristicTime})
         *x = in.get<double>("engine configuration");
 
     const auto count = in.get<std::int32_t>("engine particle count");

@@ -292,6 +292,17 @@ TYPED_TEST(EngineStateTest, FallingPileContinuesExactlyWithTheBottomGone) {
     EXPECT_GT(o.atEnd.collisions, o.atCheckpoint.collisions);
 }
 
+TYPED_TEST(EngineStateTest, FallingPileContinuesExactlyWithPlateFriction) {
+    // The plates' kappa is part of the configuration a checkpoint carries: lost, the resumed
+    // run would fall without it and its collisions would differ.
+    Scenario s = paperPile(200, false);
+    s.config.plateFriction = 0.1;
+    s.actions = {{0.002, Act::RemoveBottom}, {0.006, Act::Sample}};
+    s.checkpoint = 0.004;
+    s.end = 0.03;
+    expectCheckpointChangesNothing<TypeParam>(s);
+}
+
 TYPED_TEST(EngineStateTest, FallingPileContinuesExactlyWithTheBottomsRemovalPending) {
     Scenario s = paperPile(200, false);
     s.actions = {{0.002, Act::Sample}, {0.005, Act::RemoveBottom}, {0.008, Act::Sample}};
