@@ -177,18 +177,19 @@ void readSweepFile(const std::string& path, SweepOptions& o, std::string& scene)
     if (!sceneNode) fail(doc.get("scene"), "scene: a string naming the scene file is required");
     scene = sceneNode->get();
     if (fs::path(scene).is_relative()) scene = (fs::path(path).parent_path() / scene).lexically_normal().string();
+    // --seeds and --jobs on the command line win over the file's (a quick check of a study).
     if (const toml::node* seeds = doc.get("seeds")) {
+        std::string fileSeeds;
         if (const auto* text = seeds->as_string())
-            o.seeds = text->get();
+            fileSeeds = text->get();
         else if (const auto* list = seeds->as_array()) {
-            std::string joinedSeeds;
             for (const auto& s : *list) {
                 if (!s.is_integer()) fail(&s, "seeds: integers, or a string like \"1-8\"");
-                joinedSeeds += (joinedSeeds.empty() ? "" : ",") + std::to_string(s.as_integer()->get());
+                fileSeeds += (fileSeeds.empty() ? "" : ",") + std::to_string(s.as_integer()->get());
             }
-            o.seeds = joinedSeeds;
         } else
             fail(seeds, "seeds: integers, or a string like \"1-8\"");
+        if (o.seeds.empty()) o.seeds = fileSeeds;
     }
     if (const toml::node* zip = doc.get("zip")) {
         if (!zip->is_boolean()) fail(zip, "zip: true or false");

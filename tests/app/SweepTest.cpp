@@ -221,6 +221,11 @@ TEST_F(Sweep, SweepFileIsTheSameSweepAsTheCommandLine) {
     ASSERT_EQ(fromFile.status, 0) << fromFile.err;
     const auto rows = table(m_dir / "file" / "sweep.csv");
     EXPECT_EQ(rows.size(), 5u);  // zipped: 2 points x 2 seeds
+    // --seeds on the command line wins over the file's.
+    const Outcome oneSeed = grainreel("sweep '" + (m_dir / "study.toml").string() + "' --seeds 2 -q --jobs 2 -o '" +
+                                      (m_dir / "one").string() + "'");
+    ASSERT_EQ(oneSeed.status, 0) << oneSeed.err;
+    EXPECT_EQ(table(m_dir / "one" / "sweep.csv").size(), 3u);  // 2 points x seed 2
     std::ofstream(m_dir / "typo.toml") << "scene = \"" << kScene
                                        << "\"\nseed = 3\n[[axis]]\nkey = \"seed\"\nvalues = [1]\n";
     const Outcome typo =
