@@ -82,9 +82,13 @@ target_include_directories(app_picture_gl_tests PRIVATE ${PROJECT_SOURCE_DIR}/te
 target_compile_definitions(app_picture_gl_tests PRIVATE
   GRAINREEL_GOLDEN_FAILURE_DIR="${CMAKE_CURRENT_BINARY_DIR}/golden-failures")
 
-# scripts/reproduce.sh on shortened paper scenes (one seed, 20 ms, a short relaxation) into a
-# copy of docs/reproduction.md: every generated block is filled and the page's prose kept; a page
-# without the markers is refused. The full generation (8 seeds, 0.1 s) is too slow for CI.
+# scripts/reproduce.sh on shortened scenes (one seed, 20 ms, a short relaxation) into a copy of
+# docs/reproduction.md: the paper scenes' blocks, then the two crack maps' (--maps-only); each
+# fills its blocks and keeps the page's prose and the other blocks; a page without the markers
+# is refused. The full generation (8 seeds, 0.1 s, the maps' 384 runs) is too slow for CI.
 add_test(NAME ReproduceScript.FillsEveryMarkedTable
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproduce_test.sh $<TARGET_FILE:grainreel> ${PROJECT_SOURCE_DIR})
-set_tests_properties(ReproduceScript.FillsEveryMarkedTable PROPERTIES LABELS regression TIMEOUT 300)
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproduce_test.sh $<TARGET_FILE:grainreel> ${PROJECT_SOURCE_DIR} paper)
+add_test(NAME ReproduceScript.FillsTheCrackMapTables
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproduce_test.sh $<TARGET_FILE:grainreel> ${PROJECT_SOURCE_DIR} maps)
+set_tests_properties(ReproduceScript.FillsEveryMarkedTable ReproduceScript.FillsTheCrackMapTables
+                     PROPERTIES LABELS regression TIMEOUT 600)
