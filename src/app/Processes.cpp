@@ -28,9 +28,10 @@ pid_t spawn(const std::vector<std::string>& argv, const std::filesystem::path& l
     args.push_back(nullptr);
     posix_spawn_file_actions_t actions;
     posix_spawn_file_actions_init(&actions);
-    if (!log.empty()) {
-        posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        posix_spawn_file_actions_adddup2(&actions, 1, 2);
+    const int logFd = log.empty() ? -1 : openChildLog(log);
+    if (logFd >= 0) {
+        posix_spawn_file_actions_adddup2(&actions, logFd, 1);
+        posix_spawn_file_actions_adddup2(&actions, logFd, 2);
     }
     posix_spawnattr_t attributes;
     posix_spawnattr_init(&attributes);
@@ -42,6 +43,7 @@ pid_t spawn(const std::vector<std::string>& argv, const std::filesystem::path& l
     const int error = posix_spawn(&pid, args[0], &actions, &attributes, args.data(), environ);
     posix_spawn_file_actions_destroy(&actions);
     posix_spawnattr_destroy(&attributes);
+    if (logFd >= 0) ::close(logFd);
     return error == 0 ? pid : -1;
 }
 
@@ -56,6 +58,15 @@ ChildResult resultOf(int status, const rusage& usage, Clock::time_point began) {
 }
 
 }  // namespace
+
+int openChildLog(const std::filesystem::path& log) {
+    constexpr off_t kLastWords = 64 * 1024;  // a stall's diagnosis or an error, many times over
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    // Blocks held past the end of the file, which appends then use (best effort: not every
+    // file system can).
+    if (fd >= 0) (void)::fallocate(fd, FALLOC_FL_KEEP_SIZE, 0, kLastWords);
+    return fd;
+}
 
 ChildResult runChild(const std::vector<std::string>& argv, const std::filesystem::path& log) {
     const auto began = Clock::now();

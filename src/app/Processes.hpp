@@ -24,6 +24,11 @@ struct ChildResult {
 /// Runs argv (argv[0] a path) with stdout and stderr to `log` (empty: inherited), and waits.
 ChildResult runChild(const std::vector<std::string>& argv, const std::filesystem::path& log = {});
 
+/// Opens (truncates) a child's log, close-on-exec, with room for its last words set aside: on a
+/// disk that fills up, the message saying so must still fit (sweep --status reads it). -1 when
+/// the file cannot be opened.
+int openChildLog(const std::filesystem::path& log);
+
 /// At most `slots` children at a time; each one's result goes to its callback, in the thread that
 /// calls start() or wait().
 class ProcessPool {

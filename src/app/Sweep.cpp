@@ -845,7 +845,7 @@ int printStatus(const fs::path& dir, const Plan& plan) {
 /// Becomes `args` (exec), its output in `log`: Slurm's SIGTERM at the time limit reaches the
 /// run alone. Returns only by throwing.
 [[noreturn]] void execInto(const fs::path& log, std::vector<std::string> args) {
-    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int fd = openChildLog(log);
     if (fd >= 0) {
         ::dup2(fd, 1);
         ::dup2(fd, 2);
