@@ -13,4 +13,5 @@ grainreel_add_test(scene_fuzz_tests
 # docs/scene.md's key tables are what `grainreel schema` writes from the schema table
 # (CONTRIBUTING.md: regenerate them with --update-docs).
 add_test(NAME SchemaDocs COMMAND grainreel schema --check-docs ${PROJECT_SOURCE_DIR}/docs/scene.md)
-set_tests_properties(SchemaDocs PROPERTIES LABELS unit)
+# Through the CLI, as the other whole-program tests: regression (the sanitizer tiers build no CLI).
+set_tests_properties(SchemaDocs PROPERTIES LABELS regression)
