@@ -160,6 +160,31 @@ protected:
     }
     fs::path dir(const std::string& out) const { return m_temp.path() / out; }
 
+    /// `scene` into "whole" uninterrupted, and into "killed" killed (SIGKILL) as its second
+    /// checkpoint appears, then resumed; checkpoints every 0.02 s. The resumed run's stderr.
+    void runWholeAndKilledAndResumed(const std::string& scene, std::string& resumedErrors) {
+        const auto args = [&](const std::string& out, std::vector<std::string> extra) {
+            std::vector<std::string> a{
+                "run", scene, "-o", dir(out).string(), "--quiet", "--set", "run.checkpoint_interval=0.02"};
+            a.insert(a.end(), extra.begin(), extra.end());
+            return a;
+        };
+        {
+            Child whole(m_temp.path(), args("whole", {}));
+            ASSERT_EQ(whole.wait(), 0) << whole.errors();
+        }
+        {
+            Child killed(m_temp.path(), args("killed", {}));
+            ASSERT_TRUE(waitFor([&] { return fs::exists(dir("killed") / "checkpoint-000002.ckpt"); }))
+                << killed.errors();
+            killed.signal(SIGKILL);
+            killed.wait();
+        }
+        Child resumed(m_temp.path(), args("killed", {"--resume"}));
+        ASSERT_EQ(resumed.wait(), 0) << resumed.errors();
+        resumedErrors = resumed.errors();
+    }
+
     /// The data outputs of two folders are the same bytes; the movies have the same frames.
     void expectSameRun(const std::string& a, const std::string& b) {
         for (const std::string& file : kDataFiles)
@@ -327,28 +352,12 @@ TEST_F(Checkpoints, PngFramesBeforeTheCheckpointOutliveASigkill) {
     text.replace(text.find(size), size.size(), "width = 90\nheight = 270\npng_frames = true");
     const std::string scene = (m_temp.path() / "frames.toml").string();
     std::ofstream(scene) << text;
-    const auto args = [&](const std::string& out, std::vector<std::string> extra) {
-        std::vector<std::string> a{
-            "run", scene, "-o", dir(out).string(), "--quiet", "--set", "run.checkpoint_interval=0.02"};
-        a.insert(a.end(), extra.begin(), extra.end());
-        return a;
-    };
-    {
-        Child whole(m_temp.path(), args("whole", {}));
-        ASSERT_EQ(whole.wait(), 0) << whole.errors();
-    }
-    {
-        Child killed(m_temp.path(), args("killed", {}));
-        ASSERT_TRUE(waitFor([&] { return fs::exists(dir("killed") / "checkpoint-000002.ckpt"); })) << killed.errors();
-        killed.signal(SIGKILL);
-        killed.wait();
-    }
-    Child resumed(m_temp.path(), args("killed", {"--resume"}));
-    ASSERT_EQ(resumed.wait(), 0) << resumed.errors();
+    std::string resumedErrors;
+    ASSERT_NO_FATAL_FAILURE(runWholeAndKilledAndResumed(scene, resumedErrors));
     // (Killed as the checkpoint appeared, its movie part may not be in place yet: the run then
     // resumes from the one before, saying so; no frame is lost either way.)
-    EXPECT_EQ(resumed.errors().find("PNG frames before the checkpoint are missing"), std::string::npos)
-        << resumed.errors();
+    EXPECT_EQ(resumedErrors.find("PNG frames before the checkpoint are missing"), std::string::npos)
+        << resumedErrors;
     int frames = 0;
     for (const auto& e : fs::directory_iterator(dir("whole") / "fig1b_collisions_frames")) {
         ++frames;
@@ -369,24 +378,8 @@ TEST_F(Checkpoints, MovieScaleOverTheRunIsKeptAcrossAResume) {
     text.replace(text.find(size), size.size(), "width = 90\nheight = 270\npng_frames = true");
     const std::string scene = (m_temp.path() / "run_scale.toml").string();
     std::ofstream(scene) << text;
-    const auto args = [&](const std::string& out, std::vector<std::string> extra) {
-        std::vector<std::string> a{
-            "run", scene, "-o", dir(out).string(), "--quiet", "--set", "run.checkpoint_interval=0.02"};
-        a.insert(a.end(), extra.begin(), extra.end());
-        return a;
-    };
-    {
-        Child whole(m_temp.path(), args("whole", {}));
-        ASSERT_EQ(whole.wait(), 0) << whole.errors();
-    }
-    {
-        Child killed(m_temp.path(), args("killed", {}));
-        ASSERT_TRUE(waitFor([&] { return fs::exists(dir("killed") / "checkpoint-000002.ckpt"); })) << killed.errors();
-        killed.signal(SIGKILL);
-        killed.wait();
-    }
-    Child resumed(m_temp.path(), args("killed", {"--resume"}));
-    ASSERT_EQ(resumed.wait(), 0) << resumed.errors();
+    std::string resumedErrors;
+    ASSERT_NO_FATAL_FAILURE(runWholeAndKilledAndResumed(scene, resumedErrors));
     EXPECT_NE(summaryValue(dir("killed"), "resumed_from"), "");
     const auto rangeOf = [&](const std::string& out) {
         const std::string json = readText(dir(out) / "summary.json");
