@@ -402,16 +402,26 @@ RunState stateOf(const fs::path& dir, const Run& run) {
         if (status == "stalled" && sameScene) return RunState::Stalled;
         if (status == "interrupted" && sameScene)  // in its relaxation, it has no checkpoint: it starts again
             return checkpointFiles(out).empty() ? RunState::Pending : RunState::Interrupted;
-    } else if (!checkpointFiles(out).empty()) {
-        return RunState::Interrupted;  // killed (SIGKILL, a node lost) after a checkpoint
     }
-    if (fs::exists(logOf(dir, run))) {
-        const std::string reason = lastLine(logOf(dir, run));
-        const bool noRoom = reason.find(std::strerror(ENOSPC)) != std::string::npos ||
-                            reason.find(std::strerror(EDQUOT)) != std::string::npos;
-        return noRoom ? RunState::NoRoom : RunState::Failed;
+    const bool logged = fs::exists(logOf(dir, run));
+    const std::string reason = logged ? lastLine(logOf(dir, run)) : std::string();
+    const bool noRoom = reason.find(std::strerror(ENOSPC)) != std::string::npos ||
+                        reason.find(std::strerror(EDQUOT)) != std::string::npos;
+    // A run that wrote checkpoints and then failed says so last; one killed (SIGKILL, a node lost)
+    // says nothing more.
+    if (!checkpointFiles(out).empty()) {
+        const bool error = reason.starts_with("grainreel: ") && !reason.starts_with("grainreel: warning: ");
+        return !error ? RunState::Interrupted : noRoom ? RunState::NoRoom : RunState::Failed;
     }
+    if (logged) return noRoom ? RunState::NoRoom : RunState::Failed;
     return RunState::Pending;
+}
+
+/// Whether a run that is to start again goes on from its last checkpoint: nothing computed is
+/// thrown away, whether it was interrupted, killed or stopped by a full disk.
+bool resumesFromCheckpoint(const fs::path& dir, const Run& run) {
+    const RunState s = stateOf(dir, run);
+    return (s == RunState::Interrupted || s == RunState::NoRoom) && !checkpointFiles(runDir(dir, run)).empty();
 }
 
 /// Whether a sweep (run again, resumed or submitted) starts this run.
@@ -455,7 +465,7 @@ std::vector<const Run*> preparationsToRelax(const fs::path& dir, const Plan& pla
     std::vector<const Run*> first;
     for (std::size_t i : todo) {
         const Run& run = plan.runs[i];
-        if (stateOf(dir, run) == RunState::Interrupted) continue;  // resumes from its checkpoint
+        if (resumesFromCheckpoint(dir, run)) continue;
         if (uses[run.preparation]++ == 0) first.push_back(&run);
     }
     std::vector<const Run*> chosen;
@@ -881,7 +891,7 @@ int runTasks(const fs::path& dir, const Plan& plan, const SweepOptions& o, const
     fs::create_directories(dir / "logs");
     const auto arguments = [&](const Run& run) {
         fs::create_directories(runDir(dir, run).parent_path());
-        return runArguments(self, plan, run, dir, stateOf(dir, run) == RunState::Interrupted);
+        return runArguments(self, plan, run, dir, resumesFromCheckpoint(dir, run));
     };
     const auto done = [&](const Run& run) {
         const RunState state = stateOf(dir, run);
@@ -1019,7 +1029,7 @@ int runLocally(const fs::path& dir, const Plan& plan, const SweepOptions& o, con
     for (std::size_t i : todo) {
         if (interrupts && interrupts->signal()) break;
         const Run& run = plan.runs[i];
-        const bool resume = stateOf(dir, run) == RunState::Interrupted;
+        const bool resume = resumesFromCheckpoint(dir, run);
         fs::create_directories(runDir(dir, run).parent_path());
         pool.start(runArguments(self, plan, run, dir, resume), logOf(dir, run), [&](const ChildResult& r) {
             ++done;

@@ -8,15 +8,19 @@
 
 #include <gtest/gtest.h>
 
+#include <cerrno>
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <sstream>
 #include <string>
 #include <thread>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include <sys/wait.h>
@@ -264,6 +268,61 @@ TEST_F(Sweep, InterruptedSweepResumesItsRunsFromTheirCheckpoints) {
         EXPECT_NE(summary.find("\"completed\""), std::string::npos) << run;
         EXPECT_NE(summary.find("\"resumed_from\""), std::string::npos) << run;
     }
+}
+
+// What a run leaves when it stops after a checkpoint, set up by hand so that each case is certain
+// (tests/app/disk_full_sweep_test.sh fills a real disk): an error on the log's last line is a
+// failure, a full disk's one that --resume runs again from the checkpoint; a silent log is a run
+// killed, interrupted and resumed.
+TEST_F(Sweep, RunStoppedAfterACheckpointIsFailedOnlyWhenItsLogSaysSo) {
+    const std::string out = (m_dir / "c").string();
+    const Outcome first = grainreel("sweep '" + kScene +
+                                    "' --grid material.wall.friction=0.5 --set run.duration=0.02 "
+                                    "--set run.checkpoint_interval=0.005 -q -o '" + out + "'");
+    ASSERT_EQ(first.status, 0) << first.err;
+    const fs::path run = m_dir / "c" / "runs" / "p000-s1";
+    const fs::path log = m_dir / "c" / "logs" / "p000-s1.log";
+    // The physics of the run, which a resumed run reproduces (timings and checkpoint counts differ).
+    const auto physics = [this] {
+        const auto rows = table(m_dir / "c" / "sweep.csv");
+        std::vector<std::string> cells;
+        for (const char* column : {"events", "collisions", "e_trans", "e_rot", "momentum_over_free_fall"})
+            for (std::size_t k = 0; k < rows.at(0).size(); ++k)
+                if (rows[0][k] == column) cells.push_back(rows.at(1).at(k));
+        return cells;
+    };
+    const auto before = physics();
+    ASSERT_EQ(before.size(), 5u);
+    const auto stopAfterCheckpoint = [&](const std::string& lastWords) {
+        fs::remove(run / "summary.json");
+        std::ofstream(log) << lastWords;
+    };
+    const auto status = [&] {
+        const Outcome o = grainreel("sweep --status '" + out + "'");
+        return std::pair{o.status, readText(m_dir / "out.txt")};
+    };
+
+    stopAfterCheckpoint("grainreel: warning: a warning the run printed\n");
+    auto [code, text] = status();
+    EXPECT_EQ(code, 0) << text;
+    EXPECT_NE(text.find("1 interrupted, 0 failed"), std::string::npos) << text;
+
+    stopAfterCheckpoint("grainreel: scene.toml: cannot write " + (run / "fig2b.svg").string() + ": Bad things\n");
+    std::tie(code, text) = status();
+    EXPECT_EQ(code, 1) << text;
+    EXPECT_NE(text.find("0 interrupted, 1 failed"), std::string::npos) << text;
+    EXPECT_NE(text.find("p000-s1 failed: grainreel: scene.toml: cannot write"), std::string::npos) << text;
+    EXPECT_EQ(text.find("lack of room"), std::string::npos) << text;
+
+    stopAfterCheckpoint("grainreel: scene.toml: cannot write " + (run / "fig2b.svg").string() + ": " +
+                        std::strerror(ENOSPC) + "\n");
+    std::tie(code, text) = status();
+    EXPECT_EQ(code, 1) << text;
+    EXPECT_NE(text.find("1 of the failures for lack of room"), std::string::npos) << text;
+    const Outcome resumed = grainreel("sweep --resume '" + out + "' -q");
+    ASSERT_EQ(resumed.status, 0) << resumed.err;
+    EXPECT_NE(readText(run / "summary.json").find("\"resumed_from\""), std::string::npos);
+    EXPECT_EQ(physics(), before);
 }
 
 TEST_F(Sweep, SlurmDryRunPrintsTheRelaxationRunAndGatherJobsAndWritesNothing) {
