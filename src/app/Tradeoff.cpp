@@ -448,31 +448,37 @@ struct PictureResult {
     std::string problem;  ///< why it could not be compared (empty: it was)
 };
 
-/// The pixel row of the top of each movie's view in a run (summary.json "movies"), 0 where the
-/// run does not say.
-std::map<std::string, double> viewTops(const fs::path& dir) {
-    std::map<std::string, double> tops;
+/// A movie's frames in a run (summary.json "movies"): their size and the pixel row of the top of
+/// the view, under the time stamp.
+struct MovieLayout {
+    int width = 0, height = 0;
+    double viewTop = -1.0;  ///< -1: the run does not say
+};
+
+std::map<std::string, MovieLayout> movieLayouts(const fs::path& dir) {
+    std::map<std::string, MovieLayout> layouts;
     std::ifstream file(dir / "summary.json");
-    if (!file) return tops;
+    if (!file) return layouts;
     const nlohmann::json summary = nlohmann::json::parse(file);
     if (summary.contains("movies"))
-        for (const auto& [name, m] : summary["movies"].items()) tops[name] = m.value("view_top_px", 0.0);
-    return tops;
+        for (const auto& [name, m] : summary["movies"].items())
+            layouts[name] = {m.value("width", 0), m.value("height", 0), m.value("view_top_px", 0.0)};
+    return layouts;
 }
 
-/// viewTops of each run folder, read once: every movie of every setting looks its folders up.
-class ViewTops {
+/// movieLayouts of each run folder, read once: every movie of every setting looks its folders up.
+class MovieLayouts {
 public:
-    /// The top of `movie`'s view in the run in dir; -1 where the run does not list the movie.
-    double of(const fs::path& dir, const std::string& movie) {
+    /// `movie`'s layout in the run in dir; a default one where the run does not list the movie.
+    MovieLayout of(const fs::path& dir, const std::string& movie) {
         auto [it, fresh] = m_byDir.try_emplace(dir);
-        if (fresh) it->second = viewTops(dir);
-        const auto top = it->second.find(movie);
-        return top == it->second.end() ? -1.0 : top->second;
+        if (fresh) it->second = movieLayouts(dir);
+        const auto layout = it->second.find(movie);
+        return layout == it->second.end() ? MovieLayout{} : layout->second;
     }
 
 private:
-    std::map<fs::path, std::map<std::string, double>> m_byDir;
+    std::map<fs::path, std::map<std::string, MovieLayout>> m_byDir;
 };
 
 /// Compares one picture with its reference, on the smaller of the two grids: the larger is
@@ -506,16 +512,20 @@ std::vector<fs::path> framesIn(const fs::path& dir) {
 /// Movie m of a run: its MP4, decoded frame by frame, against the PNG frames of the reference;
 /// with losslessDir (a run of the same setting with PNG frames) also those frames.
 PictureResult compareMovie(const scene::MovieSpec& movie, const fs::path& dir, const fs::path& truthDir,
-                           const std::optional<fs::path>& losslessDir, ViewTops& tops) {
+                           const std::optional<fs::path>& losslessDir, MovieLayouts& layouts) {
     PictureResult r;
     r.mib = (bytesOf(dir / (movie.name + ".mp4")) + bytesOf(dir / (movie.name + "_frames"))) / 1048576.0;
     const std::vector<fs::path> truth = framesIn(truthDir / (movie.name + "_frames"));
-    const double stamp = tops.of(dir, movie.name), truthStamp = tops.of(truthDir, movie.name);
+    const MovieLayout layout = layouts.of(dir, movie.name);
+    const double stamp = layout.viewTop, truthStamp = layouts.of(truthDir, movie.name).viewTop;
+    // The encoder pads odd sizes; the frame is what the run drew (wider than movie.width with a key).
+    const int frameWidth = layout.width > 0 ? layout.width : movie.width;
+    const int frameHeight = layout.height > 0 ? layout.height : movie.height;
     std::vector<fs::path> own;
     double ownStamp = -1.0;
     if (losslessDir) {
         own = framesIn(*losslessDir / (movie.name + "_frames"));
-        ownStamp = tops.of(*losslessDir, movie.name);
+        ownStamp = layouts.of(*losslessDir, movie.name).viewTop;
     }
     // One pass: each reference frame is read once, for the MP4's frame and the lossless one.
     render::VideoDecoder decoder((dir / (movie.name + ".mp4")).string());
@@ -524,7 +534,7 @@ PictureResult compareMovie(const scene::MovieSpec& movie, const fs::path& dir, c
     while (decoder.next(frame)) {
         if (k < truth.size()) {
             const render::Image reference = render::readPng(truth[k].string());
-            compareFrame(render::cropImage(frame, movie.width, movie.height), reference, stamp, truthStamp, &r.whole,
+            compareFrame(render::cropImage(frame, frameWidth, frameHeight), reference, stamp, truthStamp, &r.whole,
                          &r.belowStamp);
             ++r.frames;
             if (k < own.size()) {
@@ -771,7 +781,7 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
         std::map<std::string, render::PlotSeries> series;
         bool anyFinite = false;
         std::vector<std::tuple<std::size_t, std::string, double, double, double, double>> points;
-        ViewTops tops;
+        MovieLayouts layouts;
         for (std::size_t v = 0; v < count; ++v) {
             if (results[v].empty()) continue;
             const scene::SceneSpec& spec = *settings[v].spec;
@@ -791,7 +801,7 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
                         const bool twin = sizesVary && v != static_cast<std::size_t>(o.reference);
                         r = p < spec.movies.size()
                                 ? compareMovie(spec.movies[p], dir, truthDir,
-                                               twin ? std::optional(losslessDir(v, seed)) : std::nullopt, tops)
+                                               twin ? std::optional(losslessDir(v, seed)) : std::nullopt, layouts)
                                 : compareStrip(spec.snapshots[p - spec.movies.size()], dir, truthDir);
                     } catch (const std::exception& e) {
                         r.problem = e.what();

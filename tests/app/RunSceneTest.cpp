@@ -823,10 +823,11 @@ TEST_F(Cli, TradeoffTablesCostAndErrorOfEachSetting) {
 }
 
 TEST_F(Cli, TradeoffOverAPictureKnobComparesFramesExactly) {
-    // The movie of kPictures, without PNG frames, at crf 0 (reference), 20 and 45; one seed is
-    // enough, since pictures never change the physics.
+    // The movie of kPictures, without PNG frames and with its key (frames wider than
+    // movie.width), at crf 0 (reference), 20 and 45; one seed is enough, since pictures never
+    // change the physics.
     std::string scene = pileScene("[]") + kPictures;
-    scene.replace(scene.find("png_frames = true"), 17, "png_frames = false");
+    scene.replace(scene.find("png_frames = true"), 17, "png_frames = false\nkey = true");
     write("pile.toml", scene);
     const Outcome o = grainreel("tradeoff pile.toml --vary movie.crf=0,20,45 --seeds 1 -o crf");
     ASSERT_EQ(o.status, 0) << o.err;
