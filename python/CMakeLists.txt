@@ -2,7 +2,7 @@
 # pure-Python package around it. Built into build/python/ (importable with PYTHONPATH there) and
 # installed into the interpreter's site-packages by cmake --install.
 pybind11_add_module(_grainreel module.cpp)
-target_link_libraries(_grainreel PRIVATE grainreel_app)
+target_link_libraries(_grainreel PRIVATE grainreel_run)
 include(GNUInstallDirs)
 target_compile_definitions(_grainreel PRIVATE GRAINREEL_BUILD_BINARY="$<TARGET_FILE:grainreel>"
   GRAINREEL_INSTALLED_BINARY="${CMAKE_INSTALL_FULL_BINDIR}/grainreel")

@@ -3,9 +3,9 @@
 // control back between events (run_until) and reads the engine while the run thread waits.
 // No physics here: every number comes from the engine or the run's outputs.
 
-#include "app/Pictures.hpp"
-#include "app/SceneBuilder.hpp"
-#include "app/SceneRunner.hpp"
+#include "app/run/Pictures.hpp"
+#include "app/run/SceneBuilder.hpp"
+#include "app/run/SceneRunner.hpp"
 #include "scene/SceneParser.hpp"
 #include "observe/CollisionWindow.hpp"
 #include "render/Png.hpp"

@@ -1,10 +1,10 @@
 // grainreel: event-driven simulations of dense granular flow (Luding et al.), headless.
-#include "app/Bench.hpp"
-#include "app/Sweep.hpp"
-#include "app/Compare.hpp"
-#include "app/Tradeoff.hpp"
-#include "app/SceneBuilder.hpp"
-#include "app/SceneRunner.hpp"
+#include "app/bench/Bench.hpp"
+#include "app/sweep/Sweep.hpp"
+#include "app/bench/Compare.hpp"
+#include "app/sweep/Tradeoff.hpp"
+#include "app/run/SceneBuilder.hpp"
+#include "app/run/SceneRunner.hpp"
 #include "scene/SceneParser.hpp"
 #include "scene/Schema.hpp"
 

@@ -21,7 +21,7 @@ inline constexpr double kMaxTrajectoryFrames = 1.0e6;
 inline constexpr double kMaxDumps = 1.0e4;
 /// Smallest [[figure]] height, pixels: render/PlotLayout.cpp refuses an axes box under two tick-label
 /// heights, and with a title and both axis labels at the largest automatic font (20 px, widths
-/// >= 920) that takes 191 px (tests/app/ValidationTest.cpp checks every width).
+/// >= 920) that takes 191 px (tests/app/run/ValidationTest.cpp checks every width).
 inline constexpr int kMinFigureHeight = 200;
 /// Smallest [[figure]] width, pixels: render/PlotLayout.cpp refuses an axes box under two tick-label
 /// heights wide, and the y tick labels' width depends on the data (80 px suffice for

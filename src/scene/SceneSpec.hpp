@@ -146,7 +146,7 @@ struct PictureStyle {
     /// (max_collisions, max_speed, max_omega where set, else as scaleOverRun); never per frame.
     std::vector<double> scale;
     /// scale = "run": the extremes over every panel of a strip, taken when it is complete; over
-    /// every frame of a movie, measured by a first pass of the physics (app/MovieScales.hpp).
+    /// every frame of a movie, measured by a first pass of the physics (app/run/MovieScales.hpp).
     bool scaleOverRun = false;
     std::vector<int> markParticles;  ///< particle numbers (1-based) whose height a bar beside the panel marks (Fig. 1b)
     bool shadeCracks = false;        ///< shade the bands the crack detector finds (observe/Cracks.hpp)
