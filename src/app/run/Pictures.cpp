@@ -563,6 +563,11 @@ double movieViewTopPixels(const scene::MovieSpec& movie, const render::Rect& vie
     return render::pixelFromWorld(layout).apply({view.left, view.top}).y;
 }
 
+double movieViewRightPixels(const scene::MovieSpec& movie, const render::Rect& view) {
+    const render::Frame layout = movieLayout(movie, view);
+    return render::pixelFromWorld(layout).apply({view.right, view.top}).x;
+}
+
 render::Frame movieFrame(const scene::MovieSpec& movie, const PanelInputs& in, const render::Rect& view) {
     render::Frame frame = movieLayout(movie, view);
     PanelInputs scaled = in;

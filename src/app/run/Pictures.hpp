@@ -114,6 +114,10 @@ render::Frame movieLayout(const scene::MovieSpec& movie, const render::Rect& vie
 /// drawn above it, in the margin, and nothing else is but the walls' round ends.
 double movieViewTopPixels(const scene::MovieSpec& movie, const render::Rect& view);
 
+/// The pixel column (from the left, fractional) of the right edge of a movie's view: the key, when
+/// the movie has one, lies right of it.
+double movieViewRightPixels(const scene::MovieSpec& movie, const render::Rect& view);
+
 /// One frame of a movie: width x height pixels showing view, and right of it the key if asked for.
 render::Frame movieFrame(const scene::MovieSpec& movie, const PanelInputs& in, const render::Rect& view);
 

@@ -312,16 +312,18 @@ public:
         for (long n : m_movieFrames) frames += n;
         return frames;
     }
-    /// Per movie: its frames' size (the key widens them beyond movie.width) and the pixel row of
-    /// the top of its view (the time stamp lies above it), for comparisons that leave the text
-    /// out (grainreel tradeoff across resolutions).
+    /// Per movie: its frames' size (the key widens them beyond movie.width), the pixel row of the
+    /// top of its view (the time stamp lies above it) and the column of its right edge (the key
+    /// lies right of it), for comparisons that leave the text out (grainreel tradeoff across
+    /// resolutions).
     nlohmann::ordered_json movieLayouts() const {
         nlohmann::ordered_json all = nlohmann::ordered_json::object();
         for (const MovieRequest& m : m_movieRequests) {
             const render::Frame layout = movieLayout(*m.spec, m.view);
             auto& movie = all[m.spec->name] = {{"width", layout.width},
                                                {"height", layout.height},
-                                               {"view_top_px", movieViewTopPixels(*m.spec, m.view)}};
+                                               {"view_top_px", movieViewTopPixels(*m.spec, m.view)},
+                                               {"view_right_px", movieViewRightPixels(*m.spec, m.view)}};
             // The colour range every frame shows, in the mode's unit.
             if (hasColourScale(m.spec->style.colour)) movie["colour_scale"] = {m.scale.low, m.scale.high};
         }

@@ -438,21 +438,23 @@ struct PictureResult {
     double mib = 0.0;
     FrameErrors whole;  ///< the whole pictures
     long frames = 0;
-    /// Movies: the same below the time stamp (the rows under the view's top), whose hinted
-    /// glyphs on whole pixels cannot be one picture at every size (docs/tradeoffs.md).
-    FrameErrors belowStamp;
+    /// Movies: the same over the view alone (below the time stamp, left of the key), without the
+    /// text, whose hinted glyphs on whole pixels cannot be one picture at every size
+    /// (docs/tradeoffs.md).
+    FrameErrors view;
     /// Movies across resolutions: the setting's own PNG frames (lossless) against the
-    /// reference's, below the time stamp: the resolution's loss without the encoder's.
+    /// reference's, over the view: the resolution's loss without the encoder's.
     FrameErrors lossless;
     long losslessFrames = 0;
     std::string problem;  ///< why it could not be compared (empty: it was)
 };
 
-/// A movie's frames in a run (summary.json "movies"): their size and the pixel row of the top of
-/// the view, under the time stamp.
+/// A movie's frames in a run (summary.json "movies"): their size, and where the view lies in them
+/// (the time stamp above it, the key right of it).
 struct MovieLayout {
     int width = 0, height = 0;
-    double viewTop = -1.0;  ///< -1: the run does not say
+    double viewTop = -1.0;    ///< pixel row of the view's top; -1: the run does not say
+    double viewRight = -1.0;  ///< pixel column of the view's right edge; -1: the frame's
 };
 
 std::map<std::string, MovieLayout> movieLayouts(const fs::path& dir) {
@@ -462,7 +464,8 @@ std::map<std::string, MovieLayout> movieLayouts(const fs::path& dir) {
     const nlohmann::json summary = nlohmann::json::parse(file);
     if (summary.contains("movies"))
         for (const auto& [name, m] : summary["movies"].items())
-            layouts[name] = {m.value("width", 0), m.value("height", 0), m.value("view_top_px", 0.0)};
+            layouts[name] = {m.value("width", 0), m.value("height", 0), m.value("view_top_px", -1.0),
+                             m.value("view_right_px", -1.0)};
     return layouts;
 }
 
@@ -482,22 +485,42 @@ private:
 };
 
 /// Compares one picture with its reference, on the smaller of the two grids: the larger is
-/// resampled to it by area averaging (render::resampleArea). With stampRows (the pixel rows of
-/// each image above which the time stamp lies; negative: none) also below the stamp: on the
-/// smaller grid, every row that overlaps the stamp rows of either image (and the pixel below,
-/// for the baseline's rounding) is left out.
-void compareFrame(const render::Image& image, const render::Image& reference, double stampRows,
-                  double referenceStampRows, FrameErrors* all, FrameErrors* below) {
-    const int w = std::min(image.width, reference.width), h = std::min(image.height, reference.height);
-    const render::Image a = render::resampleArea(image, w, h), b = render::resampleArea(reference, w, h);
-    if (all) all->add(render::pixelError(a, b));
-    if (below && stampRows >= 0.0 && referenceStampRows >= 0.0) {
-        const double rows =
-            std::max((stampRows + 1.0) * h / image.height, (referenceStampRows + 1.0) * h / reference.height);
-        const int skip = std::clamp(int(std::ceil(rows - 1e-9)), 0, h);
-        below->add(
-            render::pixelError(render::cropImage(a, 0, skip, w, h - skip), render::cropImage(b, 0, skip, w, h - skip)));
+/// resampled to it by area averaging (render::resampleArea). Where both layouts say where the
+/// view lies, also over the view alone: both cut left of the key at widths in the proportion of
+/// their heights (the key's width is rounded to whole pixels at each size, so whole frames are
+/// not quite in proportion, and a 0.2 % stretch costs several dB at the discs' edges), and every
+/// row that overlaps the time stamp's rows of either image (and the pixel below, for the
+/// baseline's rounding) left out.
+void compareFrame(const render::Image& image, const render::Image& reference, const MovieLayout& layout,
+                  const MovieLayout& referenceLayout, FrameErrors* all, FrameErrors* view) {
+    const auto sameGrid = [](const render::Image& x, const render::Image& y) {
+        const int w = std::min(x.width, y.width), h = std::min(x.height, y.height);
+        return std::pair{render::resampleArea(x, w, h), render::resampleArea(y, w, h)};
+    };
+    if (all) {
+        const auto [a, b] = sameGrid(image, reference);
+        all->add(render::pixelError(a, b));
     }
+    if (!view || layout.viewTop < 0.0 || referenceLayout.viewTop < 0.0) return;
+    const auto viewRight = [](const render::Image& i, const MovieLayout& l) {
+        return l.viewRight >= 0.0 ? std::min(l.viewRight, double(i.width)) : double(i.width);
+    };
+    // The width on the lower picture, then the higher one's in proportion.
+    const bool imageIsLower = image.height <= reference.height;
+    const render::Image& lower = imageIsLower ? image : reference;
+    const render::Image& higher = imageIsLower ? reference : image;
+    const int lowerWidth =
+        std::max(1, int(std::floor(viewRight(lower, imageIsLower ? layout : referenceLayout) + 1e-9)));
+    const int higherWidth =
+        std::clamp(int(std::lround(double(lowerWidth) * higher.height / lower.height)), 1, higher.width);
+    const render::Image lowerView = render::cropImage(lower, 0, 0, lowerWidth, lower.height);
+    const render::Image higherView = render::cropImage(higher, 0, 0, higherWidth, higher.height);
+    const auto [a, b] = imageIsLower ? sameGrid(lowerView, higherView) : sameGrid(higherView, lowerView);
+    const double rows = std::max((layout.viewTop + 1.0) * a.height / image.height,
+                                 (referenceLayout.viewTop + 1.0) * a.height / reference.height);
+    const int skip = std::clamp(int(std::ceil(rows - 1e-9)), 0, a.height);
+    view->add(render::pixelError(render::cropImage(a, 0, skip, a.width, a.height - skip),
+                                 render::cropImage(b, 0, skip, b.width, b.height - skip)));
 }
 
 std::vector<fs::path> framesIn(const fs::path& dir) {
@@ -516,16 +539,15 @@ PictureResult compareMovie(const scene::MovieSpec& movie, const fs::path& dir, c
     PictureResult r;
     r.mib = (bytesOf(dir / (movie.name + ".mp4")) + bytesOf(dir / (movie.name + "_frames"))) / 1048576.0;
     const std::vector<fs::path> truth = framesIn(truthDir / (movie.name + "_frames"));
-    const MovieLayout layout = layouts.of(dir, movie.name);
-    const double stamp = layout.viewTop, truthStamp = layouts.of(truthDir, movie.name).viewTop;
+    const MovieLayout layout = layouts.of(dir, movie.name), truthLayout = layouts.of(truthDir, movie.name);
     // The encoder pads odd sizes; the frame is what the run drew (wider than movie.width with a key).
     const int frameWidth = layout.width > 0 ? layout.width : movie.width;
     const int frameHeight = layout.height > 0 ? layout.height : movie.height;
     std::vector<fs::path> own;
-    double ownStamp = -1.0;
+    MovieLayout ownLayout;
     if (losslessDir) {
         own = framesIn(*losslessDir / (movie.name + "_frames"));
-        ownStamp = layouts.of(*losslessDir, movie.name).viewTop;
+        ownLayout = layouts.of(*losslessDir, movie.name);
     }
     // One pass: each reference frame is read once, for the MP4's frame and the lossless one.
     render::VideoDecoder decoder((dir / (movie.name + ".mp4")).string());
@@ -534,11 +556,11 @@ PictureResult compareMovie(const scene::MovieSpec& movie, const fs::path& dir, c
     while (decoder.next(frame)) {
         if (k < truth.size()) {
             const render::Image reference = render::readPng(truth[k].string());
-            compareFrame(render::cropImage(frame, frameWidth, frameHeight), reference, stamp, truthStamp, &r.whole,
-                         &r.belowStamp);
+            compareFrame(render::cropImage(frame, frameWidth, frameHeight), reference, layout, truthLayout, &r.whole,
+                         &r.view);
             ++r.frames;
             if (k < own.size()) {
-                compareFrame(render::readPng(own[k].string()), reference, ownStamp, truthStamp, nullptr, &r.lossless);
+                compareFrame(render::readPng(own[k].string()), reference, ownLayout, truthLayout, nullptr, &r.lossless);
                 ++r.losslessFrames;
             }
         }
@@ -557,8 +579,8 @@ PictureResult compareStrip(const scene::SnapshotsSpec& strip, const fs::path& di
     PictureResult r;
     const fs::path file = dir / (strip.name + ".png");
     r.mib = bytesOf(file) / 1048576.0;
-    compareFrame(render::readPng(file.string()), render::readPng((truthDir / (strip.name + ".png")).string()), -1.0,
-                 -1.0, &r.whole, nullptr);
+    compareFrame(render::readPng(file.string()), render::readPng((truthDir / (strip.name + ".png")).string()), {},
+                 {}, &r.whole, nullptr);
     r.frames = 1;
     return r;
 }
@@ -765,19 +787,19 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
            << (kind == PictureKind::Movie ? "the reference is the reference setting's frames as PNG (lossless). "
                                           : "the reference is the reference setting's PNG. ")
            << "Wall and CPU seconds are of the whole run process (physics included, the same for every setting). "
-              "Movies also below the time stamp (the rows under the view's top: hinted text cannot be the same "
-              "picture at every size)"
+              "Movies also over the view alone (below the time stamp, left of the key: hinted text cannot be the "
+              "same picture at every size)"
            << (sizesVary ? ", and, there, each setting's own PNG frames (lossless: the resolution's loss without the "
                            "encoder's; the reference's own frames are the reference)"
                          : "")
            << ".\n\n"
            << "| " << keys << " | picture | wall s | CPU s | MiB | PSNR dB (worst frame) | max diff | "
-           << "below time stamp: PSNR dB (worst) | max diff |"
-           << (sizesVary ? " lossless below time stamp: PSNR dB (worst) | max diff |" : "")
+           << "view: PSNR dB (worst) | max diff |"
+           << (sizesVary ? " lossless view: PSNR dB (worst) | max diff |" : "")
            << "\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |" << (sizesVary ? " --- | --- |" : "") << "\n";
         csv << "value,picture,runs,process_seconds,cpu_seconds,picture_mib,psnr_db,worst_frame_psnr_db,max_diff,frames,"
-               "err_z_cm,below_stamp_psnr_db,below_stamp_worst_frame_psnr_db,below_stamp_max_diff,"
-               "lossless_below_stamp_psnr_db,lossless_below_stamp_worst_frame_psnr_db,lossless_below_stamp_max_diff\n";
+               "err_z_cm,view_psnr_db,view_worst_frame_psnr_db,view_max_diff,"
+               "lossless_view_psnr_db,lossless_view_worst_frame_psnr_db,lossless_view_max_diff\n";
         std::map<std::string, render::PlotSeries> series;
         bool anyFinite = false;
         std::vector<std::tuple<std::size_t, std::string, double, double, double, double>> points;
@@ -814,7 +836,7 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
                     mib.push_back(r.mib);
                     all.whole.merge(r.whole);
                     all.frames += r.frames;
-                    all.belowStamp.merge(r.belowStamp);
+                    all.view.merge(r.view);
                     all.lossless.merge(r.lossless);
                     all.losslessFrames += r.losslessFrames;
                 }
@@ -822,10 +844,10 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
                 const double psnr = compared ? render::psnr(all.whole.error.meanSquared()) : kNaN;
                 const double worst = compared ? all.whole.worstFramePsnr : kNaN;
                 const double maxDiff = compared ? all.whole.error.maxDiff : kNaN;
-                const bool haveBelow = compared && all.belowStamp.error.samples > 0;
-                const double belowPsnr = haveBelow ? render::psnr(all.belowStamp.error.meanSquared()) : kNaN;
-                const double belowWorst = haveBelow ? all.belowStamp.worstFramePsnr : kNaN;
-                const double belowMax = haveBelow ? all.belowStamp.error.maxDiff : kNaN;
+                const bool haveView = compared && all.view.error.samples > 0;
+                const double viewPsnr = haveView ? render::psnr(all.view.error.meanSquared()) : kNaN;
+                const double viewWorst = haveView ? all.view.worstFramePsnr : kNaN;
+                const double viewMax = haveView ? all.view.error.maxDiff : kNaN;
                 // The reference's own frames are the reference: lossless, exact.
                 const bool isRef = v == static_cast<std::size_t>(o.reference);
                 const bool haveLossless = compared && (isRef || all.lossless.error.samples > 0);
@@ -840,13 +862,13 @@ int runTradeoff(const TradeoffOptions& o, const std::string& self) {
                 csv << settings[v].label << ',' << names[p] << ',' << results[v].size();
                 for (double x :
                      {wall, cpu, mean(mib), psnr, worst, maxDiff, double(all.frames) / results[v].size(), physics.error,
-                      belowPsnr, belowWorst, belowMax, losslessPsnr, losslessWorst, losslessMax})
+                      viewPsnr, viewWorst, viewMax, losslessPsnr, losslessWorst, losslessMax})
                     csv << ',' << format(x);
                 csv << '\n';
                 md << "| " << settings[v].label << (v == static_cast<std::size_t>(o.reference) ? " (ref.)" : "")
                    << " | " << names[p] << " | " << cell(wall) << " | " << cell(cpu) << " | " << cell(mean(mib))
-                   << " | " << cell(psnr) << " (" << cell(worst) << ") | " << cell(maxDiff) << " | " << cell(belowPsnr)
-                   << " (" << cell(belowWorst) << ") | " << cell(belowMax) << " |";
+                   << " | " << cell(psnr) << " (" << cell(worst) << ") | " << cell(maxDiff) << " | " << cell(viewPsnr)
+                   << " (" << cell(viewWorst) << ") | " << cell(viewMax) << " |";
                 if (sizesVary)
                     md << ' ' << cell(losslessPsnr) << " (" << cell(losslessWorst) << ") | " << cell(losslessMax)
                        << " |";

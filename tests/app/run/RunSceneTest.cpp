@@ -872,11 +872,12 @@ TEST_F(Cli, TradeoffOverAPictureKnobComparesFramesExactly) {
 }
 
 TEST_F(Cli, TradeoffAcrossResolutionsConvergesToTheFinerPicture) {
-    // kPictures' movie at 60 x 120, 120 x 240 and 240 x 480 against 240 x 480's PNG frames:
-    // every pixel size scales with the height, so below the time stamp (hinted text cannot
-    // scale) each setting's own lossless frames come closer to the reference as they get finer.
+    // kPictures' movie with its key at 60 x 120, 120 x 240 and 240 x 480 against 240 x 480's PNG
+    // frames: every pixel size scales with the height, so over the view (without the time stamp
+    // and the key, whose hinted text cannot scale) each setting's own lossless frames come closer
+    // to the reference as they get finer.
     std::string scene = pileScene("[]") + kPictures;
-    scene.replace(scene.find("png_frames = true"), 17, "png_frames = false");
+    scene.replace(scene.find("png_frames = true"), 17, "png_frames = false\nkey = true");
     scene.replace(scene.find("width = 121"), 11, "width = 120");
     scene.replace(scene.find("height = 241"), 12, "height = 240");
     write("pile.toml", scene);
@@ -885,16 +886,16 @@ TEST_F(Cli, TradeoffAcrossResolutionsConvergesToTheFinerPicture) {
     ASSERT_EQ(o.status, 0) << o.err;
     const Table t = readTable(m_dir / "res" / "tradeoff.csv");
     ASSERT_EQ(t.rows.size(), 3u);
-    EXPECT_TRUE(std::isinf(t.at(2, "lossless_below_stamp_psnr_db")));  // the reference's own frames
-    EXPECT_GT(t.at(0, "lossless_below_stamp_psnr_db"), 25.0);
-    EXPECT_GT(t.at(1, "lossless_below_stamp_psnr_db"), t.at(0, "lossless_below_stamp_psnr_db") + 1.0);
+    EXPECT_TRUE(std::isinf(t.at(2, "lossless_view_psnr_db")));  // the reference's own frames
+    EXPECT_GT(t.at(0, "lossless_view_psnr_db"), 25.0);
+    EXPECT_GT(t.at(1, "lossless_view_psnr_db"), t.at(0, "lossless_view_psnr_db") + 1.0);
     for (std::size_t r = 0; r < 2; ++r) {
         // Lossless beats the encoded movie.
-        EXPECT_GT(t.at(r, "lossless_below_stamp_psnr_db"), t.at(r, "below_stamp_psnr_db"));
+        EXPECT_GT(t.at(r, "lossless_view_psnr_db"), t.at(r, "view_psnr_db"));
         EXPECT_TRUE(std::isfinite(t.at(r, "psnr_db")));
     }
-    std::cout << "lossless below the time stamp: " << t.at(0, "lossless_below_stamp_psnr_db") << ", "
-              << t.at(1, "lossless_below_stamp_psnr_db") << " dB\n";
+    std::cout << "lossless, the view alone: " << t.at(0, "lossless_view_psnr_db") << ", "
+              << t.at(1, "lossless_view_psnr_db") << " dB\n";
 }
 
 TEST_F(Cli, CompareTellsAShiftedDiscFromItself) {
