@@ -579,8 +579,8 @@ PictureResult compareStrip(const scene::SnapshotsSpec& strip, const fs::path& di
     PictureResult r;
     const fs::path file = dir / (strip.name + ".png");
     r.mib = bytesOf(file) / 1048576.0;
-    compareFrame(render::readPng(file.string()), render::readPng((truthDir / (strip.name + ".png")).string()), {},
-                 {}, &r.whole, nullptr);
+    compareFrame(render::readPng(file.string()), render::readPng((truthDir / (strip.name + ".png")).string()), {}, {},
+                 &r.whole, nullptr);
     r.frames = 1;
     return r;
 }
@@ -601,401 +601,466 @@ void checkAspect(const std::string& label, const std::string& name, int w, int h
 
 bool isPictureKey(const std::string& key) { return pictureKey(key).has_value(); }
 
-int runTradeoff(const TradeoffOptions& o, const std::string& self) {
-    // ---- settings: every one must be a valid scene before anything runs
-    const std::size_t count = o.settings();
-    std::string keys;
-    for (const VariedKey& v : o.vary) {
-        if (v.values.size() != count)
-            throw std::invalid_argument("--vary " + v.key + ": " + std::to_string(v.values.size()) +
-                                        " values, but --vary " + o.vary.front().key + " has " + std::to_string(count) +
-                                        " (allowed: the same number for every --vary, zipped)");
-        keys += (keys.empty() ? "" : ", ") + v.key;
+namespace {
+
+/// A study, planned: every process of a Slurm study (each task, the gather job) makes the same
+/// plan from the same options.
+struct Study {
+    std::size_t count = 0;  ///< settings
+    std::string keys;       ///< the varied keys, "a, b"
+    bool pictures = false;  ///< a picture knob
+    PictureKind kind = PictureKind::Movie;
+    scene::SceneSpec base;
+    std::vector<Setting> settings;
+    fs::path out;
+    bool sizesVary = false;  ///< a movie knob across resolutions: each setting also has lossless frames
+    std::vector<PlannedRun> runs;
+
+    // Each run's folder: runs/setting<v>/seed<s> (with PNG frames: lossless-seed<s>); the
+    // lossless reference's: runs/truth/seed<s>.
+    fs::path settingDir(std::size_t v) const { return out / "runs" / ("setting" + std::to_string(v)); }
+    fs::path runDir(std::size_t v, int seed) const { return settingDir(v) / ("seed" + std::to_string(seed)); }
+    fs::path truthDir(int seed) const { return out / "runs" / "truth" / ("seed" + std::to_string(seed)); }
+    fs::path losslessDir(std::size_t v, int seed) const {
+        return settingDir(v) / ("lossless-seed" + std::to_string(seed));
     }
-    if (count == 0) throw std::invalid_argument("--vary: no settings");
-    if (o.reference < 0 || o.reference >= static_cast<int>(count))
-        throw std::invalid_argument("--reference must index one of the --vary values (allowed: 0 to " +
-                                    std::to_string(count - 1) + ")");
-    const bool pictures = isPictureKey(o.vary.front().key);
+};
+
+/// The varied keys: the same number of values each, all of one kind (throws naming the key).
+void checkVariedKeys(const TradeoffOptions& o, Study& study) {
+    study.count = o.settings();
     for (const VariedKey& v : o.vary) {
-        if (isPictureKey(v.key) != pictures)
+        if (v.values.size() != study.count)
+            throw std::invalid_argument("--vary " + v.key + ": " + std::to_string(v.values.size()) +
+                                        " values, but --vary " + o.vary.front().key + " has " +
+                                        std::to_string(study.count) +
+                                        " (allowed: the same number for every --vary, zipped)");
+        study.keys += (study.keys.empty() ? "" : ", ") + v.key;
+    }
+    if (study.count == 0) throw std::invalid_argument("--vary: no settings");
+    if (o.reference < 0 || o.reference >= static_cast<int>(study.count))
+        throw std::invalid_argument("--reference must index one of the --vary values (allowed: 0 to " +
+                                    std::to_string(study.count - 1) + ")");
+    study.pictures = isPictureKey(o.vary.front().key);
+    for (const VariedKey& v : o.vary) {
+        if (isPictureKey(v.key) != study.pictures)
             throw std::invalid_argument("--vary " + v.key +
                                         ": picture keys (movie.*, snapshots.*) and other keys "
                                         "cannot be varied together (allowed: all of one kind)");
-        if (pictures && pictureKey(v.key)->kind != pictureKey(o.vary.front().key)->kind)
+        if (study.pictures && pictureKey(v.key)->kind != pictureKey(o.vary.front().key)->kind)
             throw std::invalid_argument("--vary " + v.key +
                                         ": vary the keys of one kind of picture at a time "
                                         "(allowed: all movie.* or all snapshots.*)");
     }
-    const PictureKind kind = pictures ? pictureKey(o.vary.front().key)->kind : PictureKind::Movie;
-    const scene::SceneSpec base = scene::parseSceneFile(o.scenePath, scene::parseOverrides(o.sets));
-    std::vector<Setting> settings(count);
-    for (std::size_t i = 0; i < count; ++i) {
-        Setting& s = settings[i];
+    study.kind = study.pictures ? pictureKey(o.vary.front().key)->kind : PictureKind::Movie;
+}
+
+/// Every setting, each a valid scene before anything runs; picture knobs at the reference's
+/// aspect ratio.
+void checkSettings(const TradeoffOptions& o, Study& study) {
+    study.base = scene::parseSceneFile(o.scenePath, scene::parseOverrides(o.sets));
+    study.settings.assign(study.count, Setting{});
+    for (std::size_t i = 0; i < study.count; ++i) {
+        Setting& s = study.settings[i];
         for (const VariedKey& v : o.vary) {
             s.label += (s.label.empty() ? "" : " ") + v.values[i];
             s.overrides.push_back(v.key + "=" + v.values[i]);
         }
-        if (pictures) {
+        if (study.pictures) {
             std::string label;
             for (const std::string& x : s.overrides) label += (label.empty() ? "" : " ") + x;
-            s.spec = pictureScene(base, o.vary, i, label);
+            s.spec = pictureScene(study.base, o.vary, i, label);
         } else {
             std::vector<std::string> all = o.sets;
             all.insert(all.end(), s.overrides.begin(), s.overrides.end());
             scene::parseSceneFile(o.scenePath, scene::parseOverrides(all));
         }
     }
-    if (pictures) {
-        const scene::SceneSpec& ref = *settings[o.reference].spec;
-        for (std::size_t i = 0; i < count; ++i) {
-            const scene::SceneSpec& s = *settings[i].spec;
-            for (std::size_t m = 0; m < s.movies.size(); ++m)
-                checkAspect(settings[i].overrides.front(), s.movies[m].name, s.movies[m].width, s.movies[m].height,
-                            ref.movies[m].width, ref.movies[m].height);
-            for (std::size_t m = 0; m < s.snapshots.size(); ++m)
-                checkAspect(settings[i].overrides.front(), s.snapshots[m].name,
-                            s.snapshots[m].panelWidth * int(s.snapshots[m].times.size()), s.snapshots[m].height,
-                            ref.snapshots[m].panelWidth * int(ref.snapshots[m].times.size()), ref.snapshots[m].height);
-        }
+    if (!study.pictures) return;
+    const scene::SceneSpec& ref = *study.settings[o.reference].spec;
+    for (std::size_t i = 0; i < study.count; ++i) {
+        const scene::SceneSpec& s = *study.settings[i].spec;
+        for (std::size_t m = 0; m < s.movies.size(); ++m)
+            checkAspect(study.settings[i].overrides.front(), s.movies[m].name, s.movies[m].width, s.movies[m].height,
+                        ref.movies[m].width, ref.movies[m].height);
+        for (std::size_t m = 0; m < s.snapshots.size(); ++m)
+            checkAspect(study.settings[i].overrides.front(), s.snapshots[m].name,
+                        s.snapshots[m].panelWidth * int(s.snapshots[m].times.size()), s.snapshots[m].height,
+                        ref.snapshots[m].panelWidth * int(ref.snapshots[m].times.size()), ref.snapshots[m].height);
     }
+}
 
-    // ---- the runs, planned first: every process of a Slurm study (each task, the gather job)
-    // makes the same plan from the same options.
-    const fs::path out =
-        o.outputDir.empty() ? fs::path("out") / ("tradeoff-" + o.vary.front().key) : fs::path(o.outputDir);
-    // Each run's folder: runs/setting<v>/seed<s> (with PNG frames: lossless-seed<s>); the
-    // lossless reference's: runs/truth/seed<s>.
-    const auto settingDir = [&out](std::size_t v) { return out / "runs" / ("setting" + std::to_string(v)); };
-    const auto runDir = [&settingDir](std::size_t v, int seed) {
-        return settingDir(v) / ("seed" + std::to_string(seed));
-    };
-    const fs::path truthRoot = out / "runs" / "truth";
-    const auto truthDirOf = [&truthRoot](int seed) { return truthRoot / ("seed" + std::to_string(seed)); };
-    const auto losslessDir = [&settingDir](std::size_t v, int seed) {
-        return settingDir(v) / ("lossless-seed" + std::to_string(seed));
-    };
-    std::vector<PlannedRun> plan;
-    for (std::size_t v = 0; v < count; ++v)
+/// The runs: each setting over the seeds; for a movie knob also the lossless truth and, across
+/// resolutions, each setting's own lossless frames.
+void planRuns(const TradeoffOptions& o, Study& study) {
+    for (std::size_t v = 0; v < study.count; ++v)
         for (int seed : o.seeds)
-            plan.push_back({keys + " = " + settings[v].label, runDir(v, seed), v, seed, settings[v].spec, true});
+            study.runs.push_back({study.keys + " = " + study.settings[v].label, study.runDir(v, seed), v, seed,
+                                  study.settings[v].spec, true});
+    if (!study.pictures || study.kind != PictureKind::Movie) return;
     // The lossless truth of a movie knob: the reference setting with every frame also as PNG.
-    if (pictures && kind == PictureKind::Movie) {
-        const scene::SceneSpec truth = withPngFrames(*settings[o.reference].spec);
-        for (int seed : o.seeds)
-            plan.push_back(
-                {"lossless reference (PNG frames)", truthDirOf(seed), std::size_t(o.reference), seed, truth, false});
-    }
+    const scene::SceneSpec truth = withPngFrames(*study.settings[o.reference].spec);
+    for (int seed : o.seeds)
+        study.runs.push_back(
+            {"lossless reference (PNG frames)", study.truthDir(seed), std::size_t(o.reference), seed, truth, false});
     // Across resolutions, each other setting once more with PNG frames: its lossless pictures,
     // so that the resolution's loss is told apart from the encoder's.
-    bool sizesVary = false;
-    if (pictures && kind == PictureKind::Movie) {
-        const scene::SceneSpec& r = *settings[o.reference].spec;
-        for (std::size_t v = 0; v < count; ++v)
-            for (std::size_t m = 0; m < settings[v].spec->movies.size(); ++m)
-                sizesVary = sizesVary || settings[v].spec->movies[m].width != r.movies[m].width ||
-                            settings[v].spec->movies[m].height != r.movies[m].height;
+    const scene::SceneSpec& r = *study.settings[o.reference].spec;
+    for (std::size_t v = 0; v < study.count; ++v)
+        for (std::size_t m = 0; m < study.settings[v].spec->movies.size(); ++m)
+            study.sizesVary = study.sizesVary || study.settings[v].spec->movies[m].width != r.movies[m].width ||
+                              study.settings[v].spec->movies[m].height != r.movies[m].height;
+    if (!study.sizesVary) return;
+    for (std::size_t v = 0; v < study.count; ++v) {
+        if (v == static_cast<std::size_t>(o.reference)) continue;
+        for (int seed : o.seeds)
+            study.runs.push_back({study.keys + " = " + study.settings[v].label + " with PNG frames (lossless)",
+                                  study.losslessDir(v, seed), v, seed, withPngFrames(*study.settings[v].spec), false});
     }
-    if (sizesVary)
-        for (std::size_t v = 0; v < count; ++v) {
-            if (v == static_cast<std::size_t>(o.reference)) continue;
-            for (int seed : o.seeds)
-                plan.push_back({keys + " = " + settings[v].label + " with PNG frames (lossless)", losslessDir(v, seed),
-                                v, seed, withPngFrames(*settings[v].spec), false});
-        }
+}
 
-    // A run's command; a picture knob's child runs the setting's own scene file (--set cannot
-    // reach into [[movie]] tables), kept beside the run: seed3.scene.toml for seed3/.
-    const auto argumentsOf = [&](const PlannedRun& r) {
-        fs::create_directories(r.dir);
-        if (r.spec) {
-            const fs::path file = r.dir.parent_path() / (r.dir.filename().string() + ".scene.toml");
-            writeFileAtomically(file, scene::resolvedSceneToml(*r.spec));
-            return runArguments(self, file.string(), {}, true, r.seed, r.dir);
-        }
-        std::vector<std::string> all = o.sets;
-        all.insert(all.end(), settings[r.setting].overrides.begin(), settings[r.setting].overrides.end());
-        return runArguments(self, o.scenePath, all, o.keepPictures, r.seed, r.dir);
-    };
-    if (o.task >= 0) {  // one run (a Slurm array task), its cost measured here
-        if (o.task >= static_cast<int>(plan.size()))
-            throw std::invalid_argument("--task " + std::to_string(o.task) + ": the study has runs 0.." +
-                                        std::to_string(plan.size() - 1));
-        const PlannedRun& r = plan[o.task];
+Study planStudy(const TradeoffOptions& o) {
+    Study study;
+    checkVariedKeys(o, study);
+    checkSettings(o, study);
+    study.out = o.outputDir.empty() ? fs::path("out") / ("tradeoff-" + o.vary.front().key) : fs::path(o.outputDir);
+    planRuns(o, study);
+    return study;
+}
+
+/// A run's command; a picture knob's child runs the setting's own scene file (--set cannot
+/// reach into [[movie]] tables), kept beside the run: seed3.scene.toml for seed3/.
+std::vector<std::string> argumentsOf(const Study& study, const TradeoffOptions& o, const std::string& self,
+                                     const PlannedRun& r) {
+    fs::create_directories(r.dir);
+    if (r.spec) {
+        const fs::path file = r.dir.parent_path() / (r.dir.filename().string() + ".scene.toml");
+        writeFileAtomically(file, scene::resolvedSceneToml(*r.spec));
+        return runArguments(self, file.string(), {}, true, r.seed, r.dir);
+    }
+    std::vector<std::string> all = o.sets;
+    all.insert(all.end(), study.settings[r.setting].overrides.begin(), study.settings[r.setting].overrides.end());
+    return runArguments(self, o.scenePath, all, o.keepPictures, r.seed, r.dir);
+}
+
+/// `--task I`: one run (a Slurm array task), its cost measured here.
+int runTask(const Study& study, const TradeoffOptions& o, const std::string& self) {
+    if (o.task >= static_cast<int>(study.runs.size()))
+        throw std::invalid_argument("--task " + std::to_string(o.task) + ": the study has runs 0.." +
+                                    std::to_string(study.runs.size() - 1));
+    const PlannedRun& r = study.runs[o.task];
+    std::fprintf(stderr, "tradeoff: %s, seed %d\n", r.what.c_str(), r.seed);
+    const ChildResult child = runChild(argumentsOf(study, o, self, r));
+    writeCost(r.dir, child);
+    return child.exitStatus == 0 ? 0 : 1;
+}
+
+/// `--slurm`: the runs as a job array, the comparison as a job after it.
+int submitToSlurm(const Study& study, const TradeoffOptions& o, const std::string& self) {
+    const fs::path absolute = fs::absolute(study.out);
+    SlurmSubmitter slurm(absolute / "slurm", o.slurm);
+    const std::string command = studyCommand(self, o, absolute);
+    const std::string array = "0-" + std::to_string(study.runs.size() - 1);
+    const std::string runs = slurm.submit("job array", "tradeoff", "task-%a.out",
+                                          "One run of the study a task, its cost measured by the task.",
+                                          command + " --task \"$SLURM_ARRAY_TASK_ID\"", array);
+    const std::string gather =
+        slurm.submit("gather job", "tradeoff-gather", "gather.out", "The comparison, once every run has ended.",
+                     command + " --gather", "", {runs});
+    if (!o.slurm.dryRun)
+        std::printf("%s: submitted job array %s (%zu runs) and gather job %s, which writes tradeoff.md\n",
+                    study.out.string().c_str(), runs.c_str(), study.runs.size(), gather.c_str());
+    return 0;
+}
+
+/// Every run here, --jobs at once, each a process of its own.
+void runLocally(const Study& study, const TradeoffOptions& o, const std::string& self) {
+    ProcessPool pool(std::max(1, o.jobs));
+    for (const PlannedRun& r : study.runs) {
         std::fprintf(stderr, "tradeoff: %s, seed %d\n", r.what.c_str(), r.seed);
-        const ChildResult child = runChild(argumentsOf(r));
-        writeCost(r.dir, child);
-        return child.exitStatus == 0 ? 0 : 1;
+        pool.start(argumentsOf(study, o, self, r), {}, [&r](const ChildResult& child) { writeCost(r.dir, child); });
     }
-    if (o.slurm.enabled) {
-        const fs::path absolute = fs::absolute(out);
-        SlurmSubmitter slurm(absolute / "slurm", o.slurm);
-        const std::string study = studyCommand(self, o, absolute);
-        const std::string array = "0-" + std::to_string(plan.size() - 1);
-        const std::string runs = slurm.submit("job array", "tradeoff", "task-%a.out",
-                                              "One run of the study a task, its cost measured by the task.",
-                                              study + " --task \"$SLURM_ARRAY_TASK_ID\"", array);
-        const std::string gather =
-            slurm.submit("gather job", "tradeoff-gather", "gather.out", "The comparison, once every run has ended.",
-                         study + " --gather", "", {runs});
-        if (!o.slurm.dryRun)
-            std::printf("%s: submitted job array %s (%zu runs) and gather job %s, which writes tradeoff.md\n",
-                        out.string().c_str(), runs.c_str(), plan.size(), gather.c_str());
-        return 0;
-    }
-    fs::create_directories(out);
-    if (!o.gather) {
-        // --jobs runs at once, each a process of its own.
-        ProcessPool pool(std::max(1, o.jobs));
-        for (const PlannedRun& r : plan) {
-            std::fprintf(stderr, "tradeoff: %s, seed %d\n", r.what.c_str(), r.seed);
-            pool.start(argumentsOf(r), {}, [&r](const ChildResult& child) { writeCost(r.dir, child); });
-        }
-        pool.wait();
-    }
+    pool.wait();
+}
 
-    // ---- what the runs wrote, in the order of settings and seeds
-    std::vector<std::vector<RunResult>> results(count);
-    std::vector<std::vector<int>> seedsRun(count);
+/// What the compared runs wrote, by setting in the order of the seeds.
+struct Gathered {
+    std::vector<std::vector<RunResult>> results;
+    std::vector<std::vector<int>> seeds;
     int failures = 0;
-    for (const PlannedRun& r : plan) {
-        RunResult result = readRun(r.dir, r.spec ? *r.spec : base);
+};
+
+Gathered gatherRuns(const Study& study) {
+    Gathered g;
+    g.results.resize(study.count);
+    g.seeds.resize(study.count);
+    for (const PlannedRun& r : study.runs) {
+        RunResult result = readRun(r.dir, r.spec ? *r.spec : study.base);
         if (!result.ok) {
             std::fprintf(stderr, "tradeoff: the run %s, seed %d failed (see %s)\n", r.what.c_str(), r.seed,
                          r.dir.string().c_str());
-            ++failures;
+            ++g.failures;
         } else if (r.compared) {
-            results[r.setting].push_back(std::move(result));
-            seedsRun[r.setting].push_back(r.seed);
+            g.results[r.setting].push_back(std::move(result));
+            g.seeds[r.setting].push_back(r.seed);
         }
     }
+    return g;
+}
 
-    const std::vector<RunResult>& ref = results.at(o.reference);
-    std::ofstream csv(out / "tradeoff.csv");
-    std::ofstream md(out / "tradeoff.md");
-    md << "Varying `" << keys << "` over seeds";
-    for (int s : o.seeds) md << ' ' << s;
-    md << "; reference `" << keys << " = " << settings[o.reference].label << "`. ";
+/// The tables' output: tradeoff.csv, tradeoff.md and the Pareto plot.
+struct Report {
+    std::ofstream csv, md;
     render::PlotSpec pareto;
-    pareto.title = "cost against error: " + keys;
+};
 
-    if (pictures) {
-        // ---- picture knobs: every frame against the lossless reference of the same seed
-        md << "Pictures do not perturb the physics, so each picture is compared exactly with the reference's of the "
-              "same seed: PSNR over R, G, B of all frames (and of the worst frame), on the smaller of the two grids "
-              "(the larger resampled by area averaging); "
-           << (kind == PictureKind::Movie ? "the reference is the reference setting's frames as PNG (lossless). "
-                                          : "the reference is the reference setting's PNG. ")
-           << "Wall and CPU seconds are of the whole run process (physics included, the same for every setting). "
-              "Movies also over the view alone (below the time stamp, left of the key: hinted text cannot be the "
-              "same picture at every size)"
-           << (sizesVary ? ", and, there, each setting's own PNG frames (lossless: the resolution's loss without the "
-                           "encoder's; the reference's own frames are the reference)"
-                         : "")
-           << ".\n\n"
-           << "| " << keys << " | picture | wall s | CPU s | MiB | PSNR dB (worst frame) | max diff | "
-           << "view: PSNR dB (worst) | max diff |"
-           << (sizesVary ? " lossless view: PSNR dB (worst) | max diff |" : "")
-           << "\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |" << (sizesVary ? " --- | --- |" : "") << "\n";
-        csv << "value,picture,runs,process_seconds,cpu_seconds,picture_mib,psnr_db,worst_frame_psnr_db,max_diff,frames,"
-               "err_z_cm,view_psnr_db,view_worst_frame_psnr_db,view_max_diff,"
-               "lossless_view_psnr_db,lossless_view_worst_frame_psnr_db,lossless_view_max_diff\n";
-        std::map<std::string, render::PlotSeries> series;
-        bool anyFinite = false;
-        std::vector<std::tuple<std::size_t, std::string, double, double, double, double>> points;
-        MovieLayouts layouts;
-        for (std::size_t v = 0; v < count; ++v) {
-            if (results[v].empty()) continue;
-            const scene::SceneSpec& spec = *settings[v].spec;
-            std::vector<std::string> names;
-            for (const auto& m : spec.movies) names.push_back(m.name);
-            for (const auto& s : spec.snapshots) names.push_back(s.name);
-            const Error physics = seriesError(results[v], ref, &RunResult::zCentre);
-            for (std::size_t p = 0; p < names.size(); ++p) {
-                PictureResult all;
-                std::vector<double> mib;
-                for (std::size_t k = 0; k < results[v].size(); ++k) {
-                    const int seed = seedsRun[v][k];
-                    const fs::path dir = runDir(v, seed);
-                    const fs::path truthDir = kind == PictureKind::Movie ? truthDirOf(seed) : runDir(o.reference, seed);
-                    PictureResult r;
-                    try {
-                        const bool twin = sizesVary && v != static_cast<std::size_t>(o.reference);
-                        r = p < spec.movies.size()
-                                ? compareMovie(spec.movies[p], dir, truthDir,
-                                               twin ? std::optional(losslessDir(v, seed)) : std::nullopt, layouts)
-                                : compareStrip(spec.snapshots[p - spec.movies.size()], dir, truthDir);
-                    } catch (const std::exception& e) {
-                        r.problem = e.what();
-                    }
-                    if (!r.problem.empty()) {
-                        std::fprintf(stderr, "tradeoff: %s = %s, seed %d: %s not compared: %s\n", keys.c_str(),
-                                     settings[v].label.c_str(), seed, names[p].c_str(), r.problem.c_str());
-                        all.problem = r.problem;
-                    }
-                    mib.push_back(r.mib);
-                    all.whole.merge(r.whole);
-                    all.frames += r.frames;
-                    all.view.merge(r.view);
-                    all.lossless.merge(r.lossless);
-                    all.losslessFrames += r.losslessFrames;
+/// Picture knobs: every frame against the lossless reference of the same seed.
+void comparePictures(const Study& study, const TradeoffOptions& o, const Gathered& g, Report& report) {
+    const std::vector<RunResult>& reference = g.results.at(o.reference);
+    report.md << "Pictures do not perturb the physics, so each picture is compared exactly with the reference's of the "
+                 "same seed: PSNR over R, G, B of all frames (and of the worst frame), on the smaller of the two grids "
+                 "(the larger resampled by area averaging); "
+              << (study.kind == PictureKind::Movie
+                      ? "the reference is the reference setting's frames as PNG (lossless). "
+                      : "the reference is the reference setting's PNG. ")
+              << "Wall and CPU seconds are of the whole run process (physics included, the same for every setting). "
+                 "Movies also over the view alone (below the time stamp, left of the key: hinted text cannot be the "
+                 "same picture at every size)"
+              << (study.sizesVary
+                      ? ", and, there, each setting's own PNG frames (lossless: the resolution's loss without the "
+                        "encoder's; the reference's own frames are the reference)"
+                      : "")
+              << ".\n\n"
+              << "| " << study.keys << " | picture | wall s | CPU s | MiB | PSNR dB (worst frame) | max diff | "
+              << "view: PSNR dB (worst) | max diff |"
+              << (study.sizesVary ? " lossless view: PSNR dB (worst) | max diff |" : "")
+              << "\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |" << (study.sizesVary ? " --- | --- |" : "")
+              << "\n";
+    report.csv
+        << "value,picture,runs,process_seconds,cpu_seconds,picture_mib,psnr_db,worst_frame_psnr_db,max_diff,frames,"
+           "err_z_cm,view_psnr_db,view_worst_frame_psnr_db,view_max_diff,"
+           "lossless_view_psnr_db,lossless_view_worst_frame_psnr_db,lossless_view_max_diff\n";
+    std::map<std::string, render::PlotSeries> series;
+    bool anyFinite = false;
+    std::vector<std::tuple<std::size_t, std::string, double, double, double, double>> points;
+    MovieLayouts layouts;
+    for (std::size_t v = 0; v < study.count; ++v) {
+        if (g.results[v].empty()) continue;
+        const scene::SceneSpec& spec = *study.settings[v].spec;
+        std::vector<std::string> names;
+        for (const auto& m : spec.movies) names.push_back(m.name);
+        for (const auto& s : spec.snapshots) names.push_back(s.name);
+        const Error physics = seriesError(g.results[v], reference, &RunResult::zCentre);
+        for (std::size_t p = 0; p < names.size(); ++p) {
+            PictureResult all;
+            std::vector<double> mib;
+            for (std::size_t k = 0; k < g.results[v].size(); ++k) {
+                const int seed = g.seeds[v][k];
+                const fs::path dir = study.runDir(v, seed);
+                const fs::path truthDir =
+                    study.kind == PictureKind::Movie ? study.truthDir(seed) : study.runDir(o.reference, seed);
+                PictureResult r;
+                try {
+                    const bool twin = study.sizesVary && v != static_cast<std::size_t>(o.reference);
+                    r = p < spec.movies.size()
+                            ? compareMovie(spec.movies[p], dir, truthDir,
+                                           twin ? std::optional(study.losslessDir(v, seed)) : std::nullopt, layouts)
+                            : compareStrip(spec.snapshots[p - spec.movies.size()], dir, truthDir);
+                } catch (const std::exception& e) {
+                    r.problem = e.what();
                 }
-                const bool compared = all.problem.empty() && all.frames > 0;
-                const double psnr = compared ? render::psnr(all.whole.error.meanSquared()) : kNaN;
-                const double worst = compared ? all.whole.worstFramePsnr : kNaN;
-                const double maxDiff = compared ? all.whole.error.maxDiff : kNaN;
-                const bool haveView = compared && all.view.error.samples > 0;
-                const double viewPsnr = haveView ? render::psnr(all.view.error.meanSquared()) : kNaN;
-                const double viewWorst = haveView ? all.view.worstFramePsnr : kNaN;
-                const double viewMax = haveView ? all.view.error.maxDiff : kNaN;
-                // The reference's own frames are the reference: lossless, exact.
-                const bool isRef = v == static_cast<std::size_t>(o.reference);
-                const bool haveLossless = compared && (isRef || all.lossless.error.samples > 0);
-                const double inf = std::numeric_limits<double>::infinity();
-                const double losslessPsnr = !haveLossless ? kNaN
-                                            : isRef       ? inf
-                                                          : render::psnr(all.lossless.error.meanSquared());
-                const double losslessWorst = !haveLossless ? kNaN : isRef ? inf : all.lossless.worstFramePsnr;
-                const double losslessMax = !haveLossless ? kNaN : isRef ? 0.0 : all.lossless.error.maxDiff;
-                const double wall = meanOf(results[v], &RunResult::processSeconds);
-                const double cpu = meanOf(results[v], &RunResult::cpuSeconds);
-                csv << settings[v].label << ',' << names[p] << ',' << results[v].size();
-                for (double x :
-                     {wall, cpu, mean(mib), psnr, worst, maxDiff, double(all.frames) / results[v].size(), physics.error,
-                      viewPsnr, viewWorst, viewMax, losslessPsnr, losslessWorst, losslessMax})
-                    csv << ',' << format(x);
-                csv << '\n';
-                md << "| " << settings[v].label << (v == static_cast<std::size_t>(o.reference) ? " (ref.)" : "")
-                   << " | " << names[p] << " | " << cell(wall) << " | " << cell(cpu) << " | " << cell(mean(mib))
-                   << " | " << cell(psnr) << " (" << cell(worst) << ") | " << cell(maxDiff) << " | " << cell(viewPsnr)
-                   << " (" << cell(viewWorst) << ") | " << cell(viewMax) << " |";
-                if (sizesVary)
-                    md << ' ' << cell(losslessPsnr) << " (" << cell(losslessWorst) << ") | " << cell(losslessMax)
-                       << " |";
-                md << '\n';
-                anyFinite = anyFinite || std::isfinite(psnr);
-                points.emplace_back(v, names[p], mean(mib), psnr, cpu, wall);
+                if (!r.problem.empty()) {
+                    std::fprintf(stderr, "tradeoff: %s = %s, seed %d: %s not compared: %s\n", study.keys.c_str(),
+                                 study.settings[v].label.c_str(), seed, names[p].c_str(), r.problem.c_str());
+                    all.problem = r.problem;
+                }
+                mib.push_back(r.mib);
+                all.whole.merge(r.whole);
+                all.frames += r.frames;
+                all.view.merge(r.view);
+                all.lossless.merge(r.lossless);
+                all.losslessFrames += r.losslessFrames;
             }
+            const bool compared = all.problem.empty() && all.frames > 0;
+            const double psnr = compared ? render::psnr(all.whole.error.meanSquared()) : kNaN;
+            const double worst = compared ? all.whole.worstFramePsnr : kNaN;
+            const double maxDiff = compared ? all.whole.error.maxDiff : kNaN;
+            const bool haveView = compared && all.view.error.samples > 0;
+            const double viewPsnr = haveView ? render::psnr(all.view.error.meanSquared()) : kNaN;
+            const double viewWorst = haveView ? all.view.worstFramePsnr : kNaN;
+            const double viewMax = haveView ? all.view.error.maxDiff : kNaN;
+            // The reference's own frames are the reference: lossless, exact.
+            const bool isRef = v == static_cast<std::size_t>(o.reference);
+            const bool haveLossless = compared && (isRef || all.lossless.error.samples > 0);
+            const double inf = std::numeric_limits<double>::infinity();
+            const double losslessPsnr = !haveLossless ? kNaN
+                                        : isRef       ? inf
+                                                      : render::psnr(all.lossless.error.meanSquared());
+            const double losslessWorst = !haveLossless ? kNaN : isRef ? inf : all.lossless.worstFramePsnr;
+            const double losslessMax = !haveLossless ? kNaN : isRef ? 0.0 : all.lossless.error.maxDiff;
+            const double wall = meanOf(g.results[v], &RunResult::processSeconds);
+            const double cpu = meanOf(g.results[v], &RunResult::cpuSeconds);
+            report.csv << study.settings[v].label << ',' << names[p] << ',' << g.results[v].size();
+            for (double x : {wall, cpu, mean(mib), psnr, worst, maxDiff, double(all.frames) / g.results[v].size(),
+                             physics.error, viewPsnr, viewWorst, viewMax, losslessPsnr, losslessWorst, losslessMax})
+                report.csv << ',' << format(x);
+            report.csv << '\n';
+            report.md << "| " << study.settings[v].label
+                      << (v == static_cast<std::size_t>(o.reference) ? " (ref.)" : "") << " | " << names[p] << " | "
+                      << cell(wall) << " | " << cell(cpu) << " | " << cell(mean(mib)) << " | " << cell(psnr) << " ("
+                      << cell(worst) << ") | " << cell(maxDiff) << " | " << cell(viewPsnr) << " (" << cell(viewWorst)
+                      << ") | " << cell(viewMax) << " |";
+            if (study.sizesVary)
+                report.md << ' ' << cell(losslessPsnr) << " (" << cell(losslessWorst) << ") | " << cell(losslessMax)
+                          << " |";
+            report.md << '\n';
+            anyFinite = anyFinite || std::isfinite(psnr);
+            points.emplace_back(v, names[p], mean(mib), psnr, cpu, wall);
         }
-        // Size against PSNR; when every setting is exact (PNG levels), size against CPU time.
-        for (const auto& [v, name, mib, psnr, cpu, wall] : points) {
-            render::PlotSeries& s = series[name];
-            s.label = name;
-            s.markers = true;
-            if (anyFinite && !std::isfinite(psnr)) continue;
-            s.x.push_back(mib);
-            s.y.push_back(anyFinite ? psnr : cpu);
-            s.pointLabels.push_back(settings[v].label);
-        }
-        for (auto& [name, s] : series) pareto.series.push_back(sortedByX(s));
-        pareto.xLabel = "output size (MiB)";
-        pareto.yLabel =
-            anyFinite ? "PSNR against the lossless reference (dB)" : "CPU time per run (s); every setting exact";
-        const bool anyExact =
-            std::any_of(points.begin(), points.end(), [](const auto& p) { return std::isinf(std::get<3>(p)); });
-        if (anyFinite && anyExact) pareto.title += " (exact settings, ∞ dB, not drawn)";
-    } else {
-        // ---- physics knobs: coarse observables against the reference's seed-to-seed spread
-        std::vector<const scene::FigureSpec*> profiles;
-        bool crackDiagram = false;
-        for (const scene::FigureSpec& fig : base.figures) {
-            if (fig.kind == scene::FigureKind::Profile) profiles.push_back(&fig);
-            crackDiagram = crackDiagram || fig.kind == scene::FigureKind::CrackDiagram;
-        }
-        md << "Errors are against the reference's seed means; \"spread\" is the reference's seed-to-seed standard "
-              "deviation (RMS over time for the series, over the compared bins for the profiles).";
-        if (!profiles.empty())
-            md << " Profiles: RMS over the layers and times every run has, of the value, or of log10 of it (in "
-                  "decades) for a figure drawn log-lin.";
-        md << "\n\n| " << keys
-           << " | wall s | events | collisions | peak MiB | z_cm err (spread) m | v_cm err (spread) m/s | "
-              "z_bottom err (spread) m |";
-        for (const auto* fig : profiles) md << ' ' << fig->name << " err (spread)" << (fig->logY ? " dex" : "") << " |";
-        md << " energy dissipated J | cracks |" << (crackDiagram ? " crack height err (spread) m |" : "") << "\n|";
-        for (std::size_t c = 0; c < 10 + profiles.size() + (crackDiagram ? 1 : 0); ++c) md << " --- |";
-        md << '\n';
-        csv << "value,runs,wall_seconds,process_seconds,cpu_seconds,events,collisions,peak_mib,output_mib,"
-               "err_z_cm,spread_z_cm,err_v_cm,spread_v_cm,err_z_bottom,spread_z_bottom";
-        for (const auto* fig : profiles)
-            csv << ",err_" << fig->name << ",spread_" << fig->name << ",bins_" << fig->name;
-        csv << ",dissipated,err_dissipated,spread_dissipated,cracks,err_cracks,spread_cracks,crack_height,err_crack_"
-               "height,"
-               "spread_crack_height\n";
-
-        // Cost as events, not seconds: events are exact and repeatable, while wall times on a
-        // shared machine vary by more than the settings differ (the table has both).
-        pareto.xLabel = "events per run after t = 0";
-        pareto.yLabel = "error / seed spread";
-        // Dear and inaccurate is the corner a trade rarely reaches.
-        pareto.legendPosition = render::LegendPosition::TopRight;
-        std::vector<render::PlotSeries> series(3 + profiles.size() + (crackDiagram ? 1 : 0));
-        series[0].label = "centre-of-mass height";
-        series[1].label = "centre-of-mass velocity";
-        series[2].label = "pile bottom";
-        for (std::size_t f = 0; f < profiles.size(); ++f)
-            series[3 + f].label = profiles[f]->name + (profiles[f]->logY ? " (log)" : "");
-        if (crackDiagram) series.back().label = "crack height";
-        for (auto& s : series) s.markers = true;
-
-        for (std::size_t v = 0; v < count; ++v) {
-            const std::vector<RunResult>& runs = results[v];
-            if (runs.empty()) continue;
-            std::vector<Error> errors{seriesError(runs, ref, &RunResult::zCentre),
-                                      seriesError(runs, ref, &RunResult::vCentre),
-                                      seriesError(runs, ref, &RunResult::zBottom)};
-            std::vector<std::size_t> bins(profiles.size());
-            for (std::size_t f = 0; f < profiles.size(); ++f)
-                errors.push_back(profileError(runs, ref, f, profiles[f]->logY, bins[f]));
-            const Error dissipated = scalarError(runs, ref, &RunResult::dissipated);
-            const Error cracks = scalarError(runs, ref, &RunResult::cracks);
-            const Error height = scalarError(runs, ref, &RunResult::crackHeight);
-            if (crackDiagram) errors.push_back(height);
-            std::vector<double> diss, heights;
-            for (const RunResult& r : runs) diss.push_back(r.dissipated), heights.push_back(r.crackHeight);
-
-            csv << settings[v].label << ',' << runs.size();
-            for (double x : {meanOf(runs, &RunResult::wallSeconds), meanOf(runs, &RunResult::processSeconds),
-                             meanOf(runs, &RunResult::cpuSeconds), meanOf(runs, &RunResult::events),
-                             meanOf(runs, &RunResult::collisions), meanOf(runs, &RunResult::peakMiB),
-                             meanOf(runs, &RunResult::outputMiB)})
-                csv << ',' << format(x);
-            for (std::size_t e = 0; e < 3; ++e)
-                csv << ',' << format(errors[e].error) << ',' << format(errors[e].spread);
-            for (std::size_t f = 0; f < profiles.size(); ++f)
-                csv << ',' << format(errors[3 + f].error) << ',' << format(errors[3 + f].spread) << ',' << bins[f];
-            for (double x : {mean(diss), dissipated.error, dissipated.spread, meanOf(runs, &RunResult::cracks),
-                             cracks.error, cracks.spread, mean(finite(heights)), height.error, height.spread})
-                csv << ',' << format(x);
-            csv << '\n';
-
-            md << "| " << settings[v].label << (v == static_cast<std::size_t>(o.reference) ? " (ref.)" : "") << " | "
-               << cell(meanOf(runs, &RunResult::wallSeconds)) << " | " << cell(meanOf(runs, &RunResult::events))
-               << " | " << cell(meanOf(runs, &RunResult::collisions)) << " | "
-               << cell(meanOf(runs, &RunResult::peakMiB)) << " |";
-            for (std::size_t e = 0; e < 3 + profiles.size(); ++e)
-                md << ' ' << cell(errors[e].error) << " (" << cell(errors[e].spread) << ") |";
-            md << ' ' << cell(mean(diss)) << " ± " << cell(spread(diss)) << " | "
-               << cell(meanOf(runs, &RunResult::cracks)) << " |";
-            if (crackDiagram) md << ' ' << cell(height.error) << " (" << cell(height.spread) << ") |";
-            md << '\n';
-            for (std::size_t e = 0; e < series.size(); ++e)
-                if (errors[e].spread > 0.0 && std::isfinite(errors[e].error)) {
-                    series[e].x.push_back(meanOf(runs, &RunResult::events));
-                    series[e].y.push_back(errors[e].error / errors[e].spread);
-                    series[e].pointLabels.push_back(e == 0 ? settings[v].label : std::string());
-                }
-        }
-        std::erase_if(series, [](const render::PlotSeries& s) { return s.x.empty(); });
-        // Each curve runs from the cheapest setting to the dearest; the first names them.
-        for (render::PlotSeries& s : series) s = sortedByX(s);
-        pareto.logY = wantsLogY(series);
-        if (pareto.logY) pareto.title += " (reference, error 0, not drawn)";
-        pareto.series = std::move(series);
-        pareto.lines.push_back(render::PlotLine{1.0, false, "seed spread", render::Dash::Dashed});
     }
-    writePlot(out, pareto);
-    std::printf("tradeoff: %s/tradeoff.md, tradeoff.csv, pareto.png, pareto.svg\n", out.string().c_str());
-    return failures ? 1 : 0;
+    // Size against PSNR; when every setting is exact (PNG levels), size against CPU time.
+    for (const auto& [v, name, mib, psnr, cpu, wall] : points) {
+        render::PlotSeries& s = series[name];
+        s.label = name;
+        s.markers = true;
+        if (anyFinite && !std::isfinite(psnr)) continue;
+        s.x.push_back(mib);
+        s.y.push_back(anyFinite ? psnr : cpu);
+        s.pointLabels.push_back(study.settings[v].label);
+    }
+    for (auto& [name, s] : series) report.pareto.series.push_back(sortedByX(s));
+    report.pareto.xLabel = "output size (MiB)";
+    report.pareto.yLabel =
+        anyFinite ? "PSNR against the lossless reference (dB)" : "CPU time per run (s); every setting exact";
+    const bool anyExact =
+        std::any_of(points.begin(), points.end(), [](const auto& p) { return std::isinf(std::get<3>(p)); });
+    if (anyFinite && anyExact) report.pareto.title += " (exact settings, ∞ dB, not drawn)";
+}
+
+/// Physics knobs: coarse observables against the reference's seed-to-seed spread.
+void comparePhysics(const Study& study, const TradeoffOptions& o, const Gathered& g, Report& report) {
+    const std::vector<RunResult>& reference = g.results.at(o.reference);
+    std::vector<const scene::FigureSpec*> profiles;
+    bool crackDiagram = false;
+    for (const scene::FigureSpec& fig : study.base.figures) {
+        if (fig.kind == scene::FigureKind::Profile) profiles.push_back(&fig);
+        crackDiagram = crackDiagram || fig.kind == scene::FigureKind::CrackDiagram;
+    }
+    report.md << "Errors are against the reference's seed means; \"spread\" is the reference's seed-to-seed standard "
+                 "deviation (RMS over time for the series, over the compared bins for the profiles).";
+    if (!profiles.empty())
+        report.md << " Profiles: RMS over the layers and times every run has, of the value, or of log10 of it (in "
+                     "decades) for a figure drawn log-lin.";
+    report.md << "\n\n| " << study.keys
+              << " | wall s | events | collisions | peak MiB | z_cm err (spread) m | v_cm err (spread) m/s | "
+                 "z_bottom err (spread) m |";
+    for (const auto* fig : profiles)
+        report.md << ' ' << fig->name << " err (spread)" << (fig->logY ? " dex" : "") << " |";
+    report.md << " energy dissipated J | cracks |" << (crackDiagram ? " crack height err (spread) m |" : "") << "\n|";
+    for (std::size_t c = 0; c < 10 + profiles.size() + (crackDiagram ? 1 : 0); ++c) report.md << " --- |";
+    report.md << '\n';
+    report.csv << "value,runs,wall_seconds,process_seconds,cpu_seconds,events,collisions,peak_mib,output_mib,"
+                  "err_z_cm,spread_z_cm,err_v_cm,spread_v_cm,err_z_bottom,spread_z_bottom";
+    for (const auto* fig : profiles)
+        report.csv << ",err_" << fig->name << ",spread_" << fig->name << ",bins_" << fig->name;
+    report.csv << ",dissipated,err_dissipated,spread_dissipated,cracks,err_cracks,spread_cracks,crack_height,err_crack_"
+                  "height,"
+                  "spread_crack_height\n";
+
+    // Cost as events, not seconds: events are exact and repeatable, while wall times on a
+    // shared machine vary by more than the study.settings differ (the table has both).
+    report.pareto.xLabel = "events per run after t = 0";
+    report.pareto.yLabel = "error / seed spread";
+    // Dear and inaccurate is the corner a trade rarely reaches.
+    report.pareto.legendPosition = render::LegendPosition::TopRight;
+    std::vector<render::PlotSeries> series(3 + profiles.size() + (crackDiagram ? 1 : 0));
+    series[0].label = "centre-of-mass height";
+    series[1].label = "centre-of-mass velocity";
+    series[2].label = "pile bottom";
+    for (std::size_t f = 0; f < profiles.size(); ++f)
+        series[3 + f].label = profiles[f]->name + (profiles[f]->logY ? " (log)" : "");
+    if (crackDiagram) series.back().label = "crack height";
+    for (auto& s : series) s.markers = true;
+
+    for (std::size_t v = 0; v < study.count; ++v) {
+        const std::vector<RunResult>& runs = g.results[v];
+        if (runs.empty()) continue;
+        std::vector<Error> errors{seriesError(runs, reference, &RunResult::zCentre),
+                                  seriesError(runs, reference, &RunResult::vCentre),
+                                  seriesError(runs, reference, &RunResult::zBottom)};
+        std::vector<std::size_t> bins(profiles.size());
+        for (std::size_t f = 0; f < profiles.size(); ++f)
+            errors.push_back(profileError(runs, reference, f, profiles[f]->logY, bins[f]));
+        const Error dissipated = scalarError(runs, reference, &RunResult::dissipated);
+        const Error cracks = scalarError(runs, reference, &RunResult::cracks);
+        const Error height = scalarError(runs, reference, &RunResult::crackHeight);
+        if (crackDiagram) errors.push_back(height);
+        std::vector<double> diss, heights;
+        for (const RunResult& r : runs) diss.push_back(r.dissipated), heights.push_back(r.crackHeight);
+
+        report.csv << study.settings[v].label << ',' << runs.size();
+        for (double x : {meanOf(runs, &RunResult::wallSeconds), meanOf(runs, &RunResult::processSeconds),
+                         meanOf(runs, &RunResult::cpuSeconds), meanOf(runs, &RunResult::events),
+                         meanOf(runs, &RunResult::collisions), meanOf(runs, &RunResult::peakMiB),
+                         meanOf(runs, &RunResult::outputMiB)})
+            report.csv << ',' << format(x);
+        for (std::size_t e = 0; e < 3; ++e)
+            report.csv << ',' << format(errors[e].error) << ',' << format(errors[e].spread);
+        for (std::size_t f = 0; f < profiles.size(); ++f)
+            report.csv << ',' << format(errors[3 + f].error) << ',' << format(errors[3 + f].spread) << ',' << bins[f];
+        for (double x : {mean(diss), dissipated.error, dissipated.spread, meanOf(runs, &RunResult::cracks),
+                         cracks.error, cracks.spread, mean(finite(heights)), height.error, height.spread})
+            report.csv << ',' << format(x);
+        report.csv << '\n';
+
+        report.md << "| " << study.settings[v].label << (v == static_cast<std::size_t>(o.reference) ? " (ref.)" : "")
+                  << " | " << cell(meanOf(runs, &RunResult::wallSeconds)) << " | "
+                  << cell(meanOf(runs, &RunResult::events)) << " | " << cell(meanOf(runs, &RunResult::collisions))
+                  << " | " << cell(meanOf(runs, &RunResult::peakMiB)) << " |";
+        for (std::size_t e = 0; e < 3 + profiles.size(); ++e)
+            report.md << ' ' << cell(errors[e].error) << " (" << cell(errors[e].spread) << ") |";
+        report.md << ' ' << cell(mean(diss)) << " ± " << cell(spread(diss)) << " | "
+                  << cell(meanOf(runs, &RunResult::cracks)) << " |";
+        if (crackDiagram) report.md << ' ' << cell(height.error) << " (" << cell(height.spread) << ") |";
+        report.md << '\n';
+        for (std::size_t e = 0; e < series.size(); ++e)
+            if (errors[e].spread > 0.0 && std::isfinite(errors[e].error)) {
+                series[e].x.push_back(meanOf(runs, &RunResult::events));
+                series[e].y.push_back(errors[e].error / errors[e].spread);
+                series[e].pointLabels.push_back(e == 0 ? study.settings[v].label : std::string());
+            }
+    }
+    std::erase_if(series, [](const render::PlotSeries& s) { return s.x.empty(); });
+    // Each curve runs from the cheapest setting to the dearest; the first names them.
+    for (render::PlotSeries& s : series) s = sortedByX(s);
+    report.pareto.logY = wantsLogY(series);
+    if (report.pareto.logY) report.pareto.title += " (reference, error 0, not drawn)";
+    report.pareto.series = std::move(series);
+    report.pareto.lines.push_back(render::PlotLine{1.0, false, "seed spread", render::Dash::Dashed});
+}
+
+}  // namespace
+
+int runTradeoff(const TradeoffOptions& o, const std::string& self) {
+    const Study study = planStudy(o);
+    if (o.task >= 0) return runTask(study, o, self);
+    if (o.slurm.enabled) return submitToSlurm(study, o, self);
+    fs::create_directories(study.out);
+    if (!o.gather) runLocally(study, o, self);
+    const Gathered g = gatherRuns(study);
+
+    Report report{std::ofstream(study.out / "tradeoff.csv"), std::ofstream(study.out / "tradeoff.md"), {}};
+    report.md << "Varying `" << study.keys << "` over seeds";
+    for (int s : o.seeds) report.md << ' ' << s;
+    report.md << "; reference `" << study.keys << " = " << study.settings[o.reference].label << "`. ";
+    report.pareto.title = "cost against error: " + study.keys;
+    if (study.pictures)
+        comparePictures(study, o, g, report);
+    else
+        comparePhysics(study, o, g, report);
+    writePlot(study.out, report.pareto);
+    std::printf("tradeoff: %s/tradeoff.md, tradeoff.csv, pareto.png, pareto.svg\n", study.out.string().c_str());
+    return g.failures ? 1 : 0;
 }
 
 }  // namespace grainreel::app
