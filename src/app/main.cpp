@@ -280,8 +280,9 @@ public:
             "--update-docs", m_updateDocs, "Rewrite the key tables between the schema markers of FILE (docs/scene.md)");
         update->option_text("FILE");
         m_app
-            ->add_option("--check-docs", m_checkDocs,
-                         "Exit 1 when the key tables of FILE differ from the schema's (a test runs it on docs/scene.md)")
+            ->add_option(
+                "--check-docs", m_checkDocs,
+                "Exit 1 when the key tables of FILE differ from the schema's (a test runs it on docs/scene.md)")
             ->option_text("FILE")
             ->excludes(update);
     }
@@ -424,8 +425,8 @@ private:
 class TradeoffCommand final : public Command {
 public:
     explicit TradeoffCommand(CLI::App& cli) {
-        m_app = cli.add_subcommand(
-            "tradeoff", "Measure a speed/accuracy knob: run a scene at several settings over several seeds");
+        m_app = cli.add_subcommand("tradeoff",
+                                   "Measure a speed/accuracy knob: run a scene at several settings over several seeds");
         m_app->add_option("SCENE", m_options.scenePath, "Scene file (TOML)")->required();
         m_app
             ->add_option("--vary", m_vary,
@@ -435,8 +436,7 @@ public:
             ->allow_extra_args(false);
         m_app->add_option("--seeds", m_options.seeds, "Seeds to repeat each setting with (default 1,2,3)")
             ->delimiter(',');
-        m_app->add_option("--reference", m_options.reference,
-                          "Index of the reference setting in --vary (default 0)");
+        m_app->add_option("--reference", m_options.reference, "Index of the reference setting in --vary (default 0)");
         m_app->add_option("-o,--output", m_options.outputDir, "Output folder (default out/tradeoff-KEY)");
         m_app->add_option("--set", m_options.sets, "Further overrides for every run (repeatable)")
             ->allow_extra_args(false);

@@ -275,11 +275,11 @@ public:
     }
 
     /// Calls f(j) for every disc j in disc k's cell and the eight around it.
-    template <class F> void forNeighbours(int k, F&& f) const {
+    template <class F>
+    void forNeighbours(int k, F&& f) const {
         for (std::int64_t dz = -1; dz <= 1; ++dz) {
             const std::int64_t first = m_keyOf[k] + dz * m_stride - 1, last = first + 2;
-            for (auto p = std::lower_bound(m_keys.begin(), m_keys.end(), first);
-                 p != m_keys.end() && *p <= last; ++p)
+            for (auto p = std::lower_bound(m_keys.begin(), m_keys.end(), first); p != m_keys.end() && *p <= last; ++p)
                 f(m_order[p - m_keys.begin()]);
         }
     }
@@ -298,7 +298,8 @@ private:
 
 /// Pairs of discs closer than `range` surface to surface, but those `skip(i, j)` leaves out;
 /// sorted by gap (then by i, j, so ties keep one order).
-template <class Skip> std::vector<Link> linksWithin(std::span<const Disc> discs, double range, Skip&& skip) {
+template <class Skip>
+std::vector<Link> linksWithin(std::span<const Disc> discs, double range, Skip&& skip) {
     double dmax = 0.0;
     for (const Disc& d : discs) dmax = std::max(dmax, d.diameter);
     const CellIndex cells(discs, dmax + range);

@@ -207,7 +207,7 @@ TEST(CollisionRule, WallFrictionSpinsASlidingSphereTowardsRolling) {
 }
 
 TEST(PlateFriction, TakesKappaTimesTheNormalImpulseAgainstTheVelocity) {
-    const Vec2 v(3.0, -4.0);  // |v| = 5
+    const Vec2 v(3.0, -4.0);                                  // |v| = 5
     const Vec2 after = afterPlateFriction(v, 2.0, 4.0, 0.5);  // loss 0.5 * 4 / 2 = 1
     EXPECT_NEAR(after.norm(), 4.0, 1e-15);
     EXPECT_NEAR(after.normalized().dot(v.normalized()), 1.0, 1e-15);  // the direction stays

@@ -88,8 +88,10 @@ InitialState readStartFile(const SceneSpec& spec) {
             static const char* known[] = {"id", "x", "z", "vx", "vz", "omega", "d", "m"};
             if (std::find_if(std::begin(known), std::end(known), [&](const char* k) { return names[c] == k; }) ==
                 std::end(known))
-                fail(lineNumber, "unknown column " + quotedText(names[c]) + " (allowed: id, x, z, vx, vz, omega, d, m)");
-            if (!column.emplace(names[c], c).second) fail(lineNumber, "column " + quotedText(names[c]) + " given twice");
+                fail(lineNumber,
+                     "unknown column " + quotedText(names[c]) + " (allowed: id, x, z, vx, vz, omega, d, m)");
+            if (!column.emplace(names[c], c).second)
+                fail(lineNumber, "column " + quotedText(names[c]) + " given twice");
         }
         break;
     }

@@ -33,7 +33,7 @@ public:
     /// movieExtremes: by movie, the first pass's extreme of a movie with scale = "run"
     /// (MovieScales.hpp); empty when resuming (the checkpoint has the scales).
     ScenePictures(const scene::SceneSpec& spec, sim::Engine& engine, Timetable& timetable, OutputFiles& out,
-             const RunOptions& options, const std::vector<std::optional<double>>& movieExtremes)
+                  const RunOptions& options, const std::vector<std::optional<double>>& movieExtremes)
         : m_engine(engine), m_out(out) {
         if (spec.movies.empty() && spec.snapshots.empty()) return;
         const double end = spec.run.duration;
@@ -302,7 +302,8 @@ public:
     /// Collisions per particle at now() in the window of the first picture coloured by
     /// collisions (a trajectory's "collisions" column, which the parser allows only then).
     const std::vector<int>& collisionCounts() {
-        if (!m_firstCollisionWindow) throw std::logic_error("ScenePictures::collisionCounts: no picture counts collisions");
+        if (!m_firstCollisionWindow)
+            throw std::logic_error("ScenePictures::collisionCounts: no picture counts collisions");
         return collisionWindow(*m_firstCollisionWindow).countsAt(m_engine.now());
     }
     /// Movie frames and strips of the whole run (a resumed one's included): what an
@@ -475,6 +476,5 @@ private:
     std::vector<double> m_trajectoryTimes;
     std::vector<std::vector<render::Point>> m_trajectoryScratch;
 };
-
 
 }  // namespace grainreel::app

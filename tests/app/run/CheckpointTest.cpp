@@ -356,8 +356,7 @@ TEST_F(Checkpoints, PngFramesBeforeTheCheckpointOutliveASigkill) {
     ASSERT_NO_FATAL_FAILURE(runWholeAndKilledAndResumed(scene, resumedErrors));
     // (Killed as the checkpoint appeared, its movie part may not be in place yet: the run then
     // resumes from the one before, saying so; no frame is lost either way.)
-    EXPECT_EQ(resumedErrors.find("PNG frames before the checkpoint are missing"), std::string::npos)
-        << resumedErrors;
+    EXPECT_EQ(resumedErrors.find("PNG frames before the checkpoint are missing"), std::string::npos) << resumedErrors;
     int frames = 0;
     for (const auto& e : fs::directory_iterator(dir("whole") / "fig1b_collisions_frames")) {
         ++frames;

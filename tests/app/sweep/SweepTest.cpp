@@ -278,7 +278,8 @@ TEST_F(Sweep, RunStoppedAfterACheckpointIsFailedOnlyWhenItsLogSaysSo) {
     const std::string out = (m_dir / "c").string();
     const Outcome first = grainreel("sweep '" + kScene +
                                     "' --grid material.wall.friction=0.5 --set run.duration=0.02 "
-                                    "--set run.checkpoint_interval=0.005 -q -o '" + out + "'");
+                                    "--set run.checkpoint_interval=0.005 -q -o '" +
+                                    out + "'");
     ASSERT_EQ(first.status, 0) << first.err;
     const fs::path run = m_dir / "c" / "runs" / "p000-s1";
     const fs::path log = m_dir / "c" / "logs" / "p000-s1.log";
