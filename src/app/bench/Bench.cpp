@@ -148,10 +148,15 @@ void longRun(double total) {
                 engine.counters().maxOverlap);
 }
 
-void benchScene(const std::string& path) {
+/// One run of the scene without pictures: the engine alone (figures off too), or with the
+/// scene's figures, whose observers (the crack diagram's measures above all) are part of its cost.
+void benchScene(const std::string& path, bool withFigures) {
     scene::SceneSpec spec = scene::parseSceneFile(path);
-    spec.movies.clear();  // the engine alone; pictures are timed by --render
+    spec.movies.clear();  // pictures are timed by --render
     spec.snapshots.clear();
+    // A trajectory's collision count is a picture's: without pictures there is none.
+    for (scene::TrajectorySpec& t : spec.trajectories) std::erase(t.fields, scene::TrajectoryField::Collisions);
+    if (!withFigures) spec.figures.clear();
     RunOptions options;
     options.outputDir = std::filesystem::temp_directory_path() / ("grainreel-bench-" + std::to_string(::getpid()));
     options.resolvedScene = scene::resolvedSceneToml(spec);
@@ -159,10 +164,11 @@ void benchScene(const std::string& path) {
     const auto& s = report.summary;
     const double runSeconds = s["wall_seconds"].get<double>() - s["relax_wall_seconds"].get<double>();
     const double collisions = double(s["collisions"].get<std::uint64_t>() + s["wall_collisions"].get<std::uint64_t>());
-    std::printf("scene %-40s N = %-6d run %.3g s simulated: %.3g events/s, %.3g collisions/s (pair + wall), "
+    std::printf("scene %-40s N = %-6d run %.3g s simulated%s: %.3g events/s, %.3g collisions/s (pair + wall), "
                 "relaxation %.3g s wall\n",
                 path.c_str(), s["n_particles"].get<int>(), s["sim_time"].get<double>(),
-                s["events_per_second"].get<double>(), collisions / runSeconds, s["relax_wall_seconds"].get<double>());
+                withFigures ? ", with its figures" : ", engine alone", s["events_per_second"].get<double>(),
+                collisions / runSeconds, s["relax_wall_seconds"].get<double>());
     std::error_code ec;
     std::filesystem::remove_all(options.outputDir, ec);
 }
@@ -311,7 +317,10 @@ void benchPictures(const BenchOptions& o) {
 
 int runBench(const BenchOptions& o) {
     std::printf("grainreel bench (one core; elastic hard-disk gas at area fraction 0.5, periodic)\n");
-    if (!o.scenePath.empty()) benchScene(o.scenePath);
+    if (!o.scenePath.empty()) {
+        benchScene(o.scenePath, false);
+        benchScene(o.scenePath, true);
+    }
     std::printf(
         "gas  queue    size         collisions       events/s   collisions/s  (CPU time)     |dE/E|    max overlap\n");
     for (int n : o.gasSizes) {

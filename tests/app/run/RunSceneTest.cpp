@@ -774,6 +774,19 @@ height = 480
     EXPECT_EQ(pngPixelsPerMetre(out / "cracks_bottleneck.png"), 3780);
 }
 
+// The scene's speed twice: the engine alone, and with the scene's figures (their observers are
+// part of what a run costs), each run to its end.
+TEST_F(Cli, BenchTimesTheSceneAloneAndWithItsFigures) {
+    write("pile.toml", pileScene("[]") + kProfileFigures);
+    const Outcome o =
+        grainreel("bench --scene pile.toml --sizes 100 --collisions 1 --min-collisions 1e3 --drop-rounds 0");
+    ASSERT_EQ(o.status, 0) << o.err;
+    const std::size_t alone = o.out.find("scene pile.toml");
+    ASSERT_NE(alone, std::string::npos) << o.out;
+    EXPECT_NE(o.out.find("run 0.02 s simulated, engine alone: ", alone), std::string::npos) << o.out;
+    EXPECT_NE(o.out.find("run 0.02 s simulated, with its figures: ", alone), std::string::npos) << o.out;
+}
+
 TEST_F(Cli, TradeoffTablesCostAndErrorOfEachSetting) {
     write("pile.toml", pileScene("[]") + kProfileFigures);
     const Outcome o = grainreel("tradeoff pile.toml --vary run.tc=0,1e-5 --seeds 1,2 -o trade");
