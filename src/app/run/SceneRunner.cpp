@@ -208,351 +208,423 @@ LoadedCheckpoint checkpointToResume(const std::filesystem::path& dir, std::uint6
     return std::move(*found);
 }
 
-}  // namespace
-
-RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
-    using Clock = std::chrono::steady_clock;
-    const auto began = Clock::now();
-    RunReport report;
-    report.outputDir = options.outputDir.empty() ? std::filesystem::path("out") / spec.name : options.outputDir;
-    const std::uint64_t hash = sceneHash(options.resolvedScene, spec.start ? spec.start->file : "");
-
-    // A resumed run takes its folder first: the checkpoint lies there.
-    std::unique_ptr<OutputFiles> outputs;
-    std::optional<LoadedCheckpoint> checkpoint;
-    if (options.resume) {
-        outputs = std::make_unique<OutputFiles>(report.outputDir);
-        checkpoint = checkpointToResume(report.outputDir, hash, spec.name);
+/// Points the signal watcher and the pacer at a run's engine, and away from it however the run
+/// ends.
+class EngineHooks {
+public:
+    EngineHooks(sim::Engine& engine, Interrupts* interrupts, RunPacer* pacer)
+        : m_interrupts(interrupts), m_pacer(pacer) {
+        if (m_interrupts) m_interrupts->setStopAction([&engine] { engine.requestStop(); });
+        if (m_pacer) m_pacer->attach(&engine);
     }
-    std::string noState;
-    StateView savedBytes(checkpoint ? checkpoint->state : noState);
-    std::istream savedState(&savedBytes);
-    sim::StateReader saved(savedState);
-    const bool resuming = checkpoint.has_value();
-
-    // The engine: relaxed here (elastic and smooth, every wall of the scene in place), or as the
-    // checkpoint left it.
-    Preparation prep;
-    std::optional<sim::Engine> engineHolder;
-    InitialState init;
-    const bool fixedRelax = spec.relax.mode == scene::RelaxMode::Fixed;
-    std::optional<RelaxedState> fromFile;
-    if (resuming) {
-        prep.read(saved);
-        engineHolder.emplace(sim::Engine::readState(saved));
-    } else if (!options.relaxedState.empty()) {
-        fromFile = readRelaxedState(options.relaxedState, preparationHash(spec));
-        engineHolder.emplace(engineConfig(spec, largestDiameter(fromFile->particles)), fromFile->particles, 0.0);
-    } else {
-        init = initialState(spec);
-        engineHolder.emplace(engineConfig(spec, largestDiameter(init.particles)), init.particles,
-                             fixedRelax ? -spec.relax.duration : 0.0);
-    }
-    sim::Engine& engine = *engineHolder;
-    double dmax = 0.0;
-    for (int k = 0; k < engine.size(); ++k) dmax = std::max(dmax, engine.diameter(k));
-    const sim::EngineConfig config = engineConfig(spec, dmax);
-    if (!outputs) outputs = std::make_unique<OutputFiles>(report.outputDir);
-    OutputFiles& out = *outputs;
-    checkTrajectoryPaths(spec, out.dir());
-    if (options.interrupts) {
-        options.interrupts->addOutputFolder(report.outputDir);
-        options.interrupts->setStopAction([&engine] { engine.requestStop(); });
-    }
-    if (options.pacer) options.pacer->attach(&engine);
-    // Whatever way this returns, the watcher and the pacer no longer point at this engine.
-    struct StopActionReset {
-        Interrupts* interrupts;
-        RunPacer* pacer;
-        ~StopActionReset() {
-            if (interrupts) {
-                interrupts->setStopAction({});
-                interrupts->setAlarm({});
-            }
-            if (pacer) pacer->attach(nullptr);
+    ~EngineHooks() {
+        if (m_interrupts) {
+            m_interrupts->setStopAction({});
+            m_interrupts->setAlarm({});
         }
-    } stopActionReset{options.interrupts, options.pacer};
-    const auto interruptedBy = [&options] {
-        if (options.pacer && options.pacer->abandoned()) return SIGINT;
-        return options.interrupts ? options.interrupts->signal() : 0;
-    };
-    out.open("scene.resolved.toml") << options.resolvedScene;
+        if (m_pacer) m_pacer->attach(nullptr);
+    }
+    EngineHooks(const EngineHooks&) = delete;
+    EngineHooks& operator=(const EngineHooks&) = delete;
 
-    RunEnd end = RunEnd::Completed;
-    if (!resuming && fromFile) {
-        prep.relax = fromFile->relax;
-        prep.relaxCounters = fromFile->counters;
-        prep.meanSpeedAfterRelax = fromFile->meanSpeedAfterRelax;
-        prep.initial = engine.energies();
-    } else if (!resuming) {
-        end = relaxAndRescale(engine, spec, init.velocitiesGiven, dmax, options.progress, interruptedBy, prep,
-                              options.pacer);
-        prep.relaxSeconds = std::chrono::duration<double>(Clock::now() - began).count();
+private:
+    Interrupts* m_interrupts;
+    RunPacer* m_pacer;
+};
+
+/// One run of a scene, in the order it happens: the output folder (and a checkpoint to resume),
+/// the engine, the preparation up to t = 0, the outputs the scene asks for, the run after t = 0
+/// with its checkpoints, and the summary. Its members are declared in the order they come to
+/// be, so they go in the reverse: the pictures' thread stops before the engine it reads.
+class SceneRun {
+public:
+    SceneRun(const scene::SceneSpec& spec, const RunOptions& options)
+        : m_spec(spec), m_options(options), m_began(Clock::now()),
+          m_hash(sceneHash(options.resolvedScene, spec.start ? spec.start->file : "")) {
+        m_report.outputDir = options.outputDir.empty() ? std::filesystem::path("out") / spec.name : options.outputDir;
+    }
+
+    RunReport execute() {
+        openOrResume();
+        buildEngine();
+        if (m_options.interrupts) m_options.interrupts->addOutputFolder(m_report.outputDir);
+        m_hooks.emplace(engine(), m_options.interrupts, m_options.pacer);
+        m_out->open("scene.resolved.toml") << m_options.resolvedScene;
+        RunEnd end = prepare();
+        if (end == RunEnd::Completed) end = measureMovieScales();
+        m_relaxed = end == RunEnd::Completed;
+        if (m_relaxed) {
+            wireOutputs();
+            end = runAfterZero();
+        }
+        const double wallSeconds = m_prep.wallSecondsBefore + secondsSince(m_began);
+        if (m_options.pacer) m_options.pacer->done(engine());
+        writeSummary(end, wallSeconds);
+        return std::move(m_report);
+    }
+
+private:
+    using Clock = std::chrono::steady_clock;
+    static double secondsSince(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+    sim::Engine& engine() { return *m_engine; }
+    int interruptedBy() const {
+        if (m_options.pacer && m_options.pacer->abandoned()) return SIGINT;
+        return m_options.interrupts ? m_options.interrupts->signal() : 0;
+    }
+    std::function<int()> interruptedByFunction() const {
+        return [this] { return interruptedBy(); };
+    }
+
+    /// A resumed run takes its folder first: the checkpoint lies there.
+    void openOrResume() {
+        if (!m_options.resume) return;
+        m_out = std::make_unique<OutputFiles>(m_report.outputDir);
+        m_checkpoint = checkpointToResume(m_report.outputDir, m_hash, m_spec.name);
+        m_savedBytes.emplace(m_checkpoint->state);
+        m_savedStream.emplace(&*m_savedBytes);
+        m_saved.emplace(*m_savedStream);
+    }
+    bool resuming() const { return m_checkpoint.has_value(); }
+
+    /// The engine: as the checkpoint left it, from a relaxed state's file, or built to relax here
+    /// (elastic and smooth, every wall of the scene in place).
+    void buildEngine() {
+        const bool fixedRelax = m_spec.relax.mode == scene::RelaxMode::Fixed;
+        if (resuming()) {
+            m_prep.read(*m_saved);
+            m_engine.emplace(sim::Engine::readState(*m_saved));
+        } else if (!m_options.relaxedState.empty()) {
+            m_fromFile = readRelaxedState(m_options.relaxedState, preparationHash(m_spec));
+            m_engine.emplace(engineConfig(m_spec, largestDiameter(m_fromFile->particles)), m_fromFile->particles, 0.0);
+        } else {
+            m_init = initialState(m_spec);
+            m_engine.emplace(engineConfig(m_spec, largestDiameter(m_init.particles)), m_init.particles,
+                             fixedRelax ? -m_spec.relax.duration : 0.0);
+        }
+        for (int k = 0; k < engine().size(); ++k) m_dmax = std::max(m_dmax, engine().diameter(k));
+        m_config = engineConfig(m_spec, m_dmax);
+        if (!m_out) m_out = std::make_unique<OutputFiles>(m_report.outputDir);
+        checkTrajectoryPaths(m_spec, m_out->dir());
+    }
+
+    /// Up to t = 0: the relaxed state read, or the relaxation and rescale run here.
+    RunEnd prepare() {
+        if (resuming()) return RunEnd::Completed;
+        if (m_fromFile) {
+            m_prep.relax = m_fromFile->relax;
+            m_prep.relaxCounters = m_fromFile->counters;
+            m_prep.meanSpeedAfterRelax = m_fromFile->meanSpeedAfterRelax;
+            m_prep.initial = engine().energies();
+            return RunEnd::Completed;
+        }
+        const RunEnd end = relaxAndRescale(engine(), m_spec, m_init.velocitiesGiven, m_dmax, m_options.progress,
+                                           interruptedByFunction(), m_prep, m_options.pacer);
+        m_prep.relaxSeconds = secondsSince(m_began);
         if (end == RunEnd::Completed) {
             // Every run starts from an engine built afresh at t = 0, whether it relaxed itself or
             // read the relaxed state of a shared preparation: the two give the same run to the bit.
-            const std::vector<sim::ParticleState> atZero = engine.states();
-            engineHolder.emplace(config, atZero, 0.0);
-            prep.initial = engine.energies();
+            const std::vector<sim::ParticleState> atZero = engine().states();
+            m_engine.emplace(m_config, atZero, 0.0);
+            m_prep.initial = engine().energies();
         }
+        return end;
     }
-    // scale = "run" for movies: a first pass over the run measures their colour ranges (a
-    // resumed run has them from its checkpoint).
-    std::vector<std::optional<double>> movieExtremes;
-    bool interruptedInScalePass = false;
-    if (end == RunEnd::Completed && !resuming && needsMovieScalePass(spec)) {
-        auto measured = measureMovieExtremes(spec, config, engine, options.progress, interruptedBy);
-        if (measured) {
-            movieExtremes = std::move(*measured);
-        } else {
-            end = RunEnd::Interrupted;
-            interruptedInScalePass = true;
-        }
-    }
-    const bool relaxed = end == RunEnd::Completed;
 
-    // Outputs the scene asks for, and only those; on resuming, each takes its state from the
-    // checkpoint, in the order they wrote it.
-    Timetable timetable(engine, resuming);
-    std::unique_ptr<observe::TimeSeriesRecorder> series;
-    std::vector<std::string> dumps;
-    std::unique_ptr<ScenePictures> pictures;
-    std::unique_ptr<Figures> figures;
-    std::unique_ptr<Trajectories> trajectories;
-    std::vector<std::string> warnings;
-    std::uint64_t checkpointBytes = 0;
-    double checkpointSeconds = 0.0, checkpointSecondsMax = 0.0;  // this process's, summed and largest
-    long checkpointsHere = 0;
-    if (relaxed) {
-        scheduleBottomRemoval(spec, engine, timetable, resuming);
-        if (resuming) saved.expectTag("SERI");
-        if (resuming && saved.get<bool>("time series") != (spec.run.sampleInterval > 0.0))
-            throw sim::corruptCheckpoint("time series");
-        if (spec.run.sampleInterval > 0.0) {
-            const double area = spec.container.height > 0.0 ? spec.container.width * spec.container.height : 0.0;
-            std::ofstream& csv = out.open("timeseries.csv");
-            if (resuming) csv << saved.getString("time series rows");
-            series = std::make_unique<observe::TimeSeriesRecorder>(engine, csv, area, !resuming);
-            engine.addObserver(series.get());
-            if (resuming)
-                series->readState(saved);
-            else
-                series->sample();  // t = 0 (its pressure column is 0: no interval yet)
-            if (spec.run.sampleInterval <= spec.run.duration * (1.0 + 1e-12))
-                timetable.add("samples", {1, std::min(spec.run.sampleInterval, spec.run.duration)},
-                              Timetable::everyInterval(spec.run.sampleInterval, spec.run.duration),
-                              [&series](const Timetable::Occurrence&) { series->sample(); });
+    /// scale = "run" for movies: a first pass over the run measures their colour ranges (a
+    /// resumed run has them from its checkpoint).
+    RunEnd measureMovieScales() {
+        if (resuming() || !needsMovieScalePass(m_spec)) return RunEnd::Completed;
+        auto measured = measureMovieExtremes(m_spec, m_config, engine(), m_options.progress, interruptedByFunction());
+        if (!measured) {
+            m_interruptedInScalePass = true;
+            return RunEnd::Interrupted;
         }
-        // Each dump goes to its file when it is taken: memory stays bounded, and a run that
-        // stops early keeps those it reached.
-        std::vector<double> dumpTimes = spec.run.dumpTimes;
-        if (const auto interval = spec.run.dumpInterval) {
+        m_movieExtremes = std::move(*measured);
+        return RunEnd::Completed;
+    }
+
+    /// The outputs the scene asks for, and only those; on resuming, each takes its state from
+    /// the checkpoint, in the order they wrote it.
+    void wireOutputs() {
+        m_timetable.emplace(engine(), resuming());
+        scheduleBottomRemoval(m_spec, engine(), *m_timetable, resuming());
+        wireTimeSeries();
+        wireDumps();
+        m_pictures =
+            std::make_unique<ScenePictures>(m_spec, engine(), *m_timetable, *m_out, m_options, m_movieExtremes);
+        m_figures = std::make_unique<Figures>(m_spec, engine(), *m_timetable, *m_out);
+        m_pictures->shadeCracksWith(m_figures->crackCriteria());
+        if (!m_spec.trajectories.empty())
+            m_trajectories = std::make_unique<Trajectories>(
+                m_spec, engine(), *m_timetable, *m_out,
+                [this]() -> const std::vector<int>& { return m_pictures->collisionCounts(); });
+        if (resuming()) readObserverStates();
+    }
+
+    void wireTimeSeries() {
+        if (resuming()) m_saved->expectTag("SERI");
+        if (resuming() && m_saved->get<bool>("time series") != (m_spec.run.sampleInterval > 0.0))
+            throw sim::corruptCheckpoint("time series");
+        if (m_spec.run.sampleInterval <= 0.0) return;
+        const double area = m_spec.container.height > 0.0 ? m_spec.container.width * m_spec.container.height : 0.0;
+        std::ofstream& csv = m_out->open("timeseries.csv");
+        if (resuming()) csv << m_saved->getString("time series rows");
+        m_series = std::make_unique<observe::TimeSeriesRecorder>(engine(), csv, area, !resuming());
+        engine().addObserver(m_series.get());
+        if (resuming())
+            m_series->readState(*m_saved);
+        else
+            m_series->sample();  // t = 0 (its pressure column is 0: no interval yet)
+        if (m_spec.run.sampleInterval <= m_spec.run.duration * (1.0 + 1e-12))
+            m_timetable->add("samples", {1, std::min(m_spec.run.sampleInterval, m_spec.run.duration)},
+                             Timetable::everyInterval(m_spec.run.sampleInterval, m_spec.run.duration),
+                             [this](const Timetable::Occurrence&) { m_series->sample(); });
+    }
+
+    /// Each dump goes to its file when it is taken: memory stays bounded, and a run that stops
+    /// early keeps those it reached.
+    void wireDumps() {
+        std::vector<double> dumpTimes = m_spec.run.dumpTimes;
+        if (const auto interval = m_spec.run.dumpInterval) {
             // k * interval, not a running sum, so that the times do not drift; clamped to the end
             // like the samples (k * interval may round past it).
-            const auto count = static_cast<long>(std::floor(spec.run.duration / *interval * (1.0 + 1e-12)));
-            for (long k = 1; k <= count; ++k) dumpTimes.push_back(std::min(k * *interval, spec.run.duration));
+            const auto count = static_cast<long>(std::floor(m_spec.run.duration / *interval * (1.0 + 1e-12)));
+            for (long k = 1; k <= count; ++k) dumpTimes.push_back(std::min(k * *interval, m_spec.run.duration));
         }
         std::sort(dumpTimes.begin(), dumpTimes.end());
         dumpTimes.erase(std::unique(dumpTimes.begin(), dumpTimes.end()), dumpTimes.end());
-        const auto writeDump = [&engine, &out, &dumps](double t) {
-            const std::string name = dumpName(t);
-            observe::writeStateCsv(engine, out.open(name));
-            out.commitFile(name);
-            dumps.push_back(name);
-        };
         auto firstLater = dumpTimes.begin();
         while (firstLater != dumpTimes.end() && *firstLater <= 0.0) {
-            if (!resuming) writeDump(*firstLater);
+            if (!resuming()) writeDump(*firstLater);
             ++firstLater;
         }
         dumpTimes.erase(dumpTimes.begin(), firstLater);
         if (!dumpTimes.empty())
-            timetable.add("dumps", {0, dumpTimes.front()}, Timetable::listed(dumpTimes),
-                          [writeDump](const Timetable::Occurrence& at) { writeDump(at.time); });
-        if (resuming) {
-            saved.expectTag("DUMP");
-            dumps.resize(saved.getLength("dumps", 8));
-            for (std::string& name : dumps) {
-                name = saved.getString("dump");
-                if (!out.adopt(name))
-                    warnings.push_back((out.dir() / name).string() + ": this state dump, taken before the checkpoint, "
-                                                                     "is missing");
-            }
+            m_timetable->add("dumps", {0, dumpTimes.front()}, Timetable::listed(dumpTimes),
+                             [this](const Timetable::Occurrence& at) { writeDump(at.time); });
+        if (!resuming()) return;
+        m_saved->expectTag("DUMP");
+        m_dumps.resize(m_saved->getLength("dumps", 8));
+        for (std::string& name : m_dumps) {
+            name = m_saved->getString("dump");
+            if (!m_out->adopt(name))
+                m_warnings.push_back((m_out->dir() / name).string() +
+                                     ": this state dump, taken before the checkpoint, is missing");
         }
+    }
+    void writeDump(double t) {
+        const std::string name = dumpName(t);
+        observe::writeStateCsv(engine(), m_out->open(name));
+        m_out->commitFile(name);
+        m_dumps.push_back(name);
+    }
 
-        pictures = std::make_unique<ScenePictures>(spec, engine, timetable, out, options, movieExtremes);
-        figures = std::make_unique<Figures>(spec, engine, timetable, out);
-        pictures->shadeCracksWith(figures->crackCriteria());
-        if (!spec.trajectories.empty())
-            trajectories =
-                std::make_unique<Trajectories>(spec, engine, timetable, out, [&pictures]() -> const std::vector<int>& {
-                    return pictures->collisionCounts();
-                });
-        if (resuming) {
-            pictures->readState(saved, warnings);
-            figures->readState(saved);
-            saved.expectTag("TRJS");
-            if (saved.get<bool>("trajectories") != (trajectories != nullptr))
-                throw sim::corruptCheckpoint("trajectories");
-            if (trajectories) trajectories->readState(saved, warnings);
-            timetable.readState(saved);
-            // The checkpoints this run goes on from stay until newer ones replace them.
-            for (const auto& [sequence, name] : checkpointFiles(out.dir()))
-                if (sequence <= checkpoint->header.sequence) out.adopt(name);
-        }
+    void readObserverStates() {
+        sim::StateReader& saved = *m_saved;
+        m_pictures->readState(saved, m_warnings);
+        m_figures->readState(saved);
+        saved.expectTag("TRJS");
+        if (saved.get<bool>("trajectories") != (m_trajectories != nullptr))
+            throw sim::corruptCheckpoint("trajectories");
+        if (m_trajectories) m_trajectories->readState(saved, m_warnings);
+        m_timetable->readState(saved);
+        // The checkpoints this run goes on from stay until newer ones replace them.
+        for (const auto& [sequence, name] : checkpointFiles(m_out->dir()))
+            if (sequence <= m_checkpoint->header.sequence) m_out->adopt(name);
+    }
 
-        // Checkpoints: every run.checkpoint_interval of simulated time, every --checkpoint-every
-        // of wall time and at an interrupt, in the output folder; the last two are kept.
-        const auto writeCheckpoint = [&] {
-            const auto started = Clock::now();
-            const std::uint64_t sequence = ++prep.checkpoints;
-            const std::vector<std::string> parts = pictures->cut(sequence);
-            CheckpointHeader header;
-            header.build = buildIdentity();
-            header.sceneName = spec.name;
-            header.sceneHash = hash;
-            header.sequence = sequence;
-            header.simTime = engine.now();
-            header.needs = parts;
-            const std::string name = checkpointName(sequence);
-            CheckpointStream stream(out.open(name), header);
-            sim::StateWriter& w = stream.state();
-            Preparation now = prep;
-            now.wallSecondsBefore += std::chrono::duration<double>(Clock::now() - began).count();
-            now.write(w);
-            engine.writeState(w);
-            w.putTag("SERI");
-            w.put(series != nullptr);
-            if (series) {
-                w.putString(out.writtenSoFar("timeseries.csv"));
-                series->writeState(w);
-            }
-            w.putTag("DUMP");
-            w.put<std::uint64_t>(dumps.size());
-            for (const std::string& dump : dumps) w.putString(dump);
-            pictures->writeState(w);
-            figures->writeState(w);
-            w.putTag("TRJS");
-            w.put(trajectories != nullptr);
-            if (trajectories) trajectories->writeState(w);
-            timetable.writeState(w);
-            const std::uint64_t bytes = stream.finish();
-            out.commitFile(name);
-            for (const auto& [older, file] : checkpointFiles(out.dir()))
-                if (older + 2 <= sequence) {
-                    out.removeCommitted(file);
-                    std::error_code ec;
-                    std::filesystem::remove(out.dir() / file, ec);
-                }
-            checkpointBytes = bytes;
-            const double took = std::chrono::duration<double>(Clock::now() - started).count();
-            checkpointSeconds += took;
-            checkpointSecondsMax = std::max(checkpointSecondsMax, took);
-            ++checkpointsHere;
-        };
+    /// The run after t = 0, with checkpoints every run.checkpoint_interval of simulated time,
+    /// every --checkpoint-every of wall time and at an interrupt.
+    RunEnd runAfterZero() {
         CheckpointPlan plan;
-        plan.interval = spec.run.checkpointInterval.value_or(0.0);
-        plan.alarmDue = [&options] {
-            if (!options.interrupts || !options.interrupts->alarmDue()) return false;
-            options.interrupts->takeAlarm();
+        plan.interval = m_spec.run.checkpointInterval.value_or(0.0);
+        plan.alarmDue = [this] {
+            if (!m_options.interrupts || !m_options.interrupts->alarmDue()) return false;
+            m_options.interrupts->takeAlarm();
             return true;
         };
-        plan.write = writeCheckpoint;
-        if (options.interrupts && options.checkpointEveryMinutes > 0.0)
-            options.interrupts->setAlarm(std::chrono::duration_cast<Clock::duration>(
-                std::chrono::duration<double>(60.0 * options.checkpointEveryMinutes)));
-
-        Progress progress(options.progress, spec.name, engine.now(), spec.run.duration);
-        end = runWithProgress(engine, spec.run.duration, progress, interruptedBy, &plan, options.pacer);
+        plan.write = [this] { writeCheckpoint(); };
+        if (m_options.interrupts && m_options.checkpointEveryMinutes > 0.0)
+            m_options.interrupts->setAlarm(std::chrono::duration_cast<Clock::duration>(
+                std::chrono::duration<double>(60.0 * m_options.checkpointEveryMinutes)));
+        Progress progress(m_options.progress, m_spec.name, engine().now(), m_spec.run.duration);
+        const RunEnd end =
+            runWithProgress(engine(), m_spec.run.duration, progress, interruptedByFunction(), &plan, m_options.pacer);
         if (end == RunEnd::Interrupted) writeCheckpoint();
+        return end;
     }
-    const double wallSeconds = prep.wallSecondsBefore + std::chrono::duration<double>(Clock::now() - began).count();
-    if (options.pacer) options.pacer->done(engine);
 
-    // Counts are of the run after t = 0; the relaxation's are reported apart.
-    // The engine counts from t = 0 (it was built afresh there); the relaxation's counts apart.
-    const sim::Counters& relaxCounters = prep.relaxCounters;
-    sim::Counters c = engine.counters();
-    c.maxOverlap = std::max(c.maxOverlap, relaxCounters.maxOverlap);
-    const sim::Energies final = engine.energies();
-    auto& s = report.summary;
-    s["scene"] = spec.name;
-    s["seed"] = spec.seed;
-    s["status"] = end == RunEnd::Completed ? "completed" : end == RunEnd::Stalled ? "stalled" : "interrupted";
-    s["n_particles"] = engine.size();
-    s["total_mass"] = engine.totalMass();
-    s["gravity_z"] = config.gravity.y();
-    s["events"] = c.events;
-    s["collisions"] = c.collisions;
-    s["wall_collisions"] = c.wallCollisions;
-    s["tc"] = engine.config().tc;  // the cut-off used, s (run.tc = "auto" resolved)
-    s["tc_collisions"] = c.tcCollisions;
-    s["stale_events"] = c.staleEvents;
-    s["cell_crossings"] = c.cellCrossings;
-    s["sim_time"] = engine.now();
-    s["wall_seconds"] = wallSeconds;
-    s["relax_wall_seconds"] = prep.relaxSeconds;
-    const double runSeconds = wallSeconds - prep.relaxSeconds;
-    s["events_per_second"] = runSeconds > 0.0 ? double(c.events) / runSeconds : 0.0;
-    s["relax_events"] = relaxCounters.events;
-    s["relax_collisions"] = relaxCounters.collisions + relaxCounters.wallCollisions;
-    s["max_overlap"] = c.maxOverlap;  // relaxation included
-    s["relax_duration"] = prep.relax.duration;
-    s["mean_speed_after_relax"] = prep.meanSpeedAfterRelax;
-    s["e_trans_initial"] = prep.initial.translational;
-    s["e_rot_initial"] = prep.initial.rotational;
-    s["e_pot_initial"] = prep.initial.potential;
-    s["e_trans"] = final.translational;
-    s["e_rot"] = final.rotational;
-    s["e_pot"] = final.potential;
-    if (prep.checkpoints > 0) {
-        s["checkpoints"] = prep.checkpoints;
-        if (checkpointsHere > 0) {
-            s["checkpoint_bytes"] = checkpointBytes;                        // the last one this process wrote
-            s["checkpoint_seconds"] = checkpointSeconds / checkpointsHere;  // mean
-            s["checkpoint_seconds_max"] = checkpointSecondsMax;
+    /// In the output folder; the last two are kept.
+    void writeCheckpoint() {
+        const auto started = Clock::now();
+        const std::uint64_t sequence = ++m_prep.checkpoints;
+        const std::vector<std::string> parts = m_pictures->cut(sequence);
+        CheckpointHeader header;
+        header.build = buildIdentity();
+        header.sceneName = m_spec.name;
+        header.sceneHash = m_hash;
+        header.sequence = sequence;
+        header.simTime = engine().now();
+        header.needs = parts;
+        const std::string name = checkpointName(sequence);
+        CheckpointStream stream(m_out->open(name), header);
+        sim::StateWriter& w = stream.state();
+        Preparation now = m_prep;
+        now.wallSecondsBefore += secondsSince(m_began);
+        now.write(w);
+        engine().writeState(w);
+        w.putTag("SERI");
+        w.put(m_series != nullptr);
+        if (m_series) {
+            w.putString(m_out->writtenSoFar("timeseries.csv"));
+            m_series->writeState(w);
         }
+        w.putTag("DUMP");
+        w.put<std::uint64_t>(m_dumps.size());
+        for (const std::string& dump : m_dumps) w.putString(dump);
+        m_pictures->writeState(w);
+        m_figures->writeState(w);
+        w.putTag("TRJS");
+        w.put(m_trajectories != nullptr);
+        if (m_trajectories) m_trajectories->writeState(w);
+        m_timetable->writeState(w);
+        const std::uint64_t bytes = stream.finish();
+        m_out->commitFile(name);
+        for (const auto& [older, file] : checkpointFiles(m_out->dir()))
+            if (older + 2 <= sequence) {
+                m_out->removeCommitted(file);
+                std::error_code ec;
+                std::filesystem::remove(m_out->dir() / file, ec);
+            }
+        m_checkpointBytes = bytes;
+        const double took = secondsSince(started);
+        m_checkpointSeconds += took;
+        m_checkpointSecondsMax = std::max(m_checkpointSecondsMax, took);
+        ++m_checkpointsHere;
     }
-    if (resuming) s["resumed_from"] = checkpoint->file.filename().string();
-    if (fromFile) s["relaxed_from"] = options.relaxedState.string();
-    s["preparation_hash"] = hashText(preparationHash(spec));
-    s["outputs"] = nlohmann::ordered_json::array();
-    s["outputs"].push_back("scene.resolved.toml");
-    if (series) s["outputs"].push_back("timeseries.csv");
-    for (const std::string& name : dumps) s["outputs"].push_back(name);
-    std::string unreached;
-    if (end == RunEnd::Stalled) {
-        report.stalled = true;
-        report.stallMessage = engine.stallReport().describe();
-        s["stall"] = report.stallMessage;
-        unreached = "stalled at " + timeStamp(engine.now());
-    } else if (end == RunEnd::Interrupted) {
-        report.interruptedBy = interruptedBy();
-        s["signal"] = report.interruptedBy == SIGINT ? "SIGINT" : "SIGTERM";
-        s["phase"] = relaxed ? "run" : interruptedInScalePass ? "movie scale" : "relaxation";
-        unreached = "interrupted at " + timeStamp(engine.now());
+
+    /// summary.json, the pictures, figures and trajectories finished, the folder committed.
+    void writeSummary(RunEnd end, double wallSeconds) {
+        // The engine counts from t = 0 (it was built afresh there); the relaxation's counts apart.
+        const sim::Counters& relaxCounters = m_prep.relaxCounters;
+        sim::Counters c = engine().counters();
+        c.maxOverlap = std::max(c.maxOverlap, relaxCounters.maxOverlap);
+        const sim::Energies final = engine().energies();
+        auto& s = m_report.summary;
+        s["scene"] = m_spec.name;
+        s["seed"] = m_spec.seed;
+        s["status"] = end == RunEnd::Completed ? "completed" : end == RunEnd::Stalled ? "stalled" : "interrupted";
+        s["n_particles"] = engine().size();
+        s["total_mass"] = engine().totalMass();
+        s["gravity_z"] = m_config.gravity.y();
+        s["events"] = c.events;
+        s["collisions"] = c.collisions;
+        s["wall_collisions"] = c.wallCollisions;
+        s["tc"] = engine().config().tc;  // the cut-off used, s (run.tc = "auto" resolved)
+        s["tc_collisions"] = c.tcCollisions;
+        s["stale_events"] = c.staleEvents;
+        s["cell_crossings"] = c.cellCrossings;
+        s["sim_time"] = engine().now();
+        s["wall_seconds"] = wallSeconds;
+        s["relax_wall_seconds"] = m_prep.relaxSeconds;
+        const double runSeconds = wallSeconds - m_prep.relaxSeconds;
+        s["events_per_second"] = runSeconds > 0.0 ? double(c.events) / runSeconds : 0.0;
+        s["relax_events"] = relaxCounters.events;
+        s["relax_collisions"] = relaxCounters.collisions + relaxCounters.wallCollisions;
+        s["max_overlap"] = c.maxOverlap;  // relaxation included
+        s["relax_duration"] = m_prep.relax.duration;
+        s["mean_speed_after_relax"] = m_prep.meanSpeedAfterRelax;
+        s["e_trans_initial"] = m_prep.initial.translational;
+        s["e_rot_initial"] = m_prep.initial.rotational;
+        s["e_pot_initial"] = m_prep.initial.potential;
+        s["e_trans"] = final.translational;
+        s["e_rot"] = final.rotational;
+        s["e_pot"] = final.potential;
+        if (m_prep.checkpoints > 0) {
+            s["checkpoints"] = m_prep.checkpoints;
+            if (m_checkpointsHere > 0) {
+                s["checkpoint_bytes"] = m_checkpointBytes;                          // the last one this process wrote
+                s["checkpoint_seconds"] = m_checkpointSeconds / m_checkpointsHere;  // mean
+                s["checkpoint_seconds_max"] = m_checkpointSecondsMax;
+            }
+        }
+        if (resuming()) s["resumed_from"] = m_checkpoint->file.filename().string();
+        if (m_fromFile) s["relaxed_from"] = m_options.relaxedState.string();
+        s["preparation_hash"] = hashText(preparationHash(m_spec));
+        s["outputs"] = nlohmann::ordered_json::array();
+        s["outputs"].push_back("scene.resolved.toml");
+        if (m_series) s["outputs"].push_back("timeseries.csv");
+        for (const std::string& name : m_dumps) s["outputs"].push_back(name);
+        std::string unreached;
+        if (end == RunEnd::Stalled) {
+            m_report.stalled = true;
+            m_report.stallMessage = engine().stallReport().describe();
+            s["stall"] = m_report.stallMessage;
+            unreached = "stalled at " + timeStamp(engine().now());
+        } else if (end == RunEnd::Interrupted) {
+            m_report.interruptedBy = interruptedBy();
+            s["signal"] = m_report.interruptedBy == SIGINT ? "SIGINT" : "SIGTERM";
+            s["phase"] = m_relaxed ? "run" : m_interruptedInScalePass ? "movie scale" : "relaxation";
+            unreached = "interrupted at " + timeStamp(engine().now());
+        }
+        if (m_pictures) {
+            m_pictures->finish(unreached);
+            if (end == RunEnd::Completed) m_pictures->removeParts();
+            for (const std::string& name : m_pictures->outputs()) s["outputs"].push_back(name);
+            s["frames_rendered"] = m_pictures->framesRendered();
+            s["movies"] = m_pictures->movieLayouts();
+            if (!m_pictures->dropped().empty()) s["not_written"] = m_pictures->dropped();
+        }
+        if (m_figures) {
+            m_figures->finish(m_options.glBackend);
+            for (const std::string& name : m_figures->outputs()) s["outputs"].push_back(name);
+        }
+        if (m_trajectories) {
+            m_trajectories->finish();
+            for (const std::string& name : m_trajectories->outputs()) s["outputs"].push_back(name);
+        }
+        m_out->open("summary.json") << s.dump(2) << '\n';
+        m_out->commit();
+        for (const std::string& warning : m_warnings) std::fprintf(stderr, "grainreel: warning: %s\n", warning.c_str());
+        for (const std::string& warning : m_out->warnings()) std::fprintf(stderr, "grainreel: %s\n", warning.c_str());
     }
-    if (pictures) {
-        pictures->finish(unreached);
-        if (end == RunEnd::Completed) pictures->removeParts();
-        for (const std::string& name : pictures->outputs()) s["outputs"].push_back(name);
-        s["frames_rendered"] = pictures->framesRendered();
-        s["movies"] = pictures->movieLayouts();
-        if (!pictures->dropped().empty()) s["not_written"] = pictures->dropped();
-    }
-    if (figures) {
-        figures->finish(options.glBackend);
-        for (const std::string& name : figures->outputs()) s["outputs"].push_back(name);
-    }
-    if (trajectories) {
-        trajectories->finish();
-        for (const std::string& name : trajectories->outputs()) s["outputs"].push_back(name);
-    }
-    out.open("summary.json") << s.dump(2) << '\n';
-    out.commit();
-    for (const std::string& warning : warnings) std::fprintf(stderr, "grainreel: warning: %s\n", warning.c_str());
-    for (const std::string& warning : out.warnings()) std::fprintf(stderr, "grainreel: %s\n", warning.c_str());
-    return report;
+
+    const scene::SceneSpec& m_spec;
+    const RunOptions& m_options;
+    const Clock::time_point m_began;
+    const std::uint64_t m_hash;
+    RunReport m_report;
+    std::unique_ptr<OutputFiles> m_out;
+    std::optional<LoadedCheckpoint> m_checkpoint;  ///< the one a resumed run goes on from
+    std::optional<StateView> m_savedBytes;
+    std::optional<std::istream> m_savedStream;
+    std::optional<sim::StateReader> m_saved;  ///< reads the checkpoint's state, part after part
+    Preparation m_prep;
+    std::optional<sim::Engine> m_engine;
+    InitialState m_init;
+    std::optional<RelaxedState> m_fromFile;
+    double m_dmax = 0.0;
+    sim::EngineConfig m_config;
+    std::optional<EngineHooks> m_hooks;
+    std::vector<std::optional<double>> m_movieExtremes;
+    bool m_interruptedInScalePass = false;
+    bool m_relaxed = false;  ///< reached t = 0 (and the movie scales)
+    std::optional<Timetable> m_timetable;
+    std::unique_ptr<observe::TimeSeriesRecorder> m_series;
+    std::vector<std::string> m_dumps;
+    std::unique_ptr<ScenePictures> m_pictures;
+    std::unique_ptr<Figures> m_figures;
+    std::unique_ptr<Trajectories> m_trajectories;
+    std::vector<std::string> m_warnings;
+    std::uint64_t m_checkpointBytes = 0;
+    double m_checkpointSeconds = 0.0, m_checkpointSecondsMax = 0.0;  // this process's, summed and largest
+    long m_checkpointsHere = 0;
+};
+
+}  // namespace
+
+RunReport runScene(const scene::SceneSpec& spec, const RunOptions& options) {
+    return SceneRun(spec, options).execute();
 }
 
 double relaxScene(const scene::SceneSpec& spec, const std::filesystem::path& file, const RunOptions& options) {
@@ -561,13 +633,7 @@ double relaxScene(const scene::SceneSpec& spec, const std::filesystem::path& fil
     const double dmax = largestDiameter(init.particles);
     const bool fixedRelax = spec.relax.mode == scene::RelaxMode::Fixed;
     sim::Engine engine(engineConfig(spec, dmax), init.particles, fixedRelax ? -spec.relax.duration : 0.0);
-    if (options.interrupts) options.interrupts->setStopAction([&engine] { engine.requestStop(); });
-    struct StopActionReset {
-        Interrupts* interrupts;
-        ~StopActionReset() {
-            if (interrupts) interrupts->setStopAction({});
-        }
-    } reset{options.interrupts};
+    const EngineHooks hooks(engine, options.interrupts, nullptr);
     const auto interruptedBy = [&options] { return options.interrupts ? options.interrupts->signal() : 0; };
     Preparation prep;
     if (relaxAndRescale(engine, spec, init.velocitiesGiven, dmax, options.progress, interruptedBy, prep, nullptr) !=
