@@ -1,24 +1,5 @@
 // Plot text: DejaVu Sans measured as the renderer sets it (Plot.hpp, textWidth and textBox).
 //
-// Text is measured with a table of DejaVu Sans advance widths (font units, 2048 per em, taken
-// from DejaVuSans.ttf 2.37 with FreeType) rounded to whole pixels as the renderer's light
-// hinting does, and the vertical metrics (ascender 1901, descender -483) rounded outwards as
-// FreeType does: so the layout needs no font file and the SVG text sits on the renderer's
-// baselines.
-
-#include "render/Plot.hpp"
-#include "render/PlotDetail.hpp"
-#include "render/Utf8.hpp"
-
-#include <algorithm>
-#include <cmath>
-#include <cstdint>
-#include <iterator>
-#include <string>
-#include <vector>
-
-// Plot text: DejaVu Sans measured as the renderer sets it (Plot.hpp, textWidth and textBox).
-//
 // The advances, kerning and vertical metrics come from the font through FreeType, loaded as the
 // renderer's glyph atlas loads it (light hinting, 26.6 pixels, default kerning), so a label's
 // box in the layout is the renderer's and the SVG and PDF text sits on its baselines.
