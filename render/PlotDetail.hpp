@@ -21,6 +21,8 @@ double textHeight(int px);
 /// Width of plain text (no markup) at a whole pixel size: advances and kerning as the renderer
 /// adds them.
 double plainWidth(const std::string& text, int px);
+/// The largest textWidth of the texts at `size`; 0 for none.
+double widestText(const std::vector<std::string>& texts, double size);
 /// One line of text both pictures can hold: valid UTF-8, control characters (newlines too)
 /// and the XML-forbidden U+FFFE, U+FFFF as spaces / U+FFFD.
 std::string sanitizeText(const std::string& text);

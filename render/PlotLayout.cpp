@@ -208,27 +208,53 @@ void validate(const PlotSpec& spec) {
 
 namespace {
 
-/// The layout; with outsideLegend, the legend goes right of the axes box, which narrows for it.
-PlotLayout layoutPlotWith(const PlotSpec& spec, bool outsideLegend) {
-    PlotLayout out;
-    out.width = spec.width;
-    out.height = spec.height;
-    out.dpi = spec.dpi;
-    out.background = spec.background;
-    const int W = spec.width, H = spec.height;
+// ---------------------------------------------------------------------- sizes and axes
 
-    const int fs =
-        spec.fontSize > 0.0 ? pixelSize(spec.fontSize) : int(std::lround(std::clamp(8.0 + W / 80.0, 10.0, 20.0)));
-    const int titleSize = int(std::lround(1.1 * fs));
-    const int legendSize = std::max(6, int(std::lround(0.92 * fs)));
-    const int lineLabelSize = std::max(6, int(std::lround(0.85 * fs)));
-    const double pad = std::round(0.5 * fs);
-    const double majorLength = std::round(0.45 * fs), minorLength = std::round(0.25 * fs);
-    const Rgba black{0, 0, 0, 255};
-    const std::string title = sanitizeText(spec.title), xLabel = sanitizeText(spec.xLabel),
-                      yLabel = sanitizeText(spec.yLabel);
+/// The pixel sizes of a plot's texts and marks, all from its tick labels' size.
+struct Sizes {
+    int font = 13;  ///< tick labels and axis labels
+    int title = 14, legend = 12;
+    int lineLabel = 11;  ///< also the point labels
+    double pad = 0.0;    ///< from the picture's edge to the texts
+    double majorTick = 0.0, minorTick = 0.0;
+    double legendSample = 0.0;  ///< the length of a legend row's line
+    double legendRow = 0.0, legendPad = 0.0;
+    double clearance = 0.0;  ///< kept free around a label
+};
 
-    // Data ranges of the points that can be drawn.
+Sizes sizesFor(const PlotSpec& spec) {
+    const int fs = spec.fontSize > 0.0 ? pixelSize(spec.fontSize)
+                                       : int(std::lround(std::clamp(8.0 + spec.width / 80.0, 10.0, 20.0)));
+    Sizes s;
+    s.font = fs;
+    s.title = int(std::lround(1.1 * fs));
+    s.legend = std::max(6, int(std::lround(0.92 * fs)));
+    s.lineLabel = std::max(6, int(std::lround(0.85 * fs)));
+    s.pad = std::round(0.5 * fs);
+    s.majorTick = std::round(0.45 * fs);
+    s.minorTick = std::round(0.25 * fs);
+    s.legendSample = std::round(2.4 * fs);
+    s.legendRow = std::round(1.3 * s.legend);
+    s.legendPad = std::round(0.4 * fs);
+    s.clearance = std::round(0.2 * fs);
+    return s;
+}
+
+/// The texts around the axes, each made one line.
+struct Titles {
+    std::string title, xLabel, yLabel;
+};
+
+Titles titlesOf(const PlotSpec& spec) {
+    return {sanitizeText(spec.title), sanitizeText(spec.xLabel), sanitizeText(spec.yLabel)};
+}
+
+/// The smallest and largest x and y of the points that can be drawn (+inf, -inf when none).
+struct DataRange {
+    double xMin, xMax, yMin, yMax;
+};
+
+DataRange drawableRange(const PlotSpec& spec) {
     double xLo = std::numeric_limits<double>::infinity(), xHi = -xLo, yLo = xLo, yHi = -xLo;
     for (const PlotSeries& s : spec.series)
         for (std::size_t k = 0; k < s.x.size(); ++k) {
@@ -237,68 +263,128 @@ PlotLayout layoutPlotWith(const PlotSpec& spec, bool outsideLegend) {
             xLo = std::min(xLo, x), xHi = std::max(xHi, x);
             yLo = std::min(yLo, y), yHi = std::max(yHi, y);
         }
+    return {xLo, xHi, yLo, yHi};
+}
 
-    // Vertical layout: title, the y label above the axes, the axes box, x tick labels, x label.
-    double top = pad;
-    const double titleTop = top;
-    if (!title.empty()) top += textHeight(titleSize) + 0.35 * fs;
-    const double yLabelBottom = top + textHeight(fs);
-    if (!yLabel.empty())
-        top = yLabelBottom + 0.7 * fs;
+/// From the top: the title, the y label above the axes, the axes box, the x tick labels, the
+/// x label.
+struct VerticalLayout {
+    double titleTop = 0.0, yLabelBottom = 0.0;
+    double axesTop = 0.0, axesBottom = 0.0;  ///< on pixel centres
+};
+
+VerticalLayout verticalLayout(const Titles& titles, const Sizes& sizes, int height) {
+    const int fs = sizes.font;
+    VerticalLayout v;
+    double top = sizes.pad;
+    v.titleTop = top;
+    if (!titles.title.empty()) top += textHeight(sizes.title) + 0.35 * fs;
+    v.yLabelBottom = top + textHeight(fs);
+    if (!titles.yLabel.empty())
+        top = v.yLabelBottom + 0.7 * fs;
     else
         top += 0.6 * fs;  // half the top tick label
-    double bottom = H - pad - textHeight(fs) - 0.3 * fs;
-    if (!xLabel.empty()) bottom -= textHeight(fs) + 0.25 * fs;
-    PixelBox& box = out.axes;
-    box.top = snap(top);
-    box.bottom = snap(bottom);
-    const double boxHeight = box.bottom - box.top;
-    if (boxHeight < 2.0 * fs) throw std::invalid_argument("plot: " + std::to_string(H) + " pixels are too short");
+    double bottom = height - sizes.pad - textHeight(fs) - 0.3 * fs;
+    if (!titles.xLabel.empty()) bottom -= textHeight(fs) + 0.25 * fs;
+    v.axesTop = snap(top);
+    v.axesBottom = snap(bottom);
+    if (v.axesBottom - v.axesTop < 2.0 * fs)
+        throw std::invalid_argument("plot: " + std::to_string(height) + " pixels are too short");
+    return v;
+}
 
-    // y axis (its labels fix the left margin).
-    if (spec.logY) {
-        out.y = logTicks(yLo, yHi, spec.yMin, spec.yMax, std::max(2, int(boxHeight / (1.8 * fs))));
-        const double perDecade = boxHeight / (std::log10(out.y.max) - std::log10(out.y.min));
-        if (perDecade < 1.5 * fs)  // minor ticks too dense
-            out.y = logTicks(yLo, yHi, spec.yMin, spec.yMax, std::max(2, int(boxHeight / (1.8 * fs))), false);
-    } else {
-        out.y = linearTicks(yLo, yHi, spec.yMin, spec.yMax, std::clamp(int(boxHeight / (2.4 * fs)), 2, 10));
-    }
-    double yLabelsWidth = 0.0;
-    for (const std::string& s : out.y.labels) yLabelsWidth = std::max(yLabelsWidth, textWidth(s, fs));
-    box.left = snap(pad + yLabelsWidth + 0.4 * fs);
+/// The y ticks: as many as the axes' height holds at the label size; a log axis whose decades
+/// are too short for them goes without minor ticks.
+AxisTicks yTicksFor(const PlotSpec& spec, const DataRange& data, double axesHeight, int fs) {
+    if (!spec.logY)
+        return linearTicks(data.yMin, data.yMax, spec.yMin, spec.yMax, std::clamp(int(axesHeight / (2.4 * fs)), 2, 10));
+    const int maxDecades = std::max(2, int(axesHeight / (1.8 * fs)));
+    AxisTicks y = logTicks(data.yMin, data.yMax, spec.yMin, spec.yMax, maxDecades);
+    const double perDecade = axesHeight / (std::log10(y.max) - std::log10(y.min));
+    if (perDecade < 1.5 * fs) y = logTicks(data.yMin, data.yMax, spec.yMin, spec.yMax, maxDecades, false);
+    return y;
+}
 
-    // x axis: fewer intervals while the labels crowd; the right margin holds the last label
-    // (and the legend, when it goes outside).
-    box.right = snap(W - std::max(pad, 1.2 * fs));
-    const double sampleLength = std::round(2.4 * fs);
-    double outsideWidth = 0.0;
-    if (outsideLegend) {
-        double widest = 0.0;
-        for (const PlotSeries& s : spec.series)
-            if (!s.label.empty()) widest = std::max(widest, textWidth(sanitizeText(s.label), legendSize));
-        for (const PlotSegmentLine& s : spec.segments)
-            if (!s.label.empty()) widest = std::max(widest, textWidth(sanitizeText(s.label), legendSize));
-        outsideWidth = sampleLength + 0.5 * fs + widest;
-        box.right = snap(W - pad - outsideWidth - 0.8 * fs);
-    }
-    int xIntervals = std::clamp(int((box.right - box.left) / (3.5 * fs)), 2, 10);
+/// The axes' right edge before the x labels are fitted: room for half the last label, or for
+/// the legend beside the axes.
+double axesRight(const PlotSpec& spec, const Sizes& sizes, bool outsideLegend) {
+    const int fs = sizes.font;
+    if (!outsideLegend) return snap(spec.width - std::max(sizes.pad, 1.2 * fs));
+    double widest = 0.0;
+    for (const PlotSeries& s : spec.series)
+        if (!s.label.empty()) widest = std::max(widest, textWidth(sanitizeText(s.label), sizes.legend));
+    for (const PlotSegmentLine& s : spec.segments)
+        if (!s.label.empty()) widest = std::max(widest, textWidth(sanitizeText(s.label), sizes.legend));
+    const double legendWidth = sizes.legendSample + 0.5 * fs + widest;
+    return snap(spec.width - sizes.pad - legendWidth - 0.8 * fs);
+}
+
+/// The x ticks, fewer intervals while their labels crowd; the axes' right edge moves in where
+/// the last label would leave the picture.
+AxisTicks fitXTicks(const PlotSpec& spec, const DataRange& data, int fs, PixelBox& axes) {
+    const int W = spec.width;
+    AxisTicks x;
+    int intervals = std::clamp(int((axes.right - axes.left) / (3.5 * fs)), 2, 10);
     for (int attempt = 0; attempt < 8; ++attempt) {
-        out.x = linearTicks(xLo, xHi, spec.xMin, spec.xMax, xIntervals);
-        double widest = 0.0;
-        for (const std::string& s : out.x.labels) widest = std::max(widest, textWidth(s, fs));
-        if (!out.x.labels.empty()) {
-            const double lastHalf = 0.5 * textWidth(out.x.labels.back(), fs);
-            const double lastX =
-                box.left + (out.x.major.back() - out.x.min) / (out.x.max - out.x.min) * (box.right - box.left);
-            if (lastX + lastHalf > W - 2.0) box.right = snap(box.right - (lastX + lastHalf - (W - 2.0)));
+        x = linearTicks(data.xMin, data.xMax, spec.xMin, spec.xMax, intervals);
+        const double widest = widestText(x.labels, fs);
+        if (!x.labels.empty()) {
+            const double lastHalf = 0.5 * textWidth(x.labels.back(), fs);
+            const double lastX = axes.left + (x.major.back() - x.min) / (x.max - x.min) * (axes.right - axes.left);
+            if (lastX + lastHalf > W - 2.0) axes.right = snap(axes.right - (lastX + lastHalf - (W - 2.0)));
         }
-        const double spacing = (box.right - box.left) / std::max<std::size_t>(1, out.x.major.size() - 1);
-        if (out.x.major.size() <= 2 || spacing >= widest + 1.0 * fs || xIntervals <= 1) break;
-        --xIntervals;
+        const double spacing = (axes.right - axes.left) / std::max<std::size_t>(1, x.major.size() - 1);
+        if (x.major.size() <= 2 || spacing >= widest + 1.0 * fs || intervals <= 1) break;
+        --intervals;
     }
-    if (box.right - box.left < 2.0 * fs)
-        throw std::invalid_argument("plot: " + std::to_string(W) + " pixels are too narrow");
+    return x;
+}
+
+/// The axes box and both axes' ticks: the left margin holds the y labels, the right one the
+/// last x label (or the legend).
+struct Axes {
+    PixelBox box;
+    AxisTicks x, y;
+};
+
+Axes fitAxes(const PlotSpec& spec, const VerticalLayout& vertical, const Sizes& sizes, bool outsideLegend) {
+    const DataRange data = drawableRange(spec);
+    const int fs = sizes.font;
+    Axes axes;
+    axes.box.top = vertical.axesTop;
+    axes.box.bottom = vertical.axesBottom;
+    axes.y = yTicksFor(spec, data, axes.box.bottom - axes.box.top, fs);
+    axes.box.left = snap(sizes.pad + widestText(axes.y.labels, fs) + 0.4 * fs);
+    axes.box.right = axesRight(spec, sizes, outsideLegend);
+    axes.x = fitXTicks(spec, data, fs, axes.box);
+    if (axes.box.right - axes.box.left < 2.0 * fs)
+        throw std::invalid_argument("plot: " + std::to_string(spec.width) + " pixels are too narrow");
+    return axes;
+}
+
+/// The layout; with outsideLegend, the legend goes right of the axes box, which narrows for it.
+PlotLayout layoutPlotWith(const PlotSpec& spec, bool outsideLegend) {
+    const Sizes sizes = sizesFor(spec);
+    const Titles titles = titlesOf(spec);
+    const VerticalLayout vertical = verticalLayout(titles, sizes, spec.height);
+    const Axes axes = fitAxes(spec, vertical, sizes, outsideLegend);
+
+    PlotLayout out;
+    out.width = spec.width;
+    out.height = spec.height;
+    out.dpi = spec.dpi;
+    out.background = spec.background;
+    out.axes = axes.box;
+    out.x = axes.x;
+    out.y = axes.y;
+    const PixelBox& box = out.axes;
+    const int fs = sizes.font;
+    const int titleSize = sizes.title, legendSize = sizes.legend, lineLabelSize = sizes.lineLabel;
+    const double pad = sizes.pad, majorLength = sizes.majorTick, minorLength = sizes.minorTick;
+    const double sampleLength = sizes.legendSample;
+    const Rgba black{0, 0, 0, 255};
+    const std::string &title = titles.title, &xLabel = titles.xLabel, &yLabel = titles.yLabel;
+    const double titleTop = vertical.titleTop, yLabelBottom = vertical.yLabelBottom;
 
     const double xSpan = out.x.max - out.x.min;
     const double yBase = spec.logY ? std::log10(out.y.min) : out.y.min;

@@ -201,6 +201,12 @@ double textWidth(const std::string& text, double size) {
     return width;
 }
 
+double plotdetail::widestText(const std::vector<std::string>& texts, double size) {
+    double widest = 0.0;
+    for (const std::string& text : texts) widest = std::max(widest, textWidth(text, size));
+    return widest;
+}
+
 /// Pixel box of a one-line text anchored at `at` (as the renderer places it).
 PixelBox textBox(const std::string& text, Point at, int size, Anchor anchor) {
     const double w = textWidth(text, size), h = textHeight(size);
