@@ -362,6 +362,89 @@ Axes fitAxes(const PlotSpec& spec, const VerticalLayout& vertical, const Sizes& 
     return axes;
 }
 
+// ------------------------------------------------------------------------ the axes box
+
+const Rgba kBlack{0, 0, 0, 255};
+
+/// Data to pixels inside the axes box, x right and y down (log10 y on a log axis).
+struct PixelFromData {
+    PixelFromData(const Axes& axes, bool logY)
+        : box(axes.box), xMin(axes.x.min), xSpan(axes.x.max - axes.x.min),
+          yBase(logY ? std::log10(axes.y.min) : axes.y.min),
+          ySpan((logY ? std::log10(axes.y.max) : axes.y.max) - yBase), logY(logY) {}
+
+    double x(double v) const { return box.left + (v - xMin) / xSpan * (box.right - box.left); }
+    double y(double v) const {
+        if (logY) v = v > 0.0 ? std::log10(v) : std::numeric_limits<double>::quiet_NaN();
+        return box.bottom - (v - yBase) / ySpan * (box.bottom - box.top);
+    }
+    /// A point with a non-finite coordinate stays non-finite: the polyline breaks there.
+    Point operator()(double vx, double vy) const {
+        if (!std::isfinite(vx) || !std::isfinite(vy)) return {std::numeric_limits<double>::quiet_NaN(), 0.0};
+        return {x(vx), y(vy)};
+    }
+    /// Where a tick goes: on a pixel centre, never outside the box.
+    double tickX(double v) const { return std::clamp(snap(x(v)), box.left, box.right); }
+    double tickY(double v) const { return std::clamp(snap(y(v)), box.top, box.bottom); }
+
+    PixelBox box;
+    double xMin, xSpan;
+    double yBase, ySpan;  ///< of log10 y on a log axis
+    bool logY;
+};
+
+/// The axes box (butt caps, ends extended by half the width to close the corners) and inward
+/// ticks on all four sides.
+void addAxesBox(PlotLayout& out, const PixelFromData& toPixel, const Sizes& sizes) {
+    const PixelBox& box = out.axes;
+    const double frameWidth = 1.0, e = 0.5 * frameWidth;
+    const auto line = [&](PlotStroke::Role role, Point a, Point b) {
+        out.strokes.push_back({role, -1, {a, b}, frameWidth, kBlack, Dash::Solid, LineCap::Butt});
+    };
+    line(PlotStroke::Role::Axes, {box.left - e, box.bottom}, {box.right + e, box.bottom});
+    line(PlotStroke::Role::Axes, {box.left - e, box.top}, {box.right + e, box.top});
+    line(PlotStroke::Role::Axes, {box.left, box.top}, {box.left, box.bottom});
+    line(PlotStroke::Role::Axes, {box.right, box.top}, {box.right, box.bottom});
+    const auto xTick = [&](double px, double length) {
+        if (px < box.left + 1.0 || px > box.right - 1.0) return;  // on the frame itself
+        line(PlotStroke::Role::Tick, {px, box.bottom - e}, {px, box.bottom - e - length});
+        line(PlotStroke::Role::Tick, {px, box.top + e}, {px, box.top + e + length});
+    };
+    const auto yTick = [&](double py, double length) {
+        if (py < box.top + 1.0 || py > box.bottom - 1.0) return;
+        line(PlotStroke::Role::Tick, {box.left + e, py}, {box.left + e + length, py});
+        line(PlotStroke::Role::Tick, {box.right - e, py}, {box.right - e - length, py});
+    };
+    for (double v : out.x.major) xTick(toPixel.tickX(v), sizes.majorTick);
+    for (double v : out.x.minor) xTick(toPixel.tickX(v), sizes.minorTick);
+    for (double v : out.y.major) yTick(toPixel.tickY(v), sizes.majorTick);
+    for (double v : out.y.minor) yTick(toPixel.tickY(v), sizes.minorTick);
+}
+
+/// A black text; an empty one is left out.
+void addText(PlotLayout& out, PlotText::Role role, const std::string& s, Point at, int size, Anchor anchor) {
+    if (!s.empty()) out.texts.push_back({role, s, at, size, anchor, kBlack});
+}
+
+/// The tick labels, the title over the axes, the y label above them at the left and the x
+/// label below.
+void addAxisTexts(PlotLayout& out, const PixelFromData& toPixel, const Titles& titles, const VerticalLayout& vertical,
+                  const Sizes& sizes) {
+    const PixelBox& box = out.axes;
+    const int fs = sizes.font;
+    for (std::size_t k = 0; k < out.x.major.size(); ++k)
+        addText(out, PlotText::Role::XTick, out.x.labels[k], {toPixel.tickX(out.x.major[k]), box.bottom + 0.3 * fs}, fs,
+                Anchor::TopCentre);
+    for (std::size_t k = 0; k < out.y.major.size(); ++k)
+        addText(out, PlotText::Role::YTick, out.y.labels[k], {box.left - 0.4 * fs, toPixel.tickY(out.y.major[k])}, fs,
+                Anchor::CentreRight);
+    const double centreX = 0.5 * (box.left + box.right);
+    addText(out, PlotText::Role::Title, titles.title, {centreX, vertical.titleTop}, sizes.title, Anchor::TopCentre);
+    addText(out, PlotText::Role::YLabel, titles.yLabel, {sizes.pad, vertical.yLabelBottom}, fs, Anchor::BottomLeft);
+    addText(out, PlotText::Role::XLabel, titles.xLabel, {centreX, box.bottom + 0.3 * fs + textHeight(fs) + 0.25 * fs},
+            fs, Anchor::TopCentre);
+}
+
 /// The layout; with outsideLegend, the legend goes right of the axes box, which narrows for it.
 PlotLayout layoutPlotWith(const PlotSpec& spec, bool outsideLegend) {
     const Sizes sizes = sizesFor(spec);
@@ -377,70 +460,19 @@ PlotLayout layoutPlotWith(const PlotSpec& spec, bool outsideLegend) {
     out.axes = axes.box;
     out.x = axes.x;
     out.y = axes.y;
+    const PixelFromData toPixel(axes, spec.logY);
+    addAxesBox(out, toPixel, sizes);
+    addAxisTexts(out, toPixel, titles, vertical, sizes);
+
     const PixelBox& box = out.axes;
     const int fs = sizes.font;
-    const int titleSize = sizes.title, legendSize = sizes.legend, lineLabelSize = sizes.lineLabel;
-    const double pad = sizes.pad, majorLength = sizes.majorTick, minorLength = sizes.minorTick;
-    const double sampleLength = sizes.legendSample;
-    const Rgba black{0, 0, 0, 255};
-    const std::string &title = titles.title, &xLabel = titles.xLabel, &yLabel = titles.yLabel;
-    const double titleTop = vertical.titleTop, yLabelBottom = vertical.yLabelBottom;
-
-    const double xSpan = out.x.max - out.x.min;
-    const double yBase = spec.logY ? std::log10(out.y.min) : out.y.min;
-    const double ySpan = (spec.logY ? std::log10(out.y.max) : out.y.max) - yBase;
-    const auto X = [&](double x) { return box.left + (x - out.x.min) / xSpan * (box.right - box.left); };
-    const auto Y = [&](double y) {
-        if (spec.logY) y = y > 0.0 ? std::log10(y) : std::numeric_limits<double>::quiet_NaN();
-        return box.bottom - (y - yBase) / ySpan * (box.bottom - box.top);
-    };
-    const auto toPixel = [&](double x, double y) -> Point {
-        if (!std::isfinite(x) || !std::isfinite(y)) return {std::numeric_limits<double>::quiet_NaN(), 0.0};
-        return {X(x), Y(y)};
-    };
-
-    // Axes box (butt caps, ends extended by half the width to close the corners) and ticks.
-    const double frameWidth = 1.0;
-    const auto axesLine = [&](PlotStroke::Role role, Point a, Point b) {
-        out.strokes.push_back({role, -1, {a, b}, frameWidth, black, Dash::Solid, LineCap::Butt});
-    };
-    const double e = 0.5 * frameWidth;
-    axesLine(PlotStroke::Role::Axes, {box.left - e, box.bottom}, {box.right + e, box.bottom});
-    axesLine(PlotStroke::Role::Axes, {box.left - e, box.top}, {box.right + e, box.top});
-    axesLine(PlotStroke::Role::Axes, {box.left, box.top}, {box.left, box.bottom});
-    axesLine(PlotStroke::Role::Axes, {box.right, box.top}, {box.right, box.bottom});
-    const auto xTick = [&](double px, double length) {
-        if (px < box.left + 1.0 || px > box.right - 1.0) return;  // on the frame itself
-        axesLine(PlotStroke::Role::Tick, {px, box.bottom - e}, {px, box.bottom - e - length});
-        axesLine(PlotStroke::Role::Tick, {px, box.top + e}, {px, box.top + e + length});
-    };
-    const auto yTick = [&](double py, double length) {
-        if (py < box.top + 1.0 || py > box.bottom - 1.0) return;
-        axesLine(PlotStroke::Role::Tick, {box.left + e, py}, {box.left + e + length, py});
-        axesLine(PlotStroke::Role::Tick, {box.right - e, py}, {box.right - e - length, py});
-    };
-    const auto tickX = [&](double v) { return std::clamp(snap(X(v)), box.left, box.right); };
-    const auto tickY = [&](double v) { return std::clamp(snap(Y(v)), box.top, box.bottom); };
-    for (double v : out.x.major) xTick(tickX(v), majorLength);
-    for (double v : out.x.minor) xTick(tickX(v), minorLength);
-    for (double v : out.y.major) yTick(tickY(v), majorLength);
-    for (double v : out.y.minor) yTick(tickY(v), minorLength);
-
-    // Texts around the axes.
+    const int legendSize = sizes.legend, lineLabelSize = sizes.lineLabel;
+    const double majorLength = sizes.majorTick, sampleLength = sizes.legendSample;
+    const auto X = [&](double x) { return toPixel.x(x); };
+    const auto Y = [&](double y) { return toPixel.y(y); };
     const auto text = [&](PlotText::Role role, const std::string& s, Point at, int size, Anchor anchor) {
-        if (!s.empty()) out.texts.push_back({role, s, at, size, anchor, black});
+        addText(out, role, s, at, size, anchor);
     };
-    for (std::size_t k = 0; k < out.x.major.size(); ++k)
-        text(PlotText::Role::XTick, out.x.labels[k], {tickX(out.x.major[k]), box.bottom + 0.3 * fs}, fs,
-             Anchor::TopCentre);
-    for (std::size_t k = 0; k < out.y.major.size(); ++k)
-        text(PlotText::Role::YTick, out.y.labels[k], {box.left - 0.4 * fs, tickY(out.y.major[k])}, fs,
-             Anchor::CentreRight);
-    const double centreX = 0.5 * (box.left + box.right);
-    text(PlotText::Role::Title, title, {centreX, titleTop}, titleSize, Anchor::TopCentre);
-    text(PlotText::Role::YLabel, yLabel, {pad, yLabelBottom}, fs, Anchor::BottomLeft);
-    text(PlotText::Role::XLabel, xLabel, {centreX, box.bottom + 0.3 * fs + textHeight(fs) + 0.25 * fs}, fs,
-         Anchor::TopCentre);
 
     // Data geometry in pixels, before clipping: reference lines, segments, series.
     struct Path {
