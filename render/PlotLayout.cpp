@@ -33,7 +33,7 @@ std::vector<double> dashPattern(Dash dash, double width) {
 
 namespace {
 
-// ----------------------------------------------------------------------------- layout
+// --------------------------------------------------------------------------- clipping
 
 bool finitePoint(Point p) { return std::isfinite(p.x) && std::isfinite(p.y); }
 
@@ -147,6 +147,8 @@ std::size_t covered(const std::vector<Point>& samples, const PixelBox& b) {
 
 PixelBox grown(const PixelBox& b, double by) { return {b.left - by, b.top - by, b.right + by, b.bottom + by}; }
 
+// ----------------------------------------------------------------------------- styles
+
 struct DefaultStyle {
     Rgba colour;
     Dash dash;
@@ -168,23 +170,10 @@ Rgba defaultSeriesColour(std::size_t index) { return defaultStyle(index).colour;
 
 namespace {
 
-struct LegendEntry {
-    std::string label;
-    Rgba colour;
-    Dash dash;
-    double width;
-    bool marker;
-    double markerRadius;
-};
-
-double markerRadius(double width) { return std::max(2.0, 1.3 * width); }
-
-}  // namespace
-
-namespace {
-
 /// Pixel centre of the pixel holding v: crisp 1 px lines.
 double snap(double v) { return std::floor(v) + 0.5; }
+
+double markerRadius(double width) { return std::max(2.0, 1.3 * width); }
 
 void validate(const PlotSpec& spec) {
     if (spec.width < 64 || spec.width > 16384 || spec.height < 64 || spec.height > 16384)
@@ -204,18 +193,14 @@ void validate(const PlotSpec& spec) {
         throw std::invalid_argument("plot: font size " + plainNumber(spec.fontSize));
 }
 
-}  // namespace
-
-namespace {
-
-// ---------------------------------------------------------------------- sizes and axes
+// --------------------------------------------------------------------- sizes and axes
 
 /// The pixel sizes of a plot's texts and marks, all from its tick labels' size.
 struct Sizes {
-    int font = 13;  ///< tick labels and axis labels
-    int title = 14, legend = 12;
-    int lineLabel = 11;  ///< also the point labels
-    double pad = 0.0;    ///< from the picture's edge to the texts
+    int font = 0;  ///< tick labels and axis labels
+    int title = 0, legend = 0;
+    int lineLabel = 0;  ///< also the point labels
+    double pad = 0.0;   ///< from the picture's edge to the texts
     double majorTick = 0.0, minorTick = 0.0;
     double legendSample = 0.0;  ///< the length of a legend row's line
     double legendRow = 0.0, legendPad = 0.0;
@@ -362,14 +347,14 @@ Axes fitAxes(const PlotSpec& spec, const VerticalLayout& vertical, const Sizes& 
     return axes;
 }
 
-// ------------------------------------------------------------------------ the axes box
+// ----------------------------------------------------------------------- the axes box
 
 const Rgba kBlack{0, 0, 0, 255};
 
 /// Data to pixels inside the axes box, x right and y down (log10 y on a log axis).
 struct PixelFromData {
     PixelFromData(const Axes& axes, bool logY)
-        : box(axes.box), xMin(axes.x.min), xSpan(axes.x.max - axes.x.min),
+        : box(axes.box), xMin(axes.x.min), xMax(axes.x.max), xSpan(axes.x.max - axes.x.min),
           yBase(logY ? std::log10(axes.y.min) : axes.y.min),
           ySpan((logY ? std::log10(axes.y.max) : axes.y.max) - yBase), logY(logY) {}
 
@@ -388,7 +373,7 @@ struct PixelFromData {
     double tickY(double v) const { return std::clamp(snap(y(v)), box.top, box.bottom); }
 
     PixelBox box;
-    double xMin, xSpan;
+    double xMin, xMax, xSpan;
     double yBase, ySpan;  ///< of log10 y on a log axis
     bool logY;
 };
@@ -445,6 +430,318 @@ void addAxisTexts(PlotLayout& out, const PixelFromData& toPixel, const Titles& t
             fs, Anchor::TopCentre);
 }
 
+// ------------------------------------------------------------------------------- data
+
+/// A line of the data in pixels, before clipping: a reference line, a segment or a series.
+struct Path {
+    PlotStroke::Role role;
+    int index;
+    std::vector<Point> points;
+    double width;
+    Rgba colour;
+    Dash dash;
+    bool markers = false;
+};
+
+/// A reference line's label, to go beside its line.
+struct LineLabel {
+    std::string text;
+    Rgba colour;
+    bool vertical;
+    double at;  ///< the line's pixel x (vertical) or y
+};
+
+/// What the data draws, in drawing order (reference lines, segments, series), and the
+/// reference lines' labels.
+struct DataPaths {
+    std::vector<Path> paths;
+    std::vector<LineLabel> lineLabels;
+};
+
+/// The reference lines inside the axes, across the whole box on pixel centres.
+void addReferenceLines(DataPaths& data, const PlotSpec& spec, const PixelFromData& toPixel) {
+    const PixelBox& box = toPixel.box;
+    for (std::size_t i = 0; i < spec.lines.size(); ++i) {
+        const PlotLine& l = spec.lines[i];
+        if (!std::isfinite(l.value) || !(l.width > 0.0)) continue;
+        double position;
+        if (l.vertical) {
+            if (l.value < toPixel.xMin || l.value > toPixel.xMax) continue;
+            position = snap(toPixel.x(l.value));
+            data.paths.push_back({PlotStroke::Role::Reference,
+                                  int(i),
+                                  {{position, box.top}, {position, box.bottom}},
+                                  l.width,
+                                  l.colour,
+                                  l.dash});
+        } else {
+            const double py = toPixel.y(l.value);
+            if (!std::isfinite(py) || py < box.top - 1e-9 || py > box.bottom + 1e-9) continue;
+            position = snap(py);
+            data.paths.push_back({PlotStroke::Role::Reference,
+                                  int(i),
+                                  {{box.left, position}, {box.right, position}},
+                                  l.width,
+                                  l.colour,
+                                  l.dash});
+        }
+        const std::string label = sanitizeText(l.label);
+        if (!label.empty()) data.lineLabels.push_back({label, l.colour, l.vertical, position});
+    }
+}
+
+/// The segments, straight in data space: on a log axis, a curve of 64 pieces.
+void addSegments(std::vector<Path>& paths, const PlotSpec& spec, const PixelFromData& toPixel) {
+    for (std::size_t i = 0; i < spec.segments.size(); ++i) {
+        const PlotSegmentLine& s = spec.segments[i];
+        if (!(s.width > 0.0)) continue;
+        Path p{PlotStroke::Role::Segment, int(i), {}, s.width, s.colour, s.dash};
+        const int pieces = spec.logY ? 64 : 1;
+        for (int k = 0; k <= pieces; ++k) {
+            const double t = double(k) / pieces;
+            p.points.push_back(toPixel(s.x0 + t * (s.x1 - s.x0), s.y0 + t * (s.y1 - s.y0)));
+        }
+        paths.push_back(std::move(p));
+    }
+}
+
+/// The series in their own or their default styles.
+void addSeries(std::vector<Path>& paths, const PlotSpec& spec, const PixelFromData& toPixel) {
+    for (std::size_t i = 0; i < spec.series.size(); ++i) {
+        const PlotSeries& s = spec.series[i];
+        const DefaultStyle style = defaultStyle(i);
+        Path p{PlotStroke::Role::Series,    int(i),   {}, s.width, s.colour.value_or(style.colour),
+               s.dash.value_or(style.dash), s.markers};
+        for (std::size_t k = 0; k < s.x.size(); ++k) p.points.push_back(toPixel(s.x[k], s.y[k]));
+        paths.push_back(std::move(p));
+    }
+}
+
+DataPaths dataPaths(const PlotSpec& spec, const PixelFromData& toPixel) {
+    DataPaths data;
+    addReferenceLines(data, spec, toPixel);
+    addSegments(data.paths, spec, toPixel);
+    addSeries(data.paths, spec, toPixel);
+    return data;
+}
+
+/// Points every 2 px along the data inside the axes: what the legend or a label would hide.
+std::vector<Point> visibleSamples(const std::vector<Path>& paths, const PixelBox& axes) {
+    std::vector<Point> samples;
+    for (const Path& p : paths) sampleRuns(clipPolyline(p.points, axes, {}), samples);
+    return samples;
+}
+
+/// The data's strokes clipped to the axes and cut away around the holes, and its markers
+/// inside the axes and off the holes.
+void addClippedData(PlotLayout& out, const std::vector<Path>& paths, const std::vector<PixelBox>& holes) {
+    for (const Path& p : paths) {
+        for (Run& run : clipPolyline(p.points, out.axes, holes))
+            out.strokes.push_back({p.role, p.index, std::move(run), p.width, p.colour, p.dash, LineCap::Round});
+        if (p.markers)
+            for (Point q : p.points)
+                if (finitePoint(q) && out.axes.contains(q) &&
+                    std::none_of(holes.begin(), holes.end(),
+                                 [&](const PixelBox& h) { return grown(h, markerRadius(p.width)).contains(q); }))
+                    out.markers.push_back({q, markerRadius(p.width), p.colour});
+    }
+}
+
+// ----------------------------------------------------------------------------- legend
+
+struct LegendEntry {
+    std::string label;
+    Rgba colour;
+    Dash dash;
+    double width;
+    bool marker;
+    double markerRadius;
+};
+
+/// The legend's rows: the labelled series, then the labelled segments.
+std::vector<LegendEntry> legendEntries(const PlotSpec& spec) {
+    std::vector<LegendEntry> entries;
+    for (std::size_t i = 0; i < spec.series.size(); ++i) {
+        const PlotSeries& s = spec.series[i];
+        if (s.label.empty()) continue;
+        const DefaultStyle style = defaultStyle(i);
+        entries.push_back({sanitizeText(s.label), s.colour.value_or(style.colour), s.dash.value_or(style.dash), s.width,
+                           s.markers, markerRadius(s.width)});
+    }
+    for (const PlotSegmentLine& s : spec.segments)
+        if (s.width > 0.0 && !s.label.empty())
+            entries.push_back({sanitizeText(s.label), s.colour, s.dash, s.width, false, 0.0});
+    return entries;
+}
+
+/// Where the legend sits: beside the axes, in the corner asked for, or (Auto) in the corner
+/// that hides least of the data.
+PixelBox legendBox(const PlotSpec& spec, const std::vector<LegendEntry>& entries, const PixelBox& axes,
+                   const std::vector<Point>& samples, const Sizes& sizes, bool outsideLegend) {
+    const int fs = sizes.font;
+    double widest = 0.0;
+    for (const LegendEntry& entry : entries) widest = std::max(widest, textWidth(entry.label, sizes.legend));
+    const double w = sizes.legendSample + 0.5 * fs + widest, h = sizes.legendRow * double(entries.size());
+    if (outsideLegend) {
+        const double x0 = std::round(axes.right + 0.8 * fs);
+        return {x0, axes.top, x0 + w, axes.top + h};
+    }
+    const double inset = sizes.majorTick + sizes.legendPad + 0.2 * fs;
+    const auto at = [&](LegendPosition p) {
+        const bool left = p == LegendPosition::TopLeft || p == LegendPosition::BottomLeft;
+        const bool topSide = p == LegendPosition::TopLeft || p == LegendPosition::TopRight;
+        const double x0 = std::round(left ? axes.left + inset : axes.right - inset - w);
+        const double y0 = std::round(topSide ? axes.top + inset : axes.bottom - inset - h);
+        return PixelBox{x0, y0, x0 + w, y0 + h};
+    };
+    LegendPosition where = spec.legendPosition;
+    if (where == LegendPosition::Auto) {
+        std::size_t best = std::numeric_limits<std::size_t>::max();
+        for (LegendPosition p : {LegendPosition::TopRight, LegendPosition::TopLeft, LegendPosition::BottomRight,
+                                 LegendPosition::BottomLeft}) {
+            const std::size_t n = covered(samples, grown(at(p), sizes.legendPad));
+            if (n < best) best = n, where = p;
+        }
+    }
+    return at(where);
+}
+
+/// A thin grey frame round the legend's hole: the data behind it is covered, not missing.
+void addLegendFrame(PlotLayout& out, const PixelBox& hole) {
+    const PixelBox r{snap(hole.left), snap(hole.top), snap(hole.right), snap(hole.bottom)};
+    const Rgba grey{150, 150, 150, 255};
+    const auto side = [&](Point a, Point b) {
+        out.strokes.push_back({PlotStroke::Role::LegendFrame, -1, {a, b}, 1.0, grey, Dash::Solid, LineCap::Butt});
+    };
+    side({r.left - 0.5, r.top}, {r.right + 0.5, r.top});
+    side({r.left - 0.5, r.bottom}, {r.right + 0.5, r.bottom});
+    side({r.left, r.top}, {r.left, r.bottom});
+    side({r.right, r.top}, {r.right, r.bottom});
+}
+
+/// Each row of the legend: a piece of the line (with its marker) and the label.
+void addLegendRows(PlotLayout& out, const std::vector<LegendEntry>& entries, const Sizes& sizes) {
+    const PixelBox& legend = *out.legend;
+    const double sampleLength = sizes.legendSample;
+    for (std::size_t k = 0; k < entries.size(); ++k) {
+        const LegendEntry& entry = entries[k];
+        const double yc = legend.top + (double(k) + 0.5) * sizes.legendRow;
+        const double sy = snap(yc);
+        out.strokes.push_back({PlotStroke::Role::LegendSample,
+                               int(k),
+                               {{legend.left, sy}, {legend.left + sampleLength, sy}},
+                               entry.width,
+                               entry.colour,
+                               entry.dash,
+                               LineCap::Round});
+        if (entry.marker)
+            out.markers.push_back({{legend.left + 0.5 * sampleLength, sy}, entry.markerRadius, entry.colour});
+        addText(out, PlotText::Role::Legend, entry.label, {legend.left + sampleLength + 0.5 * sizes.font, yc},
+                sizes.legend, Anchor::CentreLeft);
+    }
+}
+
+// ----------------------------------------------------------------------------- labels
+
+struct Placement {
+    Point at;
+    Anchor anchor;
+};
+
+bool meetsAny(const PixelBox& b, const std::vector<PixelBox>& boxes) {
+    return std::any_of(boxes.begin(), boxes.end(), [&](const PixelBox& h) { return b.intersects(h); });
+}
+
+/// A reference line's label: at either end of its line, on either side, where it fits inside
+/// the axes and hides least of the data; never over the legend or another label (a place there
+/// counts as hiding all the data).
+Placement placeLineLabel(const LineLabel& l, const PixelBox& axes, const std::vector<Point>& samples,
+                         const std::vector<PixelBox>& holes, const Sizes& sizes) {
+    const int fs = sizes.font;
+    const double gap = 0.3 * fs, inset = sizes.majorTick + 0.2 * fs;
+    std::vector<Placement> candidates;
+    if (l.vertical) {
+        candidates = {{{l.at + gap, axes.top + inset}, Anchor::TopLeft},
+                      {{l.at - gap, axes.top + inset}, Anchor::TopRight},
+                      {{l.at + gap, axes.bottom - inset}, Anchor::BottomLeft},
+                      {{l.at - gap, axes.bottom - inset}, Anchor::BottomRight}};
+    } else {
+        candidates = {{{axes.left + inset, l.at - 0.15 * fs}, Anchor::BottomLeft},
+                      {{axes.right - inset, l.at - 0.15 * fs}, Anchor::BottomRight},
+                      {{axes.left + inset, l.at + 0.15 * fs}, Anchor::TopLeft},
+                      {{axes.right - inset, l.at + 0.15 * fs}, Anchor::TopRight}};
+    }
+    std::size_t best = std::numeric_limits<std::size_t>::max();
+    Placement chosen = candidates.front();
+    for (const Placement& c : candidates) {
+        const PixelBox b = textBox(l.text, c.at, sizes.lineLabel, c.anchor);
+        if (!axes.holds(b, 1.0)) continue;
+        const PixelBox g = grown(b, sizes.clearance);
+        const std::size_t n = covered(samples, g) + (meetsAny(g, holes) ? samples.size() + 1 : 0);
+        if (n < best) best = n, chosen = c;
+    }
+    return chosen;
+}
+
+/// The reference lines' labels; each becomes a hole the data is cut away around.
+void addLineLabels(PlotLayout& out, const std::vector<LineLabel>& labels, const std::vector<Point>& samples,
+                   std::vector<PixelBox>& holes, const Sizes& sizes) {
+    for (const LineLabel& l : labels) {
+        const Placement p = placeLineLabel(l, out.axes, samples, holes, sizes);
+        out.texts.push_back({PlotText::Role::LineLabel, l.text, p.at, sizes.lineLabel, p.anchor, l.colour});
+        holes.push_back(grown(textBox(l.text, p.at, sizes.lineLabel, p.anchor), sizes.clearance));
+    }
+}
+
+/// A point's label: right, left, above or below the point, whichever fits inside the axes,
+/// clears what is taken and hides least of the data; none where none does.
+std::optional<Placement> placePointLabel(const std::string& label, Point q, double reach, const PixelBox& axes,
+                                         const std::vector<Point>& samples, const std::vector<PixelBox>& taken,
+                                         const Sizes& sizes) {
+    const Placement candidates[] = {{{q.x + reach, q.y}, Anchor::CentreLeft},
+                                    {{q.x - reach, q.y}, Anchor::CentreRight},
+                                    {{q.x, q.y - reach}, Anchor::BottomCentre},
+                                    {{q.x, q.y + reach}, Anchor::TopCentre}};
+    std::size_t best = std::numeric_limits<std::size_t>::max();
+    std::optional<Placement> chosen;
+    for (const Placement& c : candidates) {
+        const PixelBox b = textBox(label, c.at, sizes.lineLabel, c.anchor);
+        if (!axes.holds(b, 1.0)) continue;
+        const PixelBox g = grown(b, sizes.clearance);
+        if (meetsAny(g, taken)) continue;
+        const std::size_t n = covered(samples, g);
+        if (n < best) best = n, chosen = c;
+    }
+    return chosen;
+}
+
+/// The series' point labels, clear of the legend, the line labels and each other. They do not
+/// cut the data away (unlike the legend): they are small and sit beside it.
+void addPointLabels(PlotLayout& out, const PlotSpec& spec, const PixelFromData& toPixel,
+                    const std::vector<Point>& samples, std::vector<PixelBox> taken, const Sizes& sizes) {
+    for (std::size_t i = 0; i < spec.series.size(); ++i) {
+        const PlotSeries& s = spec.series[i];
+        const Rgba colour = s.colour.value_or(defaultStyle(i).colour);
+        const double reach = markerRadius(s.width) + 0.25 * sizes.font;
+        for (std::size_t k = 0; k < std::min(s.pointLabels.size(), s.x.size()); ++k) {
+            const std::string label = sanitizeText(s.pointLabels[k]);
+            const Point q = toPixel(s.x[k], s.y[k]);
+            if (label.empty() || !finitePoint(q) || !out.axes.contains(q)) continue;
+            const std::optional<Placement> p = placePointLabel(label, q, reach, out.axes, samples, taken, sizes);
+            if (!p) continue;
+            out.texts.push_back({PlotText::Role::PointLabel, label, p->at, sizes.lineLabel, p->anchor, colour});
+            taken.push_back(grown(textBox(label, p->at, sizes.lineLabel, p->anchor), sizes.clearance));
+        }
+    }
+}
+
+/// Print: every line width and marker radius times the scale.
+void scaleStrokes(PlotLayout& out, double scale) {
+    if (scale == 1.0) return;
+    for (PlotStroke& stroke : out.strokes) stroke.width *= scale;
+    for (PlotMarker& marker : out.markers) marker.radius *= scale;
+}
+
 /// The layout; with outsideLegend, the legend goes right of the axes box, which narrows for it.
 PlotLayout layoutPlotWith(const PlotSpec& spec, bool outsideLegend) {
     const Sizes sizes = sizesFor(spec);
@@ -464,247 +761,21 @@ PlotLayout layoutPlotWith(const PlotSpec& spec, bool outsideLegend) {
     addAxesBox(out, toPixel, sizes);
     addAxisTexts(out, toPixel, titles, vertical, sizes);
 
-    const PixelBox& box = out.axes;
-    const int fs = sizes.font;
-    const int legendSize = sizes.legend, lineLabelSize = sizes.lineLabel;
-    const double majorLength = sizes.majorTick, sampleLength = sizes.legendSample;
-    const auto X = [&](double x) { return toPixel.x(x); };
-    const auto Y = [&](double y) { return toPixel.y(y); };
-    const auto text = [&](PlotText::Role role, const std::string& s, Point at, int size, Anchor anchor) {
-        addText(out, role, s, at, size, anchor);
-    };
-
-    // Data geometry in pixels, before clipping: reference lines, segments, series.
-    struct Path {
-        PlotStroke::Role role;
-        int index;
-        std::vector<Point> points;
-        double width;
-        Rgba colour;
-        Dash dash;
-        bool markers = false;
-    };
-    std::vector<Path> paths;
-    struct LineLabel {
-        std::string text;
-        Rgba colour;
-        bool vertical;
-        double at;  // the line's pixel x (vertical) or y
-    };
-    std::vector<LineLabel> lineLabels;
-    for (std::size_t i = 0; i < spec.lines.size(); ++i) {
-        const PlotLine& l = spec.lines[i];
-        if (!std::isfinite(l.value) || !(l.width > 0.0)) continue;
-        double position;
-        if (l.vertical) {
-            if (l.value < out.x.min || l.value > out.x.max) continue;
-            position = snap(X(l.value));
-            paths.push_back({PlotStroke::Role::Reference,
-                             int(i),
-                             {{position, box.top}, {position, box.bottom}},
-                             l.width,
-                             l.colour,
-                             l.dash});
-        } else {
-            const double py = Y(l.value);
-            if (!std::isfinite(py) || py < box.top - 1e-9 || py > box.bottom + 1e-9) continue;
-            position = snap(py);
-            paths.push_back({PlotStroke::Role::Reference,
-                             int(i),
-                             {{box.left, position}, {box.right, position}},
-                             l.width,
-                             l.colour,
-                             l.dash});
-        }
-        const std::string label = sanitizeText(l.label);
-        if (!label.empty()) lineLabels.push_back({label, l.colour, l.vertical, position});
-    }
-    std::vector<LegendEntry> legendSeries, legendSegments;
-    for (std::size_t i = 0; i < spec.segments.size(); ++i) {
-        const PlotSegmentLine& s = spec.segments[i];
-        if (!(s.width > 0.0)) continue;
-        Path p{PlotStroke::Role::Segment, int(i), {}, s.width, s.colour, s.dash};
-        // Straight in data space: on a log axis, a curve of 64 pieces.
-        const int pieces = spec.logY ? 64 : 1;
-        for (int k = 0; k <= pieces; ++k) {
-            const double t = double(k) / pieces;
-            p.points.push_back(toPixel(s.x0 + t * (s.x1 - s.x0), s.y0 + t * (s.y1 - s.y0)));
-        }
-        paths.push_back(std::move(p));
-        if (!s.label.empty()) legendSegments.push_back({sanitizeText(s.label), s.colour, s.dash, s.width, false, 0.0});
-    }
-    for (std::size_t i = 0; i < spec.series.size(); ++i) {
-        const PlotSeries& s = spec.series[i];
-        const DefaultStyle style = defaultStyle(i);
-        Path p{PlotStroke::Role::Series,    int(i),   {}, s.width, s.colour.value_or(style.colour),
-               s.dash.value_or(style.dash), s.markers};
-        for (std::size_t k = 0; k < s.x.size(); ++k) p.points.push_back(toPixel(s.x[k], s.y[k]));
-        if (!s.label.empty())
-            legendSeries.push_back(
-                {sanitizeText(s.label), p.colour, p.dash, p.width, s.markers, markerRadius(p.width)});
-        paths.push_back(std::move(p));
-    }
-
-    // What labels and the legend would hide: samples along the visible data.
-    std::vector<Point> samples;
-    for (const Path& p : paths) sampleRuns(clipPolyline(p.points, box, {}), samples);
-    // Labels and the legend are opaque: the data is cut away around them.
+    const DataPaths data = dataPaths(spec, toPixel);
+    const std::vector<Point> samples = visibleSamples(data.paths, out.axes);
+    // The legend and the lines' labels are opaque: the data is cut away around these holes.
     std::vector<PixelBox> holes;
-    const double clearance = std::round(0.2 * fs);
-
-    // Legend: series, then segments; its corner is the one that hides least of the data.
-    std::vector<LegendEntry> entries = legendSeries;
-    entries.insert(entries.end(), legendSegments.begin(), legendSegments.end());
-    const double rowHeight = std::round(1.3 * legendSize);
-    const double legendPad = std::round(0.4 * fs);
-    if (spec.legend && !entries.empty()) {
-        double widest = 0.0;
-        for (const LegendEntry& entry : entries) widest = std::max(widest, textWidth(entry.label, legendSize));
-        const double w = sampleLength + 0.5 * fs + widest, h = rowHeight * double(entries.size());
-        const double inset = majorLength + legendPad + 0.2 * fs;
-        const auto at = [&](LegendPosition p) {
-            const bool left = p == LegendPosition::TopLeft || p == LegendPosition::BottomLeft;
-            const bool topSide = p == LegendPosition::TopLeft || p == LegendPosition::TopRight;
-            const double x0 = std::round(left ? box.left + inset : box.right - inset - w);
-            const double y0 = std::round(topSide ? box.top + inset : box.bottom - inset - h);
-            return PixelBox{x0, y0, x0 + w, y0 + h};
-        };
-        LegendPosition where = spec.legendPosition;
-        if (outsideLegend) {
-            const double x0 = std::round(box.right + 0.8 * fs);
-            out.legend = PixelBox{x0, box.top, x0 + w, box.top + h};
-        } else if (where == LegendPosition::Auto) {
-            std::size_t best = std::numeric_limits<std::size_t>::max();
-            for (LegendPosition p : {LegendPosition::TopRight, LegendPosition::TopLeft, LegendPosition::BottomRight,
-                                     LegendPosition::BottomLeft}) {
-                const std::size_t n = covered(samples, grown(at(p), legendPad));
-                if (n < best) best = n, where = p;
-            }
-        }
-        if (!outsideLegend) out.legend = at(where);
-        const PixelBox hole = grown(*out.legend, legendPad);
-        holes.push_back(hole);
-        // Data cut away behind the legend: a thin grey frame says it is covered, not missing.
-        if (covered(samples, hole) > 0) {
-            const PixelBox r{snap(hole.left), snap(hole.top), snap(hole.right), snap(hole.bottom)};
-            const Rgba grey{150, 150, 150, 255};
-            const auto side = [&](Point a, Point b) {
-                out.strokes.push_back(
-                    {PlotStroke::Role::LegendFrame, -1, {a, b}, 1.0, grey, Dash::Solid, LineCap::Butt});
-            };
-            side({r.left - 0.5, r.top}, {r.right + 0.5, r.top});
-            side({r.left - 0.5, r.bottom}, {r.right + 0.5, r.bottom});
-            side({r.left, r.top}, {r.left, r.bottom});
-            side({r.right, r.top}, {r.right, r.bottom});
-        }
+    const std::vector<LegendEntry> entries = spec.legend ? legendEntries(spec) : std::vector<LegendEntry>{};
+    if (!entries.empty()) {
+        out.legend = legendBox(spec, entries, out.axes, samples, sizes, outsideLegend);
+        holes.push_back(grown(*out.legend, sizes.legendPad));
+        if (covered(samples, holes.back()) > 0) addLegendFrame(out, holes.back());
     }
-
-    // Reference line labels beside their line: the end and side that hide least of the data,
-    // off the legend.
-    for (const LineLabel& l : lineLabels) {
-        const int size = lineLabelSize;
-        const double gap = 0.3 * fs, inset = majorLength + 0.2 * fs;
-        struct Candidate {
-            Point at;
-            Anchor anchor;
-        };
-        std::vector<Candidate> candidates;
-        if (l.vertical) {
-            candidates = {{{l.at + gap, box.top + inset}, Anchor::TopLeft},
-                          {{l.at - gap, box.top + inset}, Anchor::TopRight},
-                          {{l.at + gap, box.bottom - inset}, Anchor::BottomLeft},
-                          {{l.at - gap, box.bottom - inset}, Anchor::BottomRight}};
-        } else {
-            candidates = {{{box.left + inset, l.at - 0.15 * fs}, Anchor::BottomLeft},
-                          {{box.right - inset, l.at - 0.15 * fs}, Anchor::BottomRight},
-                          {{box.left + inset, l.at + 0.15 * fs}, Anchor::TopLeft},
-                          {{box.right - inset, l.at + 0.15 * fs}, Anchor::TopRight}};
-        }
-        std::size_t best = std::numeric_limits<std::size_t>::max();
-        Candidate chosen = candidates.front();
-        for (const Candidate& c : candidates) {
-            const PixelBox b = textBox(l.text, c.at, size, c.anchor);
-            if (!box.holds(b, 1.0)) continue;  // does not fit inside the axes
-            // Never over the legend or another label: a candidate there counts as all data hidden.
-            const PixelBox g = grown(b, clearance);
-            const bool blocked =
-                std::any_of(holes.begin(), holes.end(), [&](const PixelBox& h) { return g.intersects(h); });
-            const std::size_t n = covered(samples, g) + (blocked ? samples.size() + 1 : 0);
-            if (n < best) best = n, chosen = c;
-        }
-        out.texts.push_back({PlotText::Role::LineLabel, l.text, chosen.at, size, chosen.anchor, l.colour});
-        const PixelBox b = textBox(l.text, chosen.at, size, chosen.anchor);
-        holes.push_back(grown(b, clearance));
-    }
-
-    // Point labels beside their points: right, left, above or below, whichever fits inside the
-    // axes, clears the legend and the labels placed so far, and hides least of the data. They
-    // do not cut the data away (unlike the legend): they are small and sit beside it.
-    std::vector<PixelBox> taken = holes;
-    for (std::size_t i = 0; i < spec.series.size(); ++i) {
-        const PlotSeries& s = spec.series[i];
-        const Rgba colour = s.colour.value_or(defaultStyle(i).colour);
-        const double reach = markerRadius(s.width) + 0.25 * fs;
-        for (std::size_t k = 0; k < std::min(s.pointLabels.size(), s.x.size()); ++k) {
-            const std::string label = sanitizeText(s.pointLabels[k]);
-            const Point q = toPixel(s.x[k], s.y[k]);
-            if (label.empty() || !finitePoint(q) || !box.contains(q)) continue;
-            const std::pair<Point, Anchor> candidates[] = {{{q.x + reach, q.y}, Anchor::CentreLeft},
-                                                           {{q.x - reach, q.y}, Anchor::CentreRight},
-                                                           {{q.x, q.y - reach}, Anchor::BottomCentre},
-                                                           {{q.x, q.y + reach}, Anchor::TopCentre}};
-            std::size_t best = std::numeric_limits<std::size_t>::max();
-            std::optional<std::pair<Point, Anchor>> chosen;
-            for (const auto& [at, anchor] : candidates) {
-                const PixelBox b = textBox(label, at, lineLabelSize, anchor);
-                if (!box.holds(b, 1.0)) continue;
-                const PixelBox g = grown(b, clearance);
-                if (std::any_of(taken.begin(), taken.end(), [&](const PixelBox& h) { return g.intersects(h); }))
-                    continue;
-                const std::size_t n = covered(samples, g);
-                if (n < best) best = n, chosen = std::pair{at, anchor};
-            }
-            if (!chosen) continue;
-            out.texts.push_back(
-                {PlotText::Role::PointLabel, label, chosen->first, lineLabelSize, chosen->second, colour});
-            taken.push_back(grown(textBox(label, chosen->first, lineLabelSize, chosen->second), clearance));
-        }
-    }
-
-    // Clipped strokes (reference lines, segments, series) and markers.
-    for (const Path& p : paths) {
-        for (Run& run : clipPolyline(p.points, box, holes))
-            out.strokes.push_back({p.role, p.index, std::move(run), p.width, p.colour, p.dash, LineCap::Round});
-        if (p.markers)
-            for (Point q : p.points)
-                if (finitePoint(q) && box.contains(q) &&
-                    std::none_of(holes.begin(), holes.end(),
-                                 [&](const PixelBox& h) { return grown(h, markerRadius(p.width)).contains(q); }))
-                    out.markers.push_back({q, markerRadius(p.width), p.colour});
-    }
-    if (out.legend) {
-        const PixelBox& legend = *out.legend;
-        for (std::size_t k = 0; k < entries.size(); ++k) {
-            const LegendEntry& entry = entries[k];
-            const double yc = legend.top + (double(k) + 0.5) * rowHeight;
-            const double sy = snap(yc);
-            out.strokes.push_back({PlotStroke::Role::LegendSample,
-                                   int(k),
-                                   {{legend.left, sy}, {legend.left + sampleLength, sy}},
-                                   entry.width,
-                                   entry.colour,
-                                   entry.dash,
-                                   LineCap::Round});
-            if (entry.marker)
-                out.markers.push_back({{legend.left + 0.5 * sampleLength, sy}, entry.markerRadius, entry.colour});
-            text(PlotText::Role::Legend, entry.label, {legend.left + sampleLength + 0.5 * fs, yc}, legendSize,
-                 Anchor::CentreLeft);
-        }
-    }
-    if (spec.strokeScale != 1.0) {
-        for (PlotStroke& stroke : out.strokes) stroke.width *= spec.strokeScale;
-        for (PlotMarker& marker : out.markers) marker.radius *= spec.strokeScale;
-    }
+    addLineLabels(out, data.lineLabels, samples, holes, sizes);
+    addPointLabels(out, spec, toPixel, samples, holes, sizes);
+    addClippedData(out, data.paths, holes);
+    if (out.legend) addLegendRows(out, entries, sizes);
+    scaleStrokes(out, spec.strokeScale);
     return out;
 }
 
