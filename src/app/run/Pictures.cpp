@@ -327,154 +327,197 @@ render::Rect pictureView(const scene::PictureStyle& style, const sim::Engine& en
     return render::Rect{left, bottom, right, top};
 }
 
-void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& view, double xOffset) {
-    const sim::Engine& e = in.engine;
-    const scene::PictureStyle& style = in.style;
-    const render::PixelFromWorld px = render::pixelFromWorld(frame);
-    PictureScale own;
-    if (!in.scale) own = initialScale(style, e, in.time);
-    PictureScale& scale = in.scale ? *in.scale : own;
+namespace {
 
-    const auto point = [xOffset](const sim::Vec2& r) { return render::Point{r.x() + xOffset, r.y()}; };
+/// What every layer of a panel draws with: the frame, the inputs, the view, and where the panel
+/// lies in the frame.
+struct Panel {
+    render::Frame& frame;
+    const PanelInputs& in;
+    const render::Rect& view;
+    double xOffset;
+    render::PixelFromWorld px;
+    double dmax;  ///< the largest diameter
+
+    render::Point point(const sim::Vec2& r) const { return render::Point{r.x() + xOffset, r.y()}; }
+    bool inView(const sim::Vec2& r, double radius) const {
+        return r.x() + radius >= view.left && r.x() - radius <= view.right && r.y() + radius >= view.bottom &&
+               r.y() - radius <= view.top;
+    }
+};
+
+/// Every particle in the view, coloured by the picture's mode.
+void addDiscs(const Panel& p, PictureScale& scale) {
+    const sim::Engine& e = p.in.engine;
     // Outlines only where discs are big enough on screen for one to read as an edge: a radius
     // of 3 pixels at the default height, so that a picture at another height is the same
     // picture sampled finer or coarser (with or without outlines at every size).
-    double dmax = 0.0;
-    for (int k = 0; k < e.size(); ++k) dmax = std::max(dmax, e.diameter(k));
-    const bool outlines = 0.5 * dmax * px.scale >= kOutlineMinRadiusPixels * in.pixelScale;
+    const bool outlines = 0.5 * p.dmax * p.px.scale >= kOutlineMinRadiusPixels * p.in.pixelScale;
+    for (int k = 0; k < e.size(); ++k) {
+        const sim::Vec2 r = e.position(k);
+        const double radius = 0.5 * e.diameter(k);
+        if (!p.inView(r, radius)) continue;
+        render::Disc disc{p.point(r), radius, colourOf(p.in, scale, k)};
+        if (outlines || p.in.style.colour == ColourMode::Dv) {
+            disc.outline = kOutline;
+            disc.outlineWidth = kOutlineWidthPixels * p.in.pixelScale;
+        }
+        p.frame.discs.push_back(disc);
+        if (p.in.values) p.in.values->push_back(quantityOf(p.in, k));
+    }
+}
 
-    const auto inView = [&view](const sim::Vec2& r, double radius) {
-        return r.x() + radius >= view.left && r.x() - radius <= view.right && r.y() + radius >= view.bottom &&
-               r.y() - radius <= view.top;
+/// Luding et al. Fig. 7(b): each particle's velocity change due to collisions in the last dt, as
+/// an arrow; the scale, when automatic, set once for the picture.
+void addDvArrows(const Panel& p, PictureScale& scale) {
+    const sim::Engine& e = p.in.engine;
+    const std::vector<sim::Vec2>& dv = *p.in.velocityChanges;
+    if (scale.dvScale <= 0.0) {
+        // A high quantile of the changes, not the largest.
+        std::vector<double> sizes;
+        for (const sim::Vec2& v : dv)
+            if (v.squaredNorm() > 0.0) sizes.push_back(v.norm());
+        if (!sizes.empty()) {
+            const auto at = sizes.begin() + static_cast<std::ptrdiff_t>(kDvQuantile * double(sizes.size() - 1));
+            std::nth_element(sizes.begin(), at, sizes.end());
+            scale.dvLength = kDvQuantileDiameters * p.dmax;
+            scale.dvScale = scale.dvLength / *at;
+        }
+    }
+    for (int k = 0; k < e.size(); ++k) {
+        if (dv[k].squaredNorm() == 0.0) continue;
+        const sim::Vec2 r = e.position(k);
+        if (!p.inView(r, 0.5 * e.diameter(k))) continue;
+        p.frame.segments.push_back(render::Segment{p.point(r), p.point(r + scale.dvScale * dv[k]),
+                                                   kArrowWidthPixels * p.in.pixelScale, kBlack, true});
+    }
+}
+
+/// Chosen particles only, as filled markers with their trajectories (Fig. 1(c)), and their
+/// numbers where asked.
+void addChosenParticles(const Panel& p) {
+    const sim::Engine& e = p.in.engine;
+    const scene::PictureStyle& style = p.in.style;
+    std::vector<std::pair<sim::Vec2, int>> chosen;  // position, number
+    for (std::size_t c = 0; c < style.particles.size(); ++c) {
+        const int k = style.particles[c] - 1;
+        if (k < 0 || k >= e.size()) continue;
+        if (p.in.trajectories && c < p.in.trajectories->size() && (*p.in.trajectories)[c].size() > 1) {
+            render::Polyline line;
+            line.width = 1.0 * p.in.pixelScale;
+            line.colour = kOutline;
+            for (const render::Point& q : (*p.in.trajectories)[c]) line.points.push_back({q.x + p.xOffset, q.y});
+            p.frame.polylines.push_back(std::move(line));
+        }
+        p.frame.discs.push_back(render::Disc{p.point(e.position(k)), 0.5 * e.diameter(k), kBlack});
+        if (p.in.values) p.in.values->push_back(std::nan(""));
+        chosen.emplace_back(e.position(k), k + 1);
+    }
+    if (!p.in.numberLabels || chosen.empty()) return;
+    // One label per row of particles, left of the row, so neighbours' numbers never overlap.
+    std::sort(chosen.begin(), chosen.end(), [](const auto& a, const auto& b) {
+        return a.first.y() != b.first.y() ? a.first.y() < b.first.y() : a.first.x() < b.first.x();
+    });
+    for (std::size_t a = 0; a < chosen.size();) {
+        std::size_t b = a;
+        std::string text;
+        while (b < chosen.size() && std::abs(chosen[b].first.y() - chosen[a].first.y()) < 0.3 * p.dmax) {
+            text += text.empty() ? "#" : " #";
+            text += std::to_string(chosen[b].second);
+            ++b;
+        }
+        const sim::Vec2 leftmost = chosen[a].first - sim::Vec2(0.7 * p.dmax, 0.0);
+        p.frame.labels.push_back(
+            render::Label{text, p.point(leftmost), false, 11.0 * p.in.pixelScale, kBlack, render::Anchor::CentreRight});
+        a = b;
+    }
+}
+
+/// Translucent tints over the particles, one colour per kind of crack band.
+void addBands(const Panel& p) {
+    const render::Rect& view = p.view;
+    for (const ShadedBand& band : *p.in.bands) {
+        const double bottom = std::max(band.bottom, view.bottom), top = std::min(band.top, view.top);
+        if (!(top > bottom)) continue;
+        const double middle = 0.5 * (bottom + top);
+        // Across the box (or the view, where that is narrower).
+        const double left = std::max(view.left, 0.0),
+                     right = std::min(view.right, p.in.engine.config().boundaries.width);
+        p.frame.segments.push_back(
+            render::Segment{{left + p.xOffset, middle},
+                            {right + p.xOffset, middle},
+                            (top - bottom) * p.px.scale,
+                            kBandTints[static_cast<std::size_t>(std::abs(band.kind)) % std::size(kBandTints)],
+                            false,
+                            render::LineCap::Butt});
+    }
+}
+
+/// The container's walls as lines, its periodic edges dashed.
+void addWalls(const Panel& p) {
+    const sim::Boundaries& box = p.in.engine.config().boundaries;
+    const render::Rect& view = p.view;
+    const double xOffset = p.xOffset;
+    const auto wall = [&](double x0, double z0, double x1, double z1) {
+        if (std::max(x0, x1) < view.left || std::min(x0, x1) > view.right) return;  // outside this panel
+        p.frame.segments.push_back(render::Segment{
+            {x0 + xOffset, z0}, {x1 + xOffset, z1}, kWallWidthPixels * p.in.pixelScale, kWallColour, false});
     };
+    if (box.walls[0].present) wall(0.0, view.bottom, 0.0, view.top);
+    if (box.walls[1].present) wall(box.width, view.bottom, box.width, view.top);
+    if (box.walls[2].present) wall(0.0, 0.0, box.width, 0.0);
+    if (box.walls[3].present) wall(0.0, box.height, box.width, box.height);
+    // Periodic edges dashed: particles cross them, walls they are not.
+    if (box.periodicX)
+        for (double x : {0.0, box.width})
+            if (x >= view.left && x <= view.right)
+                dashedLine(p.frame, {x + xOffset, view.bottom}, {x + xOffset, view.top}, p.px.scale, p.in.pixelScale,
+                           kWallColour);
+    if (box.periodicZ && box.height > 0.0)
+        for (double z : {0.0, box.height})
+            if (z >= view.bottom && z <= view.top)
+                dashedLine(p.frame, {view.left + xOffset, z}, {view.right + xOffset, z}, p.px.scale, p.in.pixelScale,
+                           kWallColour);
+}
 
-    if (style.particles.empty()) {
-        for (int k = 0; k < e.size(); ++k) {
-            const sim::Vec2 r = e.position(k);
-            const double radius = 0.5 * e.diameter(k);
-            if (!inView(r, radius)) continue;
-            render::Disc disc{point(r), radius, colourOf(in, scale, k)};
-            if (outlines || style.colour == ColourMode::Dv) {
-                disc.outline = kOutline;
-                disc.outlineWidth = kOutlineWidthPixels * in.pixelScale;
-            }
-            frame.discs.push_back(disc);
-            if (in.values) in.values->push_back(quantityOf(in, k));
-        }
-        if (style.colour == ColourMode::Dv) {
-            // Luding et al. Fig. 7(b): the velocity change due to collisions in the last dt.
-            const std::vector<sim::Vec2>& dv = *in.velocityChanges;
-            if (scale.dvScale <= 0.0) {
-                // Automatic, once for the picture: a high quantile of the changes, not the largest.
-                std::vector<double> sizes;
-                for (const sim::Vec2& v : dv)
-                    if (v.squaredNorm() > 0.0) sizes.push_back(v.norm());
-                if (!sizes.empty()) {
-                    const auto at = sizes.begin() + static_cast<std::ptrdiff_t>(kDvQuantile * double(sizes.size() - 1));
-                    std::nth_element(sizes.begin(), at, sizes.end());
-                    scale.dvLength = kDvQuantileDiameters * dmax;
-                    scale.dvScale = scale.dvLength / *at;
-                }
-            }
-            for (int k = 0; k < e.size(); ++k) {
-                if (dv[k].squaredNorm() == 0.0) continue;
-                const sim::Vec2 r = e.position(k);
-                if (!inView(r, 0.5 * e.diameter(k))) continue;
-                frame.segments.push_back(render::Segment{point(r), point(r + scale.dvScale * dv[k]),
-                                                         kArrowWidthPixels * in.pixelScale, kBlack, true});
-            }
-        }
-    } else {
-        // Chosen particles only, as filled markers with their trajectories (Fig. 1(c)).
-        std::vector<std::pair<sim::Vec2, int>> chosen;  // position, number
-        for (std::size_t c = 0; c < style.particles.size(); ++c) {
-            const int k = style.particles[c] - 1;
-            if (k < 0 || k >= e.size()) continue;
-            if (in.trajectories && c < in.trajectories->size() && (*in.trajectories)[c].size() > 1) {
-                render::Polyline line;
-                line.width = 1.0 * in.pixelScale;
-                line.colour = kOutline;
-                for (const render::Point& p : (*in.trajectories)[c]) line.points.push_back({p.x + xOffset, p.y});
-                frame.polylines.push_back(std::move(line));
-            }
-            frame.discs.push_back(render::Disc{point(e.position(k)), 0.5 * e.diameter(k), kBlack});
-            if (in.values) in.values->push_back(std::nan(""));
-            chosen.emplace_back(e.position(k), k + 1);
-        }
-        if (in.numberLabels && !chosen.empty()) {
-            // One label per row of particles, left of the row, so neighbours' numbers never overlap.
-            std::sort(chosen.begin(), chosen.end(), [](const auto& a, const auto& b) {
-                return a.first.y() != b.first.y() ? a.first.y() < b.first.y() : a.first.x() < b.first.x();
-            });
-            for (std::size_t a = 0; a < chosen.size();) {
-                std::size_t b = a;
-                std::string text;
-                while (b < chosen.size() && std::abs(chosen[b].first.y() - chosen[a].first.y()) < 0.3 * dmax) {
-                    text += text.empty() ? "#" : " #";
-                    text += std::to_string(chosen[b].second);
-                    ++b;
-                }
-                const sim::Vec2 leftmost = chosen[a].first - sim::Vec2(0.7 * dmax, 0.0);
-                frame.labels.push_back(render::Label{text, point(leftmost), false, 11.0 * in.pixelScale, kBlack,
-                                                     render::Anchor::CentreRight});
-                a = b;
-            }
-        }
-    }
-
-    if (in.bands) {
-        // Translucent tints over the particles, one colour per kind.
-        for (const ShadedBand& band : *in.bands) {
-            const double bottom = std::max(band.bottom, view.bottom), top = std::min(band.top, view.top);
-            if (!(top > bottom)) continue;
-            const double middle = 0.5 * (bottom + top);
-            // Across the box (or the view, where that is narrower).
-            const double left = std::max(view.left, 0.0), right = std::min(view.right, e.config().boundaries.width);
-            frame.segments.push_back(
-                render::Segment{{left + xOffset, middle},
-                                {right + xOffset, middle},
-                                (top - bottom) * px.scale,
-                                kBandTints[static_cast<std::size_t>(std::abs(band.kind)) % std::size(kBandTints)],
-                                false,
-                                render::LineCap::Butt});
-        }
-    }
-    if (style.walls) {
-        const sim::Boundaries& box = e.config().boundaries;
-        const auto wall = [&](double x0, double z0, double x1, double z1) {
-            if (std::max(x0, x1) < view.left || std::min(x0, x1) > view.right) return;  // outside this panel
-            frame.segments.push_back(render::Segment{
-                {x0 + xOffset, z0}, {x1 + xOffset, z1}, kWallWidthPixels * in.pixelScale, kWallColour, false});
-        };
-        if (box.walls[0].present) wall(0.0, view.bottom, 0.0, view.top);
-        if (box.walls[1].present) wall(box.width, view.bottom, box.width, view.top);
-        if (box.walls[2].present) wall(0.0, 0.0, box.width, 0.0);
-        if (box.walls[3].present) wall(0.0, box.height, box.width, box.height);
-        // Periodic edges dashed: particles cross them, walls they are not.
-        if (box.periodicX)
-            for (double x : {0.0, box.width})
-                if (x >= view.left && x <= view.right)
-                    dashedLine(frame, {x + xOffset, view.bottom}, {x + xOffset, view.top}, px.scale, in.pixelScale,
-                               kWallColour);
-        if (box.periodicZ && box.height > 0.0)
-            for (double z : {0.0, box.height})
-                if (z >= view.bottom && z <= view.top)
-                    dashedLine(frame, {view.left + xOffset, z}, {view.right + xOffset, z}, px.scale, in.pixelScale,
-                               kWallColour);
-    }
-    // The heights of marked particles, a short bar left of the panel (Luding et al. Fig. 1(b), #371).
-    for (int number : style.markParticles) {
+/// The heights of marked particles, a short bar left of the panel (Luding et al. Fig. 1(b), #371).
+void addMarkedHeights(const Panel& p) {
+    const sim::Engine& e = p.in.engine;
+    for (int number : p.in.style.markParticles) {
         if (number < 1 || number > e.size()) continue;
         const double z = e.position(number - 1).y();
-        if (z < view.bottom || z > view.top) continue;
-        const double right = view.left + xOffset - kMarkGapPixels * in.pixelScale / px.scale;
-        frame.segments.push_back(render::Segment{{right - kMarkLengthPixels * in.pixelScale / px.scale, z},
-                                                 {right, z},
-                                                 kWallWidthPixels * in.pixelScale,
-                                                 kBlack,
-                                                 false,
-                                                 render::LineCap::Butt});
+        if (z < p.view.bottom || z > p.view.top) continue;
+        const double right = p.view.left + p.xOffset - kMarkGapPixels * p.in.pixelScale / p.px.scale;
+        p.frame.segments.push_back(render::Segment{{right - kMarkLengthPixels * p.in.pixelScale / p.px.scale, z},
+                                                   {right, z},
+                                                   kWallWidthPixels * p.in.pixelScale,
+                                                   kBlack,
+                                                   false,
+                                                   render::LineCap::Butt});
     }
+}
+
+}  // namespace
+
+void drawPanel(render::Frame& frame, const PanelInputs& in, const render::Rect& view, double xOffset) {
+    const sim::Engine& e = in.engine;
+    const scene::PictureStyle& style = in.style;
+    PictureScale own;
+    if (!in.scale) own = initialScale(style, e, in.time);
+    PictureScale& scale = in.scale ? *in.scale : own;
+    double dmax = 0.0;
+    for (int k = 0; k < e.size(); ++k) dmax = std::max(dmax, e.diameter(k));
+    const Panel panel{frame, in, view, xOffset, render::pixelFromWorld(frame), dmax};
+
+    if (style.particles.empty()) {
+        addDiscs(panel, scale);
+        if (style.colour == ColourMode::Dv) addDvArrows(panel, scale);
+    } else {
+        addChosenParticles(panel);
+    }
+    if (in.bands) addBands(panel);
+    if (style.walls) addWalls(panel);
+    addMarkedHeights(panel);
     if (style.timeLabel) {
         render::Label label{timeText(in.time),
                             {0.5 * (view.left + view.right) + xOffset, view.top},
