@@ -194,18 +194,21 @@ void checkOverlaps(const std::vector<sim::ParticleState>& particles, const scene
     }
 }
 
-}  // namespace
-
-void checkInitialState(const scene::SceneSpec& spec, const InitialState& state) {
-    Problems problems(spec, state);
-    const auto& particles = state.particles;
-    const auto& box = spec.container;
-    const int n = static_cast<int>(particles.size());
-
-    // Each particle alone: numbers, the box, its energy.
-    double dmax = 0.0, lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+/// The start's particles as a whole: the largest diameter (and whose), the span of the centres,
+/// and which sides hold the pile.
+struct StartShape {
+    double dmax = 0.0;
     int largest = 0;
-    for (int k = 0; k < n; ++k) {
+    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    bool left = false, right = false, bottom = false, top = false;  ///< walls
+    bool boundedX = false, boundedZ = false;                        ///< by walls or periodicity
+};
+
+/// Each particle alone: numbers and energies finite and positive where they must be.
+StartShape checkNumbers(const scene::SceneSpec& spec, const InitialState& state, Problems& problems) {
+    StartShape shape;
+    const auto& particles = state.particles;
+    for (int k = 0; k < static_cast<int>(particles.size()); ++k) {
         const sim::ParticleState& p = particles[k];
         if (!(p.diameter > 0.0) || !std::isfinite(p.diameter) || !(p.mass > 0.0) || !std::isfinite(p.mass))
             problems.add(k, "has diameter " + number(p.diameter) + " m and mass " + number(p.mass) +
@@ -213,34 +216,45 @@ void checkInitialState(const scene::SceneSpec& spec, const InitialState& state) 
         // Velocities the file does not give come from relax.mean_speed, checked below.
         if (!p.position.allFinite() || (state.velocitiesGiven && !p.velocity.allFinite()) || !std::isfinite(p.omega))
             problems.add(k, "has a number that is not finite (allowed: finite x, z, vx, vz, omega)");
-        if (p.diameter > dmax) dmax = p.diameter, largest = k;
-        for (int a = 0; a < 2; ++a) lo[a] = std::min(lo[a], p.position[a]), hi[a] = std::max(hi[a], p.position[a]);
+        if (p.diameter > shape.dmax) shape.dmax = p.diameter, shape.largest = k;
+        for (int a = 0; a < 2; ++a)
+            shape.lo[a] = std::min(shape.lo[a], p.position[a]), shape.hi[a] = std::max(shape.hi[a], p.position[a]);
     }
-    problems.throwIfAny();  // the rest needs sound numbers
+    const auto& box = spec.container;
+    shape.left = hasWall(spec, WallSide::Left), shape.right = hasWall(spec, WallSide::Right);
+    shape.bottom = hasWall(spec, WallSide::Bottom), shape.top = hasWall(spec, WallSide::Top);
+    shape.boundedX = box.periodicX || (shape.left && shape.right);
+    shape.boundedZ = box.periodicZ || (shape.bottom && shape.top);
+    return shape;
+}
 
-    // Random velocities of rms relax.mean_speed: the key is to blame for their energies, as the
-    // parser blames it for a lattice start's, when the velocities overflow or even a particle of
-    // the largest diameter and the default density would get m v^2 above the limit; otherwise
-    // the rows' energies below name the heavy rows.
-    if (!state.velocitiesGiven) {
-        const double v = spec.relax.meanSpeed, density = scene::ParticlesSpec{}.density;
-        const double defaultMass = density * std::numbers::pi * dmax * dmax * dmax / 6.0;
-        bool finite = true;
-        for (const auto& p : particles) finite = finite && p.velocity.allFinite();
-        if (!finite || !(defaultMass * v * v <= scene::kMaxParticleEnergy))
-            problems.add(spec.sourcePath + ": relax.mean_speed = " + number(v) + " m/s gives m v^2 = " +
-                         number(defaultMass * v * v) + " J for a particle of the largest diameter, " + number(dmax) +
-                         " m (" + problems.where(largest) + ", particle #" + std::to_string(largest + 1) +
-                         "), and the default density " + number(density) + " kg/m^3" +
-                         (spec.start ? " (the start file gives no vx, vz)" : "") + " (allowed: at most " +
-                         number(scene::kMaxParticleEnergy) + " J)");
-        problems.throwIfAny();
-    }
+/// Random velocities of rms relax.mean_speed: the key is to blame for their energies, as the
+/// parser blames it for a lattice start's, when the velocities overflow or even a particle of
+/// the largest diameter and the default density would get m v^2 above the limit; otherwise the
+/// rows' energies (checkFallAndEnergies) name the heavy rows.
+void checkRandomVelocities(const scene::SceneSpec& spec, const InitialState& state, const StartShape& shape,
+                           Problems& problems) {
+    if (state.velocitiesGiven) return;
+    const double v = spec.relax.meanSpeed, density = scene::ParticlesSpec{}.density, dmax = shape.dmax;
+    const double defaultMass = density * std::numbers::pi * dmax * dmax * dmax / 6.0;
+    bool finite = true;
+    for (const auto& p : state.particles) finite = finite && p.velocity.allFinite();
+    if (!finite || !(defaultMass * v * v <= scene::kMaxParticleEnergy))
+        problems.add(spec.sourcePath + ": relax.mean_speed = " + number(v) + " m/s gives m v^2 = " +
+                     number(defaultMass * v * v) + " J for a particle of the largest diameter, " + number(dmax) +
+                     " m (" + problems.where(shape.largest) + ", particle #" + std::to_string(shape.largest + 1) +
+                     "), and the default density " + number(density) + " kg/m^3" +
+                     (spec.start ? " (the start file gives no vx, vz)" : "") + " (allowed: at most " +
+                     number(scene::kMaxParticleEnergy) + " J)");
+}
 
-    const bool left = hasWall(spec, WallSide::Left), right = hasWall(spec, WallSide::Right);
-    const bool bottom = hasWall(spec, WallSide::Bottom), top = hasWall(spec, WallSide::Top);
-    const double reach = scene::kMaxExtentInDiameters * dmax;
-    for (int k = 0; k < n; ++k) {
+/// Each particle inside the box, its walls and periodic ranges, and near enough the origin for
+/// the engine's int cell coordinates.
+void checkPlaces(const scene::SceneSpec& spec, const InitialState& state, const StartShape& shape, Problems& problems) {
+    const auto& box = spec.container;
+    const double reach = scene::kMaxExtentInDiameters * shape.dmax;
+    const auto& particles = state.particles;
+    for (int k = 0; k < static_cast<int>(particles.size()); ++k) {
         const sim::ParticleState& p = particles[k];
         const double x = p.position.x(), z = p.position.y(), r = 0.5 * p.diameter;
         const double tol = sim::kStartTolerance * p.diameter;
@@ -252,43 +266,49 @@ void checkInitialState(const scene::SceneSpec& spec, const InitialState& state) 
         // The ranges are formatted only for a particle outside: 10^5 rows would spend most of the
         // check in snprintf.
         const auto xRange = [&] {
-            return "[" + number(left ? r : -INFINITY) + ", " + number(right ? box.width - r : INFINITY) + "]";
+            return "[" + number(shape.left ? r : -INFINITY) + ", " + number(shape.right ? box.width - r : INFINITY) +
+                   "]";
         };
         const auto zRange = [&] {
-            return "[" + number(bottom ? r : -INFINITY) + ", " + number(top ? box.height - r : INFINITY) + "]";
+            return "[" + number(shape.bottom ? r : -INFINITY) + ", " + number(shape.top ? box.height - r : INFINITY) +
+                   "]";
         };
         const auto outside = [&](const std::string& what, double centre, const std::string& range, const char* axis) {
             problems.add(k, "at " + std::string(axis) + " = " + number(centre) + " m (d = " + number(p.diameter) +
                                 " m) lies " + what + " (allowed: " + axis + " in " + range + " m)");
         };
-        if (left && x - r < -tol) outside("beyond the left wall at x = 0", x, xRange(), "x");
-        if (right && x + r > box.width + tol)
+        if (shape.left && x - r < -tol) outside("beyond the left wall at x = 0", x, xRange(), "x");
+        if (shape.right && x + r > box.width + tol)
             outside("beyond the right wall at container.width = " + number(box.width) + " m", x, xRange(), "x");
-        if (bottom && z - r < -tol) outside("below the bottom wall at z = 0", z, zRange(), "z");
-        if (top && z + r > box.height + tol)
+        if (shape.bottom && z - r < -tol) outside("below the bottom wall at z = 0", z, zRange(), "z");
+        if (shape.top && z + r > box.height + tol)
             outside("above the top wall at container.height = " + number(box.height) + " m", z, zRange(), "z");
         if (box.periodicX && !(x >= 0.0 && x < box.width))
             outside("outside the periodic range", x, "[0, " + number(box.width) + ")", "x");
         if (box.periodicZ && !(z >= 0.0 && z < box.height))
             outside("outside the periodic range", z, "[0, " + number(box.height) + ")", "z");
     }
+}
 
-    // The neighbour grid (sim/Engine.cpp, buildGrid): cells of the largest diameter or
-    // engine.cell_size, over the box or over twice the particles' span along an open axis.
-    const std::string largestAt = problems.where(largest) + " (particle #" + std::to_string(largest + 1) + ")";
+/// The neighbour grid (sim/CellGrid): cells of the largest diameter or engine.cell_size, over the
+/// box or over twice the particles' span along an open axis.
+void checkGrid(const scene::SceneSpec& spec, const StartShape& shape, Problems& problems) {
+    const auto& box = spec.container;
+    const double dmax = shape.dmax;
+    const std::string largestAt =
+        problems.where(shape.largest) + " (particle #" + std::to_string(shape.largest + 1) + ")";
     if (spec.engine.cellSize > 0.0 && spec.engine.cellSize < dmax)
         problems.add(spec.sourcePath + ": engine.cell_size = " + number(spec.engine.cellSize) +
                      " m is smaller than the largest diameter " + number(dmax) + " m at " + largestAt +
                      " (allowed: 0 or >= the largest diameter)");
     const double side = std::max(spec.engine.cellSize, dmax);
-    const bool boundedX = box.periodicX || (left && right), boundedZ = box.periodicZ || (bottom && top);
-    const double ex = boundedX ? box.width : 2.0 * (hi[0] - lo[0]);
-    const double ez = boundedZ ? box.height : 2.0 * (hi[1] - lo[1]);
+    const double ex = shape.boundedX ? box.width : 2.0 * (shape.hi[0] - shape.lo[0]);
+    const double ez = shape.boundedZ ? box.height : 2.0 * (shape.hi[1] - shape.lo[1]);
     if (const double cells = scene::gridCellsFor(ex, ez, side); cells > scene::kMaxGridCells)
         problems.add(spec.sourcePath + ": the neighbour grid needs " + number(cells) + " cells of " + number(side) +
                      " m (the largest diameter, " + largestAt + ", or engine.cell_size) for " + number(ex) + " m x " +
-                     number(ez) + " m (" + (boundedX ? "container.width" : "twice the particles' span") + " x " +
-                     (boundedZ ? "container.height" : "twice the particles' span") + ") (allowed: at most " +
+                     number(ez) + " m (" + (shape.boundedX ? "container.width" : "twice the particles' span") + " x " +
+                     (shape.boundedZ ? "container.height" : "twice the particles' span") + ") (allowed: at most " +
                      number(scene::kMaxGridCells) + " (2^26) cells)");
     const auto periodicCells = [&](bool periodic, double period, const char* key) {
         if (periodic && std::floor(period / side) < 3.0)
@@ -298,24 +318,30 @@ void checkInitialState(const scene::SceneSpec& spec, const InitialState& state) 
     };
     periodicCells(box.periodicX, box.width, "container.width");
     periodicCells(box.periodicZ, box.height, "container.height");
+}
 
-    // The fall over the run where nothing holds the pile, and the energies it reaches.
+/// The fall over the run where nothing holds the pile, and the energies each particle reaches.
+void checkFallAndEnergies(const scene::SceneSpec& spec, const InitialState& state, const StartShape& shape,
+                          Problems& problems) {
+    const auto& box = spec.container;
+    const auto& particles = state.particles;
+    const double reach = scene::kMaxExtentInDiameters * shape.dmax;
     double vmax = 0.0;
     for (const auto& p : particles) vmax = std::max(vmax, p.velocity.norm());
     const double g = std::hypot(spec.gravity.gx, spec.gravity.gz);
     const bool falls =
-        (!box.periodicZ && (!bottom || spec.run.removeBottomAt)) || (spec.gravity.gx != 0.0 && !boundedX);
+        (!box.periodicZ && (!shape.bottom || spec.run.removeBottomAt)) || (spec.gravity.gx != 0.0 && !shape.boundedX);
     const double fall = falls ? scene::fallDistance(g, std::max(vmax, spec.relax.meanSpeed), spec.run.duration) : 0.0;
     if (fall > reach)
         problems.add(spec.sourcePath + ": run.duration = " + number(spec.run.duration) +
                      " s: the pile falls |g| T^2 / 2 + v T = " + number(fall) + " m (|g| = " + number(g) +
                      " m/s^2 from gravity.g, v = " + number(std::max(vmax, spec.relax.meanSpeed)) +
-                     " m/s, the fastest particle's or relax.mean_speed), " + number(fall / dmax) +
+                     " m/s, the fastest particle's or relax.mean_speed), " + number(fall / shape.dmax) +
                      " largest diameters (allowed: at most " + number(scene::kMaxExtentInDiameters) +
                      " diameters: the engine's cell coordinates are ints)");
-    const double pileHeight = hi[1] - lo[1] + dmax;
-    const double heightReached = (boundedZ ? std::max(box.height, pileHeight) : pileHeight) + fall;
-    for (int k = 0; k < n && !problems.full(); ++k) {
+    const double pileHeight = shape.hi[1] - shape.lo[1] + shape.dmax;
+    const double heightReached = (shape.boundedZ ? std::max(box.height, pileHeight) : pileHeight) + fall;
+    for (int k = 0; k < static_cast<int>(particles.size()) && !problems.full(); ++k) {
         const sim::ParticleState& p = particles[k];
         const double r = 0.5 * p.diameter;
         const double kinetic = p.mass * p.velocity.squaredNorm();
@@ -334,19 +360,34 @@ void checkInitialState(const scene::SceneSpec& spec, const InitialState& state) 
                        " m: the box or pile height and the fall) (allowed: at most " +
                        number(scene::kMaxParticleEnergy) + " J each)");
     }
+}
 
-    // Steady relaxation's profile bins over the box or the pile (sim/Preparation.cpp).
-    if (spec.relax.mode == scene::RelaxMode::Steady && spec.relax.binHeight > 0.0) {
-        const double extent = boundedZ ? box.height : pileHeight;
-        if (const double bins = std::ceil(extent / spec.relax.binHeight); bins > scene::kMaxProfileBins)
-            problems.add(spec.sourcePath + ": relax.bin_height = " + number(spec.relax.binHeight) + " m gives " +
-                         number(bins) + " profile bins over " + number(extent) + " m (allowed: at most " +
-                         number(scene::kMaxProfileBins) +
-                         " bins: 0 (5 d) or >= " + number(extent / scene::kMaxProfileBins) + " m)");
-    }
+/// Steady relaxation's profile bins over the box or the pile (sim/Preparation.cpp).
+void checkRelaxationBins(const scene::SceneSpec& spec, const StartShape& shape, Problems& problems) {
+    if (spec.relax.mode != scene::RelaxMode::Steady || !(spec.relax.binHeight > 0.0)) return;
+    const double pileHeight = shape.hi[1] - shape.lo[1] + shape.dmax;
+    const double extent = shape.boundedZ ? spec.container.height : pileHeight;
+    if (const double bins = std::ceil(extent / spec.relax.binHeight); bins > scene::kMaxProfileBins)
+        problems.add(spec.sourcePath + ": relax.bin_height = " + number(spec.relax.binHeight) + " m gives " +
+                     number(bins) + " profile bins over " + number(extent) + " m (allowed: at most " +
+                     number(scene::kMaxProfileBins) +
+                     " bins: 0 (5 d) or >= " + number(extent / scene::kMaxProfileBins) + " m)");
+}
+
+}  // namespace
+
+void checkInitialState(const scene::SceneSpec& spec, const InitialState& state) {
+    Problems problems(spec, state);
+    const StartShape shape = checkNumbers(spec, state, problems);
+    problems.throwIfAny();  // the rest needs sound numbers
+    checkRandomVelocities(spec, state, shape, problems);
+    problems.throwIfAny();
+    checkPlaces(spec, state, shape, problems);
+    checkGrid(spec, shape, problems);
+    checkFallAndEnergies(spec, state, shape, problems);
+    checkRelaxationBins(spec, shape, problems);
     problems.throwIfAny();  // the grid below needs the extents within bounds
-
-    checkOverlaps(particles, box, dmax, problems);
+    checkOverlaps(state.particles, spec.container, shape.dmax, problems);
     problems.throwIfAny();
 }
 
