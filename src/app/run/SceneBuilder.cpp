@@ -64,148 +64,175 @@ std::string number(double x) {
 /// Reads a start file: a header naming x,z and optionally id,vx,vz,omega,d,m (a state dump reads
 /// back as it is written). With id, row "id" becomes particle id (input index id - 1), so the
 /// paper's numbering carries over whatever the order of the rows. Every bad row is reported.
-InitialState readStartFile(const SceneSpec& spec) {
-    const std::string& path = spec.start->file;
-    std::ifstream in(path);
-    if (!in) throw std::runtime_error(path + ": cannot open start file");
-    std::vector<std::string> problems;
-    const auto at = [&](int line) { return path + ":" + std::to_string(line) + ": "; };
-    const auto fail = [&](int line, const std::string& what) { throw scene::SceneError({at(line) + what}); };
-    std::string line;
-    int lineNumber = 0;
-    std::map<std::string, int> column;
-    bool headerFound = false;
-    while (std::getline(in, line)) {
-        if (lineNumber == std::numeric_limits<int>::max())
-            fail(lineNumber, "no header in the first " + std::to_string(lineNumber) + " lines");
-        ++lineNumber;
-        // A byte-order mark, as spreadsheets write before a CSV file's first line.
-        if (lineNumber == 1 && line.starts_with("\xEF\xBB\xBF")) line.erase(0, 3);
-        if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
-        headerFound = true;
-        const auto names = observe::splitCsvRow(line);
-        for (int c = 0; c < static_cast<int>(names.size()); ++c) {
-            static const char* known[] = {"id", "x", "z", "vx", "vz", "omega", "d", "m"};
-            if (std::find_if(std::begin(known), std::end(known), [&](const char* k) { return names[c] == k; }) ==
-                std::end(known))
-                fail(lineNumber,
-                     "unknown column " + quotedText(names[c]) + " (allowed: id, x, z, vx, vz, omega, d, m)");
-            if (!column.emplace(names[c], c).second)
-                fail(lineNumber, "column " + quotedText(names[c]) + " given twice");
-        }
-        break;
+/// A start file (docs/scene.md, "[start]") read line by line: its header, then one particle a row.
+class StartFileReader {
+public:
+    explicit StartFileReader(const SceneSpec& spec) : m_spec(spec), m_path(spec.start->file), m_in(m_path) {
+        if (!m_in) throw std::runtime_error(m_path + ": cannot open start file");
     }
-    if (!headerFound)
-        throw scene::SceneError({path + ": " + (lineNumber == 0 ? "empty" : "only blank and comment lines") +
-                                 ": no header (allowed: a first line naming columns x and z, and any of id, vx, vz, "
-                                 "omega, d, m, then one row per particle)"});
-    if (!column.count("x") || !column.count("z")) fail(lineNumber, "the header must name columns x and z");
-    if (column.count("vx") != column.count("vz")) fail(lineNumber, "give both vx and vz, or neither");
-    const bool hasId = column.count("id") > 0;
 
-    InitialState state;
-    state.velocitiesGiven = column.count("vx") > 0;
-    state.massesGiven = column.count("m") > 0;
-    std::vector<long long> ids;
-    // Each column's cell, -1 when absent: found once, not once a row.
-    const auto cellOf = [&](const char* name) {
-        const auto it = column.find(name);
-        return it == column.end() ? -1 : it->second;
-    };
-    const int idCell = cellOf("id"), xCell = cellOf("x"), zCell = cellOf("z"), vxCell = cellOf("vx"),
-              vzCell = cellOf("vz"), omegaCell = cellOf("omega"), dCell = cellOf("d"), mCell = cellOf("m");
-    while (std::getline(in, line)) {
-        // Line numbers and particle indices are ints (2^31 - 1 lines is a file of over 2 GB).
-        if (lineNumber == std::numeric_limits<int>::max())
-            fail(lineNumber, "more than " + std::to_string(lineNumber) + " lines (allowed: at most " +
-                                 std::to_string(lineNumber) + ")");
-        ++lineNumber;
-        if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
-        if (const std::size_t found = observe::countCsvCells(line); found != column.size()) {
-            problems.push_back(at(lineNumber) + "expected " + std::to_string(column.size()) + " values, found " +
-                               std::to_string(found));
-            continue;
-        }
-        const auto cells = observe::splitCsvRow(line);
-        bool rowOk = true;
-        const auto value = [&](const char* name, int cell, double fallback) {
-            if (cell < 0) return fallback;
-            const std::string& text = cells[cell];
-            double v = 0.0;
-            const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-            if (ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(v)) {
-                if (rowOk)
-                    problems.push_back(at(lineNumber) + "column " + name + ": " + quotedText(text) +
-                                       " is not a finite number");
-                rowOk = false;
+    InitialState read() {
+        readHeader();
+        InitialState state;
+        state.velocitiesGiven = m_column.count("vx") > 0;
+        state.massesGiven = m_column.count("m") > 0;
+        readRows(state);
+        if (m_hasId) orderById(state);
+        return state;
+    }
+
+private:
+    std::string at(int line) const { return m_path + ":" + std::to_string(line) + ": "; }
+    [[noreturn]] void fail(int line, const std::string& what) const { throw scene::SceneError({at(line) + what}); }
+    /// Each column's cell, -1 when absent: found once, not once a row.
+    int cellOf(const char* name) const {
+        const auto it = m_column.find(name);
+        return it == m_column.end() ? -1 : it->second;
+    }
+
+    /// The first line that is neither blank nor a comment names the columns.
+    void readHeader() {
+        std::string line;
+        bool headerFound = false;
+        while (std::getline(m_in, line)) {
+            if (m_lineNumber == std::numeric_limits<int>::max())
+                fail(m_lineNumber, "no header in the first " + std::to_string(m_lineNumber) + " lines");
+            ++m_lineNumber;
+            // A byte-order mark, as spreadsheets write before a CSV file's first line.
+            if (m_lineNumber == 1 && line.starts_with("\xEF\xBB\xBF")) line.erase(0, 3);
+            if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
+            headerFound = true;
+            const auto names = observe::splitCsvRow(line);
+            for (int c = 0; c < static_cast<int>(names.size()); ++c) {
+                static const char* known[] = {"id", "x", "z", "vx", "vz", "omega", "d", "m"};
+                if (std::find_if(std::begin(known), std::end(known), [&](const char* k) { return names[c] == k; }) ==
+                    std::end(known))
+                    fail(m_lineNumber,
+                         "unknown column " + quotedText(names[c]) + " (allowed: id, x, z, vx, vz, omega, d, m)");
+                if (!m_column.emplace(names[c], c).second)
+                    fail(m_lineNumber, "column " + quotedText(names[c]) + " given twice");
             }
-            return v;
-        };
-        std::size_t index = state.particles.size();
-        if (hasId) {
-            const std::string& text = cells[idCell];
-            long long id = 0;
-            const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), id);
-            if (ec != std::errc() || ptr != text.data() + text.size()) {
-                problems.push_back(at(lineNumber) + "column id: " + quotedText(text) + " is not an integer");
+            break;
+        }
+        if (!headerFound)
+            throw scene::SceneError({m_path + ": " + (m_lineNumber == 0 ? "empty" : "only blank and comment lines") +
+                                     ": no header (allowed: a first line naming columns x and z, and any of id, vx, "
+                                     "vz, omega, d, m, then one row per particle)"});
+        if (!m_column.count("x") || !m_column.count("z")) fail(m_lineNumber, "the header must name columns x and z");
+        if (m_column.count("vx") != m_column.count("vz")) fail(m_lineNumber, "give both vx and vz, or neither");
+        m_hasId = m_column.count("id") > 0;
+    }
+
+    /// One particle a row; the problems of up to 21 rows are reported together.
+    void readRows(InitialState& state) {
+        const int idCell = cellOf("id"), xCell = cellOf("x"), zCell = cellOf("z"), vxCell = cellOf("vx"),
+                  vzCell = cellOf("vz"), omegaCell = cellOf("omega"), dCell = cellOf("d"), mCell = cellOf("m");
+        std::string line;
+        while (std::getline(m_in, line)) {
+            // Line numbers and particle indices are ints (2^31 - 1 lines is a file of over 2 GB).
+            if (m_lineNumber == std::numeric_limits<int>::max())
+                fail(m_lineNumber, "more than " + std::to_string(m_lineNumber) + " lines (allowed: at most " +
+                                       std::to_string(m_lineNumber) + ")");
+            ++m_lineNumber;
+            if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
+            if (const std::size_t found = observe::countCsvCells(line); found != m_column.size()) {
+                m_problems.push_back(at(m_lineNumber) + "expected " + std::to_string(m_column.size()) +
+                                     " values, found " + std::to_string(found));
                 continue;
             }
-            ids.push_back(id);
-            if (id >= 1) index = static_cast<std::size_t>(id - 1);
+            const auto cells = observe::splitCsvRow(line);
+            bool rowOk = true;
+            const auto value = [&](const char* name, int cell, double fallback) {
+                if (cell < 0) return fallback;
+                const std::string& text = cells[cell];
+                double v = 0.0;
+                const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+                if (ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(v)) {
+                    if (rowOk)
+                        m_problems.push_back(at(m_lineNumber) + "column " + name + ": " + quotedText(text) +
+                                             " is not a finite number");
+                    rowOk = false;
+                }
+                return v;
+            };
+            std::size_t index = state.particles.size();
+            if (m_hasId) {
+                const std::string& text = cells[idCell];
+                long long id = 0;
+                const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), id);
+                if (ec != std::errc() || ptr != text.data() + text.size()) {
+                    m_problems.push_back(at(m_lineNumber) + "column id: " + quotedText(text) + " is not an integer");
+                    continue;
+                }
+                m_ids.push_back(id);
+                if (id >= 1) index = static_cast<std::size_t>(id - 1);
+            }
+            sim::ParticleState p;
+            const double listed = index < m_spec.particles.diameters.size() ? m_spec.particles.diameters[index]
+                                                                            : m_spec.particles.diameter;
+            p.diameter = value("d", dCell, listed);
+            p.position = sim::Vec2(value("x", xCell, 0.0), value("z", zCell, 0.0));
+            p.velocity = sim::Vec2(value("vx", vxCell, 0.0), value("vz", vzCell, 0.0));
+            p.omega = value("omega", omegaCell, 0.0);
+            p.mass = value("m", mCell, sphereMass(m_spec.particles.density, p.diameter));
+            if (!rowOk) continue;
+            if (!(p.diameter > 0.0))
+                m_problems.push_back(at(m_lineNumber) + "column d: diameter must be > 0");
+            else if (!(p.mass > 0.0) || !std::isfinite(p.mass))
+                m_problems.push_back(at(m_lineNumber) + "mass " + number(p.mass) + " kg " +
+                                     (m_column.count("m")
+                                          ? std::string("in column m")
+                                          : "from particles.density = " + number(m_spec.particles.density) +
+                                                " kg/m^3 and d = " + number(p.diameter) + " m") +
+                                     " (allowed: finite and > 0)");
+            state.particles.push_back(p);
+            state.lines.push_back(m_lineNumber);
+            if (m_problems.size() > 20) break;  // a file of nothing but bad rows: the first ones tell
         }
-        sim::ParticleState p;
-        const double listed =
-            index < spec.particles.diameters.size() ? spec.particles.diameters[index] : spec.particles.diameter;
-        p.diameter = value("d", dCell, listed);
-        p.position = sim::Vec2(value("x", xCell, 0.0), value("z", zCell, 0.0));
-        p.velocity = sim::Vec2(value("vx", vxCell, 0.0), value("vz", vzCell, 0.0));
-        p.omega = value("omega", omegaCell, 0.0);
-        p.mass = value("m", mCell, sphereMass(spec.particles.density, p.diameter));
-        if (!rowOk) continue;
-        if (!(p.diameter > 0.0))
-            problems.push_back(at(lineNumber) + "column d: diameter must be > 0");
-        else if (!(p.mass > 0.0) || !std::isfinite(p.mass))
-            problems.push_back(at(lineNumber) + "mass " + number(p.mass) + " kg " +
-                               (column.count("m") ? std::string("in column m")
-                                                  : "from particles.density = " + number(spec.particles.density) +
-                                                        " kg/m^3 and d = " + number(p.diameter) + " m") +
-                               " (allowed: finite and > 0)");
-        state.particles.push_back(p);
-        state.lines.push_back(lineNumber);
-        if (problems.size() > 20) break;  // a file of nothing but bad rows: the first ones tell
+        if (!m_problems.empty()) throw scene::SceneError(m_problems);
+        if (state.particles.empty()) throw scene::SceneError({m_path + ": no particles in the start file"});
+        const std::size_t n = state.particles.size();
+        if (m_spec.particles.count > 0 && static_cast<std::size_t>(m_spec.particles.count) != n)
+            throw scene::SceneError({m_path + ": has " + std::to_string(n) +
+                                     " particles but particles.count = " + std::to_string(m_spec.particles.count)});
     }
-    if (!problems.empty()) throw scene::SceneError(problems);
-    if (state.particles.empty()) throw scene::SceneError({path + ": no particles in the start file"});
-    const std::size_t n = state.particles.size();
-    if (spec.particles.count > 0 && static_cast<std::size_t>(spec.particles.count) != n)
-        throw scene::SceneError({path + ": has " + std::to_string(n) +
-                                 " particles but particles.count = " + std::to_string(spec.particles.count)});
 
-    // ids: a permutation of 1..N; row id goes to input index id - 1.
-    if (hasId) {
+    /// ids: a permutation of 1..N; row id goes to input index id - 1.
+    void orderById(InitialState& state) {
+        const std::size_t n = state.particles.size();
         std::vector<int> lineOf(n, 0);
         for (std::size_t row = 0; row < n; ++row) {
-            const long long id = ids[row];
+            const long long id = m_ids[row];
             const int here = state.lines[row];
             if (id < 1 || id > static_cast<long long>(n)) {
-                problems.push_back(at(here) + "column id: " + std::to_string(id) + " is out of range (allowed: 1.." +
-                                   std::to_string(n) + ", one per row of the " + std::to_string(n) + " rows)");
+                m_problems.push_back(at(here) + "column id: " + std::to_string(id) + " is out of range (allowed: 1.." +
+                                     std::to_string(n) + ", one per row of the " + std::to_string(n) + " rows)");
             } else if (lineOf[id - 1] != 0) {
-                problems.push_back(at(here) + "column id: " + std::to_string(id) + " is given twice (also at line " +
-                                   std::to_string(lineOf[id - 1]) + ")");
+                m_problems.push_back(at(here) + "column id: " + std::to_string(id) + " is given twice (also at line " +
+                                     std::to_string(lineOf[id - 1]) + ")");
             } else {
                 lineOf[id - 1] = here;
             }
-            if (problems.size() > 20) break;
+            if (m_problems.size() > 20) break;
         }
-        if (!problems.empty()) throw scene::SceneError(problems);
+        if (!m_problems.empty()) throw scene::SceneError(m_problems);
         std::vector<sim::ParticleState> ordered(n);
-        for (std::size_t row = 0; row < n; ++row) ordered[ids[row] - 1] = state.particles[row];
+        for (std::size_t row = 0; row < n; ++row) ordered[m_ids[row] - 1] = state.particles[row];
         state.particles = std::move(ordered);
         state.lines = std::move(lineOf);
     }
-    return state;
-}
+
+    const SceneSpec& m_spec;
+    const std::string& m_path;
+    std::ifstream m_in;
+    int m_lineNumber = 0;
+    std::map<std::string, int> m_column;
+    bool m_hasId = false;
+    std::vector<long long> m_ids;
+    std::vector<std::string> m_problems;
+};
+
+InitialState readStartFile(const SceneSpec& spec) { return StartFileReader(spec).read(); }
 
 }  // namespace
 
