@@ -1622,13 +1622,13 @@ void readOutputs(TableReader& root, const OutputContext& context, SceneSpec& spe
     });
 }
 
-/// Reads and checks the whole document; problems go to `diag`.
-SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagnostics& diag) {
-    SceneSpec spec;
-    spec.sourcePath = sourceName;
-    TableReader root(&doc, "", diag.locate(&doc), diag);
+// ---------------------------------------------------------------------------------------------
+// The scene's tables, in reading order. Problems at one place (one line and column, or one --set
+// override) are listed in the order reported, so the order of the calls in validate() shows.
 
-    // Version first: another version's keys mean other things, so its other problems are noise.
+/// `version` (required): false for another version, whose other keys mean other things, so that
+/// their problems would be noise.
+bool readVersion(TableReader& root, Diagnostics& diag) {
     if (const toml::node* version = root.node("version")) {
         auto v = version->as_integer();
         if (!v) {
@@ -1638,17 +1638,34 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
             diag.report(
                 root.locationOf("version"), "version",
                 "unsupported scene version " + std::to_string(v->get()) + "; this grainreel reads version 1 only", "1");
-            return spec;
+            return false;
         }
     } else {
         diag.report(root.where(), "version", "missing required key", "1");
     }
-    spec.version = static_cast<int>(kSupportedVersion);
+    return true;
+}
 
+/// The keys outside any table but version: the name (by default the file's stem) and the seed.
+void readNameAndSeed(TableReader& root, const std::string& sourceName, SceneSpec& spec) {
     spec.name = root.string("name", std::filesystem::path(sourceName).stem().string()).value;
     spec.seed = static_cast<std::uint64_t>(root.integer(schemaKey("seed")).value);
+}
 
-    // [particles]
+/// What the rules across tables need of [particles].
+struct ParticleKeys {
+    Field<std::int64_t> count;
+    Field<double> diameter;
+    Field<std::vector<double>> diameters;
+    Field<double> spread;
+    Field<double> density;
+    bool present = false;
+    Location where;            ///< the table's, or the scene's when it has no [particles]
+    double maxDiameter = 0.0;  ///< of the listed diameters, else `diameter`
+};
+
+/// [particles]; a list of diameters must have one per particle.
+ParticleKeys readParticles(TableReader& root, SceneSpec& spec, Diagnostics& diag) {
     TableReader particles = root.table("particles");
     auto count = particles.integer(schemaKey("particles.count"));
     auto diameter = particles.real(schemaKey("particles.diameter"));
@@ -1672,60 +1689,141 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
     double maxDiameter = diameter.value;
     if (!spec.particles.diameters.empty())
         maxDiameter = *std::max_element(spec.particles.diameters.begin(), spec.particles.diameters.end());
+    return {count, diameter, diameters, spread, density, particles.present(), particles.where(), maxDiameter};
+}
 
-    // [lattice] / [start]: exactly one
+/// What the rules across tables need of [lattice].
+struct LatticeKeys {
+    Field<std::int64_t> row;
+    Field<double> gap;
+    bool present = false;
+    Location where;  ///< the table's, or the scene's when it has no [lattice]
+};
+
+/// [lattice], one of the two starts.
+LatticeKeys readLattice(TableReader& root, SceneSpec& spec) {
     TableReader lattice = root.table("lattice");
     auto row = lattice.integer(schemaKey("lattice.row"));
     auto gap = lattice.real(schemaKey("lattice.gap"));
     lattice.finish();
+    if (lattice.present()) spec.lattice = LatticeSpec{static_cast<int>(row.value), gap.value};
+    return {row, gap, lattice.present(), lattice.where()};
+}
+
+/// [start] as read; its file is resolved and checked by resolveStartFile.
+struct StartKeys {
+    Field<std::string> file;
+    bool present = false;
+    Location where;  ///< the table's, or the scene's when it has no [start]
+};
+
+/// [start], the other start.
+StartKeys readStart(TableReader& root) {
     TableReader start = root.table("start");
     auto file = start.string(schemaKey("start.file"));
     start.finish();
+    return {file, start.present(), start.where()};
+}
 
-    if (lattice.present() && start.present()) {
-        diag.report(start.where(), "start", "given together with [lattice] (" + lattice.where().text + ")",
+/// Exactly one of [lattice] and [start] places the particles.
+void checkOneStart(const TableReader& root, const LatticeKeys& lattice, const StartKeys& start, Diagnostics& diag) {
+    if (lattice.present && start.present) {
+        diag.report(start.where, "start", "given together with [lattice] (" + lattice.where.text + ")",
                     "exactly one of [lattice] or [start]");
-    } else if (!lattice.present() && !start.present()) {
+    } else if (!lattice.present && !start.present) {
         diag.report(root.where(), "lattice", "the scene has neither [lattice] nor [start]",
                     "exactly one of [lattice] or [start]");
     }
-    // The spread draws diameters for a lattice; listed diameters or a start file's are given.
-    if (spread.given && spread.ok && spread.value > 0.0 && (diameters.given || start.present()))
-        diag.report(spread.where, particles.pathOf("diameter_spread"),
-                    diameters.given ? "given together with particles.diameters" : "given with a [start] file",
+}
+
+/// The spread draws diameters for a lattice; listed diameters or a start file's are given.
+void checkDiameterSpread(const ParticleKeys& particles, const StartKeys& start, Diagnostics& diag) {
+    const auto& spread = particles.spread;
+    if (spread.given && spread.ok && spread.value > 0.0 && (particles.diameters.given || start.present))
+        diag.report(spread.where, "particles.diameter_spread",
+                    particles.diameters.given ? "given together with particles.diameters" : "given with a [start] file",
                     "0 unless the start is a [lattice] without particles.diameters");
-    if (lattice.present()) {
-        spec.lattice = LatticeSpec{static_cast<int>(row.value), gap.value};
-        if (!count.given) {
-            diag.report(particles.present() ? particles.where() : lattice.where(), "particles.count",
-                        "missing; a [lattice] start needs the number of particles", IntRange{1, kIntMax}.describe());
-        }
+}
+
+/// A lattice is built from particles.count; a start file's rows may give the count instead.
+void checkLatticeCount(const ParticleKeys& particles, const LatticeKeys& lattice, Diagnostics& diag) {
+    if (lattice.present && !particles.count.given) {
+        diag.report(particles.present ? particles.where : lattice.where, "particles.count",
+                    "missing; a [lattice] start needs the number of particles", IntRange{1, kIntMax}.describe());
     }
-    if (start.present()) {
-        std::string resolved;
-        if (!file.given) {
-            diag.report(start.where(), "start.file", "missing required key",
+}
+
+/// start.file as an absolute path ("" when missing or empty). Relative to the scene file, not the
+/// working directory, so that scenes can move.
+StartFileSpec resolveStartFile(const StartKeys& start, const std::string& sourceName, Diagnostics& diag) {
+    const auto& file = start.file;
+    std::string resolved;
+    if (!file.given) {
+        diag.report(start.where, "start.file", "missing required key",
+                    "path of a CSV file, relative to the scene file's folder");
+    } else if (file.ok) {
+        if (file.value.empty()) {
+            diag.report(file.where, "start.file", "empty path",
                         "path of a CSV file, relative to the scene file's folder");
-        } else if (file.ok) {
-            if (file.value.empty()) {
-                diag.report(file.where, "start.file", "empty path",
-                            "path of a CSV file, relative to the scene file's folder");
-            } else {
-                // Relative to the scene file, not the working directory, so scenes can move.
-                auto folder = std::filesystem::path(sourceName).parent_path();
-                auto path = std::filesystem::absolute(folder / file.value).lexically_normal();
-                resolved = path.string();
-                std::error_code error;
-                if (!std::filesystem::is_regular_file(path, error)) {
-                    diag.report(file.where, "start.file", "no such file: " + resolved,
-                                "path of an existing CSV file, relative to the scene file's folder");
-                }
+        } else {
+            auto folder = std::filesystem::path(sourceName).parent_path();
+            auto path = std::filesystem::absolute(folder / file.value).lexically_normal();
+            resolved = path.string();
+            std::error_code error;
+            if (!std::filesystem::is_regular_file(path, error)) {
+                diag.report(file.where, "start.file", "no such file: " + resolved,
+                            "path of an existing CSV file, relative to the scene file's folder");
             }
         }
-        spec.start = StartFileSpec{resolved};
     }
+    return StartFileSpec{resolved};
+}
 
-    // [container]
+/// What the rules across tables need of [container].
+struct ContainerKeys {
+    Field<double> width;
+    Field<double> height;
+    Field<bool> periodicX;
+    Field<bool> periodicZ;
+    bool hasTopSpace = false;  ///< height > 0: room for a top wall or a period along z
+};
+
+/// container.walls: each side at most once, none on a periodic axis, a top only with a height.
+/// Absent, every side that is neither periodic nor open.
+void readWalls(const Field<std::vector<std::pair<std::string, Location>>>& walls, const ContainerKeys& container,
+               std::vector<WallSide>& wallList, Diagnostics& diag) {
+    const auto& height = container.height;
+    const bool periodicX = container.periodicX.value, periodicZ = container.periodicZ.value;
+    if (walls.given) {
+        std::vector<WallSide> given;
+        for (const auto& [name, where] : walls.value) {
+            WallSide side = wallFromName(name);
+            std::string path = "container.walls";
+            if (hasWall(given, side)) {
+                diag.report(where, path, "wall " + tomlString(name) + " is listed twice", "each wall at most once");
+            } else if ((side == WallSide::Left || side == WallSide::Right) && periodicX) {
+                diag.report(where, path, "wall " + tomlString(name) + " on the periodic x axis",
+                            "no left or right wall with periodic_x");
+            } else if ((side == WallSide::Bottom || side == WallSide::Top) && periodicZ) {
+                diag.report(where, path, "wall " + tomlString(name) + " on the periodic z axis",
+                            "no bottom or top wall with periodic_z");
+            } else if (side == WallSide::Top && height.ok && !container.hasTopSpace) {
+                diag.report(where, path, "a top wall needs container.height > 0", "\"top\" only with height > 0");
+            }
+            given.push_back(side);
+        }
+        // Stored in a fixed order, so that equal wall sets compare equal.
+        for (WallSide side : {WallSide::Left, WallSide::Right, WallSide::Bottom, WallSide::Top})
+            if (hasWall(given, side)) wallList.push_back(side);
+    } else {
+        if (!periodicX) wallList = {WallSide::Left, WallSide::Right};
+        if (!periodicZ) wallList.push_back(WallSide::Bottom);
+        if (container.hasTopSpace && !periodicZ) wallList.push_back(WallSide::Top);
+    }
+}
+
+/// [container]; a period along z needs a height.
+ContainerKeys readContainer(TableReader& root, SceneSpec& spec, Diagnostics& diag) {
     TableReader container = root.table("container");
     auto width = container.real(schemaKey("container.width"));
     auto height = container.real(schemaKey("container.height"));
@@ -1744,41 +1842,22 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
         diag.report(periodicZ.where, "container.periodic_z", "needs container.height > 0 as the period",
                     "false, or true with container.height > 0");
     }
-    if (walls.given) {
-        std::vector<WallSide> given;
-        for (const auto& [name, where] : walls.value) {
-            WallSide side = wallFromName(name);
-            std::string path = "container.walls";
-            if (hasWall(given, side)) {
-                diag.report(where, path, "wall " + tomlString(name) + " is listed twice", "each wall at most once");
-            } else if ((side == WallSide::Left || side == WallSide::Right) && periodicX.value) {
-                diag.report(where, path, "wall " + tomlString(name) + " on the periodic x axis",
-                            "no left or right wall with periodic_x");
-            } else if ((side == WallSide::Bottom || side == WallSide::Top) && periodicZ.value) {
-                diag.report(where, path, "wall " + tomlString(name) + " on the periodic z axis",
-                            "no bottom or top wall with periodic_z");
-            } else if (side == WallSide::Top && height.ok && !hasTopSpace) {
-                diag.report(where, path, "a top wall needs container.height > 0", "\"top\" only with height > 0");
-            }
-            given.push_back(side);
-        }
-        // Stored in a fixed order, so that equal wall sets compare equal.
-        for (WallSide side : {WallSide::Left, WallSide::Right, WallSide::Bottom, WallSide::Top})
-            if (hasWall(given, side)) spec.container.walls.push_back(side);
-    } else {
-        if (!periodicX.value) spec.container.walls = {WallSide::Left, WallSide::Right};
-        if (!periodicZ.value) spec.container.walls.push_back(WallSide::Bottom);
-        if (hasTopSpace && !periodicZ.value) spec.container.walls.push_back(WallSide::Top);
-    }
-    const auto& wallList = spec.container.walls;
+    const ContainerKeys keys{width, height, periodicX, periodicZ, hasTopSpace};
+    readWalls(walls, keys, spec.container.walls, diag);
+    return keys;
+}
 
-    // [gravity]
+/// [gravity]; returns g for the rules across tables.
+Field<std::vector<double>> readGravity(TableReader& root, SceneSpec& spec) {
     TableReader gravity = root.table("gravity");
     auto g = gravity.realArray("g", {0.0, -9.81}, finite("m/s^2"), 2);
     gravity.finish();
     spec.gravity = GravitySpec{g.value[0], g.value[1]};
+    return g;
+}
 
-    // [material.*]: per-wall tables inherit from [material.wall] (after overrides)
+/// [material.*]: per-wall tables inherit from [material.wall] (after overrides).
+void readMaterials(TableReader& root, SceneSpec& spec) {
     TableReader material = root.table("material");
     spec.particleMaterial = readMaterial(material.table("particle"), MaterialSpec{});
     spec.wallMaterial = readMaterial(material.table("wall"), MaterialSpec{});
@@ -1787,8 +1866,16 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
     spec.wallBottomMaterial = readMaterial(material.table("wall_bottom"), spec.wallMaterial);
     spec.wallTopMaterial = readMaterial(material.table("wall_top"), spec.wallMaterial);
     material.finish();
+}
 
-    // [relax]
+/// What the rules across tables need of [relax].
+struct RelaxKeys {
+    Field<double> meanSpeed;
+    Field<double> binHeight;
+};
+
+/// [relax]; mode steady's profile samples are bounded.
+RelaxKeys readRelax(TableReader& root, SceneSpec& spec, Diagnostics& diag) {
     TableReader relax = root.table("relax");
     auto mode = relax.string(schemaKey("relax.mode"));
     spec.relax.mode = mode.value == "steady" ? RelaxMode::Steady : RelaxMode::Fixed;
@@ -1809,18 +1896,18 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
     auto binHeight = relax.real(schemaKey("relax.bin_height"));
     spec.relax.binHeight = binHeight.value;
     relax.finish();
+    return {meanSpeed, binHeight};
+}
 
-    // [run]
-    TableReader run = root.table("run");
-    auto duration = run.real(schemaKey("run.duration"));
-    spec.run.duration = duration.value;
+/// run.remove_bottom_at: "never" or a time within the run; the default, 0, only with a bottom wall
+/// (without one there is nothing to remove, so the default is "never").
+void readRemoveBottomAt(TableReader& run, const Field<double>& duration, bool hasBottom, RunSpec& spec,
+                        Diagnostics& diag) {
     RealRange withinRun{0.0, duration.value, false, false, "s"};
-    bool hasBottom = hasWall(wallList, WallSide::Bottom);
-    // No bottom wall: nothing to remove, so the default is "never".
-    spec.run.removeBottomAt = hasBottom ? std::optional<double>(0.0) : std::nullopt;
+    spec.removeBottomAt = hasBottom ? std::optional<double>(0.0) : std::nullopt;
     const std::string removeAllowed = "\"never\" or float in [0, run.duration], unit s";
     const auto removeAt = run.wordOrReal("remove_bottom_at", "never", removeAllowed);
-    if (removeAt.word) spec.run.removeBottomAt = std::nullopt;
+    if (removeAt.word) spec.removeBottomAt = std::nullopt;
     if (const auto seconds = removeAt.number) {
         if (!hasBottom) {
             diag.report(removeAt.where, "run.remove_bottom_at", "the container has no bottom wall to remove",
@@ -1829,40 +1916,42 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
             diag.report(removeAt.where, "run.remove_bottom_at", "value " + formatReal(*seconds) + " is out of range",
                         duration.ok ? "\"never\" or " + withinRun.describe() + " (run.duration)" : removeAllowed);
         } else {
-            spec.run.removeBottomAt = seconds;
+            spec.removeBottomAt = seconds;
         }
     }
+}
+
+/// run.tc: "auto" (the default) or a finite time.
+void readTc(TableReader& run, RunSpec& spec, Diagnostics& diag) {
     const std::string tcAllowed = "\"auto\" or float in [0, inf), unit s";
     const auto tc = run.wordOrReal("tc", "auto", tcAllowed);
-    spec.run.tc = std::nullopt;  // "auto"
+    spec.tc = std::nullopt;  // "auto"
     if (const auto seconds = tc.number) {
         if (!(*seconds >= 0.0) || std::isinf(*seconds))
             diag.report(tc.where, "run.tc", "value " + formatReal(*seconds) + " is out of range", tcAllowed);
         else
-            spec.run.tc = seconds;
+            spec.tc = seconds;
     }
-    auto sampleInterval = run.real(schemaKey("run.sample_interval"));
-    spec.run.sampleInterval = sampleInterval.value;
-    if (duration.ok && sampleInterval.value > 0.0)
-        checkCount(diag, sampleInterval.where, "run.sample_interval", sampleInterval.value,
-                   std::floor(duration.value / sampleInterval.value), kMaxSamples, "samples",
-                   "run.duration / run.sample_interval",
-                   "0 (none) or >= " + formatShort(duration.value / kMaxSamples) + " s");
+}
+
+/// The run's state files: dumps at run.dump_times and every run.dump_interval (at most kMaxDumps
+/// in all), checkpoints every run.checkpoint_interval.
+void readDumpsAndCheckpoints(TableReader& run, const Field<double>& duration, RunSpec& spec, Diagnostics& diag) {
+    RealRange withinRun{0.0, duration.value, false, false, "s"};
     // With an invalid duration, check dump times only for sign, not against the duration.
     auto dumpTimes = run.realArray("dump_times", {}, duration.ok ? withinRun : nonNegative("s"));
-    spec.run.dumpTimes = dumpTimes.value;
-    std::sort(spec.run.dumpTimes.begin(), spec.run.dumpTimes.end());
-    if (auto twin = std::adjacent_find(spec.run.dumpTimes.begin(), spec.run.dumpTimes.end());
-        twin != spec.run.dumpTimes.end()) {
+    spec.dumpTimes = dumpTimes.value;
+    std::sort(spec.dumpTimes.begin(), spec.dumpTimes.end());
+    if (auto twin = std::adjacent_find(spec.dumpTimes.begin(), spec.dumpTimes.end()); twin != spec.dumpTimes.end()) {
         diag.report(dumpTimes.where, "run.dump_times", "time " + formatReal(*twin) + " is listed twice",
                     "distinct times");
     }
     const auto checkpointInterval = run.real("checkpoint_interval", 0.0, positive("s"));
-    if (checkpointInterval.given && checkpointInterval.ok) spec.run.checkpointInterval = checkpointInterval.value;
+    if (checkpointInterval.given && checkpointInterval.ok) spec.checkpointInterval = checkpointInterval.value;
     auto dumpInterval = run.real("dump_interval", 0.0, positive("s"));
-    if (dumpInterval.given && dumpInterval.ok) spec.run.dumpInterval = dumpInterval.value;
-    const double listedDumps = static_cast<double>(spec.run.dumpTimes.size());
-    if (spec.run.dumpInterval && duration.ok) {
+    if (dumpInterval.given && dumpInterval.ok) spec.dumpInterval = dumpInterval.value;
+    const double listedDumps = static_cast<double>(spec.dumpTimes.size());
+    if (spec.dumpInterval && duration.ok) {
         checkCount(diag, dumpInterval.where, "run.dump_interval", dumpInterval.value,
                    std::floor(duration.value / dumpInterval.value) + listedDumps, kMaxDumps, "dumps",
                    "run.duration / run.dump_interval, plus run.dump_times",
@@ -1872,25 +1961,95 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
         checkCount(diag, dumpTimes.where, "run.dump_times", listedDumps, listedDumps, kMaxDumps, "dumps",
                    "times listed", "fewer times");
     }
+}
+
+/// [run], after [container]: the bottom wall decides remove_bottom_at. Returns run.duration for
+/// the output tables and the rules across tables.
+Field<double> readRun(TableReader& root, SceneSpec& spec, Diagnostics& diag) {
+    TableReader run = root.table("run");
+    auto duration = run.real(schemaKey("run.duration"));
+    spec.run.duration = duration.value;
+    readRemoveBottomAt(run, duration, hasWall(spec.container.walls, WallSide::Bottom), spec.run, diag);
+    readTc(run, spec.run, diag);
+    auto sampleInterval = run.real(schemaKey("run.sample_interval"));
+    spec.run.sampleInterval = sampleInterval.value;
+    if (duration.ok && sampleInterval.value > 0.0)
+        checkCount(diag, sampleInterval.where, "run.sample_interval", sampleInterval.value,
+                   std::floor(duration.value / sampleInterval.value), kMaxSamples, "samples",
+                   "run.duration / run.sample_interval",
+                   "0 (none) or >= " + formatShort(duration.value / kMaxSamples) + " s");
+    readDumpsAndCheckpoints(run, duration, spec.run, diag);
     spec.run.stallRate = run.real(schemaKey("run.stall_rate")).value;
     run.finish();
+    return duration;
+}
 
-    // [engine]
+/// [engine]; returns engine.cell_size for the rules across tables.
+Field<double> readEngine(TableReader& root, SceneSpec& spec) {
     TableReader engine = root.table("engine");
     auto cellSize = engine.real(schemaKey("engine.cell_size"));
     spec.engine.cellSize = cellSize.value;
     spec.engine.resortInterval = engine.real(schemaKey("engine.resort_interval")).value;
     engine.finish();
+    return cellSize;
+}
 
-    // [render], [[movie]], [[snapshots]], [[figure]]
+/// The particle count and duration, where valid, for the output tables' ranges.
+OutputContext outputContextOf(const ParticleKeys& particles, const Field<double>& duration) {
     OutputContext outputs;
-    if (count.given && count.ok) outputs.particleCount = count.value;
+    if (particles.count.given && particles.count.ok) outputs.particleCount = particles.count.value;
     if (duration.ok) outputs.duration = duration.value;
-    readOutputs(root, outputs, spec, diag);
+    return outputs;
+}
 
+/// The keys the rules across tables check against each other, as the tables' readers left them.
+struct SceneKeys {
+    ParticleKeys particles;
+    LatticeKeys lattice;
+    ContainerKeys container;
+    Field<std::vector<double>> g;
+    RelaxKeys relax;
+    Field<double> duration;
+    Field<double> cellSize;
+};
+
+/// Reads and checks the whole document; problems go to `diag`.
+SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagnostics& diag) {
+    SceneSpec spec;
+    spec.sourcePath = sourceName;
+    TableReader root(&doc, "", diag.locate(&doc), diag);
+    if (!readVersion(root, diag)) return spec;
+    spec.version = static_cast<int>(kSupportedVersion);
+    readNameAndSeed(root, sourceName, spec);
+
+    SceneKeys keys;
+    keys.particles = readParticles(root, spec, diag);
+    keys.lattice = readLattice(root, spec);
+    const StartKeys start = readStart(root);
+    checkOneStart(root, keys.lattice, start, diag);
+    checkDiameterSpread(keys.particles, start, diag);
+    checkLatticeCount(keys.particles, keys.lattice, diag);
+    if (start.present) spec.start = resolveStartFile(start, sourceName, diag);
+    keys.container = readContainer(root, spec, diag);
+    keys.g = readGravity(root, spec);
+    readMaterials(root, spec);
+    keys.relax = readRelax(root, spec, diag);
+    keys.duration = readRun(root, spec, diag);
+    keys.cellSize = readEngine(root, spec);
+    readOutputs(root, outputContextOf(keys.particles, keys.duration), spec, diag);
     root.finish();
 
     // Cross-field checks (need the diameters, which only a lattice start knows for sure).
+    const auto& [count, diameter, diameters, spread, density, particlesPresent, particlesWhere, maxDiameter] =
+        keys.particles;
+    const auto& row = keys.lattice.row;
+    const auto& gap = keys.lattice.gap;
+    const auto& [width, height, periodicX, periodicZ, hasTopSpace] = keys.container;
+    const auto& g = keys.g;
+    const auto& [meanSpeed, binHeight] = keys.relax;
+    const auto& duration = keys.duration;
+    const auto& cellSize = keys.cellSize;
+    const auto& wallList = spec.container.walls;
     if (spec.lattice && row.ok && gap.ok && width.ok && diameter.ok && diameters.ok) {
         double spacing = maxDiameter * (1.0 + gap.value);
         const Location& rowWhere = row.where;  // the [lattice] header when row is defaulted
