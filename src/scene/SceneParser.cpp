@@ -2002,6 +2002,10 @@ OutputContext outputContextOf(const ParticleKeys& particles, const Field<double>
     return outputs;
 }
 
+// ---------------------------------------------------------------------------------------------
+// Rules across tables, for a lattice start: only a lattice knows every particle (and its
+// diameters) before the run; a start file's rows are checked when the file is read.
+
 /// The keys the rules across tables check against each other, as the tables' readers left them.
 struct SceneKeys {
     ParticleKeys particles;
@@ -2012,6 +2016,261 @@ struct SceneKeys {
     Field<double> duration;
     Field<double> cellSize;
 };
+
+/// A lattice row, walls or period: "lattice row of N particles (W m) does not fit width L m".
+void reportRowTooWide(const SceneKeys& keys, double rowWidth, std::int64_t fits, Diagnostics& diag) {
+    const auto& row = keys.lattice.row;
+    const auto& width = keys.container.width;
+    diag.report(row.where, "lattice.row",  // the [lattice] header when row is defaulted
+                "lattice row of " + std::to_string(row.value) + " particles (" + formatShort(rowWidth) +
+                    " m) does not fit width " + formatShort(width.value) + " m",
+                fits >= 2 ? "row <= " + std::to_string(fits) + " for this width, diameter and gap"
+                          : std::string("a wider container or smaller particles"));
+}
+
+/// The bottom row between the side walls, or within the period along x.
+void checkRowFits(const SceneKeys& keys, const std::vector<WallSide>& wallList, double spacing, Diagnostics& diag) {
+    const double maxDiameter = keys.particles.maxDiameter;
+    const auto& row = keys.lattice.row;
+    const auto& width = keys.container.width;
+    if (hasWall(wallList, WallSide::Left) && hasWall(wallList, WallSide::Right)) {
+        double rowWidth = static_cast<double>(row.value - 1) * spacing + maxDiameter;
+        if (rowWidth > width.value * (1.0 + kFitTolerance)) {
+            auto fits = static_cast<std::int64_t>(std::floor((width.value - maxDiameter) / spacing)) + 1;
+            reportRowTooWide(keys, rowWidth, fits, diag);
+        }
+    } else if (keys.container.periodicX.value) {
+        double rowWidth = static_cast<double>(row.value) * spacing;
+        if (rowWidth > width.value * (1.0 + kFitTolerance)) {
+            auto fits = static_cast<std::int64_t>(std::floor(width.value / spacing));
+            reportRowTooWide(keys, rowWidth, fits, diag);
+        }
+    }
+}
+
+/// The whole lattice within the period along z.
+void checkPeriodicHeightFits(const SceneKeys& keys, double spacing, Diagnostics& diag) {
+    const auto& height = keys.container.height;
+    const auto& count = keys.particles.count;
+    if (keys.container.periodicZ.value && keys.container.hasTopSpace && count.given && count.ok) {
+        std::int64_t rows = latticeRows(count.value, keys.lattice.row.value, keys.container.periodicX.value);
+        double latticeHeight = static_cast<double>(rows) * spacing * std::sqrt(3.0) / 2.0;
+        if (latticeHeight > height.value * (1.0 + kFitTolerance)) {
+            diag.report(height.where, "container.height",
+                        "lattice of " + std::to_string(rows) + " rows (" + formatShort(latticeHeight) +
+                            " m) does not fit height " + formatShort(height.value) + " m",
+                        "height >= " + formatShort(latticeHeight) + " m for this lattice");
+        }
+    }
+}
+
+/// engine.cell_size, when given, holds the largest particle.
+void checkCellSize(const SceneKeys& keys, Diagnostics& diag) {
+    const auto& cellSize = keys.cellSize;
+    const double maxDiameter = keys.particles.maxDiameter;
+    if (cellSize.ok && cellSize.value > 0.0 && cellSize.value < maxDiameter) {
+        diag.report(cellSize.where, "engine.cell_size",
+                    "cell " + formatReal(cellSize.value) + " m is smaller than the largest diameter " +
+                        formatShort(maxDiameter) + " m",
+                    "0 (automatic) or >= the largest diameter");
+    }
+}
+
+/// The lattice in the container, and the cells that hold its particles.
+void checkLatticeFits(const SceneKeys& keys, const SceneSpec& spec, Diagnostics& diag) {
+    const ParticleKeys& particles = keys.particles;
+    const LatticeKeys& lattice = keys.lattice;
+    if (!(spec.lattice && lattice.row.ok && lattice.gap.ok && keys.container.width.ok && particles.diameter.ok &&
+          particles.diameters.ok))
+        return;
+    double spacing = particles.maxDiameter * (1.0 + lattice.gap.value);
+    checkRowFits(keys, spec.container.walls, spacing, diag);
+    checkPeriodicHeightFits(keys, spacing, diag);
+    checkCellSize(keys, diag);
+}
+
+/// Where a lattice start's particles are at t = 0, and what bounds them (sim::triangularLattice).
+struct LatticeExtent {
+    double d = 0.0;  ///< the largest diameter
+    double rowHeight = 0.0;
+    std::int64_t rows = 0;
+    double z0 = 0.0;     ///< the first row's centres
+    double top = 0.0;    ///< the top row's upper edge
+    double width = 0.0;  ///< the bottom row's width, or its period
+    bool topWall = false;
+    bool boundedX = false;  ///< by walls or a period
+    bool boundedZ = false;
+};
+
+/// The extent for the keys that passed checkLatticeLimits' guard.
+LatticeExtent latticeExtentOf(const SceneKeys& keys, const std::vector<WallSide>& wallList) {
+    const auto& row = keys.lattice.row;
+    const bool periodicX = keys.container.periodicX.value;
+    LatticeExtent extent;
+    extent.d = keys.particles.maxDiameter;
+    const double spacing = extent.d * (1.0 + keys.lattice.gap.value);
+    extent.rowHeight = spacing * std::sqrt(3.0) / 2.0;
+    extent.rows = latticeRows(keys.particles.count.value, row.value, periodicX);
+    // sim::triangularLattice puts the first row's centres at d (1 + gap) / 2.
+    extent.z0 = 0.5 * spacing;
+    extent.top = extent.z0 + static_cast<double>(extent.rows - 1) * extent.rowHeight + 0.5 * extent.d;
+    extent.width =
+        periodicX ? static_cast<double>(row.value) * spacing : static_cast<double>(row.value - 1) * spacing + extent.d;
+    extent.topWall = hasWall(wallList, WallSide::Top);
+    extent.boundedX = periodicX || (hasWall(wallList, WallSide::Left) && hasWall(wallList, WallSide::Right));
+    extent.boundedZ = keys.container.periodicZ.value || (hasWall(wallList, WallSide::Bottom) && extent.topWall);
+    return extent;
+}
+
+/// The lattice below the top wall; a top wall without a height is reported with container.walls.
+void checkBelowTopWall(const SceneKeys& keys, const LatticeExtent& extent, Diagnostics& diag) {
+    const auto& height = keys.container.height;
+    const auto& count = keys.particles.count;
+    const auto& row = keys.lattice.row;
+    const double d = extent.d;
+    const std::int64_t rows = extent.rows;
+    if (extent.topWall && keys.container.hasTopSpace && extent.top > height.value * (1.0 + kFitTolerance)) {
+        const double fitRows = std::clamp(std::floor((height.value - extent.z0 - 0.5 * d) / extent.rowHeight) + 1.0,
+                                          0.0, static_cast<double>(rows));
+        const auto full = static_cast<std::int64_t>(fitRows);
+        const std::int64_t fits = keys.container.periodicX.value
+                                      ? full * row.value
+                                      : (full / 2) * (2 * row.value - 1) + (full % 2) * row.value;
+        diag.report(count.where, "particles.count",
+                    std::to_string(count.value) + " particles fill " + std::to_string(rows) +
+                        " lattice rows (lattice.row = " + std::to_string(row.value) +
+                        "), reaching z = " + formatShort(extent.top) +
+                        " m, above the top wall at container.height = " + formatShort(height.value) + " m",
+                    fits > 0 ? "count <= " + std::to_string(fits) + " (" + std::to_string(full) +
+                                   " rows) for this height, lattice.row, diameter and gap"
+                             : std::string("a taller container: no lattice row fits"));
+    }
+}
+
+/// The engine's neighbour grid: cells of the largest diameter (or engine.cell_size) over the box,
+/// or over twice the lattice along an open axis (sim/Engine.cpp, buildGrid); a periodic axis at
+/// least 3 cells long.
+void checkNeighbourGrid(const SceneKeys& keys, const LatticeExtent& extent, Diagnostics& diag) {
+    const auto& width = keys.container.width;
+    const auto& height = keys.container.height;
+    const bool boundedX = extent.boundedX, boundedZ = extent.boundedZ;
+    const double side = std::max(keys.cellSize.value, extent.d);
+    const double ex = boundedX ? width.value : 2.0 * extent.width;
+    const double ez = boundedZ ? height.value : 2.0 * extent.top;
+    const double cells = gridCellsFor(ex, ez, side);
+    if (cells > kMaxGridCells) {
+        const bool alongX = ex >= ez;
+        const char* key = alongX ? (boundedX ? "container.width" : "lattice.row")
+                                 : (boundedZ ? "container.height" : "particles.count");
+        const Location& where = alongX ? (boundedX ? width.where : keys.lattice.row.where)
+                                       : (boundedZ ? height.where : keys.particles.count.where);
+        diag.report(where, key,
+                    "the neighbour grid needs " + formatShort(cells) + " cells of " + formatShort(side) +
+                        " m (the largest diameter or engine.cell_size) for " + formatShort(ex) + " m x " +
+                        formatShort(ez) + " m",
+                    "at most " + formatShort(kMaxGridCells) + " (2^26) cells");
+    }
+    const auto periodicCells = [&](bool periodic, const Field<double>& period, const char* key) {
+        if (periodic && period.value > 0.0 && std::floor(period.value / side) < 3.0)  // 0: reported above
+            diag.report(period.where, key,
+                        "the periodic axis is " + formatShort(period.value / side) + " cells of " + formatShort(side) +
+                            " m (the largest diameter or engine.cell_size) long",
+                        ">= 3 cells: " + formatShort(3.0 * side) + " m");
+    };
+    periodicCells(keys.container.periodicX.value, width, "container.width");
+    periodicCells(keys.container.periodicZ.value, height, "container.height");
+}
+
+/// How far the pile falls over the run, |g| T^2 / 2 + v T, where nothing holds it; else 0.
+double pileFall(const SceneKeys& keys, const SceneSpec& spec, const LatticeExtent& extent) {
+    const auto& wallList = spec.container.walls;
+    const double gravityNorm = std::hypot(spec.gravity.gx, spec.gravity.gz);
+    const bool falls =
+        (!keys.container.periodicZ.value && (!hasWall(wallList, WallSide::Bottom) || spec.run.removeBottomAt)) ||
+        (spec.gravity.gx != 0.0 && !extent.boundedX);
+    return falls && keys.duration.ok ? fallDistance(gravityNorm, keys.relax.meanSpeed.value, keys.duration.value) : 0.0;
+}
+
+/// The fall within the engine's cell coordinates, which are ints.
+void checkFall(const SceneKeys& keys, const LatticeExtent& extent, double fall, Diagnostics& diag) {
+    const auto& duration = keys.duration;
+    if (fall > kMaxExtentInDiameters * extent.d) {
+        diag.report(duration.where, "run.duration",
+                    "value " + formatShort(duration.value) + " s: the pile falls |g| T^2 / 2 + v T = " +
+                        formatShort(fall) + " m, " + formatShort(fall / extent.d) + " largest diameters",
+                    "a fall of at most " + formatShort(kMaxExtentInDiameters) +
+                        " diameters (the engine's cell coordinates are ints)");
+    }
+}
+
+/// Energies of the heaviest particle (Limits.hpp, kMaxParticleEnergy), the potential one over the
+/// box or pile height and the fall.
+void checkParticleEnergies(const SceneKeys& keys, const SceneSpec& spec, const LatticeExtent& extent, double fall,
+                           Diagnostics& diag) {
+    const auto& density = keys.particles.density;
+    const auto& meanSpeed = keys.relax.meanSpeed;
+    const auto& height = keys.container.height;
+    const double d = extent.d;
+    const double gravityNorm = std::hypot(spec.gravity.gx, spec.gravity.gz);
+    const double mass = density.value * std::numbers::pi * d * d * d / 6.0;
+    const double kinetic = mass * meanSpeed.value * meanSpeed.value;
+    const double heightReached = (extent.boundedZ ? std::max(height.value, extent.top) : extent.top) + fall;
+    const double potential = mass * gravityNorm * heightReached;
+    const std::string massText = "m = " + formatShort(mass) +
+                                 " kg from particles.density = " + formatShort(density.value) +
+                                 " kg/m^3 and d = " + formatShort(d) + " m";
+    const std::string energyAllowed = "at most " + formatShort(kMaxParticleEnergy) + " J per particle";
+    // Blame the density where the energy would be within the bound at the default density.
+    const double defaultMass = 3900.0 * std::numbers::pi * d * d * d / 6.0;
+    const auto blame = [&](double withDefaultDensity, const Location& where, const char* key) {
+        const bool dense = density.given && withDefaultDensity <= kMaxParticleEnergy;
+        return std::pair<const Location&, const char*>(dense ? density.where : where,
+                                                       dense ? "particles.density" : key);
+    };
+    if (!(kinetic <= kMaxParticleEnergy)) {
+        const auto [where, key] =
+            blame(defaultMass * meanSpeed.value * meanSpeed.value, meanSpeed.where, "relax.mean_speed");
+        diag.report(where, key,
+                    "the kinetic energy m v^2 = " + formatShort(kinetic) + " J (" + massText +
+                        ", v = relax.mean_speed = " + formatShort(meanSpeed.value) + " m/s)",
+                    energyAllowed);
+    }
+    if (!(potential <= kMaxParticleEnergy)) {
+        const auto [where, key] = blame(defaultMass * gravityNorm * heightReached, keys.g.where, "gravity.g");
+        diag.report(where, key,
+                    "the potential energy m |g| h = " + formatShort(potential) + " J (" + massText +
+                        ", |g| = " + formatShort(gravityNorm) + " m/s^2, h = " + formatShort(heightReached) +
+                        " m: the box or pile height and the fall)",
+                    energyAllowed);
+    }
+}
+
+/// Steady relaxation's profile bins over the box or the pile (sim/Preparation.cpp, Profiles).
+void checkProfileBins(const SceneKeys& keys, const SceneSpec& spec, const LatticeExtent& extent, Diagnostics& diag) {
+    const auto& binHeight = keys.relax.binHeight;
+    if (spec.relax.mode == RelaxMode::Steady && binHeight.ok && binHeight.value > 0.0) {
+        const double extentZ = extent.boundedZ ? keys.container.height.value : extent.top;
+        checkCount(diag, binHeight.where, "relax.bin_height", binHeight.value, std::ceil(extentZ / binHeight.value),
+                   kMaxProfileBins, "profile bins", "the box's or the pile's height / relax.bin_height",
+                   "0 (5 d) or >= " + formatShort(extentZ / kMaxProfileBins) + " m");
+    }
+}
+
+/// The limits of docs/scene.md ("Limits"), each at the key that sets it.
+void checkLatticeLimits(const SceneKeys& keys, const SceneSpec& spec, Diagnostics& diag) {
+    const ParticleKeys& particles = keys.particles;
+    if (!(spec.lattice && particles.count.given && particles.count.ok && keys.lattice.row.ok && keys.lattice.gap.ok &&
+          keys.container.width.ok && keys.container.height.ok && particles.diameter.ok && particles.diameters.ok &&
+          particles.density.ok && keys.relax.meanSpeed.ok && keys.g.ok && keys.cellSize.ok))
+        return;
+    const LatticeExtent extent = latticeExtentOf(keys, spec.container.walls);
+    checkBelowTopWall(keys, extent, diag);
+    checkNeighbourGrid(keys, extent, diag);
+    const double fall = pileFall(keys, spec, extent);
+    checkFall(keys, extent, fall, diag);
+    checkParticleEnergies(keys, spec, extent, fall, diag);
+    checkProfileBins(keys, spec, extent, diag);
+}
 
 /// Reads and checks the whole document; problems go to `diag`.
 SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagnostics& diag) {
@@ -2039,176 +2298,8 @@ SceneSpec validate(const toml::table& doc, const std::string& sourceName, Diagno
     readOutputs(root, outputContextOf(keys.particles, keys.duration), spec, diag);
     root.finish();
 
-    // Cross-field checks (need the diameters, which only a lattice start knows for sure).
-    const auto& [count, diameter, diameters, spread, density, particlesPresent, particlesWhere, maxDiameter] =
-        keys.particles;
-    const auto& row = keys.lattice.row;
-    const auto& gap = keys.lattice.gap;
-    const auto& [width, height, periodicX, periodicZ, hasTopSpace] = keys.container;
-    const auto& g = keys.g;
-    const auto& [meanSpeed, binHeight] = keys.relax;
-    const auto& duration = keys.duration;
-    const auto& cellSize = keys.cellSize;
-    const auto& wallList = spec.container.walls;
-    if (spec.lattice && row.ok && gap.ok && width.ok && diameter.ok && diameters.ok) {
-        double spacing = maxDiameter * (1.0 + gap.value);
-        const Location& rowWhere = row.where;  // the [lattice] header when row is defaulted
-        if (hasWall(wallList, WallSide::Left) && hasWall(wallList, WallSide::Right)) {
-            double rowWidth = static_cast<double>(row.value - 1) * spacing + maxDiameter;
-            if (rowWidth > width.value * (1.0 + kFitTolerance)) {
-                auto fits = static_cast<std::int64_t>(std::floor((width.value - maxDiameter) / spacing)) + 1;
-                diag.report(rowWhere, "lattice.row",
-                            "lattice row of " + std::to_string(row.value) + " particles (" + formatShort(rowWidth) +
-                                " m) does not fit width " + formatShort(width.value) + " m",
-                            fits >= 2 ? "row <= " + std::to_string(fits) + " for this width, diameter and gap"
-                                      : std::string("a wider container or smaller particles"));
-            }
-        } else if (periodicX.value) {
-            double rowWidth = static_cast<double>(row.value) * spacing;
-            if (rowWidth > width.value * (1.0 + kFitTolerance)) {
-                auto fits = static_cast<std::int64_t>(std::floor(width.value / spacing));
-                diag.report(rowWhere, "lattice.row",
-                            "lattice row of " + std::to_string(row.value) + " particles (" + formatShort(rowWidth) +
-                                " m) does not fit width " + formatShort(width.value) + " m",
-                            fits >= 2 ? "row <= " + std::to_string(fits) + " for this width, diameter and gap"
-                                      : std::string("a wider container or smaller particles"));
-            }
-        }
-        if (periodicZ.value && hasTopSpace && count.given && count.ok) {
-            std::int64_t rows = latticeRows(count.value, row.value, periodicX.value);
-            double latticeHeight = static_cast<double>(rows) * spacing * std::sqrt(3.0) / 2.0;
-            if (latticeHeight > height.value * (1.0 + kFitTolerance)) {
-                diag.report(height.where, "container.height",
-                            "lattice of " + std::to_string(rows) + " rows (" + formatShort(latticeHeight) +
-                                " m) does not fit height " + formatShort(height.value) + " m",
-                            "height >= " + formatShort(latticeHeight) + " m for this lattice");
-            }
-        }
-        if (cellSize.ok && cellSize.value > 0.0 && cellSize.value < maxDiameter) {
-            diag.report(cellSize.where, "engine.cell_size",
-                        "cell " + formatReal(cellSize.value) + " m is smaller than the largest diameter " +
-                            formatShort(maxDiameter) + " m",
-                        "0 (automatic) or >= the largest diameter");
-        }
-    }
-
-    // A lattice start: every particle is known here, so the limits of docs/scene.md ("Limits")
-    // are checked at the keys that set them; a start file's rows are checked when it is read.
-    if (spec.lattice && count.given && count.ok && row.ok && gap.ok && width.ok && height.ok && diameter.ok &&
-        diameters.ok && density.ok && meanSpeed.ok && g.ok && cellSize.ok) {
-        const double d = maxDiameter;
-        const double spacing = d * (1.0 + gap.value);
-        const double rowHeight = spacing * std::sqrt(3.0) / 2.0;
-        const std::int64_t rows = latticeRows(count.value, row.value, periodicX.value);
-        // sim::triangularLattice puts the first row's centres at d (1 + gap) / 2.
-        const double z0 = 0.5 * spacing;
-        const double latticeTop = z0 + static_cast<double>(rows - 1) * rowHeight + 0.5 * d;
-        const double latticeWidth = periodicX.value ? static_cast<double>(row.value) * spacing
-                                                    : static_cast<double>(row.value - 1) * spacing + d;
-        const bool topWall = hasWall(wallList, WallSide::Top);
-        const bool boundedX =
-            periodicX.value || (hasWall(wallList, WallSide::Left) && hasWall(wallList, WallSide::Right));
-        const bool boundedZ = periodicZ.value || (hasWall(wallList, WallSide::Bottom) && topWall);
-
-        // A top wall without a height is reported with container.walls.
-        if (topWall && hasTopSpace && latticeTop > height.value * (1.0 + kFitTolerance)) {
-            const double fitRows =
-                std::clamp(std::floor((height.value - z0 - 0.5 * d) / rowHeight) + 1.0, 0.0, static_cast<double>(rows));
-            const auto full = static_cast<std::int64_t>(fitRows);
-            const std::int64_t fits =
-                periodicX.value ? full * row.value : (full / 2) * (2 * row.value - 1) + (full % 2) * row.value;
-            diag.report(count.where, "particles.count",
-                        std::to_string(count.value) + " particles fill " + std::to_string(rows) +
-                            " lattice rows (lattice.row = " + std::to_string(row.value) +
-                            "), reaching z = " + formatShort(latticeTop) +
-                            " m, above the top wall at container.height = " + formatShort(height.value) + " m",
-                        fits > 0 ? "count <= " + std::to_string(fits) + " (" + std::to_string(full) +
-                                       " rows) for this height, lattice.row, diameter and gap"
-                                 : std::string("a taller container: no lattice row fits"));
-        }
-
-        // The engine's neighbour grid: cells of the largest diameter (or engine.cell_size) over
-        // the box, or over twice the lattice along an open axis (sim/Engine.cpp, buildGrid).
-        const double side = std::max(cellSize.value, d);
-        const double ex = boundedX ? width.value : 2.0 * latticeWidth;
-        const double ez = boundedZ ? height.value : 2.0 * latticeTop;
-        const double cells = gridCellsFor(ex, ez, side);
-        if (cells > kMaxGridCells) {
-            const bool alongX = ex >= ez;
-            const char* key = alongX ? (boundedX ? "container.width" : "lattice.row")
-                                     : (boundedZ ? "container.height" : "particles.count");
-            const Location& where =
-                alongX ? (boundedX ? width.where : row.where) : (boundedZ ? height.where : count.where);
-            diag.report(where, key,
-                        "the neighbour grid needs " + formatShort(cells) + " cells of " + formatShort(side) +
-                            " m (the largest diameter or engine.cell_size) for " + formatShort(ex) + " m x " +
-                            formatShort(ez) + " m",
-                        "at most " + formatShort(kMaxGridCells) + " (2^26) cells");
-        }
-        const auto periodicCells = [&](bool periodic, const Field<double>& period, const char* key) {
-            if (periodic && period.value > 0.0 && std::floor(period.value / side) < 3.0)  // 0: reported above
-                diag.report(period.where, key,
-                            "the periodic axis is " + formatShort(period.value / side) + " cells of " +
-                                formatShort(side) + " m (the largest diameter or engine.cell_size) long",
-                            ">= 3 cells: " + formatShort(3.0 * side) + " m");
-        };
-        periodicCells(periodicX.value, width, "container.width");
-        periodicCells(periodicZ.value, height, "container.height");
-
-        // The fall over the run, where nothing holds the pile: the engine's cell coordinates are ints.
-        const double gravityNorm = std::hypot(spec.gravity.gx, spec.gravity.gz);
-        const bool falls = (!periodicZ.value && (!hasWall(wallList, WallSide::Bottom) || spec.run.removeBottomAt)) ||
-                           (spec.gravity.gx != 0.0 && !boundedX);
-        const double fall = falls && duration.ok ? fallDistance(gravityNorm, meanSpeed.value, duration.value) : 0.0;
-        if (fall > kMaxExtentInDiameters * d) {
-            diag.report(duration.where, "run.duration",
-                        "value " + formatShort(duration.value) + " s: the pile falls |g| T^2 / 2 + v T = " +
-                            formatShort(fall) + " m, " + formatShort(fall / d) + " largest diameters",
-                        "a fall of at most " + formatShort(kMaxExtentInDiameters) +
-                            " diameters (the engine's cell coordinates are ints)");
-        }
-
-        // Energies of the heaviest particle (Limits.hpp, kMaxParticleEnergy).
-        const double mass = density.value * std::numbers::pi * d * d * d / 6.0;
-        const double kinetic = mass * meanSpeed.value * meanSpeed.value;
-        const double heightReached = (boundedZ ? std::max(height.value, latticeTop) : latticeTop) + fall;
-        const double potential = mass * gravityNorm * heightReached;
-        const std::string massText = "m = " + formatShort(mass) +
-                                     " kg from particles.density = " + formatShort(density.value) +
-                                     " kg/m^3 and d = " + formatShort(d) + " m";
-        const std::string energyAllowed = "at most " + formatShort(kMaxParticleEnergy) + " J per particle";
-        // Blame the density where the energy would be within the bound at the default density.
-        const double defaultMass = 3900.0 * std::numbers::pi * d * d * d / 6.0;
-        const auto blame = [&](double withDefaultDensity, const Location& where, const char* key) {
-            const bool dense = density.given && withDefaultDensity <= kMaxParticleEnergy;
-            return std::pair<const Location&, const char*>(dense ? density.where : where,
-                                                           dense ? "particles.density" : key);
-        };
-        if (!(kinetic <= kMaxParticleEnergy)) {
-            const auto [where, key] =
-                blame(defaultMass * meanSpeed.value * meanSpeed.value, meanSpeed.where, "relax.mean_speed");
-            diag.report(where, key,
-                        "the kinetic energy m v^2 = " + formatShort(kinetic) + " J (" + massText +
-                            ", v = relax.mean_speed = " + formatShort(meanSpeed.value) + " m/s)",
-                        energyAllowed);
-        }
-        if (!(potential <= kMaxParticleEnergy)) {
-            const auto [where, key] = blame(defaultMass * gravityNorm * heightReached, g.where, "gravity.g");
-            diag.report(where, key,
-                        "the potential energy m |g| h = " + formatShort(potential) + " J (" + massText +
-                            ", |g| = " + formatShort(gravityNorm) + " m/s^2, h = " + formatShort(heightReached) +
-                            " m: the box or pile height and the fall)",
-                        energyAllowed);
-        }
-
-        // Steady relaxation's profile bins over the box or the pile (sim/Preparation.cpp, Profiles).
-        if (spec.relax.mode == RelaxMode::Steady && binHeight.ok && binHeight.value > 0.0) {
-            const double extent = boundedZ ? height.value : latticeTop;
-            checkCount(diag, binHeight.where, "relax.bin_height", binHeight.value, std::ceil(extent / binHeight.value),
-                       kMaxProfileBins, "profile bins", "the box's or the pile's height / relax.bin_height",
-                       "0 (5 d) or >= " + formatShort(extent / kMaxProfileBins) + " m");
-        }
-    }
+    checkLatticeFits(keys, spec, diag);
+    checkLatticeLimits(keys, spec, diag);
     return spec;
 }
 
