@@ -444,8 +444,10 @@ public:
         }
         return fileLine(1, 1);
     }
-    /// Prefer the key's own line (a value may start lines later, e.g. a multi-line array).
+    /// Prefer the key's own line (a value may start lines later, e.g. a multi-line array), unless
+    /// --set replaced the file's value: the key keeps the file's line, the value is the override's.
     Location locate(const toml::key& key, const toml::node* value) const {
+        if (value && fromOverride(*value)) return locate(value);
         const auto& source = key.source();
         if (source.path && *source.path == m_fileName && source.begin.line > 0)
             return fileLine(source.begin.line, source.begin.column);
@@ -453,6 +455,10 @@ public:
     }
 
     void noteCreated(const toml::node* node, std::string label) { m_created[node] = std::move(label); }
+    bool fromOverride(const toml::node& node) const {
+        const auto& source = node.source();
+        return m_created.contains(&node) || (source.path && *source.path != m_fileName);
+    }
 
     /// One problem: "WHERE: key.path: problem (allowed: ...)".
     void report(const Location& where, std::string_view keyPath, std::string_view problem, std::string_view allowed) {

@@ -269,6 +269,21 @@ TEST_F(SceneParser, SetProblemsNameTheOverrideInsteadOfALine) {
     EXPECT_TRUE(contains(problems[1], {"--set relax.speed: relax.speed: unknown key"}));
 }
 
+// A value --set puts under a key the file already has is the override's, whatever its type:
+// the key's line in the file is not where the bad value is.
+TEST_F(SceneParser, SetReplacingAFileKeyNamesTheOverride) {
+    const std::string scene = std::string(kMinimal) + "[relax]\nmode = \"fixed\"\n";
+    auto problems = problemsOf(scene, {parseOverride("particles.count=0"), parseOverride("relax.mode=\"x\"")});
+    ASSERT_EQ(problems.size(), 2u);
+    EXPECT_TRUE(contains(problems[0], {"--set particles.count: particles.count: value 0 is out of range"}))
+        << problems[0];
+    EXPECT_TRUE(contains(problems[1], {"--set relax.mode: relax.mode: unknown value \"x\""})) << problems[1];
+    // A bad value in the file still names its line.
+    auto inFile = problemsOf("version = 1\n[particles]\ncount = 0\n[lattice]\n");
+    ASSERT_EQ(inFile.size(), 1u);
+    EXPECT_TRUE(contains(inFile[0], {"scene.toml:3: particles.count: value 0 is out of range"})) << inFile[0];
+}
+
 TEST_F(SceneParser, SetThroughANonTableIsAnError) {
     auto problems = problemsOf(kMinimal, {parseOverride("particles.count.x=1")});
     EXPECT_TRUE(oneProblem(problems, {"--set particles.count.x:", "particles.count holds integer 10, not a table"}));
