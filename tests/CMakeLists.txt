@@ -22,3 +22,7 @@ add_subdirectory(slurm)
 if(GRAINREEL_PYTHON_FOUND)
   add_subdirectory(python)
 endif()
+
+# The C++ sources laid out as .clang-format says, so that layout never drifts into a change.
+add_test(NAME Format.SourcesFollowClangFormat COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-format.sh)
+set_tests_properties(Format.SourcesFollowClangFormat PROPERTIES LABELS regression TIMEOUT 300)
