@@ -322,6 +322,39 @@ std::vector<Link> linksWithin(std::span<const Disc> discs, double range, Skip&& 
     return links;
 }
 
+/// The links of at most range between discs of different parts (part: each disc's), sorted as
+/// linksWithin sorts them. Every such link has an end outside the largest part, so only the
+/// discs outside it are searched from: in a compact pile, few.
+std::vector<Link> linksBetweenParts(std::span<const Disc> discs, double range, const std::vector<int>& part) {
+    std::vector<int> sizes(discs.size(), 0);
+    for (int p : part) ++sizes[p];
+    const int largest = static_cast<int>(std::max_element(sizes.begin(), sizes.end()) - sizes.begin());
+    double dmax = 0.0;
+    for (const Disc& d : discs) dmax = std::max(dmax, d.diameter);
+    const CellIndex cells(discs, dmax + range);
+    std::vector<Link> links;
+    for (int k = 0; k < static_cast<int>(discs.size()); ++k) {
+        if (part[k] == largest) continue;
+        const Disc& a = discs[k];
+        cells.forNeighbours(k, [&](int j) {
+            // A pair of two searched discs is taken once, from its lower index.
+            if (part[j] == part[k] || (part[j] != largest && j <= k)) return;
+            const int lo = std::min(k, j), hi = std::max(k, j);
+            const Disc& p = discs[lo];
+            const Disc& q = discs[hi];
+            const double reach = range + 0.5 * (p.diameter + q.diameter);
+            const double dx = p.x - q.x, dz = p.z - q.z;
+            if (dx * dx + dz * dz > reach * reach * (1.0 + 1e-9)) return;  // clearly out: no hypot
+            const double gap = std::hypot(dx, dz) - 0.5 * (p.diameter + q.diameter);
+            if (gap < range) links.push_back({std::max(0.0, gap), lo, hi});
+        });
+    }
+    std::sort(links.begin(), links.end(), [](const Link& p, const Link& q) {
+        return p.gap != q.gap ? p.gap < q.gap : (p.i != q.i ? p.i < q.i : p.j < q.j);
+    });
+    return links;
+}
+
 /// Union-find over the discs with each part's size and centre heights.
 struct Parts {
     std::vector<int> parent, size;
@@ -389,7 +422,7 @@ CrackMeasures measureCracks(std::span<const Disc> discs, double width, const Cra
     joinAlong(linksWithin(discs, contactRange, [](int, int) { return false; }));
     std::vector<int> part(discs.size());
     for (int k = 0; k < static_cast<int>(discs.size()); ++k) part[k] = parts.find(k);
-    joinAlong(linksWithin(discs, c.linkRange * d, [&](int i, int j) { return part[i] == part[j]; }));
+    joinAlong(linksBetweenParts(discs, c.linkRange * d, part));
     // Large parts no link joins are further apart than linkRange: one bottleneck of linkRange
     // between each two that are neighbours in height.
     std::vector<int> apart;
