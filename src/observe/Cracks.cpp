@@ -296,62 +296,61 @@ private:
     std::vector<int> m_order;           ///< the disc of each sorted key
 };
 
-/// Pairs of discs closer than `range` surface to surface, but those `skip(i, j)` leaves out;
-/// sorted by gap (then by i, j, so ties keep one order).
-template <class Skip>
-std::vector<Link> linksWithin(std::span<const Disc> discs, double range, Skip&& skip) {
+/// The cell index for pairs closer than `range` surface to surface.
+CellIndex cellsWithin(std::span<const Disc> discs, double range) {
     double dmax = 0.0;
     for (const Disc& d : discs) dmax = std::max(dmax, d.diameter);
-    const CellIndex cells(discs, dmax + range);
-    std::vector<Link> links;
-    for (int k = 0; k < static_cast<int>(discs.size()); ++k) {
-        const Disc& a = discs[k];
-        cells.forNeighbours(k, [&](int j) {
-            if (j <= k || skip(k, j)) return;
-            const Disc& b = discs[j];
-            const double reach = range + 0.5 * (a.diameter + b.diameter);
-            const double dx = a.x - b.x, dz = a.z - b.z;
-            if (dx * dx + dz * dz > reach * reach * (1.0 + 1e-9)) return;  // clearly out: no hypot
-            const double gap = std::hypot(dx, dz) - 0.5 * (a.diameter + b.diameter);
-            if (gap < range) links.push_back({std::max(0.0, gap), k, j});
-        });
-    }
+    return CellIndex(discs, dmax + range);
+}
+
+/// Adds the link of discs lo < hi when they are closer than `range` surface to surface.
+void addLinkWithin(std::vector<Link>& links, std::span<const Disc> discs, int lo, int hi, double range) {
+    const Disc& a = discs[lo];
+    const Disc& b = discs[hi];
+    const double reach = range + 0.5 * (a.diameter + b.diameter);
+    const double dx = a.x - b.x, dz = a.z - b.z;
+    if (dx * dx + dz * dz > reach * reach * (1.0 + 1e-9)) return;  // clearly out: no hypot
+    const double gap = std::hypot(dx, dz) - 0.5 * (a.diameter + b.diameter);
+    if (gap < range) links.push_back({std::max(0.0, gap), lo, hi});
+}
+
+/// By gap, then by i, j, so that ties keep one order whichever way the links were found.
+void sortByGap(std::vector<Link>& links) {
     std::sort(links.begin(), links.end(), [](const Link& p, const Link& q) {
         return p.gap != q.gap ? p.gap < q.gap : (p.i != q.i ? p.i < q.i : p.j < q.j);
     });
+}
+
+/// Every pair of discs closer than `range` surface to surface, sorted by gap.
+std::vector<Link> linksWithin(std::span<const Disc> discs, double range) {
+    const CellIndex cells = cellsWithin(discs, range);
+    std::vector<Link> links;
+    for (int k = 0; k < static_cast<int>(discs.size()); ++k)
+        cells.forNeighbours(k, [&](int j) {
+            if (j > k) addLinkWithin(links, discs, k, j, range);
+        });
+    sortByGap(links);
     return links;
 }
 
-/// The links of at most range between discs of different parts (part: each disc's), sorted as
-/// linksWithin sorts them. Every such link has an end outside the largest part, so only the
-/// discs outside it are searched from: in a compact pile, few.
+/// The links of at most `range` between discs of different parts (part: each disc's), sorted by
+/// gap. Every such link has an end outside the largest part, so only the discs outside it are
+/// searched from: in a compact pile, few.
 std::vector<Link> linksBetweenParts(std::span<const Disc> discs, double range, const std::vector<int>& part) {
     std::vector<int> sizes(discs.size(), 0);
     for (int p : part) ++sizes[p];
     const int largest = static_cast<int>(std::max_element(sizes.begin(), sizes.end()) - sizes.begin());
-    double dmax = 0.0;
-    for (const Disc& d : discs) dmax = std::max(dmax, d.diameter);
-    const CellIndex cells(discs, dmax + range);
+    const CellIndex cells = cellsWithin(discs, range);
     std::vector<Link> links;
     for (int k = 0; k < static_cast<int>(discs.size()); ++k) {
         if (part[k] == largest) continue;
-        const Disc& a = discs[k];
         cells.forNeighbours(k, [&](int j) {
             // A pair of two searched discs is taken once, from its lower index.
             if (part[j] == part[k] || (part[j] != largest && j <= k)) return;
-            const int lo = std::min(k, j), hi = std::max(k, j);
-            const Disc& p = discs[lo];
-            const Disc& q = discs[hi];
-            const double reach = range + 0.5 * (p.diameter + q.diameter);
-            const double dx = p.x - q.x, dz = p.z - q.z;
-            if (dx * dx + dz * dz > reach * reach * (1.0 + 1e-9)) return;  // clearly out: no hypot
-            const double gap = std::hypot(dx, dz) - 0.5 * (p.diameter + q.diameter);
-            if (gap < range) links.push_back({std::max(0.0, gap), lo, hi});
+            addLinkWithin(links, discs, std::min(k, j), std::max(k, j), range);
         });
     }
-    std::sort(links.begin(), links.end(), [](const Link& p, const Link& q) {
-        return p.gap != q.gap ? p.gap < q.gap : (p.i != q.i ? p.i < q.i : p.j < q.j);
-    });
+    sortByGap(links);
     return links;
 }
 
@@ -419,7 +418,7 @@ CrackMeasures measureCracks(std::span<const Disc> discs, double width, const Cra
         }
     };
     const double contactRange = c.openGap * d;
-    joinAlong(linksWithin(discs, contactRange, [](int, int) { return false; }));
+    joinAlong(linksWithin(discs, contactRange));
     std::vector<int> part(discs.size());
     for (int k = 0; k < static_cast<int>(discs.size()); ++k) part[k] = parts.find(k);
     joinAlong(linksBetweenParts(discs, c.linkRange * d, part));
